@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Run a peer benchmark: `bash bench/peers/run.sh seed [options]`.
+#
+#   seed   reflet against Mitsuba 3 on the seed's figures (seed_figures.py; --help for options)
+#
+# Sets up bench/peers/.venv first (setup.sh, fast when already done).
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+
+usage() { sed -n '2,5p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+
+[[ $# -ge 1 ]] || usage
+benchmark="$1"
+shift
+
+case "$benchmark" in
+    seed) script="$here/seed_figures.py" ;;
+    *) usage ;;
+esac
+
+bash "$here/setup.sh"
+# Dr.Jit's LLVM backend (Mitsuba's llvm_* variants) loads this library at run time.
+export DRJIT_LIBLLVM_PATH=/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1
+exec "$here/.venv/bin/python" "$script" "$@"

@@ -1,0 +1,83 @@
+//! `reflet`: render scenes, reproduce the seed report's figures, validate scene files.
+
+mod figures;
+mod render_cmd;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+mod seed {
+    include!(concat!(env!("OUT_DIR"), "/seed_scenes.rs"));
+}
+
+/// A physically based renderer and BRDF laboratory.
+#[derive(Parser)]
+#[command(name = "reflet", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file to a PNG or EXR image (no scene: the seed's Figure 1).
+    Render(render_cmd::RenderArgs),
+    /// Render every figure of the seed report into a folder, with an index.html.
+    Figures(figures::FiguresArgs),
+    /// Validate a scene file without rendering it.
+    Check {
+        /// The scene file (.toml or .json).
+        scene: PathBuf,
+    },
+}
+
+/// A failure, with the exit code it maps to.
+pub enum Failure {
+    /// Bad input (a scene, an argument, an output path): exit code 2.
+    Input(String),
+    /// The work could not be completed (writing failed): exit code 1.
+    Runtime(String),
+}
+
+impl From<reflet::SceneError> for Failure {
+    fn from(e: reflet::SceneError) -> Self {
+        Failure::Input(e.to_string())
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => render_cmd::run(args),
+        Command::Figures(args) => figures::run(args),
+        Command::Check { scene } => check(&scene),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(message)) => {
+            eprintln!("error: {message}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Runtime(message)) => {
+            eprintln!("error: {message}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn check(path: &std::path::Path) -> Result<(), Failure> {
+    let scene = reflet::scene::load_file(path, &Default::default())?;
+    let s = scene.settings;
+    println!(
+        "ok: {} — {}×{}, {} spp, {} objects, {} lights, {} materials",
+        path.display(),
+        s.width,
+        s.height,
+        s.spp,
+        scene.objects.len(),
+        scene.lights.len(),
+        scene.materials.len()
+    );
+    Ok(())
+}

@@ -1,0 +1,160 @@
+//! The seed's "Cook-Torrance" material: a mix of Oren-Nayar diffuse and a GGX microfacet lobe.
+//!
+//! f = (1 − metalness) · f_OrenNayar + metalness · D F G / (4 cos θo cos θi)
+//!
+//! with D the GGX distribution at α = σ² (σ = `roughness`), F Schlick's Fresnel with F0 = `specular`
+//! at h · wo, and G either the height-correlated Smith G2 (Heitz 2014; `geometry = "smith"`, default) or
+//! the report's Schlick-GGX with k = (σ + 1)²/8 (`geometry = "schlick-ggx"`). Cook & Torrance 1982, "A
+//! Reflectance Model for Computer Graphics", ACM ToG 1(1); Walter et al. 2007 for GGX. Reciprocal. The
+//! specular lobe loses the energy of multiple scattering between facets at high roughness.
+//!
+//! ```toml
+//! [materials.gold]
+//! type = "cook-torrance"
+//! diffuse = [1.0, 0.85, 0.57]
+//! specular = [1.0, 0.85, 0.57]
+//! roughness = 0.3
+//! metalness = 1.0
+//! ```
+
+use super::{fresnel, microfacet, oren_nayar::OrenNayar};
+use crate::color::Rgb;
+use glam::Vec3;
+
+/// Which masking-shadowing term to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Geometry {
+    /// Height-correlated Smith G2 for GGX.
+    Smith,
+    /// The report's separable Schlick-GGX, k = (σ + 1)²/8.
+    SchlickGgx,
+}
+
+/// The seed's metalness mix.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CookTorrance {
+    diffuse: OrenNayar,
+    specular: Rgb,
+    roughness: f32,
+    alpha: f32,
+    metalness: f32,
+    geometry: Geometry,
+}
+
+impl CookTorrance {
+    /// The material with diffuse colour `diffuse` (Oren-Nayar of slope deviation `diffuse_sigma`
+    /// radians), F0 `specular`, roughness σ, metalness in [0, 1].
+    pub fn new(
+        diffuse: Rgb,
+        diffuse_sigma: f32,
+        specular: Rgb,
+        roughness: f32,
+        metalness: f32,
+        geometry: Geometry,
+    ) -> Self {
+        CookTorrance {
+            diffuse: OrenNayar::new(diffuse, diffuse_sigma),
+            specular,
+            roughness,
+            alpha: microfacet::alpha_from_roughness(roughness),
+            metalness,
+            geometry,
+        }
+    }
+
+    /// f(wo, wi), both above the surface.
+    #[inline]
+    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
+        let mut f = Rgb::ZERO;
+        if self.metalness < 1.0 {
+            f += (1.0 - self.metalness) * self.diffuse.eval(wo, wi);
+        }
+        if self.metalness > 0.0 {
+            f += self.metalness * self.specular_lobe(wo, wi);
+        }
+        f
+    }
+
+    /// D F G / (4 cos θo cos θi).
+    #[inline]
+    pub fn specular_lobe(&self, wo: Vec3, wi: Vec3) -> Rgb {
+        let h = (wo + wi).normalize_or_zero();
+        if h == Vec3::ZERO {
+            return Rgb::ZERO;
+        }
+        let d = microfacet::ggx_d(self.alpha, h.z);
+        let g = match self.geometry {
+            Geometry::Smith => microfacet::smith_g2_height_correlated(self.alpha, wo, wi),
+            Geometry::SchlickGgx => microfacet::schlick_ggx_g2(self.roughness, wo.z, wi.z),
+        };
+        let f = fresnel::schlick(self.specular, h.dot(wo));
+        f * (d * g / (4.0 * wo.z * wi.z))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::dir;
+    use super::*;
+    use std::f32::consts::PI;
+
+    const GOLD: Rgb = Rgb::new(1.0, 0.85, 0.57);
+
+    #[test]
+    fn hand_computed_at_normal_incidence() {
+        // wo = wi = n: h = n, D = 1/(π α²), F = F0, Smith G2 = 1, so f = F0 / (4 π α²).
+        let ct = CookTorrance::new(GOLD, 0.3, GOLD, 0.3, 1.0, Geometry::Smith);
+        let f = ct.eval(Vec3::Z, Vec3::Z);
+        let expected = GOLD / (4.0 * PI * 0.0081);
+        assert!((f - expected).abs().max_element() < 1e-4 * expected.max_element());
+        // Schlick-GGX G at cos = 1 is also 1.
+        let ct = CookTorrance::new(GOLD, 0.3, GOLD, 0.3, 1.0, Geometry::SchlickGgx);
+        assert!((ct.eval(Vec3::Z, Vec3::Z) - expected).abs().max_element() < 1e-4 * expected.max_element());
+    }
+
+    #[test]
+    fn hand_computed_off_specular() {
+        // wo at 30°, wi at 30° on the other side (φ = 180°): h = n, so D = 1/(π α²); F = F0 + (1 − F0)(1 −
+        // cos 30°)⁵; Λ(30°) = (−1 + √(1 + α² tan² 30°))/2.
+        let alpha = 0.09f32;
+        let (wo, wi) = (dir(30.0, 0.0), dir(30.0, 180.0));
+        let c = 30f32.to_radians().cos();
+        let d = 1.0 / (PI * alpha * alpha);
+        let lambda = 0.5 * (-1.0 + (1.0 + alpha * alpha * (1.0 / (c * c) - 1.0)).sqrt());
+        let g = 1.0 / (1.0 + 2.0 * lambda);
+        let f0 = 0.04f32;
+        let fr = f0 + (1.0 - f0) * (1.0 - c).powi(5);
+        let expected = d * fr * g / (4.0 * c * c);
+        let ct = CookTorrance::new(Rgb::ZERO, 0.0, Rgb::splat(f0), 0.3, 1.0, Geometry::Smith);
+        let f = ct.eval(wo, wi).x;
+        assert!((f - expected).abs() < 1e-4 * expected, "{f} vs {expected}");
+    }
+
+    #[test]
+    fn metalness_mixes_linearly() {
+        let (wo, wi) = (dir(20.0, 0.0), dir(50.0, 160.0));
+        let f0 = CookTorrance::new(GOLD, 0.3, GOLD, 0.3, 0.0, Geometry::Smith).eval(wo, wi);
+        let f1 = CookTorrance::new(GOLD, 0.3, GOLD, 0.3, 1.0, Geometry::Smith).eval(wo, wi);
+        let fh = CookTorrance::new(GOLD, 0.3, GOLD, 0.3, 0.5, Geometry::Smith).eval(wo, wi);
+        assert!((fh - 0.5 * (f0 + f1)).abs().max_element() < 1e-5);
+        let on = OrenNayar::new(GOLD, 0.3).eval(wo, wi);
+        assert!((f0 - on).abs().max_element() < 1e-7);
+    }
+
+    #[test]
+    fn reciprocal_for_both_geometries() {
+        let (a, b) = (dir(25.0, 30.0), dir(65.0, 200.0));
+        for g in [Geometry::Smith, Geometry::SchlickGgx] {
+            let ct = CookTorrance::new(GOLD, 0.3, GOLD, 0.5, 0.7, g);
+            assert!((ct.eval(a, b) - ct.eval(b, a)).abs().max_element() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn finite_at_grazing_and_zero_roughness() {
+        let ct = CookTorrance::new(GOLD, 0.3, GOLD, 0.0, 1.0, Geometry::Smith);
+        for (wo, wi) in [(dir(89.99, 0.0), dir(89.99, 180.0)), (Vec3::Z, Vec3::Z), (dir(45.0, 0.0), dir(45.0, 0.0))] {
+            assert!(ct.eval(wo, wi).is_finite());
+        }
+    }
+}

@@ -1,0 +1,125 @@
+//! "Plastic": a Lambert diffuse lobe plus a Phong specular lobe about the mirror direction.
+//!
+//! With cos α = max(0, r · wo), r the mirror reflection of wi about the normal:
+//!
+//! * `specular_form = "classic"`, the seed report's form (Phong 1975, "Illumination for Computer
+//!   Generated Pictures", CACM 18(6)): f = kd/π + ks cosˢα / cos θi. Dividing by cos θi makes the
+//!   rendered specular term ks cosˢα · E, classic Phong shading; it is neither reciprocal nor
+//!   energy-conserving.
+//! * `specular_form = "normalized"` (default), the modified Phong BRDF normalised so that ks is the
+//!   lobe's albedo at normal incidence (Lafortune & Willems 1994, "Using the Modified Phong Reflectance
+//!   Model for Physically Based Rendering", tech. report CW197): f = kd/π + ks (s + 2)/(2π) cosˢα.
+//!   Reciprocal; energy-conserving when kd + ks ≤ 1.
+//!
+//! ```toml
+//! [materials.plastic]
+//! type = "plastic"
+//! diffuse = [0.35, 0.35, 0.35]
+//! specular = [0.15, 0.15, 0.15]
+//! shininess = 32
+//! specular_form = "normalized"
+//! ```
+
+use crate::color::Rgb;
+use glam::Vec3;
+use std::f32::consts::{FRAC_1_PI, PI};
+
+/// Which Phong specular lobe to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SpecularForm {
+    /// The report's ks cosˢα / cos θi.
+    Classic,
+    /// Lafortune & Willems' ks (s + 2)/(2π) cosˢα.
+    Normalized,
+}
+
+/// Lambert plus Phong.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plastic {
+    /// Diffuse albedo kd.
+    pub diffuse: Rgb,
+    /// Specular colour ks.
+    pub specular: Rgb,
+    /// Phong exponent s ≥ 0.
+    pub shininess: f32,
+    /// The lobe's form.
+    pub form: SpecularForm,
+}
+
+impl Plastic {
+    /// f(wo, wi), both above the surface.
+    #[inline]
+    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
+        self.diffuse * FRAC_1_PI + self.specular * self.specular_factor(wo, wi)
+    }
+
+    /// The scalar that multiplies ks.
+    #[inline]
+    pub fn specular_factor(&self, wo: Vec3, wi: Vec3) -> f32 {
+        let mirror = Vec3::new(-wi.x, -wi.y, wi.z);
+        let cos_alpha = mirror.dot(wo).clamp(0.0, 1.0);
+        let lobe = cos_alpha.powf(self.shininess);
+        match self.form {
+            SpecularForm::Classic => lobe / wi.z,
+            SpecularForm::Normalized => lobe * (self.shininess + 2.0) / (2.0 * PI),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::dir;
+    use super::*;
+
+    fn plastic(form: SpecularForm, s: f32) -> Plastic {
+        Plastic { diffuse: Rgb::splat(0.35), specular: Rgb::splat(0.15), shininess: s, form }
+    }
+
+    #[test]
+    fn classic_and_normalized_match_their_formulas() {
+        // wo at 30° (φ = 180°), wi at 40° (φ = 0°): the mirror of wi is at 40°, φ = 180°, so α = 10°.
+        let (wo, wi) = (dir(30.0, 180.0), dir(40.0, 0.0));
+        let cos_a = 10f32.to_radians().cos();
+        for s in [8.0, 16.0, 32.0, 64.0] {
+            let classic = plastic(SpecularForm::Classic, s).eval(wo, wi).x;
+            let expected = 0.35 / PI + 0.15 * cos_a.powf(s) / 40f32.to_radians().cos();
+            assert!((classic - expected).abs() < 1e-6 * expected, "s={s}: {classic} vs {expected}");
+            let normalized = plastic(SpecularForm::Normalized, s).eval(wo, wi).x;
+            let expected = 0.35 / PI + 0.15 * (s + 2.0) / (2.0 * PI) * cos_a.powf(s);
+            assert!((normalized - expected).abs() < 1e-6 * expected);
+        }
+    }
+
+    #[test]
+    fn at_the_mirror_direction_the_lobe_peaks() {
+        let p = plastic(SpecularForm::Normalized, 32.0);
+        let peak = p.specular_factor(dir(45.0, 180.0), dir(45.0, 0.0));
+        assert!((peak - 34.0 / (2.0 * PI)).abs() < 1e-4 * peak);
+        assert!(p.specular_factor(dir(45.0, 90.0), dir(45.0, 0.0)) < peak);
+    }
+
+    #[test]
+    fn normalized_is_reciprocal_classic_is_not() {
+        let (a, b) = (dir(20.0, 180.0), dir(50.0, 10.0));
+        let n = plastic(SpecularForm::Normalized, 16.0);
+        assert!((n.eval(a, b) - n.eval(b, a)).abs().max_element() < 1e-6);
+        let c = plastic(SpecularForm::Classic, 16.0);
+        assert!((c.eval(a, b) - c.eval(b, a)).abs().max_element() > 1e-3);
+    }
+
+    #[test]
+    fn normalized_lobe_albedo_at_normal_incidence_is_ks() {
+        // ∫ (s+2)/(2π) cosˢθ cos θ dω over the hemisphere = 1 for wo = n (midpoint rule in θ).
+        let p = plastic(SpecularForm::Normalized, 20.0);
+        let wo = Vec3::Z;
+        let n = 20_000;
+        let mut sum = 0.0f64;
+        for i in 0..n {
+            let theta = (i as f64 + 0.5) / n as f64 * std::f64::consts::FRAC_PI_2;
+            let wi = Vec3::new(theta.sin() as f32, 0.0, theta.cos() as f32);
+            let f = p.specular_factor(wo, wi) as f64;
+            sum += f * theta.cos() * theta.sin() * std::f64::consts::FRAC_PI_2 / n as f64 * 2.0 * std::f64::consts::PI;
+        }
+        assert!((sum - 1.0).abs() < 1e-3, "albedo {sum}");
+    }
+}

@@ -1,0 +1,221 @@
+//! The film: per-pixel sums of radiance samples, developed into images and written atomically.
+//!
+//! Samples are accumulated in `f64` so that long renders do not lose precision; the box filter keeps
+//! each sample in its own pixel, so a pixel's value is the mean of its samples.
+
+use crate::color::{Rgb, srgb_encode};
+use std::io;
+use std::path::{Path, PathBuf};
+
+/// How linear radiance becomes an 8-bit value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Display {
+    /// The sRGB transfer curve (IEC 61966-2-1), then 8 bits.
+    Srgb,
+    /// The linear value clamped to [0, 1], times 255, rounded: what the seed's figures did.
+    Linear,
+}
+
+/// Accumulated samples of a `width × height` image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Film {
+    width: u32,
+    height: u32,
+    sums: Vec<[f64; 3]>,
+    samples: u32,
+}
+
+impl Film {
+    /// An empty film.
+    pub fn new(width: u32, height: u32) -> Self {
+        Film { width, height, sums: vec![[0.0; 3]; width as usize * height as usize], samples: 0 }
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+    /// Samples per pixel accumulated so far.
+    pub fn samples_per_pixel(&self) -> u32 {
+        self.samples
+    }
+
+    /// Adds a pass of `spp` samples per pixel, given as per-pixel sums (row-major).
+    pub fn add_pass(&mut self, sums: &[[f64; 3]], spp: u32) {
+        assert_eq!(sums.len(), self.sums.len(), "pass and film sizes differ");
+        for (acc, s) in self.sums.iter_mut().zip(sums) {
+            acc[0] += s[0];
+            acc[1] += s[1];
+            acc[2] += s[2];
+        }
+        self.samples += spp;
+    }
+
+    /// The mean radiance of pixel `(x, y)`.
+    pub fn pixel(&self, x: u32, y: u32) -> Rgb {
+        let s = self.sums[(y * self.width + x) as usize];
+        let n = f64::from(self.samples.max(1));
+        Rgb::new((s[0] / n) as f32, (s[1] / n) as f32, (s[2] / n) as f32)
+    }
+
+    /// The developed linear image, row-major.
+    pub fn linear_pixels(&self) -> Vec<Rgb> {
+        (0..self.height).flat_map(|y| (0..self.width).map(move |x| (x, y))).map(|(x, y)| self.pixel(x, y)).collect()
+    }
+
+    /// The 8-bit RGB bytes of the image for `display`.
+    pub fn to_rgb8(&self, display: Display) -> Vec<u8> {
+        let encode = |v: f32| -> u8 {
+            let v = match display {
+                Display::Srgb => srgb_encode(v),
+                Display::Linear => v.clamp(0.0, 1.0),
+            };
+            (v * 255.0).round() as u8
+        };
+        self.linear_pixels().into_iter().flat_map(|c| [encode(c.x), encode(c.y), encode(c.z)]).collect()
+    }
+
+    /// Writes the image to `path`: PNG (8-bit, `display`) or OpenEXR (linear 32-bit float) by extension.
+    /// The file is written beside its destination under a temporary name, then renamed, so that a
+    /// failure never leaves a half-written image.
+    pub fn write(&self, path: &Path, display: Display) -> Result<(), WriteError> {
+        let format = ImageFormat::from_path(path)?;
+        let tmp = temporary_sibling(path);
+        let result = match format {
+            ImageFormat::Png => image::save_buffer_with_format(
+                &tmp,
+                &self.to_rgb8(display),
+                self.width,
+                self.height,
+                image::ColorType::Rgb8,
+                image::ImageFormat::Png,
+            ),
+            ImageFormat::Exr => {
+                let data: Vec<f32> = self.linear_pixels().into_iter().flat_map(|c| [c.x, c.y, c.z]).collect();
+                image::save_buffer_with_format(
+                    &tmp,
+                    bytes_of_f32(&data).as_slice(),
+                    self.width,
+                    self.height,
+                    image::ColorType::Rgb32F,
+                    image::ImageFormat::OpenExr,
+                )
+            }
+        };
+        let finish =
+            result.map_err(|e| WriteError::Encode { path: path.to_owned(), message: e.to_string() }).and_then(|()| {
+                std::fs::rename(&tmp, path).map_err(|source| WriteError::Io { path: path.to_owned(), source })
+            });
+        if finish.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        finish
+    }
+}
+
+fn bytes_of_f32(data: &[f32]) -> Vec<u8> {
+    data.iter().flat_map(|v| v.to_ne_bytes()).collect()
+}
+
+/// `dir/.name.PID.tmp` beside `path`, on the same file system so that the rename is atomic.
+fn temporary_sibling(path: &Path) -> PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+}
+
+/// The image formats reflet writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    /// 8-bit PNG.
+    Png,
+    /// 32-bit float OpenEXR.
+    Exr,
+}
+
+impl ImageFormat {
+    /// The format named by the path's extension.
+    pub fn from_path(path: &Path) -> Result<Self, WriteError> {
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("png") => Ok(ImageFormat::Png),
+            Some("exr") => Ok(ImageFormat::Exr),
+            _ => Err(WriteError::UnknownFormat { path: path.to_owned() }),
+        }
+    }
+}
+
+/// Why an image could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    /// The extension names no format reflet writes.
+    #[error("{}: unknown image format; use a file name ending in .png (8-bit sRGB or linear) or .exr (linear float)", path.display())]
+    UnknownFormat {
+        /// The output path.
+        path: PathBuf,
+    },
+    /// The encoder failed.
+    #[error("{}: could not encode the image: {message}", path.display())]
+    Encode {
+        /// The output path.
+        path: PathBuf,
+        /// The encoder's message.
+        message: String,
+    },
+    /// The file system refused.
+    #[error("{}: could not write the image: {source}", path.display())]
+    Io {
+        /// The output path.
+        path: PathBuf,
+        /// The cause.
+        source: io::Error,
+    },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_of_passes() {
+        let mut film = Film::new(2, 1);
+        film.add_pass(&[[1.0, 2.0, 3.0], [0.0; 3]], 1);
+        film.add_pass(&[[3.0, 2.0, 1.0], [4.0; 3]], 3);
+        assert_eq!(film.samples_per_pixel(), 4);
+        assert_eq!(film.pixel(0, 0), Rgb::new(1.0, 1.0, 1.0));
+        assert_eq!(film.pixel(1, 0), Rgb::splat(1.0));
+    }
+
+    #[test]
+    fn display_transfer() {
+        let mut film = Film::new(1, 1);
+        film.add_pass(&[[0.5, 2.0, -1.0]], 1);
+        assert_eq!(film.to_rgb8(Display::Linear), vec![128, 255, 0]);
+        assert_eq!(film.to_rgb8(Display::Srgb), vec![188, 255, 0]);
+    }
+
+    #[test]
+    fn writes_png_and_exr_atomically_and_refuses_unknown_extensions() {
+        let dir = std::env::temp_dir().join(format!("reflet-film-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut film = Film::new(3, 2);
+        film.add_pass(&[[0.25, 0.5, 0.75]; 6], 1);
+        film.write(&dir.join("a.png"), Display::Linear).unwrap();
+        film.write(&dir.join("a.exr"), Display::Srgb).unwrap();
+        let png = image::open(dir.join("a.png")).unwrap().to_rgb8();
+        assert_eq!(png.get_pixel(2, 1).0, [64, 128, 191]);
+        let exr = image::open(dir.join("a.exr")).unwrap().to_rgb32f();
+        assert_eq!(exr.get_pixel(1, 1).0, [0.25, 0.5, 0.75]);
+        assert!(matches!(film.write(&dir.join("a.jpg"), Display::Srgb), Err(WriteError::UnknownFormat { .. })));
+        assert!(film.write(&dir.join("missing-dir/a.png"), Display::Srgb).is_err());
+        let leftovers: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            .collect();
+        assert!(leftovers.is_empty());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

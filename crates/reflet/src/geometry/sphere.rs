@@ -1,0 +1,107 @@
+//! Sphere: `|p − center| = radius`.
+
+use super::Ray;
+use glam::Vec3;
+
+/// A sphere given by its centre and radius (> 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sphere {
+    /// Centre.
+    pub center: Vec3,
+    /// Radius, > 0.
+    pub radius: f32,
+}
+
+impl Sphere {
+    /// Nearest root of `|o + t d − c|² = r²` in `(0, t_max)`.
+    ///
+    /// The discriminant is computed from the distance between the centre and the ray's line rather than
+    /// as `b² − c`, which cancels catastrophically for small spheres far away (Haines, Günther &
+    /// Akenine-Möller 2019, "Precision Improvements for Ray/Sphere Intersection", Ray Tracing Gems ch. 7).
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<f32> {
+        let f = ray.origin - self.center;
+        let b = -f.dot(ray.dir);
+        let closest = f + b * ray.dir;
+        let r2 = self.radius * self.radius;
+        let discriminant = r2 - closest.length_squared();
+        if discriminant < 0.0 {
+            return None;
+        }
+        let c = f.length_squared() - r2;
+        let q = b + discriminant.sqrt().copysign(b);
+        let (t0, t1) = if q == 0.0 { (0.0, 0.0) } else { (c / q, q) };
+        let (near, far) = if t0 <= t1 { (t0, t1) } else { (t1, t0) };
+        if near > 0.0 && near < t_max {
+            Some(near)
+        } else if far > 0.0 && far < t_max {
+            Some(far)
+        } else {
+            None
+        }
+    }
+
+    /// Outward unit normal at `p`.
+    #[inline]
+    pub fn normal_at(&self, p: Vec3) -> Vec3 {
+        (p - self.center).normalize()
+    }
+
+    /// `p` moved radially onto the sphere.
+    #[inline]
+    pub fn project(&self, p: Vec3) -> Vec3 {
+        self.center + (p - self.center) * (self.radius / (p - self.center).length())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Shape, test_util::hit};
+    use super::*;
+
+    fn unit_sphere() -> Shape {
+        Shape::Sphere(Sphere { center: Vec3::new(0.0, 0.0, 3.0), radius: 1.0 })
+    }
+
+    #[test]
+    fn hits_front_misses_beside_and_behind() {
+        let s = unit_sphere();
+        assert!((hit(&s, Vec3::ZERO, Vec3::Z).unwrap() - 2.0).abs() < 1e-6);
+        assert!(hit(&s, Vec3::ZERO, Vec3::new(0.0, 0.5, 1.0)).is_none()); // passes above
+        assert!(hit(&s, Vec3::ZERO, -Vec3::Z).is_none()); // behind the origin
+        assert!(hit(&s, Vec3::new(0.0, 1.01, 0.0), Vec3::Z).is_none());
+    }
+
+    #[test]
+    fn inside_hits_far_side_with_outward_normal() {
+        let s = unit_sphere();
+        let t = hit(&s, Vec3::new(0.0, 0.0, 3.0), Vec3::X).unwrap();
+        assert!((t - 1.0).abs() < 1e-6);
+        assert!((s.normal_at(Vec3::new(1.0, 0.0, 3.0)) - Vec3::X).length() < 1e-6);
+    }
+
+    #[test]
+    fn grazing_ray_is_tangent() {
+        let s = unit_sphere();
+        // A ray at height 1 - 1e-4 still hits; at 1 + 1e-4 it misses.
+        assert!(hit(&s, Vec3::new(0.0, 1.0 - 1e-4, 0.0), Vec3::Z).is_some());
+        assert!(hit(&s, Vec3::new(0.0, 1.0 + 1e-4, 0.0), Vec3::Z).is_none());
+    }
+
+    #[test]
+    fn small_far_sphere_is_accurate() {
+        // Radius 1e-3 at distance 1e4: the naive b² − c form loses every digit here.
+        let s = Shape::Sphere(Sphere { center: Vec3::new(0.0, 0.0, 1e4), radius: 1e-3 });
+        let t = hit(&s, Vec3::ZERO, Vec3::Z).unwrap();
+        assert!((t - (1e4 - 1e-3)).abs() < 2e-3, "t = {t}");
+        assert!(hit(&s, Vec3::ZERO, Vec3::new(0.0, 5e-8, 1.0)).is_some()); // passes 5e-4 from the centre
+        assert!(hit(&s, Vec3::ZERO, Vec3::new(0.0, 1.5e-7, 1.0)).is_none()); // passes 1.5e-3 from it
+    }
+
+    #[test]
+    fn t_max_bounds_the_search() {
+        let s = unit_sphere();
+        assert!(s.intersect(&Ray::new(Vec3::ZERO, Vec3::Z), 1.5).is_none());
+        assert!(s.intersect(&Ray::new(Vec3::ZERO, Vec3::Z), 2.5).is_some());
+    }
+}

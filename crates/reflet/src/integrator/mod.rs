@@ -1,0 +1,34 @@
+//! Integrators: the radiance arriving along a camera ray.
+
+pub mod direct;
+
+use crate::color::Rgb;
+use crate::geometry::Ray;
+use crate::sampling::SampleStream;
+use crate::scene::Scene;
+
+/// Which integrator renders the scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integrator {
+    /// The seed's: first hit, every light sampled with a shadow ray, no bounces.
+    Direct,
+}
+
+/// What one camera sample measured.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Radiance {
+    /// The radiance estimate.
+    pub value: Rgb,
+    /// Rays traced for it (camera and shadow rays).
+    pub rays: u32,
+}
+
+impl Integrator {
+    /// The radiance along `ray`, with the sample's random numbers from `sampler`.
+    #[inline]
+    pub fn li(&self, scene: &Scene, ray: &Ray, sampler: &mut SampleStream) -> Radiance {
+        match self {
+            Integrator::Direct => direct::li(scene, ray, sampler),
+        }
+    }
+}

@@ -1,0 +1,33 @@
+//! reflet: a physically based renderer and BRDF laboratory.
+//!
+//! The flow of data is one way (see `docs/architecture.md`):
+//!
+//! ```text
+//! scene.toml ──parse──▶ SceneDesc ──build──▶ Scene ──render──▶ Film ──develop──▶ PNG / EXR
+//! ```
+//!
+//! * [`scene::desc`] holds the plain-data description read from a file;
+//! * [`scene::build`] validates it once and makes the runtime [`Scene`];
+//! * [`render::render`] takes samples in passes over the whole image into a [`Film`];
+//! * [`film`] develops the film into an image and writes it atomically.
+//!
+//! The library never prints: progress and cancellation come in as a callback and a flag.
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod bsdf;
+pub mod camera;
+pub mod color;
+pub mod film;
+pub mod geometry;
+pub mod integrator;
+pub mod light;
+pub mod material;
+pub mod math;
+pub mod render;
+pub mod sampling;
+pub mod scene;
+
+pub use film::Film;
+pub use scene::{Scene, SceneError};

@@ -1,0 +1,166 @@
+//! Vectors, orthonormal frames and the warps that turn uniform numbers into directions.
+
+pub use glam::{Vec2, Vec3};
+use std::f32::consts::{FRAC_PI_4, PI};
+
+/// An orthonormal basis `(s, t, n)`; `n` is the shading normal and becomes `z` in local coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    /// First tangent.
+    pub s: Vec3,
+    /// Second tangent, `n × s`.
+    pub t: Vec3,
+    /// Normal.
+    pub n: Vec3,
+}
+
+impl Frame {
+    /// A frame around the unit vector `n`, continuous everywhere but on a measure-zero seam.
+    ///
+    /// Duff, Burgess, Christensen, Hery, Kensler, Liani, Villemin 2017, "Building an Orthonormal Basis,
+    /// Revisited", JCGT 6(1).
+    pub fn from_normal(n: Vec3) -> Self {
+        let sign = 1.0f32.copysign(n.z);
+        let a = -1.0 / (sign + n.z);
+        let b = n.x * n.y * a;
+        let s = Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
+        let t = Vec3::new(b, sign + n.y * n.y * a, -n.y);
+        Frame { s, t, n }
+    }
+
+    /// A frame with normal `n` and first tangent along the projection of `tangent` (need not be unit).
+    pub fn from_normal_tangent(n: Vec3, tangent: Vec3) -> Self {
+        let s = (tangent - n * n.dot(tangent)).normalize();
+        Frame { s, t: n.cross(s), n }
+    }
+
+    /// World → local: `z` along the normal.
+    #[inline]
+    pub fn to_local(&self, v: Vec3) -> Vec3 {
+        Vec3::new(v.dot(self.s), v.dot(self.t), v.dot(self.n))
+    }
+
+    /// Local → world.
+    #[inline]
+    pub fn to_world(&self, v: Vec3) -> Vec3 {
+        self.s * v.x + self.t * v.y + self.n * v.z
+    }
+}
+
+/// Mirror reflection of `w` about the unit normal `n` (both pointing away from the surface).
+#[inline]
+pub fn reflect(w: Vec3, n: Vec3) -> Vec3 {
+    2.0 * w.dot(n) * n - w
+}
+
+/// Concentric map of the unit square onto the unit disk (Shirley & Chiu 1997, "A Low Distortion Map
+/// Between Disk and Square").
+pub fn square_to_concentric_disk(u: Vec2) -> Vec2 {
+    let p = 2.0 * u - Vec2::ONE;
+    if p.x == 0.0 && p.y == 0.0 {
+        return Vec2::ZERO;
+    }
+    let (r, theta) = if p.x.abs() > p.y.abs() {
+        (p.x, FRAC_PI_4 * (p.y / p.x))
+    } else {
+        (p.y, 2.0 * FRAC_PI_4 - FRAC_PI_4 * (p.x / p.y))
+    };
+    r * Vec2::new(theta.cos(), theta.sin())
+}
+
+/// Cosine-weighted direction on the upper hemisphere (Malley's method); pdf = cos θ / π.
+pub fn square_to_cosine_hemisphere(u: Vec2) -> Vec3 {
+    let d = square_to_concentric_disk(u);
+    let z = (1.0 - d.length_squared()).max(0.0).sqrt();
+    Vec3::new(d.x, d.y, z)
+}
+
+/// Density of [`square_to_cosine_hemisphere`] in solid angle.
+#[inline]
+pub fn cosine_hemisphere_pdf(cos_theta: f32) -> f32 {
+    cos_theta.max(0.0) / PI
+}
+
+/// Uniform direction on the unit sphere; pdf = 1 / (4π).
+pub fn square_to_uniform_sphere(u: Vec2) -> Vec3 {
+    let z = 1.0 - 2.0 * u.x;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let phi = 2.0 * PI * u.y;
+    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+/// The hit point nudged off the surface along the geometric normal, by a few ULPs of its magnitude, so
+/// that a ray leaving it does not hit the surface again, yet contact points do not leak light.
+///
+/// Wächter & Binder 2019, "A Fast and Robust Method for Avoiding Self-Intersection", Ray Tracing Gems,
+/// chapter 6. `n` must point to the side the new ray leaves on.
+pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
+    const ORIGIN: f32 = 1.0 / 32.0;
+    const FLOAT_SCALE: f32 = 1.0 / 65536.0;
+    const INT_SCALE: f32 = 256.0;
+    let nudge = |p: f32, n: f32| -> f32 {
+        if p.abs() < ORIGIN {
+            return p + FLOAT_SCALE * n;
+        }
+        let of_i = (INT_SCALE * n) as i32;
+        let bits = p.to_bits() as i32;
+        let moved = if p < 0.0 { bits - of_i } else { bits + of_i };
+        f32::from_bits(moved as u32)
+    };
+    Vec3::new(nudge(p.x, n.x), nudge(p.y, n.y), nudge(p.z, n.z))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_abs_diff_eq;
+
+    #[test]
+    fn frames_are_orthonormal_and_invert() {
+        for n in [
+            Vec3::Z,
+            -Vec3::Z,
+            Vec3::X,
+            Vec3::new(0.3, -0.5, 0.81).normalize(),
+            Vec3::new(0.0, -1e-7, -1.0).normalize(),
+        ] {
+            let f = Frame::from_normal(n);
+            assert_abs_diff_eq!(f.s.length(), 1.0, epsilon = 1e-5);
+            assert_abs_diff_eq!(f.t.length(), 1.0, epsilon = 1e-5);
+            assert_abs_diff_eq!(f.s.dot(f.t), 0.0, epsilon = 1e-5);
+            assert_abs_diff_eq!(f.s.dot(f.n), 0.0, epsilon = 1e-5);
+            assert_abs_diff_eq!(f.s.cross(f.t).dot(f.n), 1.0, epsilon = 1e-5);
+            let v = Vec3::new(0.2, 0.7, -0.4);
+            assert!((f.to_world(f.to_local(v)) - v).length() < 1e-5);
+            assert_abs_diff_eq!(f.to_local(n).z, 1.0, epsilon = 1e-5);
+        }
+    }
+
+    #[test]
+    fn reflect_mirrors_about_normal() {
+        let w = Vec3::new(0.6, 0.0, 0.8);
+        assert!((reflect(w, Vec3::Z) - Vec3::new(-0.6, 0.0, 0.8)).length() < 1e-6);
+    }
+
+    #[test]
+    fn warps_land_where_they_should() {
+        for i in 0..64 {
+            let u = Vec2::new((i % 8) as f32 / 7.0, (i / 8) as f32 / 7.0);
+            assert!(square_to_concentric_disk(u).length() <= 1.0 + 1e-6);
+            let w = square_to_cosine_hemisphere(u);
+            assert_abs_diff_eq!(w.length(), 1.0, epsilon = 1e-5);
+            assert!(w.z >= 0.0);
+            assert_abs_diff_eq!(square_to_uniform_sphere(u).length(), 1.0, epsilon = 1e-5);
+        }
+    }
+
+    #[test]
+    fn offset_moves_to_the_normal_side() {
+        for p in [Vec3::new(0.0, -2.0, 10.0), Vec3::new(1e-3, 0.0, 0.0), Vec3::new(-1e4, 3.0, 5.0)] {
+            let n = Vec3::new(0.0, 1.0, 0.0);
+            let q = offset_ray_origin(p, n);
+            assert!(q.y > p.y, "{p} -> {q}");
+            assert!((q - p).length() < 1e-2 * (1.0 + p.abs().max_element()));
+        }
+    }
+}

@@ -1,0 +1,157 @@
+//! The render driver: samples are taken in passes over the whole image, each pass split into bands of
+//! rows rendered in parallel on rayon's pool.
+//!
+//! A pass is either completed and added to the film, or — when the cancellation flag is raised — dropped
+//! whole, so the film always holds a uniformly converged image of whole passes. Pass boundaries depend
+//! only on the sample count, and each sample's random numbers only on (seed, pixel, sample, dimension),
+//! so the image is the same bit for bit whatever the number of threads, and a render continued from a
+//! film of whole passes ends exactly where an uninterrupted one would.
+
+use crate::film::Film;
+use crate::sampling::{PixelStrata, SampleStream, mix64};
+use crate::scene::Scene;
+use glam::Vec2;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+/// Rows per parallel task.
+const BAND_ROWS: u32 = 8;
+
+/// Where a render is, reported after every band.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// Samples per pixel completed in earlier passes.
+    pub samples_done: u32,
+    /// Samples per pixel asked for.
+    pub samples_total: u32,
+    /// Fraction of the whole render done, in [0, 1].
+    pub fraction: f64,
+}
+
+/// What a render did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RenderReport {
+    /// Samples per pixel now in the film.
+    pub samples_per_pixel: u32,
+    /// Passes completed by this call.
+    pub passes: u32,
+    /// Rays traced by this call (camera and shadow rays).
+    pub rays: u64,
+    /// Samples whose value was NaN or infinite, dropped (counted as black) rather than written.
+    pub invalid_samples: u64,
+    /// The first pixel `(x, y)` where an invalid sample was met.
+    pub first_invalid_pixel: Option<(u32, u32)>,
+    /// Whether the render stopped early because the flag was raised.
+    pub cancelled: bool,
+}
+
+/// Samples per pixel in each pass for a render of `spp` samples: small enough that the first image
+/// comes soon, large enough that the per-pass work stays negligible.
+pub fn pass_size(spp: u32) -> u32 {
+    (spp / 8).clamp(1, 16)
+}
+
+/// Renders `scene` into `film` until it holds the scene's sample count, or `cancel` is raised.
+/// `progress` is called from worker threads.
+pub fn render(
+    scene: &Scene,
+    film: &mut Film,
+    progress: &(dyn Fn(Progress) + Sync),
+    cancel: &AtomicBool,
+) -> RenderReport {
+    let (width, height) = (film.width(), film.height());
+    assert_eq!((width, height), (scene.settings.width, scene.settings.height), "film and scene sizes differ");
+    let spp = scene.settings.spp;
+    let step = pass_size(spp);
+    let strata = PixelStrata::new(spp);
+    let mut pass = vec![[0.0f64; 3]; width as usize * height as usize];
+    let mut report = RenderReport { samples_per_pixel: film.samples_per_pixel(), ..Default::default() };
+    let total_pixel_samples = u64::from(spp) * u64::from(width) * u64::from(height);
+    let done = AtomicU64::new(u64::from(film.samples_per_pixel()) * u64::from(width) * u64::from(height));
+
+    while film.samples_per_pixel() < spp {
+        if cancel.load(Ordering::Relaxed) {
+            report.cancelled = true;
+            break;
+        }
+        let first = film.samples_per_pixel();
+        let count = step.min(spp - first);
+        let bands: Vec<BandResult> = pass
+            .par_chunks_mut((width * BAND_ROWS) as usize)
+            .enumerate()
+            .map(|(band, sums)| {
+                if cancel.load(Ordering::Relaxed) {
+                    return BandResult { cancelled: true, ..Default::default() };
+                }
+                let result = render_band(scene, &strata, band as u32 * BAND_ROWS, sums, first..first + count);
+                let now = done.fetch_add(u64::from(count) * (sums.len() as u64), Ordering::Relaxed);
+                progress(Progress {
+                    samples_done: first,
+                    samples_total: spp,
+                    fraction: (now + u64::from(count) * sums.len() as u64) as f64 / total_pixel_samples as f64,
+                });
+                result
+            })
+            .collect();
+        if bands.iter().any(|b| b.cancelled) {
+            report.cancelled = true;
+            break;
+        }
+        for b in &bands {
+            report.rays += b.rays;
+            report.invalid_samples += b.invalid;
+            if report.first_invalid_pixel.is_none() {
+                report.first_invalid_pixel = b.first_invalid;
+            }
+        }
+        film.add_pass(&pass, count);
+        report.passes += 1;
+    }
+    report.samples_per_pixel = film.samples_per_pixel();
+    report
+}
+
+#[derive(Default)]
+struct BandResult {
+    rays: u64,
+    invalid: u64,
+    first_invalid: Option<(u32, u32)>,
+    cancelled: bool,
+}
+
+/// Renders samples `samples` of every pixel of the band starting at row `y0` into `sums`.
+fn render_band(
+    scene: &Scene,
+    strata: &PixelStrata,
+    y0: u32,
+    sums: &mut [[f64; 3]],
+    samples: std::ops::Range<u32>,
+) -> BandResult {
+    let width = scene.settings.width;
+    let seed = scene.settings.seed;
+    let mut result = BandResult::default();
+    for (i, sum) in sums.iter_mut().enumerate() {
+        let (x, y) = (i as u32 % width, y0 + i as u32 / width);
+        let pixel = u64::from(y) * u64::from(width) + u64::from(x);
+        let pixel_key = mix64(seed ^ pixel.rotate_left(32)) as u32;
+        let mut acc = [0.0f64; 3];
+        for s in samples.clone() {
+            let mut sampler = SampleStream::new(seed, pixel, s);
+            let offset = strata.position(s, pixel_key, sampler.next_2d());
+            let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + offset);
+            let radiance = scene.integrator.li(scene, &ray, &mut sampler);
+            result.rays += u64::from(radiance.rays);
+            let v = radiance.value;
+            if v.is_finite() {
+                acc[0] += f64::from(v.x);
+                acc[1] += f64::from(v.y);
+                acc[2] += f64::from(v.z);
+            } else {
+                result.invalid += 1;
+                result.first_invalid.get_or_insert((x, y));
+            }
+        }
+        *sum = acc;
+    }
+    result
+}

@@ -1,0 +1,193 @@
+//! Deterministic random numbers: a sample's numbers depend only on (seed, pixel, sample index,
+//! dimension), never on the thread or the order in which pixels are rendered.
+
+use glam::Vec2;
+
+/// The 64-bit finaliser of SplitMix64 (Steele, Lea & Flood 2014, "Fast Splittable Pseudorandom Number
+/// Generators"): a bijective mix whose output bits all depend on all input bits.
+#[inline]
+pub fn mix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// A `u32` in [0, 2³²) → an `f32` in [0, 1), using the top 24 bits so that 1.0 is never returned.
+#[inline]
+pub fn u32_to_unit_f32(x: u32) -> f32 {
+    (x >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
+}
+
+/// The random numbers of one pixel sample, drawn dimension after dimension.
+#[derive(Clone, Debug)]
+pub struct SampleStream {
+    key: u64,
+    dimension: u32,
+}
+
+impl SampleStream {
+    /// The stream of sample `sample` of pixel `pixel` (row-major index) for the render seed `seed`.
+    pub fn new(seed: u64, pixel: u64, sample: u32) -> Self {
+        let key = mix64(mix64(mix64(seed) ^ pixel) ^ u64::from(sample));
+        SampleStream { key, dimension: 0 }
+    }
+
+    /// The next dimension's 32 random bits.
+    #[inline]
+    pub fn next_u32(&mut self) -> u32 {
+        let d = u64::from(self.dimension);
+        self.dimension += 1;
+        (mix64(self.key ^ d.wrapping_mul(0x9e37_79b9_7f4a_7c15)) >> 32) as u32
+    }
+
+    /// The next dimension as a number in [0, 1).
+    #[inline]
+    pub fn next_1d(&mut self) -> f32 {
+        u32_to_unit_f32(self.next_u32())
+    }
+
+    /// The next two dimensions.
+    #[inline]
+    pub fn next_2d(&mut self) -> Vec2 {
+        Vec2::new(self.next_1d(), self.next_1d())
+    }
+}
+
+/// Stratification of a pixel's `spp` samples into `nx × ny` cells, `nx · ny = spp`, as square as the
+/// factors of `spp` allow (a prime count falls back to jitter in one direction).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PixelStrata {
+    nx: u32,
+    ny: u32,
+}
+
+impl PixelStrata {
+    /// The strata for `spp` samples per pixel.
+    pub fn new(spp: u32) -> Self {
+        let spp = spp.max(1);
+        let mut ny = (spp as f64).sqrt() as u32;
+        while ny > 1 && spp % ny != 0 {
+            ny -= 1;
+        }
+        PixelStrata { nx: spp / ny.max(1), ny: ny.max(1) }
+    }
+
+    /// The position in the pixel, in [0, 1)², of sample `index`, jittered by `u` inside its stratum. The
+    /// strata are visited in an order shuffled per pixel (by `pixel_key`), so that the first samples of a
+    /// progressive render already spread over the pixel.
+    pub fn position(&self, index: u32, pixel_key: u32, u: Vec2) -> Vec2 {
+        let count = self.nx * self.ny;
+        let cell = permute(index % count, count, pixel_key);
+        let (cx, cy) = (cell % self.nx, cell / self.nx);
+        Vec2::new((cx as f32 + u.x) / self.nx as f32, (cy as f32 + u.y) / self.ny as f32)
+            .min(Vec2::splat(1.0 - f32::EPSILON / 2.0))
+    }
+}
+
+/// A pseudo-random permutation of [0, len) chosen by `pattern`, evaluated one element at a time.
+///
+/// Kensler 2013, "Correlated Multi-Jittered Sampling", Pixar Technical Memo 13-01, listing 3.
+pub fn permute(mut i: u32, len: u32, pattern: u32) -> u32 {
+    if len <= 1 {
+        return 0;
+    }
+    let p = pattern;
+    let mut w = len - 1;
+    w |= w >> 1;
+    w |= w >> 2;
+    w |= w >> 4;
+    w |= w >> 8;
+    w |= w >> 16;
+    loop {
+        i ^= p;
+        i = i.wrapping_mul(0xe170_893d);
+        i ^= p >> 16;
+        i ^= (i & w) >> 4;
+        i ^= p >> 8;
+        i = i.wrapping_mul(0x0929_eb3f);
+        i ^= p >> 23;
+        i ^= (i & w) >> 1;
+        i = i.wrapping_mul(1 | p >> 27);
+        i = i.wrapping_mul(0x6935_fa69);
+        i ^= (i & w) >> 11;
+        i = i.wrapping_mul(0x74dc_b303);
+        i ^= (i & w) >> 2;
+        i = i.wrapping_mul(0x9e50_1cc3);
+        i ^= (i & w) >> 2;
+        i = i.wrapping_mul(0xc860_a3df);
+        i &= w;
+        i ^= i >> 5;
+        if i < len {
+            break;
+        }
+    }
+    (i.wrapping_add(p)) % len
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn streams_are_reproducible_and_distinct() {
+        let a: Vec<u32> = (0..8)
+            .map({
+                let mut s = SampleStream::new(7, 12, 3);
+                move |_| s.next_u32()
+            })
+            .collect();
+        let b: Vec<u32> = (0..8)
+            .map({
+                let mut s = SampleStream::new(7, 12, 3);
+                move |_| s.next_u32()
+            })
+            .collect();
+        assert_eq!(a, b);
+        let mut other = SampleStream::new(7, 12, 4);
+        assert_ne!(a[0], other.next_u32());
+        let mut other_seed = SampleStream::new(8, 12, 3);
+        assert_ne!(a[0], other_seed.next_u32());
+    }
+
+    #[test]
+    fn uniform_numbers_have_the_right_mean_and_range() {
+        let mut s = SampleStream::new(1, 2, 3);
+        let n = 100_000;
+        let mut sum = 0.0f64;
+        for _ in 0..n {
+            let x = s.next_1d();
+            assert!((0.0..1.0).contains(&x));
+            sum += f64::from(x);
+        }
+        // Mean of U(0,1) is 1/2 with standard error 1/sqrt(12 n) ≈ 0.0009; allow 5 σ.
+        assert!((sum / n as f64 - 0.5).abs() < 0.0046);
+    }
+
+    #[test]
+    fn permute_is_a_permutation() {
+        for len in [1u32, 2, 7, 32, 33, 100] {
+            for pattern in [0u32, 1, 0xdead_beef] {
+                let mut seen: Vec<u32> = (0..len).map(|i| permute(i, len, pattern)).collect();
+                seen.sort_unstable();
+                assert_eq!(seen, (0..len).collect::<Vec<_>>());
+            }
+        }
+    }
+
+    #[test]
+    fn strata_cover_each_cell_once() {
+        for spp in [1u32, 4, 8, 32, 7, 36] {
+            let strata = PixelStrata::new(spp);
+            assert_eq!(strata.nx * strata.ny, spp);
+            let mut cells = vec![0; spp as usize];
+            for i in 0..spp {
+                let p = strata.position(i, 99, Vec2::splat(0.5));
+                let cx = (p.x * strata.nx as f32) as u32;
+                let cy = (p.y * strata.ny as f32) as u32;
+                cells[(cy * strata.nx + cx) as usize] += 1;
+            }
+            assert!(cells.iter().all(|&c| c == 1), "spp {spp}: {cells:?}");
+        }
+        assert_eq!(PixelStrata::new(32), PixelStrata { nx: 8, ny: 4 });
+    }
+}

@@ -1,0 +1,383 @@
+//! The scene description: plain data, exactly what a scene file says, with its defaults.
+//!
+//! Every type rejects unknown fields and can be written back (`Serialize`), so a scene read and written
+//! again says the same thing. `docs/scene-format.md` documents each field, unit and default.
+
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::collections::BTreeMap;
+
+/// A point or vector `[x, y, z]`.
+pub type Vec3Desc = [f32; 3];
+
+/// A whole scene file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDesc {
+    /// Free metadata: a title and caption (used by `reflet figures`).
+    #[serde(default, skip_serializing_if = "InfoDesc::is_empty")]
+    pub info: InfoDesc,
+    /// Image size, sampling and output.
+    #[serde(default)]
+    pub render: RenderDesc,
+    /// The camera.
+    pub camera: CameraDesc,
+    /// Materials by name.
+    #[serde(default)]
+    pub materials: BTreeMap<String, MaterialDesc>,
+    /// Shapes, each with a material name.
+    #[serde(default)]
+    pub objects: Vec<ObjectDesc>,
+    /// Lights.
+    #[serde(default)]
+    pub lights: Vec<LightDesc>,
+}
+
+/// Metadata that does not change the image.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InfoDesc {
+    /// A short title.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub title: Option<String>,
+    /// Which figure of a series this scene is (`reflet figures` groups by it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub figure: Option<String>,
+    /// A sentence saying what the image shows.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub caption: Option<String>,
+}
+
+impl InfoDesc {
+    fn is_empty(&self) -> bool {
+        self.title.is_none() && self.figure.is_none() && self.caption.is_none()
+    }
+}
+
+/// `[render]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderDesc {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Seed of the random numbers.
+    pub seed: u64,
+    /// The integrator.
+    pub integrator: IntegratorDesc,
+    /// Radiance of rays that leave the scene (lights nothing).
+    pub background: RgbDesc,
+    /// How the PNG encodes linear values.
+    pub display: DisplayDesc,
+}
+
+impl Default for RenderDesc {
+    fn default() -> Self {
+        RenderDesc {
+            width: 600,
+            height: 400,
+            spp: 32,
+            seed: 0,
+            integrator: IntegratorDesc::Direct,
+            background: RgbDesc([0.0; 3]),
+            display: DisplayDesc::Srgb,
+        }
+    }
+}
+
+/// `integrator = "direct"`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IntegratorDesc {
+    /// First hit, shadow rays to every light.
+    Direct,
+}
+
+/// `display = "srgb" | "linear"`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DisplayDesc {
+    /// sRGB transfer curve.
+    Srgb,
+    /// Linear, clamped to [0, 1].
+    Linear,
+}
+
+/// `[camera]`: a perspective pinhole camera.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    /// Eye position.
+    pub position: Vec3Desc,
+    /// A point the camera looks at.
+    pub look_at: Vec3Desc,
+    /// The world's up direction.
+    #[serde(default = "default_up")]
+    pub up: Vec3Desc,
+    /// Vertical field of view in degrees.
+    #[serde(default = "default_fov")]
+    pub fov_y: f32,
+}
+
+fn default_up() -> Vec3Desc {
+    [0.0, 1.0, 0.0]
+}
+fn default_fov() -> f32 {
+    60.0
+}
+
+/// A colour: `[r, g, b]` or one number for grey.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RgbDesc(pub [f32; 3]);
+
+impl Serialize for RgbDesc {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.0.serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for RgbDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = RgbDesc;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a colour: an array [r, g, b] or a single number for grey")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<RgbDesc, E> {
+                Ok(RgbDesc([v as f32; 3]))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<RgbDesc, E> {
+                Ok(RgbDesc([v as f32; 3]))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<RgbDesc, E> {
+                Ok(RgbDesc([v as f32; 3]))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<RgbDesc, A::Error> {
+                let mut c = [0.0f32; 3];
+                for (i, v) in c.iter_mut().enumerate() {
+                    *v = seq.next_element()?.ok_or_else(|| serde::de::Error::invalid_length(i, &self))?;
+                }
+                if seq.next_element::<f32>()?.is_some() {
+                    return Err(serde::de::Error::invalid_length(4, &self));
+                }
+                Ok(RgbDesc(c))
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
+}
+
+/// `[materials.NAME]`, chosen by `type`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum MaterialDesc {
+    /// `type = "lambert"`.
+    Lambert {
+        /// Albedo ρ.
+        #[serde(default = "grey")]
+        reflectance: RgbDesc,
+    },
+    /// `type = "oren-nayar"`: the qualitative model.
+    OrenNayar {
+        /// Facet albedo ρ.
+        #[serde(default = "grey")]
+        reflectance: RgbDesc,
+        /// Slope deviation σ, radians.
+        #[serde(default)]
+        sigma: f32,
+    },
+    /// `type = "plastic"`: Lambert + Phong.
+    Plastic {
+        /// Diffuse albedo kd.
+        #[serde(default = "grey")]
+        diffuse: RgbDesc,
+        /// Specular colour ks.
+        #[serde(default = "dielectric_f0")]
+        specular: RgbDesc,
+        /// Phong exponent s.
+        #[serde(default = "default_shininess")]
+        shininess: f32,
+        /// `"classic"` or `"normalized"`.
+        #[serde(default = "default_specular_form")]
+        specular_form: SpecularFormDesc,
+    },
+    /// `type = "cook-torrance"`: the seed's Oren-Nayar + GGX metalness mix.
+    CookTorrance {
+        /// Diffuse colour (Oren-Nayar).
+        #[serde(default = "grey")]
+        diffuse: RgbDesc,
+        /// Specular colour F0.
+        #[serde(default = "dielectric_f0")]
+        specular: RgbDesc,
+        /// Roughness σ, α = σ².
+        #[serde(default = "default_roughness")]
+        roughness: f32,
+        /// Mix between diffuse (0) and specular (1).
+        #[serde(default)]
+        metalness: f32,
+        /// `"smith"` or `"schlick-ggx"`.
+        #[serde(default = "default_geometry")]
+        geometry: GeometryDesc,
+        /// σ of the Oren-Nayar diffuse part in radians; defaults to `roughness`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        diffuse_sigma: Option<f32>,
+    },
+}
+
+fn grey() -> RgbDesc {
+    RgbDesc([0.5; 3])
+}
+fn dielectric_f0() -> RgbDesc {
+    RgbDesc([0.04; 3])
+}
+fn default_shininess() -> f32 {
+    32.0
+}
+fn default_roughness() -> f32 {
+    0.5
+}
+fn default_specular_form() -> SpecularFormDesc {
+    SpecularFormDesc::Normalized
+}
+fn default_geometry() -> GeometryDesc {
+    GeometryDesc::Smith
+}
+
+/// `specular_form`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SpecularFormDesc {
+    /// The report's ks cosˢα / cos θi.
+    Classic,
+    /// Lafortune & Willems' ks (s + 2)/(2π) cosˢα.
+    Normalized,
+}
+
+/// `geometry`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GeometryDesc {
+    /// Height-correlated Smith G2.
+    Smith,
+    /// The report's Schlick-GGX.
+    SchlickGgx,
+}
+
+/// `[[objects]]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectDesc {
+    /// The geometry.
+    pub shape: ShapeDesc,
+    /// The name of a `[materials.NAME]` table.
+    pub material: String,
+}
+
+/// A shape, chosen by `type`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum ShapeDesc {
+    /// `type = "sphere"`.
+    Sphere {
+        /// Centre.
+        center: Vec3Desc,
+        /// Radius (> 0).
+        radius: f32,
+    },
+    /// `type = "plane"`: infinite.
+    Plane {
+        /// A point on the plane.
+        point: Vec3Desc,
+        /// Normal (any length but zero).
+        normal: Vec3Desc,
+    },
+    /// `type = "quad"`: the parallelogram corner + a·edge_u + b·edge_v.
+    Quad {
+        /// A corner.
+        corner: Vec3Desc,
+        /// First edge.
+        edge_u: Vec3Desc,
+        /// Second edge.
+        edge_v: Vec3Desc,
+    },
+    /// `type = "disk"`.
+    Disk {
+        /// Centre.
+        center: Vec3Desc,
+        /// Normal.
+        normal: Vec3Desc,
+        /// Radius (> 0).
+        radius: f32,
+    },
+    /// `type = "triangle"`.
+    Triangle {
+        /// The three corners, counter-clockwise seen from the front.
+        vertices: [Vec3Desc; 3],
+    },
+}
+
+/// `[[lights]]`, chosen by `type`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum LightDesc {
+    /// `type = "point"`.
+    Point {
+        /// Position.
+        position: Vec3Desc,
+        /// Radiant intensity, W/sr.
+        intensity: RgbDesc,
+    },
+    /// `type = "spot"`.
+    Spot {
+        /// Position.
+        position: Vec3Desc,
+        /// The direction it shines.
+        direction: Vec3Desc,
+        /// Intensity on the axis, W/sr.
+        intensity: RgbDesc,
+        /// Half-angle of full intensity, degrees.
+        #[serde(default = "default_inner_angle")]
+        inner_angle: f32,
+        /// Half-angle of the cone's edge, degrees.
+        #[serde(default = "default_outer_angle")]
+        outer_angle: f32,
+    },
+    /// `type = "directional"`.
+    Directional {
+        /// The direction in which the light travels.
+        direction: Vec3Desc,
+        /// Irradiance on a surface facing the light, W/m².
+        irradiance: RgbDesc,
+    },
+    /// `type = "quad"`: a one-sided area light.
+    Quad {
+        /// A corner.
+        corner: Vec3Desc,
+        /// First edge.
+        edge_u: Vec3Desc,
+        /// Second edge; the light emits on the side of edge_u × edge_v.
+        edge_v: Vec3Desc,
+        /// Emitted radiance, W/(m² sr). Give this or `power`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        radiance: Option<RgbDesc>,
+        /// Emitted power, W. Give this or `radiance`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        power: Option<RgbDesc>,
+        /// Samples per shading point.
+        #[serde(default = "default_light_samples")]
+        samples: u32,
+    },
+}
+
+fn default_inner_angle() -> f32 {
+    25.0
+}
+fn default_outer_angle() -> f32 {
+    30.0
+}
+fn default_light_samples() -> u32 {
+    1
+}

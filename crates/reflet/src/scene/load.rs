@@ -1,0 +1,174 @@
+//! Reading scene files (TOML, or JSON with the same schema) into a [`SceneDesc`], and locating errors.
+
+use super::desc::SceneDesc;
+use super::error::{BuildError, FieldPath, PathSegment, SceneError, did_you_mean, line_column};
+use super::{Scene, build};
+use std::path::Path;
+use toml::de::DeTable;
+
+/// The syntaxes a scene file can be written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SceneFormat {
+    /// TOML (`.toml`).
+    Toml,
+    /// JSON (`.json`), the same schema as TOML.
+    Json,
+}
+
+impl SceneFormat {
+    /// The format for a file name: JSON for `.json`, TOML otherwise.
+    pub fn from_path(path: &Path) -> Self {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some(e) if e.eq_ignore_ascii_case("json") => SceneFormat::Json,
+            _ => SceneFormat::Toml,
+        }
+    }
+}
+
+/// Settings given on the command line that take precedence over the file's `[render]` table.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Overrides {
+    /// `--width`.
+    pub width: Option<u32>,
+    /// `--height`.
+    pub height: Option<u32>,
+    /// `--spp`.
+    pub spp: Option<u32>,
+    /// `--seed`.
+    pub seed: Option<u64>,
+}
+
+impl Overrides {
+    fn apply(&self, desc: &mut SceneDesc) {
+        let r = &mut desc.render;
+        r.width = self.width.unwrap_or(r.width);
+        r.height = self.height.unwrap_or(r.height);
+        r.spp = self.spp.unwrap_or(r.spp);
+        r.seed = self.seed.unwrap_or(r.seed);
+    }
+
+    /// The command-line flag that set the value at `path`, if one did.
+    fn flag_for(&self, path: &FieldPath) -> Option<&'static str> {
+        let [PathSegment::Key(table), PathSegment::Key(key), ..] = path.0.as_slice() else { return None };
+        if table != "render" {
+            return None;
+        }
+        match key.as_str() {
+            "width" if self.width.is_some() => Some("--width"),
+            "height" if self.height.is_some() => Some("--height"),
+            "spp" if self.spp.is_some() => Some("--spp"),
+            "seed" if self.seed.is_some() => Some("--seed"),
+            _ => None,
+        }
+    }
+}
+
+/// Reads, parses and builds the scene file at `path`.
+pub fn load_file(path: &Path, overrides: &Overrides) -> Result<Scene, SceneError> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+        file: name.clone(),
+        location: None,
+        message: format!("cannot read the scene file: {e}"),
+        help: Some(match e.kind() {
+            std::io::ErrorKind::NotFound => {
+                "check the path; run `reflet render` without a scene for the built-in one".into()
+            }
+            _ => "check the file's permissions and that it is UTF-8 text".into(),
+        }),
+    })?;
+    load_str(&name, &text, SceneFormat::from_path(path), overrides)
+}
+
+/// Parses and builds a scene from its text; `name` is used in error messages.
+pub fn load_str(name: &str, text: &str, format: SceneFormat, overrides: &Overrides) -> Result<Scene, SceneError> {
+    let mut desc = parse(name, text, format)?;
+    overrides.apply(&mut desc);
+    build::build(&desc).map_err(|e| locate(name, text, format, overrides, e))
+}
+
+/// Parses a scene description without building it.
+pub fn parse(name: &str, text: &str, format: SceneFormat) -> Result<SceneDesc, SceneError> {
+    match format {
+        SceneFormat::Toml => toml::from_str(text).map_err(|e| {
+            let message = e.message().trim_end().replace('\n', "; ");
+            SceneError {
+                file: name.to_owned(),
+                location: e.span().map(|s| line_column(text, s.start)),
+                help: help_for_parse(&message),
+                message,
+            }
+        }),
+        SceneFormat::Json => serde_json::from_str(text).map_err(|e| {
+            let full = e.to_string();
+            let message = full.rsplit_once(" at line ").map_or(full.as_str(), |(m, _)| m).to_owned();
+            SceneError {
+                file: name.to_owned(),
+                location: Some((e.line(), e.column())),
+                help: help_for_parse(&message),
+                message,
+            }
+        }),
+    }
+}
+
+fn help_for_parse(message: &str) -> Option<String> {
+    if let Some(s) = did_you_mean(message) {
+        return Some(format!("did you mean `{s}`?"));
+    }
+    if message.starts_with("unknown field") {
+        return Some("remove it or check its spelling; docs/scene-format.md lists every field".into());
+    }
+    if message.starts_with("missing field") {
+        return Some("add it; docs/scene-format.md lists the required fields".into());
+    }
+    if message.starts_with("invalid type") {
+        return Some("check the value's type against docs/scene-format.md".into());
+    }
+    None
+}
+
+/// Turns a build error's path into a file position (TOML keeps spans; JSON errors name the path only).
+fn locate(name: &str, text: &str, format: SceneFormat, overrides: &Overrides, e: BuildError) -> SceneError {
+    let flag = overrides.flag_for(&e.path);
+    let location = match (flag, format) {
+        (None, SceneFormat::Toml) => toml_span(text, &e.path).map(|offset| line_column(text, offset)),
+        _ => None,
+    };
+    let message = match flag {
+        Some(flag) => format!("{flag} (render.{}): {}", last_key(&e.path), e.message),
+        None => format!("{}: {}", e.path, e.message),
+    };
+    SceneError { file: name.to_owned(), location, message, help: Some(e.help) }
+}
+
+fn last_key(path: &FieldPath) -> String {
+    match path.0.last() {
+        Some(PathSegment::Key(k)) => k.clone(),
+        Some(PathSegment::Index(i)) => i.to_string(),
+        None => String::new(),
+    }
+}
+
+/// Byte offset of the value at `path`, or of its deepest ancestor present in the file.
+fn toml_span(text: &str, path: &FieldPath) -> Option<usize> {
+    let root = DeTable::parse(text).ok()?;
+    let mut segments = path.0.iter();
+    let Some(PathSegment::Key(first)) = segments.next() else { return None };
+    let (_, mut value) = root.get_ref().iter().find(|(k, _)| k.get_ref().as_ref() == first.as_str())?;
+    let mut offset = value.span().start;
+    for seg in segments {
+        let next = match seg {
+            PathSegment::Key(k) => value.get_ref().get(k.as_str()),
+            PathSegment::Index(i) => value.get_ref().get(*i),
+        };
+        match next {
+            Some(v) => {
+                value = v;
+                offset = v.span().start;
+            }
+            None => break,
+        }
+    }
+    Some(offset)
+}

@@ -1,0 +1,113 @@
+//! Scenes: the file format ([`desc`]), reading it ([`load`]), building the runtime scene ([`build`]),
+//! and the runtime [`Scene`] the renderer reads.
+
+pub mod build;
+pub mod desc;
+pub mod error;
+pub mod load;
+
+pub use error::SceneError;
+pub use load::{Overrides, SceneFormat, load_file, load_str};
+
+use crate::camera::Camera;
+use crate::color::Rgb;
+use crate::film::Display;
+use crate::geometry::{Ray, Shape};
+use crate::integrator::Integrator;
+use crate::light::Light;
+use crate::material::Material;
+use glam::Vec3;
+
+/// Image size, sampling and output settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Seed of every random number.
+    pub seed: u64,
+    /// PNG encoding.
+    pub display: Display,
+}
+
+/// A shape with its material, and the light it is when it emits.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    /// Geometry.
+    pub shape: Shape,
+    /// Index into [`Scene::materials`].
+    pub material: u32,
+    /// Index into [`Scene::lights`] when the object is an area light's surface.
+    pub light: Option<u32>,
+}
+
+/// The nearest intersection along a ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Distance along the ray.
+    pub t: f32,
+    /// The point, on the surface.
+    pub point: Vec3,
+    /// Unit geometric normal as the shape defines it (not turned toward the ray).
+    pub normal: Vec3,
+    /// Index into [`Scene::objects`].
+    pub object: u32,
+}
+
+/// The runtime scene: validated, ready to render, read-only.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// Image and sampling settings.
+    pub settings: RenderSettings,
+    /// The camera.
+    pub camera: Camera,
+    /// The integrator.
+    pub integrator: Integrator,
+    /// Radiance of rays that leave the scene.
+    pub background: Rgb,
+    /// Every surface.
+    pub objects: Vec<Object>,
+    /// Every material, indexed by [`Object::material`].
+    pub materials: Vec<Material>,
+    /// Every light.
+    pub lights: Vec<Light>,
+    /// The file's metadata.
+    pub info: desc::InfoDesc,
+}
+
+impl Scene {
+    /// The nearest surface along `ray` closer than `t_max`.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
+        let mut nearest = t_max;
+        let mut found = None;
+        for (i, o) in self.objects.iter().enumerate() {
+            if let Some(t) = o.shape.intersect(ray, nearest) {
+                nearest = t;
+                found = Some(i);
+            }
+        }
+        let i = found?;
+        let shape = &self.objects[i].shape;
+        let point = shape.refine_point(ray, nearest);
+        Some(Hit { t: nearest, point, normal: shape.normal_at(point), object: i as u32 })
+    }
+
+    /// Whether any surface lies along `ray` closer than `t_max`.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
+        self.objects.iter().any(|o| o.shape.intersect(ray, t_max).is_some())
+    }
+
+    /// Radiance emitted by light `light` toward direction `w_out`.
+    #[inline]
+    pub fn emitted(&self, light: u32, w_out: Vec3) -> Rgb {
+        match &self.lights[light as usize] {
+            Light::Quad(q) => q.emitted(w_out),
+            _ => Rgb::ZERO,
+        }
+    }
+}
