@@ -5,8 +5,17 @@
 //! with D the GGX distribution at α = σ² (σ = `roughness`), F Schlick's Fresnel with F0 = `specular`
 //! at h · wo, and G either the height-correlated Smith G2 (Heitz 2014; `geometry = "smith"`, default) or
 //! the report's Schlick-GGX with k = (σ + 1)²/8 (`geometry = "schlick-ggx"`). Cook & Torrance 1982, "A
-//! Reflectance Model for Computer Graphics", ACM ToG 1(1); Walter et al. 2007 for GGX. Reciprocal. The
-//! specular lobe loses the energy of multiple scattering between facets at high roughness.
+//! Reflectance Model for Computer Graphics", ACM ToG 1(1); Walter et al. 2007 for GGX. Reciprocal.
+//!
+//! The single-scattering lobe loses the energy of multiple scattering between facets at high roughness.
+//! `multiscatter = true` adds Kulla & Conty's compensation lobe to the specular part
+//! ([`super::kulla_conty`]), coloured by F_ms = F̄² Ē/(1 − F̄(1 − Ē)) with F̄ = F0 + (1 − F0)/21; it needs
+//! `geometry = "smith"` (the tables are for the height-correlated G2). The scene file's default is
+//! `multiscatter = true` with Smith, but the seed's figure-4 scenes say `multiscatter = false`, the
+//! report's model.
+//!
+//! Sampling: the diffuse lobe (cosine hemisphere, also used for the compensation lobe) or the GGX
+//! visible normals, chosen by the lobes' albedo estimates (1 − metalness) ρ and metalness · E_F(μo).
 //!
 //! ```toml
 //! [materials.gold]
@@ -17,9 +26,13 @@
 //! metalness = 1.0
 //! ```
 
-use super::{fresnel, microfacet, oren_nayar::OrenNayar};
+use super::microfacet::{Ggx, reflect};
+use super::{
+    Lobe, choose_lobe, fresnel, kulla_conty, lobe_probabilities, microfacet, oren_nayar::OrenNayar, weight_of,
+};
 use crate::color::Rgb;
-use glam::Vec3;
+use crate::math::{cosine_hemisphere_pdf, square_to_cosine_hemisphere};
+use glam::{Vec2, Vec3};
 
 /// Which masking-shadowing term to use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -39,6 +52,8 @@ pub struct CookTorrance {
     alpha: f32,
     metalness: f32,
     geometry: Geometry,
+    /// Kulla-Conty colour F_ms, or zero without compensation.
+    ms_colour: Rgb,
 }
 
 impl CookTorrance {
@@ -59,7 +74,57 @@ impl CookTorrance {
             alpha: microfacet::alpha_from_roughness(roughness),
             metalness,
             geometry,
+            ms_colour: Rgb::ZERO,
         }
+    }
+
+    /// The same material with Kulla-Conty's multiple-scattering compensation on or off (off after
+    /// [`CookTorrance::new`]). Meaningful with [`Geometry::Smith`] only.
+    pub fn with_multiscatter(mut self, on: bool) -> Self {
+        self.ms_colour =
+            if on { kulla_conty::ms_fresnel(fresnel::schlick_average(self.specular), self.alpha) } else { Rgb::ZERO };
+        self
+    }
+
+    /// The metalness mix in [0, 1].
+    pub fn metalness(&self) -> f32 {
+        self.metalness
+    }
+
+    /// Whether the compensation lobe is on.
+    pub fn multiscatter(&self) -> bool {
+        self.ms_colour != Rgb::ZERO
+    }
+
+    fn ggx(&self) -> Ggx {
+        Ggx { ax: self.alpha, ay: self.alpha }
+    }
+
+    /// Lobe-selection weights (cosine: diffuse and compensation; GGX visible normals).
+    #[inline]
+    fn weights(&self, wo: Vec3) -> [f32; 2] {
+        let diffuse = (1.0 - self.metalness) * weight_of(self.diffuse.reflectance);
+        let ms = self.metalness * weight_of(self.ms_colour) * kulla_conty::ms_albedo(self.alpha, wo.z);
+        let spec = self.metalness * weight_of(kulla_conty::schlick_albedo(self.specular, wo.z, self.alpha)).max(1e-4);
+        [diffuse + ms, spec]
+    }
+
+    /// The density of [`CookTorrance::sample_wi`].
+    #[inline]
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        let [pc, ps] = lobe_probabilities(self.weights(wo));
+        pc * cosine_hemisphere_pdf(wi.z) + ps * self.ggx().pdf_reflect(wo, wi)
+    }
+
+    /// Draws wi from the cosine hemisphere or the visible normals.
+    #[inline]
+    pub fn sample_wi(&self, wo: Vec3, uc: f32, u: Vec2) -> Option<(Vec3, Lobe)> {
+        let (k, _) = choose_lobe(uc, self.weights(wo))?;
+        Some(if k == 0 {
+            (square_to_cosine_hemisphere(u), Lobe::DIFFUSE_REFLECTION)
+        } else {
+            (reflect(wo, self.ggx().sample_visible_normal(wo, u)), Lobe::GLOSSY_REFLECTION)
+        })
     }
 
     /// f(wo, wi), both above the surface.
@@ -70,7 +135,11 @@ impl CookTorrance {
             f += (1.0 - self.metalness) * self.diffuse.eval(wo, wi);
         }
         if self.metalness > 0.0 {
-            f += self.metalness * self.specular_lobe(wo, wi);
+            let mut spec = self.specular_lobe(wo, wi);
+            if self.ms_colour != Rgb::ZERO {
+                spec += self.ms_colour * kulla_conty::ms_lobe(self.alpha, wo.z, wi.z);
+            }
+            f += self.metalness * spec;
         }
         f
     }
@@ -82,7 +151,9 @@ impl CookTorrance {
         if h == Vec3::ZERO {
             return Rgb::ZERO;
         }
-        let d = microfacet::ggx_d(self.alpha, h.z);
+        // D from the half vector's components (not from h.z alone, which loses the lobe's shape to
+        // rounding when α is small).
+        let d = self.ggx().d(h);
         let g = match self.geometry {
             Geometry::Smith => microfacet::smith_g2_height_correlated(self.alpha, wo, wi),
             Geometry::SchlickGgx => microfacet::schlick_ggx_g2(self.roughness, wo.z, wi.z),

@@ -4,7 +4,7 @@
 //! EGSR; Heitz 2014, "Understanding the Masking-Shadowing Function in Microfacet-Based BRDFs", JCGT 3(2).
 //! Directions are in the local frame (z = normal).
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
 /// The smallest α used: below it the lobe is narrower than `f32` can integrate reliably. A roughness of
@@ -61,9 +61,169 @@ pub fn schlick_ggx_g2(roughness: f32, cos_o: f32, cos_i: f32) -> f32 {
     g1(cos_o) * g1(cos_i)
 }
 
+/// An anisotropic GGX distribution with slopes αx along the first tangent and αy along the second.
+///
+/// D(m) = 1 / (π αx αy ((mx/αx)² + (my/αy)² + mz²)²) (Heitz 2014, eq. 85);
+/// Λ(w) = (−1 + √(1 + (αx² wx² + αy² wy²)/wz²)) / 2 (eq. 86). With αx = αy these are [`ggx_d`] and
+/// [`ggx_lambda`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ggx {
+    /// α along the first tangent (x).
+    pub ax: f32,
+    /// α along the second tangent (y).
+    pub ay: f32,
+}
+
+impl Ggx {
+    /// The isotropic distribution of a perceptual roughness (α = r², [`alpha_from_roughness`]).
+    pub fn from_roughness(roughness: f32) -> Self {
+        let a = alpha_from_roughness(roughness);
+        Ggx { ax: a, ay: a }
+    }
+
+    /// The anisotropic distribution of perceptual roughnesses along x and y.
+    pub fn from_roughness_xy(rx: f32, ry: f32) -> Self {
+        Ggx { ax: alpha_from_roughness(rx), ay: alpha_from_roughness(ry) }
+    }
+
+    /// √(αx αy), the α of the isotropic distribution with the same normalisation constant; used where a
+    /// table is indexed by one α.
+    #[inline]
+    pub fn alpha_mean(&self) -> f32 {
+        (self.ax * self.ay).sqrt()
+    }
+
+    /// D(m) in sr⁻¹ for a unit microfacet normal m.
+    #[inline]
+    pub fn d(&self, m: Vec3) -> f32 {
+        if m.z <= 0.0 {
+            return 0.0;
+        }
+        let (x, y) = (m.x / self.ax, m.y / self.ay);
+        let t = x * x + y * y + m.z * m.z;
+        1.0 / (PI * self.ax * self.ay * t * t)
+    }
+
+    /// Smith's Λ(w).
+    #[inline]
+    pub fn lambda(&self, w: Vec3) -> f32 {
+        let cos2 = w.z * w.z;
+        if cos2 <= 0.0 {
+            return f32::INFINITY;
+        }
+        let t = (self.ax * self.ax * w.x * w.x + self.ay * self.ay * w.y * w.y) / cos2;
+        0.5 * (-1.0 + (1.0 + t).sqrt())
+    }
+
+    /// Masking G1(w) = 1 / (1 + Λ(w)).
+    #[inline]
+    pub fn g1(&self, w: Vec3) -> f32 {
+        1.0 / (1.0 + self.lambda(w))
+    }
+
+    /// Height-correlated masking-shadowing G2 = 1 / (1 + Λ(wo) + Λ(wi)) (Heitz 2014, eq. 99).
+    #[inline]
+    pub fn g2(&self, wo: Vec3, wi: Vec3) -> f32 {
+        1.0 / (1.0 + self.lambda(wo) + self.lambda(wi))
+    }
+
+    /// A microfacet normal drawn from the distribution of normals visible from `wo` (wo.z > 0),
+    /// D_wo(m) = G1(wo) max(0, wo·m) D(m) / wo.z, by the spherical-cap method of Dupuy & Benyoub 2023,
+    /// "Sampling Visible GGX Normals with Spherical Caps", HPG: stretch wo to the α = 1 configuration,
+    /// draw a point on the spherical cap {z ≥ −wo.z} uniformly, add wo, and unstretch.
+    #[inline]
+    pub fn sample_visible_normal(&self, wo: Vec3, u: Vec2) -> Vec3 {
+        let wo_std = Vec3::new(wo.x * self.ax, wo.y * self.ay, wo.z).normalize();
+        let phi = 2.0 * PI * u.x;
+        let z = (1.0 - u.y) * (1.0 + wo_std.z) - wo_std.z;
+        let sin_theta = (1.0 - z * z).max(0.0).sqrt();
+        let c = Vec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), z);
+        let m_std = c + wo_std;
+        Vec3::new(m_std.x * self.ax, m_std.y * self.ay, m_std.z.max(0.0)).normalize_or(Vec3::Z)
+    }
+
+    /// Solid-angle density of wi = reflect(wo, m) with m from [`Ggx::sample_visible_normal`]:
+    /// D_wo(m) / (4 wo·m) = G1(wo) D(m) / (4 wo.z), m = normalize(wo + wi) (Heitz 2018, "Sampling the GGX
+    /// Distribution of Visible Normals", JCGT 7(4), eq. 17 with the reflection Jacobian 1/(4 wo·m)).
+    #[inline]
+    pub fn pdf_reflect(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return 0.0;
+        }
+        let h = (wo + wi).normalize_or_zero();
+        if h == Vec3::ZERO || wo.dot(h) <= 0.0 {
+            return 0.0;
+        }
+        self.g1(wo) * self.d(h) / (4.0 * wo.z)
+    }
+}
+
+/// Reflection of `w` about the microfacet normal `m`: 2 (w·m) m − w.
+#[inline]
+pub fn reflect(w: Vec3, m: Vec3) -> Vec3 {
+    2.0 * w.dot(m) * m - w
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn dir(theta_deg: f32, phi_deg: f32) -> Vec3 {
+        let (t, p) = (theta_deg.to_radians(), phi_deg.to_radians());
+        Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
+    }
+
+    #[test]
+    fn anisotropic_reduces_to_isotropic() {
+        let g = Ggx { ax: 0.3, ay: 0.3 };
+        for w in [dir(10.0, 20.0), dir(60.0, 100.0), dir(85.0, 250.0)] {
+            assert!((g.d(w) - ggx_d(0.3, w.z)).abs() <= 1e-5 * g.d(w));
+            assert!((g.lambda(w) - ggx_lambda(0.3, w)).abs() < 1e-5);
+        }
+    }
+
+    /// ∫ D(m) (m·n) dω = 1 and ∫ D_wo(m) dω = 1 for an anisotropic distribution, by a midpoint rule in
+    /// (θ, φ) with the substitution tan θ = α tan(π t / 2) that spreads the peak.
+    #[test]
+    fn anisotropic_d_and_visible_normals_are_normalised() {
+        let g = Ggx { ax: 0.15, ay: 0.6 };
+        let wo = dir(50.0, 30.0);
+        let (nt, np) = (800, 400);
+        let (mut sum_d, mut sum_vis) = (0.0f64, 0.0f64);
+        let a = 0.3f64;
+        for i in 0..nt {
+            let t = (i as f64 + 0.5) / nt as f64;
+            let theta = (a * (std::f64::consts::FRAC_PI_2 * t).tan()).atan();
+            // dθ/dt
+            let s = (std::f64::consts::FRAC_PI_2 * t).tan();
+            let dtheta = a * std::f64::consts::FRAC_PI_2 * (1.0 + s * s) / (1.0 + a * a * s * s);
+            for j in 0..np {
+                let phi = (j as f64 + 0.5) / np as f64 * 2.0 * std::f64::consts::PI;
+                let m =
+                    Vec3::new((theta.sin() * phi.cos()) as f32, (theta.sin() * phi.sin()) as f32, theta.cos() as f32);
+                let w = theta.sin() * dtheta / nt as f64 * 2.0 * std::f64::consts::PI / np as f64;
+                let d = g.d(m) as f64;
+                sum_d += d * m.z as f64 * w;
+                sum_vis += (g.g1(wo) * wo.dot(m).max(0.0) * g.d(m) / wo.z) as f64 * w;
+            }
+        }
+        assert!((sum_d - 1.0).abs() < 2e-3, "∫D cos = {sum_d}");
+        assert!((sum_vis - 1.0).abs() < 2e-3, "∫D_wo = {sum_vis}");
+    }
+
+    #[test]
+    fn visible_normals_face_the_viewer() {
+        let g = Ggx { ax: 0.5, ay: 0.1 };
+        let wo = dir(80.0, 45.0);
+        for i in 0..32 {
+            for j in 0..32 {
+                let u = Vec2::new((i as f32 + 0.5) / 32.0, (j as f32 + 0.5) / 32.0);
+                let m = g.sample_visible_normal(wo, u);
+                assert!((m.length() - 1.0).abs() < 1e-5 && m.z >= 0.0);
+                assert!(wo.dot(m) >= -1e-5, "{m} is not visible from {wo}");
+            }
+        }
+    }
 
     /// ∫ D(m) cos θm dω = 1: the projected microfacet area equals the macro-surface area.
     #[test]

@@ -4,37 +4,127 @@
 //! * directions are in the local shading frame: `z` is the shading normal, so cos θ = `w.z`;
 //! * `wo` points toward the viewer and `wi` toward the light, both unit length, away from the surface;
 //! * `eval(wo, wi)` returns the BRDF value f in sr⁻¹, *without* the cosine factor;
-//! * these models reflect only: f = 0 when `wo` or `wi` is below the surface.
+//! * `sample(wo, uc, u)` draws `wi` from the random numbers it is given (`uc` picks a lobe, `u` the
+//!   direction; no random number generator lives in a BSDF) and returns f, the solid-angle pdf and the
+//!   weight f·|cos θi|/pdf; `pdf(wo, wi)` is the density `sample` draws from, exactly;
+//! * these models reflect only: f = 0 and pdf = 0 when `wo` or `wi` is below the surface.
 //!
 //! Each model's mathematics lives in its own file as small pure functions; [`Bsdf`] is the closed set
-//! that a material hands to the integrator, dispatched with one `match` per method.
+//! that a material hands to the integrator, dispatched with one `match` per method. [`validate`] is the
+//! battery of checks every model passes.
 
+pub mod conductor;
 pub mod cook_torrance;
+pub mod eon;
 pub mod fresnel;
+pub mod kulla_conty;
+#[rustfmt::skip]
+mod kulla_conty_table;
 pub mod lambert;
+pub mod metal_rough;
 pub mod microfacet;
 pub mod oren_nayar;
 pub mod phong;
+pub mod rough_plastic;
+pub mod validate;
 
+pub use conductor::Conductor;
 pub use cook_torrance::{CookTorrance, Geometry};
+pub use eon::Eon;
+pub use fresnel::Fresnel;
 pub use lambert::Lambert;
-pub use oren_nayar::OrenNayar;
+pub use metal_rough::MetalRough;
+pub use oren_nayar::{Fujii, OrenNayar};
 pub use phong::{Plastic, SpecularForm};
+pub use rough_plastic::RoughPlastic;
 
-use crate::color::Rgb;
-use glam::Vec3;
+use crate::color::{Rgb, luminance};
+use crate::math::{cosine_hemisphere_pdf, square_to_cosine_hemisphere};
+use crate::sampling::{mix64, u32_to_unit_f32};
+use glam::{Vec2, Vec3};
+
+/// Which kind of lobe a sample came from (a small set of flags).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Lobe(u8);
+
+impl Lobe {
+    /// Reflection (every lobe of these models).
+    pub const REFLECTION: Lobe = Lobe(1);
+    /// A diffuse lobe (broad, cosine-like).
+    pub const DIFFUSE: Lobe = Lobe(2);
+    /// A glossy lobe (a microfacet or Phong highlight).
+    pub const GLOSSY: Lobe = Lobe(4);
+    /// Diffuse reflection.
+    pub const DIFFUSE_REFLECTION: Lobe = Lobe(1 | 2);
+    /// Glossy reflection.
+    pub const GLOSSY_REFLECTION: Lobe = Lobe(1 | 4);
+
+    /// Whether all of `other`'s flags are set.
+    #[inline]
+    pub fn contains(self, other: Lobe) -> bool {
+        self.0 & other.0 == other.0
+    }
+}
+
+/// A direction drawn by [`Bsdf::sample`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BsdfSample {
+    /// The incident direction, toward the light.
+    pub wi: Vec3,
+    /// f(wo, wi), sr⁻¹.
+    pub f: Rgb,
+    /// Solid-angle density of `wi`, sr⁻¹ (the whole mixture's, not only the chosen lobe's).
+    pub pdf: f32,
+    /// f · |cos θi| / pdf.
+    pub weight: Rgb,
+    /// The lobe that was chosen.
+    pub lobe: Lobe,
+}
+
+/// A Monte Carlo estimate of a directional albedo, with its standard error per channel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AlbedoEstimate {
+    /// ∫ f cos θi dωi estimated.
+    pub mean: Rgb,
+    /// Standard error of `mean`.
+    pub std_error: Rgb,
+    /// The number of samples.
+    pub samples: u32,
+}
+
+/// How a model treats energy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Energy {
+    /// Albedo exactly 1 for white parameters (up to its tables' accuracy).
+    Preserving,
+    /// Albedo ≤ 1 for white parameters.
+    Conserving,
+    /// Can reflect more than it receives (the seed's classic Phong, the qualitative Oren-Nayar at grazing
+    /// angles); reported, never asserted.
+    NotConserving,
+}
 
 /// The closed set of reflectance models.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Bsdf {
     /// Ideal diffuse reflection.
     Lambert(Lambert),
-    /// Rough diffuse reflection, Oren & Nayar's qualitative model.
+    /// Rough diffuse reflection, Oren & Nayar's qualitative model (the seed's).
     OrenNayar(OrenNayar),
+    /// Rough diffuse reflection, Fujii's improved Oren-Nayar.
+    Fujii(Fujii),
+    /// Energy-preserving Oren-Nayar (EON), OpenPBR's diffuse.
+    Eon(Eon),
     /// Lambert diffuse plus a Phong lobe.
     Plastic(Plastic),
     /// The seed's mix of Oren-Nayar and a GGX microfacet specular lobe.
     CookTorrance(CookTorrance),
+    /// A rough metal: GGX (anisotropic) with an exact, F82-tint or Schlick Fresnel.
+    Conductor(Conductor),
+    /// glTF 2.0's metallic-roughness BRDF.
+    MetalRough(MetalRough),
+    /// A GGX dielectric coat over a diffuse base, energy-coupled.
+    RoughPlastic(RoughPlastic),
 }
 
 impl Bsdf {
@@ -47,10 +137,177 @@ impl Bsdf {
         match self {
             Bsdf::Lambert(b) => b.eval(wo, wi),
             Bsdf::OrenNayar(b) => b.eval(wo, wi),
+            Bsdf::Fujii(b) => b.eval(wo, wi),
+            Bsdf::Eon(b) => b.eval(wo, wi),
             Bsdf::Plastic(b) => b.eval(wo, wi),
             Bsdf::CookTorrance(b) => b.eval(wo, wi),
+            Bsdf::Conductor(b) => b.eval(wo, wi),
+            Bsdf::MetalRough(b) => b.eval(wo, wi),
+            Bsdf::RoughPlastic(b) => b.eval(wo, wi),
         }
     }
+
+    /// The solid-angle density with which [`Bsdf::sample`] returns `wi`, sr⁻¹.
+    #[inline]
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return 0.0;
+        }
+        match self {
+            Bsdf::Lambert(_) | Bsdf::OrenNayar(_) | Bsdf::Fujii(_) => cosine_hemisphere_pdf(wi.z),
+            Bsdf::Eon(b) => b.pdf(wo, wi),
+            Bsdf::Plastic(b) => b.pdf(wo, wi),
+            Bsdf::CookTorrance(b) => b.pdf(wo, wi),
+            Bsdf::Conductor(b) => b.pdf(wo, wi),
+            Bsdf::MetalRough(b) => b.pdf(wo, wi),
+            Bsdf::RoughPlastic(b) => b.pdf(wo, wi),
+        }
+    }
+
+    /// f and pdf together (what a light-sampling integrator needs for its MIS weight).
+    #[inline]
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+        (self.eval(wo, wi), self.pdf(wo, wi))
+    }
+
+    /// Draws wi given wo: `uc` ∈ [0, 1) chooses a lobe, `u` ∈ [0, 1)² the direction in it. `None` when
+    /// wo is below the surface or the drawn direction is (wi below the surface, zero density).
+    #[inline]
+    pub fn sample(&self, wo: Vec3, uc: f32, u: Vec2) -> Option<BsdfSample> {
+        if wo.z <= 0.0 {
+            return None;
+        }
+        let (wi, lobe) = match self {
+            Bsdf::Lambert(_) | Bsdf::OrenNayar(_) | Bsdf::Fujii(_) => {
+                (square_to_cosine_hemisphere(u), Lobe::DIFFUSE_REFLECTION)
+            }
+            Bsdf::Eon(b) => b.sample_wi(wo, uc, u),
+            Bsdf::Plastic(b) => b.sample_wi(wo, uc, u)?,
+            Bsdf::CookTorrance(b) => b.sample_wi(wo, uc, u)?,
+            Bsdf::Conductor(b) => b.sample_wi(wo, uc, u)?,
+            Bsdf::MetalRough(b) => b.sample_wi(wo, uc, u)?,
+            Bsdf::RoughPlastic(b) => b.sample_wi(wo, uc, u)?,
+        };
+        if wi.z <= 0.0 || !wi.is_finite() {
+            return None;
+        }
+        let (f, pdf) = self.eval_pdf(wo, wi);
+        if !(pdf > 0.0 && pdf.is_finite()) {
+            return None;
+        }
+        Some(BsdfSample { wi, f, pdf, weight: f * (wi.z / pdf), lobe })
+    }
+
+    /// The directional albedo ∫ f cos θi dωi seen from `wo`, estimated with `samples` draws of
+    /// [`Bsdf::sample`] from random numbers fixed by `seed` (the same call always gives the same
+    /// estimate).
+    pub fn albedo(&self, wo: Vec3, samples: u32, seed: u64) -> AlbedoEstimate {
+        let (mut sum, mut sum2) = (glam::DVec3::ZERO, glam::DVec3::ZERO);
+        for i in 0..samples {
+            let (uc, u) = random_triple(seed, u64::from(i));
+            if let Some(s) = self.sample(wo, uc, u) {
+                let w = s.weight.as_dvec3();
+                sum += w;
+                sum2 += w * w;
+            }
+        }
+        let n = f64::from(samples.max(1));
+        let mean = sum / n;
+        let var = (sum2 / n - mean * mean).max(glam::DVec3::ZERO) / (n - 1.0).max(1.0);
+        AlbedoEstimate {
+            mean: mean.as_vec3(),
+            std_error: glam::DVec3::new(var.x.sqrt(), var.y.sqrt(), var.z.sqrt()).as_vec3(),
+            samples,
+        }
+    }
+
+    /// A short name of the model, as the scene file spells its type.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Bsdf::Lambert(_) => "lambert",
+            Bsdf::OrenNayar(_) => "oren-nayar (qualitative)",
+            Bsdf::Fujii(_) => "oren-nayar (fujii)",
+            Bsdf::Eon(_) => "oren-nayar (eon)",
+            Bsdf::Plastic(p) => match p.form {
+                SpecularForm::Classic => "plastic (classic)",
+                SpecularForm::Normalized => "plastic (normalized)",
+            },
+            Bsdf::CookTorrance(_) => "cook-torrance",
+            Bsdf::Conductor(_) => "conductor",
+            Bsdf::MetalRough(_) => "metal-rough",
+            Bsdf::RoughPlastic(_) => "rough-plastic",
+        }
+    }
+
+    /// Whether f(wo, wi) = f(wi, wo). Only the seed's classic Phong (ks cosˢα / cos θi) is not.
+    pub fn is_reciprocal(&self) -> bool {
+        !matches!(self, Bsdf::Plastic(Plastic { form: SpecularForm::Classic, .. }))
+    }
+
+    /// How the model treats energy (for white parameters: reflectances of 1, F = 1). Measured, not
+    /// assumed: see `docs/materials.md` for the albedo tables behind each answer.
+    pub fn energy(&self) -> Energy {
+        match self {
+            Bsdf::Lambert(_) | Bsdf::Eon(_) | Bsdf::RoughPlastic(_) => Energy::Preserving,
+            Bsdf::OrenNayar(_) => Energy::NotConserving,
+            Bsdf::Plastic(p) if p.form == SpecularForm::Classic => Energy::NotConserving,
+            // The seed's mix inherits the qualitative Oren-Nayar's excess at grazing angles.
+            Bsdf::CookTorrance(c) if c.metalness() < 1.0 => Energy::NotConserving,
+            Bsdf::CookTorrance(c) if c.multiscatter() => Energy::Preserving,
+            Bsdf::Conductor(c) if c.multiscatter() => Energy::Preserving,
+            // glTF's dielectric, (1 − F(v·h)) c/π + F S, exceeds 1 at grazing angles.
+            Bsdf::MetalRough(m) if m.metallic < 1.0 => Energy::NotConserving,
+            Bsdf::MetalRough(m) if m.multiscatter() => Energy::Preserving,
+            _ => Energy::Conserving,
+        }
+    }
+}
+
+/// Three uniform numbers in [0, 1) for sample `index` of stream `seed` (SplitMix64-hashed, so the same
+/// arguments always give the same numbers).
+#[inline]
+pub fn random_triple(seed: u64, index: u64) -> (f32, Vec2) {
+    let k = mix64(mix64(seed ^ 0x5bd1_e995) ^ index);
+    let a = mix64(k);
+    let b = mix64(k ^ 0x9e37_79b9_7f4a_7c15);
+    (u32_to_unit_f32(a as u32), Vec2::new(u32_to_unit_f32((a >> 32) as u32), u32_to_unit_f32(b as u32)))
+}
+
+/// Picks lobe k with probability wₖ / Σw using `uc`; returns its index and the probabilities. All
+/// weights zero (a black material) gives `None`.
+#[inline]
+pub(crate) fn choose_lobe<const K: usize>(uc: f32, weights: [f32; K]) -> Option<(usize, [f32; K])> {
+    let total: f32 = weights.iter().sum();
+    if !(total > 0.0 && total.is_finite()) {
+        return None;
+    }
+    let p = weights.map(|w| w / total);
+    let mut acc = 0.0;
+    for (k, pk) in p.iter().enumerate() {
+        acc += pk;
+        if uc < acc && *pk > 0.0 {
+            return Some((k, p));
+        }
+    }
+    // Rounding left uc ≥ Σp: take the last lobe of non-zero probability.
+    let k = p.iter().rposition(|&x| x > 0.0)?;
+    Some((k, p))
+}
+
+/// The probabilities of [`choose_lobe`] without choosing.
+#[inline]
+pub(crate) fn lobe_probabilities<const K: usize>(weights: [f32; K]) -> [f32; K] {
+    let total: f32 = weights.iter().sum();
+    if !(total > 0.0 && total.is_finite()) {
+        return [0.0; K];
+    }
+    weights.map(|w| w / total)
+}
+
+/// Luminance as a lobe-selection weight (never negative).
+#[inline]
+pub(crate) fn weight_of(c: Rgb) -> f32 {
+    luminance(c).max(0.0)
 }
 
 #[cfg(test)]

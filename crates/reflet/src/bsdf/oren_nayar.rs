@@ -1,4 +1,9 @@
-//! Oren-Nayar rough diffuse reflection, the qualitative model.
+//! Oren-Nayar rough diffuse reflection: the qualitative model (the seed's) and Fujii's improved form.
+//!
+//! Both are sampled with the cosine-weighted hemisphere (pdf = cos θi / π). The energy-preserving EON
+//! is in [`super::eon`].
+//!
+//! ## Qualitative (`model = "qualitative"`, the default)
 //!
 //! Oren & Nayar 1994, "Generalization of Lambert's Reflectance Model", SIGGRAPH '94, eq. 30:
 //!
@@ -16,6 +21,26 @@
 //! type = "oren-nayar"
 //! reflectance = [0.5, 0.5, 0.5]
 //! sigma = 0.4
+//! ```
+//!
+//! ## Fujii (`model = "fujii"`)
+//!
+//! Fujii 2012, "A tiny improvement of Oren-Nayar reflectance model" (technical note), in the form the
+//! EON paper calls FON (Portsmouth, Kutz & Hill 2024, eq. 4):
+//!
+//! f = ρ/π · A (1 + r s/t),  A = 1 / (1 + (1/2 − 2/(3π)) r),
+//! s = wi·wo − cos θi cos θo,  t = max(cos θi, cos θo) if s > 0, else 1,
+//!
+//! with r = `roughness` ∈ [0, 1]. Reciprocal and energy-conserving: its directional albedo is
+//! ρ E_F(μo) with E_F in closed form ([`super::eon::fon_albedo`]), below ρ; at r = 1 it loses 1 − A ≈ 22 %
+//! at normal incidence, the energy that EON's multiple-scattering lobe gives back.
+//!
+//! ```toml
+//! [materials.rough]
+//! type = "oren-nayar"
+//! model = "fujii"
+//! reflectance = [0.5, 0.5, 0.5]
+//! roughness = 0.5
 //! ```
 
 use crate::color::Rgb;
@@ -51,6 +76,34 @@ impl OrenNayar {
         let max_cos = wi.z.max(wo.z);
         self.a + self.b * projected_dot.max(0.0) / max_cos
     }
+}
+
+/// (1/2 − 2/(3π)), the constant of Fujii's A.
+pub const FON_C1: f32 = 0.5 - 2.0 / (3.0 * std::f32::consts::PI);
+
+/// Fujii's improved Oren-Nayar (FON).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fujii {
+    /// Albedo ρ.
+    pub reflectance: Rgb,
+    /// Roughness r ∈ [0, 1].
+    pub roughness: f32,
+}
+
+impl Fujii {
+    /// f(wo, wi), both above the surface.
+    #[inline]
+    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
+        self.reflectance * (FRAC_1_PI * fon_factor(self.roughness, wo, wi))
+    }
+}
+
+/// A (1 + r s/t), the scalar of [`Fujii`] (and of EON's single-scattering lobe).
+#[inline]
+pub fn fon_factor(r: f32, wo: Vec3, wi: Vec3) -> f32 {
+    let s = wi.dot(wo) - wi.z * wo.z;
+    let s_over_t = if s > 0.0 { s / wi.z.max(wo.z) } else { s };
+    (1.0 + r * s_over_t) / (1.0 + FON_C1 * r)
 }
 
 /// Oren & Nayar's A and B for slope deviation σ in radians.
@@ -125,6 +178,23 @@ mod tests {
         for v in &values {
             assert!((v - values[0]).abs() < 1e-6, "{values:?}");
         }
+    }
+
+    #[test]
+    fn fujii_hand_values() {
+        // r = 0 is Lambert; r = 1, wo = wi = n: s = 0, f = ρ/π A with A = 1/(1 + 1/2 − 2/(3π)).
+        let f = Fujii { reflectance: Rgb::ONE, roughness: 0.0 };
+        assert!((f.eval(dir(30.0, 0.0), dir(70.0, 200.0)).x - FRAC_1_PI).abs() < 1e-7);
+        let f = Fujii { reflectance: Rgb::ONE, roughness: 1.0 };
+        let a = 1.0 / (1.5 - 2.0 / (3.0 * std::f32::consts::PI));
+        assert!((f.eval(Vec3::Z, Vec3::Z).x - a * FRAC_1_PI).abs() < 1e-6);
+        // θo = 30°, θi = 60°, same azimuth: s = sin 30 sin 60, t = cos 30.
+        let s = 0.5f32 * 0.75f32.sqrt();
+        let expected = FRAC_1_PI * a * (1.0 + s / 0.75f32.sqrt());
+        assert!((f.eval(dir(30.0, 0.0), dir(60.0, 0.0)).x - expected).abs() < 1e-6);
+        // Opposite azimuths: s < 0, t = 1.
+        let expected = FRAC_1_PI * a * (1.0 - s);
+        assert!((f.eval(dir(30.0, 0.0), dir(60.0, 180.0)).x - expected).abs() < 1e-6);
     }
 
     #[test]

@@ -11,6 +11,11 @@
 //!   Model for Physically Based Rendering", tech. report CW197): f = kd/π + ks (s + 2)/(2π) cosˢα.
 //!   Reciprocal; energy-conserving when kd + ks ≤ 1.
 //!
+//! Sampling (both forms): with probability proportional to the lobes' albedo estimates (kd for the
+//! diffuse lobe, ks for the normalised lobe, ks · 2π/(s + 1) for the classic one), either the cosine
+//! hemisphere or the Phong lobe about the mirror direction r of wo: cos α = u₁^(1/(s+1)), φ = 2π u₂,
+//! density (s + 1)/(2π) cosˢα (Lafortune & Willems 1994, §4). The pdf is the mixture's.
+//!
 //! ```toml
 //! [materials.plastic]
 //! type = "plastic"
@@ -20,8 +25,10 @@
 //! specular_form = "normalized"
 //! ```
 
+use super::{Lobe, choose_lobe, lobe_probabilities, weight_of};
 use crate::color::Rgb;
-use glam::Vec3;
+use crate::math::{Frame, cosine_hemisphere_pdf, square_to_cosine_hemisphere};
+use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, PI};
 
 /// Which Phong specular lobe to use.
@@ -64,6 +71,57 @@ impl Plastic {
             SpecularForm::Normalized => lobe * (self.shininess + 2.0) / (2.0 * PI),
         }
     }
+
+    /// Lobe-selection weights (diffuse, specular): the lobes' albedo estimates.
+    #[inline]
+    fn weights(&self) -> [f32; 2] {
+        let spec = match self.form {
+            SpecularForm::Classic => 2.0 * PI / (self.shininess + 1.0),
+            SpecularForm::Normalized => 1.0,
+        };
+        [weight_of(self.diffuse), weight_of(self.specular) * spec]
+    }
+
+    /// The density of [`Plastic::sample_wi`].
+    #[inline]
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        let [pd, ps] = lobe_probabilities(self.weights());
+        pd * cosine_hemisphere_pdf(wi.z) + ps * phong_lobe_pdf(self.shininess, wo, wi)
+    }
+
+    /// Draws wi from the diffuse or the Phong lobe.
+    #[inline]
+    pub fn sample_wi(&self, wo: Vec3, uc: f32, u: Vec2) -> Option<(Vec3, Lobe)> {
+        let (k, _) = choose_lobe(uc, self.weights())?;
+        Some(if k == 0 {
+            (square_to_cosine_hemisphere(u), Lobe::DIFFUSE_REFLECTION)
+        } else {
+            (sample_phong_lobe(self.shininess, wo, u), Lobe::GLOSSY_REFLECTION)
+        })
+    }
+}
+
+/// The mirror direction of wo about the normal.
+#[inline]
+fn mirror(wo: Vec3) -> Vec3 {
+    Vec3::new(-wo.x, -wo.y, wo.z)
+}
+
+/// A direction about the mirror direction r of wo with density (s + 1)/(2π) cosˢα, cos α = r · wi:
+/// cos α = u₁^(1/(s+1)), φ = 2π u₂. May fall below the surface.
+#[inline]
+pub fn sample_phong_lobe(s: f32, wo: Vec3, u: Vec2) -> Vec3 {
+    let cos_a = u.x.powf(1.0 / (s + 1.0));
+    let sin_a = (1.0 - cos_a * cos_a).max(0.0).sqrt();
+    let phi = 2.0 * PI * u.y;
+    Frame::from_normal(mirror(wo)).to_world(Vec3::new(sin_a * phi.cos(), sin_a * phi.sin(), cos_a))
+}
+
+/// The density of [`sample_phong_lobe`]: (s + 1)/(2π) cosˢα for cos α > 0, else 0.
+#[inline]
+pub fn phong_lobe_pdf(s: f32, wo: Vec3, wi: Vec3) -> f32 {
+    let cos_a = mirror(wo).dot(wi);
+    if cos_a <= 0.0 { 0.0 } else { (s + 1.0) / (2.0 * PI) * cos_a.min(1.0).powf(s) }
 }
 
 #[cfg(test)]
@@ -105,6 +163,32 @@ mod tests {
         assert!((n.eval(a, b) - n.eval(b, a)).abs().max_element() < 1e-6);
         let c = plastic(SpecularForm::Classic, 16.0);
         assert!((c.eval(a, b) - c.eval(b, a)).abs().max_element() > 1e-3);
+    }
+
+    #[test]
+    fn phong_lobe_pdf_integrates_to_one_about_the_normal() {
+        // For wo = n the lobe is about n: ∫ (s+1)/(2π) cosˢθ dω = 1 (midpoint rule in θ).
+        for s in [1.0f32, 8.0, 64.0] {
+            let n = 20_000;
+            let mut sum = 0.0f64;
+            for i in 0..n {
+                let theta = (i as f64 + 0.5) / n as f64 * std::f64::consts::FRAC_PI_2;
+                let wi = Vec3::new(theta.sin() as f32, 0.0, theta.cos() as f32);
+                sum += phong_lobe_pdf(s, Vec3::Z, wi) as f64 * theta.sin() * std::f64::consts::FRAC_PI_2 / n as f64
+                    * 2.0
+                    * std::f64::consts::PI;
+            }
+            assert!((sum - 1.0).abs() < 1e-3, "s={s}: {sum}");
+        }
+    }
+
+    #[test]
+    fn sampled_lobe_directions_have_the_right_angle() {
+        // cos α = u₁^(1/(s+1)) about the mirror direction.
+        let wo = dir(40.0, 30.0);
+        let w = sample_phong_lobe(16.0, wo, Vec2::new(0.3, 0.7));
+        let cos_a = Vec3::new(-wo.x, -wo.y, wo.z).dot(w);
+        assert!((cos_a - 0.3f32.powf(1.0 / 17.0)).abs() < 1e-5);
     }
 
     #[test]

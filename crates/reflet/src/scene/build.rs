@@ -3,7 +3,12 @@
 use super::desc::*;
 use super::error::{BuildError, FieldPath, closest};
 use super::{Object, RenderSettings, Scene};
-use crate::bsdf::{Bsdf, CookTorrance, Geometry, Lambert, OrenNayar, Plastic, SpecularForm};
+use crate::bsdf::fresnel::{METALS, metal};
+use crate::bsdf::microfacet::Ggx;
+use crate::bsdf::{
+    Bsdf, Conductor, CookTorrance, Eon, Fresnel, Fujii, Geometry, Lambert, MetalRough, OrenNayar, Plastic,
+    RoughPlastic, SpecularForm,
+};
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::film::Display;
@@ -159,10 +164,43 @@ fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
         MaterialDesc::Lambert { reflectance } => {
             Bsdf::Lambert(Lambert { reflectance: albedo(&path.at("reflectance"), reflectance)? })
         }
-        MaterialDesc::OrenNayar { reflectance, sigma } => Bsdf::OrenNayar(OrenNayar::new(
-            albedo(&path.at("reflectance"), reflectance)?,
-            non_negative(&path.at("sigma"), sigma, "sigma is the slope deviation in radians, e.g. 0.3")?,
-        )),
+        MaterialDesc::OrenNayar { reflectance, model, sigma, roughness } => {
+            let reflectance = albedo(&path.at("reflectance"), reflectance)?;
+            match model {
+                OrenNayarModelDesc::Qualitative => {
+                    if roughness.is_some() {
+                        return Err(BuildError::new(
+                            path.at("roughness"),
+                            "the qualitative Oren-Nayar model takes `sigma`, not `roughness`",
+                            "give sigma (the slope deviation in radians, e.g. 0.3), or set model = \"fujii\" or \"eon\", which take roughness in [0, 1]",
+                        ));
+                    }
+                    let sigma = non_negative(
+                        &path.at("sigma"),
+                        sigma.unwrap_or(0.0),
+                        "sigma is the slope deviation in radians, e.g. 0.3",
+                    )?;
+                    Bsdf::OrenNayar(OrenNayar::new(reflectance, sigma))
+                }
+                OrenNayarModelDesc::Fujii | OrenNayarModelDesc::Eon => {
+                    let name = if model == OrenNayarModelDesc::Fujii { "fujii" } else { "eon" };
+                    if sigma.is_some() {
+                        return Err(BuildError::new(
+                            path.at("sigma"),
+                            format!("the {name} Oren-Nayar model takes `roughness`, not `sigma`"),
+                            "give roughness in [0, 1] (OpenPBR's diffuse roughness), or set model = \"qualitative\" to use sigma in radians",
+                        ));
+                    }
+                    let roughness =
+                        unit_interval(&path.at("roughness"), roughness.unwrap_or(0.0), "roughness lies in [0, 1]")?;
+                    if model == OrenNayarModelDesc::Fujii {
+                        Bsdf::Fujii(Fujii { reflectance, roughness })
+                    } else {
+                        Bsdf::Eon(Eon { reflectance, roughness })
+                    }
+                }
+            }
+        }
         MaterialDesc::Plastic { diffuse, specular, shininess, specular_form } => Bsdf::Plastic(Plastic {
             diffuse: albedo(&path.at("diffuse"), diffuse)?,
             specular: albedo(&path.at("specular"), specular)?,
@@ -172,7 +210,15 @@ fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
                 SpecularFormDesc::Normalized => SpecularForm::Normalized,
             },
         }),
-        MaterialDesc::CookTorrance { diffuse, specular, roughness, metalness, geometry, diffuse_sigma } => {
+        MaterialDesc::CookTorrance {
+            diffuse,
+            specular,
+            roughness,
+            metalness,
+            geometry,
+            diffuse_sigma,
+            multiscatter,
+        } => {
             let roughness = unit_interval(&path.at("roughness"), roughness, "roughness σ lies in [0, 1] (α = σ²)")?;
             let diffuse_sigma = match diffuse_sigma {
                 Some(s) => non_negative(&path.at("diffuse_sigma"), s, "the Oren-Nayar σ is in radians, e.g. 0.3")?,
@@ -188,9 +234,143 @@ fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
                     GeometryDesc::Smith => Geometry::Smith,
                     GeometryDesc::SchlickGgx => Geometry::SchlickGgx,
                 },
+            )
+            .with_multiscatter(match (geometry, multiscatter) {
+                (GeometryDesc::SchlickGgx, Some(true)) => {
+                    return Err(BuildError::new(
+                        path.at("multiscatter"),
+                        "multiscatter = true needs geometry = \"smith\"",
+                        "the energy-compensation tables are computed for the height-correlated Smith G2; use geometry = \"smith\" or multiscatter = false",
+                    ));
+                }
+                (GeometryDesc::SchlickGgx, _) => false,
+                (GeometryDesc::Smith, m) => m.unwrap_or(true),
+            }))
+        }
+        MaterialDesc::Conductor {
+            ref metal,
+            eta,
+            k,
+            base_color,
+            specular_color,
+            roughness,
+            roughness_u,
+            roughness_v,
+            multiscatter,
+        } => Bsdf::Conductor(Conductor::new(
+            conductor_ggx(path, roughness, roughness_u, roughness_v)?,
+            conductor_fresnel(path, metal.as_deref(), eta, k, base_color, specular_color)?,
+            multiscatter,
+        )),
+        MaterialDesc::MetalRough { base_color, metallic, roughness, multiscatter } => {
+            Bsdf::MetalRough(MetalRough::new(
+                albedo(&path.at("base_color"), base_color)?,
+                unit_interval(&path.at("metallic"), metallic, "metallic lies in [0, 1]")?,
+                unit_interval(&path.at("roughness"), roughness, "roughness lies in [0, 1] (α = r²)")?,
+                multiscatter,
+            ))
+        }
+        MaterialDesc::RoughPlastic { diffuse, roughness, ior } => {
+            if !(ior.is_finite() && ior >= 1.0) {
+                return Err(BuildError::new(
+                    path.at("ior"),
+                    format!("ior = {ior} is not a dielectric's index of refraction"),
+                    "give an index ≥ 1, e.g. 1.5 for plastic",
+                ));
+            }
+            Bsdf::RoughPlastic(RoughPlastic::new(
+                albedo(&path.at("diffuse"), diffuse)?,
+                unit_interval(&path.at("roughness"), roughness, "roughness lies in [0, 1] (α = r²)")?,
+                ior,
             ))
         }
     })
+}
+
+fn conductor_ggx(path: &FieldPath, r: Option<f32>, ru: Option<f32>, rv: Option<f32>) -> Result<Ggx> {
+    let help = "roughness lies in [0, 1] (α = r²)";
+    match (r, ru, rv) {
+        (Some(_), Some(_), _) | (Some(_), _, Some(_)) => Err(BuildError::new(
+            path.at(if ru.is_some() { "roughness_u" } else { "roughness_v" }),
+            "give either `roughness` or `roughness_u` and `roughness_v`, not both",
+            "remove `roughness` for an anisotropic surface, or the two anisotropic ones for an isotropic surface",
+        )),
+        (None, Some(u), Some(v)) => Ok(Ggx::from_roughness_xy(
+            unit_interval(&path.at("roughness_u"), u, help)?,
+            unit_interval(&path.at("roughness_v"), v, help)?,
+        )),
+        (None, Some(_), None) | (None, None, Some(_)) => Err(BuildError::new(
+            path.at(if ru.is_some() { "roughness_u" } else { "roughness_v" }),
+            "an anisotropic conductor needs both `roughness_u` and `roughness_v`",
+            "give both, or a single `roughness`",
+        )),
+        (r, None, None) => Ok(Ggx::from_roughness(unit_interval(&path.at("roughness"), r.unwrap_or(0.3), help)?)),
+    }
+}
+
+fn conductor_fresnel(
+    path: &FieldPath,
+    name: Option<&str>,
+    eta: Option<RgbDesc>,
+    k: Option<RgbDesc>,
+    base_color: Option<RgbDesc>,
+    specular_color: Option<RgbDesc>,
+) -> Result<Fresnel> {
+    let names = || METALS.iter().map(|m| m.name).collect::<Vec<_>>().join(", ");
+    let given = [name.is_some(), eta.is_some() || k.is_some(), base_color.is_some()];
+    if given.iter().filter(|&&g| g).count() > 1 {
+        let key = if base_color.is_some() {
+            "base_color"
+        } else if eta.is_some() {
+            "eta"
+        } else {
+            "k"
+        };
+        return Err(BuildError::new(
+            path.at(key),
+            "a conductor takes one Fresnel description: `metal`, or `eta` and `k`, or `base_color` (F82-tint)",
+            "keep one of them",
+        ));
+    }
+    if specular_color.is_some() && base_color.is_none() {
+        return Err(BuildError::new(
+            path.at("specular_color"),
+            "specular_color is the F82-tint model's tint and needs `base_color`",
+            "add base_color = [r, g, b], the reflectance at normal incidence",
+        ));
+    }
+    if let Some(n) = name {
+        return match metal(n) {
+            Some(m) => Ok(Fresnel::Conductor { eta: m.eta, k: m.k }),
+            None => Err(BuildError::new(
+                path.at("metal"),
+                format!("`{n}` is not a metal reflet knows"),
+                match closest(n, METALS.iter().map(|m| m.name)) {
+                    Some(near) => format!("did you mean `{near}`? The metals are: {}", names()),
+                    None => format!("the metals are: {}; or give eta and k", names()),
+                },
+            )),
+        };
+    }
+    match (eta, k, base_color) {
+        (Some(e), Some(k), _) => {
+            Ok(Fresnel::Conductor { eta: colour(&path.at("eta"), e, None)?, k: colour(&path.at("k"), k, None)? })
+        }
+        (Some(_), None, _) | (None, Some(_), _) => Err(BuildError::new(
+            path.at(if eta.is_some() { "eta" } else { "k" }),
+            "a complex index of refraction needs both `eta` and `k`",
+            "give both, per channel, e.g. eta = [0.18, 0.42, 1.37], k = [3.42, 2.35, 1.77] for gold",
+        )),
+        (None, None, Some(b)) => Ok(Fresnel::f82_tint(
+            albedo(&path.at("base_color"), b)?,
+            albedo(&path.at("specular_color"), specular_color.unwrap_or(RgbDesc([1.0; 3])))?,
+        )),
+        (None, None, None) => Err(BuildError::new(
+            path.clone(),
+            "a conductor needs its Fresnel: a named `metal`, `eta` and `k`, or `base_color`",
+            format!("e.g. metal = \"gold\" (one of: {})", names()),
+        )),
+    }
 }
 
 fn shape(path: &FieldPath, s: &ShapeDesc) -> Result<Shape> {

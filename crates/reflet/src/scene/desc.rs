@@ -180,14 +180,20 @@ pub enum MaterialDesc {
         #[serde(default = "grey")]
         reflectance: RgbDesc,
     },
-    /// `type = "oren-nayar"`: the qualitative model.
+    /// `type = "oren-nayar"`: rough diffuse, `model = "qualitative"` (default), `"fujii"` or `"eon"`.
     OrenNayar {
         /// Facet albedo ρ.
         #[serde(default = "grey")]
         reflectance: RgbDesc,
-        /// Slope deviation σ, radians.
-        #[serde(default)]
-        sigma: f32,
+        /// Which Oren-Nayar model.
+        #[serde(default, skip_serializing_if = "OrenNayarModelDesc::is_default")]
+        model: OrenNayarModelDesc,
+        /// Slope deviation σ, radians (qualitative only; default 0).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        sigma: Option<f32>,
+        /// Roughness in [0, 1] (fujii and eon only; default 0).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        roughness: Option<f32>,
     },
     /// `type = "plastic"`: Lambert + Phong.
     Plastic {
@@ -224,7 +230,103 @@ pub enum MaterialDesc {
         /// σ of the Oren-Nayar diffuse part in radians; defaults to `roughness`.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         diffuse_sigma: Option<f32>,
+        /// Kulla-Conty energy compensation of the specular lobe; default true with `geometry = "smith"`,
+        /// false with `"schlick-ggx"` (which refuses true).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        multiscatter: Option<bool>,
     },
+    /// `type = "conductor"`: a rough metal (GGX, isotropic or anisotropic).
+    Conductor {
+        /// A named metal of the built-in table (exact Fresnel with its complex index).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        metal: Option<String>,
+        /// Real part of the complex index of refraction, per channel (with `k`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        eta: Option<RgbDesc>,
+        /// Extinction coefficient, per channel (with `eta`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        k: Option<RgbDesc>,
+        /// F0 of the F82-tint model (OpenPBR's metal).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        base_color: Option<RgbDesc>,
+        /// The F82-tint model's tint at 82° (default white, which is Schlick).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        specular_color: Option<RgbDesc>,
+        /// Isotropic roughness r, α = r² (default 0.3).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        roughness: Option<f32>,
+        /// Roughness along the first tangent (with `roughness_v`, instead of `roughness`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        roughness_u: Option<f32>,
+        /// Roughness along the second tangent.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        roughness_v: Option<f32>,
+        /// Kulla-Conty energy compensation (default true).
+        #[serde(default = "yes")]
+        multiscatter: bool,
+    },
+    /// `type = "metal-rough"`: glTF 2.0's metallic-roughness BRDF (defaults as glTF's).
+    MetalRough {
+        /// Base colour (default white).
+        #[serde(default = "white")]
+        base_color: RgbDesc,
+        /// Metalness in [0, 1] (default 1).
+        #[serde(default = "one")]
+        metallic: f32,
+        /// Roughness in [0, 1], α = r² (default 1).
+        #[serde(default = "one")]
+        roughness: f32,
+        /// Kulla-Conty energy compensation (default true).
+        #[serde(default = "yes")]
+        multiscatter: bool,
+    },
+    /// `type = "rough-plastic"`: a GGX dielectric coat over a diffuse base.
+    RoughPlastic {
+        /// Base albedo (default 0.5 grey).
+        #[serde(default = "grey")]
+        diffuse: RgbDesc,
+        /// Coat roughness in [0, 1], α = r² (default 0.3).
+        #[serde(default = "default_coat_roughness")]
+        roughness: f32,
+        /// Coat index of refraction (default 1.5).
+        #[serde(default = "default_ior")]
+        ior: f32,
+    },
+}
+
+/// `model` of `oren-nayar`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OrenNayarModelDesc {
+    /// Oren & Nayar 1994's qualitative model (the seed's), parameter `sigma`.
+    #[default]
+    Qualitative,
+    /// Fujii's improved model, parameter `roughness`.
+    Fujii,
+    /// Portsmouth, Kutz & Hill 2024's energy-preserving model, parameter `roughness`.
+    Eon,
+}
+
+impl OrenNayarModelDesc {
+    fn is_default(&self) -> bool {
+        *self == OrenNayarModelDesc::Qualitative
+    }
+}
+
+fn yes() -> bool {
+    true
+}
+fn one() -> f32 {
+    1.0
+}
+fn white() -> RgbDesc {
+    RgbDesc([1.0; 3])
+}
+fn default_coat_roughness() -> f32 {
+    0.3
+}
+fn default_ior() -> f32 {
+    1.5
 }
 
 fn grey() -> RgbDesc {

@@ -1,0 +1,304 @@
+//! Multiple-scattering energy compensation for GGX (Kulla & Conty 2017, "Revisiting Physically Based
+//! Shading at Imageworks", SIGGRAPH course "Physically Based Shading in Theory and Practice").
+//!
+//! A single-scattering microfacet lobe with F = 1 reflects only E(μo, α) = ∫ f_ss cos θi dωi < 1: the
+//! light that bounces between facets more than once is lost. Kulla & Conty add the lobe
+//!
+//! f_ms(μo, μi) = (1 − E(μo)) (1 − E(μi)) / (π (1 − Ē)),   Ē(α) = 2 ∫₀¹ E(μ) μ dμ,
+//!
+//! whose albedo is exactly 1 − E(μo), so that f_ss + f_ms is energy-preserving at F = 1, and scale it
+//! for a coloured Fresnel by F_ms = F̄² Ē / (1 − F̄ (1 − Ē)) (F̄ the hemispherical average of F): the
+//! light that leaves after k bounces has been tinted k times.
+//!
+//! E and the Schlick-weighted E₅(μ, α) = ∫ f_ss(F = (1 − h·wo)⁵) cos θi dωi are tabulated for the
+//! height-correlated Smith G2 on a 32 × 32 grid in (roughness r = √α, μ) by [`generate`], whose output
+//! is the committed `kulla_conty_table.rs`; a test checks it against an independent integral. E₅ makes
+//! the albedo of a Schlick lobe exact: E_F(μ) = F0 E(μ) + (1 − F0) E₅(μ).
+//!
+//! Regenerate with `cargo test -p reflet --lib kulla_conty::tests::generate_table -- --ignored`.
+
+use super::kulla_conty_table as table;
+use super::microfacet::{Ggx, MIN_ALPHA, reflect};
+use crate::color::Rgb;
+use glam::{Vec2, Vec3};
+use std::f32::consts::FRAC_1_PI;
+
+/// Table resolution in μ and in roughness.
+pub const N: usize = 32;
+
+/// The μ of column j: cell centres (j + ½)/N, so no node sits on the singular μ = 0.
+#[inline]
+pub fn mu_node(j: usize) -> f32 {
+    (j as f32 + 0.5) / N as f32
+}
+
+/// The roughness r = √α of row i: i/(N − 1), α clamped to [`MIN_ALPHA`].
+#[inline]
+pub fn roughness_node(i: usize) -> f32 {
+    i as f32 / (N - 1) as f32
+}
+
+/// Bilinear lookup of a table at (μ, α), clamped at the edges.
+#[inline]
+pub fn lookup(t: &[[f32; N]; N], mu: f32, alpha: f32) -> f32 {
+    let r = alpha.max(MIN_ALPHA).sqrt().min(1.0);
+    let x = (mu.clamp(0.0, 1.0) * N as f32 - 0.5).clamp(0.0, (N - 1) as f32);
+    let y = r * (N - 1) as f32;
+    let (x0, y0) = ((x as usize).min(N - 2), (y as usize).min(N - 2));
+    let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+    let row = |i: usize| t[i][x0] * (1.0 - fx) + t[i][x0 + 1] * fx;
+    row(y0) * (1.0 - fy) + row(y0 + 1) * fy
+}
+
+/// Linear lookup of a per-roughness table at α.
+#[inline]
+pub fn lookup_avg(t: &[f32; N], alpha: f32) -> f32 {
+    let r = alpha.max(MIN_ALPHA).sqrt().min(1.0);
+    let y = r * (N - 1) as f32;
+    let y0 = (y as usize).min(N - 2);
+    let fy = y - y0 as f32;
+    t[y0] * (1.0 - fy) + t[y0 + 1] * fy
+}
+
+/// E(μ, α): the albedo of the single-scattering GGX lobe with F = 1.
+#[inline]
+pub fn e(mu: f32, alpha: f32) -> f32 {
+    lookup(&table::E, mu, alpha)
+}
+
+/// E₅(μ, α): the albedo of the single-scattering lobe with F = (1 − h·wo)⁵.
+#[inline]
+pub fn e5(mu: f32, alpha: f32) -> f32 {
+    lookup(&table::E5, mu, alpha)
+}
+
+/// Ē(α) = 2 ∫ E(μ) μ dμ.
+#[inline]
+pub fn e_avg(alpha: f32) -> f32 {
+    lookup_avg(&table::E_AVG, alpha)
+}
+
+/// Ē₅(α) = 2 ∫ E₅(μ) μ dμ.
+#[inline]
+pub fn e5_avg(alpha: f32) -> f32 {
+    lookup_avg(&table::E5_AVG, alpha)
+}
+
+/// The albedo E_F(μ) = F0 E(μ) + (1 − F0) E₅(μ) of a single-scattering lobe with Schlick's Fresnel.
+#[inline]
+pub fn schlick_albedo(f0: Rgb, mu: f32, alpha: f32) -> Rgb {
+    f0 * e(mu, alpha) + (Rgb::ONE - f0) * e5(mu, alpha)
+}
+
+/// The hemispherical average of [`schlick_albedo`]: F0 Ē + (1 − F0) Ē₅.
+#[inline]
+pub fn schlick_albedo_avg(f0: Rgb, alpha: f32) -> Rgb {
+    f0 * e_avg(alpha) + (Rgb::ONE - f0) * e5_avg(alpha)
+}
+
+/// The multiple-scattering lobe for F = 1: (1 − E(μo))(1 − E(μi)) / (π (1 − Ē)), in sr⁻¹.
+#[inline]
+pub fn ms_lobe(alpha: f32, mu_o: f32, mu_i: f32) -> f32 {
+    let denom = 1.0 - e_avg(alpha);
+    if denom < 1e-6 {
+        return 0.0;
+    }
+    (1.0 - e(mu_o, alpha)).max(0.0) * (1.0 - e(mu_i, alpha)).max(0.0) * FRAC_1_PI / denom
+}
+
+/// The albedo of [`ms_lobe`] seen from μo: 1 − E(μo).
+#[inline]
+pub fn ms_albedo(alpha: f32, mu_o: f32) -> f32 {
+    if 1.0 - e_avg(alpha) < 1e-6 { 0.0 } else { (1.0 - e(mu_o, alpha)).max(0.0) }
+}
+
+/// Kulla-Conty's colour of the multiply scattered light, F̄² Ē / (1 − F̄ (1 − Ē)).
+#[inline]
+pub fn ms_fresnel(f_avg: Rgb, alpha: f32) -> Rgb {
+    let ea = e_avg(alpha);
+    f_avg * f_avg * ea / (Rgb::ONE - f_avg * (1.0 - ea))
+}
+
+/// E(μ, α) and E₅(μ, α) by quadrature over the visible normals: with m drawn by
+/// [`Ggx::sample_visible_normal`] and wi = reflect(wo, m), f_ss cos θi / pdf = G2/G1(wo), so
+/// E = ∫∫ [wi.z > 0] G2(wo, wi)/G1(wo) du₁ du₂, on an n × n midpoint grid of the unit square.
+pub fn integrate_e(mu: f32, alpha: f32, n: usize) -> (f64, f64) {
+    let g = Ggx { ax: alpha, ay: alpha };
+    let wo = Vec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
+    let g1 = g.g1(wo) as f64;
+    let (mut e, mut e5) = (0.0f64, 0.0f64);
+    for i in 0..n {
+        for j in 0..n {
+            let u = Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+            let m = g.sample_visible_normal(wo, u);
+            let wi = reflect(wo, m);
+            if wi.z <= 0.0 {
+                continue;
+            }
+            let w = g.g2(wo, wi) as f64 / g1;
+            e += w;
+            e5 += w * (1.0 - wo.dot(m).clamp(0.0, 1.0) as f64).powi(5);
+        }
+    }
+    let cells = (n * n) as f64;
+    (e / cells, e5 / cells)
+}
+
+/// The tables, computed afresh: (E, E₅, Ē, Ē₅). Ē is integrated from the bilinear interpolant itself,
+/// so that the compensation lobe's albedo is exactly 1 − E(μo) for the interpolated E.
+#[allow(clippy::type_complexity)]
+pub fn generate(n: usize) -> (Box<[[f32; N]; N]>, Box<[[f32; N]; N]>, [f32; N], [f32; N]) {
+    let mut e = Box::new([[0.0f32; N]; N]);
+    let mut e5 = Box::new([[0.0f32; N]; N]);
+    for i in 0..N {
+        let alpha = (roughness_node(i) * roughness_node(i)).max(MIN_ALPHA);
+        for j in 0..N {
+            let (a, b) = integrate_e(mu_node(j), alpha, n);
+            e[i][j] = a as f32;
+            e5[i][j] = b as f32;
+        }
+    }
+    let (mut ea, mut e5a) = ([0.0f32; N], [0.0f32; N]);
+    for i in 0..N {
+        let alpha = (roughness_node(i) * roughness_node(i)).max(MIN_ALPHA);
+        let steps = 4096;
+        let (mut s, mut s5) = (0.0f64, 0.0f64);
+        for k in 0..steps {
+            let mu = (k as f32 + 0.5) / steps as f32;
+            s += (lookup(&e, mu, alpha) * mu) as f64;
+            s5 += (lookup(&e5, mu, alpha) * mu) as f64;
+        }
+        ea[i] = (2.0 * s / steps as f64) as f32;
+        e5a[i] = (2.0 * s5 / steps as f64) as f32;
+    }
+    (e, e5, ea, e5a)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An independent E(μ, α): the same integral of G2/G1(wo) over the unit square, but through Heitz's
+    /// 2018 map of the square to the visible normals ("Sampling the GGX Distribution of Visible
+    /// Normals", JCGT 7(4), listing 1) instead of the spherical caps, with f64 sums.
+    fn e_by_heitz_vndf(mu: f32, alpha: f32, n: usize) -> (f64, f64) {
+        let g = Ggx { ax: alpha, ay: alpha };
+        let wo = Vec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
+        let vh = Vec3::new(alpha * wo.x, alpha * wo.y, wo.z).normalize();
+        let len2 = vh.x * vh.x + vh.y * vh.y;
+        let t1 = if len2 > 0.0 { Vec3::new(-vh.y, vh.x, 0.0) / len2.sqrt() } else { Vec3::X };
+        let t2 = vh.cross(t1);
+        let g1 = g.g1(wo) as f64;
+        let (mut e, mut e5) = (0.0f64, 0.0f64);
+        for i in 0..n {
+            for j in 0..n {
+                let (u1, u2) = ((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+                let r = u1.sqrt();
+                let phi = 2.0 * std::f32::consts::PI * u2;
+                let (p1, mut p2) = (r * phi.cos(), r * phi.sin());
+                let s = 0.5 * (1.0 + vh.z);
+                p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * p2;
+                let nh = t1 * p1 + t2 * p2 + vh * (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt();
+                let m = Vec3::new(alpha * nh.x, alpha * nh.y, nh.z.max(0.0)).normalize();
+                let wi = reflect(wo, m);
+                if wi.z <= 0.0 {
+                    continue;
+                }
+                let w = g.g2(wo, wi) as f64 / g1;
+                e += w;
+                e5 += w * (1.0 - wo.dot(m).clamp(0.0, 1.0) as f64).powi(5);
+            }
+        }
+        let cells = (n * n) as f64;
+        (e / cells, e5 / cells)
+    }
+
+    #[test]
+    fn committed_table_matches_a_fresh_integral() {
+        for i in (0..N).step_by(5) {
+            let alpha = (roughness_node(i) * roughness_node(i)).max(MIN_ALPHA);
+            for j in (0..N).step_by(5) {
+                let mu = mu_node(j);
+                let (e_ref, e5_ref) = e_by_heitz_vndf(mu, alpha, 1024);
+                let (e_t, e5_t) = (table::E[i][j] as f64, table::E5[i][j] as f64);
+                assert!((e_t - e_ref).abs() < 1e-3, "E(μ={mu}, α={alpha}) = {e_t}, integral {e_ref}");
+                assert!((e5_t - e5_ref).abs() < 1e-3, "E5(μ={mu}, α={alpha}) = {e5_t}, integral {e5_ref}");
+            }
+        }
+    }
+
+    #[test]
+    fn averages_are_the_integrals_of_the_table() {
+        for i in [0, 7, 15, 31] {
+            let alpha = (roughness_node(i) * roughness_node(i)).max(MIN_ALPHA);
+            let steps = 1000;
+            let s: f32 = (0..steps).map(|k| (k as f32 + 0.5) / steps as f32).map(|mu| 2.0 * e(mu, alpha) * mu).sum();
+            assert!((s / steps as f32 - e_avg(alpha)).abs() < 1e-4);
+        }
+    }
+
+    #[test]
+    fn known_limits() {
+        // A nearly smooth surface reflects everything (E → 1, E₅ → (1 − μ)⁵); at α = 1 E(1) ≈ 0.45.
+        for j in 3..N {
+            let mu = mu_node(j);
+            assert!((e(mu, MIN_ALPHA) - 1.0).abs() < 2e-3, "μ={mu}: {}", e(mu, MIN_ALPHA));
+            assert!((e5(mu, MIN_ALPHA) - (1.0 - mu).powi(5)).abs() < 5e-3, "μ={mu}");
+        }
+        let e1 = e(1.0, 1.0);
+        assert!(e1 > 0.3 && e1 < 0.6, "{e1}");
+        // Monotone in roughness at normal incidence.
+        let mut last = 2.0;
+        for i in 0..N {
+            let v = table::E[i][N - 1];
+            assert!(v <= last + 1e-4);
+            last = v;
+        }
+    }
+
+    #[test]
+    fn compensated_albedo_is_one_in_closed_form() {
+        // ∫ f_ms cos θi dωi = 1 − E(μo) by construction; check with a midpoint rule in μi.
+        let alpha = 0.5;
+        for mu_o in [0.1f32, 0.5, 0.9] {
+            let steps = 2000;
+            let s: f32 = (0..steps)
+                .map(|k| (k as f32 + 0.5) / steps as f32)
+                .map(|mu_i| ms_lobe(alpha, mu_o, mu_i) * mu_i * 2.0 * std::f32::consts::PI)
+                .sum::<f32>()
+                / steps as f32;
+            assert!((s - (1.0 - e(mu_o, alpha))).abs() < 1e-3, "μo={mu_o}: {s}");
+        }
+    }
+
+    /// Writes `kulla_conty_table.rs`. Run with `-- --ignored` after changing the GGX code.
+    #[test]
+    #[ignore]
+    fn generate_table() {
+        let (e, e5, ea, e5a) = generate(512);
+        let mut s = String::new();
+        s.push_str("//! Generated by `cargo test -p reflet --lib kulla_conty::tests::generate_table -- --ignored`;\n");
+        s.push_str("//! do not edit. Rows: roughness r = i/31 (α = r², clamped); columns: μ = (j + ½)/32.\n\n");
+        s.push_str("#![allow(clippy::excessive_precision)]\n\n");
+        let write2 = |s: &mut String, name: &str, doc: &str, t: &[[f32; N]; N]| {
+            s.push_str(&format!("/// {doc}\npub const {name}: [[f32; 32]; 32] = [\n"));
+            for row in t.iter() {
+                s.push_str("    [");
+                s.push_str(&row.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", "));
+                s.push_str("],\n");
+            }
+            s.push_str("];\n\n");
+        };
+        let write1 = |s: &mut String, name: &str, doc: &str, t: &[f32; N]| {
+            s.push_str(&format!("/// {doc}\npub const {name}: [f32; 32] = [\n    "));
+            s.push_str(&t.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", "));
+            s.push_str(",\n];\n\n");
+        };
+        write2(&mut s, "E", "E(μ, α): single-scattering albedo of GGX with F = 1.", &e);
+        write2(&mut s, "E5", "E₅(μ, α): single-scattering albedo with F = (1 − h·wo)⁵.", &e5);
+        write1(&mut s, "E_AVG", "Ē(α) = 2 ∫ E μ dμ of the interpolated table.", &ea);
+        write1(&mut s, "E5_AVG", "Ē₅(α) = 2 ∫ E₅ μ dμ of the interpolated table.", &e5a);
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/src/bsdf/kulla_conty_table.rs");
+        std::fs::write(path, s.trim_end().to_owned() + "\n").unwrap();
+    }
+}

@@ -1,0 +1,968 @@
+//! The validation battery: one generic set of checks that every reflectance model passes.
+//!
+//! For a [`Case`] (a named [`Bsdf`] with its parameters) and each of a few outgoing directions:
+//!
+//! * **χ²** goodness of fit of [`Bsdf::sample`] against [`Bsdf::pdf`], in the manner of Mitsuba 3's
+//!   `chi2.py`: a histogram of samples over cells uniform in (cos θ, φ) (equal solid angle; an odd
+//!   resolution so that no cell edge sits on a symmetry plane), expected counts from the pdf integrated
+//!   over each cell numerically (adaptive Gauss-Legendre quadrature, refined where the samples
+//!   concentrate), one extra cell for failed samples, pooling of cells expecting fewer than 5, the
+//!   p-value from the regularised upper incomplete gamma function Q(dof/2, χ²/2), and a Šidák-corrected
+//!   threshold 1 − (1 − α)^(1/m) over the m χ² tests of the run. On failure the observed and expected
+//!   tables are written to [`Config::dump_dir`].
+//! * **sample**: f, pdf and weight returned by `sample` equal `eval`, `pdf` and f·cos θi/pdf computed
+//!   apart, within 1e-4 relative; `eval_pdf` equals `eval` and `pdf`.
+//! * **pdf > 0 where f > 0**, on a grid of directions and at the sampled ones.
+//! * **reciprocity**: f(a, b) = f(b, a) within 1e-5 relative, for the models that are reciprocal
+//!   ([`Bsdf::is_reciprocal`]); the others are reported with their largest difference.
+//! * **albedo**: the directional albedo by Monte Carlo ([`Bsdf::albedo`]): ≤ 1 + 3 standard errors for
+//!   energy-conserving models, = 1 within 3 standard errors and 0.5 % for energy-preserving models with
+//!   white parameters ([`Energy`]); models that are not energy-conserving are reported, not hidden.
+//!   With many tests in a run, "3" becomes the Šidák-corrected normal quantile ([`albedo_sigmas`]; 4.1
+//!   for the standard battery's 300 tests), so that a correct model does not fail one test in 300 by
+//!   chance.
+//! * **finite**: no NaN, Inf or negative value at grazing angles, wi = wo, the mirror direction, the
+//!   normal, and random numbers at the edges of [0, 1).
+//!
+//! Every random number is fixed by [`Config::seed`] and the case's name: a run is reproducible and a
+//! test built on it never flakes.
+
+use super::{Bsdf, Energy, random_triple};
+use crate::color::Rgb;
+use crate::math::Vec2;
+use crate::sampling::mix64;
+use glam::Vec3;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+/// A model with fixed parameters, under a name.
+#[derive(Clone, Debug)]
+pub struct Case {
+    /// A name that says what the parameters are, e.g. `conductor gold r=0.3`.
+    pub name: String,
+    /// The model.
+    pub bsdf: Bsdf,
+    /// Whether the parameters are white (reflectances 1, F = 1): then an energy-preserving model must
+    /// have albedo 1.
+    pub white: bool,
+    /// Whether to run the statistical checks (χ², albedo). Off for degenerate parameters (roughness 0),
+    /// which get the other checks.
+    pub statistical: bool,
+}
+
+impl Case {
+    /// A case with statistical checks, coloured parameters.
+    pub fn new(name: impl Into<String>, bsdf: Bsdf) -> Self {
+        Case { name: name.into(), bsdf, white: false, statistical: true }
+    }
+
+    /// The same case, marked as white.
+    pub fn white(mut self) -> Self {
+        self.white = true;
+        self
+    }
+
+    /// The same case, with only the non-statistical checks.
+    pub fn edge(mut self) -> Self {
+        self.statistical = false;
+        self
+    }
+}
+
+/// Settings of a run.
+#[derive(Clone, Debug)]
+pub struct Config {
+    /// Samples per χ² test.
+    pub chi2_samples: u32,
+    /// Cells in cos θ (odd).
+    pub chi2_cos_cells: usize,
+    /// Cells in φ (odd).
+    pub chi2_phi_cells: usize,
+    /// The family-wise significance level α of the χ² tests.
+    pub significance: f64,
+    /// Samples per albedo estimate.
+    pub albedo_samples: u32,
+    /// Seed of every random number.
+    pub seed: u64,
+    /// Standard errors allowed in the albedo checks; [`run`] sets it to [`albedo_sigmas`] of the run's
+    /// number of albedo tests when left at 0.
+    pub albedo_sigmas: f64,
+    /// Where to write χ² tables of failed tests (none: not written).
+    pub dump_dir: Option<PathBuf>,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            chi2_samples: 100_000,
+            chi2_cos_cells: 15,
+            chi2_phi_cells: 31,
+            significance: 0.01,
+            albedo_samples: 100_000,
+            seed: 7,
+            albedo_sigmas: 0.0,
+            dump_dir: None,
+        }
+    }
+}
+
+/// What a check concluded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    /// The property holds.
+    Pass,
+    /// The property does not hold.
+    Fail,
+    /// The model does not claim the property; the value is reported.
+    Reported,
+}
+
+/// The checks of the battery.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Check {
+    /// χ² goodness of fit of sample against pdf.
+    Chi2,
+    /// sample's f, pdf and weight against eval and pdf.
+    Sample,
+    /// pdf > 0 wherever f > 0.
+    PdfCoversF,
+    /// f(a, b) = f(b, a).
+    Reciprocity,
+    /// Directional albedo bounds.
+    Albedo,
+    /// No NaN or Inf.
+    Finite,
+}
+
+/// The outcome of one check on one case (and outgoing direction, where it has one).
+#[derive(Clone, Debug, Serialize)]
+pub struct CheckResult {
+    /// The case's name.
+    pub case: String,
+    /// Which check.
+    pub check: Check,
+    /// θo in degrees, for the checks made per outgoing direction.
+    pub theta_o: Option<f32>,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// The measured quantity (p-value, relative error, albedo, …).
+    pub value: f64,
+    /// What it was compared with.
+    pub threshold: f64,
+    /// A sentence for a person.
+    pub detail: String,
+}
+
+/// Everything a run found.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Report {
+    /// One entry per check, case and direction.
+    pub results: Vec<CheckResult>,
+}
+
+impl Report {
+    /// Whether no check failed.
+    pub fn passed(&self) -> bool {
+        self.results.iter().all(|r| r.verdict != Verdict::Fail)
+    }
+
+    /// The failed checks.
+    pub fn failures(&self) -> impl Iterator<Item = &CheckResult> {
+        self.results.iter().filter(|r| r.verdict == Verdict::Fail)
+    }
+
+    /// A plain-text table, one line per result.
+    pub fn table(&self) -> String {
+        let mut s = format!(
+            "{:<44} {:<12} {:>6} {:<8} {:>12} {:>12}  detail\n",
+            "case", "check", "θo", "verdict", "value", "threshold"
+        );
+        for r in &self.results {
+            let theta = r.theta_o.map(|t| format!("{t:.0}")).unwrap_or_else(|| "-".into());
+            s += &format!(
+                "{:<44} {:<12} {:>6} {:<8} {:>12.6} {:>12.6}  {}\n",
+                r.case,
+                format!("{:?}", r.check),
+                theta,
+                format!("{:?}", r.verdict),
+                r.value,
+                r.threshold,
+                r.detail
+            );
+        }
+        s
+    }
+}
+
+/// The outgoing directions of the battery: θo = 0°, 30°, 60°, 75°, 87° at azimuths that break the
+/// symmetries of anisotropic models.
+pub fn directions() -> [Vec3; 5] {
+    [(0.0, 0.0), (30.0, 17.0), (60.0, 101.0), (75.0, 223.0), (87.0, 310.0)].map(|(t, p): (f32, f32)| {
+        let (t, p) = (t.to_radians(), p.to_radians());
+        Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
+    })
+}
+
+fn theta_deg(w: Vec3) -> f32 {
+    w.z.clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+fn name_hash(name: &str) -> u64 {
+    name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
+}
+
+/// Runs every check on every case.
+pub fn run(cases: &[Case], config: &Config) -> Report {
+    let dirs = directions();
+    let mut jobs = Vec::new();
+    for ci in 0..cases.len() {
+        for di in 0..dirs.len() {
+            jobs.push((ci, di));
+        }
+    }
+    let chi2_count = cases.iter().filter(|c| c.statistical).count() * dirs.len();
+    let per_test = 1.0 - (1.0 - config.significance).powf(1.0 / chi2_count.max(1) as f64);
+    let mut config = config.clone();
+    if config.albedo_sigmas <= 0.0 {
+        config.albedo_sigmas = albedo_sigmas(chi2_count, config.significance);
+    }
+    let config = &config;
+    let mut per_dir: Vec<(usize, usize, Vec<CheckResult>)> = jobs
+        .par_iter()
+        .map(|&(ci, di)| {
+            let c = &cases[ci];
+            (ci, di, check_direction(c, dirs[di], di as u64, config, per_test))
+        })
+        .collect();
+    per_dir.sort_by_key(|(ci, di, _)| (*ci, *di));
+    let mut report = Report::default();
+    for (ci, c) in cases.iter().enumerate() {
+        for (_, _, r) in per_dir.iter_mut().filter(|(i, _, _)| *i == ci) {
+            report.results.append(r);
+        }
+        report.results.push(reciprocity(c, config));
+    }
+    report
+}
+
+fn result(
+    c: &Case,
+    check: Check,
+    wo: Option<Vec3>,
+    verdict: Verdict,
+    value: f64,
+    threshold: f64,
+    detail: String,
+) -> CheckResult {
+    CheckResult { case: c.name.clone(), check, theta_o: wo.map(theta_deg), verdict, value, threshold, detail }
+}
+
+fn pass_or_fail(ok: bool) -> Verdict {
+    if ok { Verdict::Pass } else { Verdict::Fail }
+}
+
+/// The number of standard errors k allowed for one of m albedo tests: 3, or the two-sided normal
+/// quantile of the Šidák-corrected level when m tests at family-wise level α need more (so that a
+/// correct model fails the run with probability ≤ α).
+pub fn albedo_sigmas(m: usize, alpha: f64) -> f64 {
+    let per_test = 1.0 - (1.0 - alpha).powf(1.0 / m.max(1) as f64);
+    (std::f64::consts::SQRT_2 * statrs::function::erf::erfc_inv(per_test)).max(3.0)
+}
+
+fn check_direction(c: &Case, wo: Vec3, di: u64, config: &Config, per_test: f64) -> Vec<CheckResult> {
+    let seed = mix64(config.seed ^ name_hash(&c.name)) ^ di.wrapping_mul(0x9e37_79b9);
+    let mut out = vec![sample_consistency(c, wo, seed), pdf_covers_f(c, wo, seed), finite(c, wo)];
+    if c.statistical {
+        out.push(chi2(c, wo, seed, config, per_test));
+        out.push(albedo(c, wo, seed, config, per_test_sigmas(config)));
+    }
+    out
+}
+
+fn rel_diff(a: Rgb, b: Rgb) -> f32 {
+    let scale = a.abs().max_element().max(b.abs().max_element());
+    if scale == 0.0 { 0.0 } else { (a - b).abs().max_element() / scale }
+}
+
+fn sample_consistency(c: &Case, wo: Vec3, seed: u64) -> CheckResult {
+    let mut worst = 0.0f32;
+    let mut what = String::from("f, pdf and weight agree with eval and pdf");
+    for i in 0..4096u64 {
+        let (uc, u) = random_triple(seed ^ 0x51, i);
+        let Some(s) = c.bsdf.sample(wo, uc, u) else { continue };
+        let (f, pdf) = (c.bsdf.eval(wo, s.wi), c.bsdf.pdf(wo, s.wi));
+        let (f2, pdf2) = c.bsdf.eval_pdf(wo, s.wi);
+        let weight = f * (s.wi.z / pdf);
+        let errs = [
+            (rel_diff(s.f, f), "sample's f differs from eval"),
+            (rel_diff(Rgb::splat(s.pdf), Rgb::splat(pdf)), "sample's pdf differs from pdf"),
+            (rel_diff(s.weight, weight), "weight ≠ f·cos/pdf"),
+            (rel_diff(f2, f).max(rel_diff(Rgb::splat(pdf2), Rgb::splat(pdf))), "eval_pdf differs from eval, pdf"),
+            (if s.lobe.contains(super::Lobe::REFLECTION) { 0.0 } else { 1.0 }, "a lobe without the reflection flag"),
+        ];
+        for (e, msg) in errs {
+            if e.is_nan() || e > worst {
+                worst = if e.is_nan() { f32::INFINITY } else { e };
+                what = format!("{msg} at wi = {:?}", s.wi);
+            }
+        }
+    }
+    result(c, Check::Sample, Some(wo), pass_or_fail(worst <= 1e-4), worst as f64, 1e-4, what)
+}
+
+fn pdf_covers_f(c: &Case, wo: Vec3, seed: u64) -> CheckResult {
+    let mut bad = 0usize;
+    let mut example = String::new();
+    let mut test = |wi: Vec3| {
+        let (f, pdf) = c.bsdf.eval_pdf(wo, wi);
+        if f.max_element() > 0.0 && (pdf.is_nan() || pdf <= 0.0) {
+            if bad == 0 {
+                example = format!("f = {f} but pdf = {pdf} at wi = {wi:?}");
+            }
+            bad += 1;
+        }
+    };
+    let (n_cos, n_phi) = (64, 128);
+    for i in 0..n_cos {
+        for j in 0..n_phi {
+            let z = (i as f32 + 0.5) / n_cos as f32;
+            let phi = (j as f32 + 0.5) / n_phi as f32 * std::f32::consts::TAU;
+            let r = (1.0 - z * z).sqrt();
+            test(Vec3::new(r * phi.cos(), r * phi.sin(), z));
+        }
+    }
+    for i in 0..1024u64 {
+        let (_, u) = random_triple(seed ^ 0xc0, i);
+        test(crate::math::square_to_cosine_hemisphere(u));
+    }
+    let detail = if bad == 0 { "pdf > 0 wherever f > 0".into() } else { format!("{bad} directions; e.g. {example}") };
+    result(c, Check::PdfCoversF, Some(wo), pass_or_fail(bad == 0), bad as f64, 0.0, detail)
+}
+
+fn finite(c: &Case, wo: Vec3) -> CheckResult {
+    let mirror = Vec3::new(-wo.x, -wo.y, wo.z);
+    let grazing = |t: f32, p: f32| {
+        let (t, p) = (t.to_radians(), p.to_radians());
+        Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos()).normalize()
+    };
+    let wis = [wo, mirror, Vec3::Z, grazing(89.9, 0.0), grazing(89.999, 180.0), grazing(89.999, 90.0)];
+    let wos = [wo, grazing(89.99, 45.0), grazing(89.9999, 0.0)];
+    let mut problem = None;
+    for &o in &wos {
+        for &i in &wis {
+            let (f, pdf) = c.bsdf.eval_pdf(o, i);
+            if !f.is_finite() || f.min_element() < 0.0 || !pdf.is_finite() || pdf < 0.0 {
+                problem.get_or_insert(format!("eval/pdf = {f}, {pdf} at wo = {o:?}, wi = {i:?}"));
+            }
+        }
+        for uc in [0.0, 0.5, 0.999_999] {
+            for u in [Vec2::ZERO, Vec2::splat(0.5), Vec2::splat(0.999_999), Vec2::new(0.0, 0.999_999)] {
+                if let Some(s) = c.bsdf.sample(o, uc, u)
+                    && (!s.weight.is_finite() || !s.f.is_finite() || !s.pdf.is_finite() || s.weight.min_element() < 0.0)
+                {
+                    problem.get_or_insert(format!("sample gives {s:?} at wo = {o:?}, uc = {uc}, u = {u}"));
+                }
+            }
+        }
+    }
+    let ok = problem.is_none();
+    result(
+        c,
+        Check::Finite,
+        Some(wo),
+        pass_or_fail(ok),
+        if ok { 0.0 } else { 1.0 },
+        0.0,
+        problem.unwrap_or_else(|| "finite everywhere tried".into()),
+    )
+}
+
+fn reciprocity(c: &Case, config: &Config) -> CheckResult {
+    let seed = mix64(config.seed ^ name_hash(&c.name) ^ 0x7ec1);
+    let mut worst = 0.0f32;
+    let mut at = String::new();
+    for i in 0..512u64 {
+        let (_, u) = random_triple(seed, 2 * i);
+        let (_, v) = random_triple(seed, 2 * i + 1);
+        let a = crate::math::square_to_cosine_hemisphere(u);
+        let b = crate::math::square_to_cosine_hemisphere(v);
+        if a.z < 0.02 || b.z < 0.02 {
+            continue;
+        }
+        let e = rel_diff(c.bsdf.eval(a, b), c.bsdf.eval(b, a));
+        if e > worst {
+            worst = e;
+            at = format!("at {a:?}, {b:?}");
+        }
+    }
+    let verdict = if c.bsdf.is_reciprocal() { pass_or_fail(worst <= 1e-5) } else { Verdict::Reported };
+    let detail = if c.bsdf.is_reciprocal() {
+        format!("largest relative difference {worst:.2e} {at}")
+    } else {
+        format!("not reciprocal by design: largest relative difference {worst:.2e}")
+    };
+    result(c, Check::Reciprocity, None, verdict, worst as f64, 1e-5, detail)
+}
+
+fn per_test_sigmas(config: &Config) -> f64 {
+    config.albedo_sigmas
+}
+
+fn albedo(c: &Case, wo: Vec3, seed: u64, config: &Config, k: f64) -> CheckResult {
+    let k = k as f32;
+    let est = c.bsdf.albedo(wo, config.albedo_samples, seed ^ 0xa1b);
+    let (mean, se) = (est.mean, est.std_error);
+    // Rounding of f32 sums: an estimator of zero variance (Lambert) is still only exact to ~1e-6.
+    const FLOOR: f32 = 1e-5;
+    let energy = c.bsdf.energy();
+    let summary =
+        format!("albedo = [{:.5}, {:.5}, {:.5}] ± [{:.5}, {:.5}, {:.5}]", mean.x, mean.y, mean.z, se.x, se.y, se.z);
+    let max = mean.max_element() as f64;
+    match energy {
+        Energy::NotConserving => result(
+            c,
+            Check::Albedo,
+            Some(wo),
+            Verdict::Reported,
+            max,
+            1.0,
+            format!("not energy-conserving by design: {summary}"),
+        ),
+        Energy::Preserving if c.white => {
+            let dev = (mean - Rgb::ONE).abs();
+            let ok = (0..3).all(|i| dev[i] <= k * se[i] + FLOOR && dev[i] <= 0.005);
+            result(
+                c,
+                Check::Albedo,
+                Some(wo),
+                pass_or_fail(ok),
+                max,
+                1.0,
+                format!("must be 1 ({k:.2} s.e., 0.5 %): {summary}"),
+            )
+        }
+        _ => {
+            let ok = (0..3).all(|i| mean[i] <= 1.0 + k * se[i] + FLOOR);
+            result(
+                c,
+                Check::Albedo,
+                Some(wo),
+                pass_or_fail(ok),
+                max,
+                1.0,
+                format!("must be ≤ 1 + {k:.2} s.e.: {summary}"),
+            )
+        }
+    }
+}
+
+/// 4-point Gauss-Legendre nodes and weights on [0, 1].
+const GL4: [(f64, f64); 4] = [
+    (0.069_431_844_202_973_71, 0.173_927_422_568_726_93),
+    (0.330_009_478_207_571_9, 0.326_072_577_431_273_07),
+    (0.669_990_521_792_428_1, 0.326_072_577_431_273_07),
+    (0.930_568_155_797_026_3, 0.173_927_422_568_726_93),
+];
+
+/// A rectangle [z0, z1] × [p0, p1] in (cos θ, φ).
+#[derive(Clone, Copy)]
+struct Rect {
+    z0: f64,
+    z1: f64,
+    p0: f64,
+    p1: f64,
+}
+
+impl Rect {
+    fn quarters(&self, split_z: bool, split_p: bool) -> Vec<Rect> {
+        let zs: Vec<(f64, f64)> = if split_z {
+            vec![(self.z0, 0.5 * (self.z0 + self.z1)), (0.5 * (self.z0 + self.z1), self.z1)]
+        } else {
+            vec![(self.z0, self.z1)]
+        };
+        let ps: Vec<(f64, f64)> = if split_p {
+            vec![(self.p0, 0.5 * (self.p0 + self.p1)), (0.5 * (self.p0 + self.p1), self.p1)]
+        } else {
+            vec![(self.p0, self.p1)]
+        };
+        let mut out = Vec::with_capacity(4);
+        for &(z0, z1) in &zs {
+            for &(p0, p1) in &ps {
+                out.push(Rect { z0, z1, p0, p1 });
+            }
+        }
+        out
+    }
+
+    fn contains(&self, (z, p): (f64, f64)) -> bool {
+        z >= self.z0 && z < self.z1 && p >= self.p0 && p < self.p1
+    }
+}
+
+/// ∫ pdf over a rectangle of (cos θ, φ) (dω = d cos θ dφ) with 4 × 4 Gauss-Legendre points.
+fn gauss(pdf: &dyn Fn(f64, f64) -> f64, r: Rect) -> f64 {
+    let (dz, dp) = (r.z1 - r.z0, r.p1 - r.p0);
+    let mut s = 0.0;
+    for &(x, wx) in &GL4 {
+        for &(y, wy) in &GL4 {
+            s += wx * wy * pdf(r.z0 + x * dz, r.p0 + y * dp);
+        }
+    }
+    s * dz * dp
+}
+
+/// Adaptive integration of the pdf over a cell (the result is in probability; `n` samples were drawn).
+///
+/// The samples only say where to look, never what the integral is: where they concentrate in one half
+/// of the rectangle it zooms in on that half, so that a narrow lobe is not stepped over; a
+/// rectangle whose integral disagrees with its sample count by more than 4 standard deviations is split
+/// further (down to pieces holding 16 samples); elsewhere it halves the rectangle until 4 × 4 and
+/// 4 × (4 × 4) Gauss-Legendre points agree within `tol`.
+fn integrate(
+    pdf: &dyn Fn(f64, f64) -> f64,
+    r: Rect,
+    pts: Vec<(f64, f64)>,
+    zoom: u32,
+    refine: u32,
+    tol: f64,
+    n: f64,
+) -> f64 {
+    const MAX_ZOOM: u32 = 48;
+    const MAX_REFINE: u32 = 6;
+    let children =
+        |q: Rect, pts: &[(f64, f64)]| -> Vec<(f64, f64)> { pts.iter().copied().filter(|&x| q.contains(x)).collect() };
+    let k = pts.len() as f64;
+    if pts.len() > 16 && zoom < MAX_ZOOM {
+        // An axis is split when more than three quarters of the samples sit in one half of it (a
+        // concentration that a few outliers cannot hide), or when many samples fill the rectangle.
+        let (zm, pm) = (0.5 * (r.z0 + r.z1), 0.5 * (r.p0 + r.p1));
+        let low_z = pts.iter().filter(|x| x.0 < zm).count() as f64;
+        let low_p = pts.iter().filter(|x| x.1 < pm).count() as f64;
+        let lopsided = |low: f64| low.max(k - low) > 0.75 * k;
+        let (mut split_z, mut split_p) = (lopsided(low_z), lopsided(low_p));
+        if !split_z && !split_p && pts.len() > 256 {
+            (split_z, split_p) = (true, true);
+        }
+        if split_z || split_p {
+            return r
+                .quarters(split_z, split_p)
+                .into_iter()
+                .map(|q| integrate(pdf, q, children(q, &pts), zoom + 1, refine, tol, n))
+                .sum();
+        }
+    }
+    let coarse = gauss(pdf, r);
+    let quarters = r.quarters(true, true);
+    let fine: f64 = quarters.iter().map(|&q| gauss(pdf, q)).sum();
+    let converged = (fine - coarse).abs() <= tol || refine >= MAX_REFINE;
+    let consistent = pts.len() <= 16 || zoom >= MAX_ZOOM || (n * fine - k).abs() <= 4.0 * k.max(n * fine).sqrt() + 2.0;
+    if converged && consistent {
+        return fine;
+    }
+    let (zoom, refine) = if converged { (zoom + 1, refine) } else { (zoom, refine + 1) };
+    quarters.into_iter().map(|q| integrate(pdf, q, children(q, &pts), zoom, refine, 0.5 * tol, n)).sum()
+}
+
+/// The observed and expected counts of one χ² test, cell by cell (row-major in cos θ, then φ), and the
+/// failed-sample cell.
+#[derive(Clone, Debug)]
+pub struct Chi2Tables {
+    /// Cells in cos θ.
+    pub n_cos: usize,
+    /// Cells in φ.
+    pub n_phi: usize,
+    /// Observed counts.
+    pub observed: Vec<f64>,
+    /// Expected counts.
+    pub expected: Vec<f64>,
+    /// Failed samples: observed and expected.
+    pub failed: (f64, f64),
+}
+
+/// The histogram of samples and the integrated pdf of a model for one outgoing direction.
+pub fn chi2_tables(bsdf: &Bsdf, wo: Vec3, samples: u32, n_cos: usize, n_phi: usize, seed: u64) -> Chi2Tables {
+    chi2_tables_of(|uc, u| bsdf.sample(wo, uc, u).map(|s| s.wi), |wi| bsdf.pdf(wo, wi), samples, n_cos, n_phi, seed)
+}
+
+/// [`chi2_tables`] for any sampler (uc, u) → wi and density wi → pdf on the upper hemisphere.
+pub fn chi2_tables_of(
+    sample: impl Fn(f32, Vec2) -> Option<Vec3>,
+    pdf: impl Fn(Vec3) -> f32,
+    samples: u32,
+    n_cos: usize,
+    n_phi: usize,
+    seed: u64,
+) -> Chi2Tables {
+    let two_pi = 2.0 * PI;
+    let mut observed = vec![0.0; n_cos * n_phi];
+    let mut points: Vec<Vec<(f64, f64)>> = vec![Vec::new(); n_cos * n_phi];
+    let mut failed = 0.0;
+    for i in 0..u64::from(samples) {
+        let (uc, u) = random_triple(seed, i);
+        match sample(uc, u) {
+            Some(wi) if wi.z > 0.0 => {
+                let z = wi.z as f64;
+                let mut p = (wi.y as f64).atan2(wi.x as f64);
+                if p < 0.0 {
+                    p += two_pi;
+                }
+                let zi = ((z * n_cos as f64) as usize).min(n_cos - 1);
+                let pi = ((p / two_pi * n_phi as f64) as usize).min(n_phi - 1);
+                observed[zi * n_phi + pi] += 1.0;
+                points[zi * n_phi + pi].push((z, p));
+            }
+            _ => failed += 1.0,
+        }
+    }
+    let density = |z: f64, p: f64| -> f64 {
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        pdf(Vec3::new((r * p.cos()) as f32, (r * p.sin()) as f32, z as f32)) as f64
+    };
+    let n = f64::from(samples);
+    let tol = 0.02 / n;
+    let expected: Vec<f64> = points
+        .into_iter()
+        .enumerate()
+        .map(|(k, pts)| {
+            let (zi, pi) = (k / n_phi, k % n_phi);
+            let r = Rect {
+                z0: zi as f64 / n_cos as f64,
+                z1: (zi + 1) as f64 / n_cos as f64,
+                p0: pi as f64 / n_phi as f64 * two_pi,
+                p1: (pi + 1) as f64 / n_phi as f64 * two_pi,
+            };
+            n * integrate(&density, r, pts, 0, 0, tol, n)
+        })
+        .collect();
+    let total: f64 = expected.iter().sum();
+    Chi2Tables { n_cos, n_phi, observed, expected, failed: (failed, (n - total).max(0.0)) }
+}
+
+/// The χ² statistic, degrees of freedom and p-value of tables, with Mitsuba's pooling of cells that
+/// expect fewer than 5 samples. Err when a cell expecting nothing received samples.
+pub fn chi2_statistic(t: &Chi2Tables) -> Result<(f64, usize, f64), String> {
+    let mut cells: Vec<(f64, f64)> = t.observed.iter().copied().zip(t.expected.iter().copied()).collect();
+    if let Some(&(obs, _)) = cells.iter().find(|&&(obs, exp)| exp <= 0.0 && obs > 0.0) {
+        return Err(format!("{obs} samples fell in a cell whose pdf integrates to 0"));
+    }
+    // The failed-sample cell's expectation N (1 − ∫pdf) is a difference of integrals, zero up to
+    // quadrature error: it is pooled like any small cell, never a hard failure.
+    cells.push(t.failed);
+    cells.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let (mut chi2, mut dof) = (0.0, 0usize);
+    let (mut pool_obs, mut pool_exp) = (0.0, 0.0);
+    for &(obs, exp) in &cells {
+        if exp < 5.0 || (pool_exp > 0.0 && pool_exp < 5.0) {
+            pool_obs += obs;
+            pool_exp += exp;
+        } else {
+            chi2 += (obs - exp) * (obs - exp) / exp;
+            dof += 1;
+        }
+    }
+    if pool_exp > 0.0 {
+        chi2 += (pool_obs - pool_exp) * (pool_obs - pool_exp) / pool_exp;
+        dof += 1;
+    }
+    if dof <= 1 {
+        return Ok((chi2, 0, 1.0));
+    }
+    let dof = dof - 1;
+    let p = statrs::function::gamma::gamma_ur(dof as f64 / 2.0, chi2 / 2.0);
+    Ok((chi2, dof, p))
+}
+
+fn chi2(c: &Case, wo: Vec3, seed: u64, config: &Config, per_test: f64) -> CheckResult {
+    let t = chi2_tables(&c.bsdf, wo, config.chi2_samples, config.chi2_cos_cells, config.chi2_phi_cells, seed ^ 0xc412);
+    let (verdict, value, detail) = match chi2_statistic(&t) {
+        Ok((stat, dof, p)) => (pass_or_fail(p >= per_test), p, format!("χ² = {stat:.1}, {dof} dof, p = {p:.3e}")),
+        Err(e) => (Verdict::Fail, 0.0, e),
+    };
+    let mut detail = detail;
+    if verdict == Verdict::Fail
+        && let Some(dir) = &config.dump_dir
+    {
+        let file = dir.join(format!("{}-theta{:.0}.txt", sanitize(&c.name), theta_deg(wo)));
+        if std::fs::create_dir_all(dir).is_ok() && std::fs::write(&file, dump(&c.name, wo, &t)).is_ok() {
+            detail += &format!("; tables in {}", file.display());
+        }
+    }
+    result(c, Check::Chi2, Some(wo), verdict, value, per_test, detail)
+}
+
+fn sanitize(name: &str) -> String {
+    name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { '_' }).collect()
+}
+
+/// The tables as text: observed, expected and (obs − exp)/√exp per cell, rows from cos θ = 0 up.
+pub fn dump(name: &str, wo: Vec3, t: &Chi2Tables) -> String {
+    let mut s = format!("χ² tables for {name}, wo = {wo:?}; rows: cos θ from 0 to 1; columns: φ from 0 to 2π\n");
+    s += &format!("failed samples: observed {}, expected {:.2}\n", t.failed.0, t.failed.1);
+    type Cell = fn(f64, f64) -> f64;
+    let sections: [(&str, Cell); 3] = [
+        ("observed", |o, _| o),
+        ("expected", |_, e| e),
+        ("(observed - expected) / sqrt(expected)", |o, e| if e > 0.0 { (o - e) / e.sqrt() } else { 0.0 }),
+    ];
+    for (title, f) in sections {
+        s += &format!("\n{title}\n");
+        for zi in 0..t.n_cos {
+            let row: Vec<String> = (0..t.n_phi)
+                .map(|pi| format!("{:9.2}", f(t.observed[zi * t.n_phi + pi], t.expected[zi * t.n_phi + pi])))
+                .collect();
+            s += &row.join(" ");
+            s += "\n";
+        }
+    }
+    s
+}
+
+/// The battery's standard cases: every model over a grid of parameters (roughness 0.05 … 1, white and
+/// coloured, metalness 0 / 0.5 / 1), plus degenerate parameters (roughness 0, F0 = 0 and 1) checked
+/// for finiteness and consistency only.
+pub fn standard_cases() -> Vec<Case> {
+    use super::*;
+    let gold = Rgb::new(1.0, 0.85, 0.57);
+    let colour = Rgb::new(0.9, 0.5, 0.2);
+    let mut v = vec![
+        Case::new("lambert white", Bsdf::Lambert(Lambert { reflectance: Rgb::ONE })).white(),
+        Case::new("lambert colour", Bsdf::Lambert(Lambert { reflectance: colour })),
+        Case::new("oren-nayar qualitative s=0.3", Bsdf::OrenNayar(OrenNayar::new(Rgb::ONE, 0.3))).white(),
+        Case::new("oren-nayar qualitative s=1.0 colour", Bsdf::OrenNayar(OrenNayar::new(colour, 1.0))),
+    ];
+    for r in [0.05, 0.5, 1.0] {
+        v.push(
+            Case::new(format!("oren-nayar fujii r={r}"), Bsdf::Fujii(Fujii { reflectance: Rgb::ONE, roughness: r }))
+                .white(),
+        );
+        v.push(
+            Case::new(format!("oren-nayar eon r={r}"), Bsdf::Eon(Eon { reflectance: Rgb::ONE, roughness: r })).white(),
+        );
+    }
+    v.push(Case::new("oren-nayar eon r=0.5 colour", Bsdf::Eon(Eon { reflectance: colour, roughness: 0.5 })));
+    v.push(Case::new("oren-nayar eon r=0", Bsdf::Eon(Eon { reflectance: Rgb::ONE, roughness: 0.0 })).white());
+    for form in [SpecularForm::Normalized, SpecularForm::Classic] {
+        for s in [8.0, 64.0] {
+            let p = Plastic { diffuse: Rgb::splat(0.5), specular: Rgb::splat(0.5), shininess: s, form };
+            v.push(Case::new(format!("{} s={s}", Bsdf::Plastic(p).name()), Bsdf::Plastic(p)));
+        }
+    }
+    for r in [0.05, 0.3, 1.0] {
+        for m in [0.0, 0.5, 1.0] {
+            let ct = CookTorrance::new(gold, r, gold, r, m, Geometry::Smith).with_multiscatter(true);
+            v.push(Case::new(format!("cook-torrance gold r={r} m={m}"), Bsdf::CookTorrance(ct)));
+        }
+        let white = CookTorrance::new(Rgb::ONE, r, Rgb::ONE, r, 1.0, Geometry::Smith).with_multiscatter(true);
+        v.push(Case::new(format!("cook-torrance F0=1 r={r} m=1"), Bsdf::CookTorrance(white)).white());
+    }
+    let seed = CookTorrance::new(gold, 0.3, gold, 0.3, 0.5, Geometry::Smith);
+    v.push(Case::new("cook-torrance seed (single scattering) m=0.5", Bsdf::CookTorrance(seed)));
+    let schlick = CookTorrance::new(Rgb::ONE, 0.3, Rgb::ONE, 0.6, 1.0, Geometry::SchlickGgx);
+    v.push(Case::new("cook-torrance schlick-ggx F0=1 r=0.6", Bsdf::CookTorrance(schlick)).white());
+    let au = fresnel::metal("gold").expect("gold is in the table");
+    let au = Fresnel::Conductor { eta: au.eta, k: au.k };
+    for r in [0.05, 0.5, 1.0] {
+        v.push(Case::new(
+            format!("conductor gold r={r}"),
+            Bsdf::Conductor(Conductor::new(microfacet::Ggx::from_roughness(r), au, true)),
+        ));
+    }
+    for r in [0.2, 1.0] {
+        let c = Conductor::new(microfacet::Ggx::from_roughness(r), Fresnel::Schlick(Rgb::ONE), true);
+        v.push(Case::new(format!("conductor F=1 r={r}"), Bsdf::Conductor(c)).white());
+        let c = Conductor::new(microfacet::Ggx::from_roughness(r), Fresnel::Schlick(Rgb::ONE), false);
+        v.push(Case::new(format!("conductor F=1 r={r} single scattering"), Bsdf::Conductor(c)).white());
+    }
+    let aniso = Conductor::new(microfacet::Ggx::from_roughness_xy(0.2, 0.7), au, true);
+    v.push(Case::new("conductor gold anisotropic r=(0.2, 0.7)", Bsdf::Conductor(aniso)));
+    let f82 =
+        Conductor::new(microfacet::Ggx::from_roughness(0.4), Fresnel::f82_tint(colour, Rgb::new(1.0, 0.8, 0.6)), true);
+    v.push(Case::new("conductor f82-tint r=0.4", Bsdf::Conductor(f82)));
+    for r in [0.05, 0.5, 1.0] {
+        for m in [0.0, 0.5, 1.0] {
+            v.push(Case::new(
+                format!("metal-rough colour r={r} m={m}"),
+                Bsdf::MetalRough(MetalRough::new(colour, m, r, true)),
+            ));
+        }
+        v.push(
+            Case::new(
+                format!("metal-rough white metal r={r}"),
+                Bsdf::MetalRough(MetalRough::new(Rgb::ONE, 1.0, r, true)),
+            )
+            .white(),
+        );
+    }
+    v.push(Case::new("metal-rough white r=0.5 m=0", Bsdf::MetalRough(MetalRough::new(Rgb::ONE, 0.0, 0.5, true))));
+    v.push(Case::new(
+        "metal-rough white metal r=1 single scattering",
+        Bsdf::MetalRough(MetalRough::new(Rgb::ONE, 1.0, 1.0, false)),
+    ));
+    for r in [0.05, 0.5, 1.0] {
+        v.push(
+            Case::new(format!("rough-plastic white r={r}"), Bsdf::RoughPlastic(RoughPlastic::new(Rgb::ONE, r, 1.5)))
+                .white(),
+        );
+    }
+    v.push(Case::new("rough-plastic colour r=0.3", Bsdf::RoughPlastic(RoughPlastic::new(colour, 0.3, 1.5))));
+    v.push(
+        Case::new("rough-plastic white r=0.5 ior=2.5", Bsdf::RoughPlastic(RoughPlastic::new(Rgb::ONE, 0.5, 2.5)))
+            .white(),
+    );
+
+    // Degenerate parameters: only the deterministic checks.
+    let edge = [
+        (
+            "cook-torrance r=0 m=1",
+            Bsdf::CookTorrance(CookTorrance::new(gold, 0.0, gold, 0.0, 1.0, Geometry::Smith).with_multiscatter(true)),
+        ),
+        (
+            "cook-torrance F0=0 r=1 m=1",
+            Bsdf::CookTorrance(
+                CookTorrance::new(Rgb::ZERO, 1.0, Rgb::ZERO, 1.0, 1.0, Geometry::Smith).with_multiscatter(true),
+            ),
+        ),
+        ("conductor gold r=0", Bsdf::Conductor(Conductor::new(microfacet::Ggx::from_roughness(0.0), au, true))),
+        (
+            "conductor F0=0 r=0.5",
+            Bsdf::Conductor(Conductor::new(microfacet::Ggx::from_roughness(0.5), Fresnel::Schlick(Rgb::ZERO), true)),
+        ),
+        (
+            "conductor F0=1 r=0",
+            Bsdf::Conductor(Conductor::new(microfacet::Ggx::from_roughness(0.0), Fresnel::Schlick(Rgb::ONE), true)),
+        ),
+        ("metal-rough r=0 m=0.5", Bsdf::MetalRough(MetalRough::new(colour, 0.5, 0.0, true))),
+        ("metal-rough black r=1 m=1", Bsdf::MetalRough(MetalRough::new(Rgb::ZERO, 1.0, 1.0, true))),
+        ("rough-plastic r=0", Bsdf::RoughPlastic(RoughPlastic::new(colour, 0.0, 1.5))),
+        ("rough-plastic ior=1 (no coat)", Bsdf::RoughPlastic(RoughPlastic::new(colour, 0.5, 1.0))),
+        ("oren-nayar qualitative s=0 black", Bsdf::OrenNayar(OrenNayar::new(Rgb::ZERO, 0.0))),
+        (
+            "plastic classic s=1000",
+            Bsdf::Plastic(Plastic {
+                diffuse: Rgb::splat(0.5),
+                specular: Rgb::splat(0.5),
+                shininess: 1000.0,
+                form: SpecularForm::Classic,
+            }),
+        ),
+    ];
+    v.extend(edge.into_iter().map(|(n, b)| Case::new(n, b).edge()));
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{cosine_hemisphere_pdf, square_to_cosine_hemisphere};
+
+    fn dump_dir() -> PathBuf {
+        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../target/bsdf-chi2"))
+    }
+
+    /// The whole battery over every model. On failure the report's failures are printed and the χ²
+    /// tables are in target/bsdf-chi2/.
+    #[test]
+    fn battery_passes_for_every_model() {
+        let config = Config { dump_dir: Some(dump_dir()), ..Config::default() };
+        let start = std::time::Instant::now();
+        let report = run(&standard_cases(), &config);
+        let table = report.table();
+        let _ = std::fs::create_dir_all(dump_dir());
+        let _ = std::fs::write(dump_dir().join("report.txt"), &table);
+        let failures: Vec<_> =
+            report.failures().map(|r| format!("{} {:?} θo={:?}: {}", r.case, r.check, r.theta_o, r.detail)).collect();
+        assert!(failures.is_empty(), "{} failures in {:?}:\n{}", failures.len(), start.elapsed(), failures.join("\n"));
+        // The report hides nothing: the seed's non-conserving and non-reciprocal models are reported.
+        assert!(report.results.iter().any(|r| r.verdict == Verdict::Reported && r.check == Check::Reciprocity));
+        assert!(report.results.iter().any(|r| r.verdict == Verdict::Reported && r.check == Check::Albedo));
+    }
+
+    /// The χ² test must reject a sampler whose pdf is wrong: cosine samples against a uniform pdf, and
+    /// against a cosine pdf 3 % off in one half.
+    #[test]
+    fn chi2_rejects_a_wrong_pdf() {
+        let sample = |_uc: f32, u: Vec2| Some(square_to_cosine_hemisphere(u));
+        let ok = chi2_tables_of(sample, |wi| cosine_hemisphere_pdf(wi.z), 50_000, 15, 31, 3);
+        let (_, _, p) = chi2_statistic(&ok).unwrap();
+        assert!(p > 1e-3, "the right pdf was rejected: p = {p}");
+        let uniform = chi2_tables_of(sample, |_| 1.0 / (2.0 * std::f32::consts::PI), 50_000, 15, 31, 3);
+        let (_, _, p) = chi2_statistic(&uniform).unwrap();
+        assert!(p < 1e-10, "a uniform pdf was accepted: p = {p}");
+        let skewed = |wi: Vec3| cosine_hemisphere_pdf(wi.z) * if wi.y > 0.0 { 1.03 } else { 0.97 };
+        let bad = chi2_tables_of(sample, skewed, 200_000, 15, 31, 3);
+        let (_, _, p) = chi2_statistic(&bad).unwrap();
+        assert!(p < 1e-4, "a 3 % error was accepted: p = {p}");
+    }
+
+    /// A narrow lobe (GGX at α = 0.0025 seen at normal incidence) is integrated to its full mass.
+    #[test]
+    fn narrow_lobes_are_integrated() {
+        let b = Bsdf::Conductor(super::super::Conductor::new(
+            super::super::microfacet::Ggx::from_roughness(0.05),
+            super::super::Fresnel::Schlick(Rgb::ONE),
+            false,
+        ));
+        let t = chi2_tables(&b, Vec3::Z, 20_000, 15, 31, 1);
+        let total: f64 = t.expected.iter().sum::<f64>() / 20_000.0;
+        assert!((total - 1.0).abs() < 1e-3, "∫pdf = {total}");
+    }
+
+    #[test]
+    fn pooling_and_p_value_by_hand() {
+        // Two cells of 50 / 50 observed against 40 / 60 expected, and one empty cell expecting 1 that is
+        // pooled with the failed-sample cell (0 / 0) and then with the next (pool needs ≥ 5): χ² =
+        // 100/40 + 100/60 + ... computed below by the same rule.
+        let t = Chi2Tables {
+            n_cos: 1,
+            n_phi: 3,
+            observed: vec![50.0, 50.0, 0.0],
+            expected: vec![40.0, 59.0, 1.0],
+            failed: (0.0, 0.0),
+        };
+        let (chi2, dof, p) = chi2_statistic(&t).unwrap();
+        // Sorted by expectation: failed (0, 0), (0, 1) pooled; pool < 5 so (50, 40) joins it: pool (50, 41);
+        // then (50, 59) alone. χ² = 81/41 + 81/59, 2 cells → 1 dof.
+        let expected = 81.0 / 41.0 + 81.0 / 59.0;
+        assert!((chi2 - expected).abs() < 1e-9 && dof == 1, "{chi2} {dof}");
+        // Q(1/2, x/2) = erfc(√(x/2)).
+        let q = statrs::function::erf::erfc((expected / 2.0).sqrt());
+        assert!((p - q).abs() < 1e-9);
+        // A sample in a cell of zero expectation is an error.
+        let t = Chi2Tables { n_cos: 1, n_phi: 1, observed: vec![3.0], expected: vec![0.0], failed: (0.0, 0.0) };
+        assert!(chi2_statistic(&t).is_err());
+    }
+
+    #[test]
+    fn albedo_sigmas_are_the_normal_quantiles() {
+        // One test at α = 0.0027 two-sided is 3 σ; 300 tests at α = 0.01: per test 3.35e-5, z = 4.15.
+        assert!((albedo_sigmas(1, 0.0027) - 3.0).abs() < 1e-3);
+        assert!((albedo_sigmas(300, 0.01) - 4.148).abs() < 5e-3, "{}", albedo_sigmas(300, 0.01));
+        assert_eq!(albedo_sigmas(1, 0.5), 3.0);
+    }
+
+    #[test]
+    fn lambert_albedo_is_rho_exactly() {
+        let rho = Rgb::new(0.8, 0.5, 0.2);
+        let b = Bsdf::Lambert(super::super::Lambert { reflectance: rho });
+        let a = b.albedo(directions()[2], 10_000, 1);
+        assert!((a.mean - rho).abs().max_element() < 1e-5, "{:?}", a);
+    }
+
+    #[test]
+    fn eon_monte_carlo_albedo_matches_the_closed_form() {
+        for (rho, r) in [(Rgb::ONE, 1.0), (Rgb::new(0.9, 0.5, 0.2), 0.5)] {
+            let eon = super::super::Eon { reflectance: rho, roughness: r };
+            for wo in directions() {
+                let a = Bsdf::Eon(eon).albedo(wo, 100_000, 5);
+                let closed = eon.albedo(wo.z);
+                for k in 0..3 {
+                    assert!((a.mean[k] - closed[k]).abs() <= 3.0 * a.std_error[k] + 1e-5, "{:?} vs {closed}", a);
+                }
+            }
+        }
+    }
+}
