@@ -551,3 +551,88 @@ fn unit_interval(path: &FieldPath, x: f32, help: &str) -> Result<f32> {
         Err(BuildError::new(path.clone(), format!("{x} is not in [0, 1]"), help))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::bsdf::Bsdf;
+    use crate::scene::{Overrides, SceneError, SceneFormat, load_str};
+
+    fn scene_with(material: &str) -> String {
+        format!("[camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, 1]\n\n[materials.m]\n{material}\n")
+    }
+
+    fn build(material: &str) -> Result<Bsdf, SceneError> {
+        let scene = load_str("test.toml", &scene_with(material), SceneFormat::Toml, &Overrides::default())?;
+        Ok(scene.materials[0].bsdf)
+    }
+
+    #[test]
+    fn every_new_material_builds() {
+        for (text, name) in [
+            ("type = \"oren-nayar\"\nsigma = 0.3", "oren-nayar (qualitative)"),
+            ("type = \"oren-nayar\"\nmodel = \"fujii\"\nroughness = 0.5", "oren-nayar (fujii)"),
+            ("type = \"oren-nayar\"\nmodel = \"eon\"\nroughness = 0.5", "oren-nayar (eon)"),
+            ("type = \"conductor\"\nmetal = \"gold\"\nroughness = 0.3", "conductor"),
+            ("type = \"conductor\"\neta = [0.2, 0.4, 1.4]\nk = [3.4, 2.3, 1.8]", "conductor"),
+            ("type = \"conductor\"\nbase_color = [0.9, 0.6, 0.3]\nspecular_color = [1, 0.9, 0.8]", "conductor"),
+            ("type = \"conductor\"\nmetal = \"copper\"\nroughness_u = 0.2\nroughness_v = 0.6", "conductor"),
+            ("type = \"metal-rough\"\nbase_color = [0.8, 0.1, 0.1]\nmetallic = 0\nroughness = 0.4", "metal-rough"),
+            ("type = \"rough-plastic\"\ndiffuse = [0.8, 0.1, 0.1]\nroughness = 0.3\nior = 1.5", "rough-plastic"),
+        ] {
+            let b = build(text).unwrap_or_else(|e| panic!("{text}: {e}"));
+            assert_eq!(b.name(), name);
+        }
+    }
+
+    #[test]
+    fn multiscatter_defaults() {
+        let on = |text: &str| match build(text).unwrap() {
+            Bsdf::CookTorrance(c) => c.multiscatter(),
+            Bsdf::Conductor(c) => c.multiscatter(),
+            Bsdf::MetalRough(m) => m.multiscatter(),
+            _ => unreachable!(),
+        };
+        assert!(on("type = \"cook-torrance\"\nmetalness = 1"));
+        assert!(!on("type = \"cook-torrance\"\nmetalness = 1\nmultiscatter = false"));
+        assert!(!on("type = \"cook-torrance\"\nmetalness = 1\ngeometry = \"schlick-ggx\""));
+        assert!(on("type = \"conductor\"\nmetal = \"silver\""));
+        assert!(on("type = \"metal-rough\""));
+        assert!(!on("type = \"metal-rough\"\nmultiscatter = false"));
+    }
+
+    /// Each refusal names the field, with its line and column, and says what to do.
+    #[test]
+    fn refusals_are_located_and_helpful() {
+        for (text, line, needle) in [
+            ("type = \"oren-nayar\"\nroughness = 0.3", 7, "takes `sigma`, not `roughness`"),
+            ("type = \"oren-nayar\"\nmodel = \"eon\"\nsigma = 0.3", 8, "takes `roughness`, not `sigma`"),
+            ("type = \"oren-nayar\"\nmodel = \"fujii\"\nroughness = 1.5", 8, "not in [0, 1]"),
+            (
+                "type = \"cook-torrance\"\ngeometry = \"schlick-ggx\"\nmultiscatter = true",
+                8,
+                "needs geometry = \"smith\"",
+            ),
+            ("type = \"conductor\"\nmetal = \"gild\"", 7, "not a metal"),
+            ("type = \"conductor\"\nmetal = \"gold\"\nbase_color = [1, 1, 1]", 8, "one Fresnel description"),
+            ("type = \"conductor\"\neta = [1, 1, 1]", 7, "both `eta` and `k`"),
+            ("type = \"conductor\"\nmetal = \"gold\"\nroughness = 0.2\nroughness_u = 0.1", 9, "not both"),
+            ("type = \"rough-plastic\"\nior = 0.5", 7, "index of refraction"),
+        ] {
+            let e = build(text).expect_err(text);
+            assert!(e.message.contains(needle), "{text}: {}", e.message);
+            assert_eq!(e.location.map(|l| l.0), Some(line), "{text}: {e:?}");
+            assert!(e.help.as_deref().is_some_and(|h| !h.is_empty()));
+        }
+        let e = build("type = \"conductor\"\nmetal = \"gild\"").unwrap_err();
+        assert!(e.help.unwrap().contains("did you mean `gold`?"));
+    }
+
+    #[test]
+    fn new_materials_round_trip() {
+        let text = scene_with("type = \"oren-nayar\"\nmodel = \"eon\"\nroughness = 0.5");
+        let desc = crate::scene::load::parse("t.toml", &text, SceneFormat::Toml).unwrap();
+        let again = toml::to_string(&desc).unwrap();
+        assert_eq!(crate::scene::load::parse("t.toml", &again, SceneFormat::Toml).unwrap(), desc);
+        assert!(!again.contains("sigma"), "{again}");
+    }
+}
