@@ -7,8 +7,9 @@
 //! of [`super::fresnel::METALS`] or `eta`, `k` given), the F82-tint model (OpenPBR's metal: `base_color`
 //! and `specular_color`), or Schlick. `multiscatter = true` (default) adds Kulla & Conty's lobe
 //! ([`super::kulla_conty`]) coloured by F_ms = F̄²Ē/(1 − F̄(1 − Ē)); for an anisotropic surface its tables
-//! are read at α = √(αx αy), an approximation. Reciprocal; energy-preserving at F = 1 with
-//! compensation, energy-conserving without.
+//! are read at α = √(αx αy), a rough approximation that restores only part of the energy (measured
+//! albedo 0.64–0.77 at F = 1, r = (0.3, 1), see `docs/materials.md`). Reciprocal; energy-preserving at
+//! F = 1 with compensation when isotropic, energy-conserving otherwise.
 //!
 //! Sampling: the visible normals (Dupuy & Benyoub 2023), plus the cosine hemisphere for the
 //! compensation lobe, chosen by their albedo estimates.

@@ -254,7 +254,8 @@ impl Bsdf {
             // The seed's mix inherits the qualitative Oren-Nayar's excess at grazing angles.
             Bsdf::CookTorrance(c) if c.metalness() < 1.0 => Energy::NotConserving,
             Bsdf::CookTorrance(c) if c.multiscatter() => Energy::Preserving,
-            Bsdf::Conductor(c) if c.multiscatter() => Energy::Preserving,
+            // Anisotropic compensation reads the isotropic tables at √(αx αy): approximate, so only ≤ 1.
+            Bsdf::Conductor(c) if c.multiscatter() && c.ggx.ax == c.ggx.ay => Energy::Preserving,
             // glTF's dielectric, (1 − F(v·h)) c/π + F S, exceeds 1 at grazing angles.
             Bsdf::MetalRough(m) if m.metallic < 1.0 => Energy::NotConserving,
             Bsdf::MetalRough(m) if m.multiscatter() => Energy::Preserving,

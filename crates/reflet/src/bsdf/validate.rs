@@ -854,6 +854,87 @@ pub fn standard_cases() -> Vec<Case> {
     v
 }
 
+/// The white-parameter models of the albedo table in `docs/materials.md`.
+pub fn albedo_table_cases() -> Vec<(String, Bsdf)> {
+    use super::*;
+    let w = Rgb::ONE;
+    let ggx = microfacet::Ggx::from_roughness;
+    let mut v: Vec<(String, Bsdf)> = vec![("lambert ρ=1".into(), Bsdf::Lambert(Lambert { reflectance: w }))];
+    for s in [0.3, 1.0] {
+        v.push((format!("oren-nayar qualitative σ={s}"), Bsdf::OrenNayar(OrenNayar::new(w, s))));
+    }
+    for r in [0.5, 1.0] {
+        v.push((format!("oren-nayar fujii r={r}"), Bsdf::Fujii(Fujii { reflectance: w, roughness: r })));
+        v.push((format!("oren-nayar eon r={r}"), Bsdf::Eon(Eon { reflectance: w, roughness: r })));
+    }
+    for form in [SpecularForm::Normalized, SpecularForm::Classic] {
+        let p = Plastic { diffuse: Rgb::splat(0.5), specular: Rgb::splat(0.5), shininess: 32.0, form };
+        v.push((format!("{} kd=ks=0.5 s=32", Bsdf::Plastic(p).name()), Bsdf::Plastic(p)));
+    }
+    v.push((
+        "cook-torrance seed ρ=F0=1 σ=0.3 m=0.5".into(),
+        Bsdf::CookTorrance(CookTorrance::new(w, 0.3, w, 0.3, 0.5, Geometry::Smith)),
+    ));
+    for r in [0.3, 1.0] {
+        let ct = CookTorrance::new(w, r, w, r, 1.0, Geometry::Smith);
+        v.push((format!("cook-torrance F0=1 r={r} m=1"), Bsdf::CookTorrance(ct)));
+        v.push((format!("cook-torrance F0=1 r={r} m=1 multiscatter"), Bsdf::CookTorrance(ct.with_multiscatter(true))));
+    }
+    v.push((
+        "cook-torrance schlick-ggx F0=1 r=1 m=1".into(),
+        Bsdf::CookTorrance(CookTorrance::new(w, 1.0, w, 1.0, 1.0, Geometry::SchlickGgx)),
+    ));
+    for r in [0.3, 0.6, 1.0] {
+        v.push((format!("conductor F=1 r={r}"), Bsdf::Conductor(Conductor::new(ggx(r), Fresnel::Schlick(w), false))));
+        v.push((
+            format!("conductor F=1 r={r} multiscatter"),
+            Bsdf::Conductor(Conductor::new(ggx(r), Fresnel::Schlick(w), true)),
+        ));
+    }
+    let aniso = microfacet::Ggx::from_roughness_xy(0.3, 1.0);
+    v.push((
+        "conductor F=1 r=(0.3, 1) multiscatter".into(),
+        Bsdf::Conductor(Conductor::new(aniso, Fresnel::Schlick(w), true)),
+    ));
+    v.push(("metal-rough white metal r=1".into(), Bsdf::MetalRough(MetalRough::new(w, 1.0, 1.0, false))));
+    v.push(("metal-rough white metal r=1 multiscatter".into(), Bsdf::MetalRough(MetalRough::new(w, 1.0, 1.0, true))));
+    v.push(("metal-rough white dielectric r=0.5".into(), Bsdf::MetalRough(MetalRough::new(w, 0.0, 0.5, true))));
+    for r in [0.3, 1.0] {
+        v.push((format!("rough-plastic ρ=1 r={r}"), Bsdf::RoughPlastic(RoughPlastic::new(w, r, 1.5))));
+    }
+    v
+}
+
+/// A Markdown table of directional albedos (red channel, Monte Carlo with `samples` draws, ± one
+/// standard error) of `cases` at θo = 0°, 30°, 60°, 75°, 85°, 89°.
+pub fn albedo_table(cases: &[(String, Bsdf)], samples: u32, seed: u64) -> String {
+    let thetas = [0.0f32, 30.0, 60.0, 75.0, 85.0, 89.0];
+    let mut s = String::from("| model (white parameters) |");
+    for t in thetas {
+        s += &format!(" θo = {t}° |");
+    }
+    s += "\n|---|";
+    s += &"---:|".repeat(thetas.len());
+    s += "\n";
+    let rows: Vec<String> = cases
+        .par_iter()
+        .map(|(name, b)| {
+            let mut row = format!("| {name} |");
+            for t in thetas {
+                let wo = Vec3::new(t.to_radians().sin(), 0.0, t.to_radians().cos());
+                let a = b.albedo(wo, samples, seed);
+                row += &format!(" {:.4} ± {:.4} |", a.mean.x, a.std_error.x);
+            }
+            row
+        })
+        .collect();
+    for r in rows {
+        s += &r;
+        s += "\n";
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -934,6 +1015,15 @@ mod tests {
         // A sample in a cell of zero expectation is an error.
         let t = Chi2Tables { n_cos: 1, n_phi: 1, observed: vec![3.0], expected: vec![0.0], failed: (0.0, 0.0) };
         assert!(chi2_statistic(&t).is_err());
+    }
+
+    /// Prints the albedo table of `docs/materials.md` (and writes it to target/bsdf-albedo.md).
+    #[test]
+    #[ignore]
+    fn albedo_table_for_the_docs() {
+        let t = albedo_table(&albedo_table_cases(), 400_000, 11);
+        println!("{t}");
+        let _ = std::fs::write(concat!(env!("CARGO_MANIFEST_DIR"), "/../../target/bsdf-albedo.md"), &t);
     }
 
     #[test]
