@@ -13,12 +13,12 @@ sphere), both on the seed's red Lambert plane under the seed's point light (shar
   and the centre pixel of each image against its closed form.
 
 It writes its results between the markers `<!-- seed-figures:begin -->` and
-`<!-- seed-figures:end -->` in docs/benchmarks.md, and the Mitsuba images as PNG (linear values
+`<!-- seed-figures:end -->` in docs/benchmarks.md, and both renderers' images as PNG (linear values
 clamped to [0, 1], as the seed's figures were written) under bench/peers/out/.
 
 Run it from anywhere with
 
-    bash bench/peers/run.sh seed [--runs N] [--mitsuba-only] [--no-doc]
+    bash bench/peers/run.sh seed [--runs N] [--wait-quiet MINUTES] [--mitsuba-only] [--no-doc]
 
 run.sh sets up the virtual environment (setup.sh) and the environment Dr.Jit needs.
 """
@@ -142,7 +142,7 @@ def set_up_mitsuba() -> None:
     dr.set_thread_count(THREADS)
 
 
-def mitsuba_scene_dict(sphere_bsdf: dict, seed: int = 0) -> dict:
+def mitsuba_scene_dict(sphere_bsdf: dict) -> dict:
     """The seed's scene for mi.load_dict, without any environment emitter: rays that escape leave
     alpha = 0 in the RGBA film, and the background is composited afterwards (it lights nothing)."""
     T = mi.ScalarTransform4f
@@ -162,7 +162,7 @@ def mitsuba_scene_dict(sphere_bsdf: dict, seed: int = 0) -> dict:
             "near_clip": 1e-3,
             "far_clip": FAR_CLIP,
             "to_world": T().look_at(origin=[0, 0, 0], target=[0, 0, 1], up=[0, 1, 0]),
-            "sampler": {"type": "independent", "sample_count": SPP, "seed": seed},
+            "sampler": {"type": "independent", "sample_count": SPP},
             "film": {
                 "type": "hdrfilm",
                 "width": WIDTH,
@@ -227,15 +227,11 @@ def mitsuba_render(scene, spp: int = SPP, seed: int = 0) -> np.ndarray:
     return composite_background(rgba)
 
 
-def time_mitsuba(scene, runs: int) -> tuple[float, np.ndarray]:
-    """Warm timing: one untimed render compiles the kernels, then the median of `runs` renders."""
+def timed_mitsuba_render(scene) -> tuple[float, np.ndarray]:
+    """One warm render, timed: `mi.render` and the conversion to numpy (so the kernel really ran)."""
+    start = time.perf_counter()
     image = mitsuba_render(scene)
-    times = []
-    for _ in range(runs):
-        start = time.perf_counter()
-        image = mitsuba_render(scene)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), image
+    return time.perf_counter() - start, image
 
 
 # ---------------------------------------------------------------------------------------------
@@ -250,15 +246,11 @@ def reflet_command(scene: str, output: Path) -> list[str]:
     return [str(REFLET), "render", scene, "-o", str(output), "--quiet", "--threads", str(THREADS)]
 
 
-def time_reflet(scene: str, runs: int) -> tuple[float, np.ndarray]:
-    """Whole-process timing: the median of `runs` runs of the command line; returns the last image."""
-    output = OUT_DIR / f"reflet-{Path(scene).stem}.exr"
-    times = []
-    for _ in range(runs):
-        start = time.perf_counter()
-        subprocess.run(reflet_command(scene, output), cwd=REPO, check=True)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), read_exr_rgb(output)
+def timed_reflet_run(scene: str, output: Path) -> float:
+    """One run of the command line, timed as a whole process."""
+    start = time.perf_counter()
+    subprocess.run(reflet_command(scene, output), cwd=REPO, check=True)
+    return time.perf_counter() - start
 
 
 def read_exr_rgb(path: Path) -> np.ndarray:
@@ -358,7 +350,8 @@ class Result:
     figure: Figure
     mitsuba_time: float
     mitsuba_centre: np.ndarray
-    noise_floor: float
+    noise_floor_all: float
+    noise_floor_sphere: float
     reflet_time: float | None = None
     reflet_centre: np.ndarray | None = None
     rmse_all: float | None = None
@@ -367,6 +360,10 @@ class Result:
 
 def fmt(value: float | None, digits: int) -> str:
     return "—" if value is None else f"{value:.{digits}f}"
+
+
+def fmt_percent(fraction: float | None) -> str:
+    return "an unknown share" if fraction is None else f"{100 * fraction:.0f} %"
 
 
 def fmt_rgb(rgb: np.ndarray | None) -> str:
@@ -385,42 +382,75 @@ def machine_description() -> str:
     return f"{cpu}, `nproc` = {os.cpu_count()}"
 
 
-def reflet_version() -> str:
+def git(*args: str) -> str:
     try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True
-        ).stdout.strip()
+        run = subprocess.run(["git", *args], cwd=REPO, capture_output=True, text=True)
     except OSError:
-        commit = ""
-    return f"commit {commit}" if commit else "uncommitted work tree"
+        return ""
+    return run.stdout.strip() if run.returncode == 0 else ""
 
 
-def markdown_section(results: list[Result], runs: int, command: str, mi_version: str) -> str:
+def reflet_version() -> str:
+    """The commit reflet was built from, and whether its sources had changes not yet committed."""
+    commit = git("rev-parse", "--short", "HEAD")
+    dirty = git("status", "--porcelain", "--", "crates", "Cargo.toml", "Cargo.lock")
+    if not commit:
+        return "a work tree with no commit yet"
+    return f"commit {commit}" + (" with uncommitted changes" if dirty else "")
+
+
+def cpu_busy(seconds: float = 2.0) -> float | None:
+    """The fraction of the machine's CPU time that was busy over the next `seconds` (from
+    /proc/stat): measured while this script does nothing, it is the load of other work."""
+
+    def busy_and_total() -> tuple[int, int]:
+        fields = [int(x) for x in Path("/proc/stat").read_text().split("\n")[0].split()[1:]]
+        idle = fields[3] + fields[4]  # idle + iowait
+        return sum(fields) - idle, sum(fields)
+
+    try:
+        busy0, total0 = busy_and_total()
+        time.sleep(seconds)
+        busy1, total1 = busy_and_total()
+    except (OSError, ValueError, IndexError):
+        return None
+    return (busy1 - busy0) / max(1, total1 - total0)
+
+
+def markdown_section(
+    results: list[Result], runs: int, command: str, mi_version: str, busy: tuple[float | None, ...]
+) -> str:
     today = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = [
         "## Seed figures: reflet against Mitsuba 3",
         "",
-        f"Produced by `{command}` on {today}; machine: {machine_description()}.",
+        f"Produced by `{command}` on {today}; machine: {machine_description()}. Other work "
+        f"kept {fmt_percent(busy[0])} of the CPU busy just before the run and "
+        f"{fmt_percent(busy[1])} just after it; the timed runs alternate between the two "
+        "renderers so that such load weighs on both alike, but only a quiet machine (0 %) "
+        "gives times to trust.",
         f"reflet: {reflet_version()}, `--threads {THREADS}`, timed as a whole process "
-        f"(start-up, scene loading, render, EXR written), median of {runs} runs. "
-        f"Mitsuba {mi_version}, variant `llvm_ad_rgb` on {THREADS} threads, warm: one render "
-        f"compiles the kernels, then the median of {runs} renders (`mi.render` and the "
-        "conversion to numpy).",
+        f"(start-up, scene loading, render, EXR written), median of {runs} runs after one "
+        f"untimed run. Mitsuba {mi_version}, variant `llvm_ad_rgb` on {THREADS} threads, warm: "
+        f"one untimed render compiles the kernels, then the median of {runs} renders "
+        "(`mi.render` and the conversion to numpy).",
         "",
         "| figure | reflet time (s) | Mitsuba warm time (s) | ratio reflet / Mitsuba "
-        "| RMSE all | RMSE sphere | noise floor (Mitsuba vs Mitsuba) |",
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "| RMSE all | RMSE sphere | noise floor all | noise floor sphere |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for r in results:
         ratio = None if r.reflet_time is None else r.reflet_time / r.mitsuba_time
         lines.append(
             f"| {r.figure.name} | {fmt(r.reflet_time, 3)} | {fmt(r.mitsuba_time, 3)} "
             f"| {fmt(ratio, 2)} | {fmt(r.rmse_all, 5)} | {fmt(r.rmse_sphere, 5)} "
-            f"| {fmt(r.noise_floor, 5)} |"
+            f"| {fmt(r.noise_floor_all, 5)} | {fmt(r.noise_floor_sphere, 5)} |"
         )
     lines += [
         "",
-        "Centre pixel (mean of the 2×2 pixels around the image centre, linear RGB):",
+        "Centre pixel, linear RGB: the closed form is the value at the exact image centre (the "
+        "sphere point (0, 0, 2), seen and lit head-on from distance 4); the renders give the mean "
+        "of the 2×2 pixels around it, over which the gold highlight already falls by about 1 %:",
         "",
         "| figure | closed form | reflet | Mitsuba |",
         "| --- | --- | --- | --- |",
@@ -430,8 +460,30 @@ def markdown_section(results: list[Result], runs: int, command: str, mi_version:
             f"| {r.figure.name} | {fmt_rgb(np.array(r.figure.centre_closed_form))} "
             f"| {fmt_rgb(r.reflet_centre)} | {fmt_rgb(r.mitsuba_centre)} |"
         )
-    lines += ["", METHOD_NOTES.strip(), ""]
+    lines += ["", *targets(results), "", METHOD_NOTES.strip(), ""]
     return "\n".join(lines)
+
+
+# The project lead's expectations for Figure 1.
+TARGET_RMSE_FIG1 = 0.005
+TARGET_RATIO_FIG1 = 0.5
+
+
+def verdict(ok: bool) -> str:
+    return "met" if ok else "**not met**"
+
+
+def targets(results: list[Result]) -> list[str]:
+    """Figure 1 against the expectations: the images agree, and reflet takes at most half the time."""
+    fig1 = results[0]
+    if fig1.reflet_time is None:
+        return ["Targets: not checked (reflet was not run)."]
+    ratio = fig1.reflet_time / fig1.mitsuba_time
+    return [
+        f"Targets for Figure 1: RMSE ≤ {TARGET_RMSE_FIG1} — {verdict(fig1.rmse_all <= TARGET_RMSE_FIG1)} "
+        f"({fig1.rmse_all:.5f}); reflet's whole-process time ≤ {TARGET_RATIO_FIG1} × Mitsuba's warm "
+        f"render time — {verdict(ratio <= TARGET_RATIO_FIG1)} (ratio {ratio:.2f})."
+    ]
 
 
 METHOD_NOTES = f"""
@@ -445,8 +497,8 @@ from reflet's scene files):
 - Integrator: `direct` with one emitter sample and no BSDF sample (a BSDF sample never reaches a
   point light: it would cost time and change nothing). Light: `point`, intensity {LIGHT_INTENSITY:g}
   W/sr in each channel.
-- Plane: Lambert (1, 0, 0) `rectangle`s facing +y: a near tile of half-size {PLANE_NEAR:.0e} and
-  far tiles out to {PLANE_FAR:.0e} (far clip {FAR_CLIP:.0e}). One rectangle of half-size 1e6 puts
+- Plane: Lambert (1, 0, 0) `rectangle`s facing +y: a near tile of half-size 1e{math.log10(PLANE_NEAR):.0f} and
+  far tiles out to 1e{math.log10(PLANE_FAR):.0f} (far clip 1e{math.log10(FAR_CLIP):.0f}). One rectangle of half-size 1e6 puts
   Mitsuba's float32 hit points far enough off to move the plane's pixels by up to 0.008; the far
   tiles are hit only beyond 1e4, where the plane is black, and stop rays just below the horizon
   from escaping. Sphere: the `sphere` shape.
@@ -461,8 +513,10 @@ from reflet's scene files):
   (`roughconductor` with `material = "none"` scaled by `specular_reflectance` was the other choice;
   its Fresnel is the constant F0, with no Schlick rise at grazing angles, so it is further away.)
 - Agreement: RMSE over all pixels and channels of the two linear images, and over the pixels whose
-  four corners all see the sphere. The noise floor is the RMSE between two Mitsuba renders with
-  different seeds: what two unbiased {SPP}-spp renders of this scene differ by from noise alone.
+  four corners all see the sphere. The noise floor is the same RMSE between two Mitsuba renders
+  with different seeds: what two unbiased {SPP}-spp renders of this scene differ by from noise
+  alone (reflet's jittered samples are less noisy than Mitsuba's independent ones, so an RMSE
+  between reflet and Mitsuba at or below the floor is all noise).
 """
 
 
@@ -483,11 +537,73 @@ def update_doc(section: str) -> None:
 # ---------------------------------------------------------------------------------------------
 
 
+def measure(figure: Figure, runs: int, with_reflet: bool) -> Result:
+    """Time both renderers on one figure and compare their images.
+
+    The timed runs alternate, one reflet run then one Mitsuba render, so that any other load on the
+    machine weighs on both alike. Before them, one untimed run of each: Mitsuba's compiles its
+    kernels, reflet's brings the binary and the scene into the file cache."""
+    scene = mi.load_dict(mitsuba_scene_dict(figure.sphere_bsdf))
+    mitsuba_image = mitsuba_render(scene)
+    reflet_output = OUT_DIR / f"reflet-{figure.slug}.exr"
+    if with_reflet:
+        timed_reflet_run(figure.scene, reflet_output)
+
+    mitsuba_times, reflet_times = [], []
+    for _ in range(runs):
+        if with_reflet:
+            reflet_times.append(timed_reflet_run(figure.scene, reflet_output))
+        elapsed, mitsuba_image = timed_mitsuba_render(scene)
+        mitsuba_times.append(elapsed)
+
+    check_orientation(mitsuba_image, f"Mitsuba, figure {figure.name}")
+    save_png(mitsuba_image, OUT_DIR / f"mitsuba-{figure.slug}.png")
+    other_seed = mitsuba_render(scene, seed=1)
+    mask = sphere_mask()
+    result = Result(
+        figure=figure,
+        mitsuba_time=statistics.median(mitsuba_times),
+        mitsuba_centre=centre_pixel(mitsuba_image),
+        noise_floor_all=rmse(mitsuba_image, other_seed),
+        noise_floor_sphere=rmse(mitsuba_image, other_seed, mask),
+    )
+    if with_reflet:
+        reflet_image = read_exr_rgb(reflet_output)
+        check_orientation(reflet_image, f"reflet, {figure.scene}")
+        save_png(reflet_image, OUT_DIR / f"reflet-{figure.slug}.png")
+        result.reflet_time = statistics.median(reflet_times)
+        result.reflet_centre = centre_pixel(reflet_image)
+        result.rmse_all = rmse(reflet_image, mitsuba_image)
+        result.rmse_sphere = rmse(reflet_image, mitsuba_image, mask)
+        print(f"figure {figure.name}, reflet - Mitsuba by region:", file=sys.stderr)
+        print(region_report(reflet_image, mitsuba_image), file=sys.stderr)
+    return result
+
+
+def wait_until_quiet(timeout: float, threshold: float = 0.10) -> float | None:
+    """Wait until other work keeps under `threshold` of the CPU busy, or `timeout` seconds have
+    passed; return the last busy fraction measured."""
+    deadline = time.monotonic() + timeout
+    busy = cpu_busy()
+    while busy is not None and busy >= threshold and time.monotonic() < deadline:
+        print(f"waiting for a quiet machine: {100 * busy:.0f} % of the CPU busy", file=sys.stderr)
+        time.sleep(10.0)
+        busy = cpu_busy()
+    return busy
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", type=int, default=10, help="timed runs of each renderer (median)")
     parser.add_argument("--mitsuba-only", action="store_true", help="skip reflet (no comparison)")
     parser.add_argument("--no-doc", action="store_true", help="do not write docs/benchmarks.md")
+    parser.add_argument(
+        "--wait-quiet",
+        type=float,
+        default=0.0,
+        metavar="MINUTES",
+        help="first wait, up to MINUTES, until other work uses under 10 %% of the CPU",
+    )
     args = parser.parse_args()
 
     OUT_DIR.mkdir(exist_ok=True)
@@ -495,33 +611,12 @@ def main() -> None:
     if not args.mitsuba_only:
         build_reflet()
 
-    mask = sphere_mask()
-    results = []
-    for figure in FIGURES:
-        scene = mi.load_dict(mitsuba_scene_dict(figure.sphere_bsdf))
-        mitsuba_time, mitsuba_image = time_mitsuba(scene, args.runs)
-        check_orientation(mitsuba_image, f"Mitsuba, figure {figure.name}")
-        other_seed = mitsuba_render(scene, seed=1)
-        save_png(mitsuba_image, OUT_DIR / f"mitsuba-{figure.slug}.png")
-        result = Result(
-            figure=figure,
-            mitsuba_time=mitsuba_time,
-            mitsuba_centre=centre_pixel(mitsuba_image),
-            noise_floor=rmse(mitsuba_image, other_seed),
-        )
-        if not args.mitsuba_only:
-            reflet_time, reflet_image = time_reflet(figure.scene, args.runs)
-            check_orientation(reflet_image, f"reflet, {figure.scene}")
-            result.reflet_time = reflet_time
-            result.reflet_centre = centre_pixel(reflet_image)
-            result.rmse_all = rmse(reflet_image, mitsuba_image)
-            result.rmse_sphere = rmse(reflet_image, mitsuba_image, mask)
-            print(f"figure {figure.name}, reflet - Mitsuba by region:", file=sys.stderr)
-            print(region_report(reflet_image, mitsuba_image), file=sys.stderr)
-        results.append(result)
+    busy_before = wait_until_quiet(args.wait_quiet * 60.0)
+    results = [measure(figure, args.runs, with_reflet=not args.mitsuba_only) for figure in FIGURES]
 
     command = "bash bench/peers/run.sh seed" + "".join(f" {a}" for a in sys.argv[1:])
-    section = markdown_section(results, args.runs, command, mi.__version__)
+    busy = (busy_before, cpu_busy())
+    section = markdown_section(results, args.runs, command, mi.__version__, busy)
     print(section)
     if not args.no_doc:
         update_doc(section)

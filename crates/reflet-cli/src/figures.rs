@@ -46,7 +46,7 @@ pub fn run(args: FiguresArgs) -> Result<(), Failure> {
         let (film, report, elapsed) = render_with_progress(&scene, !args.quiet && std::io::stderr().is_terminal());
         film.write(&output, scene.settings.display).map_err(|e| Failure::Runtime(e.to_string()))?;
         if !args.quiet {
-            println!("{}", summary(&output, &scene, &report, elapsed));
+            crate::say(&summary(&output, &scene, &report, elapsed));
         }
         let info = &scene.info;
         rendered.push(Rendered {
@@ -62,7 +62,7 @@ pub fn run(args: FiguresArgs) -> Result<(), Failure> {
         .and_then(|()| std::fs::rename(&tmp, &index))
         .map_err(|e| Failure::Runtime(format!("{}: cannot write: {e}", index.display())))?;
     if !args.quiet {
-        println!("{}: open it in a browser to see the figures", index.display());
+        crate::say(&format!("{}: open it in a browser to see the figures", index.display()));
     }
     Ok(())
 }

@@ -56,20 +56,31 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(message)) => {
-            eprintln!("error: {message}");
+            report_error(&message);
             ExitCode::from(2)
         }
         Err(Failure::Runtime(message)) => {
-            eprintln!("error: {message}");
+            report_error(&message);
             ExitCode::from(1)
         }
     }
 }
 
+/// Prints to stdout; a closed pipe (`reflet … | head`) is not an error worth dying for.
+pub fn say(line: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stdout(), "{line}");
+}
+
+fn report_error(message: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "error: {message}");
+}
+
 fn check(path: &std::path::Path) -> Result<(), Failure> {
     let scene = reflet::scene::load_file(path, &Default::default())?;
     let s = scene.settings;
-    println!(
+    say(&format!(
         "ok: {} — {}×{}, {} spp, {} objects, {} lights, {} materials",
         path.display(),
         s.width,
@@ -78,6 +89,6 @@ fn check(path: &std::path::Path) -> Result<(), Failure> {
         scene.objects.len(),
         scene.lights.len(),
         scene.materials.len()
-    );
+    ));
     Ok(())
 }

@@ -58,7 +58,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let (film, report, elapsed) = render_with_progress(&scene, !args.quiet && std::io::stderr().is_terminal());
     film.write(&output, scene.settings.display).map_err(|e| Failure::Runtime(e.to_string()))?;
     if !args.quiet {
-        println!("{}", summary(&output, &scene, &report, elapsed));
+        crate::say(&summary(&output, &scene, &report, elapsed));
     }
     Ok(())
 }

@@ -8,7 +8,7 @@
 //! film of whole passes ends exactly where an uninterrupted one would.
 
 use crate::film::Film;
-use crate::sampling::{PixelStrata, SampleStream, mix64};
+use crate::sampling::{PixelStrata, SampleStream, pixel_key};
 use crate::scene::Scene;
 use glam::Vec2;
 use rayon::prelude::*;
@@ -133,11 +133,11 @@ fn render_band(
     for (i, sum) in sums.iter_mut().enumerate() {
         let (x, y) = (i as u32 % width, y0 + i as u32 / width);
         let pixel = u64::from(y) * u64::from(width) + u64::from(x);
-        let pixel_key = mix64(seed ^ pixel.rotate_left(32)) as u32;
+        let key = pixel_key(seed, pixel);
         let mut acc = [0.0f64; 3];
         for s in samples.clone() {
-            let mut sampler = SampleStream::new(seed, pixel, s);
-            let offset = strata.position(s, pixel_key, sampler.next_2d());
+            let mut sampler = SampleStream::for_pixel(key, s);
+            let offset = strata.position(s, (key >> 40) as u32, sampler.next_2d());
             let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + offset);
             let radiance = scene.integrator.li(scene, &ray, &mut sampler);
             result.rays += u64::from(radiance.rays);

@@ -18,6 +18,13 @@ pub fn u32_to_unit_f32(x: u32) -> f32 {
     (x >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
 }
 
+/// The key of pixel `pixel` (row-major index) under the render seed `seed`, from which all its samples'
+/// random numbers derive.
+#[inline]
+pub fn pixel_key(seed: u64, pixel: u64) -> u64 {
+    mix64(mix64(seed) ^ pixel)
+}
+
 /// The random numbers of one pixel sample, drawn dimension after dimension.
 #[derive(Clone, Debug)]
 pub struct SampleStream {
@@ -28,8 +35,14 @@ pub struct SampleStream {
 impl SampleStream {
     /// The stream of sample `sample` of pixel `pixel` (row-major index) for the render seed `seed`.
     pub fn new(seed: u64, pixel: u64, sample: u32) -> Self {
-        let key = mix64(mix64(mix64(seed) ^ pixel) ^ u64::from(sample));
-        SampleStream { key, dimension: 0 }
+        Self::for_pixel(pixel_key(seed, pixel), sample)
+    }
+
+    /// The stream of sample `sample` of the pixel whose [`pixel_key`] is `key`: the same numbers as
+    /// [`SampleStream::new`], with the per-pixel part of the hashing done once.
+    #[inline]
+    pub fn for_pixel(key: u64, sample: u32) -> Self {
+        SampleStream { key: mix64(key ^ u64::from(sample)), dimension: 0 }
     }
 
     /// The next dimension's 32 random bits.
@@ -59,6 +72,9 @@ impl SampleStream {
 pub struct PixelStrata {
     nx: u32,
     ny: u32,
+    /// `log2(nx)` when both counts are powers of two: cells are then found with shifts and masks, and
+    /// shuffled by an XOR, which is a permutation of [0, 2ᵏ) as well.
+    shift: Option<u32>,
 }
 
 impl PixelStrata {
@@ -69,7 +85,9 @@ impl PixelStrata {
         while ny > 1 && spp % ny != 0 {
             ny -= 1;
         }
-        PixelStrata { nx: spp / ny.max(1), ny: ny.max(1) }
+        let (nx, ny) = (spp / ny.max(1), ny.max(1));
+        let shift = (nx.is_power_of_two() && ny.is_power_of_two()).then(|| nx.trailing_zeros());
+        PixelStrata { nx, ny, shift }
     }
 
     /// The position in the pixel, in [0, 1)², of sample `index`, jittered by `u` inside its stratum. The
@@ -77,8 +95,16 @@ impl PixelStrata {
     /// progressive render already spread over the pixel.
     pub fn position(&self, index: u32, pixel_key: u32, u: Vec2) -> Vec2 {
         let count = self.nx * self.ny;
-        let cell = permute(index % count, count, pixel_key);
-        let (cx, cy) = (cell % self.nx, cell / self.nx);
+        let (cx, cy) = match self.shift {
+            Some(shift) => {
+                let cell = (index ^ pixel_key) & (count - 1);
+                (cell & (self.nx - 1), cell >> shift)
+            }
+            None => {
+                let cell = permute(index % count, count, pixel_key);
+                (cell % self.nx, cell / self.nx)
+            }
+        };
         Vec2::new((cx as f32 + u.x) / self.nx as f32, (cy as f32 + u.y) / self.ny as f32)
             .min(Vec2::splat(1.0 - f32::EPSILON / 2.0))
     }
@@ -176,7 +202,7 @@ mod tests {
 
     #[test]
     fn strata_cover_each_cell_once() {
-        for spp in [1u32, 4, 8, 32, 7, 36] {
+        for spp in [1u32, 4, 8, 32, 7, 36, 64, 12] {
             let strata = PixelStrata::new(spp);
             assert_eq!(strata.nx * strata.ny, spp);
             let mut cells = vec![0; spp as usize];
@@ -188,6 +214,6 @@ mod tests {
             }
             assert!(cells.iter().all(|&c| c == 1), "spp {spp}: {cells:?}");
         }
-        assert_eq!(PixelStrata::new(32), PixelStrata { nx: 8, ny: 4 });
+        assert_eq!(PixelStrata::new(32), PixelStrata { nx: 8, ny: 4, shift: Some(3) });
     }
 }

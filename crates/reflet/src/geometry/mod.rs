@@ -59,7 +59,7 @@ pub enum Shape {
 
 impl Shape {
     /// Distance to the nearest intersection in `(0, t_max)`, if any.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<f32> {
         match self {
             Shape::Sphere(s) => s.intersect(ray, t_max),
@@ -83,13 +83,17 @@ impl Shape {
         }
     }
 
-    /// A hit point `ray.at(t)` moved back onto the surface where the shape allows it (the sphere), so
-    /// that secondary rays start from an accurate point.
+    /// The hit point at distance `t` and the unit geometric normal there. The sphere's point is moved
+    /// radially back onto the surface, so that secondary rays start from an accurate point.
     #[inline]
-    pub fn refine_point(&self, ray: &Ray, t: f32) -> Vec3 {
+    pub fn point_and_normal(&self, ray: &Ray, t: f32) -> (Vec3, Vec3) {
+        let p = ray.at(t);
         match self {
-            Shape::Sphere(s) => s.project(ray.at(t)),
-            _ => ray.at(t),
+            Shape::Sphere(s) => {
+                let n = s.normal_at(p);
+                (s.center + n * s.radius, n)
+            }
+            _ => (p, self.normal_at(p)),
         }
     }
 

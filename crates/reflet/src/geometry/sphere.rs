@@ -46,12 +46,6 @@ impl Sphere {
     pub fn normal_at(&self, p: Vec3) -> Vec3 {
         (p - self.center).normalize()
     }
-
-    /// `p` moved radially onto the sphere.
-    #[inline]
-    pub fn project(&self, p: Vec3) -> Vec3 {
-        self.center + (p - self.center) * (self.radius / (p - self.center).length())
-    }
 }
 
 #[cfg(test)]

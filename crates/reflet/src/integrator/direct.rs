@@ -10,6 +10,7 @@ use crate::geometry::Ray;
 use crate::math::{Frame, offset_ray_origin};
 use crate::sampling::SampleStream;
 use crate::scene::Scene;
+use glam::Vec2;
 
 /// Shadow rays stop this fraction short of the light, so that they never hit the light's own surface.
 const SHADOW_EPSILON: f32 = 1e-4;
@@ -32,27 +33,32 @@ pub fn li(scene: &Scene, ray: &Ray, sampler: &mut SampleStream) -> Radiance {
     let wo = frame.to_local(wo_world);
     let bsdf = scene.materials[object.material as usize].bsdf_at();
     let origin = offset_ray_origin(hit.point, n);
-    for light in &scene.lights {
-        let count = light.sample_count();
-        let mut sum = Rgb::ZERO;
-        for _ in 0..count {
-            let u = if light.is_delta() { glam::Vec2::ZERO } else { sampler.next_2d() };
-            let Some(sample) = light.sample_li(hit.point, u) else { continue };
-            let cos_i = sample.wi.dot(n);
-            if cos_i <= 0.0 {
-                continue;
-            }
-            let f = bsdf.eval(wo, frame.to_local(sample.wi));
-            if f == Rgb::ZERO {
-                continue;
-            }
-            rays += 1;
-            let shadow = Ray { origin, dir: sample.wi };
-            if !scene.occluded(&shadow, sample.distance * (1.0 - SHADOW_EPSILON)) {
-                sum += f * sample.contribution * cos_i;
-            }
+    // f · (Li / pdf) · cos θi for one light sample, if the light is visible.
+    let mut light_sample = |light: &crate::light::Light, u: Vec2| -> Rgb {
+        let Some(sample) = light.sample_li(hit.point, u) else { return Rgb::ZERO };
+        let cos_i = sample.wi.dot(n);
+        if cos_i <= 0.0 {
+            return Rgb::ZERO;
         }
-        value += sum / count as f32;
+        let f = bsdf.eval(wo, frame.to_local(sample.wi));
+        if f == Rgb::ZERO {
+            return Rgb::ZERO;
+        }
+        rays += 1;
+        let shadow = Ray { origin, dir: sample.wi };
+        if scene.occluded(&shadow, sample.distance * (1.0 - SHADOW_EPSILON)) {
+            return Rgb::ZERO;
+        }
+        f * sample.contribution * cos_i
+    };
+    for light in &scene.lights {
+        if light.is_delta() {
+            value += light_sample(light, Vec2::ZERO);
+        } else {
+            let count = light.sample_count();
+            let sum: Rgb = (0..count).map(|_| light_sample(light, sampler.next_2d())).sum();
+            value += sum / count as f32;
+        }
     }
     Radiance { value, rays }
 }

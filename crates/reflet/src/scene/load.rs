@@ -92,9 +92,10 @@ pub fn parse(name: &str, text: &str, format: SceneFormat) -> Result<SceneDesc, S
     match format {
         SceneFormat::Toml => toml::from_str(text).map_err(|e| {
             let message = e.message().trim_end().replace('\n', "; ");
+            let offset = e.span().map(|span| unknown_key_offset(text, span.clone(), &message).unwrap_or(span.start));
             SceneError {
                 file: name.to_owned(),
-                location: e.span().map(|s| line_column(text, s.start)),
+                location: offset.map(|o| line_column(text, o)),
                 help: help_for_parse(&message),
                 message,
             }
@@ -110,6 +111,28 @@ pub fn parse(name: &str, text: &str, format: SceneFormat) -> Result<SceneDesc, S
             }
         }),
     }
+}
+
+/// serde reports an unknown field of a tagged enum (a material, a shape) at the start of its table;
+/// the key itself, found in that table (up to the next table header), is a better place to point at.
+fn unknown_key_offset(text: &str, span: std::ops::Range<usize>, message: &str) -> Option<usize> {
+    let key = message.strip_prefix("unknown field `")?.split('`').next()?;
+    let rest = text.get(span.start..)?;
+    let first_line_end = rest.find('\n').unwrap_or(rest.len());
+    let end =
+        rest[first_line_end..].find("\n[").map_or(rest.len(), |i| first_line_end + i).max(span.len().min(rest.len()));
+    let region = &rest[..end];
+    let mut from = 0;
+    while let Some(i) = region[from..].find(key) {
+        let at = from + i;
+        let before_ok = region[..at].chars().next_back().is_none_or(|c| c.is_whitespace() || c == '{' || c == ',');
+        let after = region[at + key.len()..].trim_start_matches([' ', '\t']);
+        if before_ok && after.starts_with('=') {
+            return Some(span.start + at);
+        }
+        from = at + key.len();
+    }
+    None
 }
 
 fn help_for_parse(message: &str) -> Option<String> {

@@ -92,8 +92,8 @@ impl Scene {
         }
         let i = found?;
         let shape = &self.objects[i].shape;
-        let point = shape.refine_point(ray, nearest);
-        Some(Hit { t: nearest, point, normal: shape.normal_at(point), object: i as u32 })
+        let (point, normal) = shape.point_and_normal(ray, nearest);
+        Some(Hit { t: nearest, point, normal, object: i as u32 })
     }
 
     /// Whether any surface lies along `ray` closer than `t_max`.

@@ -1,0 +1,161 @@
+//! The `reflet` binary as a user meets it: the default render, the figures, `check`, and the corpus of
+//! bad inputs in `tests/bad/`, each of which must fail with exit code 2, a one-line located message,
+//! and no output file.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
+}
+
+fn reflet(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_reflet")).args(args).current_dir(cwd).output().unwrap()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("reflet-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn default_render_writes_figure_1() {
+    let dir = temp_dir("default");
+    let out = reflet(&["render", "--width", "60", "--height", "40", "--spp", "4"], &dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("fig1-lambert.png: 60×40, 4 spp") && stdout.contains("M rays/s"), "{stdout}");
+    let img = image::open(dir.join("fig1-lambert.png")).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (60, 40));
+    // The centre of the sphere: 0.597 in linear display is 152.
+    let c = img.get_pixel(30, 20).0;
+    assert!((c[0] as i32 - 152).abs() <= 1, "{c:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn quiet_prints_nothing_and_exr_is_linear_float() {
+    let dir = temp_dir("quiet");
+    let out = reflet(&["render", "--width", "30", "--height", "20", "--spp", "2", "-o", "a.exr", "--quiet"], &dir);
+    assert!(out.status.success());
+    assert!(out.stdout.is_empty() && out.stderr.is_empty());
+    let img = image::open(dir.join("a.exr")).unwrap().to_rgb32f();
+    assert_eq!(img.get_pixel(0, 0).0, [0.5, 0.5, 0.5]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn figures_renders_every_seed_figure_and_an_index() {
+    let dir = temp_dir("figures");
+    let out = reflet(&["figures", "--out", "figs", "--spp", "1", "--quiet"], &dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut pngs: Vec<String> = std::fs::read_dir(dir.join("figs"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".png"))
+        .collect();
+    pngs.sort();
+    assert_eq!(pngs.len(), 12, "{pngs:?}");
+    assert_eq!(pngs[0], "fig1-lambert.png");
+    let index = std::fs::read_to_string(dir.join("figs/index.html")).unwrap();
+    for png in &pngs {
+        assert!(index.contains(png.as_str()), "index.html lacks {png}");
+    }
+    // The report's order: figure 1 before 2, 3, 4.
+    let pos = |s: &str| index.find(s).unwrap();
+    assert!(
+        pos("Figure 1") < pos("Figure 2") && pos("Figure 2") < pos("Figure 3") && pos("Figure 3") < pos("Figure 4")
+    );
+    let img = image::open(dir.join("figs/fig2d-oren-nayar-sigma0.6.png")).unwrap();
+    assert_eq!((img.width(), img.height()), (600, 400));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn check_validates_without_rendering() {
+    let root = repo_root();
+    let out = reflet(&["check", "scenes/seed/fig4b-cook-torrance-metal0.5.toml"], &root);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("ok: scenes/seed/fig4b"));
+    let out = reflet(&["check", "tests/bad/negative-radius.toml"], &root);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+/// A missing scene, an unknown output format, a missing output folder: exit 2, nothing written.
+#[test]
+fn bad_paths_are_refused_before_rendering() {
+    let dir = temp_dir("paths");
+    let scene = repo_root().join("scenes/seed/fig1-lambert.toml");
+    let scene = scene.to_str().unwrap();
+    for (args, expect) in [
+        (vec!["render", "no-such-scene.toml"], "no-such-scene.toml: cannot read the scene file"),
+        (vec!["render", scene, "-o", "out.jpg"], "unknown image format"),
+        (vec!["render", scene, "-o", "missing/out.png"], "does not exist"),
+        (vec!["render", "--spp", "0"], "invalid value '0'"),
+        (vec!["render", "--width", "-3"], "unexpected argument"),
+    ] {
+        let out = reflet(&args, &dir);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(expect), "{args:?}: {stderr}");
+    }
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "something was written");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Reads `# expect: …` and `# at: L:C | none` from a case's header (or its `.expect` sidecar).
+fn expectations(case: &Path) -> (String, Option<String>) {
+    let header = match case.extension().and_then(|e| e.to_str()) {
+        Some("json") => std::fs::read(case.with_extension("expect")).unwrap(),
+        _ => std::fs::read(case).unwrap(),
+    };
+    let header = String::from_utf8_lossy(&header);
+    let field = |name: &str| header.lines().find_map(|l| l.strip_prefix(name)).map(|v| v.trim().to_owned());
+    let expect = field("# expect:").unwrap_or_else(|| panic!("{} has no `# expect:` line", case.display()));
+    let at = field("# at:").filter(|a| a != "none");
+    (expect, at)
+}
+
+#[test]
+fn every_bad_input_fails_cleanly() {
+    let root = repo_root();
+    let mut cases: Vec<PathBuf> = std::fs::read_dir(root.join("tests/bad"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml" || e == "json"))
+        .collect();
+    cases.sort();
+    assert!(cases.len() >= 40, "only {} cases", cases.len());
+    let out_dir = temp_dir("bad");
+    let mut failures = vec![];
+    for case in &cases {
+        let rel = case.strip_prefix(&root).unwrap().to_str().unwrap().to_owned();
+        let (expect, at) = expectations(case);
+        let output = out_dir.join("out.png");
+        let out = reflet(&["render", &rel, "-o", output.to_str().unwrap()], &root);
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        let prefix = match &at {
+            Some(at) => format!("error: {rel}:{at}: "),
+            None => format!("error: {rel}: "),
+        };
+        let problems: Vec<&str> = [
+            (out.status.code() != Some(2), "exit code is not 2"),
+            (!stderr.starts_with(&prefix), "wrong file/location prefix"),
+            (!stderr.contains(&expect), "message lacks the expected text"),
+            (stderr.trim_end().lines().count() != 1, "not one line"),
+            (stderr.contains("panicked"), "panicked"),
+        ]
+        .into_iter()
+        .filter_map(|(bad, why)| bad.then_some(why))
+        .collect();
+        if !problems.is_empty() {
+            failures
+                .push(format!("{rel}: {problems:?}\n  expected prefix {prefix:?} and {expect:?}\n  got {stderr:?}"));
+        }
+    }
+    assert_eq!(std::fs::read_dir(&out_dir).unwrap().count(), 0, "a bad input left a file behind");
+    assert!(failures.is_empty(), "{} of {} cases failed:\n{}", failures.len(), cases.len(), failures.join("\n"));
+    std::fs::remove_dir_all(&out_dir).unwrap();
+}
