@@ -349,10 +349,12 @@ def save_png(image: np.ndarray, path: Path) -> None:
 class Result:
     figure: Figure
     mitsuba_time: float
+    mitsuba_fastest: float
     mitsuba_centre: np.ndarray
     noise_floor_all: float
     noise_floor_sphere: float
     reflet_time: float | None = None
+    reflet_fastest: float | None = None
     reflet_centre: np.ndarray | None = None
     rmse_all: float | None = None
     rmse_sphere: float | None = None
@@ -446,7 +448,15 @@ def markdown_section(
             f"| {fmt(ratio, 2)} | {fmt(r.rmse_all, 5)} | {fmt(r.rmse_sphere, 5)} "
             f"| {fmt(r.noise_floor_all, 5)} | {fmt(r.noise_floor_sphere, 5)} |"
         )
+    fastest = [
+        f"Figure {r.figure.name.split()[0]}: reflet {fmt(r.reflet_fastest, 3)} s, Mitsuba "
+        f"{r.mitsuba_fastest:.3f} s"
+        + ("" if r.reflet_fastest is None else f" (ratio {r.reflet_fastest / r.mitsuba_fastest:.2f})")
+        for r in results
+    ]
     lines += [
+        "",
+        f"The fastest of the {runs} runs, less disturbed by other work: " + "; ".join(fastest) + ".",
         "",
         "Centre pixel, linear RGB: the closed form is the value at the exact image centre (the "
         "sphere point (0, 0, 2), seen and lit head-on from distance 4); the renders give the mean "
@@ -563,6 +573,7 @@ def measure(figure: Figure, runs: int, with_reflet: bool) -> Result:
     result = Result(
         figure=figure,
         mitsuba_time=statistics.median(mitsuba_times),
+        mitsuba_fastest=min(mitsuba_times),
         mitsuba_centre=centre_pixel(mitsuba_image),
         noise_floor_all=rmse(mitsuba_image, other_seed),
         noise_floor_sphere=rmse(mitsuba_image, other_seed, mask),
@@ -572,6 +583,7 @@ def measure(figure: Figure, runs: int, with_reflet: bool) -> Result:
         check_orientation(reflet_image, f"reflet, {figure.scene}")
         save_png(reflet_image, OUT_DIR / f"reflet-{figure.slug}.png")
         result.reflet_time = statistics.median(reflet_times)
+        result.reflet_fastest = min(reflet_times)
         result.reflet_centre = centre_pixel(reflet_image)
         result.rmse_all = rmse(reflet_image, mitsuba_image)
         result.rmse_sphere = rmse(reflet_image, mitsuba_image, mask)
