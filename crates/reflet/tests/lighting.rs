@@ -140,3 +140,75 @@ fn a_cancelled_render_keeps_whole_passes_only() {
     render(&s, &mut whole, &|_| {}, &AtomicBool::new(false));
     assert_eq!(film, whole);
 }
+
+/// A camera 0.5 above a Lambert plane, looking straight down (below any light), lit by `light` (a TOML
+/// `[[lights]]` table).
+fn plane_under(light: &str, spp: u32) -> Film {
+    let text = format!(
+        "[render]\nwidth = 9\nheight = 9\nspp = {spp}\n[camera]\nposition = [0, 0.5, 0]\nlook_at = [0, 0, 0]\nup = [0, 0, 1]\nfov_y = 2\n\
+         [materials.m]\ntype = \"lambert\"\nreflectance = 0.8\n[[objects]]\nshape = {{ type = \"plane\", point = [0, 0, 0], normal = [0, 1, 0] }}\nmaterial = \"m\"\n{light}"
+    );
+    let s = scene(&text, Overrides::default());
+    let mut film = Film::new(9, 9);
+    render(&s, &mut film, &|_| {}, &AtomicBool::new(false));
+    film
+}
+
+#[test]
+fn directional_light_gives_rho_over_pi_e_cos() {
+    // Light travelling along (1, −1, 0)/√2: cos θ = 1/√2 on the plane.
+    let film = plane_under("[[lights]]\ntype = \"directional\"\ndirection = [1, -1, 0]\nirradiance = 3\n", 1);
+    let expected = 0.8 / std::f32::consts::PI * 3.0 / 2f32.sqrt();
+    for p in film.linear_pixels() {
+        assert!((p.x - expected).abs() < 1e-5 * expected, "{p} vs {expected}");
+    }
+}
+
+#[test]
+fn spot_light_inside_and_outside_its_cone() {
+    // The spot at height 2 points down; the camera sees a disk of radius ≈ 0.009 around the origin, well
+    // inside a 20° cone: E = I / d² there.
+    let film = plane_under(
+        "[[lights]]\ntype = \"spot\"\nposition = [0, 2, 0]\ndirection = [0, -1, 0]\nintensity = 8\ninner_angle = 20\nouter_angle = 25\n",
+        1,
+    );
+    let centre = film.pixel(4, 4).x;
+    let expected = 0.8 / std::f32::consts::PI * 8.0 / 4.0;
+    assert!((centre - expected).abs() < 2e-3 * expected, "{centre} vs {expected}");
+    // Aimed away (along +x), the plane under the camera gets nothing.
+    let film =
+        plane_under("[[lights]]\ntype = \"spot\"\nposition = [0, 2, 0]\ndirection = [1, 0, 0]\nintensity = 8\n", 1);
+    assert_eq!(film.pixel(4, 4).x, 0.0);
+}
+
+#[test]
+fn quad_area_light_matches_the_rectangle_form_factor() {
+    // A 2 × 2 light facing down at height 1 above the plane's centre: E = 2 L (…) (see light/quad.rs),
+    // here with L = 1: E = 2 (2 · (1/√2) atan(1/√2)) = 4/√2 · atan(1/√2) = 1.7408.
+    let light = "[[lights]]\ntype = \"quad\"\ncorner = [-1, 1, -1]\nedge_u = [2, 0, 0]\nedge_v = [0, 0, 2]\nradiance = 1\nsamples = 16\n";
+    let film = plane_under(light, 64);
+    let e = 4.0 / 2f64.sqrt() * (1.0 / 2f64.sqrt()).atan();
+    let expected = 0.8 / std::f64::consts::PI * e;
+    // The camera sees a disk of radius 0.009 around the centre, where E is within 10⁻⁴ of its value
+    // there. The mean of 81 pixels × 64 samples × 16 light samples has a standard error of about
+    // 0.2 %; allow 1 %.
+    let pixels = film.linear_pixels();
+    let mean = pixels.iter().map(|p| f64::from(p.x)).sum::<f64>() / pixels.len() as f64;
+    assert!((mean - expected).abs() < 0.01 * expected, "{mean} vs {expected}");
+}
+
+#[test]
+fn an_area_light_is_visible_to_the_camera_from_the_front_only() {
+    let text = "[render]\nwidth = 4\nheight = 4\nspp = 1\n[camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, 1]\nfov_y = 10\n\
+        [[lights]]\ntype = \"quad\"\ncorner = [-1, -1, 3]\nedge_u = [0, 2, 0]\nedge_v = [2, 0, 0]\nradiance = [4, 2, 1]\n";
+    let s = scene(text, Overrides::default());
+    let mut film = Film::new(4, 4);
+    render(&s, &mut film, &|_| {}, &AtomicBool::new(false));
+    // edge_u × edge_v = (0, 2, 0) × (2, 0, 0) = (0, 0, −4): it faces the camera.
+    assert_eq!(film.pixel(1, 2), glam::Vec3::new(4.0, 2.0, 1.0));
+    let flipped = text.replace("edge_u = [0, 2, 0]\nedge_v = [2, 0, 0]", "edge_u = [2, 0, 0]\nedge_v = [0, 2, 0]");
+    let s = scene(&flipped, Overrides::default());
+    let mut film = Film::new(4, 4);
+    render(&s, &mut film, &|_| {}, &AtomicBool::new(false));
+    assert_eq!(film.pixel(1, 2), glam::Vec3::ZERO);
+}

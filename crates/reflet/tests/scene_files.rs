@@ -88,3 +88,25 @@ fn command_line_overrides_are_named_in_errors() {
     assert!(e.location.is_none());
     assert!(e.message.starts_with("--width"), "{e}");
 }
+
+/// Every ```toml snippet in the BSDF modules' documentation is a material table that builds.
+#[test]
+fn documented_material_snippets_parse() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/src/bsdf");
+    let mut snippets = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        let source = std::fs::read_to_string(&path).unwrap();
+        let doc: Vec<&str> =
+            source.lines().filter_map(|l| l.strip_prefix("//!")).map(|l| l.strip_prefix(' ').unwrap_or(l)).collect();
+        let mut lines = doc.iter();
+        while lines.by_ref().any(|l| l.trim() == "```toml") {
+            let body: Vec<&str> = lines.by_ref().take_while(|l| l.trim() != "```").copied().collect();
+            let text = format!("[camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, 1]\n{}\n", body.join("\n"));
+            load_str(&path.display().to_string(), &text, SceneFormat::Toml, &Overrides::default())
+                .unwrap_or_else(|e| panic!("snippet in {}: {e}", path.display()));
+            snippets += 1;
+        }
+    }
+    assert!(snippets >= 4, "only {snippets} snippets found");
+}
