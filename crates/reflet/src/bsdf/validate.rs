@@ -19,7 +19,7 @@
 //!   energy-conserving models, = 1 within 3 standard errors and 0.5 % for energy-preserving models with
 //!   white parameters ([`Energy`]); models that are not energy-conserving are reported, not hidden.
 //!   With many tests in a run, "3" becomes the Šidák-corrected normal quantile ([`albedo_sigmas`]; 4.1
-//!   for the standard battery's 300 tests), so that a correct model does not fail one test in 300 by
+//!   for the standard battery's 290 tests), so that a correct model does not fail one test in 300 by
 //!   chance.
 //! * **finite**: no NaN, Inf or negative value at grazing angles, wi = wo, the mirror direction, the
 //!   normal, and random numbers at the edges of [0, 1).
