@@ -1026,6 +1026,35 @@ mod tests {
         let _ = std::fs::write(concat!(env!("CARGO_MANIFEST_DIR"), "/../../target/bsdf-albedo.md"), &t);
     }
 
+    /// The battery is not a rubber stamp: a normalised Phong plastic with kd + ks = 2 (outside its
+    /// energy-conserving range) fails the albedo check, and the classic form's non-reciprocity and
+    /// excess energy are reported.
+    #[test]
+    fn battery_flags_what_is_wrong() {
+        let hot = super::super::Plastic {
+            diffuse: Rgb::ONE,
+            specular: Rgb::ONE,
+            shininess: 16.0,
+            form: super::super::SpecularForm::Normalized,
+        };
+        let classic = super::super::Plastic { form: super::super::SpecularForm::Classic, ..hot };
+        let config = Config { chi2_samples: 20_000, albedo_samples: 20_000, ..Config::default() };
+        let report =
+            run(&[Case::new("hot", Bsdf::Plastic(hot)), Case::new("classic", Bsdf::Plastic(classic))], &config);
+        let verdict = |case: &str, check: Check| -> Vec<Verdict> {
+            report.results.iter().filter(|r| r.case == case && r.check == check).map(|r| r.verdict).collect()
+        };
+        assert!(verdict("hot", Check::Albedo).contains(&Verdict::Fail));
+        assert_eq!(verdict("hot", Check::Reciprocity), vec![Verdict::Pass]);
+        assert_eq!(verdict("classic", Check::Reciprocity), vec![Verdict::Reported]);
+        assert!(verdict("classic", Check::Albedo).iter().all(|v| *v == Verdict::Reported));
+        assert!(verdict("hot", Check::Chi2).iter().all(|v| *v == Verdict::Pass));
+        assert!(!report.passed());
+        // The report is JSON for a command-line tool.
+        let json = serde_json::to_string(&report).unwrap();
+        assert!(json.contains("\"check\":\"albedo\"") && json.contains("\"verdict\":\"reported\""));
+    }
+
     #[test]
     fn albedo_sigmas_are_the_normal_quantiles() {
         // One test at α = 0.0027 two-sided is 3 σ; 300 tests at α = 0.01: per test 3.35e-5, z = 4.15.
