@@ -121,15 +121,17 @@ pub struct Metal {
     pub k: Rgb,
 }
 
-/// The named metals, with n and k sampled at 650 / 550 / 450 nm from the refractiveindex.info database
-/// (M. N. Polyanskiy, "Refractiveindex.info database of optical constants", Scientific Data 11, 2024),
-/// datasets: gold, silver, copper — Johnson & Christy 1972, "Optical Constants of the Noble Metals",
-/// Phys. Rev. B 6(12); aluminium — Rakić 1995, "Algorithm for the determination of intrinsic optical
-/// constants of metal films", Applied Optics 34(22); iron, chromium — Johnson & Christy 1974, "Optical
-/// constants of transition metals", Phys. Rev. B 9(12); titanium — Johnson & Christy 1974.
-/// See `docs/materials.md` for the status of these values.
+/// The named metals, with n and k at 650 / 550 / 450 nm from datasets of the refractiveindex.info
+/// database (M. N. Polyanskiy, "Refractiveindex.info database of optical constants", Scientific Data 11,
+/// 2024): gold — Yakubovsky et al. 2017, "Optical constants and structural properties of thin gold
+/// films", Opt. Express 25 (117 nm film; read from the dataset); silver, copper — Johnson & Christy
+/// 1972, "Optical Constants of the Noble Metals", Phys. Rev. B 6(12); aluminium — Rakić 1995,
+/// "Algorithm for the determination of intrinsic optical constants of metal films", Applied Optics
+/// 34(22); iron, chromium, titanium — Johnson & Christy 1974, "Optical constants of transition metals",
+/// Phys. Rev. B 9(12). All but gold were transcribed without the dataset at hand and await a check
+/// against it (`docs/materials.md`).
 pub const METALS: [Metal; 7] = [
-    Metal { name: "gold", eta: Rgb::new(0.183, 0.421, 1.373), k: Rgb::new(3.424, 2.346, 1.770) },
+    Metal { name: "gold", eta: Rgb::new(0.1433, 0.3382, 1.4918), k: Rgb::new(3.7030, 2.5490, 1.9084) },
     Metal { name: "silver", eta: Rgb::new(0.155, 0.129, 0.145), k: Rgb::new(4.283, 3.357, 2.455) },
     Metal { name: "copper", eta: Rgb::new(0.271, 0.677, 1.316), k: Rgb::new(3.609, 2.625, 2.292) },
     Metal { name: "aluminium", eta: Rgb::new(1.520, 0.966, 0.531), k: Rgb::new(7.664, 6.458, 5.070) },

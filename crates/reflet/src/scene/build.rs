@@ -359,7 +359,7 @@ fn conductor_fresnel(
         (Some(_), None, _) | (None, Some(_), _) => Err(BuildError::new(
             path.at(if eta.is_some() { "eta" } else { "k" }),
             "a complex index of refraction needs both `eta` and `k`",
-            "give both, per channel, e.g. eta = [0.18, 0.42, 1.37], k = [3.42, 2.35, 1.77] for gold",
+            "give both, per channel, e.g. eta = [0.14, 0.34, 1.49], k = [3.70, 2.55, 1.91] for gold",
         )),
         (None, None, Some(b)) => Ok(Fresnel::f82_tint(
             albedo(&path.at("base_color"), b)?,
