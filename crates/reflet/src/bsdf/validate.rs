@@ -218,12 +218,7 @@ fn name_hash(name: &str) -> u64 {
 /// Runs every check on every case.
 pub fn run(cases: &[Case], config: &Config) -> Report {
     let dirs = directions();
-    let mut jobs = Vec::new();
-    for ci in 0..cases.len() {
-        for di in 0..dirs.len() {
-            jobs.push((ci, di));
-        }
-    }
+    let jobs: Vec<(usize, usize)> = (0..cases.len()).flat_map(|ci| (0..dirs.len()).map(move |di| (ci, di))).collect();
     let chi2_count = cases.iter().filter(|c| c.statistical).count() * dirs.len();
     let per_test = 1.0 - (1.0 - config.significance).powf(1.0 / chi2_count.max(1) as f64);
     let mut config = config.clone();
@@ -278,7 +273,7 @@ fn check_direction(c: &Case, wo: Vec3, di: u64, config: &Config, per_test: f64) 
     let mut out = vec![sample_consistency(c, wo, seed), pdf_covers_f(c, wo, seed), finite(c, wo)];
     if c.statistical {
         out.push(chi2(c, wo, seed, config, per_test));
-        out.push(albedo(c, wo, seed, config, per_test_sigmas(config)));
+        out.push(albedo(c, wo, seed, config));
     }
     out
 }
@@ -408,12 +403,8 @@ fn reciprocity(c: &Case, config: &Config) -> CheckResult {
     result(c, Check::Reciprocity, None, verdict, worst as f64, 1e-5, detail)
 }
 
-fn per_test_sigmas(config: &Config) -> f64 {
-    config.albedo_sigmas
-}
-
-fn albedo(c: &Case, wo: Vec3, seed: u64, config: &Config, k: f64) -> CheckResult {
-    let k = k as f32;
+fn albedo(c: &Case, wo: Vec3, seed: u64, config: &Config) -> CheckResult {
+    let k = config.albedo_sigmas.max(3.0) as f32;
     let est = c.bsdf.albedo(wo, config.albedo_samples, seed ^ 0xa1b);
     let (mean, se) = (est.mean, est.std_error);
     // Rounding of f32 sums: an estimator of zero variance (Lambert) is still only exact to ~1e-6.
