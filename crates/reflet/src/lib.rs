@@ -19,6 +19,7 @@
 pub mod bsdf;
 pub mod camera;
 pub mod color;
+pub mod distribution;
 pub mod film;
 pub mod geometry;
 pub mod integrator;

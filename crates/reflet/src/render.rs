@@ -8,7 +8,7 @@
 //! film of whole passes ends exactly where an uninterrupted one would.
 
 use crate::film::Film;
-use crate::sampling::{PixelStrata, SampleStream, pixel_key};
+use crate::sampling::{PixelStrata, SampleStream, SamplerKind, pixel_key};
 use crate::scene::Scene;
 use glam::Vec2;
 use rayon::prelude::*;
@@ -136,8 +136,23 @@ fn render_band(
         let key = pixel_key(seed, pixel);
         let mut acc = [0.0f64; 3];
         for s in samples.clone() {
-            let mut sampler = SampleStream::for_pixel(key, s);
-            let offset = strata.position(s, (key >> 40) as u32, sampler.next_2d());
+            let (mut sampler, offset) = match scene.settings.sampler {
+                SamplerKind::Sobol => {
+                    let mut stream = SampleStream::sobol(key, s);
+                    let offset = stream.next_2d();
+                    (stream, offset)
+                }
+                SamplerKind::Stratified => {
+                    let mut stream = SampleStream::for_pixel(key, s);
+                    let offset = strata.position(s, (key >> 40) as u32, stream.next_2d());
+                    (stream, offset)
+                }
+                SamplerKind::Independent => {
+                    let mut stream = SampleStream::for_pixel(key, s);
+                    let offset = stream.next_2d();
+                    (stream, offset)
+                }
+            };
             let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + offset);
             let radiance = scene.integrator.li(scene, &ray, &mut sampler);
             result.rays += u64::from(radiance.rays);

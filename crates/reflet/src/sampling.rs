@@ -1,5 +1,10 @@
 //! Deterministic random numbers: a sample's numbers depend only on (seed, pixel, sample index,
 //! dimension), never on the thread or the order in which pixels are rendered.
+//!
+//! Two sequences: independent numbers (a hash of the four), or an Owen-scrambled Sobol sequence per
+//! pixel (Burley 2020, "Practical Hash-based Owen Scrambling", JCGT 9(4), through the `sobol_burley`
+//! crate), whose every power-of-two prefix is stratified in each pair of dimensions, so that estimates
+//! converge faster than with independent numbers.
 
 use glam::Vec2;
 
@@ -25,11 +30,24 @@ pub fn pixel_key(seed: u64, pixel: u64) -> u64 {
     mix64(mix64(seed) ^ pixel)
 }
 
+/// Which sequence a render draws its numbers from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SamplerKind {
+    /// Owen-scrambled Sobol, scrambled per pixel.
+    Sobol,
+    /// Independent numbers, with the pixel position jittered in strata ([`PixelStrata`]).
+    Stratified,
+    /// Independent numbers everywhere, including the pixel position.
+    Independent,
+}
+
 /// The random numbers of one pixel sample, drawn dimension after dimension.
 #[derive(Clone, Debug)]
 pub struct SampleStream {
     key: u64,
     dimension: u32,
+    /// `Some(index)` for a Sobol stream.
+    sobol_index: Option<u32>,
 }
 
 impl SampleStream {
@@ -42,7 +60,20 @@ impl SampleStream {
     /// [`SampleStream::new`], with the per-pixel part of the hashing done once.
     #[inline]
     pub fn for_pixel(key: u64, sample: u32) -> Self {
-        SampleStream { key: mix64(key ^ u64::from(sample)), dimension: 0 }
+        SampleStream { key: mix64(key ^ u64::from(sample)), dimension: 0, sobol_index: None }
+    }
+
+    /// The Sobol stream of sample `sample` of the pixel whose [`pixel_key`] is `key`. Samples past
+    /// 2¹⁶ per pixel, and dimensions past the sequence's table, fall back to independent numbers.
+    #[inline]
+    pub fn sobol(key: u64, sample: u32) -> Self {
+        let mut s = Self::for_pixel(key, sample);
+        s.key = key;
+        s.sobol_index = (sample < (1 << 16)).then_some(sample);
+        if s.sobol_index.is_none() {
+            s.key = mix64(key ^ u64::from(sample));
+        }
+        s
     }
 
     /// The next dimension's 32 random bits.
@@ -56,7 +87,14 @@ impl SampleStream {
     /// The next dimension as a number in [0, 1).
     #[inline]
     pub fn next_1d(&mut self) -> f32 {
-        u32_to_unit_f32(self.next_u32())
+        match self.sobol_index {
+            Some(index) if self.dimension < sobol_burley::NUM_DIMENSIONS => {
+                let d = self.dimension;
+                self.dimension += 1;
+                sobol_burley::sample(index, d, (self.key ^ (self.key >> 32)) as u32)
+            }
+            _ => u32_to_unit_f32(self.next_u32()),
+        }
     }
 
     /// The next two dimensions.
@@ -187,6 +225,39 @@ mod tests {
         }
         // Mean of U(0,1) is 1/2 with standard error 1/sqrt(12 n) ≈ 0.0009; allow 5 σ.
         assert!((sum / n as f64 - 0.5).abs() < 0.0046);
+    }
+
+    /// A Sobol stream's first 2ᵏ samples put exactly one point in each of the 2ᵏ cells of every
+    /// elementary grid of dimensions (0, 1), e.g. 4 × 4 and 16 × 1 for k = 4, in every pixel.
+    #[test]
+    fn sobol_prefixes_are_stratified() {
+        for pixel in [0u64, 17, 12345] {
+            let key = pixel_key(3, pixel);
+            let points: Vec<Vec2> = (0..16).map(|i| SampleStream::sobol(key, i).next_2d()).collect();
+            for (nx, ny) in [(4u32, 4u32), (16, 1), (1, 16), (8, 2), (2, 8)] {
+                let mut cells = vec![0; 16];
+                for p in &points {
+                    cells[((p.y * ny as f32) as u32 * nx + (p.x * nx as f32) as u32) as usize] += 1;
+                }
+                assert!(cells.iter().all(|&c| c == 1), "pixel {pixel}, {nx}×{ny}: {cells:?}");
+            }
+        }
+        // Two pixels get differently scrambled points.
+        let a = SampleStream::sobol(pixel_key(3, 1), 0).next_1d();
+        let b = SampleStream::sobol(pixel_key(3, 2), 0).next_1d();
+        assert_ne!(a, b);
+    }
+
+    #[test]
+    fn sobol_falls_back_to_independent_numbers_past_its_range() {
+        let key = pixel_key(1, 1);
+        let mut s = SampleStream::sobol(key, 1 << 16);
+        let x = s.next_1d();
+        assert!((0.0..1.0).contains(&x));
+        let mut deep = SampleStream::sobol(key, 3);
+        for _ in 0..sobol_burley::NUM_DIMENSIONS + 5 {
+            assert!((0.0..1.0).contains(&deep.next_1d()));
+        }
     }
 
     #[test]

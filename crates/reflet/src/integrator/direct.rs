@@ -19,7 +19,7 @@ const SHADOW_EPSILON: f32 = 1e-4;
 pub fn li(scene: &Scene, ray: &Ray, sampler: &mut SampleStream) -> Radiance {
     let mut rays = 1;
     let Some(hit) = scene.intersect(ray, f32::INFINITY) else {
-        return Radiance { value: scene.background, rays };
+        return Radiance { value: scene.escaped(ray.dir), rays };
     };
     let object = &scene.objects[hit.object as usize];
     let wo_world = -ray.dir;
@@ -27,7 +27,7 @@ pub fn li(scene: &Scene, ray: &Ray, sampler: &mut SampleStream) -> Radiance {
     let n = if hit.normal.dot(wo_world) < 0.0 { -hit.normal } else { hit.normal };
     let mut value = Rgb::ZERO;
     if let Some(light) = object.light {
-        value += scene.emitted(light, wo_world);
+        value += scene.emitted(light, hit.normal, wo_world);
     }
     let frame = Frame::from_normal(n);
     let wo = frame.to_local(wo_world);
@@ -49,7 +49,7 @@ pub fn li(scene: &Scene, ray: &Ray, sampler: &mut SampleStream) -> Radiance {
         if scene.occluded(&shadow, sample.distance * (1.0 - SHADOW_EPSILON)) {
             return Rgb::ZERO;
         }
-        f * sample.contribution * cos_i
+        f * sample.contribution() * cos_i
     };
     for light in &scene.lights {
         if light.is_delta() {

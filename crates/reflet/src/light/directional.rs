@@ -18,6 +18,6 @@ impl DirectionalLight {
     /// The single exact sample, from infinitely far away.
     #[inline]
     pub fn sample_li(&self) -> LightSample {
-        LightSample { wi: -self.direction, distance: f32::INFINITY, contribution: self.irradiance }
+        LightSample { wi: -self.direction, distance: f32::INFINITY, radiance: self.irradiance, pdf: 1.0 }
     }
 }

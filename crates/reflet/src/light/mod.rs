@@ -1,17 +1,20 @@
 //! Lights, each able to say how much light arrives at a point from a direction it picks.
 //!
-//! [`Light::sample_li`] returns the direction to the light, the distance to test for shadows and the
-//! *contribution* Li / pdf (for delta lights, the incident radiance's integral: I / d² or E), so the
-//! integrator's estimate is simply f · contribution · cos θi.
+//! [`Light::sample_li`] returns the direction to the light, the distance to test for shadows, the
+//! incident radiance and the sample's solid-angle density. For delta lights (point, spot, directional)
+//! the "radiance" is the incident irradiance term (I / d², or E) and the density is 1: the estimate
+//! f · radiance / pdf · cos θi is exact with one sample.
 
+mod area;
 mod directional;
+mod environment;
 mod point;
-mod quad;
 mod spot;
 
+pub use area::{AreaLight, sample_area};
 pub use directional::DirectionalLight;
+pub use environment::{EnvironmentImage, EnvironmentLight, EnvironmentMap};
 pub use point::PointLight;
-pub use quad::QuadLight;
 pub use spot::SpotLight;
 
 use crate::color::Rgb;
@@ -22,11 +25,20 @@ use glam::{Vec2, Vec3};
 pub struct LightSample {
     /// Unit direction from the point toward the light.
     pub wi: Vec3,
-    /// Distance to the sampled point on the light (∞ for a directional light).
+    /// Distance to the sampled point on the light (∞ for directional and environment lights).
     pub distance: f32,
-    /// Incident radiance divided by the sample's pdf (solid angle), or the delta light's irradiance
-    /// term.
-    pub contribution: Rgb,
+    /// Incident radiance (for a delta light, its irradiance term).
+    pub radiance: Rgb,
+    /// Solid-angle density of the sample (1 for a delta light).
+    pub pdf: f32,
+}
+
+impl LightSample {
+    /// Radiance over density: what one sample contributes before the BSDF and the cosine.
+    #[inline]
+    pub fn contribution(&self) -> Rgb {
+        self.radiance / self.pdf
+    }
 }
 
 /// The closed set of lights.
@@ -38,20 +50,23 @@ pub enum Light {
     Spot(SpotLight),
     /// Parallel light from a direction.
     Directional(DirectionalLight),
-    /// One-sided emitting parallelogram.
-    Quad(QuadLight),
+    /// An emitting shape.
+    Area(AreaLight),
+    /// Light from infinitely far away in every direction.
+    Environment(EnvironmentLight),
 }
 
 impl Light {
-    /// A sample of the light as seen from `p`; `u` is used by area lights only. `None` when no light
-    /// reaches `p` from the sample (behind a one-sided emitter, outside a spot's cone).
+    /// A sample of the light as seen from `p`; `u` is used by area and environment lights only. `None`
+    /// when no light reaches `p` from the sample (behind a one-sided emitter, outside a spot's cone).
     #[inline]
     pub fn sample_li(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
         match self {
             Light::Point(l) => l.sample_li(p),
             Light::Spot(l) => l.sample_li(p),
             Light::Directional(l) => Some(l.sample_li()),
-            Light::Quad(l) => l.sample_li(p, u),
+            Light::Area(l) => l.sample_li(p, u),
+            Light::Environment(l) => l.sample_li(u),
         }
     }
 
@@ -59,14 +74,30 @@ impl Light {
     #[inline]
     pub fn sample_count(&self) -> u32 {
         match self {
-            Light::Quad(l) => l.samples,
+            Light::Area(l) => l.samples,
             _ => 1,
         }
     }
 
-    /// Whether one sample is exact (a delta light): no random numbers needed.
+    /// Whether the light is a delta distribution (one sample is exact; BSDF sampling can never hit it).
     #[inline]
     pub fn is_delta(&self) -> bool {
-        !matches!(self, Light::Quad(_))
+        matches!(self, Light::Point(_) | Light::Spot(_) | Light::Directional(_))
+    }
+
+    /// An estimate of the light's power, to choose lights in proportion to it: the luminance-weighted
+    /// flux for finite lights; for lights without a position, their radiance times π times
+    /// `scene_area`, the cross-section of the scene's bounding sphere.
+    pub fn power(&self, scene_area: f32) -> f32 {
+        use crate::color::luminance;
+        use std::f32::consts::PI;
+        match self {
+            Light::Point(l) => 4.0 * PI * luminance(l.intensity),
+            // The cone's solid angle, taking the falloff at its midpoint.
+            Light::Spot(l) => 2.0 * PI * (1.0 - 0.5 * (l.cos_inner + l.cos_outer)) * luminance(l.intensity),
+            Light::Directional(l) => luminance(l.irradiance) * scene_area,
+            Light::Area(l) => luminance(l.power()),
+            Light::Environment(l) => PI * luminance(l.mean_radiance()) * scene_area,
+        }
     }
 }

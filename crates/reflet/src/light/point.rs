@@ -23,7 +23,7 @@ impl PointLight {
             return None;
         }
         let distance = d2.sqrt();
-        Some(LightSample { wi: to_light / distance, distance, contribution: self.intensity / d2 })
+        Some(LightSample { wi: to_light / distance, distance, radiance: self.intensity / d2, pdf: 1.0 })
     }
 }
 
@@ -35,7 +35,7 @@ mod tests {
     fn inverse_square() {
         let l = PointLight { position: Vec3::new(0.0, 0.0, -2.0), intensity: Rgb::splat(60.0) };
         let s = l.sample_li(Vec3::new(0.0, 0.0, 2.0)).unwrap();
-        assert!((s.contribution.x - 60.0 / 16.0).abs() < 1e-6);
+        assert!((s.contribution().x - 60.0 / 16.0).abs() < 1e-6);
         assert!((s.wi + Vec3::Z).length() < 1e-6);
         assert!((s.distance - 4.0).abs() < 1e-6);
     }

@@ -43,7 +43,7 @@ impl SpotLight {
         let distance = d2.sqrt();
         let wi = to_light / distance;
         let scale = self.falloff((-wi).dot(self.direction));
-        (scale > 0.0).then(|| LightSample { wi, distance, contribution: self.intensity * (scale / d2) })
+        (scale > 0.0).then(|| LightSample { wi, distance, radiance: self.intensity * (scale / d2), pdf: 1.0 })
     }
 }
 
@@ -61,11 +61,11 @@ mod tests {
             cos_outer: 30f32.to_radians().cos(),
         };
         let on_axis = l.sample_li(Vec3::new(0.0, -2.0, 0.0)).unwrap();
-        assert!((on_axis.contribution.x - 2.5).abs() < 1e-6);
+        assert!((on_axis.contribution().x - 2.5).abs() < 1e-6);
         let at = |deg: f32| Vec3::new(deg.to_radians().tan() * 2.0, -2.0, 0.0);
         assert!(l.sample_li(at(35.0)).is_none());
-        let mid = l.sample_li(at(25.0)).unwrap().contribution.x * at(25.0).length_squared() / 10.0;
+        let mid = l.sample_li(at(25.0)).unwrap().contribution().x * at(25.0).length_squared() / 10.0;
         assert!(mid > 0.0 && mid < 1.0, "{mid}");
-        assert!((l.sample_li(at(15.0)).unwrap().contribution.x * at(15.0).length_squared() - 10.0).abs() < 1e-4);
+        assert!((l.sample_li(at(15.0)).unwrap().contribution().x * at(15.0).length_squared() - 10.0).abs() < 1e-4);
     }
 }

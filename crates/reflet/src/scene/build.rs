@@ -9,10 +9,14 @@ use crate::color::Rgb;
 use crate::film::Display;
 use crate::geometry::{Disk, Plane, Quad, Shape, Sphere, Triangle};
 use crate::integrator::Integrator;
-use crate::light::{DirectionalLight, Light, PointLight, QuadLight, SpotLight};
+use crate::light::{
+    AreaLight, DirectionalLight, EnvironmentImage, EnvironmentLight, EnvironmentMap, Light, PointLight, SpotLight,
+};
 use crate::material::Material;
+use crate::sampling::SamplerKind;
 use glam::Vec3;
 use std::collections::HashMap;
+use std::path::Path;
 
 /// The largest image side accepted, in pixels.
 pub const MAX_SIDE: u32 = 65_536;
@@ -25,8 +29,8 @@ pub const MAX_LIGHT_SAMPLES: u32 = 4096;
 
 type Result<T> = std::result::Result<T, BuildError>;
 
-/// Validates `desc` and builds the scene it describes.
-pub fn build(desc: &SceneDesc) -> Result<Scene> {
+/// Validates `desc` and builds the scene it describes; files it names are found relative to `base_dir`.
+pub fn build(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     let settings = render_settings(&desc.render)?;
     let camera = camera(&desc.camera, &settings)?;
     let background = colour(&FieldPath::key("render").at("background"), desc.render.background, None)?;
@@ -62,16 +66,44 @@ pub fn build(desc: &SceneDesc) -> Result<Scene> {
     }
 
     let mut lights = Vec::with_capacity(desc.lights.len());
+    // Emissive objects are area lights whose surface is the object itself.
+    for (i, o) in desc.objects.iter().enumerate() {
+        let Some(emission) = o.emission else { continue };
+        let path = FieldPath::key("objects").index(i).at("emission");
+        let radiance = colour(&path, emission, None)?;
+        if !AreaLight::can_emit(&objects[i].shape) {
+            return Err(BuildError::new(
+                path,
+                "an infinite plane cannot emit",
+                "use a quad or a disk for an emitting floor or wall",
+            ));
+        }
+        objects[i].light = Some(lights.len() as u32);
+        lights.push(Light::Area(AreaLight { shape: objects[i].shape.clone(), radiance, samples: 1 }));
+    }
+    let mut environment = None;
     for (i, l) in desc.lights.iter().enumerate() {
-        let light = light(&FieldPath::key("lights").index(i), l)?;
-        if let Light::Quad(q) = &light {
-            // The emitter is also a surface that camera rays can see; it reflects nothing.
-            let black = materials.len() as u32;
-            materials.push(Material {
-                name: format!("<light {i}>"),
-                bsdf: Bsdf::Lambert(Lambert { reflectance: Rgb::ZERO }),
-            });
-            objects.push(Object { shape: Shape::Quad(q.quad), material: black, light: Some(lights.len() as u32) });
+        let path = FieldPath::key("lights").index(i);
+        let light = light(&path, l, base_dir)?;
+        match &light {
+            Light::Area(a) => {
+                // The emitter is also a surface that camera rays can see; it reflects nothing.
+                let black = materials.len() as u32;
+                materials.push(Material {
+                    name: format!("<light {i}>"),
+                    bsdf: Bsdf::Lambert(Lambert { reflectance: Rgb::ZERO }),
+                });
+                objects.push(Object { shape: a.shape.clone(), material: black, light: Some(lights.len() as u32) });
+            }
+            Light::Environment(_) if environment.is_some() => {
+                return Err(BuildError::new(
+                    path.at("type"),
+                    "a scene has at most one environment light",
+                    "merge the environments into one map",
+                ));
+            }
+            Light::Environment(_) => environment = Some(lights.len() as u32),
+            _ => {}
         }
         lights.push(light);
     }
@@ -84,6 +116,7 @@ pub fn build(desc: &SceneDesc) -> Result<Scene> {
         objects,
         materials,
         lights,
+        environment,
         info: desc.info.clone(),
     })
 }
@@ -121,7 +154,12 @@ fn render_settings(r: &RenderDesc) -> Result<RenderSettings> {
         DisplayDesc::Srgb => Display::Srgb,
         DisplayDesc::Linear => Display::Linear,
     };
-    Ok(RenderSettings { width: r.width, height: r.height, spp: r.spp, seed: r.seed, display })
+    let sampler = match r.sampler {
+        SamplerDesc::Sobol => SamplerKind::Sobol,
+        SamplerDesc::Stratified => SamplerKind::Stratified,
+        SamplerDesc::Independent => SamplerKind::Independent,
+    };
+    Ok(RenderSettings { width: r.width, height: r.height, spp: r.spp, seed: r.seed, sampler, display })
 }
 
 fn camera(c: &CameraDesc, s: &RenderSettings) -> Result<Camera> {
@@ -241,7 +279,7 @@ fn parallelogram(path: &FieldPath, corner: Vec3Desc, edge_u: Vec3Desc, edge_v: V
     Ok(Quad::new(corner, u, v))
 }
 
-fn light(path: &FieldPath, l: &LightDesc) -> Result<Light> {
+fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path) -> Result<Light> {
     Ok(match *l {
         LightDesc::Point { position, intensity } => Light::Point(PointLight {
             position: point(&path.at("position"), position)?,
@@ -275,28 +313,91 @@ fn light(path: &FieldPath, l: &LightDesc) -> Result<Light> {
             irradiance: colour(&path.at("irradiance"), irradiance, None)?,
         }),
         LightDesc::Quad { corner, edge_u, edge_v, radiance, power, samples } => {
-            let quad = parallelogram(path, corner, edge_u, edge_v)?;
-            let radiance = match (radiance, power) {
-                (Some(r), None) => colour(&path.at("radiance"), r, None)?,
-                (None, Some(p)) => QuadLight::radiance_from_power(colour(&path.at("power"), p, None)?, quad.area()),
+            let shape = Shape::Quad(parallelogram(path, corner, edge_u, edge_v)?);
+            area_light(path, shape, radiance, power, samples)?
+        }
+        LightDesc::Sphere { center, radius, radiance, power, samples } => {
+            let shape = Shape::Sphere(Sphere {
+                center: point(&path.at("center"), center)?,
+                radius: positive(&path.at("radius"), radius, "give the light a radius > 0")?,
+            });
+            area_light(path, shape, radiance, power, samples)?
+        }
+        LightDesc::Environment { radiance, ref file, scale, rotation } => {
+            let scale = non_negative(&path.at("scale"), scale, "scale multiplies the radiance; 1 leaves it as it is")?;
+            if !rotation.is_finite() {
+                return Err(BuildError::new(
+                    path.at("rotation"),
+                    format!("{rotation} is not finite"),
+                    "give the turn about +y in degrees",
+                ));
+            }
+            let map = match (radiance, file) {
+                (Some(r), None) => EnvironmentMap::Constant(colour(&path.at("radiance"), r, None)?),
+                (None, Some(f)) => {
+                    EnvironmentMap::Image(Box::new(environment_image(&path.at("file"), &base_dir.join(f))?))
+                }
                 _ => {
                     return Err(BuildError::new(
                         path.clone(),
-                        "a quad light needs exactly one of `radiance` and `power`",
-                        "give radiance = [r, g, b] in W/(m² sr), or power = [r, g, b] in W",
+                        "an environment light needs exactly one of `radiance` and `file`",
+                        "give radiance = [r, g, b] in W/(m² sr), or file = \"sky.exr\" (an equirectangular .exr or .hdr)",
                     ));
                 }
             };
-            if samples == 0 || samples > MAX_LIGHT_SAMPLES {
-                return Err(BuildError::new(
-                    path.at("samples"),
-                    format!("samples = {samples} is out of range"),
-                    format!("give between 1 and {MAX_LIGHT_SAMPLES} samples per shading point"),
-                ));
-            }
-            Light::Quad(QuadLight { quad, radiance, samples })
+            Light::Environment(EnvironmentLight { map, scale, rotation: rotation.to_radians() })
         }
     })
+}
+
+fn area_light(
+    path: &FieldPath,
+    shape: Shape,
+    radiance: Option<RgbDesc>,
+    power: Option<RgbDesc>,
+    samples: u32,
+) -> Result<Light> {
+    let radiance = match (radiance, power) {
+        (Some(r), None) => colour(&path.at("radiance"), r, None)?,
+        (None, Some(p)) => AreaLight::radiance_from_power(colour(&path.at("power"), p, None)?, shape.area()),
+        _ => {
+            return Err(BuildError::new(
+                path.clone(),
+                "an area light needs exactly one of `radiance` and `power`",
+                "give radiance = [r, g, b] in W/(m² sr), or power = [r, g, b] in W",
+            ));
+        }
+    };
+    if samples == 0 || samples > MAX_LIGHT_SAMPLES {
+        return Err(BuildError::new(
+            path.at("samples"),
+            format!("samples = {samples} is out of range"),
+            format!("give between 1 and {MAX_LIGHT_SAMPLES} samples per shading point"),
+        ));
+    }
+    Ok(Light::Area(AreaLight { shape, radiance, samples }))
+}
+
+/// Reads an equirectangular radiance image (.exr or .hdr, linear).
+fn environment_image(path: &FieldPath, file: &Path) -> Result<EnvironmentImage> {
+    let img = image::open(file).map_err(|e| {
+        BuildError::new(
+            path.clone(),
+            format!("cannot read the environment image {}: {e}", file.display()),
+            "give the path of an .exr or .hdr file, relative to the scene file",
+        )
+    })?;
+    let rgb = img.to_rgb32f();
+    let (w, h) = (rgb.width() as usize, rgb.height() as usize);
+    let texels: Vec<Rgb> = rgb.pixels().map(|p| Rgb::from(p.0)).collect();
+    if let Some(bad) = texels.iter().position(|c| !c.is_finite() || c.min_element() < 0.0) {
+        return Err(BuildError::new(
+            path.clone(),
+            format!("{}: texel ({}, {}) is negative or not finite", file.display(), bad % w, bad / w),
+            "fix the image; radiance is finite and ≥ 0",
+        ));
+    }
+    Ok(EnvironmentImage::new(w, h, texels))
 }
 
 fn point(path: &FieldPath, v: Vec3Desc) -> Result<Vec3> {

@@ -65,6 +65,8 @@ pub struct RenderDesc {
     pub spp: u32,
     /// Seed of the random numbers.
     pub seed: u64,
+    /// The sequence of random numbers.
+    pub sampler: SamplerDesc,
     /// The integrator.
     pub integrator: IntegratorDesc,
     /// Radiance of rays that leave the scene (lights nothing).
@@ -80,6 +82,7 @@ impl Default for RenderDesc {
             height: 400,
             spp: 32,
             seed: 0,
+            sampler: SamplerDesc::Sobol,
             integrator: IntegratorDesc::Direct,
             background: RgbDesc([0.0; 3]),
             display: DisplayDesc::Srgb,
@@ -93,6 +96,18 @@ impl Default for RenderDesc {
 pub enum IntegratorDesc {
     /// First hit, shadow rays to every light.
     Direct,
+}
+
+/// `sampler = "sobol" | "stratified" | "independent"`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SamplerDesc {
+    /// Owen-scrambled Sobol.
+    Sobol,
+    /// Independent numbers, pixel positions jittered in strata.
+    Stratified,
+    /// Independent numbers.
+    Independent,
 }
 
 /// `display = "srgb" | "linear"`.
@@ -274,6 +289,10 @@ pub struct ObjectDesc {
     pub shape: ShapeDesc,
     /// The name of a `[materials.NAME]` table.
     pub material: String,
+    /// Radiance the surface emits on the side of its normal, W/(m² sr): the object becomes an area
+    /// light.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub emission: Option<RgbDesc>,
 }
 
 /// A shape, chosen by `type`.
@@ -370,6 +389,41 @@ pub enum LightDesc {
         #[serde(default = "default_light_samples")]
         samples: u32,
     },
+    /// `type = "sphere"`: a spherical area light, emitting outward.
+    Sphere {
+        /// Centre.
+        center: Vec3Desc,
+        /// Radius (> 0).
+        radius: f32,
+        /// Emitted radiance, W/(m² sr). Give this or `power`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        radiance: Option<RgbDesc>,
+        /// Emitted power, W. Give this or `radiance`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        power: Option<RgbDesc>,
+        /// Samples per shading point.
+        #[serde(default = "default_light_samples")]
+        samples: u32,
+    },
+    /// `type = "environment"`: light from every direction, a colour or an equirectangular image.
+    Environment {
+        /// Constant radiance, W/(m² sr). Give this or `file`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        radiance: Option<RgbDesc>,
+        /// An equirectangular `.hdr` or `.exr` image, relative to the scene file.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        file: Option<String>,
+        /// Multiplies the radiance.
+        #[serde(default = "one")]
+        scale: f32,
+        /// Turn about +y, degrees.
+        #[serde(default)]
+        rotation: f32,
+    },
+}
+
+fn one() -> f32 {
+    1.0
 }
 
 fn default_inner_angle() -> f32 {

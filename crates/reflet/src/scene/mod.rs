@@ -29,6 +29,8 @@ pub struct RenderSettings {
     pub spp: u32,
     /// Seed of every random number.
     pub seed: u64,
+    /// The sequence the random numbers come from.
+    pub sampler: crate::sampling::SamplerKind,
     /// PNG encoding.
     pub display: Display,
 }
@@ -74,6 +76,8 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Every light.
     pub lights: Vec<Light>,
+    /// Index into [`Scene::lights`] of the environment light, if there is one.
+    pub environment: Option<u32>,
     /// The file's metadata.
     pub info: desc::InfoDesc,
 }
@@ -102,12 +106,23 @@ impl Scene {
         self.objects.iter().any(|o| o.shape.intersect(ray, t_max).is_some())
     }
 
-    /// Radiance emitted by light `light` toward direction `w_out`.
+    /// Radiance emitted by area light `light` toward direction `w_out` at a point of geometric normal
+    /// `n` (as the shape defines it).
     #[inline]
-    pub fn emitted(&self, light: u32, w_out: Vec3) -> Rgb {
+    pub fn emitted(&self, light: u32, n: Vec3, w_out: Vec3) -> Rgb {
         match &self.lights[light as usize] {
-            Light::Quad(q) => q.emitted(w_out),
+            Light::Area(a) => a.emitted(n, w_out),
             _ => Rgb::ZERO,
+        }
+    }
+
+    /// Radiance of a ray that leaves the scene in direction `dir`: the environment's, or else the
+    /// background colour (which lights nothing).
+    #[inline]
+    pub fn escaped(&self, dir: Vec3) -> Rgb {
+        match self.environment.map(|i| &self.lights[i as usize]) {
+            Some(Light::Environment(env)) => env.radiance(dir),
+            _ => self.background,
         }
     }
 }
