@@ -26,6 +26,7 @@ pub mod microfacet;
 pub mod oren_nayar;
 pub mod phong;
 pub mod rough_plastic;
+pub mod specular;
 pub mod validate;
 
 pub use conductor::Conductor;
@@ -37,6 +38,7 @@ pub use metal_rough::MetalRough;
 pub use oren_nayar::{Fujii, OrenNayar};
 pub use phong::{Plastic, SpecularForm};
 pub use rough_plastic::RoughPlastic;
+pub use specular::{Dielectric, Mirror};
 
 use crate::color::{Rgb, luminance};
 use crate::math::{cosine_hemisphere_pdf, square_to_cosine_hemisphere};
@@ -58,6 +60,14 @@ impl Lobe {
     pub const DIFFUSE_REFLECTION: Lobe = Lobe(1 | 2);
     /// Glossy reflection.
     pub const GLOSSY_REFLECTION: Lobe = Lobe(1 | 4);
+    /// A delta lobe: one direction only (a mirror, smooth glass).
+    pub const SPECULAR: Lobe = Lobe(8);
+    /// Transmission through the surface.
+    pub const TRANSMISSION: Lobe = Lobe(16);
+    /// Mirror reflection.
+    pub const SPECULAR_REFLECTION: Lobe = Lobe(1 | 8);
+    /// Refraction through a smooth interface.
+    pub const SPECULAR_TRANSMISSION: Lobe = Lobe(8 | 16);
 
     /// Whether all of `other`'s flags are set.
     #[inline]
@@ -125,6 +135,10 @@ pub enum Bsdf {
     MetalRough(MetalRough),
     /// A GGX dielectric coat over a diffuse base, energy-coupled.
     RoughPlastic(RoughPlastic),
+    /// A perfect mirror (delta lobe).
+    Mirror(Mirror),
+    /// Smooth glass: delta reflection and refraction.
+    Dielectric(Dielectric),
 }
 
 impl Bsdf {
@@ -144,6 +158,7 @@ impl Bsdf {
             Bsdf::Conductor(b) => b.eval(wo, wi),
             Bsdf::MetalRough(b) => b.eval(wo, wi),
             Bsdf::RoughPlastic(b) => b.eval(wo, wi),
+            Bsdf::Mirror(_) | Bsdf::Dielectric(_) => Rgb::ZERO,
         }
     }
 
@@ -161,6 +176,7 @@ impl Bsdf {
             Bsdf::Conductor(b) => b.pdf(wo, wi),
             Bsdf::MetalRough(b) => b.pdf(wo, wi),
             Bsdf::RoughPlastic(b) => b.pdf(wo, wi),
+            Bsdf::Mirror(_) | Bsdf::Dielectric(_) => 0.0,
         }
     }
 
@@ -174,6 +190,11 @@ impl Bsdf {
     /// wo is below the surface or the drawn direction is (wi below the surface, zero density).
     #[inline]
     pub fn sample(&self, wo: Vec3, uc: f32, u: Vec2) -> Option<BsdfSample> {
+        match self {
+            Bsdf::Mirror(m) => return m.sample(wo),
+            Bsdf::Dielectric(d) => return d.sample(wo, uc),
+            _ => {}
+        }
         if wo.z <= 0.0 {
             return None;
         }
@@ -187,6 +208,7 @@ impl Bsdf {
             Bsdf::Conductor(b) => b.sample_wi(wo, uc, u)?,
             Bsdf::MetalRough(b) => b.sample_wi(wo, uc, u)?,
             Bsdf::RoughPlastic(b) => b.sample_wi(wo, uc, u)?,
+            Bsdf::Mirror(_) | Bsdf::Dielectric(_) => unreachable!("delta lobes are sampled above"),
         };
         if wi.z <= 0.0 || !wi.is_finite() {
             return None;
@@ -236,7 +258,22 @@ impl Bsdf {
             Bsdf::Conductor(_) => "conductor",
             Bsdf::MetalRough(_) => "metal-rough",
             Bsdf::RoughPlastic(_) => "rough-plastic",
+            Bsdf::Mirror(_) => "mirror",
+            Bsdf::Dielectric(_) => "glass",
         }
+    }
+
+    /// Whether the model has only delta lobes (`eval` and `pdf` are zero; only `sample` gives light).
+    #[inline]
+    pub fn is_delta(&self) -> bool {
+        matches!(self, Bsdf::Mirror(_) | Bsdf::Dielectric(_))
+    }
+
+    /// Whether light can pass through the surface: the integrator must then keep the shape's own
+    /// normal (which side is inside matters) instead of turning it toward the viewer.
+    #[inline]
+    pub fn transmits(&self) -> bool {
+        matches!(self, Bsdf::Dielectric(_))
     }
 
     /// Whether f(wo, wi) = f(wi, wo). Only the seed's classic Phong (ks cosˢα / cos θi) is not.
@@ -248,7 +285,7 @@ impl Bsdf {
     /// assumed: see `docs/materials.md` for the albedo tables behind each answer.
     pub fn energy(&self) -> Energy {
         match self {
-            Bsdf::Lambert(_) | Bsdf::Eon(_) | Bsdf::RoughPlastic(_) => Energy::Preserving,
+            Bsdf::Lambert(_) | Bsdf::Eon(_) | Bsdf::RoughPlastic(_) | Bsdf::Dielectric(_) => Energy::Preserving,
             Bsdf::OrenNayar(_) => Energy::NotConserving,
             Bsdf::Plastic(p) if p.form == SpecularForm::Classic => Energy::NotConserving,
             // The seed's mix inherits the qualitative Oren-Nayar's excess at grazing angles.

@@ -1,6 +1,9 @@
 //! Integrators: the radiance arriving along a camera ray.
 
 pub mod direct;
+pub mod path;
+
+pub use path::{PathSettings, Strategy};
 
 use crate::color::Rgb;
 use crate::geometry::Ray;
@@ -8,10 +11,12 @@ use crate::sampling::SampleStream;
 use crate::scene::Scene;
 
 /// Which integrator renders the scene.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Integrator {
     /// The seed's: first hit, every light sampled with a shadow ray, no bounces.
     Direct,
+    /// Path tracing with next-event estimation and multiple importance sampling.
+    Path(PathSettings),
 }
 
 /// What one camera sample measured.
@@ -19,7 +24,7 @@ pub enum Integrator {
 pub struct Radiance {
     /// The radiance estimate.
     pub value: Rgb,
-    /// Rays traced for it (camera and shadow rays).
+    /// Rays traced for it (camera, bounce and shadow rays).
     pub rays: u32,
 }
 
@@ -29,6 +34,7 @@ impl Integrator {
     pub fn li(&self, scene: &Scene, ray: &Ray, sampler: &mut SampleStream) -> Radiance {
         match self {
             Integrator::Direct => direct::li(scene, ray, sampler),
+            Integrator::Path(settings) => path::li(scene, ray, sampler, settings),
         }
     }
 }

@@ -85,6 +85,26 @@ impl Light {
         matches!(self, Light::Point(_) | Light::Spot(_) | Light::Directional(_))
     }
 
+    /// Solid-angle density with which [`Light::sample_li`] from `p` picks the point `q` of normal `n`
+    /// on this light (area lights; 0 for the others).
+    #[inline]
+    pub fn pdf_li_at(&self, p: Vec3, q: Vec3, n: Vec3) -> f32 {
+        match self {
+            Light::Area(a) => a.pdf_li(p, q, n),
+            _ => 0.0,
+        }
+    }
+
+    /// Solid-angle density with which [`Light::sample_li`] picks direction `w` of a light at infinity
+    /// (the environment; 0 for the others).
+    #[inline]
+    pub fn pdf_li_at_infinity(&self, w: Vec3) -> f32 {
+        match self {
+            Light::Environment(e) => e.pdf_li(w),
+            _ => 0.0,
+        }
+    }
+
     /// An estimate of the light's power, to choose lights in proportion to it: the luminance-weighted
     /// flux for finite lights; for lights without a position, their radiance times π times
     /// `scene_area`, the cross-section of the scene's bounding sphere.

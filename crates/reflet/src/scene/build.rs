@@ -6,14 +6,14 @@ use super::{Object, RenderSettings, Scene};
 use crate::bsdf::fresnel::{METALS, metal};
 use crate::bsdf::microfacet::Ggx;
 use crate::bsdf::{
-    Bsdf, Conductor, CookTorrance, Eon, Fresnel, Fujii, Geometry, Lambert, MetalRough, OrenNayar, Plastic,
-    RoughPlastic, SpecularForm,
+    Bsdf, Conductor, CookTorrance, Dielectric, Eon, Fresnel, Fujii, Geometry, Lambert, MetalRough, Mirror, OrenNayar,
+    Plastic, RoughPlastic, SpecularForm,
 };
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::film::Display;
 use crate::geometry::{Disk, Plane, Quad, Shape, Sphere, Triangle};
-use crate::integrator::Integrator;
+use crate::integrator::{Integrator, PathSettings, Strategy};
 use crate::light::{
     AreaLight, DirectionalLight, EnvironmentImage, EnvironmentLight, EnvironmentMap, Light, PointLight, SpotLight,
 };
@@ -113,16 +113,53 @@ pub fn build(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
         lights.push(light);
     }
 
-    Ok(Scene {
+    let scene = Scene {
         settings,
         camera,
-        integrator: Integrator::Direct,
+        integrator: integrator(&desc.render.integrator)?,
         background,
         objects,
         materials,
         lights,
         environment,
+        light_selection: None,
         info: desc.info.clone(),
+    };
+    Ok(scene.with_light_selection())
+}
+
+fn integrator(i: &IntegratorDesc) -> Result<Integrator> {
+    let path = FieldPath::key("render").at("integrator");
+    Ok(match *i {
+        IntegratorDesc::Direct => Integrator::Direct,
+        IntegratorDesc::Path { max_depth, rr_depth, strategy, clamp_biased } => {
+            if max_depth == 0 || max_depth > 1024 {
+                return Err(BuildError::new(
+                    path.at("max_depth"),
+                    format!("max_depth = {max_depth} is out of range"),
+                    "give the longest path in segments, 1 … 1024 (1 is direct lighting)",
+                ));
+            }
+            if let Some(c) = clamp_biased
+                && !(c.is_finite() && c > 0.0)
+            {
+                return Err(BuildError::new(
+                    path.at("clamp_biased"),
+                    format!("clamp_biased = {c} must be positive"),
+                    "remove it (the default, unbiased) or give the largest contribution a path may make",
+                ));
+            }
+            Integrator::Path(PathSettings {
+                max_depth,
+                rr_depth,
+                strategy: match strategy {
+                    StrategyDesc::Mis => Strategy::Mis,
+                    StrategyDesc::Light => Strategy::LightOnly,
+                    StrategyDesc::Bsdf => Strategy::BsdfOnly,
+                },
+                clamp: clamp_biased,
+            })
+        }
     })
 }
 
@@ -321,6 +358,19 @@ fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
                 unit_interval(&path.at("roughness"), roughness, "roughness lies in [0, 1] (α = r²)")?,
                 ior,
             ))
+        }
+        MaterialDesc::Mirror { reflectance } => {
+            Bsdf::Mirror(Mirror { reflectance: albedo(&path.at("reflectance"), reflectance)? })
+        }
+        MaterialDesc::Glass { ior, transmittance } => {
+            if !(ior.is_finite() && ior > 0.0 && ior <= 10.0) {
+                return Err(BuildError::new(
+                    path.at("ior"),
+                    format!("ior = {ior} is not an index of refraction"),
+                    "give the glass's index, e.g. 1.5 (window glass) or 1.33 (water)",
+                ));
+            }
+            Bsdf::Dielectric(Dielectric { ior, transmittance: albedo(&path.at("transmittance"), transmittance)? })
         }
     })
 }

@@ -68,6 +68,7 @@ pub struct RenderDesc {
     /// The sequence of random numbers.
     pub sampler: SamplerDesc,
     /// The integrator.
+    #[serde(deserialize_with = "integrator_from_name_or_table")]
     pub integrator: IntegratorDesc,
     /// Radiance of rays that leave the scene (lights nothing).
     pub background: RgbDesc,
@@ -90,12 +91,75 @@ impl Default for RenderDesc {
     }
 }
 
-/// `integrator = "direct"`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+/// `integrator = "direct"`, `integrator = "path"`, or a table `{ type = "path", max_depth = 8, … }`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum IntegratorDesc {
     /// First hit, shadow rays to every light.
     Direct,
+    /// Unidirectional path tracing with next-event estimation and MIS.
+    Path {
+        /// The longest path, in segments (1: direct lighting only).
+        #[serde(default = "default_max_depth")]
+        max_depth: u32,
+        /// Russian roulette starts after this many segments.
+        #[serde(default = "default_rr_depth")]
+        rr_depth: u32,
+        /// How emitters are reached: `"mis"`, `"light"` (next-event estimation only) or `"bsdf"` (BSDF
+        /// sampling only). The three converge to the same image; `"mis"` fastest.
+        #[serde(default)]
+        strategy: StrategyDesc,
+        /// BIASED: clamp each path's contribution to this value, trading energy for fewer fireflies.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        clamp_biased: Option<f32>,
+    },
+}
+
+/// `strategy` of the path integrator.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StrategyDesc {
+    /// Light and BSDF sampling weighted by the power heuristic.
+    #[default]
+    Mis,
+    /// Light sampling only (emitters hit by BSDF samples count only after delta lobes).
+    Light,
+    /// BSDF sampling only.
+    Bsdf,
+}
+
+fn default_max_depth() -> u32 {
+    8
+}
+fn default_rr_depth() -> u32 {
+    5
+}
+
+/// Accepts the integrator's name alone (`"path"`, with its defaults) or its table.
+fn integrator_from_name_or_table<'de, D: Deserializer<'de>>(d: D) -> Result<IntegratorDesc, D::Error> {
+    struct Visitor;
+    impl<'de> serde::de::Visitor<'de> for Visitor {
+        type Value = IntegratorDesc;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("an integrator: \"direct\", \"path\", or a table { type = \"path\", max_depth = 8 }")
+        }
+        fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<IntegratorDesc, E> {
+            match v {
+                "direct" => Ok(IntegratorDesc::Direct),
+                "path" => Ok(IntegratorDesc::Path {
+                    max_depth: default_max_depth(),
+                    rr_depth: default_rr_depth(),
+                    strategy: StrategyDesc::Mis,
+                    clamp_biased: None,
+                }),
+                other => Err(E::unknown_variant(other, &["direct", "path"])),
+            }
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<IntegratorDesc, A::Error> {
+            IntegratorDesc::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+        }
+    }
+    d.deserialize_any(Visitor)
 }
 
 /// `sampler = "sobol" | "stratified" | "independent"`.
@@ -306,6 +370,21 @@ pub enum MaterialDesc {
         /// Coat index of refraction (default 1.5).
         #[serde(default = "default_ior")]
         ior: f32,
+    },
+    /// `type = "mirror"`: a perfect mirror.
+    Mirror {
+        /// Reflectance (default 1).
+        #[serde(default = "white")]
+        reflectance: RgbDesc,
+    },
+    /// `type = "glass"`: a smooth dielectric, reflecting and refracting.
+    Glass {
+        /// Index of refraction (default 1.5).
+        #[serde(default = "default_ior")]
+        ior: f32,
+        /// Colour of the transmitted light (default 1, clear).
+        #[serde(default = "white")]
+        transmittance: RgbDesc,
     },
 }
 

@@ -11,6 +11,7 @@ pub use load::{Overrides, SceneFormat, load_file, load_str};
 
 use crate::camera::Camera;
 use crate::color::Rgb;
+use crate::distribution::Distribution1D;
 use crate::film::Display;
 use crate::geometry::{Ray, Shape};
 use crate::integrator::Integrator;
@@ -78,6 +79,8 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// Index into [`Scene::lights`] of the environment light, if there is one.
     pub environment: Option<u32>,
+    /// Chooses a light in proportion to its power (`None` without lights).
+    pub light_selection: Option<Distribution1D>,
     /// The file's metadata.
     pub info: desc::InfoDesc,
 }
@@ -114,6 +117,53 @@ impl Scene {
             Light::Area(a) => a.emitted(n, w_out),
             _ => Rgb::ZERO,
         }
+    }
+
+    /// The scene with its light-selection distribution: each light in proportion to its estimated
+    /// power (lights at infinity by their radiance over the scene's cross-section).
+    pub fn with_light_selection(mut self) -> Self {
+        let (_, radius) = self.bounding_sphere();
+        let area = std::f32::consts::PI * radius * radius;
+        let powers: Vec<f32> = self.lights.iter().map(|l| l.power(area)).collect();
+        self.light_selection = (!powers.is_empty()).then(|| Distribution1D::new(&powers));
+        self
+    }
+
+    /// The probability that next-event estimation picks light `i`.
+    #[inline]
+    pub fn light_probability(&self, i: u32) -> f32 {
+        self.light_selection.as_ref().map_or(0.0, |d| d.probability(i as usize))
+    }
+
+    /// A sphere around every bounded surface and the camera.
+    pub fn bounding_sphere(&self) -> (Vec3, f32) {
+        let mut lo = self.camera.position();
+        let mut hi = lo;
+        let mut grow = |p: Vec3| {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        };
+        for o in &self.objects {
+            match &o.shape {
+                Shape::Sphere(s) => {
+                    grow(s.center - Vec3::splat(s.radius));
+                    grow(s.center + Vec3::splat(s.radius));
+                }
+                Shape::Disk(d) => {
+                    grow(d.center - Vec3::splat(d.radius));
+                    grow(d.center + Vec3::splat(d.radius));
+                }
+                Shape::Quad(q) => {
+                    for (a, b) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
+                        grow(q.point(a, b));
+                    }
+                }
+                Shape::Triangle(t) => t.vertices.iter().for_each(|&v| grow(v)),
+                Shape::Plane(p) => grow(p.point),
+            }
+        }
+        let centre = 0.5 * (lo + hi);
+        (centre, (0.5 * (hi - lo).length()).max(1e-3))
     }
 
     /// Radiance of a ray that leaves the scene in direction `dir`: the environment's, or else the

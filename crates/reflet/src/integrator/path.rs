@@ -1,0 +1,223 @@
+//! Unidirectional path tracing with next-event estimation and multiple importance sampling.
+//!
+//! At every vertex the path gathers light twice: once by sampling a light (next-event estimation,
+//! NEE) and once by sampling the BSDF and seeing whether the new ray hits an emitter. Both estimate the
+//! same integral; the power heuristic w_a = p_a² / (p_a² + p_b²) weighs each by how well its density
+//! matches the integrand, so that the sum is unbiased and rarely worse than the better of the two (Veach
+//! & Guibas 1995, "Optimally Combining Sampling Techniques for Monte Carlo Rendering", SIGGRAPH '95;
+//! Veach 1997, ch. 9). Delta lights can only be reached by NEE and delta lobes only by BSDF sampling,
+//! so each takes weight 1. Paths longer than `rr_depth` segments survive with probability
+//! min(1, max throughput) and are reweighted (Russian roulette, Arvo & Kirk 1990), which keeps the
+//! estimate unbiased. Nothing is clamped unless the labelled, biased `clamp` is set.
+
+use super::Radiance;
+use crate::color::Rgb;
+use crate::geometry::Ray;
+use crate::math::{Frame, offset_ray_origin};
+use crate::sampling::SampleStream;
+use crate::scene::Scene;
+use glam::Vec3;
+
+/// Shadow rays stop this fraction short of the light, so that they never hit the light's own surface.
+const SHADOW_EPSILON: f32 = 1e-4;
+
+/// How emitters are reached.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Strategy {
+    /// NEE and BSDF sampling with the power heuristic.
+    Mis,
+    /// NEE only (emitters hit by BSDF sampling count only after delta lobes and from the camera).
+    LightOnly,
+    /// BSDF sampling only (delta lights are then never reached).
+    BsdfOnly,
+}
+
+/// The path tracer's settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathSettings {
+    /// The longest path, in segments: 1 is direct lighting.
+    pub max_depth: u32,
+    /// Segments before Russian roulette starts.
+    pub rr_depth: u32,
+    /// How emitters are reached.
+    pub strategy: Strategy,
+    /// Biased: the largest value one sample may contribute.
+    pub clamp: Option<f32>,
+}
+
+/// The power heuristic (β = 2) weight of a sample drawn with density `a` against a technique of
+/// density `b`.
+#[inline]
+pub fn power_heuristic(a: f32, b: f32) -> f32 {
+    let (a2, b2) = (a * a, b * b);
+    if a2 == 0.0 {
+        0.0
+    } else if b2.is_infinite() {
+        0.0
+    } else {
+        a2 / (a2 + b2)
+    }
+}
+
+/// What the previous vertex knew when it sampled the BSDF: where it was and with which density, to
+/// weigh an emitter the new ray hits.
+#[derive(Clone, Copy)]
+struct BsdfVertex {
+    point: Vec3,
+    pdf: f32,
+    delta: bool,
+}
+
+/// Radiance along a camera ray.
+pub fn li(scene: &Scene, camera_ray: &Ray, sampler: &mut SampleStream, settings: &PathSettings) -> Radiance {
+    let mut value = Rgb::ZERO;
+    let mut throughput = Rgb::ONE;
+    let mut ray = *camera_ray;
+    let mut rays = 0;
+    let mut previous: Option<BsdfVertex> = None;
+    let use_nee = settings.strategy != Strategy::BsdfOnly;
+
+    for depth in 0..settings.max_depth {
+        rays += 1;
+        let hit = scene.intersect(&ray, f32::INFINITY);
+        let Some(hit) = hit else {
+            match scene.environment {
+                Some(env) => {
+                    let le = scene.escaped(ray.dir);
+                    let w = emitter_weight(scene, settings, previous, || {
+                        scene.light_probability(env) * scene.lights[env as usize].pdf_li_at_infinity(ray.dir)
+                    });
+                    value += throughput * le * w;
+                }
+                // Camera rays that leave see the background; it lights nothing.
+                None if depth == 0 => value += scene.background,
+                None => {}
+            }
+            break;
+        };
+        let object = &scene.objects[hit.object as usize];
+        let wo_world = -ray.dir;
+        if let Some(light) = object.light {
+            let le = scene.emitted(light, hit.normal, wo_world);
+            if le != Rgb::ZERO {
+                let w = emitter_weight(scene, settings, previous, || {
+                    let p = previous.map_or(ray.origin, |v| v.point);
+                    scene.light_probability(light) * scene.lights[light as usize].pdf_li_at(p, hit.point, hit.normal)
+                });
+                value += throughput * le * w;
+            }
+        }
+
+        let bsdf = scene.materials[object.material as usize].bsdf_at();
+        // Two-sided opaque surfaces turn the normal to the viewer; glass keeps the shape's, whose side
+        // tells inside from outside.
+        let n = if bsdf.transmits() || hit.normal.dot(wo_world) >= 0.0 { hit.normal } else { -hit.normal };
+        let frame = Frame::from_normal(n);
+        let wo = frame.to_local(wo_world);
+
+        // Next-event estimation: one light, chosen by power.
+        if use_nee
+            && !bsdf.is_delta()
+            && let Some(selection) = &scene.light_selection
+        {
+            let (index, pick, _) = selection.sample_discrete(sampler.next_1d());
+            let u = sampler.next_2d();
+            let light = &scene.lights[index];
+            if let Some(ls) = light.sample_li(hit.point, u)
+                && ls.pdf > 0.0
+            {
+                let wi = frame.to_local(ls.wi);
+                let (f, bsdf_pdf) = bsdf.eval_pdf(wo, wi);
+                if f != Rgb::ZERO {
+                    let light_pdf = ls.pdf * pick;
+                    let w = match (light.is_delta(), settings.strategy) {
+                        (true, _) | (false, Strategy::LightOnly) => 1.0,
+                        _ => power_heuristic(light_pdf, bsdf_pdf),
+                    };
+                    rays += 1;
+                    let shadow =
+                        Ray { origin: offset_ray_origin(hit.point, side_normal(hit.normal, ls.wi)), dir: ls.wi };
+                    if !scene.occluded(&shadow, ls.distance * (1.0 - SHADOW_EPSILON)) {
+                        value += throughput * f * ls.radiance * (wi.z.abs() * w / light_pdf);
+                    }
+                }
+            }
+        } else if use_nee {
+            // Keep the dimensions in step whether or not NEE ran, so paths stay comparable.
+            sampler.next_1d();
+            sampler.next_2d();
+        }
+
+        // Continue the path by sampling the BSDF.
+        let uc = sampler.next_1d();
+        let u = sampler.next_2d();
+        let Some(s) = bsdf.sample(wo, uc, u) else { break };
+        let wi_world = frame.to_world(s.wi);
+        throughput *= s.weight;
+        previous =
+            Some(BsdfVertex { point: hit.point, pdf: s.pdf, delta: s.lobe.contains(crate::bsdf::Lobe::SPECULAR) });
+        if throughput == Rgb::ZERO {
+            break;
+        }
+        if depth + 1 >= settings.rr_depth {
+            let survive = throughput.max_element().min(1.0);
+            if sampler.next_1d() >= survive {
+                break;
+            }
+            throughput /= survive;
+        }
+        ray =
+            Ray { origin: offset_ray_origin(hit.point, side_normal(hit.normal, wi_world)), dir: wi_world.normalize() };
+    }
+
+    if let Some(c) = settings.clamp {
+        let m = value.max_element();
+        if m > c {
+            value *= c / m;
+        }
+    }
+    Radiance { value, rays }
+}
+
+/// The geometric normal turned to the side `w` leaves on, to offset a new ray's origin.
+#[inline]
+fn side_normal(n: Vec3, w: Vec3) -> Vec3 {
+    if n.dot(w) >= 0.0 { n } else { -n }
+}
+
+/// The MIS weight of an emitter reached by the BSDF-sampled ray from `previous`; `light_pdf` is the
+/// density with which NEE would have chosen the same point (pick probability included).
+#[inline]
+fn emitter_weight(
+    scene: &Scene,
+    settings: &PathSettings,
+    previous: Option<BsdfVertex>,
+    light_pdf: impl FnOnce() -> f32,
+) -> f32 {
+    let _ = scene;
+    match previous {
+        // Seen from the camera, or through a delta lobe: NEE could not have found it.
+        None => 1.0,
+        Some(v) if v.delta => 1.0,
+        Some(v) => match settings.strategy {
+            Strategy::Mis => power_heuristic(v.pdf, light_pdf()),
+            Strategy::LightOnly => 0.0,
+            Strategy::BsdfOnly => 1.0,
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn power_heuristic_weights_sum_to_one() {
+        for (a, b) in [(1.0f32, 1.0f32), (0.3, 2.0), (5.0, 0.01)] {
+            assert!((power_heuristic(a, b) + power_heuristic(b, a) - 1.0).abs() < 1e-6);
+        }
+        assert_eq!(power_heuristic(1.0, 1.0), 0.5);
+        assert_eq!(power_heuristic(0.0, 1.0), 0.0);
+        assert_eq!(power_heuristic(2.0, 0.0), 1.0);
+    }
+}
