@@ -68,6 +68,9 @@ fn main() -> ExitCode {
 
 fn check(path: &std::path::Path) -> Result<(), Failure> {
     let scene = reflet::scene::load_file(path, &Default::default())?;
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
     let s = scene.settings;
     println!(
         "ok: {} — {}×{}, {} spp, {} objects, {} lights, {} materials",

@@ -52,6 +52,9 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             (load_str(&format!("<built-in {name}>"), text, SceneFormat::Toml, &overrides)?, name.to_owned())
         }
     };
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
     let output = args.output.unwrap_or_else(|| PathBuf::from(format!("{default_name}.png")));
     check_output(&output)?;
     set_threads(args.threads)?;

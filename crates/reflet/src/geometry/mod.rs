@@ -1,23 +1,32 @@
 //! Rays, shapes and their intersection.
 //!
-//! Every shape answers two questions: [`Shape::intersect`], the distance to the nearest hit in
-//! `(0, t_max)` (the hot path, nothing else computed), and [`Shape::normal_at`], the unit geometric
-//! normal at a point found by `intersect`. Surfaces are two-sided: the integrator turns the normal to
-//! face the incoming ray.
+//! Every shape answers three questions: [`Shape::intersect`], the nearest hit in `(0, t_max)` (the hot
+//! path: a distance, a primitive index and barycentrics, nothing else); [`Shape::occluded`], whether
+//! anything lies along a shadow ray (stopping at the first hit); and [`Shape::surface`], the point,
+//! normals and texture coordinates of a hit found by `intersect`. Surfaces are two-sided: the
+//! integrator turns the normals to face the incoming ray.
 
 mod disk;
+pub mod mesh;
 mod plane;
 mod quad;
 mod sphere;
-mod triangle;
+mod transform;
+pub mod triangle;
 
 pub use disk::Disk;
+pub use mesh::{Mesh, MeshData, MeshError};
 pub use plane::Plane;
 pub use quad::Quad;
 pub use sphere::Sphere;
+pub use transform::Transform;
 pub use triangle::Triangle;
 
-use glam::Vec3;
+use crate::accel::Aabb;
+use crate::math::Frame;
+use glam::{Vec2, Vec3};
+use std::f32::consts::PI;
+use std::sync::Arc;
 
 /// A ray `origin + t · dir`, `dir` of unit length.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,6 +51,38 @@ impl Ray {
     }
 }
 
+/// What [`Shape::intersect`] finds: enough to compute the surface later, no more.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PrimHit {
+    /// Distance along the ray.
+    pub t: f32,
+    /// The triangle of a mesh (0 for other shapes).
+    pub prim: u32,
+    /// Barycentric coordinates `(b1, b2)` on a triangle (zero for other shapes).
+    pub barycentric: Vec2,
+}
+
+impl PrimHit {
+    /// A hit at distance `t` on a shape made of one primitive.
+    #[inline]
+    pub fn at(t: f32) -> Self {
+        PrimHit { t, prim: 0, barycentric: Vec2::ZERO }
+    }
+}
+
+/// The local geometry at a hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfacePoint {
+    /// The point, on the surface.
+    pub point: Vec3,
+    /// Unit geometric normal, on the same side as `shading_normal`.
+    pub geometric_normal: Vec3,
+    /// Unit shading normal (interpolated vertex normals on meshes, the geometric normal elsewhere).
+    pub shading_normal: Vec3,
+    /// Texture coordinates.
+    pub uv: Vec2,
+}
+
 /// The closed set of shapes a scene can hold.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
@@ -55,52 +96,109 @@ pub enum Shape {
     Disk(Disk),
     /// A single triangle.
     Triangle(Triangle),
+    /// A triangle mesh, shared by every object that shows it.
+    Mesh(Arc<Mesh>),
 }
 
 impl Shape {
-    /// Distance to the nearest intersection in `(0, t_max)`, if any.
+    /// The nearest intersection in `(0, t_max)`, if any.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<f32> {
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<PrimHit> {
         match self {
-            Shape::Sphere(s) => s.intersect(ray, t_max),
-            Shape::Plane(s) => s.intersect(ray, t_max),
-            Shape::Quad(s) => s.intersect(ray, t_max),
-            Shape::Disk(s) => s.intersect(ray, t_max),
-            Shape::Triangle(s) => s.intersect(ray, t_max),
+            Shape::Sphere(s) => s.intersect(ray, t_max).map(PrimHit::at),
+            Shape::Plane(s) => s.intersect(ray, t_max).map(PrimHit::at),
+            Shape::Quad(s) => s.intersect(ray, t_max).map(PrimHit::at),
+            Shape::Disk(s) => s.intersect(ray, t_max).map(PrimHit::at),
+            Shape::Triangle(s) => {
+                let [a, b, c] = s.vertices;
+                triangle::WatertightRay::new(ray).intersect(a, b, c, t_max).map(|h| PrimHit {
+                    t: h.t,
+                    prim: 0,
+                    barycentric: h.barycentric,
+                })
+            }
+            Shape::Mesh(m) => m.intersect(ray, t_max),
         }
     }
 
-    /// Unit geometric normal at a point `p` on the surface (outward for the sphere; for flat shapes the
-    /// side given by their definition).
+    /// Whether the shape lies along `ray` in `(0, t_max)`.
     #[inline]
-    pub fn normal_at(&self, p: Vec3) -> Vec3 {
+    pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
         match self {
-            Shape::Sphere(s) => s.normal_at(p),
-            Shape::Plane(s) => s.normal,
-            Shape::Quad(s) => s.normal(),
-            Shape::Disk(s) => s.normal,
-            Shape::Triangle(s) => s.normal(),
+            Shape::Mesh(m) => m.occluded(ray, t_max),
+            _ => self.intersect(ray, t_max).is_some(),
         }
     }
 
-    /// A hit point `ray.at(t)` moved back onto the surface where the shape allows it (the sphere), so
-    /// that secondary rays start from an accurate point.
-    #[inline]
-    pub fn refine_point(&self, ray: &Ray, t: f32) -> Vec3 {
+    /// The surface at a hit of `ray` found by [`Shape::intersect`].
+    ///
+    /// Texture coordinates: the sphere's are (φ / 2π, θ / π) about its +y axis; the quad's its (a, b)
+    /// coordinates; the disk's (r / radius, φ / 2π); the plane's the point's coordinates along a
+    /// tangent frame of the normal; a triangle's its barycentrics (b1, b2); a mesh's interpolated.
+    pub fn surface(&self, ray: &Ray, hit: &PrimHit) -> SurfacePoint {
+        let flat = |point: Vec3, n: Vec3, uv: Vec2| SurfacePoint { point, geometric_normal: n, shading_normal: n, uv };
         match self {
-            Shape::Sphere(s) => s.project(ray.at(t)),
-            _ => ray.at(t),
+            Shape::Sphere(s) => {
+                let p = s.project(ray.at(hit.t));
+                let n = s.normal_at(p);
+                let uv = Vec2::new(0.5 + n.z.atan2(n.x) / (2.0 * PI), n.y.clamp(-1.0, 1.0).acos() / PI);
+                flat(p, n, uv)
+            }
+            Shape::Plane(s) => {
+                let p = ray.at(hit.t);
+                let f = Frame::from_normal(s.normal);
+                let d = p - s.point;
+                flat(p, s.normal, Vec2::new(d.dot(f.s), d.dot(f.t)))
+            }
+            Shape::Quad(s) => {
+                let p = ray.at(hit.t);
+                flat(p, s.normal(), s.coordinates(p))
+            }
+            Shape::Disk(s) => {
+                let p = ray.at(hit.t);
+                let f = Frame::from_normal(s.normal);
+                let d = p - s.center;
+                let (x, y) = (d.dot(f.s), d.dot(f.t));
+                let phi = y.atan2(x);
+                flat(p, s.normal, Vec2::new((x * x + y * y).sqrt() / s.radius, phi.rem_euclid(2.0 * PI) / (2.0 * PI)))
+            }
+            Shape::Triangle(s) => {
+                let [a, b, c] = s.vertices;
+                let (b1, b2) = (hit.barycentric.x, hit.barycentric.y);
+                flat((1.0 - b1 - b2) * a + b1 * b + b2 * c, s.normal(), hit.barycentric)
+            }
+            Shape::Mesh(m) => m.surface(hit),
         }
+    }
+
+    /// The shape's box in its own space (`None` for the unbounded plane).
+    pub fn bounds(&self) -> Option<Aabb> {
+        Some(match self {
+            Shape::Sphere(s) => Aabb { min: s.center - Vec3::splat(s.radius), max: s.center + Vec3::splat(s.radius) },
+            Shape::Plane(_) => return None,
+            Shape::Quad(q) => {
+                Aabb::from_points([q.point(0.0, 0.0), q.point(1.0, 0.0), q.point(0.0, 1.0), q.point(1.0, 1.0)])
+            }
+            Shape::Disk(d) => {
+                // Extent along axis i of a disk of normal n: r √(1 − nᵢ²).
+                let q = (Vec3::ONE - d.normal * d.normal).max(Vec3::ZERO);
+                let e = d.radius * Vec3::new(q.x.sqrt(), q.y.sqrt(), q.z.sqrt());
+                Aabb { min: d.center - e, max: d.center + e }
+            }
+            Shape::Triangle(t) => Aabb::from_points(t.vertices),
+            Shape::Mesh(m) => m.bounds(),
+        })
     }
 
     /// Surface area (infinite for the plane).
     pub fn area(&self) -> f32 {
         match self {
-            Shape::Sphere(s) => 4.0 * std::f32::consts::PI * s.radius * s.radius,
+            Shape::Sphere(s) => 4.0 * PI * s.radius * s.radius,
             Shape::Plane(_) => f32::INFINITY,
             Shape::Quad(s) => s.area(),
-            Shape::Disk(s) => std::f32::consts::PI * s.radius * s.radius,
+            Shape::Disk(s) => PI * s.radius * s.radius,
             Shape::Triangle(s) => s.area(),
+            Shape::Mesh(m) => m.area(),
         }
     }
 }
@@ -112,6 +210,6 @@ pub(crate) mod test_util {
     /// Shoots `ray` at `shape` and returns the hit distance, checking the hit point lies on the surface
     /// (the normal check is done by the caller).
     pub fn hit(shape: &Shape, origin: Vec3, dir: Vec3) -> Option<f32> {
-        shape.intersect(&Ray::new(origin, dir), f32::INFINITY)
+        shape.intersect(&Ray::new(origin, dir), f32::INFINITY).map(|h| h.t)
     }
 }

@@ -46,6 +46,13 @@ impl Quad {
         self.corner + a * self.edge_u + b * self.edge_v
     }
 
+    /// The (a, b) coordinates of a point of the quad's plane.
+    #[inline]
+    pub fn coordinates(&self, p: Vec3) -> glam::Vec2 {
+        let q = p - self.corner;
+        glam::Vec2::new(self.w.dot(q.cross(self.edge_v)), self.w.dot(self.edge_u.cross(q)))
+    }
+
     /// Plane hit, then the point's (a, b) coordinates must fall in [0, 1]².
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<f32> {

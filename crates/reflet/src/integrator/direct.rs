@@ -22,27 +22,38 @@ pub fn li(scene: &Scene, ray: &Ray, sampler: &mut SampleStream) -> Radiance {
     };
     let object = &scene.objects[hit.object as usize];
     let wo_world = -ray.dir;
-    // Two-sided surfaces: the normal is turned toward the viewer.
-    let n = if hit.normal.dot(wo_world) < 0.0 { -hit.normal } else { hit.normal };
+    // Two-sided surfaces: the normals are turned toward the viewer, together, so the shading normal
+    // stays on the geometric normal's side.
+    let (ng, ns) = if hit.normal.dot(wo_world) < 0.0 {
+        (-hit.normal, -hit.shading_normal)
+    } else {
+        (hit.normal, hit.shading_normal)
+    };
     let mut value = Rgb::ZERO;
     if let Some(light) = object.light {
         value += scene.emitted(light, wo_world);
     }
-    let frame = Frame::from_normal(n);
+    // The BSDF works in the shading frame; offsets and leak tests use the geometric normal.
+    let frame = Frame::from_normal(ns);
     let wo = frame.to_local(wo_world);
     let bsdf = scene.materials[object.material as usize].bsdf_at();
-    let origin = offset_ray_origin(hit.point, n);
+    let origin = offset_ray_origin(hit.point, ng);
     for light in &scene.lights {
         let count = light.sample_count();
         let mut sum = Rgb::ZERO;
         for _ in 0..count {
             let u = if light.is_delta() { glam::Vec2::ZERO } else { sampler.next_2d() };
             let Some(sample) = light.sample_li(hit.point, u) else { continue };
-            let cos_i = sample.wi.dot(n);
+            // A light below the geometric surface would leak through it, whatever the shading normal says.
+            if sample.wi.dot(ng) <= 0.0 {
+                continue;
+            }
+            let wi = frame.to_local(sample.wi);
+            let cos_i = wi.z;
             if cos_i <= 0.0 {
                 continue;
             }
-            let f = bsdf.eval(wo, frame.to_local(sample.wi));
+            let f = bsdf.eval(wo, wi);
             if f == Rgb::ZERO {
                 continue;
             }

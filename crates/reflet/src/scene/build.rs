@@ -2,17 +2,21 @@
 
 use super::desc::*;
 use super::error::{BuildError, FieldPath, closest};
-use super::{Object, RenderSettings, Scene};
+use super::import::{self, Imported};
+use super::{GeometryStats, Object, RenderSettings, Scene, TopLevel};
 use crate::bsdf::{Bsdf, CookTorrance, Geometry, Lambert, OrenNayar, Plastic, SpecularForm};
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::film::Display;
-use crate::geometry::{Disk, Plane, Quad, Shape, Sphere, Triangle};
+use crate::geometry::{Disk, Plane, Quad, Shape, Sphere, Transform, Triangle};
 use crate::integrator::Integrator;
 use crate::light::{DirectionalLight, Light, PointLight, QuadLight, SpotLight};
 use crate::material::Material;
-use glam::Vec3;
+use glam::{Affine3A, Mat4, Vec3};
 use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
 
 /// The largest image side accepted, in pixels.
 pub const MAX_SIDE: u32 = 65_536;
@@ -25,10 +29,17 @@ pub const MAX_LIGHT_SAMPLES: u32 = 4096;
 
 type Result<T> = std::result::Result<T, BuildError>;
 
-/// Validates `desc` and builds the scene it describes.
+/// Validates `desc` and builds the scene it describes; mesh files are looked for relative to the
+/// current directory.
 pub fn build(desc: &SceneDesc) -> Result<Scene> {
+    build_in(desc, Path::new("."))
+}
+
+/// Validates `desc` and builds the scene it describes; mesh files are looked for relative to
+/// `base_dir` (the scene file's folder).
+pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     let settings = render_settings(&desc.render)?;
-    let camera = camera(&desc.camera, &settings)?;
+    let mut camera = camera(&desc.camera, &settings)?;
     let background = colour(&FieldPath::key("render").at("background"), desc.render.background, None)?;
 
     let mut materials = Vec::with_capacity(desc.materials.len());
@@ -38,28 +49,80 @@ pub fn build(desc: &SceneDesc) -> Result<Scene> {
         materials.push(Material { name: name.clone(), bsdf: material(&FieldPath::key("materials").at(name), m)? });
     }
 
+    let started = Instant::now();
+    let mut files = Files::default();
     let mut objects = Vec::with_capacity(desc.objects.len());
+    let mut extra_lights = Vec::new();
+    let mut default_material = None;
     for (i, o) in desc.objects.iter().enumerate() {
         let path = FieldPath::key("objects").index(i);
-        let shape = shape(&path.at("shape"), &o.shape)?;
-        let Some(&material) = by_name.get(o.material.as_str()) else {
-            let help = match closest(&o.material, desc.materials.keys().map(String::as_str)) {
-                Some(near) => format!("did you mean `{near}`?"),
-                None if desc.materials.is_empty() => "add a [materials.NAME] table".to_owned(),
-                None => format!(
-                    "define [materials.{}] or use one of: {}",
-                    o.material,
-                    desc.materials.keys().cloned().collect::<Vec<_>>().join(", ")
-                ),
-            };
-            return Err(BuildError::new(
-                path.at("material"),
-                format!("object {i} uses material `{}`, which the scene does not define", o.material),
-                help,
-            ));
+        let placed = match &o.transform {
+            Some(t) => Some(transform(&path.at("transform"), t)?),
+            None => None,
         };
-        objects.push(Object { shape, material, light: None });
+        let named = match &o.material {
+            Some(name) => Some(material_by_name(desc, &by_name, &path, i, name)?),
+            None => None,
+        };
+        let (file, scene_lights, use_camera) = match &o.shape {
+            ShapeDesc::Mesh { file } => (file, false, false),
+            ShapeDesc::GltfScene { file, lights, camera } => (file, *lights, *camera),
+            other => {
+                let shape = shape(&path.at("shape"), other)?;
+                let Some(material) = named else {
+                    return Err(BuildError::new(
+                        path.clone(),
+                        format!("object {i} has no material"),
+                        "add material = \"NAME\" naming a [materials.NAME] table",
+                    ));
+                };
+                let transform = placed.map(|m| checked_transform(&path.at("transform"), m)).transpose()?.flatten();
+                objects.push(Object { shape, transform, material, light: None });
+                continue;
+            }
+        };
+        let file_path = path.at("shape").at("file");
+        let (imported, offset) = files.load(&file_path, base_dir, file, &mut materials)?;
+        let object_matrix = placed.unwrap_or(Affine3A::IDENTITY);
+        for m in &imported.meshes {
+            let material = match (named, m.material) {
+                (Some(n), _) => n,
+                (None, Some(k)) => offset + k as u32,
+                (None, None) => *default_material.get_or_insert_with(|| {
+                    materials.push(Material {
+                        name: "<default grey>".into(),
+                        bsdf: Bsdf::Lambert(Lambert { reflectance: Rgb::splat(0.5) }),
+                    });
+                    materials.len() as u32 - 1
+                }),
+            };
+            let transform = checked_transform(&path.at("transform"), object_matrix * m.transform)?;
+            objects.push(Object { shape: Shape::Mesh(m.mesh.clone()), transform, material, light: None });
+        }
+        if scene_lights {
+            for l in &imported.lights {
+                extra_lights.push((file_path.clone(), moved_light(l, &object_matrix)));
+            }
+        }
+        if use_camera {
+            let Some(c) = imported.cameras.first() else {
+                return Err(BuildError::new(
+                    path.at("shape").at("camera"),
+                    format!("{file} has no perspective camera"),
+                    "set camera = false and use the scene's [camera]",
+                ));
+            };
+            let moved = CameraDesc {
+                position: object_matrix.transform_point3(Vec3::from(c.position)).to_array(),
+                look_at: object_matrix.transform_point3(Vec3::from(c.look_at)).to_array(),
+                up: object_matrix.transform_vector3(Vec3::from(c.up)).to_array(),
+                fov_y: c.fov_y,
+            };
+            camera =
+                self::camera(&moved, &settings).map_err(|e| BuildError::new(file_path.clone(), e.message, e.help))?;
+        }
     }
+    let mut warnings = files.warnings;
 
     let mut lights = Vec::with_capacity(desc.lights.len());
     for (i, l) in desc.lights.iter().enumerate() {
@@ -71,10 +134,30 @@ pub fn build(desc: &SceneDesc) -> Result<Scene> {
                 name: format!("<light {i}>"),
                 bsdf: Bsdf::Lambert(Lambert { reflectance: Rgb::ZERO }),
             });
-            objects.push(Object { shape: Shape::Quad(q.quad), material: black, light: Some(lights.len() as u32) });
+            objects.push(Object {
+                shape: Shape::Quad(q.quad),
+                transform: None,
+                material: black,
+                light: Some(lights.len() as u32),
+            });
         }
         lights.push(light);
     }
+    for (path, l) in &extra_lights {
+        match light(path, l) {
+            Ok(light) => lights.push(light),
+            Err(e) => warnings.push(format!("{path}: a light of the file is skipped: {}", e.message)),
+        }
+    }
+
+    let top_level = TopLevel::build(&objects);
+    let mut geometry_stats = files.stats;
+    geometry_stats.instanced_triangles =
+        objects.iter().map(|o| if let Shape::Mesh(m) = &o.shape { m.triangle_count() } else { 0 }).sum();
+    let top = top_level.bvh_stats();
+    geometry_stats.bvh_nodes += top.nodes;
+    geometry_stats.bytes += top.bytes;
+    geometry_stats.build_seconds = started.elapsed().as_secs_f64();
 
     Ok(Scene {
         settings,
@@ -85,7 +168,169 @@ pub fn build(desc: &SceneDesc) -> Result<Scene> {
         materials,
         lights,
         info: desc.info.clone(),
+        top_level,
+        warnings,
+        geometry_stats,
     })
+}
+
+fn material_by_name(
+    desc: &SceneDesc,
+    by_name: &HashMap<&str, u32>,
+    path: &FieldPath,
+    i: usize,
+    name: &str,
+) -> Result<u32> {
+    if let Some(&m) = by_name.get(name) {
+        return Ok(m);
+    }
+    let help = match closest(name, desc.materials.keys().map(String::as_str)) {
+        Some(near) => format!("did you mean `{near}`?"),
+        None if desc.materials.is_empty() => "add a [materials.NAME] table".to_owned(),
+        None => format!(
+            "define [materials.{}] or use one of: {}",
+            name,
+            desc.materials.keys().cloned().collect::<Vec<_>>().join(", ")
+        ),
+    };
+    Err(BuildError::new(
+        path.at("material"),
+        format!("object {i} uses material `{name}`, which the scene does not define"),
+        help,
+    ))
+}
+
+/// Mesh files read so far, each once: the same file named twice is instanced, not copied.
+#[derive(Default)]
+struct Files {
+    loaded: HashMap<PathBuf, (Arc<Imported>, u32)>,
+    warnings: Vec<String>,
+    stats: GeometryStats,
+}
+
+impl Files {
+    /// The file's contents and the index of its first material in `materials` (added on first load).
+    fn load(
+        &mut self,
+        path: &FieldPath,
+        base_dir: &Path,
+        file: &str,
+        materials: &mut Vec<Material>,
+    ) -> Result<(Arc<Imported>, u32)> {
+        let full = base_dir.join(file);
+        let key = full.canonicalize().unwrap_or_else(|_| full.clone());
+        if let Some((imported, offset)) = self.loaded.get(&key) {
+            return Ok((imported.clone(), *offset));
+        }
+        let imported = import::import(&full).map_err(|e| {
+            let help = if e.message.contains("does not exist") && e.place.is_none() {
+                format!(
+                    "the path is relative to the scene file's folder ({}); put the file there or fix the path",
+                    base_dir.display()
+                )
+            } else {
+                "fix or re-export the file".to_owned()
+            };
+            BuildError::new(path.clone(), e.to_string(), help)
+        })?;
+        let offset = materials.len() as u32;
+        for (k, (name, m)) in imported.materials.iter().enumerate() {
+            let bsdf = material(&path.index(k), m).map_err(|e| {
+                BuildError::new(path.clone(), format!("{file}: material `{name}`: {}", e.message), e.help)
+            })?;
+            materials.push(Material { name: format!("{file}#{name}"), bsdf });
+        }
+        self.warnings.extend(imported.warnings.iter().cloned());
+        let mut seen = std::collections::HashSet::new();
+        for m in &imported.meshes {
+            if seen.insert(Arc::as_ptr(&m.mesh)) {
+                self.stats.meshes += 1;
+                self.stats.triangles += m.mesh.triangle_count();
+                self.stats.bvh_nodes += m.mesh.bvh_stats().nodes;
+                self.stats.bytes += m.mesh.bytes();
+            }
+        }
+        let imported = Arc::new(imported);
+        self.loaded.insert(key, (imported.clone(), offset));
+        Ok((imported, offset))
+    }
+}
+
+/// `transform = { .. }` as an affine matrix: scale, then rotate, then translate; or the matrix.
+fn transform(path: &FieldPath, t: &TransformDesc) -> Result<Affine3A> {
+    if let Some(m) = t.matrix {
+        if t.translate.is_some() || t.rotate.is_some() || t.scale.is_some() {
+            return Err(BuildError::new(
+                path.at("matrix"),
+                "a transform takes either a matrix or translate/rotate/scale, not both",
+                "fold the other parts into the matrix, or drop the matrix",
+            ));
+        }
+        if !m.iter().flatten().all(|x| x.is_finite()) {
+            return Err(BuildError::new(path.at("matrix"), "the matrix is not finite", "use finite numbers"));
+        }
+        if m[3] != [0.0, 0.0, 0.0, 1.0] {
+            return Err(BuildError::new(
+                path.at("matrix"),
+                format!("the last row {:?} is not [0, 0, 0, 1], so the matrix is not affine", m[3]),
+                "give an affine matrix row by row, the translation in the last column",
+            ));
+        }
+        return Ok(Affine3A::from_mat4(Mat4::from_cols_array_2d(&m).transpose()));
+    }
+    let mut out = Affine3A::IDENTITY;
+    if let Some(ScaleDesc(s)) = t.scale {
+        let s = Vec3::from(s);
+        if !s.is_finite() || s.min_element().abs() == 0.0 || s.x * s.y * s.z == 0.0 {
+            return Err(BuildError::new(
+                path.at("scale"),
+                format!("scale [{}, {}, {}] is zero or not finite", s.x, s.y, s.z),
+                "give non-zero, finite factors (negative ones mirror)",
+            ));
+        }
+        out = Affine3A::from_scale(s);
+    }
+    if let Some(r) = &t.rotate {
+        let axis = direction(&path.at("rotate").at("axis"), r.axis)?;
+        if !r.degrees.is_finite() {
+            return Err(BuildError::new(
+                path.at("rotate").at("degrees"),
+                "the angle is not finite",
+                "give degrees, e.g. 30",
+            ));
+        }
+        out = Affine3A::from_axis_angle(axis, r.degrees.to_radians()) * out;
+    }
+    if let Some(tr) = t.translate {
+        out = Affine3A::from_translation(point(&path.at("translate"), tr)?) * out;
+    }
+    Ok(out)
+}
+
+/// The runtime transform of `m`, `None` for the identity.
+fn checked_transform(path: &FieldPath, m: Affine3A) -> Result<Option<Transform>> {
+    if m == Affine3A::IDENTITY {
+        return Ok(None);
+    }
+    Transform::new(m).map(Some).ok_or_else(|| {
+        BuildError::new(path.clone(), "the transform is singular (it flattens the shape)", "use non-zero scale factors")
+    })
+}
+
+/// A light of an imported file, moved by the object's transform.
+fn moved_light(l: &LightDesc, m: &Affine3A) -> LightDesc {
+    let p = |v: Vec3Desc| m.transform_point3(Vec3::from(v)).to_array();
+    let d = |v: Vec3Desc| m.transform_vector3(Vec3::from(v)).to_array();
+    match l.clone() {
+        LightDesc::Point { position, intensity } => LightDesc::Point { position: p(position), intensity },
+        LightDesc::Spot { position, direction, intensity, inner_angle, outer_angle } => {
+            LightDesc::Spot { position: p(position), direction: d(direction), intensity, inner_angle, outer_angle }
+        }
+        LightDesc::Directional { direction, irradiance } => {
+            LightDesc::Directional { direction: d(direction), irradiance }
+        }
+        other => other,
+    }
 }
 
 fn render_settings(r: &RenderDesc) -> Result<RenderSettings> {
@@ -208,6 +453,7 @@ fn shape(path: &FieldPath, s: &ShapeDesc) -> Result<Shape> {
             normal: direction(&path.at("normal"), normal)?,
             radius: positive(&path.at("radius"), radius, "give the disk a radius > 0")?,
         }),
+        ShapeDesc::Mesh { .. } | ShapeDesc::GltfScene { .. } => unreachable!("mesh files are read by the caller"),
         ShapeDesc::Triangle { vertices } => {
             let v = [
                 point(&path.at("vertices").index(0), vertices[0])?,

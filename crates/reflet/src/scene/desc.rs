@@ -272,8 +272,61 @@ pub enum GeometryDesc {
 pub struct ObjectDesc {
     /// The geometry.
     pub shape: ShapeDesc,
-    /// The name of a `[materials.NAME]` table.
-    pub material: String,
+    /// The name of a `[materials.NAME]` table. Required, except for meshes read from a file, which
+    /// take the file's own materials without it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material: Option<String>,
+    /// Where the shape is placed: object space to world space.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transform: Option<TransformDesc>,
+}
+
+/// `transform = { translate = [..], rotate = { axis = [..], degrees = .. }, scale = .. }` applied as
+/// scale, then rotation, then translation; or `transform = { matrix = [[..], [..], [..], [..]] }`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransformDesc {
+    /// Translation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub translate: Option<Vec3Desc>,
+    /// Rotation about an axis through the origin (right-handed: counter-clockwise seen from the tip).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotate: Option<RotateDesc>,
+    /// Scale: one factor, or one per axis.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<ScaleDesc>,
+    /// A 4×4 affine matrix, row by row (the last row `[0, 0, 0, 1]`), acting on column vectors.
+    /// Exclusive with the three above.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub matrix: Option<[[f32; 4]; 4]>,
+}
+
+/// `rotate = { axis = [x, y, z], degrees = a }`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotateDesc {
+    /// The axis (any non-zero length).
+    pub axis: Vec3Desc,
+    /// The angle in degrees.
+    pub degrees: f32,
+}
+
+/// A scale: `[x, y, z]`, or one number for all three axes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScaleDesc(pub [f32; 3]);
+
+impl Serialize for ScaleDesc {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.0.serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for ScaleDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        // The same forms as a colour: a number or three.
+        let RgbDesc(v) = RgbDesc::deserialize(d)?;
+        Ok(ScaleDesc(v))
+    }
 }
 
 /// A shape, chosen by `type`.
@@ -317,6 +370,29 @@ pub enum ShapeDesc {
         /// The three corners, counter-clockwise seen from the front.
         vertices: [Vec3Desc; 3],
     },
+    /// `type = "mesh"`: the triangles of a file, `.obj` (with its `.mtl`), `.ply`, `.gltf` or `.glb`
+    /// (every mesh of the glTF's default scene, placed by its node hierarchy). The same file named by
+    /// several objects is read once and instanced.
+    Mesh {
+        /// The file, relative to the scene file's folder.
+        file: String,
+    },
+    /// `type = "gltf-scene"`: a whole glTF 2.0 scene, its meshes and materials, and optionally its
+    /// KHR_lights_punctual lights and first camera.
+    GltfScene {
+        /// The `.gltf` or `.glb` file, relative to the scene file's folder.
+        file: String,
+        /// Add the file's punctual lights to the scene's.
+        #[serde(default = "yes")]
+        lights: bool,
+        /// Use the file's first camera instead of `[camera]` (whose settings then do not matter).
+        #[serde(default)]
+        camera: bool,
+    },
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// `[[lights]]`, chosen by `type`.

@@ -77,14 +77,27 @@ pub fn load_file(path: &Path, overrides: &Overrides) -> Result<Scene, SceneError
             _ => "check the file's permissions and that it is UTF-8 text".into(),
         }),
     })?;
-    load_str(&name, &text, SceneFormat::from_path(path), overrides)
+    let base_dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    load_str_in(&name, &text, SceneFormat::from_path(path), overrides, base_dir)
 }
 
-/// Parses and builds a scene from its text; `name` is used in error messages.
+/// Parses and builds a scene from its text; `name` is used in error messages, and mesh files are looked
+/// for relative to the current directory.
 pub fn load_str(name: &str, text: &str, format: SceneFormat, overrides: &Overrides) -> Result<Scene, SceneError> {
+    load_str_in(name, text, format, overrides, Path::new("."))
+}
+
+/// As [`load_str`], with mesh files looked for relative to `base_dir`.
+pub fn load_str_in(
+    name: &str,
+    text: &str,
+    format: SceneFormat,
+    overrides: &Overrides,
+    base_dir: &Path,
+) -> Result<Scene, SceneError> {
     let mut desc = parse(name, text, format)?;
     overrides.apply(&mut desc);
-    build::build(&desc).map_err(|e| locate(name, text, format, overrides, e))
+    build::build_in(&desc, base_dir).map_err(|e| locate(name, text, format, overrides, e))
 }
 
 /// Parses a scene description without building it.

@@ -4,19 +4,21 @@
 pub mod build;
 pub mod desc;
 pub mod error;
+pub mod import;
 pub mod load;
 
 pub use error::SceneError;
-pub use load::{Overrides, SceneFormat, load_file, load_str};
+pub use load::{Overrides, SceneFormat, load_file, load_str, load_str_in};
 
+use crate::accel::{Aabb, Bvh, BvhStats, TraversalRay};
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::film::Display;
-use crate::geometry::{Ray, Shape};
+use crate::geometry::{PrimHit, Ray, Shape, SurfacePoint, Transform};
 use crate::integrator::Integrator;
 use crate::light::Light;
 use crate::material::Material;
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 /// Image size, sampling and output settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -33,15 +35,76 @@ pub struct RenderSettings {
     pub display: Display,
 }
 
-/// A shape with its material, and the light it is when it emits.
+/// A shape with its material, placed by an optional transform, and the light it is when it emits.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Object {
-    /// Geometry.
+    /// Geometry, in object space.
     pub shape: Shape,
+    /// Object to world; `None` is the identity (the shape is given in world space).
+    pub transform: Option<Transform>,
     /// Index into [`Scene::materials`].
     pub material: u32,
     /// Index into [`Scene::lights`] when the object is an area light's surface.
     pub light: Option<u32>,
+}
+
+impl Object {
+    /// An untransformed object.
+    pub fn new(shape: Shape, material: u32) -> Self {
+        Object { shape, transform: None, material, light: None }
+    }
+
+    /// The nearest hit in `(0, t_max)`, the distance in world units.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<PrimHit> {
+        match &self.transform {
+            None => self.shape.intersect(ray, t_max),
+            Some(tr) => {
+                let (local, scale) = tr.ray_to_object(ray);
+                let h = self.shape.intersect(&local, t_max * scale)?;
+                let t = h.t / scale;
+                (t < t_max).then_some(PrimHit { t, ..h })
+            }
+        }
+    }
+
+    /// Whether the object lies along `ray` in `(0, t_max)`.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
+        match &self.transform {
+            None => self.shape.occluded(ray, t_max),
+            Some(tr) => {
+                let (local, scale) = tr.ray_to_object(ray);
+                self.shape.occluded(&local, t_max * scale)
+            }
+        }
+    }
+
+    /// The world-space surface at a hit found by [`Object::intersect`].
+    pub fn surface(&self, ray: &Ray, hit: &PrimHit) -> SurfacePoint {
+        match &self.transform {
+            None => self.shape.surface(ray, hit),
+            Some(tr) => {
+                let (local, scale) = tr.ray_to_object(ray);
+                let s = self.shape.surface(&local, &PrimHit { t: hit.t * scale, ..*hit });
+                SurfacePoint {
+                    point: tr.point_to_world(s.point),
+                    geometric_normal: tr.normal_to_world(s.geometric_normal),
+                    shading_normal: tr.normal_to_world(s.shading_normal),
+                    uv: s.uv,
+                }
+            }
+        }
+    }
+
+    /// The world box (`None` when unbounded).
+    pub fn bounds(&self) -> Option<Aabb> {
+        let b = self.shape.bounds()?;
+        Some(match &self.transform {
+            None => b,
+            Some(tr) => tr.bounds_to_world(&b),
+        })
+    }
 }
 
 /// The nearest intersection along a ray.
@@ -51,10 +114,69 @@ pub struct Hit {
     pub t: f32,
     /// The point, on the surface.
     pub point: Vec3,
-    /// Unit geometric normal as the shape defines it (not turned toward the ray).
+    /// Unit geometric normal (not turned toward the ray): for offsets and light-leak tests.
     pub normal: Vec3,
+    /// Unit shading normal, on the same side as `normal`: the BSDF's frame.
+    pub shading_normal: Vec3,
+    /// Texture coordinates.
+    pub uv: Vec2,
     /// Index into [`Scene::objects`].
     pub object: u32,
+    /// The triangle of a mesh (0 for other shapes).
+    pub prim: u32,
+}
+
+/// The scene's top level: a BVH over the bounded objects, and the unbounded ones (planes) beside it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TopLevel {
+    bvh: Bvh,
+    /// Object indices in the BVH's leaf order.
+    bounded: Vec<u32>,
+    /// Objects without a box, tested one by one.
+    unbounded: Vec<u32>,
+}
+
+impl TopLevel {
+    /// Builds the top level over `objects`.
+    pub fn build(objects: &[Object]) -> Self {
+        let mut boxes = Vec::new();
+        let mut ids = Vec::new();
+        let mut unbounded = Vec::new();
+        for (i, o) in objects.iter().enumerate() {
+            match o.bounds().filter(Aabb::is_finite) {
+                Some(b) => {
+                    boxes.push(b);
+                    ids.push(i as u32);
+                }
+                None => unbounded.push(i as u32),
+            }
+        }
+        let bvh = Bvh::build(&boxes);
+        let bounded = bvh.primitive_order().iter().map(|&k| ids[k as usize]).collect();
+        TopLevel { bvh, bounded, unbounded }
+    }
+
+    /// The BVH's size.
+    pub fn bvh_stats(&self) -> BvhStats {
+        self.bvh.stats()
+    }
+}
+
+/// Sizes of the scene's geometry, for `--stats`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GeometryStats {
+    /// Distinct meshes (an instanced mesh counts once).
+    pub meshes: usize,
+    /// Triangles stored (instanced meshes once).
+    pub triangles: usize,
+    /// Triangles seen (instanced meshes once per instance).
+    pub instanced_triangles: usize,
+    /// BVH nodes, the meshes' and the top level's.
+    pub bvh_nodes: usize,
+    /// Bytes of meshes and BVHs.
+    pub bytes: usize,
+    /// Time spent loading mesh files and building BVHs, seconds.
+    pub build_seconds: f64,
 }
 
 /// The runtime scene: validated, ready to render, read-only.
@@ -76,30 +198,68 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// The file's metadata.
     pub info: desc::InfoDesc,
+    /// The acceleration structure over `objects`; rebuild it with [`Scene::rebuild_accel`] after
+    /// changing them.
+    pub top_level: TopLevel,
+    /// Things worth telling the user that did not stop the build (an absent MTL file, say).
+    pub warnings: Vec<String>,
+    /// Geometry sizes and build time.
+    pub geometry_stats: GeometryStats,
 }
 
 impl Scene {
+    /// Rebuilds the top-level BVH after `objects` changed.
+    pub fn rebuild_accel(&mut self) {
+        self.top_level = TopLevel::build(&self.objects);
+    }
+
     /// The nearest surface along `ray` closer than `t_max`.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
+        let top = &self.top_level;
         let mut nearest = t_max;
-        let mut found = None;
-        for (i, o) in self.objects.iter().enumerate() {
-            if let Some(t) = o.shape.intersect(ray, nearest) {
-                nearest = t;
-                found = Some(i);
+        let mut found: Option<(u32, PrimHit)> = None;
+        for &i in &top.unbounded {
+            if let Some(h) = self.objects[i as usize].intersect(ray, nearest) {
+                nearest = h.t;
+                found = Some((i, h));
             }
         }
-        let i = found?;
-        let shape = &self.objects[i].shape;
-        let point = shape.refine_point(ray, nearest);
-        Some(Hit { t: nearest, point, normal: shape.normal_at(point), object: i as u32 })
+        top.bvh.traverse::<false>(&TraversalRay::new(ray.origin, ray.dir), &mut nearest, |first, count, t_max| {
+            let mut hit = false;
+            for &i in &top.bounded[first..first + count] {
+                if let Some(h) = self.objects[i as usize].intersect(ray, *t_max) {
+                    *t_max = h.t;
+                    found = Some((i, h));
+                    hit = true;
+                }
+            }
+            hit
+        });
+        let (i, h) = found?;
+        let s = self.objects[i as usize].surface(ray, &h);
+        Some(Hit {
+            t: h.t,
+            point: s.point,
+            normal: s.geometric_normal,
+            shading_normal: s.shading_normal,
+            uv: s.uv,
+            object: i,
+            prim: h.prim,
+        })
     }
 
     /// Whether any surface lies along `ray` closer than `t_max`.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
-        self.objects.iter().any(|o| o.shape.intersect(ray, t_max).is_some())
+        let top = &self.top_level;
+        if top.unbounded.iter().any(|&i| self.objects[i as usize].occluded(ray, t_max)) {
+            return true;
+        }
+        let mut t = t_max;
+        top.bvh.traverse::<true>(&TraversalRay::new(ray.origin, ray.dir), &mut t, |first, count, t_max| {
+            top.bounded[first..first + count].iter().any(|&i| self.objects[i as usize].occluded(ray, *t_max))
+        })
     }
 
     /// Radiance emitted by light `light` toward direction `w_out`.

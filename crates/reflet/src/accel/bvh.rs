@@ -1,0 +1,555 @@
+//! A bounding volume hierarchy: built as a binary tree with the binned surface area heuristic, then
+//! collapsed into a flat array of 4-wide nodes whose four child boxes are tested at once with SIMD.
+//!
+//! * Build: binned SAH (Wald 2007, "On fast Construction of SAH-based Bounding Volume Hierarchies",
+//!   IEEE Symposium on Interactive Ray Tracing), 16 bins on each of the three axes, the two halves of
+//!   large nodes built in parallel (rayon). Primitives are never split.
+//! * Layout: the binary tree is collapsed into 4-wide nodes, each child slot taking the largest-area
+//!   grandchild until four slots are filled (the "BVH4" of Dammertz, Hanika & Keller 2008, "Shallow
+//!   Bounding Volume Hierarchies for Fast SIMD Ray Tracing of Incoherent Rays"); the nodes sit depth
+//!   first in one `Vec`, and a node's four boxes are stored as structure-of-arrays lanes.
+//! * Traversal: nearest child first, children farther than the closest hit so far are skipped when
+//!   popped; shadow rays stop at the first hit. The slab test takes the far distance times
+//!   `1 + 2γ₃` so no hit is lost to rounding (Ize 2013, "Robust BVH Ray Traversal", JCGT 2(2)).
+//!
+//! The hierarchy knows nothing of the primitives: it hands the caller ranges `first..first + count`
+//! of [`Bvh::primitive_order`], and the caller stores its primitives in that order.
+
+use super::Aabb;
+use glam::{Vec3, Vec4};
+
+/// Bins per axis of the SAH sweep.
+const BINS: usize = 16;
+/// The most primitives one leaf holds.
+pub const MAX_LEAF: usize = 8;
+/// Cost of one node visit relative to one primitive intersection, for the SAH.
+const TRAVERSAL_COST: f32 = 1.0;
+/// Below this many primitives a subtree is built on the calling thread.
+const PARALLEL_THRESHOLD: usize = 16 * 1024;
+/// Past this depth, nodes are split at the median (a bounded depth whatever the input).
+const SAH_DEPTH: u32 = 48;
+/// The largest number of primitives a hierarchy can index.
+pub const MAX_PRIMITIVES: usize = (1 << 27) - 1;
+
+const LEAF_BIT: u32 = 1 << 31;
+const EMPTY_CHILD: u32 = u32::MAX;
+/// 1 + 2γ₃ with γₙ = n ε / (1 − n ε), ε = 2⁻²⁴ (Ize 2013).
+const ROBUST_FAR: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
+
+/// Four child boxes and their references.
+///
+/// `bounds` holds `[min x, max x, min y, max y, min z, max z]`, one lane per child. A child reference is
+/// a node index, or `LEAF_BIT | count − 1 << 27 | first` for a leaf of at most 16 primitives, or
+/// `EMPTY_CHILD`, whose box is empty (min +∞, max −∞) and so never hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub struct Node4 {
+    bounds: [Vec4; 6],
+    children: [u32; 4],
+}
+
+/// A bounding volume hierarchy over primitives known only by their boxes.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Bvh {
+    nodes: Vec<Node4>,
+    order: Vec<u32>,
+    bounds: Aabb,
+}
+
+/// A ray prepared for traversal: its origin and reciprocal direction in SIMD lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct TraversalRay {
+    origin: [Vec4; 3],
+    inv_dir: [Vec4; 3],
+    octant: usize,
+}
+
+impl TraversalRay {
+    /// Prepares `origin + t · dir` (`dir` need not be unit; zero components are allowed).
+    #[inline]
+    pub fn new(origin: Vec3, dir: Vec3) -> Self {
+        let inv = |d: f32| {
+            // A tiny finite reciprocal keeps 0 · ∞ = NaN out of the slab test.
+            if d.abs() < 1e-30 { 1e30f32.copysign(d) } else { 1.0 / d }
+        };
+        let inv_dir = Vec3::new(inv(dir.x), inv(dir.y), inv(dir.z));
+        let octant =
+            usize::from(inv_dir.x < 0.0) | usize::from(inv_dir.y < 0.0) << 1 | usize::from(inv_dir.z < 0.0) << 2;
+        TraversalRay {
+            origin: [Vec4::splat(origin.x), Vec4::splat(origin.y), Vec4::splat(origin.z)],
+            inv_dir: [Vec4::splat(inv_dir.x), Vec4::splat(inv_dir.y), Vec4::splat(inv_dir.z)],
+            octant,
+        }
+    }
+}
+
+/// Build statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BvhStats {
+    /// 4-wide nodes.
+    pub nodes: usize,
+    /// Leaves.
+    pub leaves: usize,
+    /// Bytes of nodes and primitive order.
+    pub bytes: usize,
+}
+
+impl Bvh {
+    /// Builds the hierarchy over primitives with boxes `bounds`. Empty boxes are allowed (they are
+    /// never hit); non-finite boxes must be filtered out by the caller.
+    ///
+    /// # Panics
+    /// If there are more than [`MAX_PRIMITIVES`] primitives.
+    pub fn build(bounds: &[Aabb]) -> Bvh {
+        assert!(bounds.len() <= MAX_PRIMITIVES, "too many primitives for one BVH");
+        let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
+        if bounds.is_empty() {
+            return Bvh { nodes: Vec::new(), order, bounds: Aabb::EMPTY };
+        }
+        let centroids: Vec<Vec3> = bounds.iter().map(|b| if b.is_empty() { Vec3::ZERO } else { b.center() }).collect();
+        let prims = Prims { bounds, centroids: &centroids };
+        let mut tree = Vec::with_capacity(2 * bounds.len() / 2 + 1);
+        build_binary(&prims, &mut order, 0, 0, &mut tree);
+        let root_bounds = tree[0].bounds;
+        let mut nodes = Vec::with_capacity(tree.len() / 2 + 1);
+        collapse(&tree, 0, &mut nodes);
+        Bvh { nodes, order, bounds: root_bounds }
+    }
+
+    /// The box of everything.
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+
+    /// `primitive_order()[i]` is the primitive that position `i` of the leaves' ranges stands for.
+    pub fn primitive_order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// Node count, leaf count and memory.
+    pub fn stats(&self) -> BvhStats {
+        let leaves =
+            self.nodes.iter().flat_map(|n| n.children).filter(|&c| c != EMPTY_CHILD && c & LEAF_BIT != 0).count();
+        BvhStats {
+            nodes: self.nodes.len(),
+            leaves,
+            bytes: self.nodes.len() * std::mem::size_of::<Node4>() + self.order.len() * 4,
+        }
+    }
+
+    /// Visits, nearest first, every leaf whose box the ray enters before `*t_max`; `leaf(first, count,
+    /// t_max)` intersects positions `first..first + count` and lowers `*t_max` when it finds a closer
+    /// hit, returning whether it found one. With `ANY_HIT`, stops at the first leaf that returns true.
+    /// Returns whether any leaf did.
+    #[inline]
+    pub fn traverse<const ANY_HIT: bool>(
+        &self,
+        ray: &TraversalRay,
+        t_max: &mut f32,
+        leaf: impl FnMut(usize, usize, &mut f32) -> bool,
+    ) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
+        match ray.octant {
+            0 => self.traverse_octant::<0, 2, 4, ANY_HIT>(ray, t_max, leaf),
+            1 => self.traverse_octant::<1, 2, 4, ANY_HIT>(ray, t_max, leaf),
+            2 => self.traverse_octant::<0, 3, 4, ANY_HIT>(ray, t_max, leaf),
+            3 => self.traverse_octant::<1, 3, 4, ANY_HIT>(ray, t_max, leaf),
+            4 => self.traverse_octant::<0, 2, 5, ANY_HIT>(ray, t_max, leaf),
+            5 => self.traverse_octant::<1, 2, 5, ANY_HIT>(ray, t_max, leaf),
+            6 => self.traverse_octant::<0, 3, 5, ANY_HIT>(ray, t_max, leaf),
+            _ => self.traverse_octant::<1, 3, 5, ANY_HIT>(ray, t_max, leaf),
+        }
+    }
+
+    /// The traversal for one octant of ray directions: `NX`, `NY`, `NZ` are the lanes of the near
+    /// planes (min for a positive direction, max for a negative one), known at compile time.
+    #[inline(always)]
+    fn traverse_octant<const NX: usize, const NY: usize, const NZ: usize, const ANY_HIT: bool>(
+        &self,
+        ray: &TraversalRay,
+        t_max: &mut f32,
+        mut leaf: impl FnMut(usize, usize, &mut f32) -> bool,
+    ) -> bool {
+        const STACK: usize = 64;
+        let mut stack = [(0u32, 0.0f32); STACK];
+        let mut sp = 0usize;
+        // Deeper than STACK entries only for pathological trees; kept correct, never fast.
+        let mut spill: Vec<(u32, f32)> = Vec::new();
+        let mut found = false;
+        let [ox, oy, oz] = ray.origin;
+        let [ix, iy, iz] = ray.inv_dir;
+        let mut current = 0u32;
+        loop {
+            if current & LEAF_BIT == 0 {
+                let node = &self.nodes[current as usize];
+                let b = &node.bounds;
+                let t_near = ((b[NX] - ox) * ix).max((b[NY] - oy) * iy).max((b[NZ] - oz) * iz).max(Vec4::ZERO);
+                let t_far = ((b[NX ^ 1] - ox) * ix)
+                    .min((b[NY ^ 1] - oy) * iy)
+                    .min((b[NZ ^ 1] - oz) * iz)
+                    .min(Vec4::splat(*t_max))
+                    * ROBUST_FAR;
+                let mask = t_near.cmple(t_far).bitmask();
+                if mask != 0 {
+                    let t_near = t_near.to_array();
+                    let mut hits = [(0u32, 0.0f32); 4];
+                    let mut n = 0;
+                    for (i, (&child, &t)) in node.children.iter().zip(&t_near).enumerate() {
+                        if mask & (1 << i) != 0 {
+                            hits[n] = (child, t);
+                            n += 1;
+                        }
+                    }
+                    if n > 1 {
+                        // Farthest first, so the nearest is taken now and the others popped in order.
+                        for i in 1..n {
+                            let mut j = i;
+                            while j > 0 && hits[j - 1].1 < hits[j].1 {
+                                hits.swap(j - 1, j);
+                                j -= 1;
+                            }
+                        }
+                        for &h in &hits[..n - 1] {
+                            if sp < STACK {
+                                stack[sp] = h;
+                                sp += 1;
+                            } else {
+                                spill.push(h);
+                            }
+                        }
+                    }
+                    current = hits[n - 1].0;
+                    continue;
+                }
+            } else {
+                let first = (current & ((1 << 27) - 1)) as usize;
+                let count = ((current >> 27) & 0xF) as usize + 1;
+                if leaf(first, count, t_max) {
+                    found = true;
+                    if ANY_HIT {
+                        return true;
+                    }
+                }
+            }
+            // Pop the next entry still nearer than the closest hit.
+            loop {
+                let (code, t) = if let Some(e) = spill.pop() {
+                    e
+                } else if sp > 0 {
+                    sp -= 1;
+                    stack[sp]
+                } else {
+                    return found;
+                };
+                if t <= *t_max {
+                    current = code;
+                    break;
+                }
+            }
+        }
+    }
+}
+
+struct Prims<'a> {
+    bounds: &'a [Aabb],
+    centroids: &'a [Vec3],
+}
+
+/// A node of the binary tree built first: a leaf holds `b` primitives from position `a`; an inner node
+/// has children at indices `a` and `b & !LEAF_BIT` (the top bit of `b` marks it inner).
+#[derive(Clone, Copy, Debug)]
+struct BinaryNode {
+    bounds: Aabb,
+    /// Leaf: first primitive position. Inner: left child index.
+    a: u32,
+    /// Leaf: primitive count. Inner: right child index, with the top bit set.
+    b: u32,
+}
+
+impl BinaryNode {
+    fn is_leaf(&self) -> bool {
+        self.b & LEAF_BIT == 0
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Bin {
+    bounds: Aabb,
+    count: u32,
+}
+
+/// Builds the subtree over `order` (positions `offset..offset + order.len()`) into `tree`, returning
+/// its root's index in `tree`.
+fn build_binary(prims: &Prims, order: &mut [u32], offset: usize, depth: u32, tree: &mut Vec<BinaryNode>) -> u32 {
+    let mut bounds = Aabb::EMPTY;
+    let mut centroid_bounds = Aabb::EMPTY;
+    for &i in order.iter() {
+        bounds = bounds.union(prims.bounds[i as usize]);
+        centroid_bounds = centroid_bounds.grow(prims.centroids[i as usize]);
+    }
+    let index = tree.len() as u32;
+    let count = order.len();
+    tree.push(BinaryNode { bounds, a: offset as u32, b: count as u32 });
+    if count == 1 {
+        return index;
+    }
+    let Some(mid) = split(prims, order, &bounds, &centroid_bounds, depth) else {
+        return index;
+    };
+    let (left_order, right_order) = order.split_at_mut(mid);
+    let (left, right) = if count >= PARALLEL_THRESHOLD {
+        let (mut left_tree, mut right_tree) = (Vec::new(), Vec::new());
+        rayon::join(
+            || build_binary(prims, left_order, offset, depth + 1, &mut left_tree),
+            || build_binary(prims, right_order, offset + mid, depth + 1, &mut right_tree),
+        );
+        let left_base = tree.len() as u32;
+        append_relocated(tree, &left_tree, left_base);
+        let right_base = tree.len() as u32;
+        append_relocated(tree, &right_tree, right_base);
+        (left_base, right_base)
+    } else {
+        let left = build_binary(prims, left_order, offset, depth + 1, tree);
+        let right = build_binary(prims, right_order, offset + mid, depth + 1, tree);
+        (left, right)
+    };
+    tree[index as usize].a = left;
+    tree[index as usize].b = right | LEAF_BIT;
+    index
+}
+
+/// Appends a subtree built in its own vector (root at 0), shifting its child indices by `base`.
+fn append_relocated(tree: &mut Vec<BinaryNode>, sub: &[BinaryNode], base: u32) {
+    tree.extend(sub.iter().map(|n| {
+        if n.is_leaf() {
+            *n
+        } else {
+            BinaryNode { bounds: n.bounds, a: n.a + base, b: ((n.b & !LEAF_BIT) + base) | LEAF_BIT }
+        }
+    }));
+}
+
+/// Partitions `order` for a split and returns the size of the left part, or `None` to make a leaf.
+fn split(prims: &Prims, order: &mut [u32], bounds: &Aabb, centroid_bounds: &Aabb, depth: u32) -> Option<usize> {
+    let count = order.len();
+    let extent = centroid_bounds.diagonal();
+    let axis_of_max = if extent.x >= extent.y && extent.x >= extent.z {
+        0
+    } else if extent.y >= extent.z {
+        1
+    } else {
+        2
+    };
+    if extent[axis_of_max] <= 0.0 {
+        // Every centroid at one point: no plane separates them.
+        return (count > MAX_LEAF).then_some(count / 2);
+    }
+    if depth >= SAH_DEPTH {
+        let axis = axis_of_max;
+        order.select_nth_unstable_by(count / 2, |&a, &b| {
+            prims.centroids[a as usize][axis].total_cmp(&prims.centroids[b as usize][axis])
+        });
+        return Some(count / 2);
+    }
+
+    // Bin the centroids on all three axes at once.
+    let mut bins = [[Bin { bounds: Aabb::EMPTY, count: 0 }; BINS]; 3];
+    let scale = Vec3::select(extent.cmpgt(Vec3::ZERO), Vec3::splat(BINS as f32) / extent, Vec3::ZERO);
+    let bin_of = |c: Vec3| -> [usize; 3] {
+        let f = (c - centroid_bounds.min) * scale;
+        [(f.x as usize).min(BINS - 1), (f.y as usize).min(BINS - 1), (f.z as usize).min(BINS - 1)]
+    };
+    for &i in order.iter() {
+        let b = bin_of(prims.centroids[i as usize]);
+        for axis in 0..3 {
+            let bin = &mut bins[axis][b[axis]];
+            bin.bounds = bin.bounds.union(prims.bounds[i as usize]);
+            bin.count += 1;
+        }
+    }
+
+    // Sweep: cost of splitting after bin k is area(left)·n(left) + area(right)·n(right).
+    let mut best = (f32::INFINITY, 0usize, 0usize);
+    for (axis, bins) in bins.iter().enumerate() {
+        if extent[axis] <= 0.0 {
+            continue;
+        }
+        let mut right_cost = [0.0f32; BINS];
+        let (mut acc, mut n) = (Aabb::EMPTY, 0u32);
+        for k in (1..BINS).rev() {
+            acc = acc.union(bins[k].bounds);
+            n += bins[k].count;
+            right_cost[k] = acc.half_area() * n as f32;
+        }
+        let (mut acc, mut n) = (Aabb::EMPTY, 0u32);
+        for k in 0..BINS - 1 {
+            acc = acc.union(bins[k].bounds);
+            n += bins[k].count;
+            if n == 0 || n as usize == count {
+                continue;
+            }
+            let cost = acc.half_area() * n as f32 + right_cost[k + 1];
+            if cost < best.0 {
+                best = (cost, axis, k);
+            }
+        }
+    }
+    let area = bounds.half_area();
+    let leaf_cost = count as f32;
+    let split_cost = TRAVERSAL_COST + if area > 0.0 { best.0 / area } else { 0.0 };
+    if best.0.is_infinite() {
+        return (count > MAX_LEAF).then_some(count / 2);
+    }
+    if count <= MAX_LEAF && leaf_cost <= split_cost {
+        return None;
+    }
+    let (axis, k) = (best.1, best.2);
+    let mut mid = 0;
+    for j in 0..count {
+        if bin_of(prims.centroids[order[j] as usize])[axis] <= k {
+            order.swap(mid, j);
+            mid += 1;
+        }
+    }
+    Some(mid)
+}
+
+/// Writes the 4-wide node for binary node `index` (an inner node, or a root leaf) and its subtree.
+fn collapse(tree: &[BinaryNode], index: u32, nodes: &mut Vec<Node4>) -> u32 {
+    let mut slots: Vec<u32> = if tree[index as usize].is_leaf() {
+        vec![index]
+    } else {
+        let n = &tree[index as usize];
+        vec![n.a, n.b & !LEAF_BIT]
+    };
+    // Open the inner slot of largest area until four slots are filled.
+    while slots.len() < 4 {
+        let best =
+            slots.iter().enumerate().filter(|&(_, &s)| !tree[s as usize].is_leaf()).max_by(|a, b| {
+                tree[*a.1 as usize].bounds.half_area().total_cmp(&tree[*b.1 as usize].bounds.half_area())
+            });
+        let Some((k, &s)) = best else { break };
+        let n = &tree[s as usize];
+        slots[k] = n.a;
+        slots.push(n.b & !LEAF_BIT);
+    }
+    let me = nodes.len() as u32;
+    nodes.push(Node4 {
+        bounds: [
+            Vec4::INFINITY,
+            Vec4::NEG_INFINITY,
+            Vec4::INFINITY,
+            Vec4::NEG_INFINITY,
+            Vec4::INFINITY,
+            Vec4::NEG_INFINITY,
+        ],
+        children: [EMPTY_CHILD; 4],
+    });
+    for (lane, &s) in slots.iter().enumerate() {
+        let n = tree[s as usize];
+        let child = if n.is_leaf() { leaf_code(n.a, n.b) } else { collapse(tree, s, nodes) };
+        let node = &mut nodes[me as usize];
+        node.children[lane] = child;
+        let b = n.bounds;
+        for (axis, (lo, hi)) in [(b.min.x, b.max.x), (b.min.y, b.max.y), (b.min.z, b.max.z)].into_iter().enumerate() {
+            node.bounds[2 * axis][lane] = lo;
+            node.bounds[2 * axis + 1][lane] = hi;
+        }
+    }
+    me
+}
+
+fn leaf_code(first: u32, count: u32) -> u32 {
+    debug_assert!((1..=16).contains(&count) && first < (1 << 27));
+    LEAF_BIT | (count - 1) << 27 | first
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Unit boxes at integer positions along x.
+    fn row(n: usize) -> Vec<Aabb> {
+        (0..n).map(|i| Aabb { min: Vec3::new(i as f32, 0.0, 0.0), max: Vec3::new(i as f32 + 0.5, 1.0, 1.0) }).collect()
+    }
+
+    fn nearest(bvh: &Bvh, boxes: &[Aabb], origin: Vec3, dir: Vec3) -> Option<u32> {
+        let ray = TraversalRay::new(origin, dir);
+        let mut t_max = f32::INFINITY;
+        let mut best = None;
+        bvh.traverse::<false>(&ray, &mut t_max, |first, count, t_max| {
+            let mut hit = false;
+            for pos in first..first + count {
+                let p = bvh.primitive_order()[pos];
+                let b = boxes[p as usize];
+                // Entry distance of the box (a box "primitive").
+                let inv = dir.recip();
+                let t0 = (b.min - origin) * inv;
+                let t1 = (b.max - origin) * inv;
+                let near = t0.min(t1).max_element().max(0.0);
+                let far = t0.max(t1).min_element();
+                if near <= far && near < *t_max {
+                    *t_max = near;
+                    best = Some(p);
+                    hit = true;
+                }
+            }
+            hit
+        });
+        best
+    }
+
+    #[test]
+    fn every_primitive_sits_in_exactly_one_leaf() {
+        for n in [1, 2, 3, 5, 17, 100, 1000, 40_000] {
+            let boxes = row(n);
+            let bvh = Bvh::build(&boxes);
+            let mut seen = vec![0u32; n];
+            for node in &bvh.nodes {
+                for &c in &node.children {
+                    if c != EMPTY_CHILD && c & LEAF_BIT != 0 {
+                        let first = (c & ((1 << 27) - 1)) as usize;
+                        let count = ((c >> 27) & 0xF) as usize + 1;
+                        for pos in first..first + count {
+                            seen[bvh.order[pos] as usize] += 1;
+                        }
+                    }
+                }
+            }
+            assert!(seen.iter().all(|&s| s == 1), "n = {n}");
+        }
+    }
+
+    #[test]
+    fn ordered_traversal_finds_the_nearest_box() {
+        let boxes = row(300);
+        let bvh = Bvh::build(&boxes);
+        // Along +x from the left the first box is 0, along −x from the right the last.
+        assert_eq!(nearest(&bvh, &boxes, Vec3::new(-5.0, 0.5, 0.5), Vec3::X), Some(0));
+        assert_eq!(nearest(&bvh, &boxes, Vec3::new(500.0, 0.5, 0.5), -Vec3::X), Some(299));
+        // Straight down onto box 123; and a miss above everything.
+        assert_eq!(nearest(&bvh, &boxes, Vec3::new(123.25, 5.0, 0.5), -Vec3::Y), Some(123));
+        assert_eq!(nearest(&bvh, &boxes, Vec3::new(123.25, 5.0, 0.5), Vec3::Y), None);
+        // In the gap between boxes 7 and 8: none.
+        assert_eq!(nearest(&bvh, &boxes, Vec3::new(7.75, 5.0, 0.5), -Vec3::Y), None);
+    }
+
+    #[test]
+    fn identical_boxes_and_empty_input() {
+        let same = vec![Aabb { min: Vec3::ZERO, max: Vec3::ONE }; 100];
+        let bvh = Bvh::build(&same);
+        assert!(nearest(&bvh, &same, Vec3::new(0.5, 0.5, -1.0), Vec3::Z).is_some());
+        let empty = Bvh::build(&[]);
+        assert_eq!(nearest(&empty, &[], Vec3::ZERO, Vec3::Z), None);
+    }
+
+    #[test]
+    fn deep_trees_overflow_the_stack_safely() {
+        // Boxes of doubling size nested at one corner make a maximally unbalanced SAH tree.
+        let boxes: Vec<Aabb> = (0..200).map(|i| Aabb { min: Vec3::ZERO, max: Vec3::splat(1.1f32.powi(i)) }).collect();
+        let bvh = Bvh::build(&boxes);
+        assert!(nearest(&bvh, &boxes, Vec3::new(0.5, 0.5, -1.0), Vec3::Z).is_some());
+    }
+}

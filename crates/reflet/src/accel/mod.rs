@@ -1,0 +1,8 @@
+//! Acceleration structures: bounding boxes and the bounding volume hierarchy that every mesh and the
+//! scene's top level use (see `docs/architecture.md`, "Acceleration", for why this one).
+
+mod aabb;
+pub mod bvh;
+
+pub use aabb::Aabb;
+pub use bvh::{Bvh, BvhStats, TraversalRay};

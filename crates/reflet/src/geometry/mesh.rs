@@ -1,0 +1,383 @@
+//! Indexed triangle meshes with optional per-vertex normals and texture coordinates, each with its own
+//! BVH.
+//!
+//! A mesh is held in an `Arc` by every object that shows it, so one mesh under several transforms
+//! (instancing) is stored once. Shading normals are interpolated from the vertex normals; the
+//! geometric normal (from the triangle's edges) is kept beside them for ray offsets and light-leak
+//! tests.
+
+use super::triangle::WatertightRay;
+use super::{PrimHit, Ray, SurfacePoint};
+use crate::accel::{Aabb, Bvh, BvhStats, TraversalRay};
+use glam::{Vec2, Vec3};
+use std::fmt;
+
+/// A mesh as a file gives it: shared vertices and triangles of indices into them.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MeshData {
+    /// Vertex positions.
+    pub positions: Vec<Vec3>,
+    /// Per-vertex normals: empty, or one per position.
+    pub normals: Vec<Vec3>,
+    /// Per-vertex texture coordinates: empty, or one per position.
+    pub uvs: Vec<Vec2>,
+    /// Triangles, counter-clockwise seen from the front.
+    pub indices: Vec<[u32; 3]>,
+}
+
+/// What is wrong with a [`MeshData`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshError {
+    /// A sentence naming the vertex or triangle.
+    pub message: String,
+}
+
+impl fmt::Display for MeshError {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl MeshData {
+    /// Checks what [`Mesh::new`] needs: finite positions, indices in range, attribute counts.
+    pub fn validate(&self) -> Result<(), MeshError> {
+        let err = |message: String| Err(MeshError { message });
+        if self.indices.is_empty() {
+            return err("the mesh has no triangles".into());
+        }
+        if self.indices.len() > crate::accel::bvh::MAX_PRIMITIVES {
+            return err(format!("{} triangles are more than one mesh can hold", self.indices.len()));
+        }
+        if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
+            return err(format!("vertex {i} has a non-finite position {}", self.positions[i]));
+        }
+        if !self.normals.is_empty() && self.normals.len() != self.positions.len() {
+            return err(format!("{} normals for {} vertices", self.normals.len(), self.positions.len()));
+        }
+        if !self.uvs.is_empty() && self.uvs.len() != self.positions.len() {
+            return err(format!("{} texture coordinates for {} vertices", self.uvs.len(), self.positions.len()));
+        }
+        let n = self.positions.len();
+        for (t, tri) in self.indices.iter().enumerate() {
+            if let Some(&i) = tri.iter().find(|&&i| i as usize >= n) {
+                return err(format!("triangle {t} uses vertex {i}, but there are only {n} vertices"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A triangle mesh ready for ray queries: triangles in BVH order, their vertices copied beside them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mesh {
+    /// Each triangle's three vertices, in BVH leaf order (the hot data of the intersection test).
+    triangles: Vec<[Vec3; 3]>,
+    /// Each triangle's vertex indices, in the same order.
+    indices: Vec<[u32; 3]>,
+    normals: Vec<Vec3>,
+    uvs: Vec<Vec2>,
+    bvh: Bvh,
+    area: f32,
+    vertex_count: usize,
+}
+
+impl Mesh {
+    /// Validates `data` and builds the mesh's BVH.
+    pub fn new(data: MeshData) -> Result<Mesh, MeshError> {
+        data.validate()?;
+        let MeshData { positions, normals, uvs, indices } = data;
+        let corners = |t: &[u32; 3]| [positions[t[0] as usize], positions[t[1] as usize], positions[t[2] as usize]];
+        let bounds: Vec<Aabb> = indices.iter().map(|t| Aabb::from_points(corners(t))).collect();
+        let bvh = Bvh::build(&bounds);
+        let order = bvh.primitive_order();
+        let indices: Vec<[u32; 3]> = order.iter().map(|&i| indices[i as usize]).collect();
+        let triangles: Vec<[Vec3; 3]> = indices.iter().map(corners).collect();
+        let area = triangles.iter().map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length()).sum();
+        // Normals that cannot be normalised are dropped, so the interpolation never meets a NaN.
+        let normals = if normals.iter().all(|n| n.is_finite()) { normals } else { Vec::new() };
+        let uvs = if uvs.iter().all(|n| n.is_finite()) { uvs } else { Vec::new() };
+        Ok(Mesh { triangles, indices, normals, uvs, bvh, area, vertex_count: positions.len() })
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// Number of vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.vertex_count
+    }
+
+    /// Whether the mesh carries per-vertex normals.
+    pub fn has_normals(&self) -> bool {
+        !self.normals.is_empty()
+    }
+
+    /// Total area.
+    pub fn area(&self) -> f32 {
+        self.area
+    }
+
+    /// The box of all vertices.
+    pub fn bounds(&self) -> Aabb {
+        self.bvh.bounds()
+    }
+
+    /// The BVH's size.
+    pub fn bvh_stats(&self) -> BvhStats {
+        self.bvh.stats()
+    }
+
+    /// Bytes held by the mesh (triangles, indices, attributes, BVH).
+    pub fn bytes(&self) -> usize {
+        self.triangles.len() * 36
+            + self.indices.len() * 12
+            + self.normals.len() * 12
+            + self.uvs.len() * 8
+            + self.bvh.stats().bytes
+    }
+
+    /// Triangle `i`'s vertices (in the mesh's internal order).
+    pub fn triangle(&self, i: usize) -> [Vec3; 3] {
+        self.triangles[i]
+    }
+
+    /// The nearest triangle hit in `(0, t_max)`.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<PrimHit> {
+        let tri_ray = WatertightRay::new(ray);
+        let mut best = None;
+        let mut t_max = t_max;
+        self.bvh.traverse::<false>(&TraversalRay::new(ray.origin, ray.dir), &mut t_max, |first, count, t_max| {
+            let mut hit = false;
+            for (k, [a, b, c]) in self.triangles[first..first + count].iter().enumerate() {
+                if let Some(h) = tri_ray.intersect(*a, *b, *c, *t_max) {
+                    *t_max = h.t;
+                    best = Some(PrimHit { t: h.t, prim: (first + k) as u32, barycentric: h.barycentric });
+                    hit = true;
+                }
+            }
+            hit
+        });
+        best
+    }
+
+    /// Whether any triangle lies along the ray in `(0, t_max)`; stops at the first found.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
+        let tri_ray = WatertightRay::new(ray);
+        let mut t_max = t_max;
+        self.bvh.traverse::<true>(&TraversalRay::new(ray.origin, ray.dir), &mut t_max, |first, count, t_max| {
+            self.triangles[first..first + count].iter().any(|[a, b, c]| tri_ray.intersect(*a, *b, *c, *t_max).is_some())
+        })
+    }
+
+    /// The surface at a hit found by [`Mesh::intersect`]: the point from the barycentrics, the
+    /// geometric normal from the edges, the interpolated shading normal (the geometric one without
+    /// vertex normals), and the interpolated texture coordinates (the barycentrics without them).
+    pub fn surface(&self, hit: &PrimHit) -> SurfacePoint {
+        let i = hit.prim as usize;
+        let [p0, p1, p2] = self.triangles[i];
+        let (b1, b2) = (hit.barycentric.x, hit.barycentric.y);
+        let b0 = 1.0 - b1 - b2;
+        let point = b0 * p0 + b1 * p1 + b2 * p2;
+        let mut ng = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+        let [i0, i1, i2] = self.indices[i].map(|k| k as usize);
+        let mut ns = ng;
+        if !self.normals.is_empty() {
+            let n = (b0 * self.normals[i0] + b1 * self.normals[i1] + b2 * self.normals[i2]).normalize_or_zero();
+            if n != Vec3::ZERO {
+                ns = n;
+                if ng.dot(ns) < 0.0 {
+                    ng = -ng;
+                }
+            }
+        }
+        let uv = if self.uvs.is_empty() {
+            Vec2::new(b1, b2)
+        } else {
+            b0 * self.uvs[i0] + b1 * self.uvs[i1] + b2 * self.uvs[i2]
+        };
+        SurfacePoint { point, geometric_normal: ng, shading_normal: ns, uv }
+    }
+}
+
+/// Test meshes: an icosphere, a cube and a grid, made here so tests need no files.
+pub mod generate {
+    use super::MeshData;
+    use glam::{Vec2, Vec3};
+    use std::collections::HashMap;
+
+    /// A unit-radius icosphere around the origin, `subdivisions` times refined (20 · 4ⁿ triangles),
+    /// with its outward normals and spherical texture coordinates.
+    pub fn icosphere(subdivisions: u32) -> MeshData {
+        let t = (1.0 + 5f32.sqrt()) / 2.0;
+        let mut positions: Vec<Vec3> = [
+            (-1.0, t, 0.0),
+            (1.0, t, 0.0),
+            (-1.0, -t, 0.0),
+            (1.0, -t, 0.0),
+            (0.0, -1.0, t),
+            (0.0, 1.0, t),
+            (0.0, -1.0, -t),
+            (0.0, 1.0, -t),
+            (t, 0.0, -1.0),
+            (t, 0.0, 1.0),
+            (-t, 0.0, -1.0),
+            (-t, 0.0, 1.0),
+        ]
+        .iter()
+        .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
+        .collect();
+        let mut indices: Vec<[u32; 3]> = vec![
+            [0, 11, 5],
+            [0, 5, 1],
+            [0, 1, 7],
+            [0, 7, 10],
+            [0, 10, 11],
+            [1, 5, 9],
+            [5, 11, 4],
+            [11, 10, 2],
+            [10, 7, 6],
+            [7, 1, 8],
+            [3, 9, 4],
+            [3, 4, 2],
+            [3, 2, 6],
+            [3, 6, 8],
+            [3, 8, 9],
+            [4, 9, 5],
+            [2, 4, 11],
+            [6, 2, 10],
+            [8, 6, 7],
+            [9, 8, 1],
+        ];
+        for _ in 0..subdivisions {
+            let mut midpoints: HashMap<(u32, u32), u32> = HashMap::new();
+            let mut mid = |a: u32, b: u32, positions: &mut Vec<Vec3>| {
+                *midpoints.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                    positions.push((positions[a as usize] + positions[b as usize]).normalize());
+                    positions.len() as u32 - 1
+                })
+            };
+            let mut next = Vec::with_capacity(indices.len() * 4);
+            for [a, b, c] in indices {
+                let ab = mid(a, b, &mut positions);
+                let bc = mid(b, c, &mut positions);
+                let ca = mid(c, a, &mut positions);
+                next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+            }
+            indices = next;
+        }
+        let uvs = positions
+            .iter()
+            .map(|p| {
+                Vec2::new(
+                    0.5 + p.z.atan2(p.x) / (2.0 * std::f32::consts::PI),
+                    p.y.clamp(-1.0, 1.0).acos() / std::f32::consts::PI,
+                )
+            })
+            .collect();
+        MeshData { normals: positions.clone(), positions, uvs, indices }
+    }
+
+    /// The cube `[-1, 1]³` as 12 triangles on 8 shared vertices, outward-facing, without normals.
+    pub fn cube() -> MeshData {
+        let positions = (0..8)
+            .map(|i| {
+                Vec3::new(
+                    if i & 1 == 0 { -1.0 } else { 1.0 },
+                    if i & 2 == 0 { -1.0 } else { 1.0 },
+                    if i & 4 == 0 { -1.0 } else { 1.0 },
+                )
+            })
+            .collect();
+        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let indices = quads.iter().flat_map(|&[a, b, c, d]| [[a, b, c], [a, c, d]]).collect();
+        MeshData { positions, normals: Vec::new(), uvs: Vec::new(), indices }
+    }
+
+    /// An `n × n` grid of quads (2 n² triangles) over `[0, 1]²` in the plane z = 0, facing +z, with
+    /// texture coordinates equal to (x, y) and normals +z.
+    pub fn grid(n: u32) -> MeshData {
+        let side = n + 1;
+        let mut positions = Vec::new();
+        let mut uvs = Vec::new();
+        for j in 0..side {
+            for i in 0..side {
+                let (x, y) = (i as f32 / n as f32, j as f32 / n as f32);
+                positions.push(Vec3::new(x, y, 0.0));
+                uvs.push(Vec2::new(x, y));
+            }
+        }
+        let mut indices = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                let a = j * side + i;
+                indices.push([a, a + 1, a + side + 1]);
+                indices.push([a, a + side + 1, a + side]);
+            }
+        }
+        MeshData { normals: vec![Vec3::Z; positions.len()], positions, uvs, indices }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::generate::*;
+    use super::*;
+
+    #[test]
+    fn validation_names_the_bad_vertex_or_triangle() {
+        let mut m = cube();
+        m.indices[5][1] = 8;
+        assert_eq!(Mesh::new(m).unwrap_err().message, "triangle 5 uses vertex 8, but there are only 8 vertices");
+        let mut m = cube();
+        m.positions[3].y = f32::NAN;
+        assert!(Mesh::new(m).unwrap_err().message.starts_with("vertex 3 has a non-finite position"));
+        let mut m = cube();
+        m.normals = vec![Vec3::Z; 3];
+        assert!(Mesh::new(m).unwrap_err().message.contains("3 normals for 8 vertices"));
+        assert!(Mesh::new(MeshData::default()).is_err());
+    }
+
+    #[test]
+    fn cube_hits_have_the_right_distance_normal_and_area() {
+        let m = Mesh::new(cube()).unwrap();
+        assert_eq!(m.triangle_count(), 12);
+        assert!((m.area() - 24.0).abs() < 1e-5);
+        let ray = Ray::new(Vec3::new(0.2, 0.3, -5.0), Vec3::Z);
+        let h = m.intersect(&ray, f32::INFINITY).unwrap();
+        assert!((h.t - 4.0).abs() < 1e-6);
+        let s = m.surface(&h);
+        assert!((s.point - Vec3::new(0.2, 0.3, -1.0)).length() < 1e-6);
+        assert!(s.geometric_normal.z.abs() > 0.999_999);
+        assert_eq!(s.shading_normal, s.geometric_normal);
+        assert!(m.occluded(&ray, 4.5));
+        assert!(!m.occluded(&ray, 3.5));
+        assert!(m.intersect(&Ray::new(Vec3::new(3.0, 0.0, -5.0), Vec3::Z), f32::INFINITY).is_none());
+    }
+
+    #[test]
+    fn smooth_normals_are_interpolated_and_geometric_kept() {
+        let m = Mesh::new(icosphere(1)).unwrap();
+        let dir = Vec3::new(0.1, 0.23, 1.0).normalize();
+        let h = m.intersect(&Ray::new(-3.0 * dir, dir), f32::INFINITY).unwrap();
+        let s = m.surface(&h);
+        // The interpolated normal of a sphere's vertices points nearly along the point itself...
+        assert!(s.shading_normal.dot(s.point.normalize()) > 0.99);
+        // ...and differs from the flat facet's.
+        assert!(s.shading_normal.dot(s.geometric_normal) < 0.999_9);
+        assert!(s.shading_normal.dot(s.geometric_normal) > 0.9);
+        assert!((s.shading_normal.length() - 1.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn grid_texture_coordinates_follow_the_hit() {
+        let m = Mesh::new(grid(4)).unwrap();
+        let h = m.intersect(&Ray::new(Vec3::new(0.3, 0.7, 1.0), -Vec3::Z), f32::INFINITY).unwrap();
+        let s = m.surface(&h);
+        assert!((s.uv - Vec2::new(0.3, 0.7)).length() < 1e-6, "{}", s.uv);
+        assert_eq!(s.shading_normal, Vec3::Z);
+    }
+}

@@ -1,0 +1,134 @@
+//! Asset importers: OBJ (+ MTL), PLY and glTF 2.0 files turned into meshes, materials, lights and
+//! cameras for the scene builder.
+//!
+//! An importer never panics on a bad file: it returns an [`ImportError`] naming the file and the place
+//! in it (a line, a byte offset, a glTF accessor) and saying what is wrong. Problems that do not stop
+//! the import (an absent MTL file, a feature reflet ignores) come back as warnings.
+
+pub mod gltf;
+pub mod obj;
+pub mod ply;
+
+use super::desc::{CameraDesc, LightDesc, MaterialDesc};
+use crate::geometry::{Mesh, MeshData};
+use glam::Affine3A;
+use std::fmt;
+use std::path::Path;
+use std::sync::Arc;
+
+/// What a file holds, ready for the builder.
+#[derive(Clone, Debug, Default)]
+pub struct Imported {
+    /// Meshes with the node transform that places each (the identity for OBJ and PLY) and the index
+    /// of their material in `materials`.
+    pub meshes: Vec<ImportedMesh>,
+    /// Materials, as scene-file descriptions so the builder validates them like any other.
+    pub materials: Vec<(String, MaterialDesc)>,
+    /// Lights, in the file's world space (glTF only).
+    pub lights: Vec<LightDesc>,
+    /// Cameras, in the file's world space (glTF only), with the aspect they ask for, if any.
+    pub cameras: Vec<CameraDesc>,
+    /// Problems that did not stop the import.
+    pub warnings: Vec<String>,
+}
+
+/// One mesh of an imported file.
+#[derive(Clone, Debug)]
+pub struct ImportedMesh {
+    /// A name for messages (the OBJ object, the glTF mesh).
+    pub name: String,
+    /// The geometry, shared by every placement of it.
+    pub mesh: Arc<Mesh>,
+    /// Object to file-world transform.
+    pub transform: Affine3A,
+    /// Index into [`Imported::materials`].
+    pub material: Option<usize>,
+}
+
+/// A file that could not be imported.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImportError {
+    /// The file.
+    pub file: String,
+    /// Where in it, e.g. "line 12", "byte 1040", "accessor 3".
+    pub place: Option<String>,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for ImportError {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some(p) = &self.place {
+            write!(f, ", {p}")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl ImportError {
+    pub(crate) fn new(file: &Path, place: Option<String>, message: impl Into<String>) -> Self {
+        ImportError { file: file.display().to_string(), place, message: message.into() }
+    }
+}
+
+/// The formats reflet reads, by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AssetFormat {
+    /// Wavefront OBJ.
+    Obj,
+    /// Stanford PLY.
+    Ply,
+    /// glTF 2.0, JSON or binary.
+    Gltf,
+}
+
+impl AssetFormat {
+    /// The format of `path`, from its extension.
+    pub fn from_path(path: &Path) -> Option<Self> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "obj" => Some(AssetFormat::Obj),
+            "ply" => Some(AssetFormat::Ply),
+            "gltf" | "glb" => Some(AssetFormat::Gltf),
+            _ => None,
+        }
+    }
+}
+
+/// Reads the mesh file at `path`, whatever its format.
+pub fn import(path: &Path) -> Result<Imported, ImportError> {
+    match AssetFormat::from_path(path) {
+        Some(AssetFormat::Obj) => obj::import(path),
+        Some(AssetFormat::Ply) => ply::import(path),
+        Some(AssetFormat::Gltf) => gltf::import(path),
+        None => Err(ImportError::new(path, None, "unknown mesh format: reflet reads .obj, .ply, .gltf and .glb")),
+    }
+}
+
+/// A mesh from validated data, or the error naming the file.
+pub(crate) fn make_mesh(path: &Path, place: Option<String>, data: MeshData) -> Result<Arc<Mesh>, ImportError> {
+    Mesh::new(data).map(Arc::new).map_err(|e| ImportError::new(path, place, e.message))
+}
+
+/// Reads a whole file, with an error that says why it could not be.
+pub(crate) fn read(path: &Path) -> Result<Vec<u8>, ImportError> {
+    std::fs::read(path).map_err(|e| {
+        let why = match e.kind() {
+            std::io::ErrorKind::NotFound => "the file does not exist".to_owned(),
+            _ => format!("cannot read it: {e}"),
+        };
+        ImportError::new(path, None, why)
+    })
+}
+
+/// A file of the project's shared data folder (`../shared/data/` beside the repository, or the folder
+/// `REFLET_SHARED_DATA` names), if it is there; for tests and benchmarks that skip without it.
+pub fn shared_data(name: &str) -> Option<std::path::PathBuf> {
+    let mut dirs = Vec::new();
+    if let Some(d) = std::env::var_os("REFLET_SHARED_DATA") {
+        dirs.push(std::path::PathBuf::from(d));
+    }
+    dirs.push(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
+    dirs.into_iter().map(|d| d.join(name)).find(|p| p.is_file())
+}
