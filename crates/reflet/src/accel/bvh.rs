@@ -21,7 +21,7 @@ use glam::{Vec3, Vec4};
 /// Bins per axis of the SAH sweep.
 const BINS: usize = 16;
 /// The most primitives one leaf holds.
-pub const MAX_LEAF: usize = 8;
+pub const MAX_LEAF: usize = 4;
 /// Cost of one node visit relative to one primitive intersection, for the SAH.
 const TRAVERSAL_COST: f32 = 1.0;
 /// Below this many primitives a subtree is built on the calling thread.

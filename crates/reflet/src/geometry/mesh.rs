@@ -138,6 +138,11 @@ impl Mesh {
             + self.bvh.stats().bytes
     }
 
+    /// The index in the source [`MeshData`] of triangle `i` of the internal order.
+    pub fn source_triangle(&self, i: usize) -> u32 {
+        self.bvh.primitive_order()[i]
+    }
+
     /// Triangle `i`'s vertices (in the mesh's internal order).
     pub fn triangle(&self, i: usize) -> [Vec3; 3] {
         self.triangles[i]

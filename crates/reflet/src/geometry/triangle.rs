@@ -107,22 +107,15 @@ impl WatertightRay {
             v = e(ax, ay, cx, cy);
             w = e(bx, by, ax, ay);
         }
-        if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
-            return None;
-        }
+        // One branch for all the tests (non-short-circuit `&`), which incoherent rays cannot predict:
+        // the three edge functions share a sign, det ≠ 0, and 0 < t < t_max.
+        let all_non_negative = (u >= 0.0) & (v >= 0.0) & (w >= 0.0);
+        let all_non_positive = (u <= 0.0) & (v <= 0.0) & (w <= 0.0);
         let det = u + v + w;
-        if det == 0.0 {
-            return None;
-        }
         let t_scaled = u * (sz * a[kz]) + v * (sz * b[kz]) + w * (sz * c[kz]);
-        // Compare before dividing, with the sign of det folded in (Woop et al.'s early out).
-        let sign = det.signum();
-        if t_scaled * sign <= 0.0 {
-            return None;
-        }
         let inv_det = 1.0 / det;
         let t = t_scaled * inv_det;
-        if t.partial_cmp(&t_max) != Some(std::cmp::Ordering::Less) {
+        if !((all_non_negative | all_non_positive) & (det != 0.0) & (t > 0.0) & (t < t_max)) {
             return None;
         }
         Some(TriangleHit { t, barycentric: Vec2::new(v * inv_det, w * inv_det) })
