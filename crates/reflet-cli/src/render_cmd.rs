@@ -38,9 +38,14 @@ pub struct RenderArgs {
     /// Print nothing but errors.
     #[arg(short, long)]
     quiet: bool,
+    /// Print geometry and ray statistics: triangles, BVH nodes, build time, memory, rays, Mrays/s.
+    #[arg(long)]
+    stats: bool,
 }
 
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
+    // Before loading: building a large mesh's BVH already uses the thread pool.
+    set_threads(args.threads)?;
     let overrides = Overrides { width: args.width, height: args.height, spp: args.spp, seed: args.seed };
     let (scene, default_name) = match &args.scene {
         Some(path) => (
@@ -57,13 +62,35 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     }
     let output = args.output.unwrap_or_else(|| PathBuf::from(format!("{default_name}.png")));
     check_output(&output)?;
-    set_threads(args.threads)?;
     let (film, report, elapsed) = render_with_progress(&scene, !args.quiet && std::io::stderr().is_terminal());
     film.write(&output, scene.settings.display).map_err(|e| Failure::Runtime(e.to_string()))?;
     if !args.quiet {
         println!("{}", summary(&output, &scene, &report, elapsed));
     }
+    if args.stats {
+        println!("{}", stats(&scene, &report, elapsed));
+    }
     Ok(())
+}
+
+/// `--stats`: the scene's geometry and the render's ray throughput.
+pub fn stats(scene: &Scene, report: &RenderReport, elapsed: Duration) -> String {
+    let g = scene.geometry_stats;
+    let secs = elapsed.as_secs_f64().max(1e-9);
+    format!(
+        "stats: {} objects, {} meshes, {} triangles ({} with instances), {} BVH nodes, built in {:.3} s, \
+         {:.1} MiB of geometry; {} rays traced in {:.3} s, {:.2} Mrays/s",
+        scene.objects.len(),
+        g.meshes,
+        g.triangles,
+        g.instanced_triangles,
+        g.bvh_nodes,
+        g.build_seconds,
+        g.bytes as f64 / (1024.0 * 1024.0),
+        report.rays,
+        secs,
+        report.rays as f64 / 1e6 / secs
+    )
 }
 
 /// Refuses an output path reflet cannot write, before any rendering.

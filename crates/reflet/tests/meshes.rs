@@ -318,3 +318,26 @@ fn a_gltf_scene_brings_its_lights_camera_and_materials() {
     let ray = s.camera.generate_ray(Vec2::new(8.0, 8.0));
     assert!((ray.origin - Vec3::new(0.0, 1.0, 10.0)).length() < 1e-5);
 }
+
+#[test]
+fn the_bunny_scenes_parse_and_build_when_the_shared_data_is_there() {
+    let scenes = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    let mut found = 0;
+    for name in ["bunny", "bunny-oren-nayar", "bunny-plastic", "bunny-cook-torrance"] {
+        let path = scenes.join(format!("{name}.toml"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        // The description parses whether or not the mesh is there.
+        reflet::scene::load::parse(name, &text, SceneFormat::Toml).unwrap();
+        if !scenes.join("../../shared/data/Bunny.obj").exists() {
+            eprintln!("SKIPPED building {}: ../shared/data/Bunny.obj is absent", path.display());
+            continue;
+        }
+        let s = reflet::scene::load_file(&path, &Overrides::default()).unwrap();
+        assert_eq!(s.geometry_stats.triangles, 31_599);
+        // The camera's centre ray meets the bunny, not the plane.
+        let h = s.intersect(&s.camera.generate_ray(Vec2::new(300.0, 200.0)), f32::INFINITY).unwrap();
+        assert!(matches!(s.objects[h.object as usize].shape, Shape::Mesh(_)));
+        found += 1;
+    }
+    eprintln!("built {found} bunny scenes");
+}
