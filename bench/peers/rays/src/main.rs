@@ -226,6 +226,13 @@ fn trace(dir: &Path, set: &str) -> Result<()> {
     if std::env::var_os("SORT_OCTANT").is_some() {
         rays.sort_by_key(|r| (r.dir.x < 0.0) as u8 | ((r.dir.y < 0.0) as u8) << 1 | ((r.dir.z < 0.0) as u8) << 2);
     }
+    if std::env::var_os("AWAY").is_some() {
+        // Every ray leaves from far away, pointing away: only the per-ray setup and the root test.
+        for r in rays.iter_mut() {
+            r.origin = Vec3::splat(100.0) + r.dir.abs();
+            r.dir = r.dir.abs().normalize();
+        }
+    }
     let (s, hits) = best_of(3, true, || rays.iter().filter(|r| mesh.intersect(r, f32::INFINITY).is_some()).count());
     println!("{set}: {hits} hits, {:.3} Mrays/s", rays.len() as f64 / s / 1e6);
     Ok(())

@@ -151,22 +151,14 @@ impl Bvh {
         if self.nodes.is_empty() {
             return false;
         }
-        match ray.octant {
-            0 => self.traverse_octant::<0, 2, 4, ANY_HIT>(ray, t_max, leaf),
-            1 => self.traverse_octant::<1, 2, 4, ANY_HIT>(ray, t_max, leaf),
-            2 => self.traverse_octant::<0, 3, 4, ANY_HIT>(ray, t_max, leaf),
-            3 => self.traverse_octant::<1, 3, 4, ANY_HIT>(ray, t_max, leaf),
-            4 => self.traverse_octant::<0, 2, 5, ANY_HIT>(ray, t_max, leaf),
-            5 => self.traverse_octant::<1, 2, 5, ANY_HIT>(ray, t_max, leaf),
-            6 => self.traverse_octant::<0, 3, 5, ANY_HIT>(ray, t_max, leaf),
-            _ => self.traverse_octant::<1, 3, 5, ANY_HIT>(ray, t_max, leaf),
-        }
+        self.traverse_impl::<ANY_HIT>(ray, t_max, leaf)
     }
 
-    /// The traversal for one octant of ray directions: `NX`, `NY`, `NZ` are the lanes of the near
-    /// planes (min for a positive direction, max for a negative one), known at compile time.
+    /// The traversal proper. The near plane of each axis is the min lane for a positive direction and
+    /// the max lane for a negative one (`octant`'s bits), so empty child slots (min +∞, max −∞) are
+    /// never entered, and no min/max per axis is needed.
     #[inline(always)]
-    fn traverse_octant<const NX: usize, const NY: usize, const NZ: usize, const ANY_HIT: bool>(
+    fn traverse_impl<const ANY_HIT: bool>(
         &self,
         ray: &TraversalRay,
         t_max: &mut f32,
@@ -180,16 +172,16 @@ impl Bvh {
         let mut found = false;
         let [ox, oy, oz] = ray.origin;
         let [ix, iy, iz] = ray.inv_dir;
+        // Lane indices known to be in 0..6, so the bounds checks fold away.
+        let (nx, ny, nz) = (ray.octant & 1, 2 + ((ray.octant >> 1) & 1), 4 + ((ray.octant >> 2) & 1));
+        let (fx, fy, fz) = (nx ^ 1, ny ^ 1, nz ^ 1);
         let mut current = 0u32;
         loop {
             if current & LEAF_BIT == 0 {
                 let node = &self.nodes[current as usize];
                 let b = &node.bounds;
-                let t_near = ((b[NX] - ox) * ix).max((b[NY] - oy) * iy).max((b[NZ] - oz) * iz).max(Vec4::ZERO);
-                let t_far = ((b[NX ^ 1] - ox) * ix)
-                    .min((b[NY ^ 1] - oy) * iy)
-                    .min((b[NZ ^ 1] - oz) * iz)
-                    .min(Vec4::splat(*t_max))
+                let t_near = ((b[nx] - ox) * ix).max((b[ny] - oy) * iy).max((b[nz] - oz) * iz).max(Vec4::ZERO);
+                let t_far = ((b[fx] - ox) * ix).min((b[fy] - oy) * iy).min((b[fz] - oz) * iz).min(Vec4::splat(*t_max))
                     * ROBUST_FAR;
                 let mask = t_near.cmple(t_far).bitmask();
                 if mask != 0 {
