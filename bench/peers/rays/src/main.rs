@@ -222,6 +222,9 @@ fn best_of<T>(repeats: usize, cpu: bool, mut f: impl FnMut() -> T) -> (f64, T) {
 /// Traces one ray file with reflet only (for profilers).
 fn trace(dir: &Path, set: &str) -> Result<()> {
     let mesh = Mesh::new(read_mesh(&dir.join("mesh.bin"))?).map_err(|e| e.message)?;
+    let st = mesh.bvh_stats();
+    let slots = st.nodes + st.leaves - 1;
+    println!("{} nodes, {} leaves, {:.2} children per node", st.nodes, st.leaves, slots as f64 / st.nodes as f64);
     let mut rays = read_rays(&dir.join(format!("{set}.bin")))?;
     if std::env::var_os("SORT_OCTANT").is_some() {
         rays.sort_by_key(|r| (r.dir.x < 0.0) as u8 | ((r.dir.y < 0.0) as u8) << 1 | ((r.dir.z < 0.0) as u8) << 2);
@@ -263,6 +266,7 @@ fn run(dir: &Path, repeats: usize) -> Result<()> {
         format!("\"build_threads\": {}", rayon::current_num_threads()),
         format!("\"reflet_build_s\": {reflet_build:.6}"),
         format!("\"reflet_nodes\": {}", stats.nodes),
+        format!("\"reflet_leaves\": {}", stats.leaves),
         format!("\"reflet_bytes\": {}", stats.bytes),
         format!("\"obvhs_build_s\": {obvhs_build:.6}"),
     ];
