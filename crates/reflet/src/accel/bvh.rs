@@ -23,7 +23,7 @@ const BINS: usize = 16;
 /// The most primitives one leaf holds.
 pub const MAX_LEAF: usize = 4;
 /// Cost of one node visit relative to one primitive intersection, for the SAH.
-const TRAVERSAL_COST: f32 = 1.0;
+const TRAVERSAL_COST: f32 = 1.5;
 /// Below this many primitives a subtree is built on the calling thread.
 const PARALLEL_THRESHOLD: usize = 16 * 1024;
 /// Past this depth, nodes are split at the median (a bounded depth whatever the input).

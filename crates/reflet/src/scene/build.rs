@@ -225,7 +225,8 @@ impl Files {
         let imported = import::import(&full).map_err(|e| {
             let help = if e.message.contains("does not exist") && e.place.is_none() {
                 format!(
-                    "the path is relative to the scene file's folder ({}); put the file there or fix the path",
+                    "put the file at {}, or change `file` (a path relative to the scene file's folder, {})",
+                    full.display(),
                     base_dir.display()
                 )
             } else {
