@@ -39,7 +39,9 @@ fn descriptions_round_trip_through_toml_and_json() {
         let from_json = parse(&name, &json, SceneFormat::Json).unwrap();
         assert_eq!(desc, from_json, "{name} through JSON");
         let a = load_str(&name, &text, SceneFormat::Toml, &Overrides::default()).unwrap();
-        let b = load_str(&name, &json, SceneFormat::Json, &Overrides::default()).unwrap();
+        let mut b = load_str(&name, &json, SceneFormat::Json, &Overrides::default()).unwrap();
+        // Build times differ from run to run; everything else must not.
+        b.geometry_stats.build_seconds = a.geometry_stats.build_seconds;
         assert_eq!(a, b);
     }
 }

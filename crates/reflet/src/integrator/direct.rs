@@ -23,24 +23,35 @@ pub fn li(scene: &Scene, ray: &Ray, sampler: &mut SampleStream) -> Radiance {
     };
     let object = &scene.objects[hit.object as usize];
     let wo_world = -ray.dir;
-    // Two-sided surfaces: the normal is turned toward the viewer.
-    let n = if hit.normal.dot(wo_world) < 0.0 { -hit.normal } else { hit.normal };
+    // Two-sided surfaces: the normals are turned toward the viewer, together, so the shading normal
+    // stays on the geometric normal's side.
+    let (ng, ns) = if hit.normal.dot(wo_world) < 0.0 {
+        (-hit.normal, -hit.shading_normal)
+    } else {
+        (hit.normal, hit.shading_normal)
+    };
     let mut value = Rgb::ZERO;
     if let Some(light) = object.light {
         value += scene.emitted(light, hit.normal, wo_world);
     }
-    let frame = Frame::from_normal(n);
+    // The BSDF works in the shading frame; offsets and leak tests use the geometric normal.
+    let frame = Frame::from_normal(ns);
     let wo = frame.to_local(wo_world);
     let bsdf = scene.materials[object.material as usize].bsdf_at();
-    let origin = offset_ray_origin(hit.point, n);
+    let origin = offset_ray_origin(hit.point, ng);
     // f · (Li / pdf) · cos θi for one light sample, if the light is visible.
     let mut light_sample = |light: &crate::light::Light, u: Vec2| -> Rgb {
         let Some(sample) = light.sample_li(hit.point, u) else { return Rgb::ZERO };
-        let cos_i = sample.wi.dot(n);
+        // A light below the geometric surface would leak through it, whatever the shading normal says.
+        if sample.wi.dot(ng) <= 0.0 {
+            return Rgb::ZERO;
+        }
+        let wi = frame.to_local(sample.wi);
+        let cos_i = wi.z;
         if cos_i <= 0.0 {
             return Rgb::ZERO;
         }
-        let f = bsdf.eval(wo, frame.to_local(sample.wi));
+        let f = bsdf.eval(wo, wi);
         if f == Rgb::ZERO {
             return Rgb::ZERO;
         }

@@ -30,9 +30,9 @@ impl AreaLight {
         power / (PI * area)
     }
 
-    /// Whether reflet can sample `shape` as a light (an infinite plane cannot be).
+    /// Whether reflet can sample `shape` as a light (an infinite plane cannot be; meshes are not yet).
     pub fn can_emit(shape: &Shape) -> bool {
-        !matches!(shape, Shape::Plane(_))
+        sample_area(shape, Vec2::ZERO).is_some()
     }
 
     /// Total emitted power, W per channel.
@@ -50,7 +50,7 @@ impl AreaLight {
                 return self.sample_sphere_cone(p, s.center, s.radius, d2, u);
             }
         }
-        let (q, n) = sample_area(&self.shape, u);
+        let (q, n) = sample_area(&self.shape, u)?;
         let to_light = q - p;
         let d2 = to_light.length_squared();
         if d2 == 0.0 {
@@ -120,9 +120,10 @@ fn one_minus_cos_max(sin2_max: f32) -> f32 {
     if sin2_max < 0.000_685 { 0.5 * sin2_max } else { 1.0 - (1.0 - sin2_max).max(0.0).sqrt() }
 }
 
-/// A point uniformly distributed over the shape's area, with the unit normal there.
-pub fn sample_area(shape: &Shape, u: Vec2) -> (Vec3, Vec3) {
-    match shape {
+/// A point uniformly distributed over the shape's area, with the unit normal there; `None` for the
+/// shapes that cannot be sampled (an infinite plane; meshes, for now).
+pub fn sample_area(shape: &Shape, u: Vec2) -> Option<(Vec3, Vec3)> {
+    Some(match shape {
         Shape::Quad(q) => (q.point(u.x, u.y), q.normal()),
         Shape::Disk(d) => {
             let f = Frame::from_normal(d.normal);
@@ -140,8 +141,8 @@ pub fn sample_area(shape: &Shape, u: Vec2) -> (Vec3, Vec3) {
             let n = square_to_uniform_sphere(u);
             (s.center + s.radius * n, n)
         }
-        Shape::Plane(p) => (p.point, p.normal),
-    }
+        Shape::Plane(_) | Shape::Mesh(_) => return None,
+    })
 }
 
 #[cfg(test)]
@@ -167,7 +168,7 @@ mod tests {
     #[test]
     fn quad_irradiance_matches_the_closed_form() {
         let light = square_light();
-        assert!(light.shape.normal_at(Vec3::ZERO).y < 0.0, "the light faces down");
+        assert!(sample_area(&light.shape, Vec2::ZERO).unwrap().1.y < 0.0, "the light faces down");
         let n = 256;
         let mut sum = 0.0f64;
         for i in 0..n {
@@ -230,7 +231,7 @@ mod tests {
             let mut mean = Vec3::ZERO;
             let n = 20_000;
             for _ in 0..n {
-                let (p, normal) = sample_area(&shape, s.next_2d());
+                let (p, normal) = sample_area(&shape, s.next_2d()).unwrap();
                 // Every sample lies on the surface: a ray toward it along −normal hits it.
                 let ray = crate::geometry::Ray::new(p + normal, -normal);
                 assert!(shape.intersect(&ray, 1.5).is_some(), "{p} off {shape:?}");
