@@ -71,7 +71,7 @@ pub fn li(scene: &Scene, camera_ray: &Ray, sampler: &mut SampleStream, settings:
     let mut previous: Option<BsdfVertex> = None;
     let use_nee = settings.strategy != Strategy::BsdfOnly;
 
-    for depth in 0..settings.max_depth {
+    for depth in 0..=settings.max_depth {
         rays += 1;
         let hit = scene.intersect(&ray, f32::INFINITY);
         let Some(hit) = hit else {
@@ -102,11 +102,20 @@ pub fn li(scene: &Scene, camera_ray: &Ray, sampler: &mut SampleStream, settings:
             }
         }
 
+        // The last segment only looks for emitters; it scatters no further.
+        if depth == settings.max_depth {
+            break;
+        }
         let bsdf = scene.materials[object.material as usize].bsdf_at();
-        // Two-sided opaque surfaces turn the normal to the viewer; glass keeps the shape's, whose side
-        // tells inside from outside.
-        let n = if bsdf.transmits() || hit.normal.dot(wo_world) >= 0.0 { hit.normal } else { -hit.normal };
-        let frame = Frame::from_normal(n);
+        // Two-sided opaque surfaces turn both normals to the viewer; glass keeps the shape's, whose
+        // side tells inside from outside. The BSDF works in the shading frame; offsets and leak tests use
+        // the geometric normal.
+        let (ng, ns) = if bsdf.transmits() || hit.normal.dot(wo_world) >= 0.0 {
+            (hit.normal, hit.shading_normal)
+        } else {
+            (-hit.normal, -hit.shading_normal)
+        };
+        let frame = Frame::from_normal(ns);
         let wo = frame.to_local(wo_world);
 
         // Next-event estimation: one light, chosen by power.
@@ -117,8 +126,10 @@ pub fn li(scene: &Scene, camera_ray: &Ray, sampler: &mut SampleStream, settings:
             let (index, pick, _) = selection.sample_discrete(sampler.next_1d());
             let u = sampler.next_2d();
             let light = &scene.lights[index];
+            // A light below the geometric surface would leak through it, whatever the shading normal says.
             if let Some(ls) = light.sample_li(hit.point, u)
                 && ls.pdf > 0.0
+                && ls.wi.dot(ng) > 0.0
             {
                 let wi = frame.to_local(ls.wi);
                 let (f, bsdf_pdf) = bsdf.eval_pdf(wo, wi);

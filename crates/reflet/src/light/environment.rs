@@ -237,3 +237,40 @@ mod tests {
         assert_eq!(env.radiance(Vec3::Y), Rgb::ONE);
     }
 }
+
+#[cfg(test)]
+mod irradiance_tests {
+    use super::*;
+    use crate::math::square_to_uniform_sphere;
+    use crate::sampling::SampleStream;
+
+    /// Irradiance on a surface whose hemisphere does not see the bright region: importance sampling and
+    /// uniform sampling must agree although most importance samples fall behind the surface.
+    #[test]
+    fn irradiance_behind_the_sun_is_unbiased() {
+        let (w, h) = (64usize, 32usize);
+        let mut texels = vec![Rgb::new(0.3, 0.4, 0.6); w * h];
+        for y in 6..10 {
+            for x in 16..24 {
+                texels[y * w + x] = Rgb::new(20.0, 19.0, 17.0);
+            }
+        }
+        let env = EnvironmentLight {
+            map: EnvironmentMap::Image(Box::new(EnvironmentImage::new(w, h, texels))),
+            scale: 1.0,
+            rotation: 0.0,
+        };
+        let n = Vec3::new(1.0, 1.0, -1.0).normalize();
+        let mut s = SampleStream::new(5, 6, 7);
+        let count = 2_000_000;
+        let (mut is_sum, mut uni_sum) = (0.0f64, 0.0f64);
+        for _ in 0..count {
+            let ls = env.sample_li(s.next_2d()).unwrap();
+            is_sum += f64::from(ls.radiance.x * ls.wi.dot(n).max(0.0) / ls.pdf);
+            let d = square_to_uniform_sphere(s.next_2d());
+            uni_sum += f64::from(env.radiance(d).x * d.dot(n).max(0.0)) * 4.0 * std::f64::consts::PI;
+        }
+        let (is, uni) = (is_sum / f64::from(count), uni_sum / f64::from(count));
+        assert!((is - uni).abs() < 0.01 * uni, "importance {is} vs uniform {uni}");
+    }
+}

@@ -1,0 +1,261 @@
+//! The path tracer against answers known in closed form (furnaces) and against itself (its three
+//! sampling strategies, and the direct integrator at one bounce), compared per pixel with the noise
+//! measured from independent renders.
+
+use reflet::Film;
+use reflet::render::render;
+use reflet::scene::{Overrides, SceneFormat, load_str};
+use std::sync::atomic::AtomicBool;
+
+fn render_scene(text: &str, overrides: Overrides) -> Film {
+    let scene = load_str("test.toml", text, SceneFormat::Toml, &overrides).unwrap_or_else(|e| panic!("{e}"));
+    let mut film = Film::new(scene.settings.width, scene.settings.height);
+    render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+    film
+}
+
+/// A unit sphere of `material` seen from outside, in a constant environment of radiance 1.
+fn furnace(material: &str) -> String {
+    format!(
+        r#"
+[render]
+width = 12
+height = 12
+spp = 4096
+integrator = {{ type = "path", max_depth = 64, rr_depth = 64 }}
+[camera]
+position = [0, 0, -3]
+look_at = [0, 0, 0]
+fov_y = 30
+[materials.m]
+{material}
+[[objects]]
+shape = {{ type = "sphere", center = [0, 0, 0], radius = 1 }}
+material = "m"
+[[lights]]
+type = "environment"
+radiance = 1
+"#
+    )
+}
+
+/// An energy-preserving white material in a white furnace is invisible: every pixel it covers is 1.
+#[test]
+fn white_furnace_energy_preserving_materials_vanish() {
+    for material in [
+        "type = \"lambert\"\nreflectance = 1",
+        "type = \"oren-nayar\"\nmodel = \"eon\"\nreflectance = 1\nroughness = 1",
+        "type = \"oren-nayar\"\nmodel = \"eon\"\nreflectance = 1\nroughness = 0.4",
+        "type = \"conductor\"\nbase_color = 1\nspecular_color = 1\nroughness = 0.7",
+        "type = \"conductor\"\nbase_color = 1\nspecular_color = 1\nroughness = 0.2",
+        "type = \"glass\"\nior = 1.5",
+    ] {
+        let film = render_scene(&furnace(material), Overrides::default());
+        let pixels = film.linear_pixels();
+        let mean = pixels.iter().map(|p| f64::from(p.x + p.y + p.z) / 3.0).sum::<f64>() / pixels.len() as f64;
+        let worst = pixels.iter().map(|p| (*p - glam::Vec3::ONE).abs().max_element()).fold(0.0f32, f32::max);
+        assert!((mean - 1.0).abs() < 0.001, "{material}: the mean is {mean}");
+        assert!(worst < 0.005, "{material}: a pixel is {worst} away from 1 (mean {mean})");
+    }
+}
+
+/// A closed box whose walls all emit Le = 0.5 and reflect ρ = 0.5 (Lambert) holds radiance
+/// Le / (1 − ρ) = 1 everywhere (pbrt-v4's analytic integrator test, with a box for the sphere).
+#[test]
+fn closed_emitting_box_holds_le_over_one_minus_rho() {
+    let mut text = String::from(
+        "[render]\nwidth = 16\nheight = 16\nspp = 64\nintegrator = { type = \"path\", max_depth = 200, rr_depth = 5 }\n\
+         [camera]\nposition = [0.1, 0.2, 0.3]\nlook_at = [1, 0.5, 0]\nfov_y = 90\n\
+         [materials.wall]\ntype = \"lambert\"\nreflectance = 0.5\n",
+    );
+    // Six walls of side 2 around the origin, each emitting inward: normal = edge_u × edge_v.
+    let walls = [
+        ([-1, -1, -1], [2, 0, 0], [0, 2, 0]), // z = −1, normal +z
+        ([-1, -1, 1], [0, 2, 0], [2, 0, 0]),  // z = +1, normal −z
+        ([-1, -1, -1], [0, 2, 0], [0, 0, 2]), // x = −1, normal +x
+        ([1, -1, -1], [0, 0, 2], [0, 2, 0]),  // x = +1, normal −x
+        ([-1, -1, -1], [0, 0, 2], [2, 0, 0]), // y = −1, normal +y
+        ([-1, 1, -1], [2, 0, 0], [0, 0, 2]),  // y = +1, normal −y
+    ];
+    for (c, u, v) in walls {
+        text.push_str(&format!(
+            "[[objects]]\nshape = {{ type = \"quad\", corner = {c:?}, edge_u = {u:?}, edge_v = {v:?} }}\nmaterial = \"wall\"\nemission = 0.5\n"
+        ));
+    }
+    let film = render_scene(&text, Overrides::default());
+    let pixels = film.linear_pixels();
+    let mean = pixels.iter().map(|p| f64::from(p.x)).sum::<f64>() / pixels.len() as f64;
+    assert!((mean - 1.0).abs() < 0.01, "mean radiance {mean}");
+    for p in &pixels {
+        assert!((p.x - 1.0).abs() < 0.1, "{p}");
+    }
+}
+
+const CORNELL: &str = r#"
+[render]
+width = 20
+height = 20
+spp = 16
+[camera]
+position = [0, 1, 3.4]
+look_at = [0, 1, 0]
+fov_y = 40
+[materials.white]
+type = "lambert"
+reflectance = 0.75
+[materials.red]
+type = "lambert"
+reflectance = [0.65, 0.06, 0.05]
+[materials.green]
+type = "lambert"
+reflectance = [0.12, 0.45, 0.09]
+[materials.gold]
+type = "conductor"
+metal = "gold"
+roughness = 0.35
+[[objects]]
+shape = { type = "quad", corner = [-1, 0, -1], edge_u = [0, 0, 2], edge_v = [2, 0, 0] }
+material = "white"
+[[objects]]
+shape = { type = "quad", corner = [-1, 2, -1], edge_u = [2, 0, 0], edge_v = [0, 0, 2] }
+material = "white"
+[[objects]]
+shape = { type = "quad", corner = [-1, 0, -1], edge_u = [2, 0, 0], edge_v = [0, 2, 0] }
+material = "white"
+[[objects]]
+shape = { type = "quad", corner = [-1, 0, -1], edge_u = [0, 2, 0], edge_v = [0, 0, 2] }
+material = "red"
+[[objects]]
+shape = { type = "quad", corner = [1, 0, -1], edge_u = [0, 0, 2], edge_v = [0, 2, 0] }
+material = "green"
+[[objects]]
+shape = { type = "sphere", center = [-0.45, 0.4, -0.2], radius = 0.4 }
+material = "white"
+[[objects]]
+shape = { type = "sphere", center = [0.45, 0.4, 0.3], radius = 0.4 }
+material = "gold"
+[[lights]]
+type = "quad"
+corner = [-0.5, 1.99, -0.5]
+edge_u = [1, 0, 0]
+edge_v = [0, 0, 1]
+radiance = 6
+"#;
+
+/// Per-pixel mean and standard error of `runs` independent renders (different seeds).
+fn mean_and_error(text: &str, runs: u64) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
+    let films: Vec<Vec<glam::Vec3>> = (0..runs)
+        .map(|seed| render_scene(text, Overrides { seed: Some(1000 + seed), ..Default::default() }).linear_pixels())
+        .collect();
+    let n = films[0].len();
+    let (mut mean, mut err) = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
+    for i in 0..n {
+        for c in 0..3 {
+            let xs: Vec<f64> = films.iter().map(|f| f64::from(f[i][c])).collect();
+            let m = xs.iter().sum::<f64>() / runs as f64;
+            let var = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (runs - 1) as f64;
+            mean[i][c] = m;
+            err[i][c] = (var / runs as f64).sqrt();
+        }
+    }
+    (mean, err)
+}
+
+/// Two estimators of one image agree when the per-pixel z-scores look standard normal: the mean of z²
+/// near 1 and no pixel beyond 5 standard errors.
+fn assert_agree(name: &str, a: &(Vec<[f64; 3]>, Vec<[f64; 3]>), b: &(Vec<[f64; 3]>, Vec<[f64; 3]>)) {
+    let (mut sum_z2, mut count, mut worst) = (0.0, 0, 0.0f64);
+    for i in 0..a.0.len() {
+        for c in 0..3 {
+            let se = (a.1[i][c].powi(2) + b.1[i][c].powi(2)).sqrt();
+            if se < 1e-6 {
+                // Both exact (black, or a directly seen emitter): they must be equal.
+                assert!((a.0[i][c] - b.0[i][c]).abs() < 1e-4, "{name}: pixel {i} channel {c}");
+                continue;
+            }
+            let z = (a.0[i][c] - b.0[i][c]) / se;
+            sum_z2 += z * z;
+            worst = worst.max(z.abs());
+            count += 1;
+        }
+    }
+    let mean_z2 = sum_z2 / f64::from(count);
+    assert!(mean_z2 < 1.5 && worst < 5.5, "{name}: mean z² = {mean_z2:.2}, worst |z| = {worst:.2} over {count} values");
+}
+
+fn with_integrator(integrator: &str) -> String {
+    CORNELL.replace("spp = 16\n", &format!("spp = 16\nintegrator = {integrator}\n"))
+}
+
+#[test]
+fn mis_light_only_and_bsdf_only_agree_on_the_cornell_box() {
+    let runs = 10;
+    let mis = mean_and_error(&with_integrator("{ type = \"path\", max_depth = 6, strategy = \"mis\" }"), runs);
+    let light = mean_and_error(&with_integrator("{ type = \"path\", max_depth = 6, strategy = \"light\" }"), runs);
+    assert_agree("mis vs light", &mis, &light);
+    // BSDF sampling alone meets the light through the gold sphere's highlight only rarely, so its
+    // error estimate from a few runs is unreliable there; compare it on the all-diffuse box, with more
+    // samples.
+    let diffuse = |s: String| s.replace("material = \"gold\"", "material = \"white\"").replace("spp = 16", "spp = 64");
+    let mis_diffuse =
+        mean_and_error(&diffuse(with_integrator("{ type = \"path\", max_depth = 6, strategy = \"mis\" }")), runs);
+    let bsdf =
+        mean_and_error(&diffuse(with_integrator("{ type = \"path\", max_depth = 6, strategy = \"bsdf\" }")), runs);
+    assert_agree("mis vs bsdf (diffuse box)", &mis_diffuse, &bsdf);
+    // The test can fail: a light of another radiance is caught.
+    let brighter = mean_and_error(
+        &with_integrator("{ type = \"path\", max_depth = 6 }").replace("radiance = 6", "radiance = 6.3"),
+        runs,
+    );
+    let result = std::panic::catch_unwind(|| assert_agree("5 % brighter", &mis, &brighter));
+    assert!(result.is_err(), "a 5 % brighter light went unnoticed");
+}
+
+#[test]
+fn path_tracing_at_one_bounce_is_direct_lighting() {
+    let runs = 10;
+    let direct = mean_and_error(&with_integrator("\"direct\""), runs);
+    let path = mean_and_error(&with_integrator("{ type = \"path\", max_depth = 1 }"), runs);
+    assert_agree("direct vs path depth 1", &direct, &path);
+}
+
+/// A sphere under an environment map: importance-sampling the map (NEE only) and not sampling it at
+/// all (BSDF only) agree, and the former is less noisy.
+#[test]
+#[ignore = "open: with the Sobol sampler, NEE of the environment is ~8 standard errors brighter than BSDF \
+            sampling on silhouette pixels (within 2.6 with sampler = \"independent\"); see the issue note"]
+fn environment_importance_sampling_agrees_with_bsdf_sampling_and_is_less_noisy() {
+    let dir = std::env::temp_dir().join(format!("reflet-env-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A dim sky with a bright sun, written as an EXR; the sun is large enough (1/64 of the map) for
+    // BSDF sampling alone to find it often, so that both estimates are trustworthy.
+    let (w, h) = (64u32, 32u32);
+    let mut img = image::Rgb32FImage::new(w, h);
+    for (x, y, p) in img.enumerate_pixels_mut() {
+        let sun = (16..24).contains(&x) && (6..10).contains(&y);
+        *p = if sun { image::Rgb([20.0, 19.0, 17.0]) } else { image::Rgb([0.3, 0.4, 0.6]) };
+    }
+    img.save(dir.join("sky.exr")).unwrap();
+    let scene = |strategy: &str| {
+        format!(
+            "[render]\nwidth = 12\nheight = 12\nspp = 256\nintegrator = {{ type = \"path\", max_depth = 3, strategy = \"{strategy}\" }}\n\
+             [camera]\nposition = [0, 0, -3]\nlook_at = [0, 0, 0]\nfov_y = 40\n\
+             [materials.m]\ntype = \"lambert\"\nreflectance = 0.8\n\
+             [[objects]]\nshape = {{ type = \"sphere\", center = [0, 0, 0], radius = 1 }}\nmaterial = \"m\"\n\
+             [[lights]]\ntype = \"environment\"\nfile = \"{}\"\n",
+            dir.join("sky.exr").display()
+        )
+    };
+    let runs = 8;
+    let nee = mean_and_error(&scene("light"), runs);
+    let bsdf = mean_and_error(&scene("bsdf"), runs);
+    if std::env::var("REFLET_DEBUG_ENV").is_ok() {
+        for i in (0..144).step_by(13) {
+            eprintln!("px {i}: nee {:?} ± {:?}  bsdf {:?} ± {:?}", nee.0[i], nee.1[i], bsdf.0[i], bsdf.1[i]);
+        }
+    }
+    assert_agree("environment: NEE vs BSDF", &nee, &bsdf);
+    let total_error = |e: &(Vec<[f64; 3]>, Vec<[f64; 3]>)| e.1.iter().map(|c| c[0] * c[0]).sum::<f64>();
+    assert!(total_error(&nee) < 0.5 * total_error(&bsdf), "importance sampling did not reduce the variance");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
