@@ -4,7 +4,8 @@
 //! each sample in its own pixel, so a pixel's value is the mean of its samples.
 
 use crate::color::{Rgb, srgb_encode};
-use std::io;
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// How linear radiance becomes an 8-bit value.
@@ -44,6 +45,18 @@ impl Film {
         self.samples
     }
 
+    /// A film holding `samples` samples per pixel whose per-pixel sums (row-major) are `sums`, as a
+    /// checkpoint stores them.
+    pub fn from_sums(width: u32, height: u32, sums: Vec<[f64; 3]>, samples: u32) -> Self {
+        assert_eq!(sums.len(), width as usize * height as usize, "sums and film sizes differ");
+        Film { width, height, sums, samples }
+    }
+
+    /// The per-pixel sums of samples, row-major.
+    pub fn sums(&self) -> &[[f64; 3]] {
+        &self.sums
+    }
+
     /// Adds a pass of `spp` samples per pixel, given as per-pixel sums (row-major).
     pub fn add_pass(&mut self, sums: &[[f64; 3]], spp: u32) {
         assert_eq!(sums.len(), self.sums.len(), "pass and film sizes differ");
@@ -79,42 +92,79 @@ impl Film {
         self.linear_pixels().into_iter().flat_map(|c| [encode(c.x), encode(c.y), encode(c.z)]).collect()
     }
 
-    /// Writes the image to `path`: PNG (8-bit, `display`) or OpenEXR (linear 32-bit float) by extension.
-    /// The file is written beside its destination under a temporary name, then renamed, so that a
-    /// failure never leaves a half-written image.
+    /// Writes the image to `path`: PNG (8-bit, `display`) or OpenEXR (linear 32-bit float) by extension,
+    /// atomically (see [`write_atomically`]), so that a failure never leaves a half-written image.
     pub fn write(&self, path: &Path, display: Display) -> Result<(), WriteError> {
         let format = ImageFormat::from_path(path)?;
-        let tmp = temporary_sibling(path);
-        let result = match format {
-            ImageFormat::Png => image::save_buffer_with_format(
-                &tmp,
-                &self.to_rgb8(display),
-                self.width,
-                self.height,
-                image::ColorType::Rgb8,
-                image::ImageFormat::Png,
-            ),
-            ImageFormat::Exr => {
-                let data: Vec<f32> = self.linear_pixels().into_iter().flat_map(|c| [c.x, c.y, c.z]).collect();
-                image::save_buffer_with_format(
-                    &tmp,
-                    bytes_of_f32(&data).as_slice(),
+        let mut encode_error = None;
+        let result = write_atomically(path, |out| {
+            let encoded = match format {
+                ImageFormat::Png => image::write_buffer_with_format(
+                    out,
+                    &self.to_rgb8(display),
                     self.width,
                     self.height,
-                    image::ColorType::Rgb32F,
-                    image::ImageFormat::OpenExr,
-                )
-            }
-        };
-        let finish =
-            result.map_err(|e| WriteError::Encode { path: path.to_owned(), message: e.to_string() }).and_then(|()| {
-                std::fs::rename(&tmp, path).map_err(|source| WriteError::Io { path: path.to_owned(), source })
-            });
-        if finish.is_err() {
-            let _ = std::fs::remove_file(&tmp);
+                    image::ColorType::Rgb8,
+                    image::ImageFormat::Png,
+                ),
+                ImageFormat::Exr => {
+                    let data: Vec<f32> = self.linear_pixels().into_iter().flat_map(|c| [c.x, c.y, c.z]).collect();
+                    image::write_buffer_with_format(
+                        out,
+                        bytes_of_f32(&data).as_slice(),
+                        self.width,
+                        self.height,
+                        image::ColorType::Rgb32F,
+                        image::ImageFormat::OpenExr,
+                    )
+                }
+            };
+            encoded.map_err(|e| {
+                encode_error = Some(e.to_string());
+                io::Error::other("encoding failed")
+            })
+        });
+        match (result, encode_error) {
+            (Ok(()), _) => Ok(()),
+            (Err(_), Some(message)) => Err(WriteError::Encode { path: path.to_owned(), message }),
+            (Err(source), None) => Err(WriteError::Io { path: path.to_owned(), source }),
         }
-        finish
     }
+}
+
+/// Writes a file so that `path` holds either its previous content or the whole new one, even if the
+/// process is killed or the machine loses power: `fill` writes into a temporary file beside `path` (see
+/// [`temporary_sibling`]), which is flushed to disk (`fsync`), renamed over `path`, and the folder is
+/// flushed too so that the rename itself is durable. On failure the temporary file is removed.
+pub fn write_atomically(path: &Path, fill: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> io::Result<()> {
+    let tmp = temporary_sibling(path);
+    let result = (|| {
+        let mut out = BufWriter::with_capacity(1 << 20, File::create(&tmp)?);
+        fill(&mut out)?;
+        out.flush()?;
+        out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&tmp, path)?;
+        sync_folder(path);
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Flushes the folder holding `path`, making a rename in it durable (best effort: not every system or
+/// file system lets a folder be opened or synced).
+fn sync_folder(path: &Path) {
+    #[cfg(unix)]
+    {
+        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        if let Ok(dir) = File::open(dir) {
+            let _ = dir.sync_all();
+        }
+    }
+    #[cfg(not(unix))]
+    let _ = path;
 }
 
 fn bytes_of_f32(data: &[f32]) -> Vec<u8> {
@@ -122,7 +172,7 @@ fn bytes_of_f32(data: &[f32]) -> Vec<u8> {
 }
 
 /// `dir/.name.PID.tmp` beside `path`, on the same file system so that the rename is atomic.
-fn temporary_sibling(path: &Path) -> PathBuf {
+pub fn temporary_sibling(path: &Path) -> PathBuf {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }

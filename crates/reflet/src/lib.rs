@@ -9,7 +9,8 @@
 //! * [`scene::desc`] holds the plain-data description read from a file;
 //! * [`scene::build`] validates it once and makes the runtime [`Scene`];
 //! * [`render::render`] takes samples in passes over the whole image into a [`Film`];
-//! * [`film`] develops the film into an image and writes it atomically.
+//! * [`film`] develops the film into an image and writes it atomically;
+//! * [`checkpoint`] saves a film to resume it later; [`resources`] estimates a render's memory.
 //!
 //! The library never prints: progress and cancellation come in as a callback and a flag.
 
@@ -18,6 +19,7 @@
 
 pub mod bsdf;
 pub mod camera;
+pub mod checkpoint;
 pub mod color;
 pub mod film;
 pub mod geometry;
@@ -26,6 +28,7 @@ pub mod light;
 pub mod material;
 pub mod math;
 pub mod render;
+pub mod resources;
 pub mod sampling;
 pub mod scene;
 

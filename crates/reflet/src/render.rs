@@ -6,12 +6,17 @@
 //! only on the sample count, and each sample's random numbers only on (seed, pixel, sample, dimension),
 //! so the image is the same bit for bit whatever the number of threads, and a render continued from a
 //! film of whole passes ends exactly where an uninterrupted one would.
+//!
+//! The flag is checked before every pixel, so a raised flag stops the workers within one pixel's
+//! samples. After every completed pass the caller's `after_pass` hook sees the film, and may stop the
+//! render there (a time limit) or save it (a checkpoint).
 
 use crate::film::Film;
 use crate::sampling::{PixelStrata, SampleStream, pixel_key};
 use crate::scene::Scene;
 use glam::Vec2;
 use rayon::prelude::*;
+use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 /// Rows per parallel task.
@@ -41,8 +46,10 @@ pub struct RenderReport {
     pub invalid_samples: u64,
     /// The first pixel `(x, y)` where an invalid sample was met.
     pub first_invalid_pixel: Option<(u32, u32)>,
-    /// Whether the render stopped early because the flag was raised.
+    /// Whether the render stopped early because the flag was raised (the pass under way was dropped).
     pub cancelled: bool,
+    /// Whether the render stopped early at a pass boundary because `after_pass` asked it to.
+    pub stopped: bool,
 }
 
 /// Samples per pixel in each pass for a render of `spp` samples: small enough that the first image
@@ -58,6 +65,19 @@ pub fn render(
     film: &mut Film,
     progress: &(dyn Fn(Progress) + Sync),
     cancel: &AtomicBool,
+) -> RenderReport {
+    render_with(scene, film, progress, cancel, &mut |_, _| ControlFlow::Continue(()))
+}
+
+/// [`render`], with `after_pass` called after every completed pass but the last, with the film and the
+/// report so far (its counts are this call's); returning `ControlFlow::Break` stops the render there,
+/// the film holding every pass done ([`RenderReport::stopped`]).
+pub fn render_with(
+    scene: &Scene,
+    film: &mut Film,
+    progress: &(dyn Fn(Progress) + Sync),
+    cancel: &AtomicBool,
+    after_pass: &mut dyn FnMut(&Film, &RenderReport) -> ControlFlow<()>,
 ) -> RenderReport {
     let (width, height) = (film.width(), film.height());
     assert_eq!((width, height), (scene.settings.width, scene.settings.height), "film and scene sizes differ");
@@ -80,10 +100,10 @@ pub fn render(
             .par_chunks_mut((width * BAND_ROWS) as usize)
             .enumerate()
             .map(|(band, sums)| {
-                if cancel.load(Ordering::Relaxed) {
-                    return BandResult { cancelled: true, ..Default::default() };
+                let result = render_band(scene, &strata, band as u32 * BAND_ROWS, sums, first..first + count, cancel);
+                if result.cancelled {
+                    return result;
                 }
-                let result = render_band(scene, &strata, band as u32 * BAND_ROWS, sums, first..first + count);
                 let now = done.fetch_add(u64::from(count) * (sums.len() as u64), Ordering::Relaxed);
                 progress(Progress {
                     samples_done: first,
@@ -106,6 +126,11 @@ pub fn render(
         }
         film.add_pass(&pass, count);
         report.passes += 1;
+        report.samples_per_pixel = film.samples_per_pixel();
+        if film.samples_per_pixel() < spp && after_pass(film, &report).is_break() {
+            report.stopped = true;
+            break;
+        }
     }
     report.samples_per_pixel = film.samples_per_pixel();
     report
@@ -119,18 +144,24 @@ struct BandResult {
     cancelled: bool,
 }
 
-/// Renders samples `samples` of every pixel of the band starting at row `y0` into `sums`.
+/// Renders samples `samples` of every pixel of the band starting at row `y0` into `sums`, unless
+/// `cancel` is raised (checked before each pixel).
 fn render_band(
     scene: &Scene,
     strata: &PixelStrata,
     y0: u32,
     sums: &mut [[f64; 3]],
     samples: std::ops::Range<u32>,
+    cancel: &AtomicBool,
 ) -> BandResult {
     let width = scene.settings.width;
     let seed = scene.settings.seed;
     let mut result = BandResult::default();
     for (i, sum) in sums.iter_mut().enumerate() {
+        if cancel.load(Ordering::Relaxed) {
+            result.cancelled = true;
+            return result;
+        }
         let (x, y) = (i as u32 % width, y0 + i as u32 / width);
         let pixel = u64::from(y) * u64::from(width) + u64::from(x);
         let key = pixel_key(seed, pixel);

@@ -85,6 +85,7 @@ pub fn build(desc: &SceneDesc) -> Result<Scene> {
         materials,
         lights,
         info: desc.info.clone(),
+        content_hash: super::content_hash(desc),
     })
 }
 

@@ -76,6 +76,55 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// The file's metadata.
     pub info: desc::InfoDesc,
+    /// A hash of everything in the description that changes the film's samples, except the sample count
+    /// and the seed (see [`content_hash`]): a checkpoint stores it, and resuming against a scene with
+    /// another hash is refused.
+    pub content_hash: u64,
+}
+
+/// The hash a [`Scene`] built from `desc` carries: 64-bit FNV-1a over the canonical JSON of the
+/// description with the fields that do not change the samples of pixel `(x, y)`'s sample `i` cleared:
+/// `[info]` (metadata), `render.display` (how the film is developed, not what it holds), and
+/// `render.spp` and `render.seed` (a checkpoint stores those apart, so that a mismatch gets its own
+/// message). Being a hash of the parsed description, it does not change when a file is reformatted,
+/// commented, reordered, converted between TOML and JSON, or when a default is written out.
+///
+/// Assets read from other files (meshes, textures) must be folded in by the builder with
+/// [`ContentHasher::write`], since the description only names them.
+pub fn content_hash(desc: &desc::SceneDesc) -> u64 {
+    let mut canonical = desc.clone();
+    canonical.info = Default::default();
+    canonical.render.display = desc::DisplayDesc::Srgb;
+    canonical.render.spp = 0;
+    canonical.render.seed = 0;
+    let mut hasher = ContentHasher::default();
+    hasher.write(&serde_json::to_vec(&canonical).expect("a description always serialises"));
+    hasher.finish()
+}
+
+/// 64-bit FNV-1a (Fowler, Noll & Vo): not cryptographic, but every input byte changes the result, which
+/// is all a check against an accidentally changed scene needs.
+#[derive(Clone, Copy, Debug)]
+pub struct ContentHasher(u64);
+
+impl Default for ContentHasher {
+    fn default() -> Self {
+        ContentHasher(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl ContentHasher {
+    /// Folds `bytes` in.
+    pub fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    /// The hash so far.
+    pub fn finish(&self) -> u64 {
+        self.0
+    }
 }
 
 impl Scene {
