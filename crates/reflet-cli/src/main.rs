@@ -1,6 +1,7 @@
 //! `reflet`: render scenes, reproduce the seed report's figures, validate scene files.
 
 mod figures;
+mod interrupt;
 mod render_cmd;
 
 use clap::{Parser, Subcommand};
@@ -38,6 +39,9 @@ pub enum Failure {
     Input(String),
     /// The work could not be completed (writing failed): exit code 1.
     Runtime(String),
+    /// A signal stopped the work, after what was done was saved: exit code 128 + the signal's number
+    /// (130 for SIGINT, 143 for SIGTERM), as shells report a process killed by it.
+    Signalled(u8),
 }
 
 impl From<reflet::SceneError> for Failure {
@@ -63,6 +67,7 @@ fn main() -> ExitCode {
             report_error(&message);
             ExitCode::from(1)
         }
+        Err(Failure::Signalled(code)) => ExitCode::from(code),
     }
 }
 

@@ -1,13 +1,16 @@
 //! `reflet render`: one scene to one image.
 
-use crate::{Failure, seed};
+use crate::{Failure, interrupt, seed};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use reflet::checkpoint::{self, Header};
 use reflet::film::ImageFormat;
-use reflet::render::{RenderReport, render};
+use reflet::render::{RenderReport, render, render_with};
+use reflet::resources::{MemoryEstimate, available_memory};
 use reflet::scene::{Overrides, SceneFormat, load_file, load_str};
 use reflet::{Film, Scene};
 use std::io::IsTerminal;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
@@ -35,13 +38,50 @@ pub struct RenderArgs {
     /// Worker threads (default: one per core). The image does not depend on it.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     threads: Option<u32>,
+    /// Stop after the pass that ends past this time (e.g. 30s, 10m, 1h30m) and write the image so far.
+    #[arg(long, value_name = "DURATION", allow_hyphen_values = true)]
+    time_limit: Option<String>,
+    /// Save the film to this file, so that the render can be resumed with --resume.
+    #[arg(long, value_name = "FILE")]
+    checkpoint: Option<PathBuf>,
+    /// How often to save the checkpoint (after the pass that ends past this interval). Default: 60s.
+    #[arg(long, value_name = "DURATION", allow_hyphen_values = true)]
+    checkpoint_every: Option<String>,
+    /// Continue the render saved in this checkpoint (and keep saving into it unless --checkpoint says
+    /// otherwise). Size, spp and seed are the checkpoint's.
+    #[arg(long, value_name = "FILE")]
+    resume: Option<PathBuf>,
+    /// Refuse a render that needs more memory than this (e.g. 2GiB), besides the machine's available.
+    #[arg(long, value_name = "SIZE", allow_hyphen_values = true)]
+    max_memory: Option<String>,
     /// Print nothing but errors.
     #[arg(short, long)]
     quiet: bool,
 }
 
+/// How often checkpoints are saved when `--checkpoint-every` is not given.
+const DEFAULT_CHECKPOINT_EVERY: Duration = Duration::from_secs(60);
+
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
-    let overrides = Overrides { width: args.width, height: args.height, spp: args.spp, seed: args.seed };
+    let time_limit = args.time_limit.as_deref().map(|t| duration("--time-limit", t)).transpose()?;
+    let checkpoint_every = args.checkpoint_every.as_deref().map(|t| duration("--checkpoint-every", t)).transpose()?;
+    let max_memory = args.max_memory.as_deref().map(|m| size("--max-memory", m)).transpose()?;
+    let checkpoint_path = args.checkpoint.clone().or_else(|| args.resume.clone());
+    if checkpoint_every.is_some() && checkpoint_path.is_none() {
+        return Err(Failure::Input(
+            "--checkpoint-every: there is no checkpoint to save (help: add --checkpoint FILE)".into(),
+        ));
+    }
+
+    // A resumed render takes its size, sample count and seed from the checkpoint unless told otherwise
+    // (and is refused if told otherwise).
+    let resume_header = args.resume.as_deref().map(checkpoint::read_header).transpose().map_err(input)?;
+    let overrides = Overrides {
+        width: args.width.or(resume_header.map(|h| h.width)),
+        height: args.height.or(resume_header.map(|h| h.height)),
+        spp: args.spp.or(resume_header.map(|h| h.spp)),
+        seed: args.seed.or(resume_header.map(|h| h.seed)),
+    };
     let (scene, default_name) = match &args.scene {
         Some(path) => (
             load_file(path, &overrides)?,
@@ -54,13 +94,189 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     };
     let output = args.output.unwrap_or_else(|| PathBuf::from(format!("{default_name}.png")));
     check_output(&output)?;
+    if let Some(ck) = &checkpoint_path {
+        check_checkpoint_path(ck, &output)?;
+    }
+    check_memory(&scene, max_memory)?;
     set_threads(args.threads)?;
-    let (film, report, elapsed) = render_with_progress(&scene, !args.quiet && std::io::stderr().is_terminal());
+
+    let mut previous_invalid = (0, None);
+    let mut film = match &args.resume {
+        Some(path) => {
+            let saved = checkpoint::read(path).map_err(input)?;
+            saved.check_scene(path, &scene).map_err(input)?;
+            previous_invalid = (saved.header.invalid_samples, saved.header.first_invalid_pixel);
+            saved.film
+        }
+        None => Film::new(scene.settings.width, scene.settings.height),
+    };
+    let resumed_from = film.samples_per_pixel();
+
+    interrupt::install(&output, checkpoint_path.as_deref());
+    let mut saver = checkpoint_path.as_deref().map(|path| Saver {
+        path,
+        every: checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
+        last: Instant::now(),
+        previous_invalid,
+        error: None,
+    });
+    let bar = progress_bar(!args.quiet && std::io::stderr().is_terminal());
+    let start = Instant::now();
+    let mut report = render_with(
+        &scene,
+        &mut film,
+        &|p| bar.set_position((p.fraction * 1000.0) as u64),
+        interrupt::flag(),
+        &mut |film, report| {
+            if let Some(saver) = saver.as_mut()
+                && saver.last.elapsed() >= saver.every
+            {
+                saver.save(&scene, film, report);
+                if saver.error.is_some() {
+                    return ControlFlow::Break(());
+                }
+            }
+            match time_limit {
+                Some(limit) if start.elapsed() >= limit => ControlFlow::Break(()),
+                _ => ControlFlow::Continue(()),
+            }
+        },
+    );
+    let elapsed = start.elapsed();
+    bar.finish_and_clear();
+    // The checkpoint first: it is what lets the work go on.
+    if let Some(saver) = saver.as_mut() {
+        if saver.error.is_none() {
+            saver.save(&scene, &film, &report);
+        }
+        if let Some(e) = saver.error.take() {
+            return Err(Failure::Runtime(e.to_string()));
+        }
+    }
+    report.invalid_samples += previous_invalid.0;
+    report.first_invalid_pixel = previous_invalid.1.or(report.first_invalid_pixel);
     film.write(&output, scene.settings.display).map_err(|e| Failure::Runtime(e.to_string()))?;
+    let signal = interrupt::received();
     if !args.quiet {
-        crate::say(&summary(&output, &scene, &report, elapsed));
+        let mut line = summary(&output, &scene, &report, elapsed);
+        if resumed_from > 0 {
+            line.push_str(&format!("; resumed from {resumed_from} spp"));
+        }
+        crate::say(&line);
+        if report.samples_per_pixel < scene.settings.spp {
+            let why = match signal {
+                Some(name) => format!("interrupted by {}", interrupt::name(name)),
+                None if report.stopped => "stopped at the time limit".to_owned(),
+                None => "stopped".to_owned(),
+            };
+            let how = match &checkpoint_path {
+                Some(ck) => format!("resume with --resume {}", ck.display()),
+                None => "add --checkpoint FILE to be able to resume".to_owned(),
+            };
+            crate::say(&format!(
+                "{why}: the image holds {} of {} samples per pixel; {how}",
+                report.samples_per_pixel, scene.settings.spp
+            ));
+        }
+    }
+    match signal {
+        Some(signal) => Err(Failure::Signalled(interrupt::exit_code(signal))),
+        None => Ok(()),
+    }
+}
+
+/// Saves checkpoints every `every`.
+struct Saver<'a> {
+    path: &'a Path,
+    every: Duration,
+    last: Instant,
+    /// Invalid samples counted before this run (from the resumed checkpoint).
+    previous_invalid: (u64, Option<(u32, u32)>),
+    error: Option<checkpoint::CheckpointError>,
+}
+
+impl Saver<'_> {
+    /// Saves `film`; `report` is this run's so far.
+    fn save(&mut self, scene: &Scene, film: &Film, report: &RenderReport) {
+        let header = Header::new(
+            scene,
+            film,
+            self.previous_invalid.0 + report.invalid_samples,
+            self.previous_invalid.1.or(report.first_invalid_pixel),
+        );
+        if let Err(e) = checkpoint::write(self.path, &header, film) {
+            self.error = Some(e);
+        }
+        self.last = Instant::now();
+    }
+}
+
+fn input(e: impl std::fmt::Display) -> Failure {
+    Failure::Input(e.to_string())
+}
+
+/// A duration such as `30s`, `10m`, `1h30m`, `500ms`.
+fn duration(flag: &str, text: &str) -> Result<Duration, Failure> {
+    humantime::parse_duration(text).map_err(|e| {
+        Failure::Input(format!("{flag} {text}: not a duration ({e}) (help: write it like 30s, 10m, 1h30m or 500ms)"))
+    })
+}
+
+/// A size such as `2GiB` or `800MB`.
+fn size(flag: &str, text: &str) -> Result<u64, Failure> {
+    reflet::resources::parse_bytes(text)
+        .ok_or_else(|| Failure::Input(format!("{flag} {text}: not a size (help: write it like 512MiB, 2GiB or 800MB)")))
+}
+
+/// Refuses a checkpoint path in a missing folder, or the output's own path.
+fn check_checkpoint_path(path: &Path, output: &Path) -> Result<(), Failure> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        return Err(Failure::Input(format!(
+            "{}: the folder {} does not exist; create it first",
+            path.display(),
+            dir.display()
+        )));
+    }
+    if path == output {
+        return Err(Failure::Input(format!(
+            "{}: the checkpoint and the image cannot be the same file (help: name the checkpoint e.g. render.ck)",
+            path.display()
+        )));
     }
     Ok(())
+}
+
+/// Refuses a render whose estimated memory exceeds what the machine has available (or `--max-memory`).
+fn check_memory(scene: &Scene, max_memory: Option<u64>) -> Result<(), Failure> {
+    let estimate = MemoryEstimate::for_render(scene);
+    let machine = available_memory().map(|m| (m, "MemAvailable in /proc/meminfo"));
+    let flag = max_memory.map(|m| (m, "--max-memory"));
+    let limit = match (machine, flag) {
+        (Some(a), Some(b)) => Some(if b.0 <= a.0 { b } else { a }),
+        (a, b) => a.or(b),
+    };
+    match limit {
+        Some((available, source)) => estimate.check(available, source).map_err(|e| {
+            Failure::Input(format!(
+                "{}×{}: {e} (help: render a smaller image)",
+                scene.settings.width, scene.settings.height
+            ))
+        }),
+        None => Ok(()),
+    }
+}
+
+fn progress_bar(show: bool) -> ProgressBar {
+    if show {
+        let bar = ProgressBar::new(1000);
+        bar.set_style(
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}% eta {eta}").unwrap(),
+        );
+        bar
+    } else {
+        ProgressBar::hidden()
+    }
 }
 
 /// Refuses an output path reflet cannot write, before any rendering.
@@ -89,15 +305,7 @@ pub fn set_threads(threads: Option<u32>) -> Result<(), Failure> {
 /// Renders the whole scene, with a progress bar on stderr when `show_progress`.
 pub fn render_with_progress(scene: &Scene, show_progress: bool) -> (Film, RenderReport, Duration) {
     let mut film = Film::new(scene.settings.width, scene.settings.height);
-    let bar = if show_progress {
-        let bar = ProgressBar::new(1000);
-        bar.set_style(
-            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}% eta {eta}").unwrap(),
-        );
-        bar
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = progress_bar(show_progress);
     let cancel = AtomicBool::new(false);
     let start = Instant::now();
     let report = render(scene, &mut film, &|p| bar.set_position((p.fraction * 1000.0) as u64), &cancel);
@@ -110,12 +318,15 @@ pub fn render_with_progress(scene: &Scene, show_progress: bool) -> (Film, Render
 pub fn summary(output: &Path, scene: &Scene, report: &RenderReport, elapsed: Duration) -> String {
     let s = scene.settings;
     let secs = elapsed.as_secs_f64();
+    let samples = match report.samples_per_pixel {
+        n if n == s.spp => format!("{n} spp"),
+        n => format!("{n} of {} spp", s.spp),
+    };
     let mut line = format!(
-        "{}: {}×{}, {} spp, {:.3} s, {:.1} M rays ({:.1} M rays/s)",
+        "{}: {}×{}, {samples}, {:.3} s, {:.1} M rays ({:.1} M rays/s)",
         output.display(),
         s.width,
         s.height,
-        report.samples_per_pixel,
         secs,
         report.rays as f64 / 1e6,
         report.rays as f64 / 1e6 / secs.max(1e-9)

@@ -181,7 +181,11 @@ fn open(path: &Path) -> Result<(Header, BufReader<File>), CheckpointError> {
         )
     })?;
     let len = file.metadata().map(|m| m.len()).unwrap_or(0);
-    let mut reader = BufReader::with_capacity(1 << 20, file);
+    read_header_from(path, len, BufReader::with_capacity(1 << 20, file))
+}
+
+/// Reads the header from `reader`, which holds a file of `len` bytes; `path` names it in errors.
+fn read_header_from<R: Read>(path: &Path, len: u64, mut reader: R) -> Result<(Header, R), CheckpointError> {
     let mut head = [0u8; HEADER_LEN as usize];
     let got = read_up_to(&mut reader, &mut head).map_err(|e| io_error(path, e))?;
     if got < 8 || head[0..8] != MAGIC {
@@ -222,7 +226,17 @@ fn open(path: &Path) -> Result<(Header, BufReader<File>), CheckpointError> {
 
 /// Reads and checks the checkpoint at `path`.
 pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
-    let (header, mut reader) = open(path)?;
+    let (header, reader) = open(path)?;
+    read_body(path, header, reader)
+}
+
+/// Reads and checks a checkpoint from its bytes; `name` names it in errors.
+pub fn read_bytes(name: &Path, bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
+    let (header, reader) = read_header_from(name, bytes.len() as u64, bytes)?;
+    read_body(name, header, reader)
+}
+
+fn read_body(path: &Path, header: Header, mut reader: impl Read) -> Result<Checkpoint, CheckpointError> {
     let mut crc = crc32fast::Hasher::new();
     crc.update(&header.to_bytes());
     let pixels = header.width as usize * header.height as usize;

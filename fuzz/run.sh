@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Runs one fuzz target for a given time: fuzz/run.sh TARGET SECONDS [extra libFuzzer flags]
+#   targets: scene_toml, scene_json, checkpoint (`cargo fuzz list` in fuzz/)
+# Needs cargo-fuzz (`cargo install cargo-fuzz`). cargo fuzz passes nightly-only flags to rustc; on a stable
+# toolchain RUSTC_BOOTSTRAP=1 lets it. The corpus grows in fuzz/corpus/TARGET (not committed); crashes land
+# in fuzz/artifacts/TARGET: copy each into crates/reflet/tests/fuzz_regressions/ and fix it.
+set -euo pipefail
+cd "$(dirname "$0")"
+target=${1:?usage: fuzz/run.sh TARGET SECONDS}
+seconds=${2:?usage: fuzz/run.sh TARGET SECONDS}
+shift 2
+mkdir -p "corpus/$target"
+# Seed the scene corpora with the example scenes and the bad-input corpus.
+case $target in
+  scene_toml) cp -n ../scenes/seed/*.toml ../tests/bad/*.toml "corpus/$target/" 2>/dev/null || true ;;
+  scene_json) cp -n ../tests/bad/*.json "corpus/$target/" 2>/dev/null || true ;;
+esac
+export RUSTC_BOOTSTRAP=1
+exec cargo fuzz run --sanitizer none "$target" "corpus/$target" -- \
+  -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=4096 -print_final_stats=1 "$@"
