@@ -82,14 +82,16 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         spp: args.spp.or(resume_header.map(|h| h.spp)),
         seed: args.seed.or(resume_header.map(|h| h.seed)),
     };
-    let (scene, default_name) = match &args.scene {
+    let (scene, default_name, scene_name) = match &args.scene {
         Some(path) => (
             load_file(path, &overrides)?,
             path.file_stem().map_or("render".into(), |s| s.to_string_lossy().into_owned()),
+            path.display().to_string(),
         ),
         None => {
             let (name, text) = seed::SEED_SCENES[0];
-            (load_str(&format!("<built-in {name}>"), text, SceneFormat::Toml, &overrides)?, name.to_owned())
+            let scene_name = format!("<built-in {name}>");
+            (load_str(&scene_name, text, SceneFormat::Toml, &overrides)?, name.to_owned(), scene_name)
         }
     };
     let output = args.output.unwrap_or_else(|| PathBuf::from(format!("{default_name}.png")));
@@ -97,7 +99,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     if let Some(ck) = &checkpoint_path {
         check_checkpoint_path(ck, &output)?;
     }
-    check_memory(&scene, max_memory)?;
+    check_memory(&scene_name, &scene, max_memory)?;
     set_threads(args.threads)?;
 
     let mut previous_invalid = (0, None);
@@ -144,6 +146,17 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     );
     let elapsed = start.elapsed();
     bar.finish_and_clear();
+    if film.samples_per_pixel() == 0 {
+        // Stopped before the first pass ended: nothing to save, and nothing is overwritten.
+        let signal = interrupt::received().unwrap_or(2);
+        if !args.quiet {
+            crate::say(&format!(
+                "interrupted by {} before the first pass ended: nothing written",
+                interrupt::name(signal)
+            ));
+        }
+        return Err(Failure::Signalled(interrupt::exit_code(signal)));
+    }
     // The checkpoint first: it is what lets the work go on.
     if let Some(saver) = saver.as_mut() {
         if saver.error.is_none() {
@@ -248,7 +261,7 @@ fn check_checkpoint_path(path: &Path, output: &Path) -> Result<(), Failure> {
 }
 
 /// Refuses a render whose estimated memory exceeds what the machine has available (or `--max-memory`).
-fn check_memory(scene: &Scene, max_memory: Option<u64>) -> Result<(), Failure> {
+fn check_memory(scene_name: &str, scene: &Scene, max_memory: Option<u64>) -> Result<(), Failure> {
     let estimate = MemoryEstimate::for_render(scene);
     let machine = available_memory().map(|m| (m, "MemAvailable in /proc/meminfo"));
     let flag = max_memory.map(|m| (m, "--max-memory"));
@@ -258,10 +271,8 @@ fn check_memory(scene: &Scene, max_memory: Option<u64>) -> Result<(), Failure> {
     };
     match limit {
         Some((available, source)) => estimate.check(available, source).map_err(|e| {
-            Failure::Input(format!(
-                "{}×{}: {e} (help: render a smaller image)",
-                scene.settings.width, scene.settings.height
-            ))
+            let (w, h) = (scene.settings.width, scene.settings.height);
+            Failure::Input(format!("{scene_name}: {w}×{h} pixels: {e} (help: render a smaller image)"))
         }),
         None => Ok(()),
     }

@@ -105,17 +105,73 @@ fn bad_paths_are_refused_before_rendering() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Reads `# expect: …` and `# at: L:C | none` from a case's header (or its `.expect` sidecar).
-fn expectations(case: &Path) -> (String, Option<String>) {
+/// A case's header lines (from the file itself, or from the `.expect` sidecar of a JSON case):
+///
+/// * `# expect: TEXT` — the message must contain TEXT;
+/// * `# at: L:C | none` — the message starts `error: CASE:L:C: ` (or `error: CASE: `);
+/// * `# prefix: TEXT` — instead, the message starts `error: TEXT` (for errors about a flag or another file);
+/// * `# args: ARGS` — more arguments after `render CASE -o OUT`;
+/// * `# make-checkpoint: ARGS` — first run `reflet ARGS --checkpoint {checkpoint}`, which must succeed;
+/// * `# spoil: HOW` — then spoil that checkpoint (see [`spoil`]).
+///
+/// In ARGS and TEXT, `{case}` is the case's path, `{checkpoint}` a checkpoint path in a scratch folder,
+/// `{tmp}` that folder, and `{out}` the output image.
+struct Case {
+    expect: String,
+    at: Option<String>,
+    prefix: Option<String>,
+    args: Vec<String>,
+    make_checkpoint: Option<Vec<String>>,
+    spoil: Option<String>,
+}
+
+fn case_header(case: &Path, substitute: &dyn Fn(&str) -> String) -> Case {
     let header = match case.extension().and_then(|e| e.to_str()) {
         Some("json") => std::fs::read(case.with_extension("expect")).unwrap(),
         _ => std::fs::read(case).unwrap(),
     };
     let header = String::from_utf8_lossy(&header);
-    let field = |name: &str| header.lines().find_map(|l| l.strip_prefix(name)).map(|v| v.trim().to_owned());
-    let expect = field("# expect:").unwrap_or_else(|| panic!("{} has no `# expect:` line", case.display()));
-    let at = field("# at:").filter(|a| a != "none");
-    (expect, at)
+    let field = |name: &str| header.lines().find_map(|l| l.strip_prefix(name)).map(|v| substitute(v.trim()));
+    let words = |v: String| v.split_whitespace().map(str::to_owned).collect::<Vec<_>>();
+    Case {
+        expect: field("# expect:").unwrap_or_else(|| panic!("{} has no `# expect:` line", case.display())),
+        at: field("# at:").filter(|a| a != "none"),
+        prefix: field("# prefix:"),
+        args: field("# args:").map(words).unwrap_or_default(),
+        make_checkpoint: field("# make-checkpoint:").map(words),
+        spoil: field("# spoil:"),
+    }
+}
+
+/// Spoils the checkpoint at `path`: `truncate` (drop its last 100 bytes), `flip` (flip a bit of a sum),
+/// `version` (say format version 2), `magic` (another magic), `trailing` (append bytes), and, keeping a
+/// valid checksum, `nan` (a NaN sum), `off-pass` (1 sample held where a pass is 2 or more) and
+/// `too-many` (more samples held than the render's total).
+fn spoil(path: &Path, how: &str) {
+    use reflet::checkpoint::{self, HEADER_LEN};
+    let mut bytes = std::fs::read(path).unwrap();
+    let valid = checkpoint::read(path).unwrap();
+    let (w, h) = (valid.header.width, valid.header.height);
+    let resave = |sums: Vec<[f64; 3]>, samples: u32| {
+        let film = reflet::Film::from_sums(w, h, sums, samples);
+        checkpoint::write(path, &checkpoint::Header { samples, ..valid.header }, &film).unwrap();
+    };
+    match how {
+        "truncate" => bytes.truncate(bytes.len() - 100),
+        "flip" => bytes[HEADER_LEN as usize + 50] ^= 0x04,
+        "version" => bytes[8..12].copy_from_slice(&2u32.to_le_bytes()),
+        "magic" => bytes[0..8].copy_from_slice(b"NOTACKPT"),
+        "trailing" => bytes.extend_from_slice(b"and more"),
+        "nan" => {
+            let mut sums = valid.film.sums().to_vec();
+            sums[w as usize + 2][1] = f64::NAN;
+            return resave(sums, valid.header.samples);
+        }
+        "off-pass" => return resave(valid.film.sums().to_vec(), 1),
+        "too-many" => return resave(valid.film.sums().to_vec(), valid.header.spp + 1),
+        _ => panic!("unknown spoil {how}"),
+    }
+    std::fs::write(path, bytes).unwrap();
 }
 
 #[test]
@@ -129,33 +185,65 @@ fn every_bad_input_fails_cleanly() {
     cases.sort();
     assert!(cases.len() >= 40, "only {} cases", cases.len());
     let out_dir = temp_dir("bad");
+    let scratch = temp_dir("bad-scratch");
+    let output = out_dir.join("out.png");
+    let checkpoint = scratch.join("render.ck");
     let mut failures = vec![];
     for case in &cases {
         let rel = case.strip_prefix(&root).unwrap().to_str().unwrap().to_owned();
-        let (expect, at) = expectations(case);
-        let output = out_dir.join("out.png");
-        let out = reflet(&["render", &rel, "-o", output.to_str().unwrap()], &root);
+        let substitute = |text: &str| {
+            text.replace("{case}", &rel)
+                .replace("{checkpoint}", checkpoint.to_str().unwrap())
+                .replace("{tmp}", scratch.to_str().unwrap())
+                .replace("{out}", output.to_str().unwrap())
+        };
+        let c = case_header(case, &substitute);
+        let _ = std::fs::remove_file(&checkpoint);
+        if let Some(make) = &c.make_checkpoint {
+            let made = scratch.join("made.png");
+            let mut args: Vec<&str> = make.iter().map(String::as_str).collect();
+            args.extend(["--checkpoint", checkpoint.to_str().unwrap(), "-o", made.to_str().unwrap(), "--quiet"]);
+            let out = reflet(&args, &root);
+            assert!(
+                out.status.success(),
+                "{rel}: making the checkpoint failed: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            if let Some(how) = &c.spoil {
+                spoil(&checkpoint, how);
+            }
+        }
+        let mut args = vec!["render", &rel, "-o", output.to_str().unwrap()];
+        args.extend(c.args.iter().map(String::as_str));
+        let out = reflet(&args, &root);
         let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-        let prefix = match &at {
-            Some(at) => format!("error: {rel}:{at}: "),
-            None => format!("error: {rel}: "),
+        let prefix = match (&c.prefix, &c.at) {
+            (Some(prefix), _) => format!("error: {prefix}"),
+            (None, Some(at)) => format!("error: {rel}:{at}: "),
+            (None, None) => format!("error: {rel}: "),
         };
         let problems: Vec<&str> = [
             (out.status.code() != Some(2), "exit code is not 2"),
             (!stderr.starts_with(&prefix), "wrong file/location prefix"),
-            (!stderr.contains(&expect), "message lacks the expected text"),
+            (!stderr.contains(&c.expect), "message lacks the expected text"),
             (stderr.trim_end().lines().count() != 1, "not one line"),
             (stderr.contains("panicked"), "panicked"),
+            (std::fs::read_dir(&out_dir).unwrap().count() != 0, "left a file behind"),
         ]
         .into_iter()
         .filter_map(|(bad, why)| bad.then_some(why))
         .collect();
         if !problems.is_empty() {
-            failures
-                .push(format!("{rel}: {problems:?}\n  expected prefix {prefix:?} and {expect:?}\n  got {stderr:?}"));
+            failures.push(format!(
+                "{rel}: {problems:?}\n  expected prefix {prefix:?} and {:?}\n  got {stderr:?}",
+                c.expect
+            ));
+        }
+        for e in std::fs::read_dir(&out_dir).unwrap() {
+            let _ = std::fs::remove_file(e.unwrap().path());
         }
     }
-    assert_eq!(std::fs::read_dir(&out_dir).unwrap().count(), 0, "a bad input left a file behind");
     assert!(failures.is_empty(), "{} of {} cases failed:\n{}", failures.len(), cases.len(), failures.join("\n"));
     std::fs::remove_dir_all(&out_dir).unwrap();
+    std::fs::remove_dir_all(&scratch).unwrap();
 }
