@@ -116,7 +116,7 @@ pub fn parse(name: &str, text: &str, format: SceneFormat) -> Result<SceneDesc, S
 /// serde reports an unknown field of a tagged enum (a material, a shape) at the start of its table;
 /// the key itself, found in that table (up to the next table header), is a better place to point at.
 fn unknown_key_offset(text: &str, span: std::ops::Range<usize>, message: &str) -> Option<usize> {
-    let key = message.strip_prefix("unknown field `")?.split('`').next()?;
+    let key = message.strip_prefix("unknown field `")?.split('`').next().filter(|k| !k.is_empty())?;
     let rest = text.get(span.start..)?;
     let first_line_end = rest.find('\n').unwrap_or(rest.len());
     let end =

@@ -1,0 +1,152 @@
+//! Property: any scene description, written back by serialisation (TOML or JSON), parses to the same
+//! description. Descriptions are generated at random, valid or not (the builder is not involved), with
+//! every field, every variant, and names that need quoting.
+
+use proptest::collection::{btree_map, vec};
+use proptest::prelude::*;
+use reflet::scene::SceneFormat;
+use reflet::scene::desc::*;
+use reflet::scene::load::parse;
+
+/// Finite numbers of every magnitude and sign (JSON has no NaN or infinity; TOML would keep them).
+fn num() -> impl Strategy<Value = f32> {
+    prop_oneof![
+        4 => -10.0f32..10.0,
+        1 => Just(0.0f32),
+        1 => Just(-0.0f32),
+        1 => proptest::num::f32::NORMAL | proptest::num::f32::SUBNORMAL,
+        1 => Just(f32::MAX),
+        1 => Just(f32::MIN_POSITIVE),
+    ]
+}
+
+fn v3() -> impl Strategy<Value = Vec3Desc> {
+    [num(), num(), num()]
+}
+
+fn rgb() -> impl Strategy<Value = RgbDesc> {
+    [num(), num(), num()].prop_map(RgbDesc)
+}
+
+/// Names with spaces, quotes, dots, backslashes, non-ASCII letters and control characters.
+fn name() -> impl Strategy<Value = String> {
+    prop_oneof![3 => "[a-z][a-z0-9_-]{0,8}", 1 => "\\PC{0,12}", 1 => "[ .\"'\\\\\\t\\n#=é漢\\u{7f}]{1,6}"]
+}
+
+fn text() -> impl Strategy<Value = Option<String>> {
+    proptest::option::of("\\PC{0,30}")
+}
+
+fn render() -> impl Strategy<Value = RenderDesc> {
+    (
+        any::<u32>(),
+        any::<u32>(),
+        any::<u32>(),
+        any::<u64>(),
+        rgb(),
+        prop_oneof![Just(DisplayDesc::Srgb), Just(DisplayDesc::Linear)],
+    )
+        .prop_map(|(width, height, spp, seed, background, display)| RenderDesc {
+            width,
+            height,
+            spp,
+            seed,
+            integrator: IntegratorDesc::Direct,
+            background,
+            display,
+        })
+}
+
+fn camera() -> impl Strategy<Value = CameraDesc> {
+    (v3(), v3(), v3(), num()).prop_map(|(position, look_at, up, fov_y)| CameraDesc { position, look_at, up, fov_y })
+}
+
+fn material() -> impl Strategy<Value = MaterialDesc> {
+    let form = prop_oneof![Just(SpecularFormDesc::Classic), Just(SpecularFormDesc::Normalized)];
+    let geometry = prop_oneof![Just(GeometryDesc::Smith), Just(GeometryDesc::SchlickGgx)];
+    prop_oneof![
+        rgb().prop_map(|reflectance| MaterialDesc::Lambert { reflectance }),
+        (rgb(), num()).prop_map(|(reflectance, sigma)| MaterialDesc::OrenNayar { reflectance, sigma }),
+        (rgb(), rgb(), num(), form).prop_map(|(diffuse, specular, shininess, specular_form)| MaterialDesc::Plastic {
+            diffuse,
+            specular,
+            shininess,
+            specular_form
+        }),
+        (rgb(), rgb(), num(), num(), geometry, proptest::option::of(num())).prop_map(
+            |(diffuse, specular, roughness, metalness, geometry, diffuse_sigma)| MaterialDesc::CookTorrance {
+                diffuse,
+                specular,
+                roughness,
+                metalness,
+                geometry,
+                diffuse_sigma
+            }
+        ),
+    ]
+}
+
+fn shape() -> impl Strategy<Value = ShapeDesc> {
+    prop_oneof![
+        (v3(), num()).prop_map(|(center, radius)| ShapeDesc::Sphere { center, radius }),
+        (v3(), v3()).prop_map(|(point, normal)| ShapeDesc::Plane { point, normal }),
+        (v3(), v3(), v3()).prop_map(|(corner, edge_u, edge_v)| ShapeDesc::Quad { corner, edge_u, edge_v }),
+        (v3(), v3(), num()).prop_map(|(center, normal, radius)| ShapeDesc::Disk { center, normal, radius }),
+        [v3(), v3(), v3()].prop_map(|vertices| ShapeDesc::Triangle { vertices }),
+    ]
+}
+
+fn light() -> impl Strategy<Value = LightDesc> {
+    prop_oneof![
+        (v3(), rgb()).prop_map(|(position, intensity)| LightDesc::Point { position, intensity }),
+        (v3(), v3(), rgb(), num(), num()).prop_map(|(position, direction, intensity, inner_angle, outer_angle)| {
+            LightDesc::Spot { position, direction, intensity, inner_angle, outer_angle }
+        }),
+        (v3(), rgb()).prop_map(|(direction, irradiance)| LightDesc::Directional { direction, irradiance }),
+        (v3(), v3(), v3(), proptest::option::of(rgb()), proptest::option::of(rgb()), any::<u32>()).prop_map(
+            |(corner, edge_u, edge_v, radiance, power, samples)| LightDesc::Quad {
+                corner,
+                edge_u,
+                edge_v,
+                radiance,
+                power,
+                samples
+            }
+        ),
+    ]
+}
+
+fn scene() -> impl Strategy<Value = SceneDesc> {
+    (
+        (text(), text(), text()),
+        render(),
+        camera(),
+        btree_map(name(), material(), 0..4),
+        vec((shape(), name()).prop_map(|(shape, material)| ObjectDesc { shape, material }), 0..4),
+        vec(light(), 0..4),
+    )
+        .prop_map(|((title, figure, caption), render, camera, materials, objects, lights)| SceneDesc {
+            info: InfoDesc { title, figure, caption },
+            render,
+            camera,
+            materials,
+            objects,
+            lights,
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    #[test]
+    fn descriptions_written_back_parse_to_themselves(desc in scene()) {
+        let toml_text = toml::to_string(&desc).unwrap();
+        let from_toml = parse("gen.toml", &toml_text, SceneFormat::Toml);
+        prop_assert_eq!(from_toml.as_ref(), Ok(&desc), "through TOML:\n{}", toml_text);
+        let json = serde_json::to_string(&desc).unwrap();
+        let from_json = parse("gen.json", &json, SceneFormat::Json);
+        prop_assert_eq!(from_json.as_ref(), Ok(&desc), "through JSON:\n{}", json);
+        // And the scene hash, being of the description, is the same both ways.
+        prop_assert_eq!(reflet::scene::content_hash(&from_toml.unwrap()), reflet::scene::content_hash(&desc));
+    }
+}
