@@ -247,3 +247,42 @@ fn every_bad_input_fails_cleanly() {
     std::fs::remove_dir_all(&out_dir).unwrap();
     std::fs::remove_dir_all(&scratch).unwrap();
 }
+
+/// A valid scene whose light is so strong that near it I/d² overflows `f32`: the infinite samples are
+/// dropped, and the closing line says how many and where the first was.
+#[test]
+fn infinite_samples_are_reported_with_their_first_pixel() {
+    let dir = temp_dir("overflow");
+    std::fs::write(
+        dir.join("overflow.toml"),
+        r#"
+[render]
+width = 32
+height = 24
+spp = 4
+display = "linear"
+[camera]
+position = [0, 0, 0]
+look_at = [0, 0, 1]
+[materials.grey]
+type = "lambert"
+[[objects]]
+shape = { type = "sphere", center = [0, 0, 3], radius = 1 }
+material = "grey"
+[[lights]]
+type = "point"
+position = [0, 0, 1.5]
+intensity = 3e38
+"#,
+    )
+    .unwrap();
+    let out = reflet(&["render", "overflow.toml", "-o", "o.exr"], &dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let at = stdout.find(" NaN/infinite samples dropped, the first at pixel (").unwrap_or_else(|| panic!("{stdout}"));
+    let count: u64 = stdout[..at].rsplit(' ').next().unwrap().parse().unwrap();
+    assert!(count > 0 && count < 32 * 24 * 4, "{stdout}");
+    let img = image::open(dir.join("o.exr")).unwrap().to_rgb32f();
+    assert!(img.pixels().all(|p| p.0.iter().all(|v| v.is_finite())));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
