@@ -37,13 +37,17 @@ pub fn name(signal: i32) -> String {
     }
 }
 
-/// Listens for SIGINT and SIGTERM for the rest of the process. The files whose temporary siblings a
-/// second signal removes are `files`.
-#[cfg(unix)]
-pub fn install(output: &Path, checkpoint: Option<&Path>) {
-    use signal_hook::consts::{SIGINT, SIGTERM};
+/// Names the files that may be being written when a second signal comes: their temporary siblings
+/// are removed before exiting.
+pub fn clean_up_on_exit(output: &Path, checkpoint: Option<&Path>) {
     let files = std::iter::once(output).chain(checkpoint).map(reflet::film::temporary_sibling).collect();
     let _ = TEMPORARIES.set(files);
+}
+
+/// Listens for SIGINT and SIGTERM for the rest of the process.
+#[cfg(unix)]
+pub fn listen() {
+    use signal_hook::consts::{SIGINT, SIGTERM};
     let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else { return };
     std::thread::spawn(move || {
         for signal in signals.forever() {
@@ -61,4 +65,4 @@ pub fn install(output: &Path, checkpoint: Option<&Path>) {
 
 /// Elsewhere signals keep their default action.
 #[cfg(not(unix))]
-pub fn install(_output: &Path, _checkpoint: Option<&Path>) {}
+pub fn listen() {}

@@ -63,6 +63,8 @@ pub struct RenderArgs {
 const DEFAULT_CHECKPOINT_EVERY: Duration = Duration::from_secs(60);
 
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
+    // From the start, so that a signal while the scene loads stops the render before its first pixel.
+    interrupt::listen();
     let time_limit = args.time_limit.as_deref().map(|t| duration("--time-limit", t)).transpose()?;
     let checkpoint_every = args.checkpoint_every.as_deref().map(|t| duration("--checkpoint-every", t)).transpose()?;
     let max_memory = args.max_memory.as_deref().map(|m| size("--max-memory", m)).transpose()?;
@@ -114,7 +116,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     };
     let resumed_from = film.samples_per_pixel();
 
-    interrupt::install(&output, checkpoint_path.as_deref());
+    interrupt::clean_up_on_exit(&output, checkpoint_path.as_deref());
     let mut saver = checkpoint_path.as_deref().map(|path| Saver {
         path,
         every: checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
