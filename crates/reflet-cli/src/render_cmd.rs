@@ -159,18 +159,24 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         }
         return Err(Failure::Signalled(interrupt::exit_code(signal)));
     }
-    // The checkpoint first: it is what lets the work go on.
-    if let Some(saver) = saver.as_mut() {
+    // The checkpoint first: it is what lets the work go on. If it cannot be saved, the image still is.
+    let save_error = saver.as_mut().and_then(|saver| {
         if saver.error.is_none() {
             saver.save(&scene, &film, &report);
         }
-        if let Some(e) = saver.error.take() {
-            return Err(Failure::Runtime(e.to_string()));
-        }
-    }
+        saver.error.take()
+    });
     report.invalid_samples += previous_invalid.0;
     report.first_invalid_pixel = previous_invalid.1.or(report.first_invalid_pixel);
     film.write(&output, scene.settings.display).map_err(|e| Failure::Runtime(e.to_string()))?;
+    if let Some(e) = save_error {
+        return Err(Failure::Runtime(format!(
+            "{e}; the image {} holds {} of {} samples per pixel",
+            output.display(),
+            report.samples_per_pixel,
+            scene.settings.spp
+        )));
+    }
     let signal = interrupt::received();
     if !args.quiet {
         let mut line = summary(&output, &scene, &report, elapsed);
@@ -253,7 +259,9 @@ fn check_checkpoint_path(path: &Path, output: &Path) -> Result<(), Failure> {
             dir.display()
         )));
     }
-    if path == output {
+    let folder =
+        |p: &Path| p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")).canonicalize().ok();
+    if path == output || (path.file_name() == output.file_name() && folder(path) == folder(output)) {
         return Err(Failure::Input(format!(
             "{}: the checkpoint and the image cannot be the same file (help: name the checkpoint e.g. render.ck)",
             path.display()
