@@ -4,6 +4,7 @@
 
 use reflet::scene::{Overrides, SceneFormat, load_str};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 fn inputs(target: &str) -> Vec<PathBuf> {
@@ -29,11 +30,18 @@ fn each_input(target: &str, body: fn(&[u8])) {
     }
 }
 
+/// As the scene targets: parse and build; a scene that builds is rendered at 4 × 3, 1 spp.
 fn scene(data: &[u8], name: &str, format: SceneFormat) {
-    if let Ok(text) = std::str::from_utf8(data)
-        && let Err(e) = load_str(name, text, format, &Overrides::default())
-    {
-        assert!(!e.to_string().contains('\n'), "a multi-line message: {e}");
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    match load_str(name, text, format, &Overrides::default()) {
+        Err(e) => assert!(!e.to_string().contains('\n'), "a multi-line message: {e}"),
+        Ok(_) => {
+            let tiny = Overrides { width: Some(4), height: Some(3), spp: Some(1), seed: None };
+            let Ok(scene) = load_str(name, text, format, &tiny) else { return };
+            let mut film = reflet::Film::new(4, 3);
+            reflet::render::render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+            assert!(film.sums().iter().flatten().all(|v| v.is_finite()));
+        }
     }
 }
 
