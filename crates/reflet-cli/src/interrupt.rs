@@ -1,4 +1,4 @@
-//! SIGINT and SIGTERM: the first stops the render (the flag the render checks before every pixel), so
+//! SIGINT and SIGTERM: the first stops the render (the flag the render checks before every sample), so
 //! that the passes done are saved; a second exits at once, saving nothing and removing the half-written
 //! temporary files.
 

@@ -7,8 +7,8 @@
 //! so the image is the same bit for bit whatever the number of threads, and a render continued from a
 //! film of whole passes ends exactly where an uninterrupted one would.
 //!
-//! The flag is checked before every pixel, so a raised flag stops the workers within one pixel's
-//! samples. After every completed pass the caller's `after_pass` hook sees the film, and may stop the
+//! The flag is checked before every sample, so a raised flag stops the workers within one camera
+//! sample's work. After every completed pass the caller's `after_pass` hook sees the film, and may stop the
 //! render there (a time limit) or save it (a checkpoint).
 
 use crate::film::Film;
@@ -145,7 +145,7 @@ struct BandResult {
 }
 
 /// Renders samples `samples` of every pixel of the band starting at row `y0` into `sums`, unless
-/// `cancel` is raised (checked before each pixel).
+/// `cancel` is raised (checked before each sample).
 fn render_band(
     scene: &Scene,
     strata: &PixelStrata,
@@ -158,15 +158,15 @@ fn render_band(
     let seed = scene.settings.seed;
     let mut result = BandResult::default();
     for (i, sum) in sums.iter_mut().enumerate() {
-        if cancel.load(Ordering::Relaxed) {
-            result.cancelled = true;
-            return result;
-        }
         let (x, y) = (i as u32 % width, y0 + i as u32 / width);
         let pixel = u64::from(y) * u64::from(width) + u64::from(x);
         let key = pixel_key(seed, pixel);
         let mut acc = [0.0f64; 3];
         for s in samples.clone() {
+            if cancel.load(Ordering::Relaxed) {
+                result.cancelled = true;
+                return result;
+            }
             let mut sampler = SampleStream::for_pixel(key, s);
             let offset = strata.position(s, (key >> 40) as u32, sampler.next_2d());
             let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + offset);
