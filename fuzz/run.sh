@@ -14,6 +14,16 @@ mkdir -p "corpus/$target"
 case $target in
   scene_toml) cp -n ../scenes/seed/*.toml ../tests/bad/*.toml "corpus/$target/" 2>/dev/null || true ;;
   scene_json) cp -n ../tests/bad/*.json "corpus/$target/" 2>/dev/null || true ;;
+  checkpoint)
+    # A few valid checkpoints, made by reflet itself.
+    if [ ! -e "corpus/$target/seed-4x3.ck" ]; then
+      png=$(mktemp --suffix .png)
+      while read -r w h spp; do
+        cargo run -q --manifest-path ../Cargo.toml -p reflet-cli -- render --width "$w" --height "$h" --spp "$spp" \
+          --checkpoint "corpus/$target/seed-${w}x$h.ck" -o "$png" --quiet
+      done <<< $'4 3 8\n1 1 1\n7 2 40'
+      rm -f "$png"
+    fi ;;
 esac
 export RUSTC_BOOTSTRAP=1
 exec cargo fuzz run --sanitizer none "$target" "corpus/$target" -- \
