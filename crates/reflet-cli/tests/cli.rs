@@ -248,18 +248,12 @@ fn every_bad_input_fails_cleanly() {
     std::fs::remove_dir_all(&scratch).unwrap();
 }
 
-/// A valid scene whose light is so strong that near it I/d² overflows `f32`: the infinite samples are
-/// dropped, and the closing line says how many and where the first was.
-#[test]
-fn infinite_samples_are_reported_with_their_first_pixel() {
-    let dir = temp_dir("overflow");
-    std::fs::write(
-        dir.join("overflow.toml"),
-        r#"
+/// A valid scene whose light is so strong that near it I/d² overflows `f32`.
+const OVERFLOW: &str = r#"
 [render]
 width = 32
 height = 24
-spp = 4
+spp = 64
 display = "linear"
 [camera]
 position = [0, 0, 0]
@@ -273,16 +267,36 @@ material = "grey"
 type = "point"
 position = [0, 0, 1.5]
 intensity = 3e38
-"#,
-    )
-    .unwrap();
+"#;
+
+/// `(count, "(x, y)")` from "…; N NaN/infinite samples dropped, the first at pixel (x, y)".
+fn dropped(stdout: &str) -> (u64, String) {
+    let at = stdout.find(" NaN/infinite samples dropped, the first at pixel (").unwrap_or_else(|| panic!("{stdout}"));
+    let count = stdout[..at].rsplit(' ').next().unwrap().parse().unwrap();
+    let pixel = stdout[at..].split("pixel ").nth(1).unwrap().split(')').next().unwrap().to_owned() + ")";
+    (count, pixel)
+}
+
+/// The infinite samples are dropped, and the closing line says how many and where the first was; a
+/// resumed render counts those of the passes before the checkpoint too.
+#[test]
+fn infinite_samples_are_reported_with_their_first_pixel_and_survive_resume() {
+    let dir = temp_dir("overflow");
+    std::fs::write(dir.join("overflow.toml"), OVERFLOW).unwrap();
     let out = reflet(&["render", "overflow.toml", "-o", "o.exr"], &dir);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let at = stdout.find(" NaN/infinite samples dropped, the first at pixel (").unwrap_or_else(|| panic!("{stdout}"));
-    let count: u64 = stdout[..at].rsplit(' ').next().unwrap().parse().unwrap();
-    assert!(count > 0 && count < 32 * 24 * 4, "{stdout}");
+    let whole = dropped(&String::from_utf8_lossy(&out.stdout));
+    assert!(whole.0 > 0 && whole.0 < 32 * 24 * 64, "{whole:?}");
     let img = image::open(dir.join("o.exr")).unwrap().to_rgb32f();
     assert!(img.pixels().all(|p| p.0.iter().all(|v| v.is_finite())));
+    // One pass, saved; then resumed to the end: the same count and first pixel.
+    let args = ["render", "overflow.toml", "-o", "p.exr", "--checkpoint", "o.ck", "--time-limit", "0s"];
+    let part = reflet(&args, &dir);
+    assert!(part.status.success());
+    let first = dropped(&String::from_utf8_lossy(&part.stdout));
+    assert!(first.0 < whole.0 && first.1 == whole.1, "{first:?} vs {whole:?}");
+    let resumed = reflet(&["render", "overflow.toml", "-o", "r.exr", "--resume", "o.ck"], &dir);
+    assert_eq!(dropped(&String::from_utf8_lossy(&resumed.stdout)), whole);
+    assert_eq!(std::fs::read(dir.join("o.exr")).unwrap(), std::fs::read(dir.join("r.exr")).unwrap());
     std::fs::remove_dir_all(&dir).unwrap();
 }
