@@ -380,6 +380,28 @@ mod tests {
         std::fs::remove_file(&path).unwrap();
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 64, ..Default::default() })]
+
+        /// Any film of whole passes, with any header values, reads back exactly.
+        #[test]
+        fn any_film_round_trips(
+            w in 1u32..9, h in 1u32..9, spp in 1u32..200, passes in 0u32..40, seed in 0u64..,
+            hash in 0u64.., invalid in 0u64.., first in proptest::option::of((0u32..9, 0u32..9)),
+            values in proptest::collection::vec(-1e300f64..1e300, 192),
+        ) {
+            let samples = (passes * pass_size(spp)).min(spp);
+            let sums: Vec<[f64; 3]> = (0..(w * h) as usize).map(|i| [values[3 * i], values[3 * i + 1], values[3 * i + 2]]).collect();
+            let film = Film::from_sums(w, h, sums, samples);
+            let header = Header { width: w, height: h, samples, spp, seed, scene_hash: hash, invalid_samples: invalid, first_invalid_pixel: first };
+            let path = temp(&format!("prop-{w}-{h}-{spp}-{passes}"));
+            write(&path, &header, &film).unwrap();
+            let back = read(&path).unwrap();
+            std::fs::remove_file(&path).unwrap();
+            proptest::prop_assert_eq!(back, Checkpoint { header, film });
+        }
+    }
+
     #[test]
     fn every_spoilt_byte_and_every_truncation_is_refused() {
         let (path, _, _) = saved("spoilt");
