@@ -21,6 +21,7 @@ pub mod bsdf;
 pub mod camera;
 pub mod checkpoint;
 pub mod color;
+pub mod distribution;
 pub mod film;
 pub mod geometry;
 pub mod integrator;

@@ -33,6 +33,7 @@ impl MemoryEstimate {
         e.add("pass buffer", pixels * PASS_BYTES_PER_PIXEL);
         e.add("image development", pixels * DEVELOP_BYTES_PER_PIXEL);
         e.add("scene", scene_bytes(scene));
+        e.add("environment maps", environment_bytes(scene));
         e
     }
 
@@ -61,6 +62,23 @@ fn scene_bytes(scene: &Scene) -> u64 {
     (size_of_val(scene.objects.as_slice())
         + size_of_val(scene.materials.as_slice())
         + size_of_val(scene.lights.as_slice())) as u64
+}
+
+/// Environment images: their texels (three `f32`) and the sampling distribution built over them (about
+/// two `f32` per texel).
+fn environment_bytes(scene: &Scene) -> u64 {
+    use crate::light::{EnvironmentLight, EnvironmentMap, Light};
+    scene
+        .lights
+        .iter()
+        .map(|l| match l {
+            Light::Environment(EnvironmentLight { map: EnvironmentMap::Image(image), .. }) => {
+                let (w, h) = image.size();
+                (w * h) as u64 * (12 + 8)
+            }
+            _ => 0,
+        })
+        .sum()
 }
 
 /// A render that would not fit in memory.

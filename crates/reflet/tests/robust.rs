@@ -109,3 +109,27 @@ fn a_checkpointed_film_resumes_to_the_uninterrupted_image() {
     assert_eq!(resumed.film, whole);
     std::fs::remove_file(&path).unwrap();
 }
+
+/// The scene hash covers the files a scene names: the same scene text with another environment image
+/// behind the same file name is another scene.
+#[test]
+fn the_scene_hash_covers_environment_images() {
+    let dir = std::env::temp_dir().join(format!("reflet-robust-env-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene_path = dir.join("sky.toml");
+    std::fs::write(
+        &scene_path,
+        "[camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, 1]\n[[lights]]\ntype = \"environment\"\nfile = \"sky.exr\"\n",
+    )
+    .unwrap();
+    let hash_with = |value: f32| {
+        let texels = [value, 0.5, 0.25, 1.0, 1.0, 1.0];
+        let bytes: Vec<u8> = texels.iter().flat_map(|v| v.to_ne_bytes()).collect();
+        image::save_buffer(dir.join("sky.exr"), &bytes, 2, 1, image::ColorType::Rgb32F).unwrap();
+        reflet::scene::load_file(&scene_path, &Overrides::default()).unwrap().content_hash
+    };
+    let (a, b, a_again) = (hash_with(1.0), hash_with(2.0), hash_with(1.0));
+    assert_ne!(a, b);
+    assert_eq!(a, a_again);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -38,23 +38,20 @@ fn text() -> impl Strategy<Value = Option<String>> {
 }
 
 fn render() -> impl Strategy<Value = RenderDesc> {
-    (
-        any::<u32>(),
-        any::<u32>(),
-        any::<u32>(),
-        any::<u64>(),
-        rgb(),
-        prop_oneof![Just(DisplayDesc::Srgb), Just(DisplayDesc::Linear)],
-    )
-        .prop_map(|(width, height, spp, seed, background, display)| RenderDesc {
+    let sampler = prop_oneof![Just(SamplerDesc::Sobol), Just(SamplerDesc::Stratified), Just(SamplerDesc::Independent)];
+    let display = prop_oneof![Just(DisplayDesc::Srgb), Just(DisplayDesc::Linear)];
+    (any::<u32>(), any::<u32>(), any::<u32>(), any::<u64>(), sampler, rgb(), display).prop_map(
+        |(width, height, spp, seed, sampler, background, display)| RenderDesc {
             width,
             height,
             spp,
             seed,
+            sampler,
             integrator: IntegratorDesc::Direct,
             background,
             display,
-        })
+        },
+    )
 }
 
 fn camera() -> impl Strategy<Value = CameraDesc> {
@@ -62,27 +59,65 @@ fn camera() -> impl Strategy<Value = CameraDesc> {
 }
 
 fn material() -> impl Strategy<Value = MaterialDesc> {
+    use proptest::option::of;
     let form = prop_oneof![Just(SpecularFormDesc::Classic), Just(SpecularFormDesc::Normalized)];
     let geometry = prop_oneof![Just(GeometryDesc::Smith), Just(GeometryDesc::SchlickGgx)];
-    prop_oneof![
-        rgb().prop_map(|reflectance| MaterialDesc::Lambert { reflectance }),
-        (rgb(), num()).prop_map(|(reflectance, sigma)| MaterialDesc::OrenNayar { reflectance, sigma }),
-        (rgb(), rgb(), num(), form).prop_map(|(diffuse, specular, shininess, specular_form)| MaterialDesc::Plastic {
+    let model = prop_oneof![
+        Just(OrenNayarModelDesc::Qualitative),
+        Just(OrenNayarModelDesc::Fujii),
+        Just(OrenNayarModelDesc::Eon)
+    ];
+    let oren_nayar = (rgb(), model, of(num()), of(num())).prop_map(|(reflectance, model, sigma, roughness)| {
+        MaterialDesc::OrenNayar { reflectance, model, sigma, roughness }
+    });
+    let plastic = (rgb(), rgb(), num(), form).prop_map(|(diffuse, specular, shininess, specular_form)| {
+        MaterialDesc::Plastic { diffuse, specular, shininess, specular_form }
+    });
+    let cook_torrance = (rgb(), rgb(), num(), num(), geometry, of(num()), of(any::<bool>())).prop_map(
+        |(diffuse, specular, roughness, metalness, geometry, diffuse_sigma, multiscatter)| MaterialDesc::CookTorrance {
             diffuse,
             specular,
-            shininess,
-            specular_form
-        }),
-        (rgb(), rgb(), num(), num(), geometry, proptest::option::of(num())).prop_map(
-            |(diffuse, specular, roughness, metalness, geometry, diffuse_sigma)| MaterialDesc::CookTorrance {
-                diffuse,
-                specular,
-                roughness,
-                metalness,
-                geometry,
-                diffuse_sigma
-            }
-        ),
+            roughness,
+            metalness,
+            geometry,
+            diffuse_sigma,
+            multiscatter,
+        },
+    );
+    let conductor =
+        (of(name()), of(rgb()), of(rgb()), of(rgb()), of(rgb()), of(num()), of(num()), of(num()), any::<bool>())
+            .prop_map(
+                |(metal, eta, k, base_color, specular_color, roughness, roughness_u, roughness_v, multiscatter)| {
+                    MaterialDesc::Conductor {
+                        metal,
+                        eta,
+                        k,
+                        base_color,
+                        specular_color,
+                        roughness,
+                        roughness_u,
+                        roughness_v,
+                        multiscatter,
+                    }
+                },
+            );
+    let metal_rough =
+        (rgb(), num(), num(), any::<bool>()).prop_map(|(base_color, metallic, roughness, multiscatter)| {
+            MaterialDesc::MetalRough { base_color, metallic, roughness, multiscatter }
+        });
+    let rough_plastic = (rgb(), num(), num()).prop_map(|(diffuse, roughness, ior)| MaterialDesc::RoughPlastic {
+        diffuse,
+        roughness,
+        ior,
+    });
+    prop_oneof![
+        rgb().prop_map(|reflectance| MaterialDesc::Lambert { reflectance }),
+        oren_nayar,
+        plastic,
+        cook_torrance,
+        conductor,
+        metal_rough,
+        rough_plastic,
     ]
 }
 
@@ -103,6 +138,11 @@ fn light() -> impl Strategy<Value = LightDesc> {
             LightDesc::Spot { position, direction, intensity, inner_angle, outer_angle }
         }),
         (v3(), rgb()).prop_map(|(direction, irradiance)| LightDesc::Directional { direction, irradiance }),
+        (v3(), num(), proptest::option::of(rgb()), proptest::option::of(rgb()), any::<u32>()).prop_map(
+            |(center, radius, radiance, power, samples)| LightDesc::Sphere { center, radius, radiance, power, samples }
+        ),
+        (proptest::option::of(rgb()), proptest::option::of(name()), num(), num())
+            .prop_map(|(radiance, file, scale, rotation)| LightDesc::Environment { radiance, file, scale, rotation }),
         (v3(), v3(), v3(), proptest::option::of(rgb()), proptest::option::of(rgb()), any::<u32>()).prop_map(
             |(corner, edge_u, edge_v, radiance, power, samples)| LightDesc::Quad {
                 corner,
@@ -122,7 +162,14 @@ fn scene() -> impl Strategy<Value = SceneDesc> {
         render(),
         camera(),
         btree_map(name(), material(), 0..4),
-        vec((shape(), name()).prop_map(|(shape, material)| ObjectDesc { shape, material }), 0..4),
+        vec(
+            (shape(), name(), proptest::option::of(rgb())).prop_map(|(shape, material, emission)| ObjectDesc {
+                shape,
+                material,
+                emission,
+            }),
+            0..4,
+        ),
         vec(light(), 0..4),
     )
         .prop_map(|((title, figure, caption), render, camera, materials, objects, lights)| SceneDesc {

@@ -3,16 +3,25 @@
 use super::desc::*;
 use super::error::{BuildError, FieldPath, closest};
 use super::{Object, RenderSettings, Scene};
-use crate::bsdf::{Bsdf, CookTorrance, Geometry, Lambert, OrenNayar, Plastic, SpecularForm};
+use crate::bsdf::fresnel::{METALS, metal};
+use crate::bsdf::microfacet::Ggx;
+use crate::bsdf::{
+    Bsdf, Conductor, CookTorrance, Eon, Fresnel, Fujii, Geometry, Lambert, MetalRough, OrenNayar, Plastic,
+    RoughPlastic, SpecularForm,
+};
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::film::Display;
 use crate::geometry::{Disk, Plane, Quad, Shape, Sphere, Triangle};
 use crate::integrator::Integrator;
-use crate::light::{DirectionalLight, Light, PointLight, QuadLight, SpotLight};
+use crate::light::{
+    AreaLight, DirectionalLight, EnvironmentImage, EnvironmentLight, EnvironmentMap, Light, PointLight, SpotLight,
+};
 use crate::material::Material;
+use crate::sampling::SamplerKind;
 use glam::Vec3;
 use std::collections::HashMap;
+use std::path::Path;
 
 /// The largest image side accepted, in pixels.
 pub const MAX_SIDE: u32 = 65_536;
@@ -25,8 +34,8 @@ pub const MAX_LIGHT_SAMPLES: u32 = 4096;
 
 type Result<T> = std::result::Result<T, BuildError>;
 
-/// Validates `desc` and builds the scene it describes.
-pub fn build(desc: &SceneDesc) -> Result<Scene> {
+/// Validates `desc` and builds the scene it describes; files it names are found relative to `base_dir`.
+pub fn build(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     let settings = render_settings(&desc.render)?;
     let camera = camera(&desc.camera, &settings)?;
     let background = colour(&FieldPath::key("render").at("background"), desc.render.background, None)?;
@@ -62,18 +71,61 @@ pub fn build(desc: &SceneDesc) -> Result<Scene> {
     }
 
     let mut lights = Vec::with_capacity(desc.lights.len());
+    // Emissive objects are area lights whose surface is the object itself.
+    for (i, o) in desc.objects.iter().enumerate() {
+        let Some(emission) = o.emission else { continue };
+        let path = FieldPath::key("objects").index(i).at("emission");
+        let radiance = colour(&path, emission, None)?;
+        if !AreaLight::can_emit(&objects[i].shape) {
+            return Err(BuildError::new(
+                path,
+                "an infinite plane cannot emit",
+                "use a quad or a disk for an emitting floor or wall",
+            ));
+        }
+        objects[i].light = Some(lights.len() as u32);
+        lights.push(Light::Area(AreaLight { shape: objects[i].shape.clone(), radiance, samples: 1 }));
+    }
+    let mut environment = None;
     for (i, l) in desc.lights.iter().enumerate() {
-        let light = light(&FieldPath::key("lights").index(i), l)?;
-        if let Light::Quad(q) = &light {
-            // The emitter is also a surface that camera rays can see; it reflects nothing.
-            let black = materials.len() as u32;
-            materials.push(Material {
-                name: format!("<light {i}>"),
-                bsdf: Bsdf::Lambert(Lambert { reflectance: Rgb::ZERO }),
-            });
-            objects.push(Object { shape: Shape::Quad(q.quad), material: black, light: Some(lights.len() as u32) });
+        let path = FieldPath::key("lights").index(i);
+        let light = light(&path, l, base_dir)?;
+        match &light {
+            Light::Area(a) => {
+                // The emitter is also a surface that camera rays can see; it reflects nothing.
+                let black = materials.len() as u32;
+                materials.push(Material {
+                    name: format!("<light {i}>"),
+                    bsdf: Bsdf::Lambert(Lambert { reflectance: Rgb::ZERO }),
+                });
+                objects.push(Object { shape: a.shape.clone(), material: black, light: Some(lights.len() as u32) });
+            }
+            Light::Environment(_) if environment.is_some() => {
+                return Err(BuildError::new(
+                    path.at("type"),
+                    "a scene has at most one environment light",
+                    "merge the environments into one map",
+                ));
+            }
+            Light::Environment(_) => environment = Some(lights.len() as u32),
+            _ => {}
         }
         lights.push(light);
+    }
+
+    // The description names image files; their content is part of the scene too.
+    let mut hash = super::content_hasher(desc);
+    for light in &lights {
+        if let Light::Environment(EnvironmentLight { map: EnvironmentMap::Image(image), .. }) = light {
+            let (w, h) = image.size();
+            hash.write(&(w as u64).to_le_bytes());
+            hash.write(&(h as u64).to_le_bytes());
+            for t in image.texels() {
+                hash.write(&t.x.to_le_bytes());
+                hash.write(&t.y.to_le_bytes());
+                hash.write(&t.z.to_le_bytes());
+            }
+        }
     }
 
     Ok(Scene {
@@ -84,8 +136,9 @@ pub fn build(desc: &SceneDesc) -> Result<Scene> {
         objects,
         materials,
         lights,
+        environment,
         info: desc.info.clone(),
-        content_hash: super::content_hash(desc),
+        content_hash: hash.finish(),
     })
 }
 
@@ -122,7 +175,12 @@ fn render_settings(r: &RenderDesc) -> Result<RenderSettings> {
         DisplayDesc::Srgb => Display::Srgb,
         DisplayDesc::Linear => Display::Linear,
     };
-    Ok(RenderSettings { width: r.width, height: r.height, spp: r.spp, seed: r.seed, display })
+    let sampler = match r.sampler {
+        SamplerDesc::Sobol => SamplerKind::Sobol,
+        SamplerDesc::Stratified => SamplerKind::Stratified,
+        SamplerDesc::Independent => SamplerKind::Independent,
+    };
+    Ok(RenderSettings { width: r.width, height: r.height, spp: r.spp, seed: r.seed, sampler, display })
 }
 
 fn camera(c: &CameraDesc, s: &RenderSettings) -> Result<Camera> {
@@ -160,10 +218,43 @@ fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
         MaterialDesc::Lambert { reflectance } => {
             Bsdf::Lambert(Lambert { reflectance: albedo(&path.at("reflectance"), reflectance)? })
         }
-        MaterialDesc::OrenNayar { reflectance, sigma } => Bsdf::OrenNayar(OrenNayar::new(
-            albedo(&path.at("reflectance"), reflectance)?,
-            non_negative(&path.at("sigma"), sigma, "sigma is the slope deviation in radians, e.g. 0.3")?,
-        )),
+        MaterialDesc::OrenNayar { reflectance, model, sigma, roughness } => {
+            let reflectance = albedo(&path.at("reflectance"), reflectance)?;
+            match model {
+                OrenNayarModelDesc::Qualitative => {
+                    if roughness.is_some() {
+                        return Err(BuildError::new(
+                            path.at("roughness"),
+                            "the qualitative Oren-Nayar model takes `sigma`, not `roughness`",
+                            "give sigma (the slope deviation in radians, e.g. 0.3), or set model = \"fujii\" or \"eon\", which take roughness in [0, 1]",
+                        ));
+                    }
+                    let sigma = non_negative(
+                        &path.at("sigma"),
+                        sigma.unwrap_or(0.0),
+                        "sigma is the slope deviation in radians, e.g. 0.3",
+                    )?;
+                    Bsdf::OrenNayar(OrenNayar::new(reflectance, sigma))
+                }
+                OrenNayarModelDesc::Fujii | OrenNayarModelDesc::Eon => {
+                    let name = if model == OrenNayarModelDesc::Fujii { "fujii" } else { "eon" };
+                    if sigma.is_some() {
+                        return Err(BuildError::new(
+                            path.at("sigma"),
+                            format!("the {name} Oren-Nayar model takes `roughness`, not `sigma`"),
+                            "give roughness in [0, 1] (OpenPBR's diffuse roughness), or set model = \"qualitative\" to use sigma in radians",
+                        ));
+                    }
+                    let roughness =
+                        unit_interval(&path.at("roughness"), roughness.unwrap_or(0.0), "roughness lies in [0, 1]")?;
+                    if model == OrenNayarModelDesc::Fujii {
+                        Bsdf::Fujii(Fujii { reflectance, roughness })
+                    } else {
+                        Bsdf::Eon(Eon { reflectance, roughness })
+                    }
+                }
+            }
+        }
         MaterialDesc::Plastic { diffuse, specular, shininess, specular_form } => Bsdf::Plastic(Plastic {
             diffuse: albedo(&path.at("diffuse"), diffuse)?,
             specular: albedo(&path.at("specular"), specular)?,
@@ -173,7 +264,15 @@ fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
                 SpecularFormDesc::Normalized => SpecularForm::Normalized,
             },
         }),
-        MaterialDesc::CookTorrance { diffuse, specular, roughness, metalness, geometry, diffuse_sigma } => {
+        MaterialDesc::CookTorrance {
+            diffuse,
+            specular,
+            roughness,
+            metalness,
+            geometry,
+            diffuse_sigma,
+            multiscatter,
+        } => {
             let roughness = unit_interval(&path.at("roughness"), roughness, "roughness σ lies in [0, 1] (α = σ²)")?;
             let diffuse_sigma = match diffuse_sigma {
                 Some(s) => non_negative(&path.at("diffuse_sigma"), s, "the Oren-Nayar σ is in radians, e.g. 0.3")?,
@@ -189,9 +288,143 @@ fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
                     GeometryDesc::Smith => Geometry::Smith,
                     GeometryDesc::SchlickGgx => Geometry::SchlickGgx,
                 },
+            )
+            .with_multiscatter(match (geometry, multiscatter) {
+                (GeometryDesc::SchlickGgx, Some(true)) => {
+                    return Err(BuildError::new(
+                        path.at("multiscatter"),
+                        "multiscatter = true needs geometry = \"smith\"",
+                        "the energy-compensation tables are computed for the height-correlated Smith G2; use geometry = \"smith\" or multiscatter = false",
+                    ));
+                }
+                (GeometryDesc::SchlickGgx, _) => false,
+                (GeometryDesc::Smith, m) => m.unwrap_or(true),
+            }))
+        }
+        MaterialDesc::Conductor {
+            ref metal,
+            eta,
+            k,
+            base_color,
+            specular_color,
+            roughness,
+            roughness_u,
+            roughness_v,
+            multiscatter,
+        } => Bsdf::Conductor(Conductor::new(
+            conductor_ggx(path, roughness, roughness_u, roughness_v)?,
+            conductor_fresnel(path, metal.as_deref(), eta, k, base_color, specular_color)?,
+            multiscatter,
+        )),
+        MaterialDesc::MetalRough { base_color, metallic, roughness, multiscatter } => {
+            Bsdf::MetalRough(MetalRough::new(
+                albedo(&path.at("base_color"), base_color)?,
+                unit_interval(&path.at("metallic"), metallic, "metallic lies in [0, 1]")?,
+                unit_interval(&path.at("roughness"), roughness, "roughness lies in [0, 1] (α = r²)")?,
+                multiscatter,
+            ))
+        }
+        MaterialDesc::RoughPlastic { diffuse, roughness, ior } => {
+            if !(ior.is_finite() && ior >= 1.0) {
+                return Err(BuildError::new(
+                    path.at("ior"),
+                    format!("ior = {ior} is not a dielectric's index of refraction"),
+                    "give an index ≥ 1, e.g. 1.5 for plastic",
+                ));
+            }
+            Bsdf::RoughPlastic(RoughPlastic::new(
+                albedo(&path.at("diffuse"), diffuse)?,
+                unit_interval(&path.at("roughness"), roughness, "roughness lies in [0, 1] (α = r²)")?,
+                ior,
             ))
         }
     })
+}
+
+fn conductor_ggx(path: &FieldPath, r: Option<f32>, ru: Option<f32>, rv: Option<f32>) -> Result<Ggx> {
+    let help = "roughness lies in [0, 1] (α = r²)";
+    match (r, ru, rv) {
+        (Some(_), Some(_), _) | (Some(_), _, Some(_)) => Err(BuildError::new(
+            path.at(if ru.is_some() { "roughness_u" } else { "roughness_v" }),
+            "give either `roughness` or `roughness_u` and `roughness_v`, not both",
+            "remove `roughness` for an anisotropic surface, or the two anisotropic ones for an isotropic surface",
+        )),
+        (None, Some(u), Some(v)) => Ok(Ggx::from_roughness_xy(
+            unit_interval(&path.at("roughness_u"), u, help)?,
+            unit_interval(&path.at("roughness_v"), v, help)?,
+        )),
+        (None, Some(_), None) | (None, None, Some(_)) => Err(BuildError::new(
+            path.at(if ru.is_some() { "roughness_u" } else { "roughness_v" }),
+            "an anisotropic conductor needs both `roughness_u` and `roughness_v`",
+            "give both, or a single `roughness`",
+        )),
+        (r, None, None) => Ok(Ggx::from_roughness(unit_interval(&path.at("roughness"), r.unwrap_or(0.3), help)?)),
+    }
+}
+
+fn conductor_fresnel(
+    path: &FieldPath,
+    name: Option<&str>,
+    eta: Option<RgbDesc>,
+    k: Option<RgbDesc>,
+    base_color: Option<RgbDesc>,
+    specular_color: Option<RgbDesc>,
+) -> Result<Fresnel> {
+    let names = || METALS.iter().map(|m| m.name).collect::<Vec<_>>().join(", ");
+    let given = [name.is_some(), eta.is_some() || k.is_some(), base_color.is_some()];
+    if given.iter().filter(|&&g| g).count() > 1 {
+        let key = if base_color.is_some() {
+            "base_color"
+        } else if eta.is_some() {
+            "eta"
+        } else {
+            "k"
+        };
+        return Err(BuildError::new(
+            path.at(key),
+            "a conductor takes one Fresnel description: `metal`, or `eta` and `k`, or `base_color` (F82-tint)",
+            "keep one of them",
+        ));
+    }
+    if specular_color.is_some() && base_color.is_none() {
+        return Err(BuildError::new(
+            path.at("specular_color"),
+            "specular_color is the F82-tint model's tint and needs `base_color`",
+            "add base_color = [r, g, b], the reflectance at normal incidence",
+        ));
+    }
+    if let Some(n) = name {
+        return match metal(n) {
+            Some(m) => Ok(Fresnel::Conductor { eta: m.eta, k: m.k }),
+            None => Err(BuildError::new(
+                path.at("metal"),
+                format!("`{n}` is not a metal reflet knows"),
+                match closest(n, METALS.iter().map(|m| m.name)) {
+                    Some(near) => format!("did you mean `{near}`? The metals are: {}", names()),
+                    None => format!("the metals are: {}; or give eta and k", names()),
+                },
+            )),
+        };
+    }
+    match (eta, k, base_color) {
+        (Some(e), Some(k), _) => {
+            Ok(Fresnel::Conductor { eta: colour(&path.at("eta"), e, None)?, k: colour(&path.at("k"), k, None)? })
+        }
+        (Some(_), None, _) | (None, Some(_), _) => Err(BuildError::new(
+            path.at(if eta.is_some() { "eta" } else { "k" }),
+            "a complex index of refraction needs both `eta` and `k`",
+            "give both, per channel, e.g. eta = [0.14, 0.34, 1.49], k = [3.70, 2.55, 1.91] for gold",
+        )),
+        (None, None, Some(b)) => Ok(Fresnel::f82_tint(
+            albedo(&path.at("base_color"), b)?,
+            albedo(&path.at("specular_color"), specular_color.unwrap_or(RgbDesc([1.0; 3])))?,
+        )),
+        (None, None, None) => Err(BuildError::new(
+            path.clone(),
+            "a conductor needs its Fresnel: a named `metal`, `eta` and `k`, or `base_color`",
+            format!("e.g. metal = \"gold\" (one of: {})", names()),
+        )),
+    }
 }
 
 fn shape(path: &FieldPath, s: &ShapeDesc) -> Result<Shape> {
@@ -242,7 +475,7 @@ fn parallelogram(path: &FieldPath, corner: Vec3Desc, edge_u: Vec3Desc, edge_v: V
     Ok(Quad::new(corner, u, v))
 }
 
-fn light(path: &FieldPath, l: &LightDesc) -> Result<Light> {
+fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path) -> Result<Light> {
     Ok(match *l {
         LightDesc::Point { position, intensity } => Light::Point(PointLight {
             position: point(&path.at("position"), position)?,
@@ -276,28 +509,91 @@ fn light(path: &FieldPath, l: &LightDesc) -> Result<Light> {
             irradiance: colour(&path.at("irradiance"), irradiance, None)?,
         }),
         LightDesc::Quad { corner, edge_u, edge_v, radiance, power, samples } => {
-            let quad = parallelogram(path, corner, edge_u, edge_v)?;
-            let radiance = match (radiance, power) {
-                (Some(r), None) => colour(&path.at("radiance"), r, None)?,
-                (None, Some(p)) => QuadLight::radiance_from_power(colour(&path.at("power"), p, None)?, quad.area()),
+            let shape = Shape::Quad(parallelogram(path, corner, edge_u, edge_v)?);
+            area_light(path, shape, radiance, power, samples)?
+        }
+        LightDesc::Sphere { center, radius, radiance, power, samples } => {
+            let shape = Shape::Sphere(Sphere {
+                center: point(&path.at("center"), center)?,
+                radius: positive(&path.at("radius"), radius, "give the light a radius > 0")?,
+            });
+            area_light(path, shape, radiance, power, samples)?
+        }
+        LightDesc::Environment { radiance, ref file, scale, rotation } => {
+            let scale = non_negative(&path.at("scale"), scale, "scale multiplies the radiance; 1 leaves it as it is")?;
+            if !rotation.is_finite() {
+                return Err(BuildError::new(
+                    path.at("rotation"),
+                    format!("{rotation} is not finite"),
+                    "give the turn about +y in degrees",
+                ));
+            }
+            let map = match (radiance, file) {
+                (Some(r), None) => EnvironmentMap::Constant(colour(&path.at("radiance"), r, None)?),
+                (None, Some(f)) => {
+                    EnvironmentMap::Image(Box::new(environment_image(&path.at("file"), &base_dir.join(f))?))
+                }
                 _ => {
                     return Err(BuildError::new(
                         path.clone(),
-                        "a quad light needs exactly one of `radiance` and `power`",
-                        "give radiance = [r, g, b] in W/(m² sr), or power = [r, g, b] in W",
+                        "an environment light needs exactly one of `radiance` and `file`",
+                        "give radiance = [r, g, b] in W/(m² sr), or file = \"sky.exr\" (an equirectangular .exr or .hdr)",
                     ));
                 }
             };
-            if samples == 0 || samples > MAX_LIGHT_SAMPLES {
-                return Err(BuildError::new(
-                    path.at("samples"),
-                    format!("samples = {samples} is out of range"),
-                    format!("give between 1 and {MAX_LIGHT_SAMPLES} samples per shading point"),
-                ));
-            }
-            Light::Quad(QuadLight { quad, radiance, samples })
+            Light::Environment(EnvironmentLight { map, scale, rotation: rotation.to_radians() })
         }
     })
+}
+
+fn area_light(
+    path: &FieldPath,
+    shape: Shape,
+    radiance: Option<RgbDesc>,
+    power: Option<RgbDesc>,
+    samples: u32,
+) -> Result<Light> {
+    let radiance = match (radiance, power) {
+        (Some(r), None) => colour(&path.at("radiance"), r, None)?,
+        (None, Some(p)) => AreaLight::radiance_from_power(colour(&path.at("power"), p, None)?, shape.area()),
+        _ => {
+            return Err(BuildError::new(
+                path.clone(),
+                "an area light needs exactly one of `radiance` and `power`",
+                "give radiance = [r, g, b] in W/(m² sr), or power = [r, g, b] in W",
+            ));
+        }
+    };
+    if samples == 0 || samples > MAX_LIGHT_SAMPLES {
+        return Err(BuildError::new(
+            path.at("samples"),
+            format!("samples = {samples} is out of range"),
+            format!("give between 1 and {MAX_LIGHT_SAMPLES} samples per shading point"),
+        ));
+    }
+    Ok(Light::Area(AreaLight { shape, radiance, samples }))
+}
+
+/// Reads an equirectangular radiance image (.exr or .hdr, linear).
+fn environment_image(path: &FieldPath, file: &Path) -> Result<EnvironmentImage> {
+    let img = image::open(file).map_err(|e| {
+        BuildError::new(
+            path.clone(),
+            format!("cannot read the environment image {}: {e}", file.display()),
+            "give the path of an .exr or .hdr file, relative to the scene file",
+        )
+    })?;
+    let rgb = img.to_rgb32f();
+    let (w, h) = (rgb.width() as usize, rgb.height() as usize);
+    let texels: Vec<Rgb> = rgb.pixels().map(|p| Rgb::from(p.0)).collect();
+    if let Some(bad) = texels.iter().position(|c| !c.is_finite() || c.min_element() < 0.0) {
+        return Err(BuildError::new(
+            path.clone(),
+            format!("{}: texel ({}, {}) is negative or not finite", file.display(), bad % w, bad / w),
+            "fix the image; radiance is finite and ≥ 0",
+        ));
+    }
+    Ok(EnvironmentImage::new(w, h, texels))
 }
 
 fn point(path: &FieldPath, v: Vec3Desc) -> Result<Vec3> {
@@ -370,5 +666,90 @@ fn unit_interval(path: &FieldPath, x: f32, help: &str) -> Result<f32> {
         Ok(x)
     } else {
         Err(BuildError::new(path.clone(), format!("{x} is not in [0, 1]"), help))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::bsdf::Bsdf;
+    use crate::scene::{Overrides, SceneError, SceneFormat, load_str};
+
+    fn scene_with(material: &str) -> String {
+        format!("[camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, 1]\n\n[materials.m]\n{material}\n")
+    }
+
+    fn build(material: &str) -> Result<Bsdf, SceneError> {
+        let scene = load_str("test.toml", &scene_with(material), SceneFormat::Toml, &Overrides::default())?;
+        Ok(scene.materials[0].bsdf)
+    }
+
+    #[test]
+    fn every_new_material_builds() {
+        for (text, name) in [
+            ("type = \"oren-nayar\"\nsigma = 0.3", "oren-nayar (qualitative)"),
+            ("type = \"oren-nayar\"\nmodel = \"fujii\"\nroughness = 0.5", "oren-nayar (fujii)"),
+            ("type = \"oren-nayar\"\nmodel = \"eon\"\nroughness = 0.5", "oren-nayar (eon)"),
+            ("type = \"conductor\"\nmetal = \"gold\"\nroughness = 0.3", "conductor"),
+            ("type = \"conductor\"\neta = [0.2, 0.4, 1.4]\nk = [3.4, 2.3, 1.8]", "conductor"),
+            ("type = \"conductor\"\nbase_color = [0.9, 0.6, 0.3]\nspecular_color = [1, 0.9, 0.8]", "conductor"),
+            ("type = \"conductor\"\nmetal = \"copper\"\nroughness_u = 0.2\nroughness_v = 0.6", "conductor"),
+            ("type = \"metal-rough\"\nbase_color = [0.8, 0.1, 0.1]\nmetallic = 0\nroughness = 0.4", "metal-rough"),
+            ("type = \"rough-plastic\"\ndiffuse = [0.8, 0.1, 0.1]\nroughness = 0.3\nior = 1.5", "rough-plastic"),
+        ] {
+            let b = build(text).unwrap_or_else(|e| panic!("{text}: {e}"));
+            assert_eq!(b.name(), name);
+        }
+    }
+
+    #[test]
+    fn multiscatter_defaults() {
+        let on = |text: &str| match build(text).unwrap() {
+            Bsdf::CookTorrance(c) => c.multiscatter(),
+            Bsdf::Conductor(c) => c.multiscatter(),
+            Bsdf::MetalRough(m) => m.multiscatter(),
+            _ => unreachable!(),
+        };
+        assert!(on("type = \"cook-torrance\"\nmetalness = 1"));
+        assert!(!on("type = \"cook-torrance\"\nmetalness = 1\nmultiscatter = false"));
+        assert!(!on("type = \"cook-torrance\"\nmetalness = 1\ngeometry = \"schlick-ggx\""));
+        assert!(on("type = \"conductor\"\nmetal = \"silver\""));
+        assert!(on("type = \"metal-rough\""));
+        assert!(!on("type = \"metal-rough\"\nmultiscatter = false"));
+    }
+
+    /// Each refusal names the field, with its line and column, and says what to do.
+    #[test]
+    fn refusals_are_located_and_helpful() {
+        for (text, line, needle) in [
+            ("type = \"oren-nayar\"\nroughness = 0.3", 7, "takes `sigma`, not `roughness`"),
+            ("type = \"oren-nayar\"\nmodel = \"eon\"\nsigma = 0.3", 8, "takes `roughness`, not `sigma`"),
+            ("type = \"oren-nayar\"\nmodel = \"fujii\"\nroughness = 1.5", 8, "not in [0, 1]"),
+            (
+                "type = \"cook-torrance\"\ngeometry = \"schlick-ggx\"\nmultiscatter = true",
+                8,
+                "needs geometry = \"smith\"",
+            ),
+            ("type = \"conductor\"\nmetal = \"gild\"", 7, "not a metal"),
+            ("type = \"conductor\"\nmetal = \"gold\"\nbase_color = [1, 1, 1]", 8, "one Fresnel description"),
+            ("type = \"conductor\"\neta = [1, 1, 1]", 7, "both `eta` and `k`"),
+            ("type = \"conductor\"\nmetal = \"gold\"\nroughness = 0.2\nroughness_u = 0.1", 9, "not both"),
+            ("type = \"rough-plastic\"\nior = 0.5", 7, "index of refraction"),
+        ] {
+            let e = build(text).expect_err(text);
+            assert!(e.message.contains(needle), "{text}: {}", e.message);
+            assert_eq!(e.location.map(|l| l.0), Some(line), "{text}: {e:?}");
+            assert!(e.help.as_deref().is_some_and(|h| !h.is_empty()));
+        }
+        let e = build("type = \"conductor\"\nmetal = \"gild\"").unwrap_err();
+        assert!(e.help.unwrap().contains("did you mean `gold`?"));
+    }
+
+    #[test]
+    fn new_materials_round_trip() {
+        let text = scene_with("type = \"oren-nayar\"\nmodel = \"eon\"\nroughness = 0.5");
+        let desc = crate::scene::load::parse("t.toml", &text, SceneFormat::Toml).unwrap();
+        let again = toml::to_string(&desc).unwrap();
+        assert_eq!(crate::scene::load::parse("t.toml", &again, SceneFormat::Toml).unwrap(), desc);
+        assert!(!again.contains("sigma"), "{again}");
     }
 }

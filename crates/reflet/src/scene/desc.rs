@@ -65,6 +65,8 @@ pub struct RenderDesc {
     pub spp: u32,
     /// Seed of the random numbers.
     pub seed: u64,
+    /// The sequence of random numbers.
+    pub sampler: SamplerDesc,
     /// The integrator.
     pub integrator: IntegratorDesc,
     /// Radiance of rays that leave the scene (lights nothing).
@@ -80,6 +82,7 @@ impl Default for RenderDesc {
             height: 400,
             spp: 32,
             seed: 0,
+            sampler: SamplerDesc::Sobol,
             integrator: IntegratorDesc::Direct,
             background: RgbDesc([0.0; 3]),
             display: DisplayDesc::Srgb,
@@ -93,6 +96,18 @@ impl Default for RenderDesc {
 pub enum IntegratorDesc {
     /// First hit, shadow rays to every light.
     Direct,
+}
+
+/// `sampler = "sobol" | "stratified" | "independent"`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SamplerDesc {
+    /// Owen-scrambled Sobol.
+    Sobol,
+    /// Independent numbers, pixel positions jittered in strata.
+    Stratified,
+    /// Independent numbers.
+    Independent,
 }
 
 /// `display = "srgb" | "linear"`.
@@ -180,14 +195,20 @@ pub enum MaterialDesc {
         #[serde(default = "grey")]
         reflectance: RgbDesc,
     },
-    /// `type = "oren-nayar"`: the qualitative model.
+    /// `type = "oren-nayar"`: rough diffuse, `model = "qualitative"` (default), `"fujii"` or `"eon"`.
     OrenNayar {
         /// Facet albedo ρ.
         #[serde(default = "grey")]
         reflectance: RgbDesc,
-        /// Slope deviation σ, radians.
-        #[serde(default)]
-        sigma: f32,
+        /// Which Oren-Nayar model.
+        #[serde(default, skip_serializing_if = "OrenNayarModelDesc::is_default")]
+        model: OrenNayarModelDesc,
+        /// Slope deviation σ, radians (qualitative only; default 0).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        sigma: Option<f32>,
+        /// Roughness in [0, 1] (fujii and eon only; default 0).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        roughness: Option<f32>,
     },
     /// `type = "plastic"`: Lambert + Phong.
     Plastic {
@@ -224,7 +245,103 @@ pub enum MaterialDesc {
         /// σ of the Oren-Nayar diffuse part in radians; defaults to `roughness`.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         diffuse_sigma: Option<f32>,
+        /// Kulla-Conty energy compensation of the specular lobe; default true with `geometry = "smith"`,
+        /// false with `"schlick-ggx"` (which refuses true).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        multiscatter: Option<bool>,
     },
+    /// `type = "conductor"`: a rough metal (GGX, isotropic or anisotropic).
+    Conductor {
+        /// A named metal of the built-in table (exact Fresnel with its complex index).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        metal: Option<String>,
+        /// Real part of the complex index of refraction, per channel (with `k`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        eta: Option<RgbDesc>,
+        /// Extinction coefficient, per channel (with `eta`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        k: Option<RgbDesc>,
+        /// F0 of the F82-tint model (OpenPBR's metal).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        base_color: Option<RgbDesc>,
+        /// The F82-tint model's tint at 82° (default white, which is Schlick).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        specular_color: Option<RgbDesc>,
+        /// Isotropic roughness r, α = r² (default 0.3).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        roughness: Option<f32>,
+        /// Roughness along the first tangent (with `roughness_v`, instead of `roughness`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        roughness_u: Option<f32>,
+        /// Roughness along the second tangent.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        roughness_v: Option<f32>,
+        /// Kulla-Conty energy compensation (default true).
+        #[serde(default = "yes")]
+        multiscatter: bool,
+    },
+    /// `type = "metal-rough"`: glTF 2.0's metallic-roughness BRDF (defaults as glTF's).
+    MetalRough {
+        /// Base colour (default white).
+        #[serde(default = "white")]
+        base_color: RgbDesc,
+        /// Metalness in [0, 1] (default 1).
+        #[serde(default = "one")]
+        metallic: f32,
+        /// Roughness in [0, 1], α = r² (default 1).
+        #[serde(default = "one")]
+        roughness: f32,
+        /// Kulla-Conty energy compensation (default true).
+        #[serde(default = "yes")]
+        multiscatter: bool,
+    },
+    /// `type = "rough-plastic"`: a GGX dielectric coat over a diffuse base.
+    RoughPlastic {
+        /// Base albedo (default 0.5 grey).
+        #[serde(default = "grey")]
+        diffuse: RgbDesc,
+        /// Coat roughness in [0, 1], α = r² (default 0.3).
+        #[serde(default = "default_coat_roughness")]
+        roughness: f32,
+        /// Coat index of refraction (default 1.5).
+        #[serde(default = "default_ior")]
+        ior: f32,
+    },
+}
+
+/// `model` of `oren-nayar`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OrenNayarModelDesc {
+    /// Oren & Nayar 1994's qualitative model (the seed's), parameter `sigma`.
+    #[default]
+    Qualitative,
+    /// Fujii's improved model, parameter `roughness`.
+    Fujii,
+    /// Portsmouth, Kutz & Hill 2024's energy-preserving model, parameter `roughness`.
+    Eon,
+}
+
+impl OrenNayarModelDesc {
+    fn is_default(&self) -> bool {
+        *self == OrenNayarModelDesc::Qualitative
+    }
+}
+
+fn yes() -> bool {
+    true
+}
+fn one() -> f32 {
+    1.0
+}
+fn white() -> RgbDesc {
+    RgbDesc([1.0; 3])
+}
+fn default_coat_roughness() -> f32 {
+    0.3
+}
+fn default_ior() -> f32 {
+    1.5
 }
 
 fn grey() -> RgbDesc {
@@ -274,6 +391,10 @@ pub struct ObjectDesc {
     pub shape: ShapeDesc,
     /// The name of a `[materials.NAME]` table.
     pub material: String,
+    /// Radiance the surface emits on the side of its normal, W/(m² sr): the object becomes an area
+    /// light.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub emission: Option<RgbDesc>,
 }
 
 /// A shape, chosen by `type`.
@@ -369,6 +490,37 @@ pub enum LightDesc {
         /// Samples per shading point.
         #[serde(default = "default_light_samples")]
         samples: u32,
+    },
+    /// `type = "sphere"`: a spherical area light, emitting outward.
+    Sphere {
+        /// Centre.
+        center: Vec3Desc,
+        /// Radius (> 0).
+        radius: f32,
+        /// Emitted radiance, W/(m² sr). Give this or `power`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        radiance: Option<RgbDesc>,
+        /// Emitted power, W. Give this or `radiance`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        power: Option<RgbDesc>,
+        /// Samples per shading point.
+        #[serde(default = "default_light_samples")]
+        samples: u32,
+    },
+    /// `type = "environment"`: light from every direction, a colour or an equirectangular image.
+    Environment {
+        /// Constant radiance, W/(m² sr). Give this or `file`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        radiance: Option<RgbDesc>,
+        /// An equirectangular `.hdr` or `.exr` image, relative to the scene file.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        file: Option<String>,
+        /// Multiplies the radiance.
+        #[serde(default = "one")]
+        scale: f32,
+        /// Turn about +y, degrees.
+        #[serde(default)]
+        rotation: f32,
     },
 }
 

@@ -29,6 +29,8 @@ pub struct RenderSettings {
     pub spp: u32,
     /// Seed of every random number.
     pub seed: u64,
+    /// The sequence the random numbers come from.
+    pub sampler: crate::sampling::SamplerKind,
     /// PNG encoding.
     pub display: Display,
 }
@@ -74,6 +76,8 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Every light.
     pub lights: Vec<Light>,
+    /// Index into [`Scene::lights`] of the environment light, if there is one.
+    pub environment: Option<u32>,
     /// The file's metadata.
     pub info: desc::InfoDesc,
     /// A hash of everything in the description that changes the film's samples, except the sample count
@@ -92,6 +96,11 @@ pub struct Scene {
 /// Assets read from other files (meshes, textures) must be folded in by the builder with
 /// [`ContentHasher::write`], since the description only names them.
 pub fn content_hash(desc: &desc::SceneDesc) -> u64 {
+    content_hasher(desc).finish()
+}
+
+/// The hasher behind [`content_hash`], for the builder to fold in the assets it reads.
+pub fn content_hasher(desc: &desc::SceneDesc) -> ContentHasher {
     let mut canonical = desc.clone();
     canonical.info = Default::default();
     canonical.render.display = desc::DisplayDesc::Srgb;
@@ -99,7 +108,7 @@ pub fn content_hash(desc: &desc::SceneDesc) -> u64 {
     canonical.render.seed = 0;
     let mut hasher = ContentHasher::default();
     hasher.write(&serde_json::to_vec(&canonical).expect("a description always serialises"));
-    hasher.finish()
+    hasher
 }
 
 /// 64-bit FNV-1a (Fowler, Noll & Vo): not cryptographic, but every input byte changes the result, which
@@ -151,12 +160,23 @@ impl Scene {
         self.objects.iter().any(|o| o.shape.intersect(ray, t_max).is_some())
     }
 
-    /// Radiance emitted by light `light` toward direction `w_out`.
+    /// Radiance emitted by area light `light` toward direction `w_out` at a point of geometric normal
+    /// `n` (as the shape defines it).
     #[inline]
-    pub fn emitted(&self, light: u32, w_out: Vec3) -> Rgb {
+    pub fn emitted(&self, light: u32, n: Vec3, w_out: Vec3) -> Rgb {
         match &self.lights[light as usize] {
-            Light::Quad(q) => q.emitted(w_out),
+            Light::Area(a) => a.emitted(n, w_out),
             _ => Rgb::ZERO,
+        }
+    }
+
+    /// Radiance of a ray that leaves the scene in direction `dir`: the environment's, or else the
+    /// background colour (which lights nothing).
+    #[inline]
+    pub fn escaped(&self, dir: Vec3) -> Rgb {
+        match self.environment.map(|i| &self.lights[i as usize]) {
+            Some(Light::Environment(env)) => env.radiance(dir),
+            _ => self.background,
         }
     }
 }
