@@ -40,14 +40,26 @@ fn text() -> impl Strategy<Value = Option<String>> {
 fn render() -> impl Strategy<Value = RenderDesc> {
     let sampler = prop_oneof![Just(SamplerDesc::Sobol), Just(SamplerDesc::Stratified), Just(SamplerDesc::Independent)];
     let display = prop_oneof![Just(DisplayDesc::Srgb), Just(DisplayDesc::Linear)];
-    (any::<u32>(), any::<u32>(), any::<u32>(), any::<u64>(), sampler, rgb(), display).prop_map(
-        |(width, height, spp, seed, sampler, background, display)| RenderDesc {
+    let strategy = prop_oneof![Just(StrategyDesc::Mis), Just(StrategyDesc::Light), Just(StrategyDesc::Bsdf)];
+    let integrator = prop_oneof![
+        Just(IntegratorDesc::Direct),
+        (any::<u32>(), any::<u32>(), strategy, proptest::option::of(num())).prop_map(
+            |(max_depth, rr_depth, strategy, clamp_biased)| IntegratorDesc::Path {
+                max_depth,
+                rr_depth,
+                strategy,
+                clamp_biased
+            }
+        ),
+    ];
+    (any::<u32>(), any::<u32>(), any::<u32>(), any::<u64>(), sampler, integrator, rgb(), display).prop_map(
+        |(width, height, spp, seed, sampler, integrator, background, display)| RenderDesc {
             width,
             height,
             spp,
             seed,
             sampler,
-            integrator: IntegratorDesc::Direct,
+            integrator,
             background,
             display,
         },
