@@ -50,13 +50,7 @@ pub struct PathSettings {
 #[inline]
 pub fn power_heuristic(a: f32, b: f32) -> f32 {
     let (a2, b2) = (a * a, b * b);
-    if a2 == 0.0 {
-        0.0
-    } else if b2.is_infinite() {
-        0.0
-    } else {
-        a2 / (a2 + b2)
-    }
+    if a2 == 0.0 || b2.is_infinite() { 0.0 } else { a2 / (a2 + b2) }
 }
 
 /// What the previous vertex knew when it sampled the BSDF: where it was and with which density, to
