@@ -77,9 +77,10 @@ pub fn say(line: &str) {
     let _ = writeln!(std::io::stdout(), "{line}");
 }
 
+/// Every error is one line (control characters from file names or scene text are escaped).
 fn report_error(message: &str) {
     use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "error: {message}");
+    let _ = writeln!(std::io::stderr(), "error: {}", reflet::scene::error::one_line(message));
 }
 
 fn check(path: &std::path::Path) -> Result<(), Failure> {

@@ -80,18 +80,32 @@ pub struct SceneError {
     pub help: Option<String>,
 }
 
+/// One line, always: names and values quoted from the file (a material called "a\nb") may hold control
+/// characters, which are written escaped.
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        write!(f, "{}", self.file)?;
+        write!(f, "{}", one_line(&self.file))?;
         if let Some((line, column)) = self.location {
             write!(f, ":{line}:{column}")?;
         }
-        write!(f, ": {}", self.message)?;
+        write!(f, ": {}", one_line(&self.message))?;
         if let Some(help) = &self.help {
-            write!(f, " (help: {help})")?;
+            write!(f, " (help: {})", one_line(help))?;
         }
         Ok(())
     }
+}
+
+/// `text` with its control characters (newlines, tabs, escapes…) written as Rust escapes (`\n`,
+/// `\u{1b}`), so that it prints on one line and cannot drive the terminal.
+pub fn one_line(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text.chars().any(char::is_control) {
+        return text.into();
+    }
+    text.chars()
+        .map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() })
+        .collect::<String>()
+        .into()
 }
 
 /// 1-based (line, column) of byte offset `offset` in `text`, the column counted in characters.
@@ -166,6 +180,17 @@ mod tests {
         );
         assert_eq!(did_you_mean("unknown field `zzzzzzzz`, expected `radius`"), None);
         assert_eq!(did_you_mean("missing field `radius`"), None);
+    }
+
+    #[test]
+    fn messages_stay_on_one_line() {
+        let e = SceneError {
+            file: "a\nb.toml".into(),
+            location: Some((1, 2)),
+            message: "material `x\ny` \u{1b}[31m".into(),
+            help: Some("tab\there".into()),
+        };
+        assert_eq!(e.to_string(), "a\\nb.toml:1:2: material `x\\ny` \\u{1b}[31m (help: tab\\there)");
     }
 
     #[test]
