@@ -28,6 +28,16 @@ pub struct EnvironmentImage {
 }
 
 impl EnvironmentImage {
+    /// `(width, height)` in texels.
+    pub fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+
+    /// The texels, row-major from the zenith down.
+    pub fn texels(&self) -> &[Rgb] {
+        &self.texels
+    }
+
     /// An image of `width × height` linear radiance texels, row-major from the zenith down.
     pub fn new(width: usize, height: usize, texels: Vec<Rgb>) -> Self {
         assert_eq!(texels.len(), width * height, "texels and size differ");

@@ -201,6 +201,21 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     geometry_stats.bytes += top.bytes;
     geometry_stats.build_seconds = started.elapsed().as_secs_f64();
 
+    // The description names image files; their content is part of the scene too.
+    let mut hash = super::content_hasher(desc);
+    for light in &lights {
+        if let Light::Environment(EnvironmentLight { map: EnvironmentMap::Image(image), .. }) = light {
+            let (w, h) = image.size();
+            hash.write(&(w as u64).to_le_bytes());
+            hash.write(&(h as u64).to_le_bytes());
+            for t in image.texels() {
+                hash.write(&t.x.to_le_bytes());
+                hash.write(&t.y.to_le_bytes());
+                hash.write(&t.z.to_le_bytes());
+            }
+        }
+    }
+
     let scene = Scene {
         settings,
         camera,
@@ -215,6 +230,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
         top_level,
         warnings,
         geometry_stats,
+        content_hash: hash.finish(),
     };
     Ok(scene.with_light_selection())
 }
