@@ -197,7 +197,9 @@ fn camera(c: &CameraDesc, s: &RenderSettings) -> Result<Camera> {
     Ok(Camera::new(position, look_at, up, c.fov_y, s.width, s.height))
 }
 
-fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
+/// Validates one material description and builds its reflectance model; errors name fields under `path`
+/// (a scene's `materials.NAME`, or `material` for one given inline).
+pub fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
     Ok(match *m {
         MaterialDesc::Lambert { reflectance } => {
             Bsdf::Lambert(Lambert { reflectance: albedo(&path.at("reflectance"), reflectance)? })

@@ -1,8 +1,9 @@
 //! Reading scene files (TOML, or JSON with the same schema) into a [`SceneDesc`], and locating errors.
 
-use super::desc::SceneDesc;
+use super::desc::{MaterialDesc, SceneDesc};
 use super::error::{BuildError, FieldPath, PathSegment, SceneError, did_you_mean, line_column};
 use super::{Scene, build};
+use crate::bsdf::Bsdf;
 use std::path::Path;
 use toml::de::DeTable;
 
@@ -126,6 +127,45 @@ pub fn parse(name: &str, text: &str, format: SceneFormat) -> Result<SceneDesc, S
     }
 }
 
+/// What an inline material is parsed inside: `material = { BODY }`.
+const INLINE_PREFIX: &str = "material = { ";
+
+/// One material given as the body of a TOML inline table, e.g. `type = "cook-torrance", roughness = 0.3`
+/// (braces around it are accepted too), read and built by the same code as a scene file's
+/// `[materials.NAME]` table, so it meets the same checks and the same messages. `name` (e.g.
+/// `--material`) stands in for the file name in errors, whose line and column are inside `body`.
+pub fn inline_material(name: &str, body: &str) -> Result<(MaterialDesc, Bsdf), SceneError> {
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Inline {
+        material: MaterialDesc,
+    }
+    let trimmed = body.trim();
+    let (inner, inner_start) = match trimmed.strip_prefix('{').and_then(|t| t.strip_suffix('}')) {
+        Some(inner) => (inner, body.find('{').map_or(0, |i| i + 1)),
+        None => (body, 0),
+    };
+    let text = format!("{INLINE_PREFIX}{inner} }}\n");
+    let in_body = |offset: usize| {
+        let o = offset.saturating_sub(INLINE_PREFIX.len()).min(inner.len());
+        line_column(body, inner_start + o)
+    };
+    let desc = toml::from_str::<Inline>(&text)
+        .map_err(|e| {
+            let message = e.message().trim_end().replace('\n', "; ");
+            let offset = e.span().map(|span| unknown_key_offset(&text, span.clone(), &message).unwrap_or(span.start));
+            SceneError { file: name.to_owned(), location: offset.map(in_body), help: help_for_parse(&message), message }
+        })?
+        .material;
+    let bsdf = build::material(&FieldPath::key("material"), &desc).map_err(|e| {
+        let location = toml_span(&text, &e.path).map(in_body);
+        let field = FieldPath(e.path.0.iter().skip(1).cloned().collect());
+        let message = if field.0.is_empty() { e.message } else { format!("{field}: {}", e.message) };
+        SceneError { file: name.to_owned(), location, message, help: Some(e.help) }
+    })?;
+    Ok((desc, bsdf))
+}
+
 /// serde reports an unknown field of a tagged enum (a material, a shape) at the start of its table;
 /// the key itself, found in that table (up to the next table header), is a better place to point at.
 fn unknown_key_offset(text: &str, span: std::ops::Range<usize>, message: &str) -> Option<usize> {
@@ -207,4 +247,40 @@ fn toml_span(text: &str, path: &FieldPath) -> Option<usize> {
         }
     }
     Some(offset)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inline_materials_build_like_scene_tables() {
+        let (desc, bsdf) =
+            inline_material("--material", r#"type = "cook-torrance", roughness = 0.3, metalness = 1"#).unwrap();
+        assert!(matches!(desc, MaterialDesc::CookTorrance { metalness: 1.0, .. }));
+        assert_eq!(bsdf.name(), "cook-torrance");
+        let (_, braces) = inline_material("--material", r#" { type = "lambert", reflectance = 0.8 } "#).unwrap();
+        assert_eq!(braces.name(), "lambert");
+    }
+
+    /// Refusals point at the column inside the given string, with the builder's and the parser's words.
+    #[test]
+    fn inline_refusals_are_located_in_the_string() {
+        for (body, column, needle) in [
+            (r#"type = "cook-torrance", roughness = 1.5"#, 37, "roughness: "),
+            (r#"type = "cook-torrance", rougness = 0.3"#, 25, "unknown field `rougness`"),
+            (r#"type = "lamber""#, 8, "unknown variant `lamber`"),
+            (r#"type = "conductor", metal = "gild""#, 29, "not a metal"),
+            (r#"type = "lambert", reflectance = "#, 33, ""), // the end of the string
+            (r#"{ type = "oren-nayar", roughness = 0.3 }"#, 36, "takes `sigma`"),
+        ] {
+            let e = inline_material("--material", body).expect_err(body);
+            assert_eq!(e.location, Some((1, column)), "{body}: {e}");
+            assert!(e.message.contains(needle), "{body}: {e}");
+            assert!(!e.to_string().contains('\n'), "{e}");
+            assert!(e.to_string().starts_with(&format!("--material:1:{column}: ")), "{e}");
+        }
+        let e = inline_material("--material", r#"type = "lamber""#).unwrap_err();
+        assert!(e.help.unwrap().contains("did you mean `lambert`?"));
+    }
 }
