@@ -1,5 +1,6 @@
-//! `reflet`: render scenes, reproduce the seed report's figures, validate scene files.
+//! `reflet`: render scenes, reproduce the seed report's figures, validate scene files, and study BRDFs.
 
+mod brdf;
 mod figures;
 mod render_cmd;
 
@@ -30,6 +31,11 @@ enum Command {
         /// The scene file (.toml or .json).
         scene: PathBuf,
     },
+    /// The BRDF laboratory: plot a lobe, measure albedo, light a sphere, run the validation battery.
+    Brdf {
+        #[command(subcommand)]
+        command: brdf::BrdfCommand,
+    },
 }
 
 /// A failure, with the exit code it maps to.
@@ -52,6 +58,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render_cmd::run(args),
         Command::Figures(args) => figures::run(args),
         Command::Check { scene } => check(&scene),
+        Command::Brdf { command } => brdf::run(command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,460 @@
+//! `reflet brdf`: the BRDF laboratory. Materials come inline (`--material 'type = "lambert"'`, the body
+//! of a TOML inline table, read by the scene file's own parser and builder) or by name from a scene file;
+//! each subcommand plots, measures or checks them, and writes its numbers as CSV or JSON on request.
+//!
+//! * `plot`: the lobe in the plane of incidence, a polar plot ([`lobe`]);
+//! * `albedo`: directional albedo against θo, with the furnace result ([`albedo`]);
+//! * `sphere`: the lit sphere under a directional light, rendered by the library ([`sphere`]);
+//! * `check`: the validation battery and its verdicts ([`check`]).
+
+mod albedo;
+mod chart;
+mod check;
+mod lobe;
+mod sphere;
+
+use crate::Failure;
+use clap::{Args, Subcommand};
+use reflet::bsdf::Bsdf;
+use reflet::scene::desc::{MaterialDesc, RgbDesc};
+use reflet::scene::error::{FieldPath, closest};
+use reflet::scene::{SceneFormat, build, load};
+use std::path::{Path, PathBuf};
+
+/// The subcommands of `reflet brdf`.
+#[derive(Subcommand)]
+pub enum BrdfCommand {
+    /// The lobe in the plane of incidence: f·cos θo (or f) against θo, a polar plot (PNG or SVG).
+    Plot(lobe::PlotArgs),
+    /// Directional albedo against θo, with each model's furnace (white-parameter) albedo.
+    Albedo(albedo::AlbedoArgs),
+    /// The lit sphere: each material on a unit sphere under a directional light, side by side.
+    Sphere(sphere::SphereArgs),
+    /// The validation battery (χ², sampling, reciprocity, albedo, finiteness) and a verdict table.
+    Check(check::CheckArgs),
+}
+
+pub fn run(command: BrdfCommand) -> Result<(), Failure> {
+    match command {
+        BrdfCommand::Plot(args) => lobe::run(args),
+        BrdfCommand::Albedo(args) => albedo::run(args),
+        BrdfCommand::Sphere(args) => sphere::run(args),
+        BrdfCommand::Check(args) => check::run(args),
+    }
+}
+
+/// Where the materials come from (shared by every subcommand).
+#[derive(Args, Clone, Debug, Default)]
+pub struct MaterialArgs {
+    /// A material: the body of a TOML inline table, as in a scene's [materials.NAME], e.g.
+    /// 'type = "cook-torrance", roughness = 0.3, metalness = 1'. Repeat to compare several.
+    #[arg(short, long = "material", value_name = "TOML")]
+    pub materials: Vec<String>,
+    /// A scene file (.toml or .json) to take materials from: those named by --name, or all of them.
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<PathBuf>,
+    /// A material of --scene, by its name in [materials.NAME]. Repeat for several.
+    #[arg(long = "name", value_name = "NAME", requires = "scene")]
+    pub names: Vec<String>,
+    /// The legend label of each material in turn: the --material ones first, then the scene's.
+    /// Default: the type and parameters of an inline material, the name of a scene's.
+    #[arg(long = "label", value_name = "TEXT")]
+    pub labels: Vec<String>,
+}
+
+/// A material ready for the laboratory.
+#[derive(Clone, Debug)]
+pub struct LabMaterial {
+    /// The legend label.
+    pub label: String,
+    /// The model, as given.
+    pub bsdf: Bsdf,
+    /// The same model with white parameters (reflectances and F = 1), for the furnace test.
+    pub white: Bsdf,
+    /// The description it was built from.
+    pub desc: MaterialDesc,
+}
+
+impl MaterialArgs {
+    /// Reads, validates and labels every material given; at least one is required.
+    pub fn load(&self) -> Result<Vec<LabMaterial>, Failure> {
+        let mut out = Vec::new();
+        let several = self.materials.len() > 1;
+        for (i, body) in self.materials.iter().enumerate() {
+            let name = if several { format!("--material #{}", i + 1) } else { "--material".to_owned() };
+            let (desc, bsdf) = load::inline_material(&name, body)?;
+            out.push(lab_material(inline_label(body), desc, bsdf)?);
+        }
+        if let Some(path) = &self.scene {
+            out.extend(scene_materials(path, &self.names)?);
+        }
+        if out.is_empty() {
+            return Err(Failure::Input(
+                "no material given: add --material 'type = \"lambert\", reflectance = 0.5' or --scene FILE [--name NAME] (docs/scene-format.md lists the types)".into(),
+            ));
+        }
+        if self.labels.len() > out.len() {
+            return Err(Failure::Input(format!(
+                "{} labels for {} materials: give at most one --label per material",
+                self.labels.len(),
+                out.len()
+            )));
+        }
+        for (m, label) in out.iter_mut().zip(&self.labels) {
+            m.label = label.clone();
+        }
+        Ok(out)
+    }
+}
+
+fn lab_material(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<LabMaterial, Failure> {
+    let white = build::material(&FieldPath::key("material"), &white_parameters(&desc))
+        .map_err(|e| Failure::Runtime(format!("{label}: the white-parameter model does not build: {}", e.message)))?;
+    Ok(LabMaterial { label, bsdf, white, desc })
+}
+
+/// The named materials of a scene file (all of them when `names` is empty), the whole scene validated
+/// first so that its errors are the scene loader's.
+fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Failure> {
+    let scene = load::load_file(path, &Default::default())?;
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| Failure::Input(format!("{shown}: cannot read: {e}")))?;
+    let desc = load::parse(&shown, &text, SceneFormat::from_path(path))?;
+    let wanted: Vec<&str> = if names.is_empty() {
+        desc.materials.keys().map(String::as_str).collect()
+    } else {
+        names.iter().map(String::as_str).collect()
+    };
+    if wanted.is_empty() {
+        return Err(Failure::Input(format!("{shown}: the scene defines no material")));
+    }
+    let mut out = Vec::new();
+    for name in wanted {
+        let Some(m) = desc.materials.get(name) else {
+            let defined: Vec<&str> = desc.materials.keys().map(String::as_str).collect();
+            let help = match closest(name, defined.iter().copied()) {
+                Some(near) => format!("did you mean `{near}`?"),
+                None => format!("the scene defines: {}", defined.join(", ")),
+            };
+            return Err(Failure::Input(format!("{shown}: no material `{name}` (help: {help})")));
+        };
+        let bsdf =
+            scene.materials.iter().find(|s| s.name == name).map(|s| s.bsdf).ok_or_else(|| {
+                Failure::Runtime(format!("{shown}: material `{name}` is described but was not built"))
+            })?;
+        out.push(lab_material(name.to_owned(), m.clone(), bsdf)?);
+    }
+    Ok(out)
+}
+
+/// The furnace's version of a material: every reflectance and F0 set to 1, conductors given F = 1;
+/// Phong plastic keeps its diffuse-to-specular ratio with kd + ks = 1 (its white is not kd = ks = 1,
+/// which reflects up to twice what it receives by construction). Roughness and the other parameters
+/// stay.
+pub fn white_parameters(desc: &MaterialDesc) -> MaterialDesc {
+    let one = RgbDesc([1.0; 3]);
+    let mut w = desc.clone();
+    match &mut w {
+        MaterialDesc::Lambert { reflectance } | MaterialDesc::OrenNayar { reflectance, .. } => *reflectance = one,
+        MaterialDesc::Plastic { diffuse, specular, .. } => {
+            let mean = |c: &RgbDesc| c.0.iter().sum::<f32>() / 3.0;
+            let (kd, ks) = (mean(diffuse), mean(specular));
+            let (kd, ks) = if kd + ks > 0.0 { (kd / (kd + ks), ks / (kd + ks)) } else { (1.0, 0.0) };
+            *diffuse = RgbDesc([kd; 3]);
+            *specular = RgbDesc([ks; 3]);
+        }
+        MaterialDesc::CookTorrance { diffuse, specular, .. } => {
+            *diffuse = one;
+            *specular = one;
+        }
+        MaterialDesc::Conductor { metal, eta, k, base_color, specular_color, .. } => {
+            *metal = None;
+            *eta = None;
+            *k = None;
+            *base_color = Some(one);
+            *specular_color = None;
+        }
+        MaterialDesc::MetalRough { base_color, .. } => *base_color = one,
+        MaterialDesc::RoughPlastic { diffuse, .. } => *diffuse = one,
+    }
+    w
+}
+
+/// A legend entry: the label, and the model when the label does not name it.
+pub fn legend_label(label: &str, model: &str) -> String {
+    let kind = model.split(' ').next().unwrap_or(model);
+    if label.contains(kind) { label.to_owned() } else { format!("{label} ({model})") }
+}
+
+/// A label for an inline material: its type, then its other `key=value` pairs in the order given, e.g.
+/// `cook-torrance (roughness=0.3, metalness=1)`.
+fn inline_label(body: &str) -> String {
+    let body = body.trim();
+    let body = body.strip_prefix('{').and_then(|b| b.strip_suffix('}')).unwrap_or(body);
+    let mut kind = None;
+    let mut rest = Vec::new();
+    for pair in split_top_level(body) {
+        let Some((key, value)) = pair.split_once('=') else { continue };
+        let (key, value) = (key.trim(), value.split_whitespace().collect::<Vec<_>>().join(" "));
+        if key == "type" {
+            kind = Some(value.trim_matches(['"', '\'']).to_owned());
+        } else {
+            rest.push(format!("{key}={}", value.trim_matches(['"', '\''])));
+        }
+    }
+    let kind = kind.unwrap_or_default();
+    if rest.is_empty() { kind } else { format!("{kind} ({})", rest.join(", ")) }
+}
+
+/// `a = 1, b = [1, 2], c = "x, y"` → the three pairs: commas outside brackets and quotes.
+fn split_top_level(s: &str) -> Vec<&str> {
+    let (mut depth, mut quote, mut start, mut out) = (0i32, None, 0, Vec::new());
+    for (i, c) in s.char_indices() {
+        match (quote, c) {
+            (Some(q), c) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '"' | '\'') => quote = Some(c),
+            (None, '[' | '{') => depth += 1,
+            (None, ']' | '}') => depth -= 1,
+            (None, ',') if depth == 0 => {
+                out.push(&s[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    out.push(&s[start..]);
+    out
+}
+
+/// `--json [FILE]` and `--csv [FILE]`: the numbers, to stdout or to a file.
+#[derive(Args, Clone, Debug, Default)]
+pub struct DataArgs {
+    /// Write the numbers as JSON, to FILE or (without one, or with -) to stdout.
+    #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "-", conflicts_with = "csv")]
+    pub json: Option<PathBuf>,
+    /// Write the numbers as CSV, to FILE or (without one, or with -) to stdout.
+    #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "-")]
+    pub csv: Option<PathBuf>,
+}
+
+/// A table of numbers written as JSON or CSV.
+pub enum DataFormat {
+    Json,
+    Csv,
+}
+
+impl DataArgs {
+    fn target(&self) -> Option<(DataFormat, &Path)> {
+        match (&self.json, &self.csv) {
+            (Some(p), _) => Some((DataFormat::Json, p)),
+            (_, Some(p)) => Some((DataFormat::Csv, p)),
+            _ => None,
+        }
+    }
+
+    /// Whether the numbers go to stdout (then nothing else may).
+    pub fn to_stdout(&self) -> bool {
+        self.target().is_some_and(|(_, p)| p == Path::new("-"))
+    }
+
+    /// Whether any numbers were asked for.
+    pub fn wanted(&self) -> bool {
+        self.target().is_some()
+    }
+
+    /// Refuses a data file in a folder that does not exist, before any work.
+    pub fn check(&self) -> Result<(), Failure> {
+        match self.target() {
+            Some((_, p)) if p != Path::new("-") => check_folder(p),
+            _ => Ok(()),
+        }
+    }
+
+    /// Writes the numbers: `json` or `csv`, whichever was asked for.
+    pub fn write(&self, json: impl FnOnce() -> serde_json::Value, csv: impl FnOnce() -> Csv) -> Result<(), Failure> {
+        let Some((format, path)) = self.target() else { return Ok(()) };
+        let text = match format {
+            DataFormat::Json => {
+                serde_json::to_string_pretty(&json()).map_err(|e| Failure::Runtime(format!("JSON: {e}")))? + "\n"
+            }
+            DataFormat::Csv => csv().text(),
+        };
+        if path == Path::new("-") {
+            use std::io::Write;
+            let _ = std::io::stdout().write_all(text.as_bytes());
+            Ok(())
+        } else {
+            write_atomically(path, text.as_bytes())?;
+            Ok(())
+        }
+    }
+}
+
+/// Rows of comma-separated values with a header.
+pub struct Csv {
+    rows: Vec<Vec<String>>,
+}
+
+impl Csv {
+    pub fn new(header: &[&str]) -> Self {
+        Csv { rows: vec![header.iter().map(|s| s.to_string()).collect()] }
+    }
+
+    pub fn row(&mut self, fields: Vec<String>) {
+        self.rows.push(fields);
+    }
+
+    fn text(&self) -> String {
+        let quote = |f: &String| {
+            if f.contains([',', '"', '\n']) { format!("\"{}\"", f.replace('"', "\"\"")) } else { f.clone() }
+        };
+        self.rows.iter().map(|r| r.iter().map(quote).collect::<Vec<_>>().join(",") + "\n").collect()
+    }
+}
+
+/// Refuses a path whose folder does not exist.
+pub fn check_folder(path: &Path) -> Result<(), Failure> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        return Err(Failure::Input(format!(
+            "{}: the folder {} does not exist; create it first",
+            path.display(),
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
+/// Refuses an image path whose extension is not one of `allowed` or whose folder does not exist.
+pub fn check_image_path(path: &Path, allowed: &[&str]) -> Result<(), Failure> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if !ext.as_deref().is_some_and(|e| allowed.contains(&e)) {
+        return Err(Failure::Input(format!(
+            "{}: unknown image format; use {}",
+            path.display(),
+            allowed.iter().map(|e| format!(".{e}")).collect::<Vec<_>>().join(" or ")
+        )));
+    }
+    check_folder(path)
+}
+
+/// Writes next to `path` and renames, so that a reader never sees half a file.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path)).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Failure::Runtime(format!("{}: cannot write: {e}", path.display()))
+    })
+}
+
+/// The image to write: `-o`, or `default` when no numbers go to stdout and no data file replaces it.
+pub fn image_output(output: &Option<PathBuf>, data: &DataArgs, default: &str) -> Option<PathBuf> {
+    match output {
+        Some(p) => Some(p.clone()),
+        None if data.wanted() => None,
+        None => Some(PathBuf::from(default)),
+    }
+}
+
+/// The channel a plot shows.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Channel {
+    /// Rec.709 luminance Y = 0.2126 R + 0.7152 G + 0.0722 B.
+    #[default]
+    Luminance,
+    /// The red channel.
+    Red,
+    /// The green channel.
+    Green,
+    /// The blue channel.
+    Blue,
+}
+
+impl Channel {
+    /// The channel's value of a colour (for luminance, a weighted sum; of standard errors, this is an
+    /// upper bound on the luminance's standard error).
+    pub fn of(self, c: glam::Vec3) -> f32 {
+        match self {
+            Channel::Luminance => reflet::color::luminance(c),
+            Channel::Red => c.x,
+            Channel::Green => c.y,
+            Channel::Blue => c.z,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Channel::Luminance => "luminance",
+            Channel::Red => "red",
+            Channel::Green => "green",
+            Channel::Blue => "blue",
+        }
+    }
+}
+
+/// `[r, g, b]` for JSON.
+pub fn rgb_json(c: glam::Vec3) -> serde_json::Value {
+    serde_json::json!([c.x, c.y, c.z])
+}
+
+/// The three channels as CSV fields.
+pub fn rgb_fields(c: glam::Vec3) -> [String; 3] {
+    [c.x.to_string(), c.y.to_string(), c.z.to_string()]
+}
+
+/// A unit direction from θ (from the normal) and φ (azimuth), in degrees.
+pub fn direction(theta_deg: f32, phi_deg: f32) -> glam::Vec3 {
+    let (t, p) = (theta_deg.to_radians(), phi_deg.to_radians());
+    glam::Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
+}
+
+/// Refuses an angle outside [lo, hi] degrees.
+pub fn angle_in(flag: &str, value: f32, lo: f32, hi: f32) -> Result<f32, Failure> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(value)
+    } else {
+        Err(Failure::Input(format!("{flag} {value}: the angle must lie in [{lo}, {hi}] degrees")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_keep_the_given_order() {
+        assert_eq!(
+            inline_label(r#"type = "cook-torrance", roughness = 0.3, metalness = 1"#),
+            "cook-torrance (roughness=0.3, metalness=1)"
+        );
+        assert_eq!(
+            inline_label(r#"{ type = "conductor", metal = "gold", base_color = [1, 0.8,  0.5] }"#),
+            "conductor (metal=gold, base_color=[1, 0.8, 0.5])"
+        );
+    }
+
+    #[test]
+    fn white_parameters_build_and_are_white() {
+        for body in [
+            r#"type = "conductor", metal = "gold", roughness = 0.4"#,
+            r#"type = "plastic", diffuse = 0.3, specular = 0.1"#,
+            r#"type = "cook-torrance", diffuse = [1, 0.8, 0.5], metalness = 0.5"#,
+            r#"type = "oren-nayar", model = "eon", roughness = 0.5, reflectance = 0.2"#,
+        ] {
+            let (desc, _) = load::inline_material("m", body).unwrap();
+            build::material(&FieldPath::key("m"), &white_parameters(&desc)).unwrap();
+        }
+        let (desc, _) = load::inline_material("m", r#"type = "plastic", diffuse = 0.3, specular = 0.1"#).unwrap();
+        let MaterialDesc::Plastic { diffuse, specular, .. } = white_parameters(&desc) else { unreachable!() };
+        assert!((diffuse.0[0] - 0.75).abs() < 1e-6 && (specular.0[0] - 0.25).abs() < 1e-6);
+    }
+
+    #[test]
+    fn csv_quotes_what_needs_quoting() {
+        let mut csv = Csv::new(&["a", "b"]);
+        csv.row(vec!["x, y".into(), "say \"hi\"".into()]);
+        assert_eq!(csv.text(), "a,b\n\"x, y\",\"say \"\"hi\"\"\"\n");
+    }
+}

@@ -1,0 +1,294 @@
+//! `reflet brdf sphere`: each material on a unit sphere under a directional light, rendered by the
+//! library's own renderer — a tiny [`Scene`] per material (the sphere, one directional light, a camera
+//! 1000 radii away with a narrow field of view, which is orthographic to within 0.06°) through
+//! [`reflet::render::render`] and the direct-lighting integrator, so each pixel is f · E · cos θi.
+//!
+//! The view frame: x to the right, y up, z toward the viewer. The light comes from the direction
+//! (sin θ cos φ, sin θ sin φ, cos θ): θ from the view axis, φ = 0 from the right, φ = 90° from above.
+
+use super::{Csv, DataArgs, LabMaterial, MaterialArgs, angle_in, check_image_path, direction, rgb_fields, rgb_json};
+use crate::brdf::chart::{self, text};
+use crate::{Failure, say};
+use clap::Args;
+use glam::Vec3;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use reflet::camera::Camera;
+use reflet::color::Rgb;
+use reflet::film::{Display, Film};
+use reflet::geometry::{Shape, Sphere};
+use reflet::integrator::Integrator;
+use reflet::light::{DirectionalLight, Light};
+use reflet::material::Material;
+use reflet::sampling::SamplerKind;
+use reflet::scene::{Object, RenderSettings, Scene};
+use serde_json::json;
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+/// Distance of the camera, in sphere radii.
+const DISTANCE: f32 = 1000.0;
+/// Half the height of the view at the sphere, in radii.
+const HALF_VIEW: f32 = 1.05;
+/// Height of the label strip under the spheres, in pixels (PNG only).
+const STRIP: u32 = 44;
+/// Radiance of the background (lights nothing).
+const BACKGROUND: f32 = 0.03;
+
+/// Arguments of `reflet brdf sphere`.
+#[derive(Args)]
+pub struct SphereArgs {
+    #[command(flatten)]
+    materials: MaterialArgs,
+    /// Angle of the light from the view axis, degrees in [0, 180] (beyond 90° it lights from behind).
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+    light_theta: f32,
+    /// Azimuth of the light about the view axis, degrees: 0 from the right, 90 from above.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    light_phi: f32,
+    /// Irradiance E on a surface facing the light, W/m² (π: a white Lambert sphere peaks at radiance 1).
+    #[arg(long, default_value_t = std::f32::consts::PI)]
+    irradiance: f32,
+    /// Side of each sphere's image in pixels.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(16..=4096))]
+    size: u32,
+    /// Samples per pixel (the antialiasing of the silhouette and terminator).
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    spp: u32,
+    /// How a PNG encodes radiance: the sRGB curve, or linear clamped to [0, 1].
+    #[arg(long, value_enum, default_value_t = DisplayArg::Srgb)]
+    display: DisplayArg,
+    /// Output image: .png (8-bit, with labels) or .exr (linear float radiance). Default sphere.png,
+    /// unless the numbers go to stdout or a file.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    #[command(flatten)]
+    data: DataArgs,
+}
+
+/// `--display`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum DisplayArg {
+    /// The sRGB transfer curve.
+    Srgb,
+    /// Linear, clamped to [0, 1].
+    Linear,
+}
+
+/// One pixel of the row through the sphere's centre.
+struct ProfilePoint {
+    x: f32,
+    y: f32,
+    normal: Vec3,
+    radiance: Rgb,
+}
+
+pub fn run(args: SphereArgs) -> Result<(), Failure> {
+    let theta = angle_in("--light-theta", args.light_theta, 0.0, 180.0)?;
+    let phi = angle_in("--light-phi", args.light_phi, -360.0, 360.0)?;
+    if !(args.irradiance.is_finite() && args.irradiance >= 0.0) {
+        return Err(Failure::Input(format!("--irradiance {}: give an irradiance ≥ 0 in W/m²", args.irradiance)));
+    }
+    let output = super::image_output(&args.output, &args.data, "sphere.png");
+    if let Some(o) = &output {
+        check_image_path(o, &["png", "exr"])?;
+    }
+    args.data.check()?;
+    let materials = args.materials.load()?;
+    let to_light = direction(theta, phi);
+    let size = args.size;
+    let films: Vec<Film> = materials.iter().map(|m| render_one(m, to_light, args.irradiance, size, args.spp)).collect();
+    let profiles: Vec<Vec<ProfilePoint>> = films.iter().map(|f| profile(f, size)).collect();
+
+    args.data.write(
+        || {
+            json!({
+                "light": {
+                    "theta_deg": theta,
+                    "phi_deg": phi,
+                    "to_light": rgb_json(to_light),
+                    "irradiance": args.irradiance,
+                },
+                "view": "orthographic along -z; x to the right, y up, z toward the viewer; unit sphere at the origin",
+                "size": size,
+                "spp": args.spp,
+                "profile": "the pixel row through the centre, pixels wholly on the sphere; radiance in W/(m² sr), the pixel's mean",
+                "materials": materials.iter().zip(&profiles).map(|(m, p)| json!({
+                    "label": m.label,
+                    "model": m.bsdf.name(),
+                    "profile": p.iter().map(|q| json!({
+                        "x": q.x,
+                        "y": q.y,
+                        "normal": rgb_json(q.normal),
+                        "cos_theta_i": q.normal.dot(to_light),
+                        "cos_theta_o": q.normal.z,
+                        "radiance": rgb_json(q.radiance),
+                    })).collect::<Vec<_>>(),
+                })).collect::<Vec<_>>(),
+            })
+        },
+        || {
+            let mut csv =
+                Csv::new(&["label", "x", "y", "nx", "ny", "nz", "cos_theta_i", "cos_theta_o", "radiance_r", "radiance_g", "radiance_b"]);
+            for (m, p) in materials.iter().zip(&profiles) {
+                for q in p {
+                    let mut row = vec![m.label.clone(), q.x.to_string(), q.y.to_string()];
+                    row.extend(rgb_fields(q.normal));
+                    row.extend([q.normal.dot(to_light).to_string(), q.normal.z.to_string()]);
+                    row.extend(rgb_fields(q.radiance));
+                    csv.row(row);
+                }
+            }
+            csv
+        },
+    )?;
+
+    if let Some(o) = &output {
+        let display = match args.display {
+            DisplayArg::Srgb => Display::Srgb,
+            DisplayArg::Linear => Display::Linear,
+        };
+        let composite = side_by_side(&films, size);
+        if o.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
+            composite.write(o, display).map_err(|e| Failure::Runtime(e.to_string()))?;
+        } else {
+            let caption = format!("light θ = {theta}°, φ = {phi}°, E = {:.3} W/m²", args.irradiance);
+            let png = labelled_png(&composite, display, &materials, size, &caption)?;
+            super::write_atomically(o, &png)?;
+        }
+        if !args.data.to_stdout() {
+            say(&format!(
+                "{}: {} lit from θ = {theta}°, φ = {phi}° ({}×{} per sphere, {} spp)",
+                o.display(),
+                super::lobe::names(&materials),
+                size,
+                size,
+                args.spp
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The scene of one material: a unit sphere at the origin, the light, the far camera.
+fn scene(m: &LabMaterial, to_light: Vec3, irradiance: f32, size: u32, spp: u32) -> Scene {
+    let fov_y = 2.0 * (HALF_VIEW / DISTANCE).atan().to_degrees();
+    Scene {
+        settings: RenderSettings {
+            width: size,
+            height: size,
+            spp,
+            seed: 0,
+            sampler: SamplerKind::Sobol,
+            display: Display::Srgb,
+        },
+        camera: Camera::new(Vec3::new(0.0, 0.0, DISTANCE), Vec3::ZERO, Vec3::Y, fov_y, size, size),
+        integrator: Integrator::Direct,
+        background: Rgb::splat(BACKGROUND),
+        objects: vec![Object {
+            shape: Shape::Sphere(Sphere { center: Vec3::ZERO, radius: 1.0 }),
+            material: 0,
+            light: None,
+        }],
+        materials: vec![Material { name: m.label.clone(), bsdf: m.bsdf }],
+        lights: vec![Light::Directional(DirectionalLight { direction: -to_light, irradiance: Rgb::splat(irradiance) })],
+        environment: None,
+        info: Default::default(),
+    }
+}
+
+fn render_one(m: &LabMaterial, to_light: Vec3, irradiance: f32, size: u32, spp: u32) -> Film {
+    let scene = scene(m, to_light, irradiance, size, spp);
+    let mut film = Film::new(size, size);
+    reflet::render::render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+    film
+}
+
+/// The centre of pixel (px, py) in the sphere's units.
+fn pixel_centre(px: u32, py: u32, size: u32) -> (f32, f32) {
+    let s = size as f32;
+    ((2.0 * (px as f32 + 0.5) / s - 1.0) * HALF_VIEW, (1.0 - 2.0 * (py as f32 + 0.5) / s) * HALF_VIEW)
+}
+
+/// The row through the centre, pixels whose whole footprint lies on the sphere.
+fn profile(film: &Film, size: u32) -> Vec<ProfilePoint> {
+    let py = size / 2;
+    let half_diagonal = std::f32::consts::SQRT_2 * HALF_VIEW / size as f32;
+    (0..size)
+        .filter_map(|px| {
+            let (x, y) = pixel_centre(px, py, size);
+            let r = (x * x + y * y).sqrt();
+            (r + half_diagonal < 1.0).then(|| ProfilePoint {
+                x,
+                y,
+                normal: Vec3::new(x, y, (1.0 - r * r).max(0.0).sqrt()),
+                radiance: film.pixel(px, py),
+            })
+        })
+        .collect()
+}
+
+/// The spheres in a row, as one film of linear radiance.
+fn side_by_side(films: &[Film], size: u32) -> Film {
+    let width = size * films.len() as u32;
+    let mut sums = vec![[0.0f64; 3]; (width * size) as usize];
+    for (i, f) in films.iter().enumerate() {
+        for y in 0..size {
+            for x in 0..size {
+                let c = f.pixel(x, y);
+                sums[(y * width + i as u32 * size + x) as usize] = [f64::from(c.x), f64::from(c.y), f64::from(c.z)];
+            }
+        }
+    }
+    let mut out = Film::new(width, size);
+    out.add_pass(&sums, 1);
+    out
+}
+
+/// Shortens `s` to about `max` characters with an ellipsis.
+fn fit(s: &str, max: usize) -> String {
+    if s.chars().count() <= max {
+        s.to_owned()
+    } else {
+        s.chars().take(max.saturating_sub(1)).collect::<String>() + "…"
+    }
+}
+
+/// The developed image with a white strip below: each sphere's label, and the light.
+fn labelled_png(
+    film: &Film,
+    display: Display,
+    materials: &[LabMaterial],
+    size: u32,
+    caption: &str,
+) -> Result<Vec<u8>, Failure> {
+    chart::register_font()?;
+    let (width, height) = (film.width(), film.height() + STRIP);
+    let mut pixels = film.to_rgb8(display);
+    pixels.resize((width * height * 3) as usize, 255);
+    let font = (size as f64 / 17.0).clamp(10.0, 16.0);
+    let chars = (size as f64 / (0.56 * font)) as usize;
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area();
+        let failed = |e: String| Failure::Runtime(format!("cannot draw the labels: {e}"));
+        for (i, m) in materials.iter().enumerate() {
+            let x = (i as u32 * size + size / 2) as i32;
+            root.draw(&Text::new(
+                fit(&m.label, chars),
+                (x, size as i32 + 5),
+                text(font).pos(Pos::new(HPos::Center, VPos::Top)),
+            ))
+            .map_err(chart::err)
+            .map_err(failed)?;
+        }
+        root.draw(&Text::new(
+            fit(caption, width as usize * 10 / (6 * font as usize).max(1)),
+            (width as i32 / 2, height as i32 - 4),
+            text(font * 0.85).color(&RGBColor(90, 90, 90)).pos(Pos::new(HPos::Center, VPos::Bottom)),
+        ))
+        .map_err(chart::err)
+        .map_err(failed)?;
+        root.present().map_err(chart::err).map_err(failed)?;
+    }
+    chart::encode_png(width, height, pixels)
+}
