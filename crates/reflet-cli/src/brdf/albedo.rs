@@ -46,6 +46,7 @@ pub struct AlbedoArgs {
 
 struct Series {
     label: String,
+    legend: String,
     model: &'static str,
     energy: Energy,
     albedo: Vec<AlbedoEstimate>,
@@ -111,6 +112,7 @@ fn measure(materials: &[LabMaterial], theta_o: &[f32], samples: u32, seed: u64) 
         .iter()
         .map(|m| Series {
             label: m.label.clone(),
+            legend: m.legend.clone(),
             model: m.bsdf.name(),
             energy: m.bsdf.energy(),
             albedo: estimate(&m.bsdf),
@@ -240,7 +242,7 @@ impl Figure for AlbedoPlot {
                     chart
                         .draw_series(DashedLineSeries::new(points, 7, 5, style))
                         .map_err(err)?
-                        .label(format!("{} — furnace ({})", s.label, energy_name(s.energy)))
+                        .label(format!("{} — furnace ({})", s.legend, energy_name(s.energy)))
                         .legend(move |(x, y)| {
                             plotters::element::DashedPathElement::new(vec![(x, y), (x + 22, y)], 5, 3, style)
                         });
@@ -248,7 +250,7 @@ impl Figure for AlbedoPlot {
                     chart
                         .draw_series(LineSeries::new(points.clone(), style))
                         .map_err(err)?
-                        .label(super::legend_label(&s.label, s.model))
+                        .label(s.legend.clone())
                         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], style));
                     chart.draw_series(points.iter().map(|&p| Circle::new(p, 2, colour.filled()))).map_err(err)?;
                 }

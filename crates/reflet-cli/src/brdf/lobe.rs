@@ -77,6 +77,7 @@ impl Quantity {
 /// One material's lobe: f at each θo.
 struct Curve {
     label: String,
+    legend: String,
     model: &'static str,
     f: Vec<Vec3>,
 }
@@ -147,6 +148,7 @@ fn compute(
         .iter()
         .map(|m| Curve {
             label: m.label.clone(),
+            legend: m.legend.clone(),
             model: m.bsdf.name(),
             f: theta_o.iter().map(|&t| m.bsdf.eval(direction(t, phi), wi)).collect(),
         })
@@ -400,7 +402,7 @@ impl Figure for Lobe {
         for (i, c) in self.curves.iter().enumerate() {
             let style = ShapeStyle::from(&chart::colour(i)).stroke_width(3);
             root.draw(&PathElement::new(vec![px((lx, ly + 8.0)), px((lx + 26.0, ly + 8.0))], style)).map_err(err)?;
-            let label = super::legend_label(&c.label, c.model);
+            let label = c.legend.clone();
             root.draw(&Text::new(label, px((lx + 34.0, ly + 8.0)), text(14.0).pos(Pos::new(HPos::Left, VPos::Center))))
                 .map_err(err)?;
             ly += 20.0;

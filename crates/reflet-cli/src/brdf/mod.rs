@@ -65,8 +65,10 @@ pub struct MaterialArgs {
 /// A material ready for the laboratory.
 #[derive(Clone, Debug)]
 pub struct LabMaterial {
-    /// The legend label.
+    /// The label in the numbers and tables.
     pub label: String,
+    /// The label in pictures: `label`, with the model added to a default label that does not name it.
+    pub legend: String,
     /// The model, as given.
     pub bsdf: Bsdf,
     /// The same model with white parameters (reflectances and F = 1), for the furnace test.
@@ -100,8 +102,11 @@ impl MaterialArgs {
                 out.len()
             )));
         }
-        for (m, label) in out.iter_mut().zip(&self.labels) {
-            m.label = label.clone();
+        for (i, m) in out.iter_mut().enumerate() {
+            match self.labels.get(i) {
+                Some(label) => (m.label, m.legend) = (label.clone(), label.clone()),
+                None => m.legend = legend_label(&m.label, m.bsdf.name()),
+            }
         }
         Ok(out)
     }
@@ -110,7 +115,7 @@ impl MaterialArgs {
 fn lab_material(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<LabMaterial, Failure> {
     let white = build::material(&FieldPath::key("material"), &white_parameters(&desc))
         .map_err(|e| Failure::Runtime(format!("{label}: the white-parameter model does not build: {}", e.message)))?;
-    Ok(LabMaterial { label, bsdf, white, desc })
+    Ok(LabMaterial { legend: label.clone(), label, bsdf, white, desc })
 }
 
 /// The named materials of a scene file (all of them when `names` is empty), the whole scene validated

@@ -274,7 +274,7 @@ fn labelled_png(
         for (i, m) in materials.iter().enumerate() {
             let x = (i as u32 * size + size / 2) as i32;
             root.draw(&Text::new(
-                fit(&m.label, chars),
+                fit(&m.legend, chars),
                 (x, size as i32 + 5),
                 text(font).pos(Pos::new(HPos::Center, VPos::Top)),
             ))
