@@ -1,5 +1,6 @@
-//! `reflet`: render scenes, reproduce the seed report's figures, validate scene files.
+//! `reflet`: render scenes, reproduce the seed report's figures, validate scene files, and study BRDFs.
 
+mod brdf;
 mod figures;
 mod interrupt;
 mod render_cmd;
@@ -31,6 +32,11 @@ enum Command {
         /// The scene file (.toml or .json).
         scene: PathBuf,
     },
+    /// The BRDF laboratory: plot a lobe, measure albedo, light a sphere, run the validation battery.
+    Brdf {
+        #[command(subcommand)]
+        command: brdf::BrdfCommand,
+    },
 }
 
 /// A failure, with the exit code it maps to.
@@ -56,6 +62,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render_cmd::run(args),
         Command::Figures(args) => figures::run(args),
         Command::Check { scene } => check(&scene),
+        Command::Brdf { command } => brdf::run(command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
