@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs one fuzz target for a given time: fuzz/run.sh TARGET SECONDS [extra libFuzzer flags]
-#   targets: scene_toml, scene_json, checkpoint (`cargo fuzz list` in fuzz/)
+#   targets: scene_toml, scene_json, checkpoint, mesh_obj, mesh_ply, mesh_gltf (`cargo fuzz list` in fuzz/)
 # Needs cargo-fuzz (`cargo install cargo-fuzz`). cargo fuzz passes nightly-only flags to rustc; on a stable
 # toolchain RUSTC_BOOTSTRAP=1 lets it. The corpus grows in fuzz/corpus/TARGET (not committed); crashes land
 # in fuzz/artifacts/TARGET: copy each into crates/reflet/tests/fuzz_regressions/ and fix it.
@@ -24,6 +24,13 @@ case $target in
       done <<< $'4 3 8\n1 1 1\n7 2 40'
       rm -f "$png"
     fi ;;
+  # Small valid meshes to start from (a tetrahedron in each format).
+  mesh_obj) printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 1\nvt 0 0\nf 1/1/1 2/1/1 3/1/1\nf 1 2 4\nf 1 3 4\nf 2 3 4\n' \
+      > "corpus/$target/tetra.obj" ;;
+  mesh_ply) printf 'ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n3 0 2 3\n3 1 2 3\n' \
+      > "corpus/$target/tetra.ply" ;;
+  mesh_gltf) printf '%s' '{"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","max":[1,1,0],"min":[0,0,0]}],"bufferViews":[{"buffer":0,"byteLength":36}],"buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}]}' \
+      > "corpus/$target/triangle.gltf" ;;
 esac
 export RUSTC_BOOTSTRAP=1
 exec cargo fuzz run --sanitizer none "$target" "corpus/$target" -- \

@@ -341,3 +341,25 @@ fn the_bunny_scenes_parse_and_build_when_the_shared_data_is_there() {
     }
     eprintln!("built {found} bunny scenes");
 }
+
+/// A checkpoint is refused against a changed scene; a mesh file the scene reads is part of the scene.
+#[test]
+fn the_content_hash_covers_mesh_files() {
+    let dir = std::env::temp_dir().join(format!("reflet-hash-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene_text = "[camera]\nposition = [0, 0, -3]\nlook_at = [0, 0, 0]\n[materials.m]\ntype = \"lambert\"\n\
+                      [[objects]]\nshape = { type = \"mesh\", file = \"tri.obj\" }\nmaterial = \"m\"\n";
+    let hash_with = |obj: &str| {
+        std::fs::write(dir.join("tri.obj"), obj).unwrap();
+        let opts = reflet::scene::Overrides::default();
+        reflet::scene::load::load_str_in("s.toml", scene_text, reflet::scene::SceneFormat::Toml, &opts, &dir)
+            .unwrap()
+            .content_hash
+    };
+    let a = hash_with("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    let b = hash_with("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    let c = hash_with("v 0 0 0\nv 1 0 0\nv 0 2 0\nf 1 2 3\n");
+    assert_eq!(a, b);
+    assert_ne!(a, c, "an edited mesh file left the scene's hash unchanged");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -193,6 +193,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     }
 
     let top_level = TopLevel::build(&objects);
+    let files_content = files.content;
     let mut geometry_stats = files.stats;
     geometry_stats.instanced_triangles =
         objects.iter().map(|o| if let Shape::Mesh(m) = &o.shape { m.triangle_count() } else { 0 }).sum();
@@ -201,8 +202,13 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     geometry_stats.bytes += top.bytes;
     geometry_stats.build_seconds = started.elapsed().as_secs_f64();
 
-    // The description names image files; their content is part of the scene too.
+    // The description names files; their content is part of the scene too: mesh files' bytes, the
+    // materials they brought (an MTL file's, say), environment images' texels.
     let mut hash = super::content_hasher(desc);
+    hash.write(&files_content.finish().to_le_bytes());
+    for m in &materials {
+        hash.write(format!("{:?}", m.bsdf).as_bytes());
+    }
     for light in &lights {
         if let Light::Environment(EnvironmentLight { map: EnvironmentMap::Image(image), .. }) = light {
             let (w, h) = image.size();
@@ -302,6 +308,8 @@ struct Files {
     loaded: HashMap<PathBuf, (Arc<Imported>, u32)>,
     warnings: Vec<String>,
     stats: GeometryStats,
+    /// The bytes of every mesh file read, in the order first read, for the scene's content hash.
+    content: super::ContentHasher,
 }
 
 impl Files {
@@ -330,6 +338,11 @@ impl Files {
             };
             BuildError::new(path.clone(), e.to_string(), help)
         })?;
+        // The file's bytes are part of the scene: resuming a checkpoint against an edited mesh is refused.
+        if let Ok(bytes) = std::fs::read(&full) {
+            self.content.write(file.as_bytes());
+            self.content.write(&bytes);
+        }
         let offset = materials.len() as u32;
         for (k, (name, m)) in imported.materials.iter().enumerate() {
             let bsdf = material(&path.index(k), m).map_err(|e| {
