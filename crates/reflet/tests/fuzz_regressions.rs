@@ -61,3 +61,19 @@ fn checkpoint() {
         let _ = reflet::checkpoint::read_bytes(Path::new("fuzz.ck"), d).map_err(|e| e.to_string());
     });
 }
+
+/// As the mesh targets: the bytes written to a file of the format's extension and imported.
+fn mesh(data: &[u8], ext: &str) {
+    let dir = std::env::temp_dir().join(format!("reflet-fuzz-regression-{}-{ext}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("mesh.{ext}"));
+    std::fs::write(&path, data).unwrap();
+    if let Err(e) = reflet::scene::import::import(&path) {
+        assert!(!e.to_string().contains('\n'), "a multi-line message: {e}");
+    }
+}
+
+#[test]
+fn mesh_gltf() {
+    each_input("mesh_gltf", |d| mesh(d, if d.first() == Some(&b'{') { "gltf" } else { "glb" }));
+}

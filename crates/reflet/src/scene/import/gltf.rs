@@ -22,7 +22,14 @@ use std::sync::Arc;
 pub fn import(path: &Path) -> Result<Imported, ImportError> {
     let bytes = read(path)?;
     let err = |place: Option<String>, m: String| ImportError::new(path, place, m);
-    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| err(None, format!("not a valid glTF 2.0 file: {e}")))?;
+    let invalid = |e: gltf::Error| err(None, format!("not a valid glTF 2.0 file: {e}"));
+    let unchecked = gltf::Gltf::from_slice_without_validation(&bytes).map_err(invalid)?;
+    // gltf-json 1.4's validation indexes a primitive's POSITION accessor without a bounds check (found by
+    // fuzzing): check the indices first, then let it validate the rest.
+    let root = unchecked.document.into_json();
+    check_attribute_accessors(&root).map_err(|m| err(None, m))?;
+    let document = gltf::Document::from_json(root).map_err(invalid)?;
+    let gltf = gltf::Gltf { document, blob: unchecked.blob };
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut buffers: Vec<Vec<u8>> = Vec::new();
     for b in gltf.buffers() {
@@ -181,6 +188,31 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
         return Err(err(None, "the default scene holds no triangle mesh".into()));
     }
     Ok(out)
+}
+
+/// Every accessor a mesh primitive names (attributes, indices, morph targets) exists.
+fn check_attribute_accessors(root: &gltf::json::Root) -> Result<(), String> {
+    let count = root.accessors.len();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let named = primitive.attributes.values().chain(primitive.indices.iter()).chain(
+                primitive
+                    .targets
+                    .iter()
+                    .flatten()
+                    .flat_map(|t| t.positions.iter().chain(t.normals.iter()).chain(t.tangents.iter())),
+            );
+            for accessor in named {
+                if accessor.value() >= count {
+                    return Err(format!(
+                        "mesh {m}, primitive {p}: accessor {} does not exist (the file has {count})",
+                        accessor.value()
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// glTF's metallic-roughness material as a reflet material: `metal-rough`, the BRDF of the glTF 2.0
