@@ -231,11 +231,38 @@ pub fn metallic_roughness(base: [f32; 3], metallic: f32, roughness: f32) -> Mate
 
 /// The mesh data of one triangle primitive, every accessor checked against its buffer first.
 fn primitive_data(prim: &gltf::Primitive, buffers: &[Vec<u8>]) -> Result<MeshData, String> {
+    use gltf::Semantic;
+    use gltf::accessor::{DataType, Dimensions};
     for (semantic, accessor) in prim.attributes() {
         check_accessor(&accessor, buffers).map_err(|m| format!("attribute {semantic:?}: {m}"))?;
+        // The types the specification allows for what reflet reads (§3.7.2.1); the reader assumes them.
+        let (dims, ty) = (accessor.dimensions(), accessor.data_type());
+        let allowed = match semantic {
+            Semantic::Positions | Semantic::Normals => dims == Dimensions::Vec3 && ty == DataType::F32,
+            Semantic::TexCoords(0) => {
+                dims == Dimensions::Vec2 && matches!(ty, DataType::F32 | DataType::U8 | DataType::U16)
+            }
+            _ => true,
+        };
+        if !allowed {
+            return Err(format!(
+                "attribute {semantic:?}: accessor {} is {dims:?} of {ty:?}, which glTF does not allow there",
+                accessor.index()
+            ));
+        }
     }
     if let Some(a) = prim.indices() {
         check_accessor(&a, buffers).map_err(|m| format!("indices: {m}"))?;
+        if a.dimensions() != Dimensions::Scalar
+            || !matches!(a.data_type(), DataType::U8 | DataType::U16 | DataType::U32)
+        {
+            return Err(format!(
+                "indices: accessor {} is {:?} of {:?}, not unsigned scalars",
+                a.index(),
+                a.dimensions(),
+                a.data_type()
+            ));
+        }
     }
     let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
     let positions: Vec<Vec3> =
@@ -272,6 +299,12 @@ fn check_accessor(a: &gltf::Accessor, buffers: &[Vec<u8>]) -> Result<(), String>
     }
     let element = a.size();
     let stride = view.stride().unwrap_or(element);
+    if stride < element {
+        return Err(format!(
+            "buffer view {} has a stride of {stride} bytes, less than its elements' {element}",
+            view.index()
+        ));
+    }
     let needed = if a.count() == 0 { 0 } else { a.offset() + (a.count() - 1) * stride + element };
     if needed > view.length() {
         return Err(format!(
