@@ -77,3 +77,8 @@ fn mesh(data: &[u8], ext: &str) {
 fn mesh_gltf() {
     each_input("mesh_gltf", |d| mesh(d, if d.first() == Some(&b'{') { "gltf" } else { "glb" }));
 }
+
+#[test]
+fn mesh_obj() {
+    each_input("mesh_obj", |d| mesh(d, "obj"));
+}

@@ -22,6 +22,11 @@ use std::path::Path;
 /// Reads `path` and the MTL files it names.
 pub fn import(path: &Path) -> Result<Imported, ImportError> {
     let bytes = read(path)?;
+    // Out-of-range face indices are refused here, with their line, before tobj sees them: tobj 4 resolves
+    // a relative index past the start with an overflowing multiplication (found by fuzzing).
+    if let Some((place, message)) = locate_error(&bytes) {
+        return Err(ImportError::new(path, place, message));
+    }
     let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     let mut warnings = Vec::new();
@@ -139,7 +144,9 @@ pub fn mtl_material(m: &tobj::Material, file: &Path, warnings: &mut Vec<String>)
 fn locate_error(bytes: &[u8]) -> Option<(Option<String>, String)> {
     let text = String::from_utf8_lossy(bytes);
     let (mut nv, mut nt, mut nn) = (0i64, 0i64, 0i64);
-    for (k, line) in text.lines().enumerate() {
+    // A lone carriage return separates statements too (as in tobj), within the same numbered line.
+    let statements = text.lines().enumerate().flat_map(|(k, l)| l.split('\r').map(move |s| (k, s)));
+    for (k, line) in statements {
         let at = Some(format!("line {}", k + 1));
         let mut words = line.split_whitespace();
         match words.next() {
