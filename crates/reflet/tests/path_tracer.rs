@@ -249,11 +249,6 @@ fn environment_importance_sampling_agrees_with_bsdf_sampling_and_is_less_noisy()
     let runs = 8;
     let nee = mean_and_error(&scene("light"), runs);
     let bsdf = mean_and_error(&scene("bsdf"), runs);
-    if std::env::var("REFLET_DEBUG_ENV").is_ok() {
-        for i in (0..144).step_by(13) {
-            eprintln!("px {i}: nee {:?} ± {:?}  bsdf {:?} ± {:?}", nee.0[i], nee.1[i], bsdf.0[i], bsdf.1[i]);
-        }
-    }
     assert_agree("environment: NEE vs BSDF", &nee, &bsdf);
     let total_error = |e: &(Vec<[f64; 3]>, Vec<[f64; 3]>)| e.1.iter().map(|c| c[0] * c[0]).sum::<f64>();
     assert!(total_error(&nee) < 0.5 * total_error(&bsdf), "importance sampling did not reduce the variance");

@@ -123,8 +123,9 @@ pub fn li(scene: &Scene, camera_ray: &Ray, sampler: &mut SampleStream, settings:
             && !bsdf.is_delta()
             && let Some(selection) = &scene.light_selection
         {
-            let (index, pick, _) = selection.sample_discrete(sampler.next_1d());
+            // The 2D light sample first, so that it takes an aligned pair of the sequence's dimensions.
             let u = sampler.next_2d();
+            let (index, pick, _) = selection.sample_discrete(sampler.next_1d());
             let light = &scene.lights[index];
             // A light below the geometric surface would leak through it, whatever the shading normal says.
             if let Some(ls) = light.sample_li(hit.point, u)
