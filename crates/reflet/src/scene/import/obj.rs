@@ -144,9 +144,8 @@ pub fn mtl_material(m: &tobj::Material, file: &Path, warnings: &mut Vec<String>)
 fn locate_error(bytes: &[u8]) -> Option<(Option<String>, String)> {
     let text = String::from_utf8_lossy(bytes);
     let (mut nv, mut nt, mut nn) = (0i64, 0i64, 0i64);
-    // A lone carriage return separates statements too (as in tobj), within the same numbered line.
-    let statements = text.lines().enumerate().flat_map(|(k, l)| l.split('\r').map(move |s| (k, s)));
-    for (k, line) in statements {
+    // As in tobj, a line ends at '\n' only; a lone '\r' is white space within it.
+    for (k, line) in text.lines().enumerate() {
         let at = Some(format!("line {}", k + 1));
         let mut words = line.split_whitespace();
         match words.next() {
