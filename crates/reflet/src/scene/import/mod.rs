@@ -58,11 +58,13 @@ pub struct ImportError {
 
 impl fmt::Display for ImportError {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        write!(f, "{}", self.file)?;
+        // One line whatever the file holds: names and URIs read from it may contain control characters.
+        use crate::scene::error::one_line;
+        write!(f, "{}", one_line(&self.file))?;
         if let Some(p) = &self.place {
-            write!(f, ", {p}")?;
+            write!(f, ", {}", one_line(p))?;
         }
-        write!(f, ": {}", self.message)
+        write!(f, ": {}", one_line(&self.message))
     }
 }
 
