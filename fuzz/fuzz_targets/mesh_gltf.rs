@@ -1,21 +1,11 @@
-//! A GLTF mesh file, read by reflet's importer: any input must give meshes or an error naming the file,
-//! never a panic. The bytes go through a file because the importers read files (and, for OBJ and glTF,
-//! the files those name beside them).
+//! A glTF file, read by reflet's importer (see `mesh_common.rs`): JSON when the input starts like JSON,
+//! binary (.glb) otherwise.
 #![no_main]
 
-use libfuzzer_sys::fuzz_target;
+#[path = "mesh_common.rs"]
+mod mesh_common;
 
-fuzz_target!(|data: &[u8]| {
-    let dir = std::env::temp_dir().join(format!("reflet-fuzz-gltf-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    // glTF: JSON when the input starts like JSON, binary (.glb) otherwise.
-    let ext = match "gltf" {
-        "gltf" if data.first() != Some(&b'{') => "glb",
-        other => other,
-    };
-    let path = dir.join(format!("mesh.{ext}"));
-    std::fs::write(&path, data).unwrap();
-    if let Err(e) = reflet::scene::import::import(&path) {
-        assert!(!e.to_string().contains('\n'), "a two-line error: {e}");
-    }
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    let ext = if data.first() == Some(&b'{') { "gltf" } else { "glb" };
+    mesh_common::import_bytes(data, ext)
 });
