@@ -26,12 +26,9 @@
 //! metalness = 1.0
 //! ```
 
-use super::microfacet::{Ggx, reflect};
-use super::{
-    Lobe, choose_lobe, fresnel, kulla_conty, lobe_probabilities, microfacet, oren_nayar::OrenNayar, weight_of,
-};
+use super::microfacet::Ggx;
+use super::{Lobe, fresnel, kulla_conty, microfacet, oren_nayar::OrenNayar, weight_of};
 use crate::color::Rgb;
-use crate::math::{cosine_hemisphere_pdf, square_to_cosine_hemisphere};
 use glam::{Vec2, Vec3};
 
 /// Which masking-shadowing term to use.
@@ -112,19 +109,13 @@ impl CookTorrance {
     /// The density of [`CookTorrance::sample_wi`].
     #[inline]
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        let [pc, ps] = lobe_probabilities(self.weights(wo));
-        pc * cosine_hemisphere_pdf(wi.z) + ps * self.ggx().pdf_reflect(wo, wi)
+        microfacet::diffuse_glossy_pdf(self.weights(wo), &self.ggx(), wo, wi)
     }
 
     /// Draws wi from the cosine hemisphere or the visible normals.
     #[inline]
     pub fn sample_wi(&self, wo: Vec3, uc: f32, u: Vec2) -> Option<(Vec3, Lobe)> {
-        let (k, _) = choose_lobe(uc, self.weights(wo))?;
-        Some(if k == 0 {
-            (square_to_cosine_hemisphere(u), Lobe::DIFFUSE_REFLECTION)
-        } else {
-            (reflect(wo, self.ggx().sample_visible_normal(wo, u)), Lobe::GLOSSY_REFLECTION)
-        })
+        microfacet::sample_diffuse_glossy(self.weights(wo), &self.ggx(), wo, uc, u)
     }
 
     /// f(wo, wi), both above the surface.

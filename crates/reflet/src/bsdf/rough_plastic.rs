@@ -22,10 +22,9 @@
 //! ior = 1.5
 //! ```
 
-use super::microfacet::{Ggx, reflect};
-use super::{Lobe, choose_lobe, fresnel, kulla_conty, lobe_probabilities, weight_of};
+use super::microfacet::{self, Ggx};
+use super::{Lobe, fresnel, kulla_conty, weight_of};
 use crate::color::Rgb;
-use crate::math::{cosine_hemisphere_pdf, square_to_cosine_hemisphere};
 use glam::{Vec2, Vec3};
 use std::f32::consts::FRAC_1_PI;
 
@@ -83,19 +82,13 @@ impl RoughPlastic {
     /// The density of [`RoughPlastic::sample_wi`].
     #[inline]
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        let [pd, ps] = lobe_probabilities(self.weights(wo));
-        pd * cosine_hemisphere_pdf(wi.z) + ps * self.ggx().pdf_reflect(wo, wi)
+        microfacet::diffuse_glossy_pdf(self.weights(wo), &self.ggx(), wo, wi)
     }
 
     /// Draws wi from the base (cosine) or the coat (visible normals).
     #[inline]
     pub fn sample_wi(&self, wo: Vec3, uc: f32, u: Vec2) -> Option<(Vec3, Lobe)> {
-        let (k, _) = choose_lobe(uc, self.weights(wo))?;
-        Some(if k == 0 {
-            (square_to_cosine_hemisphere(u), Lobe::DIFFUSE_REFLECTION)
-        } else {
-            (reflect(wo, self.ggx().sample_visible_normal(wo, u)), Lobe::GLOSSY_REFLECTION)
-        })
+        microfacet::sample_diffuse_glossy(self.weights(wo), &self.ggx(), wo, uc, u)
     }
 }
 
