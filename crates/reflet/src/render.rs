@@ -12,6 +12,8 @@
 //! render there (a time limit) or save it (a checkpoint).
 
 use crate::film::Film;
+use crate::geometry::packet::{LANES, RayPacket};
+use crate::integrator::{Integrator, Radiance, direct};
 use crate::sampling::{PixelStrata, SampleStream, SamplerKind, pixel_key};
 use crate::scene::Scene;
 use glam::Vec2;
@@ -144,8 +146,47 @@ struct BandResult {
     cancelled: bool,
 }
 
+/// The random numbers of sample `s` of pixel `(x, y)` and its position in the pixel.
+#[inline]
+fn pixel_sample(scene: &Scene, strata: &PixelStrata, key: u64, s: u32) -> (SampleStream, Vec2) {
+    match scene.settings.sampler {
+        SamplerKind::Sobol => {
+            let mut stream = SampleStream::sobol(key, s);
+            let offset = stream.next_2d();
+            (stream, offset)
+        }
+        SamplerKind::Stratified => {
+            let mut stream = SampleStream::for_pixel(key, s);
+            let offset = strata.position(s, (key >> 40) as u32, stream.next_2d());
+            (stream, offset)
+        }
+        SamplerKind::Independent => {
+            let mut stream = SampleStream::for_pixel(key, s);
+            let offset = stream.next_2d();
+            (stream, offset)
+        }
+    }
+}
+
+impl BandResult {
+    /// Adds one sample's radiance to a pixel's sum; NaN and infinite values are counted, not added.
+    #[inline]
+    fn add(&mut self, acc: &mut [f64; 3], radiance: Radiance, x: u32, y: u32) {
+        self.rays += u64::from(radiance.rays);
+        let v = radiance.value;
+        if v.is_finite() {
+            acc[0] += f64::from(v.x);
+            acc[1] += f64::from(v.y);
+            acc[2] += f64::from(v.z);
+        } else {
+            self.invalid += 1;
+            self.first_invalid.get_or_insert((x, y));
+        }
+    }
+}
+
 /// Renders samples `samples` of every pixel of the band starting at row `y0` into `sums`, unless
-/// `cancel` is raised (checked before each sample).
+/// `cancel` is raised (checked before each sample, or each packet of samples).
 fn render_band(
     scene: &Scene,
     strata: &PixelStrata,
@@ -154,50 +195,75 @@ fn render_band(
     samples: std::ops::Range<u32>,
     cancel: &AtomicBool,
 ) -> BandResult {
+    if scene.integrator == Integrator::Direct {
+        return render_band_packets(scene, strata, y0, sums, samples, cancel);
+    }
     let width = scene.settings.width;
     let seed = scene.settings.seed;
     let mut result = BandResult::default();
     for (i, sum) in sums.iter_mut().enumerate() {
         let (x, y) = (i as u32 % width, y0 + i as u32 / width);
-        let pixel = u64::from(y) * u64::from(width) + u64::from(x);
-        let key = pixel_key(seed, pixel);
+        let key = pixel_key(seed, u64::from(y) * u64::from(width) + u64::from(x));
         let mut acc = [0.0f64; 3];
         for s in samples.clone() {
             if cancel.load(Ordering::Relaxed) {
                 result.cancelled = true;
                 return result;
             }
-            let (mut sampler, offset) = match scene.settings.sampler {
-                SamplerKind::Sobol => {
-                    let mut stream = SampleStream::sobol(key, s);
-                    let offset = stream.next_2d();
-                    (stream, offset)
-                }
-                SamplerKind::Stratified => {
-                    let mut stream = SampleStream::for_pixel(key, s);
-                    let offset = strata.position(s, (key >> 40) as u32, stream.next_2d());
-                    (stream, offset)
-                }
-                SamplerKind::Independent => {
-                    let mut stream = SampleStream::for_pixel(key, s);
-                    let offset = stream.next_2d();
-                    (stream, offset)
-                }
-            };
+            let (mut sampler, offset) = pixel_sample(scene, strata, key, s);
             let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + offset);
             let radiance = scene.integrator.li(scene, &ray, &mut sampler);
-            result.rays += u64::from(radiance.rays);
-            let v = radiance.value;
-            if v.is_finite() {
-                acc[0] += f64::from(v.x);
-                acc[1] += f64::from(v.y);
-                acc[2] += f64::from(v.z);
-            } else {
-                result.invalid += 1;
-                result.first_invalid.get_or_insert((x, y));
-            }
+            result.add(&mut acc, radiance, x, y);
         }
         *sum = acc;
+    }
+    result
+}
+
+/// [`render_band`] for the direct integrator: the same samples, taken for [`LANES`] pixels of a row at
+/// once ([`direct::li_packet`]), and added to each pixel in the same order, so the sums are the same.
+fn render_band_packets(
+    scene: &Scene,
+    strata: &PixelStrata,
+    y0: u32,
+    sums: &mut [[f64; 3]],
+    samples: std::ops::Range<u32>,
+    cancel: &AtomicBool,
+) -> BandResult {
+    let width = scene.settings.width as usize;
+    let seed = scene.settings.seed;
+    let mut result = BandResult::default();
+    let mut scratch = direct::PacketScratch::default();
+    for (row, row_sums) in sums.chunks_mut(width).enumerate() {
+        let y = y0 + row as u32;
+        for (chunk, chunk_sums) in row_sums.chunks_mut(LANES).enumerate() {
+            let x0 = (chunk * LANES) as u32;
+            let lanes = chunk_sums.len();
+            let keys: [u64; LANES] =
+                std::array::from_fn(|i| pixel_key(seed, u64::from(y) * width as u64 + u64::from(x0) + i as u64));
+            let mut acc = [[0.0f64; 3]; LANES];
+            let mut radiance = [Radiance::default(); LANES];
+            for s in samples.clone() {
+                if cancel.load(Ordering::Relaxed) {
+                    result.cancelled = true;
+                    return result;
+                }
+                let mut rays = RayPacket::default();
+                let mut samplers: [SampleStream; LANES] = std::array::from_fn(|i| {
+                    let (sampler, offset) = pixel_sample(scene, strata, keys[i], s);
+                    if i < lanes {
+                        let film = Vec2::new((x0 + i as u32) as f32, y as f32) + offset;
+                        rays.set(i, &scene.camera.generate_ray(film));
+                    }
+                    sampler
+                });
+                direct::li_packet(scene, &rays, lanes, &mut samplers, &mut scratch, &mut radiance);
+                for i in 0..lanes {
+                    result.add(&mut acc[i], radiance[i], x0 + i as u32, y);
+                }
+            }
+            chunk_sums.copy_from_slice(&acc[..lanes]);
+        }
     }
     result
 }

@@ -95,6 +95,12 @@ pub struct BvhStats {
 }
 
 impl Bvh {
+    /// Whether the tree has no node (built over no box).
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
     /// Builds the hierarchy over primitives with boxes `bounds`. Empty boxes are allowed (they are
     /// never hit); non-finite boxes must be filtered out by the caller.
     ///

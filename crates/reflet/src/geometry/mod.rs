@@ -8,6 +8,7 @@
 
 mod disk;
 pub mod mesh;
+pub mod packet;
 mod plane;
 mod quad;
 mod sphere;
@@ -130,22 +131,30 @@ impl Shape {
         }
     }
 
-    /// The surface at a hit of `ray` found by [`Shape::intersect`].
+    /// The surface at a hit of `ray` found by [`Shape::intersect`], with its texture coordinates when
+    /// `with_uv` (they cost an `atan2` and an `acos` on a sphere, so the renderer asks for them only when
+    /// a material reads them; without, `uv` is zero).
     ///
     /// Texture coordinates: the sphere's are (φ / 2π, θ / π) about its +y axis; the quad's its (a, b)
     /// coordinates; the disk's (r / radius, φ / 2π); the plane's the point's coordinates along a
     /// tangent frame of the normal; a triangle's its barycentrics (b1, b2); a mesh's interpolated.
-    pub fn surface(&self, ray: &Ray, hit: &PrimHit) -> SurfacePoint {
+    pub fn surface(&self, ray: &Ray, hit: &PrimHit, with_uv: bool) -> SurfacePoint {
         let flat = |point: Vec3, n: Vec3, uv: Vec2| SurfacePoint { point, geometric_normal: n, shading_normal: n, uv };
         match self {
             Shape::Sphere(s) => {
                 let p = s.project(ray.at(hit.t));
                 let n = s.normal_at(p);
+                if !with_uv {
+                    return flat(p, n, Vec2::ZERO);
+                }
                 let uv = Vec2::new(0.5 + n.z.atan2(n.x) / (2.0 * PI), n.y.clamp(-1.0, 1.0).acos() / PI);
                 flat(p, n, uv)
             }
             Shape::Plane(s) => {
                 let p = ray.at(hit.t);
+                if !with_uv {
+                    return flat(p, s.normal, Vec2::ZERO);
+                }
                 let f = Frame::from_normal(s.normal);
                 let d = p - s.point;
                 flat(p, s.normal, Vec2::new(d.dot(f.s), d.dot(f.t)))
@@ -156,6 +165,9 @@ impl Shape {
             }
             Shape::Disk(s) => {
                 let p = ray.at(hit.t);
+                if !with_uv {
+                    return flat(p, s.normal, Vec2::ZERO);
+                }
                 let f = Frame::from_normal(s.normal);
                 let d = p - s.center;
                 let (x, y) = (d.dot(f.s), d.dot(f.t));

@@ -37,6 +37,11 @@ impl Quad {
     pub fn normal(&self) -> Vec3 {
         self.normal
     }
+    /// `(edge_u × edge_v) / |edge_u × edge_v|²`: a point's `a` is `w · (q × edge_v)` and its `b` is
+    /// `w · (edge_u × q)`, `q` the point less the corner.
+    pub fn coordinate_axis(&self) -> Vec3 {
+        self.w
+    }
     /// Area `|edge_u × edge_v|`.
     pub fn area(&self) -> f32 {
         self.edge_u.cross(self.edge_v).length()

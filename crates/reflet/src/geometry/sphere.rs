@@ -78,7 +78,7 @@ mod tests {
         let t = hit(&s, Vec3::new(0.0, 0.0, 3.0), Vec3::X).unwrap();
         assert!((t - 1.0).abs() < 1e-6);
         let ray = Ray::new(Vec3::new(0.0, 0.0, 3.0), Vec3::X);
-        let surface = s.surface(&ray, &s.intersect(&ray, f32::INFINITY).unwrap());
+        let surface = s.surface(&ray, &s.intersect(&ray, f32::INFINITY).unwrap(), true);
         assert!((surface.geometric_normal - Vec3::X).length() < 1e-6);
         assert!((surface.point - Vec3::new(1.0, 0.0, 3.0)).length() < 1e-6);
     }

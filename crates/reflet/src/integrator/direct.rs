@@ -3,73 +3,356 @@
 //! lights nothing.
 //!
 //! L = Le + Σ_lights (1/N) Σ_samples f(wo, wi) · (Li / pdf) · cos θi · V
+//!
+//! Two forms compute the same numbers: [`li`], one camera ray at a time, and [`li_packet`], which traces
+//! the camera rays of [`LANES`] neighbouring pixels together and then their shadow rays together
+//! ([`Scene::intersect_packet`], [`Scene::occluded_packet`]); the shading between the two stays one lane
+//! at a time. The render driver uses the packet form.
 
 use super::Radiance;
+use crate::bsdf::Bsdf;
 use crate::color::Rgb;
 use crate::geometry::Ray;
+use crate::geometry::packet::{LANES, Lanes, RayPacket};
+use crate::light::Light;
 use crate::math::{Frame, offset_ray_origin};
 use crate::sampling::SampleStream;
-use crate::scene::Scene;
-use glam::Vec2;
+use crate::scene::{Hit, Scene};
+use glam::{Vec2, Vec3};
 
 /// Shadow rays stop this fraction short of the light, so that they never hit the light's own surface.
 const SHADOW_EPSILON: f32 = 1e-4;
 
-/// Radiance along a camera ray.
-pub fn li(scene: &Scene, ray: &Ray, sampler: &mut SampleStream) -> Radiance {
-    let mut rays = 1;
-    let Some(hit) = scene.intersect(ray, f32::INFINITY) else {
-        return Radiance { value: scene.escaped(ray.dir), rays };
-    };
-    let object = &scene.objects[hit.object as usize];
-    let wo_world = -ray.dir;
-    // Two-sided surfaces: the normals are turned toward the viewer, together, so the shading normal
-    // stays on the geometric normal's side.
-    let (ng, ns) = if hit.normal.dot(wo_world) < 0.0 {
-        (-hit.normal, -hit.shading_normal)
-    } else {
-        (hit.normal, hit.shading_normal)
-    };
-    let mut value = Rgb::ZERO;
-    if let Some(light) = object.light {
-        value += scene.emitted(light, hit.normal, wo_world);
-    }
-    // The BSDF works in the shading frame; offsets and leak tests use the geometric normal.
-    let frame = Frame::from_normal(ns);
-    let wo = frame.to_local(wo_world);
-    let bsdf = scene.materials[object.material as usize].bsdf_at();
-    let origin = offset_ray_origin(hit.point, ng);
-    // f · (Li / pdf) · cos θi for one light sample, if the light is visible.
-    let mut light_sample = |light: &crate::light::Light, u: Vec2| -> Rgb {
-        let Some(sample) = light.sample_li(hit.point, u) else { return Rgb::ZERO };
-        // A light below the geometric surface would leak through it, whatever the shading normal says.
-        if sample.wi.dot(ng) <= 0.0 {
-            return Rgb::ZERO;
+/// What the lights' samples at a hit need: its frame, BSDF and ray origin.
+struct Shading {
+    /// Light the surface emits toward the camera.
+    emitted: Rgb,
+    /// Geometric normal, turned toward the viewer.
+    ng: Vec3,
+    point: Vec3,
+    /// Origin of shadow rays, off the surface on the viewer's side.
+    origin: Vec3,
+    frame: Frame,
+    wo: Vec3,
+    bsdf: Bsdf,
+}
+
+impl Shading {
+    fn new(scene: &Scene, ray: &Ray, hit: &Hit) -> Self {
+        let object = &scene.objects[hit.object as usize];
+        let wo_world = -ray.dir;
+        // Two-sided surfaces: the normals are turned toward the viewer, together, so the shading normal
+        // stays on the geometric normal's side.
+        let (ng, ns) = if hit.normal.dot(wo_world) < 0.0 {
+            (-hit.normal, -hit.shading_normal)
+        } else {
+            (hit.normal, hit.shading_normal)
+        };
+        let emitted = object.light.map_or(Rgb::ZERO, |light| scene.emitted(light, hit.normal, wo_world));
+        // The BSDF works in the shading frame; offsets and leak tests use the geometric normal.
+        let frame = Frame::from_normal(ns);
+        Shading {
+            emitted,
+            ng,
+            point: hit.point,
+            origin: offset_ray_origin(hit.point, ng),
+            wo: frame.to_local(wo_world),
+            frame,
+            bsdf: scene.materials[object.material as usize].bsdf_at(),
         }
-        let wi = frame.to_local(sample.wi);
+    }
+
+    /// One light sample: `f · (Li / pdf) · cos θi` if the light is visible, and the shadow ray (with its
+    /// length) that decides whether it is; `None` when the sample contributes nothing whatever the
+    /// visibility.
+    #[inline]
+    fn light_sample(&self, light: &Light, u: Vec2) -> Option<(Rgb, Ray, f32)> {
+        let sample = light.sample_li(self.point, u)?;
+        // A light below the geometric surface would leak through it, whatever the shading normal says.
+        if sample.wi.dot(self.ng) <= 0.0 {
+            return None;
+        }
+        let wi = self.frame.to_local(sample.wi);
         let cos_i = wi.z;
         if cos_i <= 0.0 {
-            return Rgb::ZERO;
+            return None;
         }
-        let f = bsdf.eval(wo, wi);
+        let f = self.bsdf.eval(self.wo, wi);
         if f == Rgb::ZERO {
-            return Rgb::ZERO;
+            return None;
         }
-        rays += 1;
-        let shadow = Ray { origin, dir: sample.wi };
-        if scene.occluded(&shadow, sample.distance * (1.0 - SHADOW_EPSILON)) {
-            return Rgb::ZERO;
-        }
-        f * sample.contribution() * cos_i
-    };
+        let shadow = Ray { origin: self.origin, dir: sample.wi };
+        Some((f * sample.contribution() * cos_i, shadow, sample.distance * (1.0 - SHADOW_EPSILON)))
+    }
+}
+
+/// The estimate `Le + Σ_lights (1/N) Σ_samples …`, each light sample's term given by `term(light, u)`
+/// (`u` zero for a delta light, else the next two dimensions from `next_2d`), in the order of the lights
+/// and of their samples.
+#[inline]
+fn sum_light_terms(
+    emitted: Rgb,
+    scene: &Scene,
+    mut next_2d: impl FnMut() -> Vec2,
+    mut term: impl FnMut(&Light, Vec2) -> Rgb,
+) -> Rgb {
+    let mut value = emitted;
     for light in &scene.lights {
         if light.is_delta() {
-            value += light_sample(light, Vec2::ZERO);
+            value += term(light, Vec2::ZERO);
         } else {
             let count = light.sample_count();
-            let sum: Rgb = (0..count).map(|_| light_sample(light, sampler.next_2d())).sum();
+            let sum: Rgb = (0..count).map(|_| term(light, next_2d())).sum();
             value += sum / count as f32;
         }
     }
+    value
+}
+
+/// Radiance along a camera ray.
+pub fn li(scene: &Scene, ray: &Ray, sampler: &mut SampleStream) -> Radiance {
+    let Some(hit) = scene.intersect(ray, f32::INFINITY) else {
+        return Radiance { value: scene.escaped(ray.dir), rays: 1 };
+    };
+    let shading = Shading::new(scene, ray, &hit);
+    let mut rays = 1;
+    let value = sum_light_terms(
+        shading.emitted,
+        scene,
+        || sampler.next_2d(),
+        |light, u| match shading.light_sample(light, u) {
+            Some((c, shadow, length)) => {
+                rays += 1;
+                if scene.occluded(&shadow, length) { Rgb::ZERO } else { c }
+            }
+            None => Rgb::ZERO,
+        },
+    );
     Radiance { value, rays }
+}
+
+/// A light sample of a lane of [`li_packet`]: its term if visible, and the shadow ray that decides it.
+#[derive(Clone, Copy, Debug)]
+struct PendingSample {
+    contribution: Rgb,
+    /// Whether a shadow ray is traced (a zero term needs none).
+    traced: bool,
+    visible: bool,
+}
+
+/// Reusable buffers of [`li_packet`], so that packets allocate nothing once warm.
+#[derive(Debug)]
+pub struct PacketScratch {
+    hits: [Option<Hit>; LANES],
+    samples: Vec<PendingSample>,
+    shadows: Vec<(Ray, f32, u32)>,
+}
+
+impl Default for PacketScratch {
+    fn default() -> Self {
+        PacketScratch { hits: [None; LANES], samples: Vec::new(), shadows: Vec::new() }
+    }
+}
+
+/// [`li`] for the first `lanes` rays of `rays`, each with its own sampler: the same values bit for bit,
+/// with camera rays and shadow rays traced [`LANES`] at a time.
+///
+/// Each lane's light samples are drawn and evaluated once, their shadow rays gathered; after the
+/// shadow rays are traced in packets, each lane's terms are added up in exactly the order [`li`] adds
+/// them.
+pub fn li_packet(
+    scene: &Scene,
+    rays: &RayPacket,
+    lanes: usize,
+    samplers: &mut [SampleStream; LANES],
+    scratch: &mut PacketScratch,
+    out: &mut [Radiance; LANES],
+) {
+    let t_max: Lanes = std::array::from_fn(|i| if i < lanes { f32::INFINITY } else { 0.0 });
+    scene.intersect_packet(rays, &t_max, &mut scratch.hits);
+    let PacketScratch { hits, samples, shadows } = scratch;
+    samples.clear();
+    shadows.clear();
+    let mut emitted = [Rgb::ZERO; LANES];
+    for lane in 0..lanes {
+        let Some(hit) = &hits[lane] else { continue };
+        let shading = Shading::new(scene, &rays.get(lane), hit);
+        emitted[lane] = shading.emitted;
+        let sampler = &mut samplers[lane];
+        sum_light_terms(
+            shading.emitted,
+            scene,
+            || sampler.next_2d(),
+            |light, u| {
+                let sample = shading.light_sample(light, u);
+                if let Some((_, shadow, length)) = sample {
+                    shadows.push((shadow, length, samples.len() as u32));
+                }
+                let contribution = sample.map_or(Rgb::ZERO, |s| s.0);
+                samples.push(PendingSample { contribution, traced: sample.is_some(), visible: false });
+                Rgb::ZERO
+            },
+        );
+    }
+    for chunk in shadows.chunks(LANES) {
+        let mut packet = RayPacket::default();
+        let mut length = [0.0; LANES];
+        for (i, (ray, len, _)) in chunk.iter().enumerate() {
+            packet.set(i, ray);
+            length[i] = *len;
+        }
+        let blocked = scene.occluded_packet(&packet, &length);
+        for (&(_, _, k), blocked) in chunk.iter().zip(blocked) {
+            samples[k as usize].visible = !blocked;
+        }
+    }
+    let mut next = 0;
+    for lane in 0..lanes {
+        if hits[lane].is_none() {
+            out[lane] = Radiance { value: scene.escaped(rays.dir_of(lane)), rays: 1 };
+            continue;
+        }
+        let first = next;
+        let value = sum_light_terms(
+            emitted[lane],
+            scene,
+            || Vec2::ZERO,
+            |_, _| {
+                let s = samples[next];
+                next += 1;
+                if s.traced && s.visible { s.contribution } else { Rgb::ZERO }
+            },
+        );
+        let traced = samples[first..next].iter().filter(|s| s.traced).count() as u32;
+        out[lane] = Radiance { value, rays: 1 + traced };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Overrides, SceneFormat, load_str};
+
+    /// Every lane of `li_packet` equals `li` on the same ray and sampler, bit for bit, over a band of
+    /// pixels with several samples each, including packets with unused lanes.
+    fn packet_equals_scalar(toml: &str) {
+        let scene =
+            load_str("test.toml", toml, SceneFormat::Toml, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
+        let mut scratch = PacketScratch::default();
+        let (w, h) = (scene.settings.width, scene.settings.height);
+        let mut compared = 0;
+        for y in 0..h {
+            for x0 in (0..w).step_by(LANES) {
+                let lanes = LANES.min((w - x0) as usize).min(if y % 3 == 0 { 5 } else { LANES });
+                for s in 0..3 {
+                    let mut packet = RayPacket::default();
+                    let mut samplers: [SampleStream; LANES] =
+                        std::array::from_fn(|i| SampleStream::new(1, u64::from(y * w + x0) + i as u64, s));
+                    let mut scalar = Vec::new();
+                    for (i, sampler) in samplers.iter_mut().enumerate().take(lanes) {
+                        let offset = sampler.next_2d();
+                        let ray = scene.camera.generate_ray(Vec2::new((x0 + i as u32) as f32, y as f32) + offset);
+                        packet.set(i, &ray);
+                        scalar.push(li(&scene, &ray, &mut sampler.clone()));
+                    }
+                    let mut got = [Radiance::default(); LANES];
+                    li_packet(&scene, &packet, lanes, &mut samplers, &mut scratch, &mut got);
+                    for (i, want) in scalar.iter().enumerate() {
+                        assert_eq!(got[i].rays, want.rays, "pixel ({}, {y}) sample {s}", x0 + i as u32);
+                        assert_eq!(
+                            got[i].value.to_array().map(f32::to_bits),
+                            want.value.to_array().map(f32::to_bits),
+                            "pixel ({}, {y}) sample {s}: {} vs {}",
+                            x0 + i as u32,
+                            got[i].value,
+                            want.value
+                        );
+                        compared += 1;
+                    }
+                }
+            }
+        }
+        assert!(compared > 100);
+    }
+
+    const CAMERA: &str = r#"
+        [camera]
+        position = [0, 0, 0]
+        look_at = [0, 0, 1]
+        up = [0, 1, 0]
+        fov_y = 60
+    "#;
+
+    #[test]
+    fn packets_equal_single_rays_on_the_seed_scene() {
+        let toml = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenes/seed/fig4c-cook-torrance-metal1.toml"
+        ))
+        .unwrap();
+        packet_equals_scalar(&toml.replace("width = 600", "width = 37").replace("height = 400", "height = 23"));
+    }
+
+    #[test]
+    fn packets_equal_single_rays_with_area_lights_quads_disks_and_many_spheres() {
+        // Eight spheres put the top level's BVH to work; a triangle and a transformed sphere take the
+        // one-lane fallback; the quad light's samples draw from the samplers.
+        let mut toml = format!(
+            r#"
+            [render]
+            width = 29
+            height = 21
+            {CAMERA}
+            [materials.white]
+            type = "lambert"
+            reflectance = [0.8, 0.8, 0.8]
+            [materials.gold]
+            type = "cook-torrance"
+            specular = [1, 0.85, 0.57]
+            roughness = 0.4
+            metalness = 1
+            [[objects]]
+            shape = {{ type = "plane", point = [0, -1.5, 0], normal = [0, 1, 0] }}
+            material = "white"
+            [[objects]]
+            shape = {{ type = "quad", corner = [-2, -1.4, 4], edge_u = [4, 0, 0], edge_v = [0, 0, 3] }}
+            material = "gold"
+            [[objects]]
+            shape = {{ type = "disk", center = [1.5, 0.5, 5], normal = [-0.5, 0, -1], radius = 0.7 }}
+            material = "white"
+            [[objects]]
+            shape = {{ type = "triangle", vertices = [[-2, -1, 5], [-1, 1, 5.5], [-2.5, 1, 4.5]] }}
+            material = "gold"
+            [[objects]]
+            shape = {{ type = "sphere", center = [0, 1.2, 5], radius = 0.4 }}
+            material = "white"
+            transform = {{ scale = [1.5, 1, 1] }}
+            [[lights]]
+            type = "quad"
+            corner = [-1, 3, 3]
+            edge_u = [2, 0, 0]
+            edge_v = [0, 0, 2]
+            radiance = [5, 5, 5]
+            samples = 3
+            [[lights]]
+            type = "point"
+            position = [0, 0, -2]
+            intensity = [30, 30, 30]
+            [[lights]]
+            type = "spot"
+            position = [2, 2, 2]
+            direction = [-0.3, -1, 0.6]
+            intensity = [20, 20, 20]
+            outer_angle = 40
+            "#
+        );
+        for k in 0..8 {
+            let (x, z) = (-2.0 + 0.6 * k as f32, 3.5 + 0.3 * k as f32);
+            toml += &format!(
+                "[[objects]]\nshape = {{ type = \"sphere\", center = [{x}, -1.1, {z}], radius = 0.35 }}\nmaterial = \"{}\"\n",
+                if k % 2 == 0 { "white" } else { "gold" }
+            );
+        }
+        packet_equals_scalar(&toml);
+    }
 }

@@ -236,6 +236,8 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
         top_level,
         warnings,
         geometry_stats,
+        // No material reads texture coordinates yet.
+        needs_uv: false,
         content_hash: hash.finish(),
     };
     Ok(scene.with_light_selection())

@@ -15,6 +15,7 @@ use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::distribution::Distribution1D;
 use crate::film::Display;
+use crate::geometry::packet::{self, LANES, Lanes, RayPacket};
 use crate::geometry::{PrimHit, Ray, Shape, SurfacePoint, Transform};
 use crate::integrator::Integrator;
 use crate::light::Light;
@@ -83,13 +84,14 @@ impl Object {
         }
     }
 
-    /// The world-space surface at a hit found by [`Object::intersect`].
-    pub fn surface(&self, ray: &Ray, hit: &PrimHit) -> SurfacePoint {
+    /// The world-space surface at a hit found by [`Object::intersect`], with texture coordinates when
+    /// `with_uv` ([`Shape::surface`]).
+    pub fn surface(&self, ray: &Ray, hit: &PrimHit, with_uv: bool) -> SurfacePoint {
         match &self.transform {
-            None => self.shape.surface(ray, hit),
+            None => self.shape.surface(ray, hit, with_uv),
             Some(tr) => {
                 let (local, scale) = tr.ray_to_object(ray);
-                let s = self.shape.surface(&local, &PrimHit { t: hit.t * scale, ..*hit });
+                let s = self.shape.surface(&local, &PrimHit { t: hit.t * scale, ..*hit }, with_uv);
                 SurfacePoint {
                     point: tr.point_to_world(s.point),
                     geometric_normal: tr.normal_to_world(s.geometric_normal),
@@ -121,7 +123,7 @@ pub struct Hit {
     pub normal: Vec3,
     /// Unit shading normal, on the same side as `normal`: the BSDF's frame.
     pub shading_normal: Vec3,
-    /// Texture coordinates.
+    /// Texture coordinates (zero unless [`Scene::needs_uv`]).
     pub uv: Vec2,
     /// Index into [`Scene::objects`].
     pub object: u32,
@@ -129,9 +131,14 @@ pub struct Hit {
     pub prim: u32,
 }
 
+/// Up to this many bounded objects are tested one by one rather than through the BVH: for the seed's
+/// scenes (a sphere and a plane) a traversal costs more than the tests it would skip.
+const LINEAR_TOP_LEVEL: usize = 4;
+
 /// The scene's top level: a BVH over the bounded objects, and the unbounded ones (planes) beside it.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TopLevel {
+    /// Empty when there are at most [`LINEAR_TOP_LEVEL`] bounded objects.
     bvh: Bvh,
     /// Object indices in the BVH's leaf order.
     bounded: Vec<u32>,
@@ -153,6 +160,9 @@ impl TopLevel {
                 }
                 None => unbounded.push(i as u32),
             }
+        }
+        if boxes.len() <= LINEAR_TOP_LEVEL {
+            return TopLevel { bvh: Bvh::default(), bounded: ids, unbounded };
         }
         let bvh = Bvh::build(&boxes);
         let bounded = bvh.primitive_order().iter().map(|&k| ids[k as usize]).collect();
@@ -212,6 +222,8 @@ pub struct Scene {
     pub warnings: Vec<String>,
     /// Geometry sizes and build time.
     pub geometry_stats: GeometryStats,
+    /// Whether a material reads texture coordinates: hits compute them only then.
+    pub needs_uv: bool,
     /// A hash of everything in the description that changes the film's samples, except the sample count
     /// and the seed (see [`content_hash`]): a checkpoint stores it, and resuming against a scene with
     /// another hash is refused.
@@ -274,32 +286,40 @@ impl Scene {
         self.top_level = TopLevel::build(&self.objects);
     }
 
-    /// The nearest surface along `ray` closer than `t_max`.
+    /// The objects tested one by one: the unbounded ones, and the bounded ones too when the top level has
+    /// no BVH.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
+    fn linear_objects(&self) -> impl Iterator<Item = u32> + '_ {
         let top = &self.top_level;
-        let mut nearest = t_max;
-        let mut found: Option<(u32, PrimHit)> = None;
-        for &i in &top.unbounded {
-            if let Some(h) = self.objects[i as usize].intersect(ray, nearest) {
-                nearest = h.t;
-                found = Some((i, h));
-            }
+        let bounded = if top.bvh.is_empty() { &top.bounded[..] } else { &[] };
+        top.unbounded.iter().chain(bounded).copied()
+    }
+
+    /// The nearest hit among the objects of the top level's BVH, if nearer than `*nearest`.
+    #[inline]
+    fn intersect_bvh(&self, ray: &Ray, nearest: &mut f32, found: &mut Option<(u32, PrimHit)>) {
+        let top = &self.top_level;
+        if top.bvh.is_empty() {
+            return;
         }
-        top.bvh.traverse::<false>(&TraversalRay::new(ray.origin, ray.dir), &mut nearest, |first, count, t_max| {
+        top.bvh.traverse::<false>(&TraversalRay::new(ray.origin, ray.dir), nearest, |first, count, t_max| {
             let mut hit = false;
             for &i in &top.bounded[first..first + count] {
                 if let Some(h) = self.objects[i as usize].intersect(ray, *t_max) {
                     *t_max = h.t;
-                    found = Some((i, h));
+                    *found = Some((i, h));
                     hit = true;
                 }
             }
             hit
         });
-        let (i, h) = found?;
-        let s = self.objects[i as usize].surface(ray, &h);
-        Some(Hit {
+    }
+
+    /// The full hit record of object `i`'s hit `h`.
+    #[inline]
+    fn hit_record(&self, ray: &Ray, i: u32, h: &PrimHit) -> Hit {
+        let s = self.objects[i as usize].surface(ray, h, self.needs_uv);
+        Hit {
             t: h.t,
             point: s.point,
             normal: s.geometric_normal,
@@ -307,20 +327,128 @@ impl Scene {
             uv: s.uv,
             object: i,
             prim: h.prim,
-        })
+        }
+    }
+
+    /// The nearest surface along `ray` closer than `t_max`.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<Hit> {
+        let mut nearest = t_max;
+        let mut found: Option<(u32, PrimHit)> = None;
+        for i in self.linear_objects() {
+            if let Some(h) = self.objects[i as usize].intersect(ray, nearest) {
+                nearest = h.t;
+                found = Some((i, h));
+            }
+        }
+        self.intersect_bvh(ray, &mut nearest, &mut found);
+        let (i, h) = found?;
+        Some(self.hit_record(ray, i, &h))
     }
 
     /// Whether any surface lies along `ray` closer than `t_max`.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
+        self.linear_objects().any(|i| self.objects[i as usize].occluded(ray, t_max)) || self.occluded_bvh(ray, t_max)
+    }
+
+    /// Whether an object of the top level's BVH lies along `ray` closer than `t_max`.
+    #[inline]
+    fn occluded_bvh(&self, ray: &Ray, t_max: f32) -> bool {
         let top = &self.top_level;
-        if top.unbounded.iter().any(|&i| self.objects[i as usize].occluded(ray, t_max)) {
-            return true;
+        if top.bvh.is_empty() {
+            return false;
         }
         let mut t = t_max;
         top.bvh.traverse::<true>(&TraversalRay::new(ray.origin, ray.dir), &mut t, |first, count, t_max| {
             top.bounded[first..first + count].iter().any(|&i| self.objects[i as usize].occluded(ray, *t_max))
         })
+    }
+
+    /// The distances to object `o` along the lanes of `rays` (`f32::INFINITY` for a miss, as for lanes
+    /// whose `t_max` is 0), if it has a packet form.
+    #[inline]
+    fn packet_distances(o: &Object, rays: &RayPacket, t_max: &Lanes) -> Option<Lanes> {
+        if o.transform.is_some() {
+            return None;
+        }
+        Some(match &o.shape {
+            Shape::Sphere(s) => packet::intersect_sphere(s, rays, t_max),
+            Shape::Plane(s) => packet::intersect_plane(s, rays, t_max),
+            Shape::Quad(s) => packet::intersect_quad(s, rays, t_max),
+            Shape::Disk(s) => packet::intersect_disk(s, rays, t_max),
+            Shape::Triangle(_) | Shape::Mesh(_) => return None,
+        })
+    }
+
+    /// [`Scene::intersect`] for each lane of `rays` closer than its `t_max` (0 for an unused lane), into
+    /// `hits`: the same hits, bit for bit, with the analytic shapes tested on every lane at once.
+    pub fn intersect_packet(&self, rays: &RayPacket, t_max: &Lanes, hits: &mut [Option<Hit>; LANES]) {
+        let mut nearest = *t_max;
+        let mut found: [Option<(u32, PrimHit)>; LANES] = [None; LANES];
+        for i in self.linear_objects() {
+            let o = &self.objects[i as usize];
+            match Self::packet_distances(o, rays, &nearest) {
+                Some(t) => {
+                    for lane in 0..LANES {
+                        if t[lane] < nearest[lane] {
+                            nearest[lane] = t[lane];
+                            found[lane] = Some((i, PrimHit::at(t[lane])));
+                        }
+                    }
+                }
+                None => {
+                    for lane in (0..LANES).filter(|&l| t_max[l] > 0.0) {
+                        if let Some(h) = o.intersect(&rays.get(lane), nearest[lane]) {
+                            nearest[lane] = h.t;
+                            found[lane] = Some((i, h));
+                        }
+                    }
+                }
+            }
+        }
+        for (lane, hit) in hits.iter_mut().enumerate() {
+            *hit = None;
+            if t_max[lane] <= 0.0 {
+                continue;
+            }
+            let ray = rays.get(lane);
+            self.intersect_bvh(&ray, &mut nearest[lane], &mut found[lane]);
+            if let Some((i, h)) = found[lane] {
+                *hit = Some(self.hit_record(&ray, i, &h));
+            }
+        }
+    }
+
+    /// [`Scene::occluded`] for each lane of `rays` with its `t_max` (0 for an unused lane, which is
+    /// reported unoccluded).
+    pub fn occluded_packet(&self, rays: &RayPacket, t_max: &Lanes) -> [bool; LANES] {
+        let mut blocked = [false; LANES];
+        for i in self.linear_objects() {
+            let o = &self.objects[i as usize];
+            match Self::packet_distances(o, rays, t_max) {
+                Some(t) => {
+                    for lane in 0..LANES {
+                        blocked[lane] |= t[lane] < f32::INFINITY;
+                    }
+                }
+                None => {
+                    for lane in 0..LANES {
+                        if t_max[lane] > 0.0 && !blocked[lane] {
+                            blocked[lane] = o.occluded(&rays.get(lane), t_max[lane]);
+                        }
+                    }
+                }
+            }
+        }
+        if !self.top_level.bvh.is_empty() {
+            for lane in 0..LANES {
+                if t_max[lane] > 0.0 && !blocked[lane] {
+                    blocked[lane] = self.occluded_bvh(&rays.get(lane), t_max[lane]);
+                }
+            }
+        }
+        blocked
     }
 
     /// Radiance emitted by area light `light` toward direction `w_out` at a point of geometric normal
