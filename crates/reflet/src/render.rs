@@ -250,11 +250,13 @@ fn render_band_packets(
                 }
                 let mut rays = RayPacket::default();
                 let mut samplers: [SampleStream; LANES] = std::array::from_fn(|i| {
-                    let (sampler, offset) = pixel_sample(scene, strata, keys[i], s);
-                    if i < lanes {
-                        let film = Vec2::new((x0 + i as u32) as f32, y as f32) + offset;
-                        rays.set(i, &scene.camera.generate_ray(film));
+                    if i >= lanes {
+                        // Past the row's end: an unused lane, never read.
+                        return SampleStream::for_pixel(0, 0);
                     }
+                    let (sampler, offset) = pixel_sample(scene, strata, keys[i], s);
+                    let film = Vec2::new((x0 + i as u32) as f32, y as f32) + offset;
+                    rays.set(i, &scene.camera.generate_ray(film));
                     sampler
                 });
                 direct::li_packet(scene, &rays, lanes, &mut samplers, &mut scratch, &mut radiance);
@@ -266,4 +268,39 @@ fn render_band_packets(
         }
     }
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Overrides, SceneFormat, load_str};
+
+    /// The driver's packets give the film the one-ray-at-a-time integrator would: every pixel's sum, bit
+    /// for bit, with a width that leaves a partial packet at the end of each row and passes of several
+    /// samples.
+    #[test]
+    fn packet_bands_sum_what_single_rays_sum() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/seed/fig3a-plastic-s8.toml");
+        let toml = std::fs::read_to_string(path).unwrap();
+        let overrides = Overrides { width: Some(43), height: Some(17), spp: Some(6), seed: None };
+        let scene = load_str("fig3a.toml", &toml, SceneFormat::Toml, &overrides).unwrap();
+        let mut film = Film::new(43, 17);
+        render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+        let strata = PixelStrata::new(6);
+        for y in 0..17u32 {
+            for x in 0..43u32 {
+                let key = pixel_key(scene.settings.seed, u64::from(y) * 43 + u64::from(x));
+                let mut want = [0.0f64; 3];
+                for s in 0..6 {
+                    let (mut sampler, offset) = pixel_sample(&scene, &strata, key, s);
+                    let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + offset);
+                    let v = direct::li(&scene, &ray, &mut sampler).value;
+                    for (w, c) in want.iter_mut().zip(v.to_array()) {
+                        *w += f64::from(c);
+                    }
+                }
+                assert_eq!(film.sums()[(y * 43 + x) as usize], want, "pixel ({x}, {y})");
+            }
+        }
+    }
 }
