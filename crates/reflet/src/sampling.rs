@@ -44,10 +44,11 @@ pub enum SamplerKind {
 /// The random numbers of one pixel sample, drawn dimension after dimension.
 #[derive(Clone, Debug)]
 pub struct SampleStream {
+    /// The sample's own key, hashed with the dimension for independent numbers.
     key: u64,
     dimension: u32,
-    /// `Some(index)` for a Sobol stream.
-    sobol_index: Option<u32>,
+    /// For a Sobol stream, the sample's index in the sequence and the pixel's scramble seed.
+    sobol: Option<(u32, u32)>,
 }
 
 impl SampleStream {
@@ -60,19 +61,18 @@ impl SampleStream {
     /// [`SampleStream::new`], with the per-pixel part of the hashing done once.
     #[inline]
     pub fn for_pixel(key: u64, sample: u32) -> Self {
-        SampleStream { key: mix64(key ^ u64::from(sample)), dimension: 0, sobol_index: None }
+        SampleStream { key: mix64(key ^ u64::from(sample)), dimension: 0, sobol: None }
     }
 
-    /// The Sobol stream of sample `sample` of the pixel whose [`pixel_key`] is `key`. Samples past
-    /// 2¹⁶ per pixel, and dimensions past the sequence's table, fall back to independent numbers.
+    /// The Sobol stream of sample `sample` of the pixel whose [`pixel_key`] is `key`: one Owen-scrambled
+    /// Sobol sequence per pixel, seeded by the key (`sobol_burley` shuffles the sample order with a
+    /// nested uniform scramble of the index and scrambles every dimension with its own hash of the
+    /// seed). Samples past 2¹⁶ per pixel, and dimensions past the sequence's table, fall back to the
+    /// independent numbers of [`SampleStream::for_pixel`].
     #[inline]
     pub fn sobol(key: u64, sample: u32) -> Self {
         let mut s = Self::for_pixel(key, sample);
-        s.key = key;
-        s.sobol_index = (sample < (1 << 16)).then_some(sample);
-        if s.sobol_index.is_none() {
-            s.key = mix64(key ^ u64::from(sample));
-        }
+        s.sobol = (sample < (1 << 16)).then_some((sample, (key ^ (key >> 32)) as u32));
         s
     }
 
@@ -87,11 +87,11 @@ impl SampleStream {
     /// The next dimension as a number in [0, 1).
     #[inline]
     pub fn next_1d(&mut self) -> f32 {
-        match self.sobol_index {
-            Some(index) if self.dimension < sobol_burley::NUM_DIMENSIONS => {
+        match self.sobol {
+            Some((index, seed)) if self.dimension < sobol_burley::NUM_DIMENSIONS => {
                 let d = self.dimension;
                 self.dimension += 1;
-                sobol_burley::sample(index, d, (self.key ^ (self.key >> 32)) as u32)
+                sobol_burley::sample(index, d, seed)
             }
             _ => u32_to_unit_f32(self.next_u32()),
         }
@@ -258,6 +258,32 @@ mod tests {
         for _ in 0..sobol_burley::NUM_DIMENSIONS + 5 {
             assert!((0.0..1.0).contains(&deep.next_1d()));
         }
+    }
+
+    /// Past the Sobol table the numbers are independent from sample to sample: one pixel's samples
+    /// must not share them (they did, the fallback hashing the pixel's key without the sample index,
+    /// so that every sample of a pixel took the same numbers from dimension 256 on — a path's
+    /// 37th bounce, or the 128th light of the direct integrator).
+    #[test]
+    fn sobol_dimensions_past_the_table_differ_between_samples() {
+        let key = pixel_key(1, 5);
+        let n = 256;
+        let deep: Vec<f32> = (0..n)
+            .map(|i| {
+                let mut s = SampleStream::sobol(key, i);
+                for _ in 0..sobol_burley::NUM_DIMENSIONS + 40 {
+                    s.next_1d();
+                }
+                s.next_1d()
+            })
+            .collect();
+        let mut sorted = deep.clone();
+        sorted.sort_by(f32::total_cmp);
+        sorted.dedup();
+        assert!(sorted.len() > n as usize - 4, "{} distinct values of {n}", sorted.len());
+        // Mean of U(0,1) over n samples: standard error 1/sqrt(12 n) ≈ 0.018; allow 5 σ.
+        let mean = deep.iter().map(|&x| f64::from(x)).sum::<f64>() / f64::from(n);
+        assert!((mean - 0.5).abs() < 0.09, "mean {mean}");
     }
 
     #[test]
