@@ -260,6 +260,86 @@ mod tests {
         }
     }
 
+    /// The first `n` numbers of dimensions `dims` of one pixel's Sobol samples.
+    fn sobol_points(key: u64, n: u32, dims: &[usize]) -> Vec<Vec<f32>> {
+        let last = dims.iter().copied().max().unwrap();
+        (0..n)
+            .map(|i| {
+                let mut s = SampleStream::sobol(key, i);
+                let all: Vec<f32> = (0..=last).map(|_| s.next_1d()).collect();
+                dims.iter().map(|&d| all[d]).collect()
+            })
+            .collect()
+    }
+
+    /// The smallest t for which 2ᵐ points in [0, 1)² form a (t, m, 2)-net: every elementary box of
+    /// area 2ᵗ⁻ᵐ (2ᵏ × 2ᵐ⁻ᵗ⁻ᵏ cells) holds exactly 2ᵗ of them.
+    fn net_quality(points: &[Vec<f32>]) -> u32 {
+        let m = points.len().trailing_zeros();
+        (0..=m)
+            .find(|&t| {
+                (0..=m - t).all(|kx| {
+                    let (nx, ny) = (1u32 << kx, 1u32 << (m - t - kx));
+                    let mut cells = vec![0u32; (nx * ny) as usize];
+                    for p in points {
+                        cells[((p[1] * ny as f32) as u32 * nx + (p[0] * nx as f32) as u32) as usize] += 1;
+                    }
+                    cells.iter().all(|&c| c == 1 << t)
+                })
+            })
+            .unwrap()
+    }
+
+    /// Within one pixel, the dimensions next-event estimation takes at the first vertex (2, 3) are
+    /// stratified as (1, m, 2)-nets (16 and 256 samples), and neither is correlated with the pixel
+    /// position (0, 1): a pixel whose silhouette makes the position decide whether a light sample
+    /// counts still sees its light samples spread evenly over each part of the pixel.
+    #[test]
+    fn sobol_light_dimensions_are_stratified_and_independent_of_the_pixel_position() {
+        let mut worst_correlation = 0.0f64;
+        for pixel in 0..50u64 {
+            let key = pixel_key(11, pixel);
+            for n in [16u32, 256] {
+                let t = net_quality(&sobol_points(key, n, &[2, 3]));
+                assert!(t <= 1, "pixel {pixel}: {n} points of dimensions (2, 3) form a ({t}, m, 2)-net only");
+            }
+            let points = sobol_points(key, 256, &[0, 1, 2, 3]);
+            for (a, b) in [(0, 2), (0, 3), (1, 2), (1, 3)] {
+                // 12 E[(x − ½)(y − ½)] is the correlation of two uniform numbers; over 256 independent
+                // pairs its standard deviation is 1/16.
+                let c = points.iter().map(|p| (f64::from(p[a]) - 0.5) * (f64::from(p[b]) - 0.5)).sum::<f64>() * 12.0
+                    / 256.0;
+                worst_correlation = worst_correlation.max(c.abs());
+            }
+        }
+        // Independent numbers reach 0.16 over these 200 pairs of dimensions (and form (4, 4, 2)- and
+        // (8, 8, 2)-nets only); Sobol's stay at 0.013.
+        assert!(worst_correlation < 0.03, "correlation {worst_correlation} between the pixel and light dimensions");
+    }
+
+    /// Randomised QMC is unbiased because each sample, over the random scrambles, is uniform in the
+    /// unit cube: sample i of many pixels (each its own scramble) fills 4⁴ cells of the pixel and
+    /// light dimensions (0, 1, 2, 3), and of the pixel and first BSDF dimensions (0, 1, 6, 7), evenly
+    /// (χ² with 255 degrees of freedom: mean 255, standard deviation 22.6).
+    #[test]
+    fn sobol_samples_are_uniform_over_the_scrambles() {
+        let count = 4096u64;
+        for index in [0u32, 1, 77, 255] {
+            for dims in [[0usize, 1, 2, 3], [0, 1, 6, 7]] {
+                let mut cells = vec![0u32; 256];
+                for pixel in 0..count {
+                    let mut s = SampleStream::sobol(pixel_key(5, pixel), index);
+                    let all: Vec<f32> = (0..8).map(|_| s.next_1d()).collect();
+                    let cell = dims.iter().fold(0usize, |acc, &d| acc * 4 + (all[d] * 4.0) as usize);
+                    cells[cell] += 1;
+                }
+                let expected = count as f64 / 256.0;
+                let chi2 = cells.iter().map(|&c| (f64::from(c) - expected).powi(2) / expected).sum::<f64>();
+                assert!(chi2 < 255.0 + 6.0 * 22.6, "sample {index}, dimensions {dims:?}: χ² = {chi2:.0}");
+            }
+        }
+    }
+
     /// Past the Sobol table the numbers are independent from sample to sample: one pixel's samples
     /// must not share them (they did, the fallback hashing the pixel's key without the sample index,
     /// so that every sample of a pixel took the same numbers from dimension 256 on — a path's
