@@ -144,8 +144,15 @@ radiance = 6
 
 /// Per-pixel mean and standard error of `runs` independent renders (different seeds).
 fn mean_and_error(text: &str, runs: u64) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
+    mean_and_error_from(text, runs, 1000)
+}
+
+/// [`mean_and_error`] over the seeds `first_seed`, `first_seed + 1`, …: an error bar valid for the Sobol
+/// sampler too, whose scrambles the seed draws independently (the spread of the samples within one
+/// render is no error bar for quasi-Monte Carlo, whose samples are not independent).
+fn mean_and_error_from(text: &str, runs: u64, first_seed: u64) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
     let films: Vec<Vec<glam::Vec3>> = (0..runs)
-        .map(|seed| render_scene(text, Overrides { seed: Some(1000 + seed), ..Default::default() }).linear_pixels())
+        .map(|k| render_scene(text, Overrides { seed: Some(first_seed + k), ..Default::default() }).linear_pixels())
         .collect();
     let n = films[0].len();
     let (mut mean, mut err) = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
@@ -161,16 +168,18 @@ fn mean_and_error(text: &str, runs: u64) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
     (mean, err)
 }
 
-/// Two estimators of one image agree when the per-pixel z-scores look standard normal: the mean of z²
-/// near 1 and no pixel beyond 5 standard errors.
-fn assert_agree(name: &str, a: &(Vec<[f64; 3]>, Vec<[f64; 3]>), b: &(Vec<[f64; 3]>, Vec<[f64; 3]>)) {
-    let (mut sum_z2, mut count, mut worst) = (0.0, 0, 0.0f64);
+/// The z-scores of two estimators' per-pixel difference: their mean square and largest magnitude, over
+/// the values with an error bar, and the values that both estimate exactly (black, or a directly seen
+/// emitter) but differently.
+fn z_scores(a: &(Vec<[f64; 3]>, Vec<[f64; 3]>), b: &(Vec<[f64; 3]>, Vec<[f64; 3]>)) -> (f64, f64, usize, Vec<String>) {
+    let (mut sum_z2, mut count, mut worst, mut unequal) = (0.0, 0, 0.0f64, Vec::new());
     for i in 0..a.0.len() {
         for c in 0..3 {
             let se = (a.1[i][c].powi(2) + b.1[i][c].powi(2)).sqrt();
             if se < 1e-6 {
-                // Both exact (black, or a directly seen emitter): they must be equal.
-                assert!((a.0[i][c] - b.0[i][c]).abs() < 1e-4, "{name}: pixel {i} channel {c}");
+                if (a.0[i][c] - b.0[i][c]).abs() >= 1e-4 {
+                    unequal.push(format!("pixel {i} channel {c}: {} vs {}", a.0[i][c], b.0[i][c]));
+                }
                 continue;
             }
             let z = (a.0[i][c] - b.0[i][c]) / se;
@@ -179,7 +188,14 @@ fn assert_agree(name: &str, a: &(Vec<[f64; 3]>, Vec<[f64; 3]>), b: &(Vec<[f64; 3
             count += 1;
         }
     }
-    let mean_z2 = sum_z2 / f64::from(count);
+    (sum_z2 / count as f64, worst, count, unequal)
+}
+
+/// Two estimators of one image agree when the per-pixel z-scores look standard normal: the mean of z²
+/// near 1 and no pixel beyond 5 standard errors; values both estimate exactly must be equal.
+fn assert_agree(name: &str, a: &(Vec<[f64; 3]>, Vec<[f64; 3]>), b: &(Vec<[f64; 3]>, Vec<[f64; 3]>)) {
+    let (mean_z2, worst, count, unequal) = z_scores(a, b);
+    assert!(unequal.is_empty(), "{name}: exact values differ: {}", unequal.join("; "));
     assert!(mean_z2 < 1.5 && worst < 5.5, "{name}: mean z² = {mean_z2:.2}, worst |z| = {worst:.2} over {count} values");
 }
 
@@ -220,10 +236,19 @@ fn path_tracing_at_one_bounce_is_direct_lighting() {
 }
 
 /// A sphere under an environment map: importance-sampling the map (NEE only) and not sampling it at
-/// all (BSDF only) agree, and the former is less noisy.
+/// all (BSDF only) agree, with the Sobol and the independent sampler, and the former is less noisy.
+///
+/// Each error bar is the spread of independent renders (the Sobol sampler's seeds are independent
+/// scrambles). The BSDF-only reference needs many samples: on the pixels where the sun is just above
+/// the horizon of some of the surface, cosine-weighted BSDF sampling reaches it with a probability of
+/// 2·10⁻⁵ … 2·10⁻³ per sample, and a render that never does is short by the sun's whole share while
+/// its error bar is zero. With 8 renders of 256 samples that happened on a pixel or two of most seed sets
+/// (at one pixel in 3 % of the sets, at another in 72 %), with either sampler; the same gap of 0.025 was
+/// 2.6 standard errors of the independent sampler's NEE and 10 to 15 of the Sobol sampler's, which is 5×
+/// less noisy. With 16 × 4096 samples a missed sun is worth less than 10⁻³, under the NEE error bars.
+/// Over 20 seed sets this test's statistics stayed within mean z² 0.73 … 1.35 and |z| ≤ 4.5, and a 3 %
+/// brighter environment gave mean z² ≥ 11 and |z| ≥ 7.6.
 #[test]
-#[ignore = "open: with the Sobol sampler, NEE of the environment is ~8 standard errors brighter than BSDF \
-            sampling on silhouette pixels (within 2.6 with sampler = \"independent\"); see the issue note"]
 fn environment_importance_sampling_agrees_with_bsdf_sampling_and_is_less_noisy() {
     let dir = std::env::temp_dir().join(format!("reflet-env-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -236,21 +261,42 @@ fn environment_importance_sampling_agrees_with_bsdf_sampling_and_is_less_noisy()
         *p = if sun { image::Rgb([20.0, 19.0, 17.0]) } else { image::Rgb([0.3, 0.4, 0.6]) };
     }
     img.save(dir.join("sky.exr")).unwrap();
-    let scene = |strategy: &str| {
+    let scene = |strategy: &str, sampler: &str, spp: u32, scale: f32| {
         format!(
-            "[render]\nwidth = 12\nheight = 12\nspp = 256\nintegrator = {{ type = \"path\", max_depth = 3, strategy = \"{strategy}\" }}\n\
+            "[render]\nwidth = 12\nheight = 12\nspp = {spp}\nsampler = \"{sampler}\"\n\
+             integrator = {{ type = \"path\", max_depth = 3, strategy = \"{strategy}\" }}\n\
              [camera]\nposition = [0, 0, -3]\nlook_at = [0, 0, 0]\nfov_y = 40\n\
              [materials.m]\ntype = \"lambert\"\nreflectance = 0.8\n\
              [[objects]]\nshape = {{ type = \"sphere\", center = [0, 0, 0], radius = 1 }}\nmaterial = \"m\"\n\
-             [[lights]]\ntype = \"environment\"\nfile = \"{}\"\n",
+             [[lights]]\ntype = \"environment\"\nfile = \"{}\"\nscale = {scale}\n",
             dir.join("sky.exr").display()
         )
     };
-    let runs = 8;
-    let nee = mean_and_error(&scene("light"), runs);
-    let bsdf = mean_and_error(&scene("bsdf"), runs);
-    assert_agree("environment: NEE vs BSDF", &nee, &bsdf);
-    let total_error = |e: &(Vec<[f64; 3]>, Vec<[f64; 3]>)| e.1.iter().map(|c| c[0] * c[0]).sum::<f64>();
-    assert!(total_error(&nee) < 0.5 * total_error(&bsdf), "importance sampling did not reduce the variance");
+    // Different seeds for each estimate, so that none shares its pixel positions with another.
+    let bsdf = mean_and_error_from(&scene("bsdf", "independent", 4096, 1.0), 16, 1000);
+    let sobol = mean_and_error_from(&scene("light", "sobol", 128, 1.0), 32, 2000);
+    let independent = mean_and_error_from(&scene("light", "independent", 256, 1.0), 16, 3000);
+    assert_agree("environment: NEE (Sobol) vs BSDF", &sobol, &bsdf);
+    assert_agree("environment: NEE (independent) vs BSDF", &independent, &bsdf);
+    // Variance per sample: a render's variance times its sample count (for Sobol, the variance of
+    // independent samples that would give the same error).
+    let per_sample = |e: &(Vec<[f64; 3]>, Vec<[f64; 3]>), runs: f64, spp: f64| {
+        e.1.iter().map(|c| c[0] * c[0]).sum::<f64>() * runs * spp
+    };
+    let (v_bsdf, v_sobol, v_independent) =
+        (per_sample(&bsdf, 16.0, 4096.0), per_sample(&sobol, 32.0, 128.0), per_sample(&independent, 16.0, 256.0));
+    assert!(
+        v_independent < 0.5 * v_bsdf,
+        "importance sampling did not reduce the variance: {v_independent} vs {v_bsdf}"
+    );
+    assert!(v_sobol < 0.25 * v_independent, "the Sobol sampler did not reduce the error: {v_sobol} vs {v_independent}");
+    // The test can fail: an environment 3 % brighter for NEE is caught by the statistics alone (not only
+    // by the background, which both estimate exactly).
+    let brighter = mean_and_error_from(&scene("light", "sobol", 128, 1.03), 32, 2000);
+    let (mean_z2, worst, count, _) = z_scores(&brighter, &bsdf);
+    assert!(
+        mean_z2 >= 1.5 || worst >= 5.5,
+        "a 3 % brighter environment went unnoticed: mean z² = {mean_z2:.2}, worst |z| = {worst:.2} over {count} values"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
