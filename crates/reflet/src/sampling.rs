@@ -49,6 +49,11 @@ pub struct SampleStream {
     dimension: u32,
     /// For a Sobol stream, the sample's index in the sequence and the pixel's scramble seed.
     sobol: Option<(u32, u32)>,
+    /// The four Sobol dimensions of set `cached_set` (dimensions 4k … 4k + 3 for set k), computed
+    /// together: `sobol_burley::sample_4d` gives the numbers `sample` gives one by one, for about the
+    /// cost of one of them (the index scramble is shared and the rest runs in SIMD lanes).
+    cached: [f32; 4],
+    cached_set: u32,
 }
 
 impl SampleStream {
@@ -61,7 +66,13 @@ impl SampleStream {
     /// [`SampleStream::new`], with the per-pixel part of the hashing done once.
     #[inline]
     pub fn for_pixel(key: u64, sample: u32) -> Self {
-        SampleStream { key: mix64(key ^ u64::from(sample)), dimension: 0, sobol: None }
+        SampleStream {
+            key: mix64(key ^ u64::from(sample)),
+            dimension: 0,
+            sobol: None,
+            cached: [0.0; 4],
+            cached_set: u32::MAX,
+        }
     }
 
     /// The Sobol stream of sample `sample` of the pixel whose [`pixel_key`] is `key`: one Owen-scrambled
@@ -91,7 +102,11 @@ impl SampleStream {
             Some((index, seed)) if self.dimension < sobol_burley::NUM_DIMENSIONS => {
                 let d = self.dimension;
                 self.dimension += 1;
-                sobol_burley::sample(index, d, seed)
+                if d / 4 != self.cached_set {
+                    self.cached_set = d / 4;
+                    self.cached = sobol_burley::sample_4d(index, self.cached_set, seed);
+                }
+                self.cached[(d % 4) as usize]
             }
             _ => u32_to_unit_f32(self.next_u32()),
         }
@@ -257,6 +272,19 @@ mod tests {
         let mut deep = SampleStream::sobol(key, 3);
         for _ in 0..sobol_burley::NUM_DIMENSIONS + 5 {
             assert!((0.0..1.0).contains(&deep.next_1d()));
+        }
+    }
+
+    /// The stream's Sobol numbers are `sobol_burley::sample`'s, dimension by dimension, bit for bit (the
+    /// stream computes them four at a time), up to the table's end.
+    #[test]
+    fn sobol_stream_draws_the_sequence_one_dimension_at_a_time() {
+        for (key, sample) in [(pixel_key(3, 17), 0u32), (pixel_key(3, 18), 5), (pixel_key(9, 0), 1000)] {
+            let mut s = SampleStream::sobol(key, sample);
+            let seed = (key ^ (key >> 32)) as u32;
+            for d in 0..sobol_burley::NUM_DIMENSIONS {
+                assert_eq!(s.next_1d().to_bits(), sobol_burley::sample(sample, d, seed).to_bits(), "dimension {d}");
+            }
         }
     }
 
