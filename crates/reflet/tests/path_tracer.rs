@@ -207,7 +207,10 @@ fn with_integrator(integrator: &str) -> String {
 fn mis_light_only_and_bsdf_only_agree_on_the_cornell_box() {
     let runs = 10;
     let mis = mean_and_error(&with_integrator("{ type = \"path\", max_depth = 6, strategy = \"mis\" }"), runs);
-    let light = mean_and_error(&with_integrator("{ type = \"path\", max_depth = 6, strategy = \"light\" }"), runs);
+    // Each side of a comparison on seeds of its own: with the Sobol sampler, two estimates on the same
+    // seeds share their pixel positions and light samples, and agree better than their error bars say.
+    let light =
+        mean_and_error_from(&with_integrator("{ type = \"path\", max_depth = 6, strategy = \"light\" }"), runs, 2000);
     assert_agree("mis vs light", &mis, &light);
     // BSDF sampling alone meets the light through the gold sphere's highlight only rarely, so its
     // error estimate from a few runs is unreliable there; compare it on the all-diffuse box, with more
@@ -215,23 +218,31 @@ fn mis_light_only_and_bsdf_only_agree_on_the_cornell_box() {
     let diffuse = |s: String| s.replace("material = \"gold\"", "material = \"white\"").replace("spp = 16", "spp = 64");
     let mis_diffuse =
         mean_and_error(&diffuse(with_integrator("{ type = \"path\", max_depth = 6, strategy = \"mis\" }")), runs);
-    let bsdf =
-        mean_and_error(&diffuse(with_integrator("{ type = \"path\", max_depth = 6, strategy = \"bsdf\" }")), runs);
+    let bsdf = mean_and_error_from(
+        &diffuse(with_integrator("{ type = \"path\", max_depth = 6, strategy = \"bsdf\" }")),
+        runs,
+        2000,
+    );
     assert_agree("mis vs bsdf (diffuse box)", &mis_diffuse, &bsdf);
-    // The test can fail: a light of another radiance is caught.
-    let brighter = mean_and_error(
+    // The test can fail: a light of another radiance is caught by the z-scores themselves, not only by
+    // the exactly known pixels that see the light.
+    let brighter = mean_and_error_from(
         &with_integrator("{ type = \"path\", max_depth = 6 }").replace("radiance = 6", "radiance = 6.3"),
         runs,
+        3000,
     );
-    let result = std::panic::catch_unwind(|| assert_agree("5 % brighter", &mis, &brighter));
-    assert!(result.is_err(), "a 5 % brighter light went unnoticed");
+    let (mean_z2, worst, count, _) = z_scores(&mis, &brighter);
+    assert!(
+        mean_z2 >= 1.5 || worst >= 5.5,
+        "a 5 % brighter light went unnoticed: mean z² = {mean_z2:.2}, worst |z| = {worst:.2} over {count} values"
+    );
 }
 
 #[test]
 fn path_tracing_at_one_bounce_is_direct_lighting() {
     let runs = 10;
     let direct = mean_and_error(&with_integrator("\"direct\""), runs);
-    let path = mean_and_error(&with_integrator("{ type = \"path\", max_depth = 1 }"), runs);
+    let path = mean_and_error_from(&with_integrator("{ type = \"path\", max_depth = 1 }"), runs, 2000);
     assert_agree("direct vs path depth 1", &direct, &path);
 }
 
