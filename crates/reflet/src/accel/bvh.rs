@@ -107,13 +107,22 @@ impl Bvh {
     /// # Panics
     /// If there are more than [`MAX_PRIMITIVES`] primitives.
     pub fn build(bounds: &[Aabb]) -> Bvh {
+        Self::build_with_leaf_size(bounds, MAX_LEAF)
+    }
+
+    /// [`Bvh::build`] with leaves of at most `max_leaf` primitives (1 … [`MAX_LEAF`]). The scene's top
+    /// level takes 1: its primitives are objects, each test of which costs more than a box test (a
+    /// mesh's is a whole traversal), and the walls of a room overlap in boxes so much that the SAH
+    /// would otherwise keep them together in a leaf every ray has to test one by one.
+    pub fn build_with_leaf_size(bounds: &[Aabb], max_leaf: usize) -> Bvh {
+        assert!((1..=MAX_LEAF).contains(&max_leaf), "leaf size out of range");
         assert!(bounds.len() <= MAX_PRIMITIVES, "too many primitives for one BVH");
         let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
         if bounds.is_empty() {
             return Bvh { nodes: Vec::new(), order, bounds: Aabb::EMPTY };
         }
         let centroids: Vec<Vec3> = bounds.iter().map(|b| if b.is_empty() { Vec3::ZERO } else { b.center() }).collect();
-        let prims = Prims { bounds, centroids: &centroids };
+        let prims = Prims { bounds, centroids: &centroids, max_leaf };
         let mut tree = Vec::with_capacity(2 * bounds.len() / 2 + 1);
         build_binary(&prims, &mut order, 0, 0, &mut tree);
         let root_bounds = tree[0].bounds;
@@ -253,6 +262,7 @@ impl Bvh {
 struct Prims<'a> {
     bounds: &'a [Aabb],
     centroids: &'a [Vec3],
+    max_leaf: usize,
 }
 
 /// A node of the binary tree built first: a leaf holds `b` primitives from position `a`; an inner node
@@ -342,7 +352,7 @@ fn split(prims: &Prims, order: &mut [u32], bounds: &Aabb, centroid_bounds: &Aabb
     };
     if extent[axis_of_max] <= 0.0 {
         // Every centroid at one point: no plane separates them.
-        return (count > MAX_LEAF).then_some(count / 2);
+        return (count > prims.max_leaf).then_some(count / 2);
     }
     if depth >= SAH_DEPTH {
         let axis = axis_of_max;
@@ -398,9 +408,9 @@ fn split(prims: &Prims, order: &mut [u32], bounds: &Aabb, centroid_bounds: &Aabb
     let leaf_cost = count as f32;
     let split_cost = TRAVERSAL_COST + if area > 0.0 { best.0 / area } else { 0.0 };
     if best.0.is_infinite() {
-        return (count > MAX_LEAF).then_some(count / 2);
+        return (count > prims.max_leaf).then_some(count / 2);
     }
-    if count <= MAX_LEAF && leaf_cost <= split_cost {
+    if count <= prims.max_leaf && leaf_cost <= split_cost {
         return None;
     }
     let (axis, k) = (best.1, best.2);
@@ -501,23 +511,36 @@ mod tests {
 
     #[test]
     fn every_primitive_sits_in_exactly_one_leaf() {
-        for n in [1, 2, 3, 5, 17, 100, 1000, 40_000] {
-            let boxes = row(n);
-            let bvh = Bvh::build(&boxes);
-            let mut seen = vec![0u32; n];
-            for node in &bvh.nodes {
-                for &c in &node.children {
-                    if c != EMPTY_CHILD && c & LEAF_BIT != 0 {
-                        let first = (c & ((1 << 27) - 1)) as usize;
-                        let count = ((c >> 27) & 0xF) as usize + 1;
-                        for pos in first..first + count {
-                            seen[bvh.order[pos] as usize] += 1;
+        for max_leaf in [1, MAX_LEAF] {
+            for n in [1, 2, 3, 5, 17, 100, 1000, 40_000] {
+                let boxes = row(n);
+                let bvh = Bvh::build_with_leaf_size(&boxes, max_leaf);
+                let mut seen = vec![0u32; n];
+                for node in &bvh.nodes {
+                    for &c in &node.children {
+                        if c != EMPTY_CHILD && c & LEAF_BIT != 0 {
+                            let first = (c & ((1 << 27) - 1)) as usize;
+                            let count = ((c >> 27) & 0xF) as usize + 1;
+                            assert!(count <= max_leaf, "a leaf of {count} > {max_leaf}");
+                            for pos in first..first + count {
+                                seen[bvh.order[pos] as usize] += 1;
+                            }
                         }
                     }
                 }
+                assert!(seen.iter().all(|&s| s == 1), "n = {n}, leaves of at most {max_leaf}");
             }
-            assert!(seen.iter().all(|&s| s == 1), "n = {n}");
         }
+    }
+
+    #[test]
+    fn leaves_of_one_find_the_same_nearest_box() {
+        let boxes = row(300);
+        let bvh = Bvh::build_with_leaf_size(&boxes, 1);
+        assert_eq!(nearest(&bvh, &boxes, Vec3::new(-5.0, 0.5, 0.5), Vec3::X), Some(0));
+        assert_eq!(nearest(&bvh, &boxes, Vec3::new(500.0, 0.5, 0.5), -Vec3::X), Some(299));
+        assert_eq!(nearest(&bvh, &boxes, Vec3::new(123.25, 5.0, 0.5), -Vec3::Y), Some(123));
+        assert_eq!(nearest(&bvh, &boxes, Vec3::new(7.75, 5.0, 0.5), -Vec3::Y), None);
     }
 
     #[test]

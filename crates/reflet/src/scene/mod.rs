@@ -164,7 +164,7 @@ impl TopLevel {
         if boxes.len() <= LINEAR_TOP_LEVEL {
             return TopLevel { bvh: Bvh::default(), bounded: ids, unbounded };
         }
-        let bvh = Bvh::build(&boxes);
+        let bvh = Bvh::build_with_leaf_size(&boxes, 1);
         let bounded = bvh.primitive_order().iter().map(|&k| ids[k as usize]).collect();
         TopLevel { bvh, bounded, unbounded }
     }
