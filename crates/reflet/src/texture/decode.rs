@@ -1,0 +1,200 @@
+//! Image files to linear texels: decoding (PNG, JPEG, OpenEXR, Radiance HDR, through the `image`
+//! crate) and the transfer curve.
+//!
+//! Integer images (8 or 16 bits a channel) are read as value / (2ⁿ − 1); float images (EXR, HDR) as
+//! they are. An `Encoding::Srgb` image is then decoded channel by channel with the sRGB transfer
+//! function of IEC 61966-2-1 ([`crate::color::srgb_decode`]); alpha is never decoded. Which encoding a
+//! texture has by default is the scene builder's choice: sRGB for colours read from integer images,
+//! linear for numbers, normal maps and float images.
+
+use super::Image;
+use crate::color::{Rgb, luminance, srgb_decode};
+
+/// How an image's values relate to linear light.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Encoding {
+    /// Stored through the sRGB transfer curve (photographs, painted colour maps).
+    Srgb,
+    /// Stored as linear values (data: roughness, metallic, normal maps; float images).
+    Linear,
+}
+
+/// Which value of a texel a number texture reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Channel {
+    /// Red.
+    R,
+    /// Green (glTF's roughness).
+    G,
+    /// Blue (glTF's metallic).
+    B,
+    /// Alpha (1 where the image has none).
+    A,
+    /// The Rec.709 luminance of the (decoded) red, green and blue; the grey value of a grey image.
+    Luminance,
+}
+
+/// A decoded image file, before its values are chosen and converted.
+#[derive(Clone, Debug)]
+pub struct Decoded {
+    image: image::DynamicImage,
+}
+
+impl Decoded {
+    /// Decodes an image file's bytes, its format guessed from their first bytes. The `image` crate's
+    /// default limits apply (no more than 512 MiB allocated while decoding), so a huge or hostile
+    /// header is an error rather than an allocation failure.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Decoded, String> {
+        let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| format!("cannot read it: {e}"))?;
+        if reader.format().is_none() {
+            return Err("it is not an image reflet reads (PNG, JPEG, OpenEXR or Radiance HDR)".into());
+        }
+        let image = reader.decode().map_err(|e| format!("cannot decode it: {e}"))?;
+        if image.width() == 0 || image.height() == 0 {
+            return Err(format!("it has no pixels ({} × {})", image.width(), image.height()));
+        }
+        Ok(Decoded { image })
+    }
+
+    /// Width and height in texels.
+    pub fn size(&self) -> (u32, u32) {
+        (self.image.width(), self.image.height())
+    }
+
+    /// Whether the file stores floats (linear by nature), not integers.
+    pub fn is_float(&self) -> bool {
+        matches!(self.image.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F)
+    }
+
+    /// Whether the image has colour channels, not only grey (and alpha).
+    pub fn has_colour(&self) -> bool {
+        self.image.color().has_color()
+    }
+
+    /// The red, green and blue of every texel, linear.
+    pub fn rgb(&self, encoding: Encoding) -> Image<Rgb> {
+        let rgba = self.image.to_rgba32f();
+        let texels = rgba.pixels().map(|p| decode_rgb(p.0, encoding)).collect();
+        Image::new(rgba.width(), rgba.height(), texels).expect("a decoded image has texels")
+    }
+
+    /// One value of every texel, linear.
+    pub fn channel(&self, channel: Channel, encoding: Encoding) -> Image<f32> {
+        let rgba = self.image.to_rgba32f();
+        let texels = rgba
+            .pixels()
+            .map(|p| {
+                let c = decode_rgb(p.0, encoding);
+                match channel {
+                    Channel::R => c.x,
+                    Channel::G => c.y,
+                    Channel::B => c.z,
+                    Channel::A => p.0[3],
+                    Channel::Luminance => luminance(c),
+                }
+            })
+            .collect();
+        Image::new(rgba.width(), rgba.height(), texels).expect("a decoded image has texels")
+    }
+}
+
+/// Red, green and blue of an RGBA texel in [0, 1] (or any float), decoded from `encoding`.
+#[inline]
+fn decode_rgb([r, g, b, _]: [f32; 4], encoding: Encoding) -> Rgb {
+    match encoding {
+        Encoding::Linear => Rgb::new(r, g, b),
+        Encoding::Srgb => Rgb::new(srgb_decode(r), srgb_decode(g), srgb_decode(b)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// IEC 61966-2-1's decoding written out in f64, independently of `color::srgb_decode`.
+    fn srgb_reference(byte: u8) -> f64 {
+        let c = f64::from(byte) / 255.0;
+        if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+    }
+
+    fn png(img: &image::DynamicImage) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png).unwrap();
+        bytes
+    }
+
+    #[test]
+    fn srgb_bytes_decode_to_the_closed_form() {
+        let bytes = [0u8, 1, 10, 11, 64, 128, 188, 254, 255];
+        let row = image::RgbImage::from_fn(bytes.len() as u32, 1, |x, _| {
+            let b = bytes[x as usize];
+            image::Rgb([b, 255 - b, b])
+        });
+        let d = Decoded::from_bytes(&png(&image::DynamicImage::ImageRgb8(row))).unwrap();
+        assert!(!d.is_float() && d.has_colour());
+        let srgb = d.rgb(Encoding::Srgb);
+        let linear = d.rgb(Encoding::Linear);
+        for (x, &b) in bytes.iter().enumerate() {
+            let got = srgb.texel(x as u32, 0);
+            for (value, byte) in [(got.x, b), (got.y, 255 - b), (got.z, b)] {
+                let want = srgb_reference(byte);
+                assert!((f64::from(value) - want).abs() < 1e-6, "byte {byte}: {value} vs {want}");
+            }
+            assert!((linear.texel(x as u32, 0).x - f32::from(b) / 255.0).abs() < 1e-7);
+        }
+        // 128 is the usual check value: 0.2158605.
+        assert!((srgb_reference(128) - 0.215_860_5).abs() < 1e-7);
+    }
+
+    #[test]
+    fn channels_of_an_rgba_image() {
+        let img = image::RgbaImage::from_pixel(2, 3, image::Rgba([51, 102, 204, 153]));
+        let d = Decoded::from_bytes(&png(&image::DynamicImage::ImageRgba8(img))).unwrap();
+        assert_eq!(d.size(), (2, 3));
+        let at = |c| d.channel(c, Encoding::Linear).texel(1, 2);
+        assert!((at(Channel::R) - 0.2).abs() < 1e-6);
+        assert!((at(Channel::G) - 0.4).abs() < 1e-6);
+        assert!((at(Channel::B) - 0.8).abs() < 1e-6);
+        assert!((at(Channel::A) - 0.6).abs() < 1e-6);
+        let y = 0.2126 * 0.2 + 0.7152 * 0.4 + 0.0722 * 0.8;
+        assert!((at(Channel::Luminance) - y).abs() < 1e-6);
+        // Alpha is data: not decoded even when the colour is.
+        assert!((d.channel(Channel::A, Encoding::Srgb).texel(0, 0) - 0.6).abs() < 1e-6);
+    }
+
+    #[test]
+    fn grey_float_and_jpeg_images() {
+        let grey = image::GrayImage::from_pixel(1, 1, image::Luma([255]));
+        let d = Decoded::from_bytes(&png(&image::DynamicImage::ImageLuma8(grey))).unwrap();
+        assert!(!d.has_colour());
+        assert_eq!(d.rgb(Encoding::Srgb).texel(0, 0), Rgb::ONE);
+        // OpenEXR: floats, kept as they are (even above 1).
+        let hdr = image::Rgb32FImage::from_pixel(2, 1, image::Rgb([0.25, 1.5, 4.0]));
+        let mut exr = Vec::new();
+        image::DynamicImage::ImageRgb32F(hdr)
+            .write_to(&mut std::io::Cursor::new(&mut exr), image::ImageFormat::OpenExr)
+            .unwrap();
+        let d = Decoded::from_bytes(&exr).unwrap();
+        assert!(d.is_float());
+        assert_eq!(d.rgb(Encoding::Linear).texel(1, 0), Rgb::new(0.25, 1.5, 4.0));
+        // JPEG: lossy, so only close to what was written.
+        let img = image::RgbImage::from_pixel(8, 8, image::Rgb([200, 100, 50]));
+        let mut jpeg = Vec::new();
+        image::DynamicImage::ImageRgb8(img)
+            .write_to(&mut std::io::Cursor::new(&mut jpeg), image::ImageFormat::Jpeg)
+            .unwrap();
+        let c = Decoded::from_bytes(&jpeg).unwrap().rgb(Encoding::Linear).texel(3, 3);
+        assert!((c - Rgb::new(200.0, 100.0, 50.0) / 255.0).abs().max_element() < 4.0 / 255.0, "{c}");
+    }
+
+    #[test]
+    fn bad_bytes_are_errors() {
+        assert!(Decoded::from_bytes(b"not an image at all").unwrap_err().contains("not an image"));
+        let bytes = png(&image::DynamicImage::ImageRgb8(image::RgbImage::new(4, 4)));
+        let e = Decoded::from_bytes(&bytes[..bytes.len() / 2]).unwrap_err();
+        assert!(e.starts_with("cannot decode it"), "{e}");
+        assert!(Decoded::from_bytes(&[]).is_err());
+    }
+}
