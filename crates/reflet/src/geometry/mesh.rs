@@ -109,6 +109,11 @@ impl Mesh {
         self.vertex_count
     }
 
+    /// Whether the mesh carries per-vertex texture coordinates.
+    pub fn has_uvs(&self) -> bool {
+        !self.uvs.is_empty()
+    }
+
     /// Whether the mesh carries per-vertex normals.
     pub fn has_normals(&self) -> bool {
         !self.normals.is_empty()
@@ -199,13 +204,30 @@ impl Mesh {
                 }
             }
         }
-        let uv = if self.uvs.is_empty() {
-            Vec2::new(b1, b2)
+        let (e1, e2) = (p1 - p0, p2 - p0);
+        let (uv, dpdu, dpdv) = if self.uvs.is_empty() {
+            (Vec2::new(b1, b2), e1, e2)
         } else {
-            b0 * self.uvs[i0] + b1 * self.uvs[i1] + b2 * self.uvs[i2]
+            let [t0, t1, t2] = [self.uvs[i0], self.uvs[i1], self.uvs[i2]];
+            let (dpdu, dpdv) = position_derivatives(e1, e2, t1 - t0, t2 - t0);
+            (b0 * t0 + b1 * t1 + b2 * t2, dpdu, dpdv)
         };
-        SurfacePoint { point, geometric_normal: ng, shading_normal: ns, uv }
+        SurfacePoint { point, geometric_normal: ng, shading_normal: ns, uv, dpdu, dpdv }
     }
+}
+
+/// ∂p/∂u and ∂p/∂v of a triangle with edges `e1`, `e2` whose texture coordinates change by `d1`, `d2`
+/// along them: the solution of e1 = d1.u ∂p/∂u + d1.v ∂p/∂v, e2 = d2.u ∂p/∂u + d2.v ∂p/∂v (as in
+/// pbrt's triangle). Zero when the texture coordinates are degenerate (collinear or coincident).
+#[inline]
+fn position_derivatives(e1: Vec3, e2: Vec3, d1: Vec2, d2: Vec2) -> (Vec3, Vec3) {
+    let det = d1.x * d2.y - d1.y * d2.x;
+    let scale = d1.abs().max_element().max(d2.abs().max_element());
+    if det.abs() <= 1e-9 * scale * scale || !det.is_finite() {
+        return (Vec3::ZERO, Vec3::ZERO);
+    }
+    let inv = 1.0 / det;
+    ((d2.y * e1 - d1.y * e2) * inv, (d1.x * e2 - d2.x * e1) * inv)
 }
 
 /// Test meshes: an icosphere, a cube and a grid, made here so tests need no files.
@@ -215,7 +237,7 @@ pub mod generate {
     use std::collections::HashMap;
 
     /// A unit-radius icosphere around the origin, `subdivisions` times refined (20 · 4ⁿ triangles),
-    /// with its outward normals and spherical texture coordinates.
+    /// with its outward normals and the sphere's texture coordinates (see [`crate::geometry::Shape::surface`]).
     pub fn icosphere(subdivisions: u32) -> MeshData {
         let t = (1.0 + 5f32.sqrt()) / 2.0;
         let mut positions: Vec<Vec3> = [
@@ -278,8 +300,8 @@ pub mod generate {
             .iter()
             .map(|p| {
                 Vec2::new(
-                    0.5 + p.z.atan2(p.x) / (2.0 * std::f32::consts::PI),
-                    p.y.clamp(-1.0, 1.0).acos() / std::f32::consts::PI,
+                    0.5 + (-p.x).atan2(-p.z) / (2.0 * std::f32::consts::PI),
+                    0.5 + p.y.clamp(-1.0, 1.0).asin() / std::f32::consts::PI,
                 )
             })
             .collect();

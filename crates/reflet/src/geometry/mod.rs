@@ -79,8 +79,13 @@ pub struct SurfacePoint {
     pub geometric_normal: Vec3,
     /// Unit shading normal (interpolated vertex normals on meshes, the geometric normal elsewhere).
     pub shading_normal: Vec3,
-    /// Texture coordinates.
+    /// Texture coordinates (v up: see [`crate::texture`]).
     pub uv: Vec2,
+    /// ∂p/∂u, the derivative of the position along the first texture coordinate (not unit; zero where
+    /// it is undefined, as at a sphere's poles): the normal map's tangent.
+    pub dpdu: Vec3,
+    /// ∂p/∂v; with `dpdu`, it tells which way the texture coordinates turn (mirrored or not).
+    pub dpdv: Vec3,
 }
 
 /// The closed set of shapes a scene can hold.
@@ -132,40 +137,62 @@ impl Shape {
 
     /// The surface at a hit of `ray` found by [`Shape::intersect`].
     ///
-    /// Texture coordinates: the sphere's are (φ / 2π, θ / π) about its +y axis; the quad's its (a, b)
-    /// coordinates; the disk's (r / radius, φ / 2π); the plane's the point's coordinates along a
-    /// tangent frame of the normal; a triangle's its barycentrics (b1, b2); a mesh's interpolated.
+    /// Texture coordinates (v up, see [`crate::texture`]), with their derivatives ∂p/∂u, ∂p/∂v:
+    /// * sphere: u = ½ + atan2(−n_x, −n_z)/(2π), the turn about its +y axis counter-clockwise seen from
+    ///   above, ½ on the side facing −z (the seam at +z); v = ½ + asin(n_y)/π, 0 at the bottom pole and
+    ///   1 at the top, so an equirectangular image wraps it upright and unmirrored seen from outside;
+    /// * quad: its (a, b) coordinates (∂p/∂u = `edge_u`, ∂p/∂v = `edge_v`);
+    /// * disk: (r / radius, φ / 2π), φ about the normal from the first tangent of its frame;
+    /// * plane: the point's coordinates along the tangents (s, t) of its normal's frame, in scene units;
+    /// * triangle: its barycentrics (b1, b2) (∂p/∂u = v1 − v0, ∂p/∂v = v2 − v0);
+    /// * mesh: interpolated, or the barycentrics without texture coordinates.
     pub fn surface(&self, ray: &Ray, hit: &PrimHit) -> SurfacePoint {
-        let flat = |point: Vec3, n: Vec3, uv: Vec2| SurfacePoint { point, geometric_normal: n, shading_normal: n, uv };
+        let flat = |point: Vec3, n: Vec3, uv: Vec2, dpdu: Vec3, dpdv: Vec3| SurfacePoint {
+            point,
+            geometric_normal: n,
+            shading_normal: n,
+            uv,
+            dpdu,
+            dpdv,
+        };
         match self {
             Shape::Sphere(s) => {
                 let p = s.project(ray.at(hit.t));
                 let n = s.normal_at(p);
-                let uv = Vec2::new(0.5 + n.z.atan2(n.x) / (2.0 * PI), n.y.clamp(-1.0, 1.0).acos() / PI);
-                flat(p, n, uv)
+                let uv = Vec2::new(0.5 + (-n.x).atan2(-n.z) / (2.0 * PI), 0.5 + n.y.clamp(-1.0, 1.0).asin() / PI);
+                // ∂p/∂u = 2π r (ŷ × n); ∂p/∂v = π r (ŷ − n n_y) / cos(latitude), the meridian's direction.
+                let east = Vec3::new(n.z, 0.0, -n.x);
+                let cos_lat = east.length();
+                let dpdu = 2.0 * PI * s.radius * east;
+                let dpdv = if cos_lat > 0.0 { (PI * s.radius / cos_lat) * (Vec3::Y - n * n.y) } else { Vec3::ZERO };
+                flat(p, n, uv, dpdu, dpdv)
             }
             Shape::Plane(s) => {
                 let p = ray.at(hit.t);
                 let f = Frame::from_normal(s.normal);
                 let d = p - s.point;
-                flat(p, s.normal, Vec2::new(d.dot(f.s), d.dot(f.t)))
+                flat(p, s.normal, Vec2::new(d.dot(f.s), d.dot(f.t)), f.s, f.t)
             }
             Shape::Quad(s) => {
                 let p = ray.at(hit.t);
-                flat(p, s.normal(), s.coordinates(p))
+                flat(p, s.normal(), s.coordinates(p), s.edge_u(), s.edge_v())
             }
             Shape::Disk(s) => {
                 let p = ray.at(hit.t);
                 let f = Frame::from_normal(s.normal);
                 let d = p - s.center;
                 let (x, y) = (d.dot(f.s), d.dot(f.t));
+                let r = (x * x + y * y).sqrt();
                 let phi = y.atan2(x);
-                flat(p, s.normal, Vec2::new((x * x + y * y).sqrt() / s.radius, phi.rem_euclid(2.0 * PI) / (2.0 * PI)))
+                let uv = Vec2::new(r / s.radius, phi.rem_euclid(2.0 * PI) / (2.0 * PI));
+                // ∂p/∂u = radius · (the radial direction); ∂p/∂v = 2π (n × d).
+                let dpdu = if r > 0.0 { (s.radius / r) * d } else { Vec3::ZERO };
+                flat(p, s.normal, uv, dpdu, 2.0 * PI * s.normal.cross(d))
             }
             Shape::Triangle(s) => {
                 let [a, b, c] = s.vertices;
                 let (b1, b2) = (hit.barycentric.x, hit.barycentric.y);
-                flat((1.0 - b1 - b2) * a + b1 * b + b2 * c, s.normal(), hit.barycentric)
+                flat((1.0 - b1 - b2) * a + b1 * b + b2 * c, s.normal(), hit.barycentric, b - a, c - a)
             }
             Shape::Mesh(m) => m.surface(hit),
         }

@@ -53,6 +53,12 @@ impl Transform {
         self.to_world.transform_point3(p)
     }
 
+    /// A vector (a tangent, a derivative of position) to world space.
+    #[inline]
+    pub fn vector_to_world(&self, v: Vec3) -> Vec3 {
+        self.to_world.transform_vector3(v)
+    }
+
     /// A normal to world space, unit length.
     #[inline]
     pub fn normal_to_world(&self, n: Vec3) -> Vec3 {

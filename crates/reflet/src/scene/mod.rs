@@ -95,6 +95,8 @@ impl Object {
                     geometric_normal: tr.normal_to_world(s.geometric_normal),
                     shading_normal: tr.normal_to_world(s.shading_normal),
                     uv: s.uv,
+                    dpdu: tr.vector_to_world(s.dpdu),
+                    dpdv: tr.vector_to_world(s.dpdv),
                 }
             }
         }
@@ -121,8 +123,12 @@ pub struct Hit {
     pub normal: Vec3,
     /// Unit shading normal, on the same side as `normal`: the BSDF's frame.
     pub shading_normal: Vec3,
-    /// Texture coordinates.
+    /// Texture coordinates (v up).
     pub uv: Vec2,
+    /// ∂p/∂u (see [`SurfacePoint::dpdu`]).
+    pub dpdu: Vec3,
+    /// ∂p/∂v.
+    pub dpdv: Vec3,
     /// Index into [`Scene::objects`].
     pub object: u32,
     /// The triangle of a mesh (0 for other shapes).
@@ -305,6 +311,8 @@ impl Scene {
             normal: s.geometric_normal,
             shading_normal: s.shading_normal,
             uv: s.uv,
+            dpdu: s.dpdu,
+            dpdv: s.dpdv,
             object: i,
             prim: h.prim,
         })
