@@ -2,9 +2,10 @@
 //! the memory the machine has available.
 //!
 //! The estimate is a list of named items, so that a refusal can say where the memory goes. The film and
-//! the pass buffer are known from the image size; developing the image, the scene's own arrays, and
-//! (later) meshes, BVHs and textures add their items through [`MemoryEstimate::add`]: a loader should
-//! add what it will allocate, from the counts in a file's header or its size, *before* allocating it.
+//! the pass buffer are known from the image size; developing the image, the scene's own arrays, its
+//! textures' texels, and (later) meshes and BVHs add their items through [`MemoryEstimate::add`]: a
+//! loader should add what it will allocate, from the counts in a file's header or its size, *before*
+//! allocating it.
 
 use crate::scene::Scene;
 use std::fmt;
@@ -34,6 +35,7 @@ impl MemoryEstimate {
         e.add("image development", pixels * DEVELOP_BYTES_PER_PIXEL);
         e.add("scene", scene_bytes(scene));
         e.add("environment maps", environment_bytes(scene));
+        e.add("textures", texture_bytes(scene));
         e
     }
 
@@ -78,6 +80,18 @@ fn environment_bytes(scene: &Scene) -> u64 {
             }
             _ => 0,
         })
+        .sum()
+}
+
+/// The texels of every image the materials read, each image once however many textures share it.
+fn texture_bytes(scene: &Scene) -> u64 {
+    let mut seen = std::collections::HashSet::new();
+    scene
+        .materials
+        .iter()
+        .flat_map(|m| m.images())
+        .filter(|image| seen.insert(image.address))
+        .map(|image| image.bytes as u64)
         .sum()
 }
 

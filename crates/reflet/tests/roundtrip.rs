@@ -70,7 +70,67 @@ fn camera() -> impl Strategy<Value = CameraDesc> {
     (v3(), v3(), v3(), num()).prop_map(|(position, look_at, up, fov_y)| CameraDesc { position, look_at, up, fov_y })
 }
 
-fn material() -> impl Strategy<Value = MaterialDesc> {
+fn uv_scale() -> impl Strategy<Value = UvScaleDesc> {
+    [num(), num()].prop_map(UvScaleDesc)
+}
+
+fn wrap() -> impl Strategy<Value = WrapDesc> {
+    let mode = prop_oneof![Just(WrapModeDesc::Repeat), Just(WrapModeDesc::Clamp), Just(WrapModeDesc::Mirror)];
+    [mode.clone(), mode].prop_map(WrapDesc)
+}
+
+fn filter() -> impl Strategy<Value = FilterDesc> {
+    prop_oneof![Just(FilterDesc::Bilinear), Just(FilterDesc::Nearest)]
+}
+
+/// Image and checkerboard textures of values drawn by `value`, every option given or not.
+fn texture<V: std::fmt::Debug + Clone + 'static, S: Strategy<Value = V> + 'static>(
+    value: fn() -> S,
+) -> impl Strategy<Value = TextureDesc<V>> {
+    use proptest::option::of;
+    let encoding = prop_oneof![Just(EncodingDesc::Srgb), Just(EncodingDesc::Linear)];
+    let channel = prop_oneof![
+        Just(ChannelDesc::R),
+        Just(ChannelDesc::G),
+        Just(ChannelDesc::B),
+        Just(ChannelDesc::A),
+        Just(ChannelDesc::Luminance)
+    ];
+    prop_oneof![
+        (name(), wrap(), filter(), uv_scale(), [num(), num()], of(encoding), of(channel), of(value())).prop_map(
+            |(file, wrap, filter, scale, offset, encoding, channel, factor)| TextureDesc::Image {
+                file,
+                wrap,
+                filter,
+                scale,
+                offset,
+                encoding,
+                channel,
+                factor
+            }
+        ),
+        (value(), value(), uv_scale(), [num(), num()])
+            .prop_map(|(even, odd, scale, offset)| TextureDesc::Checkerboard { even, odd, scale, offset }),
+    ]
+}
+
+// Boxed, as the composite strategies would otherwise overflow the test thread's stack.
+fn colour() -> BoxedStrategy<ColourDesc> {
+    prop_oneof![3 => rgb().prop_map(ColourDesc::Constant), 1 => texture(rgb).prop_map(ColourDesc::Texture)].boxed()
+}
+
+fn scalar() -> BoxedStrategy<ScalarDesc> {
+    prop_oneof![3 => num().prop_map(ScalarDesc::Constant), 1 => texture(num).prop_map(ScalarDesc::Texture)].boxed()
+}
+
+fn normal_map() -> BoxedStrategy<Option<NormalMapDesc>> {
+    proptest::option::of((name(), num(), wrap(), filter(), uv_scale(), [num(), num()]).prop_map(
+        |(file, strength, wrap, filter, scale, offset)| NormalMapDesc { file, strength, wrap, filter, scale, offset },
+    ))
+    .boxed()
+}
+
+fn material() -> BoxedStrategy<MaterialDesc> {
     use proptest::option::of;
     let form = prop_oneof![Just(SpecularFormDesc::Classic), Just(SpecularFormDesc::Normalized)];
     let geometry = prop_oneof![Just(GeometryDesc::Smith), Just(GeometryDesc::SchlickGgx)];
@@ -79,58 +139,107 @@ fn material() -> impl Strategy<Value = MaterialDesc> {
         Just(OrenNayarModelDesc::Fujii),
         Just(OrenNayarModelDesc::Eon)
     ];
-    let oren_nayar = (rgb(), model, of(num()), of(num())).prop_map(|(reflectance, model, sigma, roughness)| {
-        MaterialDesc::OrenNayar { reflectance, model, sigma, roughness }
-    });
-    let plastic = (rgb(), rgb(), num(), form).prop_map(|(diffuse, specular, shininess, specular_form)| {
-        MaterialDesc::Plastic { diffuse, specular, shininess, specular_form }
-    });
-    let cook_torrance = (rgb(), rgb(), num(), num(), geometry, of(num()), of(any::<bool>())).prop_map(
-        |(diffuse, specular, roughness, metalness, geometry, diffuse_sigma, multiscatter)| MaterialDesc::CookTorrance {
-            diffuse,
-            specular,
+    let oren_nayar = (colour(), model, of(scalar()), of(scalar()), normal_map()).prop_map(
+        |(reflectance, model, sigma, roughness, normal_map)| MaterialDesc::OrenNayar {
+            reflectance,
+            model,
+            sigma,
             roughness,
-            metalness,
-            geometry,
-            diffuse_sigma,
-            multiscatter,
+            normal_map,
         },
     );
-    let conductor =
-        (of(name()), of(rgb()), of(rgb()), of(rgb()), of(rgb()), of(num()), of(num()), of(num()), any::<bool>())
-            .prop_map(
-                |(metal, eta, k, base_color, specular_color, roughness, roughness_u, roughness_v, multiscatter)| {
-                    MaterialDesc::Conductor {
-                        metal,
-                        eta,
-                        k,
-                        base_color,
-                        specular_color,
-                        roughness,
-                        roughness_u,
-                        roughness_v,
-                        multiscatter,
-                    }
-                },
-            );
-    let metal_rough =
-        (rgb(), num(), num(), any::<bool>()).prop_map(|(base_color, metallic, roughness, multiscatter)| {
-            MaterialDesc::MetalRough { base_color, metallic, roughness, multiscatter }
-        });
-    let rough_plastic = (rgb(), num(), num()).prop_map(|(diffuse, roughness, ior)| MaterialDesc::RoughPlastic {
-        diffuse,
-        roughness,
-        ior,
+    let plastic = (colour(), colour(), num(), form, normal_map()).prop_map(
+        |(diffuse, specular, shininess, specular_form, normal_map)| MaterialDesc::Plastic {
+            diffuse,
+            specular,
+            shininess,
+            specular_form,
+            normal_map,
+        },
+    );
+    let cook_torrance =
+        (colour(), colour(), scalar(), scalar(), geometry, of(scalar()), of(any::<bool>()), normal_map()).prop_map(
+            |(diffuse, specular, roughness, metalness, geometry, diffuse_sigma, multiscatter, normal_map)| {
+                MaterialDesc::CookTorrance {
+                    diffuse,
+                    specular,
+                    roughness,
+                    metalness,
+                    geometry,
+                    diffuse_sigma,
+                    multiscatter,
+                    normal_map,
+                }
+            },
+        );
+    let conductor = (
+        of(name()),
+        of(rgb()),
+        of(rgb()),
+        of(colour()),
+        of(colour()),
+        of(scalar()),
+        of(scalar()),
+        of(scalar()),
+        any::<bool>(),
+        normal_map(),
+    )
+        .prop_map(
+            |(
+                metal,
+                eta,
+                k,
+                base_color,
+                specular_color,
+                roughness,
+                roughness_u,
+                roughness_v,
+                multiscatter,
+                normal_map,
+            )| {
+                MaterialDesc::Conductor {
+                    metal,
+                    eta,
+                    k,
+                    base_color,
+                    specular_color,
+                    roughness,
+                    roughness_u,
+                    roughness_v,
+                    multiscatter,
+                    normal_map,
+                }
+            },
+        );
+    let metal_rough = (colour(), scalar(), scalar(), any::<bool>(), normal_map()).prop_map(
+        |(base_color, metallic, roughness, multiscatter, normal_map)| MaterialDesc::MetalRough {
+            base_color,
+            metallic,
+            roughness,
+            multiscatter,
+            normal_map,
+        },
+    );
+    let rough_plastic = (colour(), scalar(), num(), normal_map()).prop_map(|(diffuse, roughness, ior, normal_map)| {
+        MaterialDesc::RoughPlastic { diffuse, roughness, ior, normal_map }
     });
     prop_oneof![
-        rgb().prop_map(|reflectance| MaterialDesc::Lambert { reflectance }),
+        (colour(), normal_map())
+            .prop_map(|(reflectance, normal_map)| MaterialDesc::Lambert { reflectance, normal_map }),
         oren_nayar,
         plastic,
         cook_torrance,
         conductor,
         metal_rough,
         rough_plastic,
+        (colour(), normal_map()).prop_map(|(reflectance, normal_map)| MaterialDesc::Mirror { reflectance, normal_map }),
+        (num(), colour(), normal_map()).prop_map(|(ior, transmittance, normal_map)| MaterialDesc::Glass {
+            ior,
+            transmittance,
+            normal_map
+        }),
     ]
+    .boxed()
 }
 
 fn shape() -> impl Strategy<Value = ShapeDesc> {

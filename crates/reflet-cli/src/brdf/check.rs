@@ -5,7 +5,7 @@ use super::{Csv, DataArgs, MaterialArgs};
 use crate::{Failure, say};
 use clap::Args;
 use reflet::bsdf::validate::{self, Case, Config, Verdict};
-use reflet::scene::desc::MaterialDesc;
+use reflet::scene::desc::{MaterialDesc, ScalarDesc};
 use std::path::PathBuf;
 
 /// Arguments of `reflet brdf check`.
@@ -32,13 +32,17 @@ pub struct CheckArgs {
 /// Whether a material's lobe is too narrow for the statistical checks (the battery's own edge cases):
 /// GGX roughness below 0.05, a Phong exponent above 256.
 fn degenerate(desc: &MaterialDesc) -> Option<&'static str> {
-    let rough = |r: &[Option<f32>]| r.iter().flatten().any(|&r| r < 0.05);
+    // The laboratory takes constant parameters only (textured materials are refused before this).
+    let value = |x: &ScalarDesc| x.as_constant().unwrap_or(1.0);
+    let rough = |r: &[&Option<ScalarDesc>]| r.iter().filter_map(|r| r.as_ref()).any(|r| value(r) < 0.05);
     let narrow = match desc {
-        MaterialDesc::CookTorrance { roughness, metalness, .. } => *metalness > 0.0 && *roughness < 0.05,
+        MaterialDesc::CookTorrance { roughness, metalness, .. } => value(metalness) > 0.0 && value(roughness) < 0.05,
         MaterialDesc::Conductor { roughness, roughness_u, roughness_v, .. } => {
-            rough(&[*roughness, *roughness_u, *roughness_v])
+            rough(&[roughness, roughness_u, roughness_v])
         }
-        MaterialDesc::MetalRough { roughness, .. } | MaterialDesc::RoughPlastic { roughness, .. } => *roughness < 0.05,
+        MaterialDesc::MetalRough { roughness, .. } | MaterialDesc::RoughPlastic { roughness, .. } => {
+            value(roughness) < 0.05
+        }
         MaterialDesc::Plastic { shininess, .. } => *shininess > 256.0,
         _ => false,
     };

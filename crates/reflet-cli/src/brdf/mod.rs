@@ -16,7 +16,7 @@ mod sphere;
 use crate::Failure;
 use clap::{Args, Subcommand};
 use reflet::bsdf::Bsdf;
-use reflet::scene::desc::{MaterialDesc, RgbDesc};
+use reflet::scene::desc::{ColourDesc, MaterialDesc};
 use reflet::scene::error::{FieldPath, closest};
 use reflet::scene::{SceneFormat, build, load};
 use std::path::{Path, PathBuf};
@@ -143,10 +143,16 @@ fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Fa
             };
             return Err(Failure::Input(format!("{shown}: no material `{name}` (help: {help})")));
         };
-        let bsdf =
-            scene.materials.iter().find(|s| s.name == name).map(|s| s.bsdf).ok_or_else(|| {
+        let built =
+            scene.materials.iter().find(|s| s.name == name).ok_or_else(|| {
                 Failure::Runtime(format!("{shown}: material `{name}` is described but was not built"))
             })?;
+        if built.textures.is_some() {
+            return Err(Failure::Input(format!(
+                "{shown}: material `{name}` has textures or a normal map (help: the laboratory evaluates one BSDF with constant parameters; give --material with the constants to study)"
+            )));
+        }
+        let bsdf = built.bsdf;
         out.push(lab_material(name.to_owned(), m.clone(), bsdf)?);
     }
     Ok(out)
@@ -157,19 +163,20 @@ fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Fa
 /// which reflects up to twice what it receives by construction). Roughness and the other parameters
 /// stay.
 pub fn white_parameters(desc: &MaterialDesc) -> MaterialDesc {
-    let one = RgbDesc([1.0; 3]);
+    let one = ColourDesc::constant([1.0; 3]);
     let mut w = desc.clone();
     match &mut w {
-        MaterialDesc::Lambert { reflectance } | MaterialDesc::OrenNayar { reflectance, .. } => *reflectance = one,
+        MaterialDesc::Lambert { reflectance, .. } | MaterialDesc::OrenNayar { reflectance, .. } => *reflectance = one,
         MaterialDesc::Plastic { diffuse, specular, .. } => {
-            let mean = |c: &RgbDesc| c.0.iter().sum::<f32>() / 3.0;
+            // Constant parameters only here (the laboratory refuses textured materials).
+            let mean = |c: &ColourDesc| c.as_constant().map_or(0.5, |c| c.0.iter().sum::<f32>() / 3.0);
             let (kd, ks) = (mean(diffuse), mean(specular));
             let (kd, ks) = if kd + ks > 0.0 { (kd / (kd + ks), ks / (kd + ks)) } else { (1.0, 0.0) };
-            *diffuse = RgbDesc([kd; 3]);
-            *specular = RgbDesc([ks; 3]);
+            *diffuse = ColourDesc::constant([kd; 3]);
+            *specular = ColourDesc::constant([ks; 3]);
         }
         MaterialDesc::CookTorrance { diffuse, specular, .. } => {
-            *diffuse = one;
+            *diffuse = one.clone();
             *specular = one;
         }
         MaterialDesc::Conductor { metal, eta, k, base_color, specular_color, .. } => {
@@ -181,7 +188,7 @@ pub fn white_parameters(desc: &MaterialDesc) -> MaterialDesc {
         }
         MaterialDesc::MetalRough { base_color, .. } => *base_color = one,
         MaterialDesc::RoughPlastic { diffuse, .. } => *diffuse = one,
-        MaterialDesc::Mirror { reflectance } => *reflectance = one,
+        MaterialDesc::Mirror { reflectance, .. } => *reflectance = one,
         MaterialDesc::Glass { transmittance, .. } => *transmittance = one,
     }
     w
@@ -455,6 +462,7 @@ mod tests {
         }
         let (desc, _) = load::inline_material("m", r#"type = "plastic", diffuse = 0.3, specular = 0.1"#).unwrap();
         let MaterialDesc::Plastic { diffuse, specular, .. } = white_parameters(&desc) else { unreachable!() };
+        let (diffuse, specular) = (diffuse.as_constant().unwrap(), specular.as_constant().unwrap());
         assert!((diffuse.0[0] - 0.75).abs() < 1e-6 && (specular.0[0] - 0.25).abs() < 1e-6);
     }
 

@@ -181,7 +181,7 @@ fn scene(m: &LabMaterial, to_light: Vec3, irradiance: f32, size: u32, spp: u32) 
     let mut scene =
         reflet::scene::load_str("<brdf sphere>", &text, reflet::scene::SceneFormat::Toml, &Default::default())
             .expect("the lab's sphere scene is valid");
-    scene.materials[0] = Material { name: m.label.clone(), bsdf: m.bsdf };
+    scene.materials[0] = Material::new(m.label.clone(), m.bsdf);
     scene
 }
 

@@ -25,11 +25,9 @@ pub fn li(scene: &Scene, ray: &Ray, sampler: &mut SampleStream) -> Radiance {
     let wo_world = -ray.dir;
     // Two-sided surfaces: the normals are turned toward the viewer, together, so the shading normal
     // stays on the geometric normal's side.
-    let (ng, ns) = if hit.normal.dot(wo_world) < 0.0 {
-        (-hit.normal, -hit.shading_normal)
-    } else {
-        (hit.normal, hit.shading_normal)
-    };
+    let shading = scene.materials[object.material as usize].shading(&hit);
+    let (ng, ns) =
+        if hit.normal.dot(wo_world) < 0.0 { (-hit.normal, -shading.normal) } else { (hit.normal, shading.normal) };
     let mut value = Rgb::ZERO;
     if let Some(light) = object.light {
         value += scene.emitted(light, hit.normal, wo_world);
@@ -37,7 +35,7 @@ pub fn li(scene: &Scene, ray: &Ray, sampler: &mut SampleStream) -> Radiance {
     // The BSDF works in the shading frame; offsets and leak tests use the geometric normal.
     let frame = Frame::from_normal(ns);
     let wo = frame.to_local(wo_world);
-    let bsdf = scene.materials[object.material as usize].bsdf_at();
+    let bsdf = shading.bsdf;
     let origin = offset_ray_origin(hit.point, ng);
     // f · (Li / pdf) · cos θi for one light sample, if the light is visible.
     let mut light_sample = |light: &crate::light::Light, u: Vec2| -> Rgb {

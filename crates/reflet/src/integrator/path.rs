@@ -106,14 +106,15 @@ pub fn li(scene: &Scene, camera_ray: &Ray, sampler: &mut SampleStream, settings:
         if depth == settings.max_depth {
             break;
         }
-        let bsdf = scene.materials[object.material as usize].bsdf_at();
+        let shading = scene.materials[object.material as usize].shading(&hit);
+        let bsdf = shading.bsdf;
         // Two-sided opaque surfaces turn both normals to the viewer; glass keeps the shape's, whose
         // side tells inside from outside. The BSDF works in the shading frame; offsets and leak tests use
         // the geometric normal.
         let (ng, ns) = if bsdf.transmits() || hit.normal.dot(wo_world) >= 0.0 {
-            (hit.normal, hit.shading_normal)
+            (hit.normal, shading.normal)
         } else {
-            (-hit.normal, -hit.shading_normal)
+            (-hit.normal, -shading.normal)
         };
         let frame = Frame::from_normal(ns);
         let wo = frame.to_local(wo_world);

@@ -3,13 +3,10 @@
 use super::desc::*;
 use super::error::{BuildError, FieldPath, closest};
 use super::import::{self, Imported};
+use super::textures::{Bounds, Origin, TextureContext, TextureLoader};
 use super::{GeometryStats, Object, RenderSettings, Scene, TopLevel};
 use crate::bsdf::fresnel::{METALS, metal};
-use crate::bsdf::microfacet::Ggx;
-use crate::bsdf::{
-    Bsdf, Conductor, CookTorrance, Dielectric, Eon, Fresnel, Fujii, Geometry, Lambert, MetalRough, Mirror, OrenNayar,
-    Plastic, RoughPlastic, SpecularForm,
-};
+use crate::bsdf::{Bsdf, Fresnel, Geometry, Lambert, SpecularForm};
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::film::Display;
@@ -18,8 +15,9 @@ use crate::integrator::{Integrator, PathSettings, Strategy};
 use crate::light::{
     AreaLight, DirectionalLight, EnvironmentImage, EnvironmentLight, EnvironmentMap, Light, PointLight, SpotLight,
 };
-use crate::material::Material;
+use crate::material::{FresnelTemplate, Material, Template};
 use crate::sampling::SamplerKind;
+use crate::texture::Texture;
 use glam::{Affine3A, Mat4, Vec3};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -50,11 +48,13 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     let mut camera = camera(&desc.camera, &settings)?;
     let background = colour(&FieldPath::key("render").at("background"), desc.render.background, None)?;
 
+    let mut textures = TextureLoader::default();
     let mut materials = Vec::with_capacity(desc.materials.len());
     let mut by_name = HashMap::new();
     for (name, m) in &desc.materials {
         by_name.insert(name.as_str(), materials.len() as u32);
-        materials.push(Material { name: name.clone(), bsdf: material(&FieldPath::key("materials").at(name), m)? });
+        let mut context = TextureContext::new(&mut textures, Origin::scene(base_dir));
+        materials.push(scene_material(name.clone(), &FieldPath::key("materials").at(name), m, &mut context)?);
     }
 
     let started = Instant::now();
@@ -96,20 +96,34 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
             }
         };
         let file_path = path.at("shape").at("file");
-        let (imported, offset) = files.load(&file_path, base_dir, file, &mut materials)?;
+        let (imported, offset) = files.load(&file_path, base_dir, file, &mut materials, &mut textures)?;
         let object_matrix = placed.unwrap_or(Affine3A::IDENTITY);
         for m in &imported.meshes {
             let material = match (named, m.material) {
                 (Some(n), _) => n,
                 (None, Some(k)) => offset + k as u32,
                 (None, None) => *default_material.get_or_insert_with(|| {
-                    materials.push(Material {
-                        name: "<default grey>".into(),
-                        bsdf: Bsdf::Lambert(Lambert { reflectance: Rgb::splat(0.5) }),
-                    });
+                    materials
+                        .push(Material::new("<default grey>", Bsdf::Lambert(Lambert { reflectance: Rgb::splat(0.5) })));
                     materials.len() as u32 - 1
                 }),
             };
+            // Without texture coordinates, a texture would be spread over each triangle by its
+            // barycentrics: certainly not what the file or the scene meant.
+            if materials[material as usize].textures.is_some() && !m.mesh.has_uvs() {
+                let (at, whose) = match named {
+                    Some(_) => (path.at("material"), format!("material `{}`", materials[material as usize].name)),
+                    None => (file_path.clone(), format!("its material `{}`", materials[material as usize].name)),
+                };
+                return Err(BuildError::new(
+                    at,
+                    format!(
+                        "{file}: mesh `{}` has no texture coordinates, so {whose} has nowhere to put its textures",
+                        m.name
+                    ),
+                    "export the mesh with texture coordinates (UVs), or give this object a material without textures",
+                ));
+            }
             let transform = checked_transform(&path.at("transform"), object_matrix * m.transform)?;
             objects.push(Object { shape: Shape::Mesh(m.mesh.clone()), transform, material, light: None });
         }
@@ -137,6 +151,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
         }
     }
     let mut warnings = files.warnings;
+    warnings.append(&mut textures.warnings);
 
     let mut lights = Vec::with_capacity(desc.lights.len());
     // Emissive objects are area lights whose surface is the object itself.
@@ -162,10 +177,8 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
             Light::Area(a) => {
                 // The emitter is also a surface that camera rays can see; it reflects nothing.
                 let black = materials.len() as u32;
-                materials.push(Material {
-                    name: format!("<light {i}>"),
-                    bsdf: Bsdf::Lambert(Lambert { reflectance: Rgb::ZERO }),
-                });
+                materials
+                    .push(Material::new(format!("<light {i}>"), Bsdf::Lambert(Lambert { reflectance: Rgb::ZERO })));
                 objects.push(Object {
                     shape: a.shape.clone(),
                     transform: None,
@@ -208,7 +221,12 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     hash.write(&files_content.finish().to_le_bytes());
     for m in &materials {
         hash.write(format!("{:?}", m.bsdf).as_bytes());
+        // A textured material's parameters (images by their size; their bytes come next).
+        if let Some(t) = &m.textures {
+            hash.write(format!("{t:?}").as_bytes());
+        }
     }
+    hash.write(&textures.content.finish().to_le_bytes());
     for light in &lights {
         if let Light::Environment(EnvironmentLight { map: EnvironmentMap::Image(image), .. }) = light {
             let (w, h) = image.size();
@@ -320,6 +338,7 @@ impl Files {
         base_dir: &Path,
         file: &str,
         materials: &mut Vec<Material>,
+        textures: &mut TextureLoader,
     ) -> Result<(Arc<Imported>, u32)> {
         let full = base_dir.join(file);
         let key = full.canonicalize().unwrap_or_else(|_| full.clone());
@@ -344,11 +363,20 @@ impl Files {
             self.content.write(&bytes);
         }
         let offset = materials.len() as u32;
+        // The file's materials name their textures relative to the file's own folder.
+        let file_dir = full.parent().unwrap_or(Path::new("."));
+        let dir_name = format!("{file}'s folder");
+        let origin =
+            Origin { dir: file_dir, dir_name: &dir_name, embedded: Some((&key, &imported.images)), imported: true };
         for (k, (name, m)) in imported.materials.iter().enumerate() {
-            let bsdf = material(&path.index(k), m).map_err(|e| {
-                BuildError::new(path.clone(), format!("{file}: material `{name}`: {}", e.message), e.help)
+            let mut context = TextureContext::new(textures, origin);
+            let material = scene_material(format!("{file}#{name}"), &path.index(k), m, &mut context).map_err(|e| {
+                // The field inside the material, if the error names one (`reflectance`, `normal_map`).
+                let field = FieldPath(e.path.0.iter().skip(path.0.len() + 1).cloned().collect());
+                let field = if field.0.is_empty() { String::new() } else { format!("{field}: ") };
+                BuildError::new(path.clone(), format!("{file}: material `{name}`: {field}{}", e.message), e.help)
             })?;
-            materials.push(Material { name: format!("{file}#{name}"), bsdf });
+            materials.push(material);
         }
         self.warnings.extend(imported.warnings.iter().cloned());
         let mut seen = std::collections::HashSet::new();
@@ -514,15 +542,46 @@ fn camera(c: &CameraDesc, s: &RenderSettings) -> Result<Camera> {
     Ok(Camera::new(position, look_at, up, c.fov_y, s.width, s.height))
 }
 
-/// Validates one material description and builds its reflectance model; errors name fields under `path`
-/// (a scene's `materials.NAME`, or `material` for one given inline).
+/// Validates one material description with constant parameters and builds its reflectance model;
+/// errors name fields under `path` (a scene's `materials.NAME`, or `material` for one given inline).
+/// Textures and normal maps are refused: they need a scene to be read from (see [`build_in`]).
 pub fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
-    Ok(match *m {
-        MaterialDesc::Lambert { reflectance } => {
-            Bsdf::Lambert(Lambert { reflectance: albedo(&path.at("reflectance"), reflectance)? })
+    let mut constants = TextureContext::constants_only();
+    if m.normal_map().is_some() {
+        return Err(BuildError::new(
+            path.at("normal_map"),
+            "a normal map is not accepted here",
+            "remove it: the BRDF laboratory evaluates one BSDF with constant parameters",
+        ));
+    }
+    Ok(template(path, m, &mut constants)?.constant_bsdf().expect("a context of constants makes constant templates"))
+}
+
+/// A material of the scene: its template (textures read through `textures`) and its normal map.
+fn scene_material(name: String, path: &FieldPath, m: &MaterialDesc, textures: &mut TextureContext) -> Result<Material> {
+    let template = template(path, m, textures)?;
+    let normal_map = match m.normal_map() {
+        Some(n) => textures.normal_map(&path.at("normal_map"), n)?,
+        None => None,
+    };
+    Ok(Material::from_template(name, template, normal_map))
+}
+
+/// Validates one material description and builds its template, every parameter a texture.
+fn template(path: &FieldPath, m: &MaterialDesc, tex: &mut TextureContext) -> Result<Template> {
+    let albedo = |tex: &mut TextureContext, key: &str, c: &ColourDesc| tex.colour(&path.at(key), c, Some(1.0));
+    let unit = |tex: &mut TextureContext, key: &str, x: &ScalarDesc, help: &str| {
+        tex.number(&path.at(key), x, Bounds { max: Some(1.0), help })
+    };
+    let radians = |tex: &mut TextureContext, key: &str, x: &ScalarDesc, help: &str| {
+        tex.number(&path.at(key), x, Bounds { max: None, help })
+    };
+    Ok(match m {
+        MaterialDesc::Lambert { reflectance, .. } => {
+            Template::Lambert { reflectance: albedo(tex, "reflectance", reflectance)? }
         }
-        MaterialDesc::OrenNayar { reflectance, model, sigma, roughness } => {
-            let reflectance = albedo(&path.at("reflectance"), reflectance)?;
+        MaterialDesc::OrenNayar { reflectance, model, sigma, roughness, .. } => {
+            let reflectance = albedo(tex, "reflectance", reflectance)?;
             match model {
                 OrenNayarModelDesc::Qualitative => {
                     if roughness.is_some() {
@@ -532,15 +591,12 @@ pub fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
                             "give sigma (the slope deviation in radians, e.g. 0.3), or set model = \"fujii\" or \"eon\", which take roughness in [0, 1]",
                         ));
                     }
-                    let sigma = non_negative(
-                        &path.at("sigma"),
-                        sigma.unwrap_or(0.0),
-                        "sigma is the slope deviation in radians, e.g. 0.3",
-                    )?;
-                    Bsdf::OrenNayar(OrenNayar::new(reflectance, sigma))
+                    let sigma = sigma.clone().unwrap_or(ScalarDesc::Constant(0.0));
+                    let sigma = radians(tex, "sigma", &sigma, "sigma is the slope deviation in radians, e.g. 0.3")?;
+                    Template::OrenNayar { reflectance, sigma }
                 }
                 OrenNayarModelDesc::Fujii | OrenNayarModelDesc::Eon => {
-                    let name = if model == OrenNayarModelDesc::Fujii { "fujii" } else { "eon" };
+                    let name = if *model == OrenNayarModelDesc::Fujii { "fujii" } else { "eon" };
                     if sigma.is_some() {
                         return Err(BuildError::new(
                             path.at("sigma"),
@@ -548,25 +604,29 @@ pub fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
                             "give roughness in [0, 1] (OpenPBR's diffuse roughness), or set model = \"qualitative\" to use sigma in radians",
                         ));
                     }
-                    let roughness =
-                        unit_interval(&path.at("roughness"), roughness.unwrap_or(0.0), "roughness lies in [0, 1]")?;
-                    if model == OrenNayarModelDesc::Fujii {
-                        Bsdf::Fujii(Fujii { reflectance, roughness })
+                    let roughness = roughness.clone().unwrap_or(ScalarDesc::Constant(0.0));
+                    let roughness = unit(tex, "roughness", &roughness, "roughness lies in [0, 1]")?;
+                    if *model == OrenNayarModelDesc::Fujii {
+                        Template::Fujii { reflectance, roughness }
                     } else {
-                        Bsdf::Eon(Eon { reflectance, roughness })
+                        Template::Eon { reflectance, roughness }
                     }
                 }
             }
         }
-        MaterialDesc::Plastic { diffuse, specular, shininess, specular_form } => Bsdf::Plastic(Plastic {
-            diffuse: albedo(&path.at("diffuse"), diffuse)?,
-            specular: albedo(&path.at("specular"), specular)?,
-            shininess: non_negative(&path.at("shininess"), shininess, "the Phong exponent is ≥ 0; 8 to 256 are usual")?,
+        MaterialDesc::Plastic { diffuse, specular, shininess, specular_form, .. } => Template::Plastic {
+            diffuse: albedo(tex, "diffuse", diffuse)?,
+            specular: albedo(tex, "specular", specular)?,
+            shininess: non_negative(
+                &path.at("shininess"),
+                *shininess,
+                "the Phong exponent is ≥ 0; 8 to 256 are usual",
+            )?,
             form: match specular_form {
                 SpecularFormDesc::Classic => SpecularForm::Classic,
                 SpecularFormDesc::Normalized => SpecularForm::Normalized,
             },
-        }),
+        },
         MaterialDesc::CookTorrance {
             diffuse,
             specular,
@@ -575,24 +635,14 @@ pub fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
             geometry,
             diffuse_sigma,
             multiscatter,
+            ..
         } => {
-            let roughness = unit_interval(&path.at("roughness"), roughness, "roughness σ lies in [0, 1] (α = σ²)")?;
+            let roughness = unit(tex, "roughness", roughness, "roughness σ lies in [0, 1] (α = σ²)")?;
             let diffuse_sigma = match diffuse_sigma {
-                Some(s) => non_negative(&path.at("diffuse_sigma"), s, "the Oren-Nayar σ is in radians, e.g. 0.3")?,
-                None => roughness,
+                Some(s) => Some(radians(tex, "diffuse_sigma", s, "the Oren-Nayar σ is in radians, e.g. 0.3")?),
+                None => None,
             };
-            Bsdf::CookTorrance(CookTorrance::new(
-                albedo(&path.at("diffuse"), diffuse)?,
-                diffuse_sigma,
-                albedo(&path.at("specular"), specular)?,
-                roughness,
-                unit_interval(&path.at("metalness"), metalness, "metalness lies in [0, 1]")?,
-                match geometry {
-                    GeometryDesc::Smith => Geometry::Smith,
-                    GeometryDesc::SchlickGgx => Geometry::SchlickGgx,
-                },
-            )
-            .with_multiscatter(match (geometry, multiscatter) {
+            let multiscatter = match (geometry, multiscatter) {
                 (GeometryDesc::SchlickGgx, Some(true)) => {
                     return Err(BuildError::new(
                         path.at("multiscatter"),
@@ -602,10 +652,22 @@ pub fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
                 }
                 (GeometryDesc::SchlickGgx, _) => false,
                 (GeometryDesc::Smith, m) => m.unwrap_or(true),
-            }))
+            };
+            Template::CookTorrance {
+                diffuse: albedo(tex, "diffuse", diffuse)?,
+                specular: albedo(tex, "specular", specular)?,
+                roughness,
+                metalness: unit(tex, "metalness", metalness, "metalness lies in [0, 1]")?,
+                diffuse_sigma,
+                geometry: match geometry {
+                    GeometryDesc::Smith => Geometry::Smith,
+                    GeometryDesc::SchlickGgx => Geometry::SchlickGgx,
+                },
+                multiscatter,
+            }
         }
         MaterialDesc::Conductor {
-            ref metal,
+            metal,
             eta,
             k,
             base_color,
@@ -614,78 +676,91 @@ pub fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
             roughness_u,
             roughness_v,
             multiscatter,
-        } => Bsdf::Conductor(Conductor::new(
-            conductor_ggx(path, roughness, roughness_u, roughness_v)?,
-            conductor_fresnel(path, metal.as_deref(), eta, k, base_color, specular_color)?,
-            multiscatter,
-        )),
-        MaterialDesc::MetalRough { base_color, metallic, roughness, multiscatter } => {
-            Bsdf::MetalRough(MetalRough::new(
-                albedo(&path.at("base_color"), base_color)?,
-                unit_interval(&path.at("metallic"), metallic, "metallic lies in [0, 1]")?,
-                unit_interval(&path.at("roughness"), roughness, "roughness lies in [0, 1] (α = r²)")?,
-                multiscatter,
-            ))
+            ..
+        } => {
+            let (roughness_u, roughness_v) = conductor_roughness(path, tex, roughness, roughness_u, roughness_v)?;
+            Template::Conductor {
+                roughness_u,
+                roughness_v,
+                fresnel: conductor_fresnel(path, tex, metal.as_deref(), *eta, *k, base_color, specular_color)?,
+                multiscatter: *multiscatter,
+            }
         }
-        MaterialDesc::RoughPlastic { diffuse, roughness, ior } => {
-            if !(ior.is_finite() && ior >= 1.0) {
+        MaterialDesc::MetalRough { base_color, metallic, roughness, multiscatter, .. } => Template::MetalRough {
+            base_color: albedo(tex, "base_color", base_color)?,
+            metallic: unit(tex, "metallic", metallic, "metallic lies in [0, 1]")?,
+            roughness: unit(tex, "roughness", roughness, "roughness lies in [0, 1] (α = r²)")?,
+            multiscatter: *multiscatter,
+        },
+        MaterialDesc::RoughPlastic { diffuse, roughness, ior, .. } => {
+            if !(ior.is_finite() && *ior >= 1.0) {
                 return Err(BuildError::new(
                     path.at("ior"),
                     format!("ior = {ior} is not a dielectric's index of refraction"),
                     "give an index ≥ 1, e.g. 1.5 for plastic",
                 ));
             }
-            Bsdf::RoughPlastic(RoughPlastic::new(
-                albedo(&path.at("diffuse"), diffuse)?,
-                unit_interval(&path.at("roughness"), roughness, "roughness lies in [0, 1] (α = r²)")?,
-                ior,
-            ))
+            Template::RoughPlastic {
+                diffuse: albedo(tex, "diffuse", diffuse)?,
+                roughness: unit(tex, "roughness", roughness, "roughness lies in [0, 1] (α = r²)")?,
+                ior: *ior,
+            }
         }
-        MaterialDesc::Mirror { reflectance } => {
-            Bsdf::Mirror(Mirror { reflectance: albedo(&path.at("reflectance"), reflectance)? })
+        MaterialDesc::Mirror { reflectance, .. } => {
+            Template::Mirror { reflectance: albedo(tex, "reflectance", reflectance)? }
         }
-        MaterialDesc::Glass { ior, transmittance } => {
-            if !(ior.is_finite() && ior > 0.0 && ior <= 10.0) {
+        MaterialDesc::Glass { ior, transmittance, .. } => {
+            if !(ior.is_finite() && *ior > 0.0 && *ior <= 10.0) {
                 return Err(BuildError::new(
                     path.at("ior"),
                     format!("ior = {ior} is not an index of refraction"),
                     "give the glass's index, e.g. 1.5 (window glass) or 1.33 (water)",
                 ));
             }
-            Bsdf::Dielectric(Dielectric { ior, transmittance: albedo(&path.at("transmittance"), transmittance)? })
+            Template::Glass { ior: *ior, transmittance: albedo(tex, "transmittance", transmittance)? }
         }
     })
 }
 
-fn conductor_ggx(path: &FieldPath, r: Option<f32>, ru: Option<f32>, rv: Option<f32>) -> Result<Ggx> {
-    let help = "roughness lies in [0, 1] (α = r²)";
+/// A conductor's roughness: `roughness` (isotropic), or `roughness_u` and `roughness_v`.
+fn conductor_roughness(
+    path: &FieldPath,
+    tex: &mut TextureContext,
+    r: &Option<ScalarDesc>,
+    ru: &Option<ScalarDesc>,
+    rv: &Option<ScalarDesc>,
+) -> Result<(Texture<f32>, Option<Texture<f32>>)> {
+    let bounds = Bounds { max: Some(1.0), help: "roughness lies in [0, 1] (α = r²)" };
     match (r, ru, rv) {
         (Some(_), Some(_), _) | (Some(_), _, Some(_)) => Err(BuildError::new(
             path.at(if ru.is_some() { "roughness_u" } else { "roughness_v" }),
             "give either `roughness` or `roughness_u` and `roughness_v`, not both",
             "remove `roughness` for an anisotropic surface, or the two anisotropic ones for an isotropic surface",
         )),
-        (None, Some(u), Some(v)) => Ok(Ggx::from_roughness_xy(
-            unit_interval(&path.at("roughness_u"), u, help)?,
-            unit_interval(&path.at("roughness_v"), v, help)?,
-        )),
+        (None, Some(u), Some(v)) => {
+            Ok((tex.number(&path.at("roughness_u"), u, bounds)?, Some(tex.number(&path.at("roughness_v"), v, bounds)?)))
+        }
         (None, Some(_), None) | (None, None, Some(_)) => Err(BuildError::new(
             path.at(if ru.is_some() { "roughness_u" } else { "roughness_v" }),
             "an anisotropic conductor needs both `roughness_u` and `roughness_v`",
             "give both, or a single `roughness`",
         )),
-        (r, None, None) => Ok(Ggx::from_roughness(unit_interval(&path.at("roughness"), r.unwrap_or(0.3), help)?)),
+        (r, None, None) => {
+            let r = r.clone().unwrap_or(ScalarDesc::Constant(0.3));
+            Ok((tex.number(&path.at("roughness"), &r, bounds)?, None))
+        }
     }
 }
 
 fn conductor_fresnel(
     path: &FieldPath,
+    tex: &mut TextureContext,
     name: Option<&str>,
     eta: Option<RgbDesc>,
     k: Option<RgbDesc>,
-    base_color: Option<RgbDesc>,
-    specular_color: Option<RgbDesc>,
-) -> Result<Fresnel> {
+    base_color: &Option<ColourDesc>,
+    specular_color: &Option<ColourDesc>,
+) -> Result<FresnelTemplate> {
     let names = || METALS.iter().map(|m| m.name).collect::<Vec<_>>().join(", ");
     let given = [name.is_some(), eta.is_some() || k.is_some(), base_color.is_some()];
     if given.iter().filter(|&&g| g).count() > 1 {
@@ -711,7 +786,7 @@ fn conductor_fresnel(
     }
     if let Some(n) = name {
         return match metal(n) {
-            Some(m) => Ok(Fresnel::Conductor { eta: m.eta, k: m.k }),
+            Some(m) => Ok(FresnelTemplate::Fixed(Fresnel::Conductor { eta: m.eta, k: m.k })),
             None => Err(BuildError::new(
                 path.at("metal"),
                 format!("`{n}` is not a metal reflet knows"),
@@ -723,18 +798,23 @@ fn conductor_fresnel(
         };
     }
     match (eta, k, base_color) {
-        (Some(e), Some(k), _) => {
-            Ok(Fresnel::Conductor { eta: colour(&path.at("eta"), e, None)?, k: colour(&path.at("k"), k, None)? })
-        }
+        (Some(e), Some(k), _) => Ok(FresnelTemplate::Fixed(Fresnel::Conductor {
+            eta: colour(&path.at("eta"), e, None)?,
+            k: colour(&path.at("k"), k, None)?,
+        })),
         (Some(_), None, _) | (None, Some(_), _) => Err(BuildError::new(
             path.at(if eta.is_some() { "eta" } else { "k" }),
             "a complex index of refraction needs both `eta` and `k`",
             "give both, per channel, e.g. eta = [0.14, 0.34, 1.49], k = [3.70, 2.55, 1.91] for gold",
         )),
-        (None, None, Some(b)) => Ok(Fresnel::f82_tint(
-            albedo(&path.at("base_color"), b)?,
-            albedo(&path.at("specular_color"), specular_color.unwrap_or(RgbDesc([1.0; 3])))?,
-        )),
+        (None, None, Some(b)) => Ok(FresnelTemplate::F82Tint {
+            base_color: tex.colour(&path.at("base_color"), b, Some(1.0))?,
+            specular_color: tex.colour(
+                &path.at("specular_color"),
+                specular_color.as_ref().unwrap_or(&ColourDesc::constant([1.0; 3])),
+                Some(1.0),
+            )?,
+        }),
         (None, None, None) => Err(BuildError::new(
             path.clone(),
             "a conductor needs its Fresnel: a named `metal`, `eta` and `k`, or `base_color`",
@@ -958,8 +1038,22 @@ fn colour(path: &FieldPath, c: RgbDesc, max: Option<f32>) -> Result<Rgb> {
     Ok(v)
 }
 
-fn albedo(path: &FieldPath, c: RgbDesc) -> Result<Rgb> {
-    colour(path, c, Some(1.0))
+/// A constant colour, checked against `max` (the builder's `colour` under the name the texture code
+/// uses).
+pub(super) fn colour_value(path: &FieldPath, c: RgbDesc, max: Option<f32>) -> Result<Rgb> {
+    colour(path, c, max)
+}
+
+/// A constant number, checked against `bounds`.
+pub(super) fn number_value(path: &FieldPath, x: f32, bounds: Bounds) -> Result<f32> {
+    match bounds.max {
+        Some(1.0) => unit_interval(path, x, bounds.help),
+        Some(m) if !(x >= 0.0 && x <= m) => {
+            Err(BuildError::new(path.clone(), format!("{x} is not in [0, {m}]"), bounds.help))
+        }
+        Some(_) => Ok(x),
+        None => non_negative(path, x, bounds.help),
+    }
 }
 
 fn positive(path: &FieldPath, x: f32, help: &str) -> Result<f32> {

@@ -3,6 +3,11 @@
 //! Every type rejects unknown fields and can be written back (`Serialize`), so a scene read and written
 //! again says the same thing. `docs/scene-format.md` documents each field, unit and default.
 
+use super::texture_desc::normal_map_from_file_or_table;
+pub use super::texture_desc::{
+    ChannelDesc, ColourDesc, EncodingDesc, FilterDesc, NormalMapDesc, ScalarDesc, TextureDesc, UvScaleDesc, WrapDesc,
+    WrapModeDesc,
+};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::collections::BTreeMap;
 
@@ -249,7 +254,8 @@ impl<'de> Deserialize<'de> for RgbDesc {
     }
 }
 
-/// `[materials.NAME]`, chosen by `type`.
+/// `[materials.NAME]`, chosen by `type`. Colours ([`ColourDesc`]) and numbers in [0, 1] such as
+/// roughness ([`ScalarDesc`]) take a constant or a texture; every model takes an optional `normal_map`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum MaterialDesc {
@@ -257,62 +263,74 @@ pub enum MaterialDesc {
     Lambert {
         /// Albedo ρ.
         #[serde(default = "grey")]
-        reflectance: RgbDesc,
+        reflectance: ColourDesc,
+        /// A tangent-space normal map.
+        #[serde(default, deserialize_with = "normal_map_from_file_or_table", skip_serializing_if = "Option::is_none")]
+        normal_map: Option<NormalMapDesc>,
     },
     /// `type = "oren-nayar"`: rough diffuse, `model = "qualitative"` (default), `"fujii"` or `"eon"`.
     OrenNayar {
         /// Facet albedo ρ.
         #[serde(default = "grey")]
-        reflectance: RgbDesc,
+        reflectance: ColourDesc,
         /// Which Oren-Nayar model.
         #[serde(default, skip_serializing_if = "OrenNayarModelDesc::is_default")]
         model: OrenNayarModelDesc,
         /// Slope deviation σ, radians (qualitative only; default 0).
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        sigma: Option<f32>,
+        sigma: Option<ScalarDesc>,
         /// Roughness in [0, 1] (fujii and eon only; default 0).
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        roughness: Option<f32>,
+        roughness: Option<ScalarDesc>,
+        /// A tangent-space normal map.
+        #[serde(default, deserialize_with = "normal_map_from_file_or_table", skip_serializing_if = "Option::is_none")]
+        normal_map: Option<NormalMapDesc>,
     },
     /// `type = "plastic"`: Lambert + Phong.
     Plastic {
         /// Diffuse albedo kd.
         #[serde(default = "grey")]
-        diffuse: RgbDesc,
+        diffuse: ColourDesc,
         /// Specular colour ks.
         #[serde(default = "dielectric_f0")]
-        specular: RgbDesc,
+        specular: ColourDesc,
         /// Phong exponent s.
         #[serde(default = "default_shininess")]
         shininess: f32,
         /// `"classic"` or `"normalized"`.
         #[serde(default = "default_specular_form")]
         specular_form: SpecularFormDesc,
+        /// A tangent-space normal map.
+        #[serde(default, deserialize_with = "normal_map_from_file_or_table", skip_serializing_if = "Option::is_none")]
+        normal_map: Option<NormalMapDesc>,
     },
     /// `type = "cook-torrance"`: the seed's Oren-Nayar + GGX metalness mix.
     CookTorrance {
         /// Diffuse colour (Oren-Nayar).
         #[serde(default = "grey")]
-        diffuse: RgbDesc,
+        diffuse: ColourDesc,
         /// Specular colour F0.
         #[serde(default = "dielectric_f0")]
-        specular: RgbDesc,
+        specular: ColourDesc,
         /// Roughness σ, α = σ².
         #[serde(default = "default_roughness")]
-        roughness: f32,
+        roughness: ScalarDesc,
         /// Mix between diffuse (0) and specular (1).
-        #[serde(default)]
-        metalness: f32,
+        #[serde(default = "zero")]
+        metalness: ScalarDesc,
         /// `"smith"` or `"schlick-ggx"`.
         #[serde(default = "default_geometry")]
         geometry: GeometryDesc,
         /// σ of the Oren-Nayar diffuse part in radians; defaults to `roughness`.
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        diffuse_sigma: Option<f32>,
+        diffuse_sigma: Option<ScalarDesc>,
         /// Kulla-Conty energy compensation of the specular lobe; default true with `geometry = "smith"`,
         /// false with `"schlick-ggx"` (which refuses true).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         multiscatter: Option<bool>,
+        /// A tangent-space normal map.
+        #[serde(default, deserialize_with = "normal_map_from_file_or_table", skip_serializing_if = "Option::is_none")]
+        normal_map: Option<NormalMapDesc>,
     },
     /// `type = "conductor"`: a rough metal (GGX, isotropic or anisotropic).
     Conductor {
@@ -327,55 +345,67 @@ pub enum MaterialDesc {
         k: Option<RgbDesc>,
         /// F0 of the F82-tint model (OpenPBR's metal).
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        base_color: Option<RgbDesc>,
+        base_color: Option<ColourDesc>,
         /// The F82-tint model's tint at 82° (default white, which is Schlick).
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        specular_color: Option<RgbDesc>,
+        specular_color: Option<ColourDesc>,
         /// Isotropic roughness r, α = r² (default 0.3).
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        roughness: Option<f32>,
+        roughness: Option<ScalarDesc>,
         /// Roughness along the first tangent (with `roughness_v`, instead of `roughness`).
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        roughness_u: Option<f32>,
+        roughness_u: Option<ScalarDesc>,
         /// Roughness along the second tangent.
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        roughness_v: Option<f32>,
+        roughness_v: Option<ScalarDesc>,
         /// Kulla-Conty energy compensation (default true).
         #[serde(default = "yes")]
         multiscatter: bool,
+        /// A tangent-space normal map.
+        #[serde(default, deserialize_with = "normal_map_from_file_or_table", skip_serializing_if = "Option::is_none")]
+        normal_map: Option<NormalMapDesc>,
     },
     /// `type = "metal-rough"`: glTF 2.0's metallic-roughness BRDF (defaults as glTF's).
     MetalRough {
         /// Base colour (default white).
         #[serde(default = "white")]
-        base_color: RgbDesc,
+        base_color: ColourDesc,
         /// Metalness in [0, 1] (default 1).
-        #[serde(default = "one")]
-        metallic: f32,
+        #[serde(default = "one_param")]
+        metallic: ScalarDesc,
         /// Roughness in [0, 1], α = r² (default 1).
-        #[serde(default = "one")]
-        roughness: f32,
+        #[serde(default = "one_param")]
+        roughness: ScalarDesc,
         /// Kulla-Conty energy compensation (default true).
         #[serde(default = "yes")]
         multiscatter: bool,
+        /// A tangent-space normal map.
+        #[serde(default, deserialize_with = "normal_map_from_file_or_table", skip_serializing_if = "Option::is_none")]
+        normal_map: Option<NormalMapDesc>,
     },
     /// `type = "rough-plastic"`: a GGX dielectric coat over a diffuse base.
     RoughPlastic {
         /// Base albedo (default 0.5 grey).
         #[serde(default = "grey")]
-        diffuse: RgbDesc,
+        diffuse: ColourDesc,
         /// Coat roughness in [0, 1], α = r² (default 0.3).
         #[serde(default = "default_coat_roughness")]
-        roughness: f32,
+        roughness: ScalarDesc,
         /// Coat index of refraction (default 1.5).
         #[serde(default = "default_ior")]
         ior: f32,
+        /// A tangent-space normal map.
+        #[serde(default, deserialize_with = "normal_map_from_file_or_table", skip_serializing_if = "Option::is_none")]
+        normal_map: Option<NormalMapDesc>,
     },
     /// `type = "mirror"`: a perfect mirror.
     Mirror {
         /// Reflectance (default 1).
         #[serde(default = "white")]
-        reflectance: RgbDesc,
+        reflectance: ColourDesc,
+        /// A tangent-space normal map.
+        #[serde(default, deserialize_with = "normal_map_from_file_or_table", skip_serializing_if = "Option::is_none")]
+        normal_map: Option<NormalMapDesc>,
     },
     /// `type = "glass"`: a smooth dielectric, reflecting and refracting.
     Glass {
@@ -384,8 +414,28 @@ pub enum MaterialDesc {
         ior: f32,
         /// Colour of the transmitted light (default 1, clear).
         #[serde(default = "white")]
-        transmittance: RgbDesc,
+        transmittance: ColourDesc,
+        /// A tangent-space normal map.
+        #[serde(default, deserialize_with = "normal_map_from_file_or_table", skip_serializing_if = "Option::is_none")]
+        normal_map: Option<NormalMapDesc>,
     },
+}
+
+impl MaterialDesc {
+    /// The material's normal map, if it has one.
+    pub fn normal_map(&self) -> Option<&NormalMapDesc> {
+        match self {
+            MaterialDesc::Lambert { normal_map, .. }
+            | MaterialDesc::OrenNayar { normal_map, .. }
+            | MaterialDesc::Plastic { normal_map, .. }
+            | MaterialDesc::CookTorrance { normal_map, .. }
+            | MaterialDesc::Conductor { normal_map, .. }
+            | MaterialDesc::MetalRough { normal_map, .. }
+            | MaterialDesc::RoughPlastic { normal_map, .. }
+            | MaterialDesc::Mirror { normal_map, .. }
+            | MaterialDesc::Glass { normal_map, .. } => normal_map.as_ref(),
+        }
+    }
 }
 
 /// `model` of `oren-nayar`.
@@ -413,27 +463,33 @@ fn yes() -> bool {
 fn one() -> f32 {
     1.0
 }
-fn white() -> RgbDesc {
-    RgbDesc([1.0; 3])
+fn one_param() -> ScalarDesc {
+    ScalarDesc::Constant(1.0)
 }
-fn default_coat_roughness() -> f32 {
-    0.3
+fn zero() -> ScalarDesc {
+    ScalarDesc::Constant(0.0)
+}
+fn white() -> ColourDesc {
+    ColourDesc::constant([1.0; 3])
+}
+fn default_coat_roughness() -> ScalarDesc {
+    ScalarDesc::Constant(0.3)
 }
 fn default_ior() -> f32 {
     1.5
 }
 
-fn grey() -> RgbDesc {
-    RgbDesc([0.5; 3])
+fn grey() -> ColourDesc {
+    ColourDesc::constant([0.5; 3])
 }
-fn dielectric_f0() -> RgbDesc {
-    RgbDesc([0.04; 3])
+fn dielectric_f0() -> ColourDesc {
+    ColourDesc::constant([0.04; 3])
 }
 fn default_shininess() -> f32 {
     32.0
 }
-fn default_roughness() -> f32 {
-    0.5
+fn default_roughness() -> ScalarDesc {
+    ScalarDesc::Constant(0.5)
 }
 fn default_specular_form() -> SpecularFormDesc {
     SpecularFormDesc::Normalized

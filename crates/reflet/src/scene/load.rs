@@ -257,7 +257,10 @@ mod tests {
     fn inline_materials_build_like_scene_tables() {
         let (desc, bsdf) =
             inline_material("--material", r#"type = "cook-torrance", roughness = 0.3, metalness = 1"#).unwrap();
-        assert!(matches!(desc, MaterialDesc::CookTorrance { metalness: 1.0, .. }));
+        assert!(matches!(
+            desc,
+            MaterialDesc::CookTorrance { metalness: crate::scene::desc::ScalarDesc::Constant(1.0), .. }
+        ));
         assert_eq!(bsdf.name(), "cook-torrance");
         let (_, braces) = inline_material("--material", r#" { type = "lambert", reflectance = 0.8 } "#).unwrap();
         assert_eq!(braces.name(), "lambert");

@@ -6,6 +6,8 @@ pub mod desc;
 pub mod error;
 pub mod import;
 pub mod load;
+mod texture_desc;
+mod textures;
 
 pub use error::SceneError;
 pub use load::{Overrides, SceneFormat, load_file, load_str, load_str_in};

@@ -5,14 +5,19 @@
 //! Buffers are read here rather than by the crate's importer, so that a missing or short buffer is an
 //! error naming it, and every accessor is bounds-checked against its buffer before it is read.
 //!
-//! Materials: see [`metallic_roughness`], the one place that maps glTF's model to a reflet material.
+//! Materials: see [`material`], the one place that maps glTF's model to a reflet material, textures
+//! included. Images stored in the file (buffer views, data URIs) are handed to the builder by name
+//! (`FILE#imageN`); external ones are files relative to the glTF file. Texture coordinates are turned
+//! to reflet's convention (v up) as they are read: v = 1 − v_glTF.
 //! Lights: glTF's photometric intensities (candela, lux) are taken as reflet's radiometric ones
-//! (W/sr, W/m²) times the light's colour, without a luminous-efficacy factor. Textures are not read
-//! yet (a warning says so).
+//! (W/sr, W/m²) times the light's colour, without a luminous-efficacy factor.
 
 use super::{ImportError, Imported, ImportedMesh, make_mesh, read};
 use crate::geometry::{Mesh, MeshData};
-use crate::scene::desc::{CameraDesc, LightDesc, MaterialDesc, RgbDesc};
+use crate::scene::desc::{
+    CameraDesc, ChannelDesc, ColourDesc, EncodingDesc, FilterDesc, LightDesc, MaterialDesc, NormalMapDesc, RgbDesc,
+    ScalarDesc, TextureDesc, UvScaleDesc, WrapDesc, WrapModeDesc,
+};
 use glam::{Affine3A, Mat4, Vec2, Vec3};
 use std::collections::HashMap;
 use std::path::Path;
@@ -70,23 +75,50 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
     }
 
     let mut out = Imported::default();
-    let mut warned_textures = false;
+    let file_name = path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+    let mut image_names = Vec::new();
+    for image in gltf.images() {
+        let place = Some(format!("image {}", image.index()));
+        let embedded = format!("{file_name}#image{}", image.index());
+        let name = match image.source() {
+            gltf::image::Source::View { view, .. } => {
+                let buffer = &buffers[view.buffer().index()];
+                let end = view.offset() + view.length();
+                if end > buffer.len() {
+                    return Err(err(
+                        place,
+                        format!(
+                            "its buffer view {} ends at byte {end}, past its buffer's {} bytes",
+                            view.index(),
+                            buffer.len()
+                        ),
+                    ));
+                }
+                out.images.push((embedded.clone(), buffer[view.offset()..end].to_vec()));
+                embedded
+            }
+            gltf::image::Source::Uri { uri, .. } => match uri.strip_prefix("data:") {
+                Some(rest) => {
+                    let (_, payload) = rest
+                        .split_once(";base64,")
+                        .ok_or_else(|| err(place.clone(), "a data URI that is not base64".into()))?;
+                    let bytes = base64_decode(payload)
+                        .ok_or_else(|| err(place, "the data URI's base64 is malformed".into()))?;
+                    out.images.push((embedded.clone(), bytes));
+                    embedded
+                }
+                None => percent_decode(uri),
+            },
+        };
+        image_names.push(name);
+    }
     for m in gltf.materials() {
         let Some(index) = m.index() else { continue };
-        let pbr = m.pbr_metallic_roughness();
-        if !warned_textures
-            && (pbr.base_color_texture().is_some()
-                || pbr.metallic_roughness_texture().is_some()
-                || m.normal_texture().is_some())
-        {
-            out.warnings
-                .push(format!("{}: textures are not read yet; materials use their constant factors", path.display()));
-            warned_textures = true;
-        }
-        let c = pbr.base_color_factor();
         let name = m.name().map_or(format!("material {index}"), str::to_owned);
-        out.materials
-            .push((name, metallic_roughness([c[0], c[1], c[2]], pbr.metallic_factor(), pbr.roughness_factor())));
+        let desc = material(&m, &image_names, &mut |what| {
+            out.warnings.push(format!("{}: material `{name}`: {what}", path.display()));
+        });
+        out.materials.push((name, desc));
     }
     let default_material = out.materials.len();
     let mut default_used = false;
@@ -216,16 +248,99 @@ fn check_attribute_accessors(root: &gltf::json::Root) -> Result<(), String> {
 }
 
 /// glTF's metallic-roughness material as a reflet material: `metal-rough`, the BRDF of the glTF 2.0
-/// specification's Appendix B, with Kulla-Conty energy compensation (α = roughness² in both).
+/// specification's Appendix B, with Kulla-Conty energy compensation (α = roughness² in both), and its
+/// textures (specification §3.9):
+/// * `baseColorTexture` → `base_color`, sRGB, times `baseColorFactor` (its alpha is not used);
+/// * `metallicRoughnessTexture` → `roughness` from its green channel times `roughnessFactor` and
+///   `metallic` from its blue channel times `metallicFactor`, both linear;
+/// * `normalTexture` → `normal_map`, its `scale` as the strength.
+///
+/// Each texture keeps its sampler's wrap modes and, for `NEAREST` magnification, nearest filtering.
+/// A texture that reads another set of coordinates than `TEXCOORD_0` is dropped (with a warning
+/// through `warn`), leaving the factor alone; so are occlusion and emissive textures.
+pub fn material(m: &gltf::Material, images: &[String], warn: &mut dyn FnMut(String)) -> MaterialDesc {
+    let pbr = m.pbr_metallic_roughness();
+    let c = pbr.base_color_factor();
+    let mut desc = metallic_roughness([c[0], c[1], c[2]], pbr.metallic_factor(), pbr.roughness_factor());
+    let MaterialDesc::MetalRough { base_color, metallic, roughness, normal_map, .. } = &mut desc else {
+        unreachable!("metallic_roughness makes metal-rough materials")
+    };
+    let mut usable = |what: &str, texture: gltf::Texture, tex_coord: u32| -> Option<(String, WrapDesc, FilterDesc)> {
+        if tex_coord != 0 {
+            warn(format!("its {what} reads TEXCOORD_{tex_coord}, but reflet reads TEXCOORD_0 only; it is ignored"));
+            return None;
+        }
+        let file = images.get(texture.source().index())?.clone();
+        let sampler = texture.sampler();
+        let wrap = |w: gltf::texture::WrappingMode| match w {
+            gltf::texture::WrappingMode::Repeat => WrapModeDesc::Repeat,
+            gltf::texture::WrappingMode::ClampToEdge => WrapModeDesc::Clamp,
+            gltf::texture::WrappingMode::MirroredRepeat => WrapModeDesc::Mirror,
+        };
+        let filter = match sampler.mag_filter() {
+            Some(gltf::texture::MagFilter::Nearest) => FilterDesc::Nearest,
+            _ => FilterDesc::Bilinear,
+        };
+        Some((file, WrapDesc([wrap(sampler.wrap_s()), wrap(sampler.wrap_t())]), filter))
+    };
+    if let Some(info) = pbr.base_color_texture()
+        && let Some((file, wrap, filter)) = usable("base colour texture", info.texture(), info.tex_coord())
+    {
+        let ColourDesc::Constant(factor) = *base_color else { unreachable!("a constant until now") };
+        *base_color = ColourDesc::Texture(image(file, wrap, filter, EncodingDesc::Srgb, None, factor));
+    }
+    if let Some(info) = pbr.metallic_roughness_texture()
+        && let Some((file, wrap, filter)) = usable("metallic-roughness texture", info.texture(), info.tex_coord())
+    {
+        let (ScalarDesc::Constant(r), ScalarDesc::Constant(mf)) = (&*roughness, &*metallic) else {
+            unreachable!("constants until now")
+        };
+        let (r, mf) = (*r, *mf);
+        let linear = EncodingDesc::Linear;
+        *roughness = ScalarDesc::Texture(image(file.clone(), wrap, filter, linear, Some(ChannelDesc::G), r));
+        *metallic = ScalarDesc::Texture(image(file, wrap, filter, linear, Some(ChannelDesc::B), mf));
+    }
+    if let Some(n) = m.normal_texture()
+        && let Some((file, wrap, filter)) = usable("normal texture", n.texture(), n.tex_coord())
+    {
+        let strength = if n.scale().is_finite() { n.scale() } else { 1.0 };
+        *normal_map = Some(NormalMapDesc { strength, wrap, filter, ..NormalMapDesc::new(file) });
+    }
+    desc
+}
+
+/// An image texture of `file` with a sampler's settings, an encoding, a channel and a factor.
+fn image<V: PartialEq + Copy>(
+    file: String,
+    wrap: WrapDesc,
+    filter: FilterDesc,
+    encoding: EncodingDesc,
+    channel: Option<ChannelDesc>,
+    factor: V,
+) -> TextureDesc<V> {
+    TextureDesc::Image {
+        file,
+        wrap,
+        filter,
+        scale: UvScaleDesc::default(),
+        offset: [0.0; 2],
+        encoding: Some(encoding),
+        channel,
+        factor: Some(factor),
+    }
+}
+
+/// The constant part of a glTF metallic-roughness material (its factors) as `metal-rough`.
 /// Non-finite factors fall back to the specification's defaults' neighbourhood (0.5 grey, 1).
 pub fn metallic_roughness(base: [f32; 3], metallic: f32, roughness: f32) -> MaterialDesc {
     let base = base.map(|x| if x.is_finite() { x.clamp(0.0, 1.0) } else { 0.5 });
     let unit = |x: f32| if x.is_finite() { x.clamp(0.0, 1.0) } else { 1.0 };
     MaterialDesc::MetalRough {
-        base_color: RgbDesc(base),
-        metallic: unit(metallic),
-        roughness: unit(roughness),
+        base_color: ColourDesc::Constant(RgbDesc(base)),
+        metallic: ScalarDesc::Constant(unit(metallic)),
+        roughness: ScalarDesc::Constant(unit(roughness)),
         multiscatter: true,
+        normal_map: None,
     }
 }
 
@@ -268,7 +383,11 @@ fn primitive_data(prim: &gltf::Primitive, buffers: &[Vec<u8>]) -> Result<MeshDat
     let positions: Vec<Vec3> =
         reader.read_positions().ok_or("the primitive has no POSITION attribute")?.map(Vec3::from).collect();
     let normals: Vec<Vec3> = reader.read_normals().map(|n| n.map(Vec3::from).collect()).unwrap_or_default();
-    let uvs: Vec<Vec2> = reader.read_tex_coords(0).map(|t| t.into_f32().map(Vec2::from).collect()).unwrap_or_default();
+    // glTF's v runs down the image; reflet's up.
+    let uvs: Vec<Vec2> = reader
+        .read_tex_coords(0)
+        .map(|t| t.into_f32().map(|[u, v]| Vec2::new(u, 1.0 - v)).collect())
+        .unwrap_or_default();
     let flat: Vec<u32> = match reader.read_indices() {
         Some(i) => i.into_u32().collect(),
         None => (0..positions.len() as u32).collect(),
@@ -484,11 +603,7 @@ mod tests {
         );
         let (name, mat) = &imp.materials[m.material.unwrap()];
         assert_eq!(name, "gold");
-        let MaterialDesc::MetalRough { metallic, roughness, base_color, multiscatter } = mat else {
-            panic!("{mat:?} is not metal-rough")
-        };
-        assert_eq!((*metallic, *roughness, *multiscatter), (1.0, 0.3, true));
-        assert_eq!(base_color.0, [1.0, 0.8, 0.4]);
+        assert_eq!(*mat, metallic_roughness([1.0, 0.8, 0.4], 1.0, 0.3));
     }
 
     #[test]

@@ -28,6 +28,9 @@ pub struct Imported {
     pub lights: Vec<LightDesc>,
     /// Cameras, in the file's world space (glTF only), with the aspect they ask for, if any.
     pub cameras: Vec<CameraDesc>,
+    /// Images stored inside the file (glTF buffer views and data URIs), by the name its materials'
+    /// textures give as their `file`; other texture files are relative to the file's folder.
+    pub images: Vec<(String, Vec<u8>)>,
     /// Problems that did not stop the import.
     pub warnings: Vec<String>,
 }

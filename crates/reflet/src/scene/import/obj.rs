@@ -7,14 +7,25 @@
 //!   `shininess = Ns`, `specular_form = "normalized"`; where a channel's `Kd + Ks` exceeds 1 both are
 //!   scaled down so the material reflects no more than it receives;
 //! * `Kd` absent: 0.5 grey; colours are clamped to [0, 1];
+//! * `map_Kd` becomes an image texture of the diffuse colour (sRGB), multiplied by `Kd` as the MTL
+//!   format says (by 1 when `Kd` is absent); its `-s` and `-o` options become the texture's `scale`
+//!   and `offset`, `-clamp on` its `wrap = "clamp"`;
+//! * `norm`, `map_Bump` and `bump` become a tangent-space normal map (OpenGL convention, what
+//!   Blender writes there), `-bm` its strength; a grey image there is a height map, which reflet does
+//!   not read: the builder skips it with a warning;
 //! * `d` (dissolve) below 1 and `Tr` above 0 are ignored with a warning (no transparency yet), as are
-//!   texture maps.
+//!   the other maps (`map_Ks`, `map_Ns`, `map_d`, `map_Ka`) and the map options reflet does not use.
 //!
-//! An MTL file that cannot be found is a warning, not an error: the meshes get the default material.
+//! Texture files are relative to the MTL file's folder, which is the OBJ file's unless `mtllib`
+//! names a path. An MTL file that cannot be found is a warning, not an error: the meshes get the
+//! default material.
 
 use super::{ImportError, Imported, ImportedMesh, make_mesh, read};
 use crate::geometry::MeshData;
-use crate::scene::desc::{MaterialDesc, RgbDesc, SpecularFormDesc};
+use crate::scene::desc::{
+    ColourDesc, MaterialDesc, NormalMapDesc, RgbDesc, SpecularFormDesc, TextureDesc, UvScaleDesc, WrapDesc,
+    WrapModeDesc,
+};
 use glam::{Affine3A, Vec2, Vec3};
 use std::io::BufReader;
 use std::path::Path;
@@ -31,10 +42,20 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
     let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     let mut warnings = Vec::new();
     let missing_mtl = std::cell::RefCell::new(Vec::new());
+    // The folder (relative to the OBJ's) of each MTL file read, with its number of materials: tobj
+    // appends each file's materials in order, and their textures are relative to their own file.
+    let mtl_dirs = std::cell::RefCell::new(Vec::new());
     let result = tobj::load_obj_buf(&mut BufReader::new(bytes.as_slice()), &options, |mtl| {
         let full = dir.join(mtl);
         match std::fs::read(&full) {
-            Ok(b) => tobj::load_mtl_buf(&mut BufReader::new(b.as_slice())),
+            Ok(b) => {
+                let loaded = tobj::load_mtl_buf(&mut BufReader::new(b.as_slice()));
+                if let Ok((materials, _)) = &loaded {
+                    let folder = mtl.parent().map(|p| p.to_string_lossy().replace('\\', "/")).unwrap_or_default();
+                    mtl_dirs.borrow_mut().push((folder, materials.len()));
+                }
+                loaded
+            }
             Err(_) => {
                 missing_mtl.borrow_mut().push(full.display().to_string());
                 Err(tobj::LoadError::OpenFileFailed)
@@ -69,8 +90,10 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
         }
     };
     let mut out = Imported { warnings, ..Default::default() };
-    for m in &materials {
-        out.materials.push((m.name.clone(), mtl_material(m, path, &mut out.warnings)));
+    let folders: Vec<String> = mtl_dirs.into_inner().into_iter().flat_map(|(d, n)| std::iter::repeat_n(d, n)).collect();
+    for (k, m) in materials.iter().enumerate() {
+        let folder = folders.get(k).map_or("", String::as_str);
+        out.materials.push((m.name.clone(), mtl_material(m, folder, path, &mut out.warnings)));
     }
     for model in models {
         let mesh = model.mesh;
@@ -101,8 +124,9 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
     Ok(out)
 }
 
-/// The MTL → reflet mapping of the module documentation.
-pub fn mtl_material(m: &tobj::Material, file: &Path, warnings: &mut Vec<String>) -> MaterialDesc {
+/// The MTL → reflet mapping of the module documentation; `folder` is the MTL file's folder relative to
+/// the OBJ file's (empty when they are the same), which its texture files are relative to.
+pub fn mtl_material(m: &tobj::Material, folder: &str, file: &Path, warnings: &mut Vec<String>) -> MaterialDesc {
     let clamp = |c: [f32; 3]| c.map(|x| if x.is_finite() { x.clamp(0.0, 1.0) } else { 0.0 });
     let kd = clamp(m.diffuse.unwrap_or([0.5; 3]));
     let ks = clamp(m.specular.unwrap_or([0.0; 3]));
@@ -114,27 +138,164 @@ pub fn mtl_material(m: &tobj::Material, file: &Path, warnings: &mut Vec<String>)
     {
         ignored("transparency (d / Tr; reflet has no transparent materials yet)", warnings);
     }
-    if m.diffuse_texture.is_some() || m.specular_texture.is_some() || m.normal_texture.is_some() {
-        ignored("its texture maps", warnings);
+    let map = |statement: &str, text: &str, warnings: &mut Vec<String>| {
+        let parsed = MapStatement::parse(text, folder);
+        for option in &parsed.ignored {
+            ignored(&format!("the option {option} of {statement}"), warnings);
+        }
+        parsed
+    };
+    let diffuse_map = m.diffuse_texture.as_deref().map(|t| map("map_Kd", t, warnings));
+    let normal_map = m
+        .unknown_param
+        .get("norm")
+        .map(|t| ("norm", t.as_str()))
+        .or(m.normal_texture.as_deref().map(|t| ("map_Bump", t)))
+        .map(|(statement, t)| map(statement, t, warnings))
+        .map(|s| NormalMapDesc { strength: s.bump, ..s.normal_map() });
+    let others = [
+        ("map_Ks", m.specular_texture.is_some()),
+        ("map_Ns", m.shininess_texture.is_some()),
+        ("map_d", m.dissolve_texture.is_some()),
+        ("map_Ka", m.ambient_texture.is_some()),
+    ];
+    for (statement, _) in others.iter().filter(|(_, present)| *present) {
+        ignored(&format!("its {statement} texture"), warnings);
     }
+    // The diffuse colour is Kd, or map_Kd's texels (≤ 1) times Kd, or times 1 without Kd: at most this.
+    let kd_max = if diffuse_map.is_some() && m.diffuse.is_none() { [1.0; 3] } else { kd };
+    let diffuse = |factor: [f32; 3]| match &diffuse_map {
+        Some(s) => ColourDesc::Texture(s.texture(factor)),
+        None => ColourDesc::constant(factor),
+    };
     if ks.iter().all(|&x| x <= 1e-4) {
-        return MaterialDesc::Lambert { reflectance: RgbDesc(kd) };
+        return MaterialDesc::Lambert { reflectance: diffuse(kd_max), normal_map };
     }
-    let mut diffuse = kd;
-    let mut specular = ks;
+    let (mut kd_scaled, mut specular) = (kd_max, ks);
     for c in 0..3 {
-        let sum = kd[c] + ks[c];
+        let sum = kd_max[c] + ks[c];
         if sum > 1.0 {
-            diffuse[c] /= sum;
+            kd_scaled[c] /= sum;
             specular[c] /= sum;
         }
     }
+    let diffuse = diffuse(kd_scaled);
     let shininess = m.shininess.filter(|s| s.is_finite() && *s >= 0.0).unwrap_or(0.0);
     MaterialDesc::Plastic {
-        diffuse: RgbDesc(diffuse),
-        specular: RgbDesc(specular),
+        diffuse,
+        specular: ColourDesc::constant(specular),
         shininess,
         specular_form: SpecularFormDesc::Normalized,
+        normal_map,
+    }
+}
+
+/// An MTL texture statement: options, then the file (`map_Kd -s 2 2 1 -clamp on wood.png`).
+#[derive(Clone, Debug, PartialEq)]
+struct MapStatement {
+    /// The file, relative to the OBJ file's folder.
+    file: String,
+    /// `-s u v`: multiplies the texture coordinates.
+    scale: [f32; 2],
+    /// `-o u v`: added to them.
+    offset: [f32; 2],
+    /// `-clamp on`.
+    clamp: bool,
+    /// `-bm`: the bump multiplier, used as a normal map's strength.
+    bump: f32,
+    /// The options given that reflet does not use.
+    ignored: Vec<String>,
+}
+
+impl MapStatement {
+    /// Reads the text after the statement's keyword; `folder` is prefixed to the file.
+    fn parse(text: &str, folder: &str) -> Self {
+        let mut out = MapStatement {
+            file: String::new(),
+            scale: [1.0; 2],
+            offset: [0.0; 2],
+            clamp: false,
+            bump: 1.0,
+            ignored: vec![],
+        };
+        let words: Vec<&str> = text.split_whitespace().collect();
+        let mut i = 0;
+        // The numbers (up to `most`) following option `i`.
+        let numbers = |i: usize, most: usize| -> Vec<f32> {
+            words[i + 1..].iter().take(most).map_while(|w| w.parse::<f32>().ok().filter(|x| x.is_finite())).collect()
+        };
+        while i < words.len() && words[i].starts_with('-') && words.len() - i > 1 {
+            let option = words[i];
+            let taken = match option {
+                "-s" | "-o" => {
+                    let n = numbers(i, 3);
+                    if let [u, rest @ ..] = n.as_slice() {
+                        let v = rest.first().copied().unwrap_or(if option == "-s" { *u } else { 0.0 });
+                        if option == "-s" { out.scale = [*u, v] } else { out.offset = [*u, v] }
+                    }
+                    n.len()
+                }
+                "-t" => {
+                    out.ignored.push(option.to_owned());
+                    numbers(i, 3).len()
+                }
+                "-mm" => {
+                    out.ignored.push(option.to_owned());
+                    numbers(i, 2).len()
+                }
+                "-bm" => {
+                    let n = numbers(i, 1);
+                    out.bump = n.first().copied().unwrap_or(1.0);
+                    n.len()
+                }
+                "-clamp" => {
+                    out.clamp = words[i + 1].eq_ignore_ascii_case("on");
+                    1
+                }
+                "-blendu" | "-blendv" | "-boost" | "-texres" | "-imfchan" | "-type" | "-cc" => {
+                    out.ignored.push(option.to_owned());
+                    1
+                }
+                // Not an option: the file name starts here.
+                _ => break,
+            };
+            i += 1 + taken;
+        }
+        let name = words[i.min(words.len())..].join(" ").replace('\\', "/");
+        out.file = if folder.is_empty() { name } else { format!("{folder}/{name}") };
+        out
+    }
+
+    /// A colour texture of the file with these options, its texels times `factor`.
+    fn texture(&self, factor: [f32; 3]) -> TextureDesc<RgbDesc> {
+        let TextureDesc::Image { file, filter, encoding, channel, .. } = TextureDesc::<RgbDesc>::image(&self.file)
+        else {
+            unreachable!("an image")
+        };
+        TextureDesc::Image {
+            file,
+            wrap: self.wrap(),
+            filter,
+            scale: UvScaleDesc(self.scale),
+            offset: self.offset,
+            encoding,
+            channel,
+            factor: (factor != [1.0; 3]).then_some(RgbDesc(factor)),
+        }
+    }
+
+    /// A normal map of the file with these options.
+    fn normal_map(&self) -> NormalMapDesc {
+        NormalMapDesc {
+            wrap: self.wrap(),
+            scale: UvScaleDesc(self.scale),
+            offset: self.offset,
+            ..NormalMapDesc::new(&self.file)
+        }
+    }
+
+    fn wrap(&self) -> WrapDesc {
+        WrapDesc([if self.clamp { WrapModeDesc::Clamp } else { WrapModeDesc::Repeat }; 2])
     }
 }
 
@@ -266,12 +427,13 @@ mod tests {
         assert!(imp.warnings.is_empty(), "{:?}", imp.warnings);
         let shiny = &imp.materials.iter().find(|(n, _)| n == "shiny").unwrap().1;
         let MaterialDesc::Plastic { diffuse, specular, shininess, .. } = shiny else { panic!("{shiny:?}") };
+        let (diffuse, specular) = (diffuse.as_constant().unwrap(), specular.as_constant().unwrap());
         // Red channel: 0.8 + 0.4 > 1, scaled by 1/1.2.
         assert!((diffuse.0[0] - 0.8 / 1.2).abs() < 1e-6 && (specular.0[0] - 0.4 / 1.2).abs() < 1e-6);
         assert_eq!(diffuse.0[1], 0.2);
         assert_eq!(*shininess, 32.0);
         let matte = &imp.materials.iter().find(|(n, _)| n == "matte").unwrap().1;
-        assert_eq!(*matte, MaterialDesc::Lambert { reflectance: RgbDesc([0.3; 3]) });
+        assert_eq!(*matte, MaterialDesc::Lambert { reflectance: ColourDesc::constant([0.3; 3]), normal_map: None });
         let used = imp.meshes[0].material.unwrap();
         assert_eq!(imp.materials[used].0, "shiny");
     }

@@ -1,0 +1,366 @@
+//! Texture descriptions → runtime textures, for the scene builder.
+//!
+//! Every image file is resolved (relative to the scene file, or to the mesh file whose materials name
+//! it; glTF's embedded images by name), read and decoded once, and converted once per way it is used
+//! (three colour channels or one value, sRGB or linear), so textures that share a file share its
+//! texels. The bytes read are folded into the scene's content hash. Every value a texture can take is
+//! checked against its parameter's range here, once, so the renderer never meets an invalid BSDF.
+
+use super::ContentHasher;
+use super::build::{colour_value, number_value};
+use super::desc::{
+    ChannelDesc, ColourDesc, EncodingDesc, FilterDesc, NormalMapDesc, RgbDesc, ScalarDesc, TextureDesc, UvScaleDesc,
+    WrapDesc, WrapModeDesc,
+};
+use super::error::{BuildError, FieldPath};
+use crate::color::Rgb;
+use crate::texture::decode::{Channel, Decoded, Encoding};
+use crate::texture::{Checkerboard, Filter, Image, ImageTexture, NormalMap, Texel, Texture, UvTransform, Wrap};
+use glam::Vec2;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+type Result<T> = std::result::Result<T, BuildError>;
+
+/// Images stored in a mesh file: the file, and the images by the names its materials give them.
+pub(crate) type Embedded<'a> = (&'a Path, &'a [(String, Vec<u8>)]);
+
+/// Where the file names of one set of materials are resolved.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Origin<'a> {
+    /// The folder relative paths start from.
+    pub dir: &'a Path,
+    /// What that folder is, for messages ("the scene file's folder", "Bunny.obj's folder").
+    pub dir_name: &'a str,
+    /// Images stored inside the mesh file the materials come from (glTF buffer views and data URIs),
+    /// by the names its materials give them; and that file, to tell them apart from another file's.
+    pub embedded: Option<Embedded<'a>>,
+    /// Whether the materials come from a mesh file rather than the scene file: a problem the user
+    /// cannot fix in the scene (a height map where a normal map should be) is then a warning.
+    pub imported: bool,
+}
+
+impl Origin<'_> {
+    /// The scene file's own materials, whose files are relative to `dir`.
+    pub fn scene(dir: &Path) -> Origin<'_> {
+        Origin { dir, dir_name: "the scene file's folder", embedded: None, imported: false }
+    }
+}
+
+/// An image source: a file, or an image embedded in a mesh file under a name.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+struct Source {
+    file: PathBuf,
+    embedded: Option<String>,
+}
+
+/// Reads, decodes and converts the images of a scene's textures, each once.
+#[derive(Default)]
+pub(crate) struct TextureLoader {
+    decoded: HashMap<Source, Arc<Decoded>>,
+    rgb: HashMap<(Source, Encoding), Arc<Image<Rgb>>>,
+    channels: HashMap<(Source, Channel, Encoding), Arc<Image<f32>>>,
+    /// The bytes of every image file read, in the order first read.
+    pub content: ContentHasher,
+    /// Problems that did not stop the build.
+    pub warnings: Vec<String>,
+}
+
+/// The textures of the material being built: the loader with the origin of its file names, or
+/// nothing, where only constants are accepted.
+pub(crate) struct TextureContext<'a, 'b> {
+    loader: Option<&'a mut TextureLoader>,
+    origin: Origin<'b>,
+}
+
+/// What a number parameter may hold: [0, `max`], or [0, ∞) without a maximum.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Bounds<'h> {
+    /// The largest value allowed (1 for reflectances, roughness, metalness).
+    pub max: Option<f32>,
+    /// What to tell the user when a value is out of range.
+    pub help: &'h str,
+}
+
+impl<'a, 'b> TextureContext<'a, 'b> {
+    /// A context that refuses textures.
+    pub fn constants_only() -> TextureContext<'static, 'static> {
+        TextureContext { loader: None, origin: Origin::scene(Path::new(".")) }
+    }
+
+    /// Textures read by `loader`, their files resolved from `origin`.
+    pub fn new(loader: &'a mut TextureLoader, origin: Origin<'b>) -> Self {
+        TextureContext { loader: Some(loader), origin }
+    }
+
+    /// A colour parameter; its values must lie in [0, `max`] per channel (`max = None`: any ≥ 0).
+    pub fn colour(&mut self, path: &FieldPath, desc: &ColourDesc, max: Option<f32>) -> Result<Texture<Rgb>> {
+        let t = match desc {
+            ColourDesc::Constant(c) => return Ok(Texture::Constant(colour_value(path, *c, max)?)),
+            ColourDesc::Texture(t) => t,
+        };
+        let origin = self.origin;
+        let loader = need_loader(&mut self.loader, path)?;
+        match t {
+            TextureDesc::Checkerboard { even, odd, scale, offset } => Ok(Texture::Checkerboard(Checkerboard {
+                even: colour_value(&path.at("even"), *even, max)?,
+                odd: colour_value(&path.at("odd"), *odd, max)?,
+                uv: uv_transform(path, *scale, *offset)?,
+            })),
+            TextureDesc::Image { file, wrap, filter, scale, offset, encoding, channel, factor } => {
+                if channel.is_some() {
+                    return Err(BuildError::new(
+                        path.at("channel"),
+                        "`channel` picks one value of each texel for a number parameter; a colour takes red, green and blue",
+                        "remove `channel` (or read the image into a number parameter such as roughness)",
+                    ));
+                }
+                let factor = colour_value(&path.at("factor"), factor.unwrap_or(RgbDesc([1.0; 3])), None)?;
+                let (source, name) = resolve(&origin, path, file)?;
+                let decoded = loader.decode(path, &origin, &source, &name)?;
+                let encoding = match encoding {
+                    Some(e) => encoding_of(*e),
+                    None if decoded.is_float() => Encoding::Linear,
+                    None => Encoding::Srgb,
+                };
+                let image =
+                    loader.rgb.entry((source, encoding)).or_insert_with(|| Arc::new(decoded.rgb(encoding))).clone();
+                check_texels(path, &name, &image, factor, max)?;
+                Ok(Texture::Image(ImageTexture {
+                    image,
+                    wrap: wrap_of(*wrap),
+                    filter: filter_of(*filter),
+                    uv: uv_transform(path, *scale, *offset)?,
+                    factor,
+                }))
+            }
+        }
+    }
+
+    /// A number parameter within `bounds`.
+    pub fn number(&mut self, path: &FieldPath, desc: &ScalarDesc, bounds: Bounds) -> Result<Texture<f32>> {
+        let t = match desc {
+            ScalarDesc::Constant(x) => return Ok(Texture::Constant(number_value(path, *x, bounds)?)),
+            ScalarDesc::Texture(t) => t,
+        };
+        let origin = self.origin;
+        let loader = need_loader(&mut self.loader, path)?;
+        match t {
+            TextureDesc::Checkerboard { even, odd, scale, offset } => Ok(Texture::Checkerboard(Checkerboard {
+                even: number_value(&path.at("even"), *even, bounds)?,
+                odd: number_value(&path.at("odd"), *odd, bounds)?,
+                uv: uv_transform(path, *scale, *offset)?,
+            })),
+            TextureDesc::Image { file, wrap, filter, scale, offset, encoding, channel, factor } => {
+                let any = Bounds { max: None, help: "a factor is finite and ≥ 0" };
+                let factor = number_value(&path.at("factor"), factor.unwrap_or(1.0), any)?;
+                let (source, name) = resolve(&origin, path, file)?;
+                let decoded = loader.decode(path, &origin, &source, &name)?;
+                // Numbers are data: linear unless the user says otherwise.
+                let encoding = encoding.map_or(Encoding::Linear, encoding_of);
+                let channel = match channel.unwrap_or(ChannelDesc::Luminance) {
+                    ChannelDesc::R => Channel::R,
+                    ChannelDesc::G => Channel::G,
+                    ChannelDesc::B => Channel::B,
+                    ChannelDesc::A => Channel::A,
+                    ChannelDesc::Luminance => Channel::Luminance,
+                };
+                let image = loader
+                    .channels
+                    .entry((source, channel, encoding))
+                    .or_insert_with(|| Arc::new(decoded.channel(channel, encoding)))
+                    .clone();
+                check_texels(path, &name, &image, factor, bounds.max)?;
+                Ok(Texture::Image(ImageTexture {
+                    image,
+                    wrap: wrap_of(*wrap),
+                    filter: filter_of(*filter),
+                    uv: uv_transform(path, *scale, *offset)?,
+                    factor,
+                }))
+            }
+        }
+    }
+
+    /// A normal map; `None` when a mesh file's map has to be skipped (with a warning).
+    pub fn normal_map(&mut self, path: &FieldPath, desc: &NormalMapDesc) -> Result<Option<NormalMap>> {
+        let origin = self.origin;
+        let loader = need_loader(&mut self.loader, path)?;
+        if !desc.strength.is_finite() {
+            return Err(BuildError::new(
+                path.at("strength"),
+                format!("strength = {} is not finite", desc.strength),
+                "give the factor of the map's tilt, e.g. 1 (as stored) or 0.5",
+            ));
+        }
+        let (source, name) = resolve(&origin, path, &desc.file)?;
+        let decoded = loader.decode(path, &origin, &source, &name)?;
+        if !decoded.has_colour() {
+            let message = format!(
+                "normal map {name} is a grey image: a height (bump) map, which reflet does not read, rather than a normal map"
+            );
+            if origin.imported {
+                loader.warnings.push(format!("{path}: {message}; it is ignored"));
+                return Ok(None);
+            }
+            return Err(BuildError::new(
+                path.clone(),
+                message,
+                "give an RGB tangent-space normal map (flat is the colour (128, 128, 255)), or remove normal_map",
+            ));
+        }
+        let image = loader
+            .rgb
+            .entry((source, Encoding::Linear))
+            .or_insert_with(|| Arc::new(decoded.rgb(Encoding::Linear)))
+            .clone();
+        Ok(Some(NormalMap {
+            texture: ImageTexture {
+                image,
+                wrap: wrap_of(desc.wrap),
+                filter: filter_of(desc.filter),
+                uv: uv_transform(path, desc.scale, desc.offset)?,
+                factor: Rgb::ONE,
+            },
+            strength: desc.strength,
+        }))
+    }
+}
+
+/// The loader, or the refusal of a context that takes constants only.
+fn need_loader<'l>(loader: &'l mut Option<&mut TextureLoader>, path: &FieldPath) -> Result<&'l mut TextureLoader> {
+    loader.as_deref_mut().ok_or_else(|| {
+        BuildError::new(
+            path.clone(),
+            "a texture is not accepted here",
+            "give a constant: the BRDF laboratory evaluates one BSDF with constant parameters",
+        )
+    })
+}
+
+impl TextureLoader {
+    /// The decoded image of `source`, read and decoded on first use.
+    fn decode(&mut self, path: &FieldPath, origin: &Origin, source: &Source, name: &str) -> Result<Arc<Decoded>> {
+        if let Some(d) = self.decoded.get(source) {
+            return Ok(d.clone());
+        }
+        let bytes = match &source.embedded {
+            Some(key) => {
+                let (_, images) = origin.embedded.expect("embedded sources come from an origin that has them");
+                images.iter().find(|(k, _)| k == key).map(|(_, b)| b.clone()).expect("resolved to an embedded image")
+            }
+            None => {
+                let bytes = std::fs::read(&source.file).map_err(|e| {
+                    let (why, help) = match e.kind() {
+                        std::io::ErrorKind::NotFound => (
+                            "the file does not exist".to_owned(),
+                            format!(
+                                "put the image at {}, or change the path (relative to {}, {})",
+                                source.file.display(),
+                                origin.dir_name,
+                                origin.dir.display()
+                            ),
+                        ),
+                        _ => (format!("cannot read it: {e}"), "check the file's permissions".to_owned()),
+                    };
+                    BuildError::new(path.clone(), format!("texture {name}: {why}"), help)
+                })?;
+                // The image is part of the scene: a checkpoint is refused against an edited texture.
+                self.content.write(name.as_bytes());
+                self.content.write(&bytes);
+                bytes
+            }
+        };
+        let decoded = Decoded::from_bytes(&bytes).map_err(|why| {
+            BuildError::new(
+                path.clone(),
+                format!("texture {name}: {why}"),
+                "give a PNG, JPEG, OpenEXR (.exr) or Radiance HDR (.hdr) image with at least one pixel",
+            )
+        })?;
+        let decoded = Arc::new(decoded);
+        self.decoded.insert(source.clone(), decoded.clone());
+        Ok(decoded)
+    }
+}
+
+/// The source of `file` and its name for messages: an image embedded in the origin's mesh file, if
+/// it has one by that name, or else a file relative to the origin's folder.
+fn resolve(origin: &Origin, path: &FieldPath, file: &str) -> Result<(Source, String)> {
+    if file.is_empty() {
+        return Err(BuildError::new(path.clone(), "the texture's file name is empty", "give an image file's path"));
+    }
+    if let Some((mesh_file, images)) = origin.embedded
+        && images.iter().any(|(k, _)| k == file)
+    {
+        return Ok((Source { file: mesh_file.to_path_buf(), embedded: Some(file.to_owned()) }, file.to_owned()));
+    }
+    let full = origin.dir.join(file);
+    let key = full.canonicalize().unwrap_or_else(|_| full.clone());
+    Ok((Source { file: key, embedded: None }, file.to_owned()))
+}
+
+/// Checks every texel × `factor` is finite and in [0, `max`] per channel.
+fn check_texels<T: Texel>(path: &FieldPath, name: &str, image: &Image<T>, factor: T, max: Option<f32>) -> Result<()> {
+    let limit = max.unwrap_or(f32::INFINITY);
+    for (k, &t) in image.texels().iter().enumerate() {
+        let v = t.modulate(factor).to_rgb();
+        if !(v.is_finite() && v.min_element() >= 0.0 && v.max_element() <= limit) {
+            let bad = if v.is_finite() && v.min_element() >= 0.0 { v.max_element() } else { v.min_element() };
+            let bad = [v.x, v.y, v.z].into_iter().find(|x| !x.is_finite()).unwrap_or(bad);
+            let (i, j) = (k % image.width() as usize, k / image.width() as usize);
+            let range = match max {
+                Some(m) => format!("[0, {m}]"),
+                None => "[0, ∞)".to_owned(),
+            };
+            return Err(BuildError::new(
+                path.clone(),
+                format!("texture {name}: texel ({i}, {j}) gives {bad} (factor included), outside {range}"),
+                match max {
+                    Some(_) => "scale the image's values (or the `factor`) into the parameter's range",
+                    None => "fix the image: its values must be finite and ≥ 0",
+                },
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn uv_transform(path: &FieldPath, scale: UvScaleDesc, offset: [f32; 2]) -> Result<UvTransform> {
+    let scale = Vec2::from(scale.0);
+    if !(scale.is_finite() && scale.x != 0.0 && scale.y != 0.0) {
+        return Err(BuildError::new(
+            path.at("scale"),
+            format!("scale [{}, {}] is zero or not finite", scale.x, scale.y),
+            "give how many times the texture repeats across a unit of (u, v), e.g. 4 or [4, 2]",
+        ));
+    }
+    let offset = Vec2::from(offset);
+    if !offset.is_finite() {
+        return Err(BuildError::new(path.at("offset"), "the offset is not finite", "give finite numbers [du, dv]"));
+    }
+    Ok(UvTransform { scale, offset })
+}
+
+fn wrap_of(w: WrapDesc) -> [Wrap; 2] {
+    w.0.map(|m| match m {
+        WrapModeDesc::Repeat => Wrap::Repeat,
+        WrapModeDesc::Clamp => Wrap::Clamp,
+        WrapModeDesc::Mirror => Wrap::Mirror,
+    })
+}
+
+fn filter_of(f: FilterDesc) -> Filter {
+    match f {
+        FilterDesc::Bilinear => Filter::Bilinear,
+        FilterDesc::Nearest => Filter::Nearest,
+    }
+}
+
+fn encoding_of(e: EncodingDesc) -> Encoding {
+    match e {
+        EncodingDesc::Srgb => Encoding::Srgb,
+        EncodingDesc::Linear => Encoding::Linear,
+    }
+}
