@@ -106,7 +106,7 @@ pub fn parse(name: &str, text: &str, format: SceneFormat) -> Result<SceneDesc, S
     match format {
         SceneFormat::Toml => toml::from_str(text).map_err(|e| {
             let message = e.message().trim_end().replace('\n', "; ");
-            let offset = e.span().map(|span| unknown_key_offset(text, span.clone(), &message).unwrap_or(span.start));
+            let offset = e.span().map(|span| nested_offset::<SceneDesc>(text, span, &message));
             SceneError {
                 file: name.to_owned(),
                 location: offset.map(|o| line_column(text, o)),
@@ -153,7 +153,7 @@ pub fn inline_material(name: &str, body: &str) -> Result<(MaterialDesc, Bsdf), S
     let desc = toml::from_str::<Inline>(&text)
         .map_err(|e| {
             let message = e.message().trim_end().replace('\n', "; ");
-            let offset = e.span().map(|span| unknown_key_offset(&text, span.clone(), &message).unwrap_or(span.start));
+            let offset = e.span().map(|span| nested_offset::<Inline>(&text, span, &message));
             SceneError { file: name.to_owned(), location: offset.map(in_body), help: help_for_parse(&message), message }
         })?
         .material;
@@ -166,15 +166,90 @@ pub fn inline_material(name: &str, body: &str) -> Result<(MaterialDesc, Bsdf), S
     Ok((desc, bsdf))
 }
 
-/// serde reports an unknown field of a tagged enum (a material, a shape) at the start of its table;
-/// the key itself, found in that table (up to the next table header), is a better place to point at.
-fn unknown_key_offset(text: &str, span: std::ops::Range<usize>, message: &str) -> Option<usize> {
-    let key = message.strip_prefix("unknown field `")?.split('`').next().filter(|k| !k.is_empty())?;
+/// serde reports an error inside a tagged enum (a material, a shape, a light: serde buffers their
+/// fields) at the start of its table. A better place to point at, found in that table: the unknown
+/// field's key, the unknown variant's value, or the value of the wrong type; else the table.
+fn nested_offset<T: serde::de::DeserializeOwned>(text: &str, span: std::ops::Range<usize>, message: &str) -> usize {
+    unknown_key_offset(text, span.clone(), message)
+        .or_else(|| unknown_variant_offset(text, span.clone(), message))
+        .or_else(|| wrong_type_offset::<T>(text, span.clone(), message))
+        .unwrap_or(span.start)
+}
+
+/// The text of the table starting at `span` (up to the next table header).
+fn table_region(text: &str, span: std::ops::Range<usize>) -> Option<&str> {
     let rest = text.get(span.start..)?;
     let first_line_end = rest.find('\n').unwrap_or(rest.len());
     let end =
         rest[first_line_end..].find("\n[").map_or(rest.len(), |i| first_line_end + i).max(span.len().min(rest.len()));
-    let region = &rest[..end];
+    Some(&rest[..end])
+}
+
+/// For "unknown variant `x`", where the string `"x"` is written in the table.
+fn unknown_variant_offset(text: &str, span: std::ops::Range<usize>, message: &str) -> Option<usize> {
+    let value = message.strip_prefix("unknown variant `")?.split('`').next()?;
+    let region = table_region(text, span.clone())?;
+    [format!("\"{value}\""), format!("'{value}'")]
+        .iter()
+        .filter_map(|q| region.find(q.as_str()))
+        .min()
+        .map(|i| span.start + i)
+}
+
+/// For "invalid type: K, expected …", the value of kind K in the table that causes it: the first whose
+/// replacement by `0` makes the error go away (or turn into one of another kind).
+fn wrong_type_offset<T: serde::de::DeserializeOwned>(
+    text: &str,
+    span: std::ops::Range<usize>,
+    message: &str,
+) -> Option<usize> {
+    let kind = message.strip_prefix("invalid type: ")?;
+    let end = span.start + table_region(text, span.clone())?.len();
+    let root = DeTable::parse(text).ok()?;
+    let mut values = Vec::new();
+    for (_, v) in root.get_ref().iter() {
+        collect_values(v, &mut values);
+    }
+    // Values of key = value pairs inside the table (not the table itself, nor tables opened by a header).
+    let assigned = |at: usize| text[..at].rsplit('\n').next().is_some_and(|line| line.contains('='));
+    let inside = |r: &std::ops::Range<usize>| r.start > span.start && r.end <= end && assigned(r.start);
+    values.into_iter().filter(|(r, k)| inside(r) && kind.starts_with(k)).find_map(|(r, _)| {
+        let replaced = format!("{}0{}", &text[..r.start], &text[r.end..]);
+        let still = match toml::from_str::<T>(&replaced) {
+            Ok(_) => false,
+            Err(e) => e.message().starts_with("invalid type: ") && e.message().trim_end() == message,
+        };
+        (!still).then_some(r.start)
+    })
+}
+
+/// The span and serde's name of the kind of every value under `v`, depth first.
+fn collect_values(v: &toml::Spanned<toml::de::DeValue>, out: &mut Vec<(std::ops::Range<usize>, &'static str)>) {
+    use toml::de::DeValue;
+    let kind = match v.get_ref() {
+        DeValue::String(_) => "string",
+        DeValue::Integer(_) => "integer",
+        DeValue::Float(_) => "floating point",
+        DeValue::Boolean(_) => "boolean",
+        DeValue::Datetime(_) => "datetime",
+        DeValue::Array(a) => {
+            out.push((v.span(), "sequence"));
+            a.iter().for_each(|x| collect_values(x, out));
+            return;
+        }
+        DeValue::Table(t) => {
+            out.push((v.span(), "map"));
+            t.iter().for_each(|(_, x)| collect_values(x, out));
+            return;
+        }
+    };
+    out.push((v.span(), kind));
+}
+
+/// For "unknown field `k`", where the key is written in the table.
+fn unknown_key_offset(text: &str, span: std::ops::Range<usize>, message: &str) -> Option<usize> {
+    let key = message.strip_prefix("unknown field `")?.split('`').next().filter(|k| !k.is_empty())?;
+    let region = table_region(text, span.clone())?;
     let mut from = 0;
     while let Some(i) = region[from..].find(key) {
         let at = from + i;
@@ -197,6 +272,14 @@ fn help_for_parse(message: &str) -> Option<String> {
     }
     if message.starts_with("missing field") {
         return Some("add it; docs/scene-format.md lists the required fields".into());
+    }
+    // A texture (a file name or a table) where only a constant is allowed.
+    if (message.starts_with("invalid type: string") || message.starts_with("invalid type: map"))
+        && !message.contains("image file name")
+    {
+        return Some(
+            "this field takes a constant: textures are accepted for materials' colours and [0, 1] numbers (roughness, metallic), see docs/scene-format.md".into(),
+        );
     }
     if message.starts_with("invalid type") {
         return Some("check the value's type against docs/scene-format.md".into());

@@ -256,7 +256,13 @@ impl TextureLoader {
                         std::io::ErrorKind::NotFound => (
                             "the file does not exist".to_owned(),
                             format!(
-                                "put the image at {}, or change the path (relative to {}, {})",
+                                "{}put the image at {}, or change the path (relative to {}, {})",
+                                // `reflectance = "red"`: a colour written as a word.
+                                if Path::new(name).extension().is_none() {
+                                    "a string names an image file, a colour is [r, g, b] or one number; "
+                                } else {
+                                    ""
+                                },
                                 source.file.display(),
                                 origin.dir_name,
                                 origin.dir.display()
