@@ -666,6 +666,40 @@ mod tests {
     }
 
     #[test]
+    fn material_textures_keep_their_samplers_and_other_coordinate_sets_are_dropped() {
+        let json = r#"{"asset": {"version": "2.0"},
+          "images": [{"uri": "a.png"}, {"uri": "b.png"}],
+          "samplers": [{"wrapS": 33071, "wrapT": 33648, "magFilter": 9728}],
+          "textures": [{"source": 0, "sampler": 0}, {"source": 1}],
+          "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "baseColorFactor": [0.5, 1, 1, 1],
+                            "metallicRoughnessTexture": {"index": 1, "texCoord": 1}, "roughnessFactor": 0.25},
+                         "normalTexture": {"index": 1, "scale": 2}}]}"#;
+        let gltf = gltf::Gltf::from_slice(json.as_bytes()).unwrap();
+        let images = ["a.png".to_owned(), "b.png".to_owned()];
+        let mut warnings = Vec::new();
+        let m = material(&gltf.materials().next().unwrap(), &images, &mut |w| warnings.push(w));
+        let MaterialDesc::MetalRough { base_color, metallic, roughness, normal_map, .. } = m else { panic!("{m:?}") };
+        assert_eq!(
+            base_color,
+            ColourDesc::Texture(TextureDesc::Image {
+                file: "a.png".into(),
+                wrap: WrapDesc([WrapModeDesc::Clamp, WrapModeDesc::Mirror]),
+                filter: FilterDesc::Nearest,
+                scale: UvScaleDesc::default(),
+                offset: [0.0; 2],
+                encoding: Some(EncodingDesc::Srgb),
+                channel: None,
+                factor: Some(RgbDesc([0.5, 1.0, 1.0])),
+            })
+        );
+        // The metallic-roughness texture reads TEXCOORD_1: dropped, the factors stay.
+        assert_eq!((metallic, roughness), (ScalarDesc::Constant(1.0), ScalarDesc::Constant(0.25)));
+        assert!(warnings.len() == 1 && warnings[0].contains("TEXCOORD_1"), "{warnings:?}");
+        let n = normal_map.unwrap();
+        assert_eq!((n.file.as_str(), n.strength, n.filter), ("b.png", 2.0, FilterDesc::Bilinear));
+    }
+
+    #[test]
     fn base64_round_trips() {
         for n in 0..10 {
             let data: Vec<u8> = (0..n).map(|i| (i * 37 + 11) as u8).collect();

@@ -439,6 +439,53 @@ mod tests {
     }
 
     #[test]
+    fn map_statements_read_their_options_and_file() {
+        let s = MapStatement::parse("-s 2 3 1 -o 0.5 0.25 -clamp on -blendu off wood grain.png", "mats");
+        assert_eq!(s.file, "mats/wood grain.png");
+        assert_eq!((s.scale, s.offset, s.clamp, s.bump), ([2.0, 3.0], [0.5, 0.25], true, 1.0));
+        assert_eq!(s.ignored, vec!["-blendu".to_owned()]);
+        let s = MapStatement::parse("-bm 0.4 n.png", "");
+        assert_eq!((s.file.as_str(), s.bump, s.clamp), ("n.png", 0.4, false));
+        // One scale factor for both axes; Windows separators.
+        let s = MapStatement::parse("-s 4 tex\\x.png", "");
+        assert_eq!((s.file.as_str(), s.scale), ("tex/x.png", [4.0, 4.0]));
+        // A lone word is the file, even when it starts with a dash.
+        assert_eq!(MapStatement::parse("-odd.png", "").file, "-odd.png");
+    }
+
+    #[test]
+    fn mtl_maps_become_textures_and_normal_maps() {
+        let dir = temp_dir("maps");
+        std::fs::write(
+            dir.join("m.mtl"),
+            "newmtl shiny\nKd 0.5 0.5 0.5\nmap_Kd -s 2 2 a.png\nnorm -bm 0.5 n.png\nmap_Ks s.png\n\n\
+             newmtl glossy\nKs 0.5 0.5 0.5\nmap_Kd b.png\nmap_Bump h.png\n",
+        )
+        .unwrap();
+        let path = dir.join("cube.obj");
+        std::fs::write(&path, to_obj(&generate::cube(), Some("m.mtl"))).unwrap();
+        let imp = import(&path).unwrap();
+        let get = |name: &str| imp.materials.iter().find(|(n, _)| n == name).unwrap().1.clone();
+        // Kd 0.5 and no Ks: Lambert, the map times Kd.
+        let MaterialDesc::Lambert { reflectance: ColourDesc::Texture(t), normal_map } = get("shiny") else {
+            panic!("{:?}", get("shiny"))
+        };
+        let TextureDesc::Image { file, scale, factor, .. } = t else { panic!("{t:?}") };
+        assert_eq!((file.as_str(), scale, factor), ("a.png", UvScaleDesc([2.0; 2]), Some(RgbDesc([0.5; 3]))));
+        assert_eq!(normal_map.map(|n| (n.file, n.strength)), Some(("n.png".to_owned(), 0.5)));
+        assert!(imp.warnings.iter().any(|w| w.contains("map_Ks")), "{:?}", imp.warnings);
+        // No Kd: the map at most 1, so with Ks 0.5 both scale by 1/1.5.
+        let MaterialDesc::Plastic { diffuse: ColourDesc::Texture(t), specular, normal_map, .. } = get("glossy") else {
+            panic!("{:?}", get("glossy"))
+        };
+        let TextureDesc::Image { file, factor, .. } = t else { panic!("{t:?}") };
+        assert_eq!(file, "b.png");
+        assert!((factor.unwrap().0[0] - 1.0 / 1.5).abs() < 1e-6);
+        assert!((specular.as_constant().unwrap().0[0] - 0.5 / 1.5).abs() < 1e-6);
+        assert_eq!(normal_map.map(|n| n.file), Some("h.png".to_owned()));
+    }
+
+    #[test]
     fn absent_mtl_is_a_warning() {
         let dir = temp_dir("absent-mtl");
         let path = dir.join("cube.obj");
