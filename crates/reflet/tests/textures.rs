@@ -531,3 +531,26 @@ fn bad_textures_are_located_refusals() {
     assert!(e.help.unwrap().contains("constant"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The example scene of procedural textures builds, and its floor alternates between its two
+/// reflectances one unit apart.
+#[test]
+fn the_example_checker_scene_builds_and_its_floor_alternates() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    let text = std::fs::read_to_string(root.join("checker.toml")).unwrap();
+    let scene = build(&text, &root);
+    let floor = scene.materials.iter().find(|m| m.name == "floor").unwrap();
+    let hit = |x: f32, z: f32| {
+        let ray = reflet::geometry::Ray::new(Vec3::new(x, 3.0, z), -Vec3::Y);
+        scene.intersect(&ray, f32::INFINITY).unwrap()
+    };
+    let reflectance = |h: &Hit| match floor.shading(h).bsdf {
+        Bsdf::Lambert(l) => l.reflectance.x,
+        other => panic!("{other:?}"),
+    };
+    // Far from the spheres: two points a unit apart along x lie in cells of the two values.
+    let (a, b) = (hit(3.25, 2.25), hit(4.25, 2.25));
+    let mut pair = [reflectance(&a), reflectance(&b)];
+    pair.sort_by(f32::total_cmp);
+    assert_eq!(pair, [0.1, 0.8]);
+}

@@ -231,6 +231,55 @@ impl Shape {
 }
 
 #[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// ∂p/∂u and ∂p/∂v against finite differences: a step of h along ∂p/∂u moves (u, v) by (h, 0), one
+    /// along ∂p/∂v by (0, h), to first order, for every shape (hit again from the viewer's position).
+    #[test]
+    fn position_derivatives_match_finite_differences() {
+        let mut skewed = mesh::generate::grid(2);
+        // Texture coordinates rotated, sheared and mirrored against the positions.
+        skewed.uvs =
+            skewed.positions.iter().map(|p| Vec2::new(0.3 * p.x - 0.8 * p.y, -0.5 * p.x - 0.2 * p.y)).collect();
+        let shapes = [
+            Shape::Sphere(Sphere { center: Vec3::new(0.2, 0.1, 0.0), radius: 1.5 }),
+            Shape::Plane(Plane { point: Vec3::new(0.0, 0.0, 0.5), normal: Vec3::new(0.2, -0.3, -1.0).normalize() }),
+            Shape::Quad(Quad::new(Vec3::new(1.0, -1.0, 0.0), Vec3::new(-2.0, 0.3, 0.0), Vec3::new(0.4, 2.0, 0.1))),
+            Shape::Disk(Disk { center: Vec3::ZERO, normal: Vec3::new(0.1, 0.2, -1.0).normalize(), radius: 1.2 }),
+            Shape::Triangle(Triangle {
+                vertices: [Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.5, -0.8, 0.2), Vec3::new(0.0, 1.2, -0.1)],
+            }),
+            Shape::Mesh(Arc::new(Mesh::new(skewed).unwrap())),
+        ];
+        let eye = Vec3::new(0.1, 0.05, -6.0);
+        for (k, shape) in shapes.iter().enumerate() {
+            let at = |target: Vec3| {
+                let ray = Ray::new(eye, target - eye);
+                shape.intersect(&ray, f32::INFINITY).map(|h| shape.surface(&ray, &h))
+            };
+            // The mesh grid spans [0, 1]²; the others surround the origin.
+            let targets = if k == 5 {
+                [Vec3::new(0.3, 0.4, 0.0), Vec3::new(0.6, 0.2, 0.0), Vec3::new(0.8, 0.7, 0.0)]
+            } else {
+                [Vec3::new(0.1, 0.0, 0.0), Vec3::new(0.3, -0.3, 0.0), Vec3::new(-0.2, -0.4, 0.0)]
+            };
+            for target in targets {
+                let p = at(target).unwrap_or_else(|| panic!("shape {k} missed {target}"));
+                for (d, step) in [(p.dpdu, Vec2::X), (p.dpdv, Vec2::Y)] {
+                    let h = 1e-3 / d.length().max(1e-6);
+                    let moved = at(p.point + d * h).unwrap();
+                    // Periodic coordinates (the sphere's u, the disk's v) may step across their seam.
+                    let diff = moved.uv - p.uv;
+                    let got = (diff - diff.round()) / h;
+                    assert!((got - step).length() < 2e-2, "shape {k} at {target}: {got} for {step}");
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
 pub(crate) mod test_util {
     use super::*;
 

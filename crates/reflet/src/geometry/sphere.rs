@@ -101,6 +101,33 @@ mod tests {
         assert!(hit(&s, Vec3::ZERO, Vec3::new(0.0, 1.5e-7, 1.0)).is_none()); // passes 1.5e-3 from it
     }
 
+    /// Seen from −z (the image's right is −x), the sphere shows u = ½ in front, u growing to the
+    /// right, v growing upward; ∂p/∂u and ∂p/∂v point that way, and ∂p/∂u × ∂p/∂v along the normal.
+    #[test]
+    fn texture_coordinates_face_a_viewer_on_minus_z_upright_and_unmirrored() {
+        let s = Shape::Sphere(Sphere { center: Vec3::ZERO, radius: 2.0 });
+        let at = |target: Vec3| {
+            let ray = Ray::new(Vec3::new(0.0, 0.0, -10.0), target - Vec3::new(0.0, 0.0, -10.0));
+            s.surface(&ray, &s.intersect(&ray, f32::INFINITY).unwrap())
+        };
+        let front = at(Vec3::ZERO);
+        assert!((front.uv - glam::Vec2::new(0.5, 0.5)).length() < 1e-6, "{}", front.uv);
+        let right = at(Vec3::new(-0.5, 0.0, 0.0));
+        let up = at(Vec3::new(0.0, 0.5, 0.0));
+        assert!(right.uv.x > 0.5 && (right.uv.y - 0.5).abs() < 1e-6, "{}", right.uv);
+        assert!(up.uv.y > 0.5 && (up.uv.x - 0.5).abs() < 1e-6, "{}", up.uv);
+        // The derivatives: 2πr along −x and πr along +y in front.
+        assert!((front.dpdu - Vec3::new(-4.0 * std::f32::consts::PI, 0.0, 0.0)).length() < 1e-4, "{}", front.dpdu);
+        assert!((front.dpdv - Vec3::new(0.0, 2.0 * std::f32::consts::PI, 0.0)).length() < 1e-4, "{}", front.dpdv);
+        for p in [right, up, at(Vec3::new(0.7, -1.1, 0.0))] {
+            assert!(p.dpdu.cross(p.dpdv).normalize().dot(p.geometric_normal) > 0.999);
+            // A small step along ∂p/∂u changes u by the step's size over |∂p/∂u|.
+            let du = 1e-3;
+            let moved = at(p.point + p.dpdu * du);
+            assert!((moved.uv.x - p.uv.x - du).abs() < 2e-4, "{} → {}", p.uv, moved.uv);
+        }
+    }
+
     #[test]
     fn t_max_bounds_the_search() {
         let s = unit_sphere();
