@@ -75,28 +75,48 @@ impl Decoded {
 
     /// The red, green and blue of every texel, linear.
     pub fn rgb(&self, encoding: Encoding) -> Image<Rgb> {
-        let rgba = self.image.to_rgba32f();
-        let texels = rgba.pixels().map(|p| decode_rgb(p.0, encoding)).collect();
-        Image::new(rgba.width(), rgba.height(), texels).expect("a decoded image has texels")
+        let (w, h) = self.size();
+        let mut texels = Vec::with_capacity(w as usize * h as usize);
+        self.for_each_texel(encoding, |c, _| texels.push(c));
+        Image::new(w, h, texels).expect("a decoded image has texels")
     }
 
     /// One value of every texel, linear.
     pub fn channel(&self, channel: Channel, encoding: Encoding) -> Image<f32> {
-        let rgba = self.image.to_rgba32f();
-        let texels = rgba
-            .pixels()
-            .map(|p| {
-                let c = decode_rgb(p.0, encoding);
-                match channel {
-                    Channel::R => c.x,
-                    Channel::G => c.y,
-                    Channel::B => c.z,
-                    Channel::A => p.0[3],
-                    Channel::Luminance => luminance(c),
-                }
+        let (w, h) = self.size();
+        let mut texels = Vec::with_capacity(w as usize * h as usize);
+        self.for_each_texel(encoding, |c, alpha| {
+            texels.push(match channel {
+                Channel::R => c.x,
+                Channel::G => c.y,
+                Channel::B => c.z,
+                Channel::A => alpha,
+                Channel::Luminance => luminance(c),
             })
-            .collect();
-        Image::new(rgba.width(), rgba.height(), texels).expect("a decoded image has texels")
+        });
+        Image::new(w, h, texels).expect("a decoded image has texels")
+    }
+
+    /// Calls `f` with the decoded colour and the alpha of every texel, row by row from the top. 8-bit
+    /// images go through a table of their 256 values (no float copy of the image is made); others through
+    /// `image`'s conversion to floats.
+    fn for_each_texel(&self, encoding: Encoding, mut f: impl FnMut(Rgb, f32)) {
+        use image::DynamicImage as D;
+        let table: [f32; 256] = std::array::from_fn(|b| {
+            let x = b as f32 / 255.0;
+            if encoding == Encoding::Srgb { srgb_decode(x) } else { x }
+        });
+        let unit = |b: u8| f32::from(b) / 255.0;
+        match &self.image {
+            D::ImageLuma8(img) => img.pixels().for_each(|p| f(Rgb::splat(table[p[0] as usize]), 1.0)),
+            D::ImageLumaA8(img) => img.pixels().for_each(|p| f(Rgb::splat(table[p[0] as usize]), unit(p[1]))),
+            D::ImageRgb8(img) => img.pixels().for_each(|p| f(Rgb::from(p.0.map(|b| table[b as usize])), 1.0)),
+            D::ImageRgba8(img) => img.pixels().for_each(|p| {
+                let [r, g, b, a] = p.0;
+                f(Rgb::new(table[r as usize], table[g as usize], table[b as usize]), unit(a))
+            }),
+            other => other.to_rgba32f().pixels().for_each(|p| f(decode_rgb(p.0, encoding), p.0[3])),
+        }
     }
 }
 
@@ -162,6 +182,15 @@ mod tests {
         assert!((at(Channel::Luminance) - y).abs() < 1e-6);
         // Alpha is data: not decoded even when the colour is.
         assert!((d.channel(Channel::A, Encoding::Srgb).texel(0, 0) - 0.6).abs() < 1e-6);
+    }
+
+    #[test]
+    fn sixteen_bit_images_take_the_float_path_with_the_same_curve() {
+        let img = image::ImageBuffer::<image::Rgb<u16>, _>::from_pixel(1, 1, image::Rgb([0, 32896, 65535]));
+        let d = Decoded::from_bytes(&png(&image::DynamicImage::ImageRgb16(img))).unwrap();
+        let c = d.rgb(Encoding::Srgb).texel(0, 0);
+        // 32896 / 65535 = 128 / 255 exactly.
+        assert!(c.x == 0.0 && (f64::from(c.y) - srgb_reference(128)).abs() < 1e-6 && (c.z - 1.0).abs() < 1e-6, "{c}");
     }
 
     #[test]
