@@ -221,6 +221,14 @@ fn materials_by_name_from_a_scene_file() {
     let out = reflet(&["brdf", "check", "--scene", "tests/bad/negative-radius.toml"], &root);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).starts_with("error: tests/bad/negative-radius.toml:"));
+    // Textured materials vary over a surface: the laboratory, which studies one BSDF, refuses them,
+    // from a scene as inline.
+    let out = reflet(&["brdf", "albedo", "--scene", "scenes/checker.toml", "--name", "floor"], &root);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("material `floor` has textures"), "{out:?}");
+    let out = reflet(&["brdf", "albedo", "-m", r#"type = "lambert", reflectance = "wood.png""#], &root);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("a texture is not accepted here"), "{out:?}");
 }
 
 /// Bad inline materials and bad arguments: exit 2, one line that points into the string, nothing written.
