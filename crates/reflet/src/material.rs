@@ -12,6 +12,7 @@ use crate::bsdf::{
     Plastic, RoughPlastic, SpecularForm,
 };
 use crate::color::Rgb;
+use crate::geometry::Tangents;
 use crate::scene::Hit;
 use crate::texture::{Image, NormalMap, Texel, Texture};
 use glam::{Vec2, Vec3};
@@ -67,12 +68,13 @@ impl Material {
         }
     }
 
-    /// The BSDF and shading normal at a hit.
+    /// The BSDF and shading normal at a hit; `tangents` gives ∂p/∂u and ∂p/∂v there, and is called only
+    /// by a normal map (see [`crate::scene::Scene::shading`]).
     #[inline]
-    pub fn shading(&self, hit: &Hit) -> Shading {
+    pub fn shading(&self, hit: &Hit, tangents: impl FnOnce() -> Tangents) -> Shading {
         match &self.textures {
             None => Shading { bsdf: self.bsdf, normal: hit.shading_normal },
-            Some(t) => t.shading(hit),
+            Some(t) => t.shading(hit, tangents),
         }
     }
 
@@ -100,10 +102,13 @@ impl ImageRef {
 
 impl Textured {
     /// The BSDF and shading normal at a hit.
-    pub fn shading(&self, hit: &Hit) -> Shading {
+    pub fn shading(&self, hit: &Hit, tangents: impl FnOnce() -> Tangents) -> Shading {
         let normal = match &self.normal_map {
             None => hit.shading_normal,
-            Some(map) => map.perturb(hit.uv, hit.shading_normal, hit.dpdu, hit.dpdv),
+            Some(map) => {
+                let t = tangents();
+                map.perturb(hit.uv, hit.shading_normal, t.dpdu, t.dpdv)
+            }
         };
         Shading { bsdf: self.template.bsdf(hit.uv), normal }
     }
@@ -377,18 +382,13 @@ mod tests {
     use super::*;
     use crate::texture::{Checkerboard, UvTransform};
 
+    /// For materials without a normal map, which never ask.
+    fn no_tangents() -> Tangents {
+        unreachable!("only normal maps ask for tangents")
+    }
+
     fn hit(uv: Vec2) -> Hit {
-        Hit {
-            t: 1.0,
-            point: Vec3::ZERO,
-            normal: Vec3::Z,
-            shading_normal: Vec3::Z,
-            uv,
-            dpdu: Vec3::X,
-            dpdv: Vec3::Y,
-            object: 0,
-            prim: 0,
-        }
+        Hit { t: 1.0, point: Vec3::ZERO, normal: Vec3::Z, shading_normal: Vec3::Z, uv, object: 0, prim: 0 }
     }
 
     #[test]
@@ -402,7 +402,7 @@ mod tests {
         let m = Material::from_template("m", t, None);
         assert!(m.textures.is_none());
         assert_eq!(m.bsdf, Bsdf::MetalRough(MetalRough::new(Rgb::new(0.8, 0.5, 0.2), 0.3, 0.6, true)));
-        assert_eq!(m.shading(&hit(Vec2::new(0.3, 0.9))).bsdf, m.bsdf);
+        assert_eq!(m.shading(&hit(Vec2::new(0.3, 0.9)), no_tangents).bsdf, m.bsdf);
         assert!(m.images().is_empty());
     }
 
@@ -420,7 +420,7 @@ mod tests {
         };
         let m = Material::from_template("m", t, None);
         assert!(m.textures.is_some());
-        let at = |u: f32| m.shading(&hit(Vec2::new(u, 0.25))).bsdf;
+        let at = |u: f32| m.shading(&hit(Vec2::new(u, 0.25)), no_tangents).bsdf;
         let with = |r: f32| {
             Bsdf::Conductor(Conductor::new(Ggx::from_roughness(r), Fresnel::f82_tint(Rgb::splat(0.9), Rgb::ONE), false))
         };

@@ -5,6 +5,7 @@
 use glam::{Vec2, Vec3};
 use reflet::Film;
 use reflet::bsdf::{Bsdf, MetalRough};
+use reflet::geometry::Tangents;
 use reflet::render::render;
 use reflet::resources::MemoryEstimate;
 use reflet::scene::{Hit, Overrides, SceneFormat, load_str_in};
@@ -311,12 +312,10 @@ fn gltf_metallic_roughness_and_normal_textures_map_to_their_parameters() {
         normal: -Vec3::Z,
         shading_normal: -Vec3::Z,
         uv: Vec2::new(0.3, 0.6),
-        dpdu: -Vec3::X,
-        dpdv: Vec3::Y,
         object: 0,
         prim: 0,
     };
-    let shading = material.shading(&hit);
+    let shading = material.shading(&hit, || Tangents { dpdu: -Vec3::X, dpdv: Vec3::Y });
     let c = srgb(188) as f32;
     let want = Bsdf::MetalRough(MetalRough::new(
         Vec3::new(c, 0.5 * c, 0.25 * c),
@@ -337,9 +336,20 @@ fn gltf_metallic_roughness_and_normal_textures_map_to_their_parameters() {
 /// The Lambert quad (ρ = 0.8) with `normal_map` (a TOML value, or nothing) under a light travelling
 /// along `light`.
 fn normal_mapped(dir: &Path, normal_map: Option<&str>, light: [f32; 3]) -> Film {
+    normal_mapped_object(dir, normal_map, light, QUAD)
+}
+
+/// The same quad given in object space, turned into place by a transform: corner (−1, −1), edges
+/// (0, 2) and (2, 0), rotated by 90° about +z ((x, y) → (−y, x)).
+const TURNED_QUAD: &str = "shape = { type = \"quad\", corner = [-1, -1, 0], edge_u = [0, 2, 0], edge_v = [2, 0, 0] }\n\
+                           transform = { rotate = { axis = [0, 0, 1], degrees = 90 } }";
+
+fn normal_mapped_object(dir: &Path, normal_map: Option<&str>, light: [f32; 3], object: &str) -> Film {
     let map = normal_map.map_or(String::new(), |m| format!("normal_map = {m}\n"));
     let text = quad_scene(
-        &format!("[materials.m]\ntype = \"lambert\"\nreflectance = 0.8\n{map}[[objects]]\n{QUAD}\nmaterial = \"m\"\n"),
+        &format!(
+            "[materials.m]\ntype = \"lambert\"\nreflectance = 0.8\n{map}[[objects]]\n{object}\nmaterial = \"m\"\n"
+        ),
         light,
     );
     render_scene(&text, dir)
@@ -374,9 +384,16 @@ fn a_tilted_normal_map_gives_the_cosine_of_the_tilted_normal() {
     for light in [[0.0, 0.0, 1.0], [0.5, 0.0, 0.866], [0.0, -0.5, 0.866], [-0.3, 0.2, 0.9]] {
         let to_light = -glam::DVec3::from(light.map(f64::from)).normalize();
         let want = 0.8 / PI * 2.0 * tilted.dot(to_light).max(0.0);
-        let film = normal_mapped(&dir, Some("{ file = \"tilted.png\", filter = \"nearest\" }"), light);
-        for p in film.linear_pixels() {
-            assert!((f64::from(p.x) - want).abs() < 1e-5 * want.max(1e-3), "{p} vs {want} under {light:?}");
+        // Also through a transform, which carries ∂p/∂u and ∂p/∂v to world space.
+        for object in [QUAD, TURNED_QUAD] {
+            let film =
+                normal_mapped_object(&dir, Some("{ file = \"tilted.png\", filter = \"nearest\" }"), light, object);
+            for p in film.linear_pixels() {
+                assert!(
+                    (f64::from(p.x) - want).abs() < 1e-5 * want.max(1e-3),
+                    "{p} vs {want} under {light:?}: {object}"
+                );
+            }
         }
     }
     // Strength 0 makes any map flat.
@@ -539,12 +556,13 @@ fn the_example_checker_scene_builds_and_its_floor_alternates() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
     let text = std::fs::read_to_string(root.join("checker.toml")).unwrap();
     let scene = build(&text, &root);
-    let floor = scene.materials.iter().find(|m| m.name == "floor").unwrap();
     let hit = |x: f32, z: f32| {
         let ray = reflet::geometry::Ray::new(Vec3::new(x, 3.0, z), -Vec3::Y);
-        scene.intersect(&ray, f32::INFINITY).unwrap()
+        let h = scene.intersect(&ray, f32::INFINITY).unwrap();
+        assert_eq!(scene.materials[scene.objects[h.object as usize].material as usize].name, "floor");
+        h
     };
-    let reflectance = |h: &Hit| match floor.shading(h).bsdf {
+    let reflectance = |h: &Hit| match scene.shading(h).bsdf {
         Bsdf::Lambert(l) => l.reflectance.x,
         other => panic!("{other:?}"),
     };

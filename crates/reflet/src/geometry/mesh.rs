@@ -204,15 +204,24 @@ impl Mesh {
                 }
             }
         }
-        let (e1, e2) = (p1 - p0, p2 - p0);
-        let (uv, dpdu, dpdv) = if self.uvs.is_empty() {
-            (Vec2::new(b1, b2), e1, e2)
+        let uv = if self.uvs.is_empty() {
+            Vec2::new(b1, b2)
         } else {
-            let [t0, t1, t2] = [self.uvs[i0], self.uvs[i1], self.uvs[i2]];
-            let (dpdu, dpdv) = position_derivatives(e1, e2, t1 - t0, t2 - t0);
-            (b0 * t0 + b1 * t1 + b2 * t2, dpdu, dpdv)
+            b0 * self.uvs[i0] + b1 * self.uvs[i1] + b2 * self.uvs[i2]
         };
-        SurfacePoint { point, geometric_normal: ng, shading_normal: ns, uv, dpdu, dpdv }
+        SurfacePoint { point, geometric_normal: ng, shading_normal: ns, uv }
+    }
+
+    /// ∂p/∂u and ∂p/∂v on triangle `i` (of the internal order), constant over it: from its texture
+    /// coordinates, or its edges v1 − v0 and v2 − v0 without them (where (u, v) are the barycentrics).
+    pub fn tangents(&self, i: usize) -> (Vec3, Vec3) {
+        let [p0, p1, p2] = self.triangles[i];
+        let (e1, e2) = (p1 - p0, p2 - p0);
+        if self.uvs.is_empty() {
+            return (e1, e2);
+        }
+        let [t0, t1, t2] = self.indices[i].map(|k| self.uvs[k as usize]);
+        position_derivatives(e1, e2, t1 - t0, t2 - t0)
     }
 }
 

@@ -81,10 +81,17 @@ pub struct SurfacePoint {
     pub shading_normal: Vec3,
     /// Texture coordinates (v up: see [`crate::texture`]).
     pub uv: Vec2,
-    /// ∂p/∂u, the derivative of the position along the first texture coordinate (not unit; zero where
-    /// it is undefined, as at a sphere's poles): the normal map's tangent.
+}
+
+/// The derivatives of the position along the texture coordinates at a surface point, ∂p/∂u and ∂p/∂v
+/// (not unit; zero where undefined, as at a sphere's poles): a normal map's tangent frame, and which way
+/// the coordinates turn (mirrored or not). Computed only when a normal map asks, by
+/// [`Shape::tangents`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tangents {
+    /// ∂p/∂u.
     pub dpdu: Vec3,
-    /// ∂p/∂v; with `dpdu`, it tells which way the texture coordinates turn (mirrored or not).
+    /// ∂p/∂v.
     pub dpdv: Vec3,
 }
 
@@ -137,64 +144,87 @@ impl Shape {
 
     /// The surface at a hit of `ray` found by [`Shape::intersect`].
     ///
-    /// Texture coordinates (v up, see [`crate::texture`]), with their derivatives ∂p/∂u, ∂p/∂v:
+    /// Texture coordinates (v up, see [`crate::texture`]):
     /// * sphere: u = ½ + atan2(−n_x, −n_z)/(2π), the turn about its +y axis counter-clockwise seen from
     ///   above, ½ on the side facing −z (the seam at +z); v = ½ + asin(n_y)/π, 0 at the bottom pole and
     ///   1 at the top, so an equirectangular image wraps it upright and unmirrored seen from outside;
-    /// * quad: its (a, b) coordinates (∂p/∂u = `edge_u`, ∂p/∂v = `edge_v`);
+    /// * quad: its (a, b) coordinates;
     /// * disk: (r / radius, φ / 2π), φ about the normal from the first tangent of its frame;
     /// * plane: the point's coordinates along the tangents (s, t) of its normal's frame, in scene units;
-    /// * triangle: its barycentrics (b1, b2) (∂p/∂u = v1 − v0, ∂p/∂v = v2 − v0);
+    /// * triangle: its barycentrics (b1, b2);
     /// * mesh: interpolated, or the barycentrics without texture coordinates.
     pub fn surface(&self, ray: &Ray, hit: &PrimHit) -> SurfacePoint {
-        let flat = |point: Vec3, n: Vec3, uv: Vec2, dpdu: Vec3, dpdv: Vec3| SurfacePoint {
-            point,
-            geometric_normal: n,
-            shading_normal: n,
-            uv,
-            dpdu,
-            dpdv,
-        };
+        let flat = |point: Vec3, n: Vec3, uv: Vec2| SurfacePoint { point, geometric_normal: n, shading_normal: n, uv };
         match self {
             Shape::Sphere(s) => {
                 let p = s.project(ray.at(hit.t));
                 let n = s.normal_at(p);
                 let uv = Vec2::new(0.5 + (-n.x).atan2(-n.z) / (2.0 * PI), 0.5 + n.y.clamp(-1.0, 1.0).asin() / PI);
-                // ∂p/∂u = 2π r (ŷ × n); ∂p/∂v = π r (ŷ − n n_y) / cos(latitude), the meridian's direction.
-                let east = Vec3::new(n.z, 0.0, -n.x);
-                let cos_lat = east.length();
-                let dpdu = 2.0 * PI * s.radius * east;
-                let dpdv = if cos_lat > 0.0 { (PI * s.radius / cos_lat) * (Vec3::Y - n * n.y) } else { Vec3::ZERO };
-                flat(p, n, uv, dpdu, dpdv)
+                flat(p, n, uv)
             }
             Shape::Plane(s) => {
                 let p = ray.at(hit.t);
                 let f = Frame::from_normal(s.normal);
                 let d = p - s.point;
-                flat(p, s.normal, Vec2::new(d.dot(f.s), d.dot(f.t)), f.s, f.t)
+                flat(p, s.normal, Vec2::new(d.dot(f.s), d.dot(f.t)))
             }
             Shape::Quad(s) => {
                 let p = ray.at(hit.t);
-                flat(p, s.normal(), s.coordinates(p), s.edge_u(), s.edge_v())
+                flat(p, s.normal(), s.coordinates(p))
             }
             Shape::Disk(s) => {
                 let p = ray.at(hit.t);
                 let f = Frame::from_normal(s.normal);
                 let d = p - s.center;
                 let (x, y) = (d.dot(f.s), d.dot(f.t));
-                let r = (x * x + y * y).sqrt();
                 let phi = y.atan2(x);
-                let uv = Vec2::new(r / s.radius, phi.rem_euclid(2.0 * PI) / (2.0 * PI));
-                // ∂p/∂u = radius · (the radial direction); ∂p/∂v = 2π (n × d).
-                let dpdu = if r > 0.0 { (s.radius / r) * d } else { Vec3::ZERO };
-                flat(p, s.normal, uv, dpdu, 2.0 * PI * s.normal.cross(d))
+                flat(p, s.normal, Vec2::new((x * x + y * y).sqrt() / s.radius, phi.rem_euclid(2.0 * PI) / (2.0 * PI)))
             }
             Shape::Triangle(s) => {
                 let [a, b, c] = s.vertices;
                 let (b1, b2) = (hit.barycentric.x, hit.barycentric.y);
-                flat((1.0 - b1 - b2) * a + b1 * b + b2 * c, s.normal(), hit.barycentric, b - a, c - a)
+                flat((1.0 - b1 - b2) * a + b1 * b + b2 * c, s.normal(), hit.barycentric)
             }
             Shape::Mesh(m) => m.surface(hit),
+        }
+    }
+
+    /// ∂p/∂u and ∂p/∂v of the texture coordinates of [`Shape::surface`] at `point` of primitive `prim`
+    /// (a mesh's triangle): 2π r (ŷ × n) and π r (ŷ − n n_y) / cos(latitude) on the sphere; `edge_u`
+    /// and `edge_v` on the quad; the frame's tangents on the plane; radius · (the radial direction) and
+    /// 2π (n × (p − centre)) on the disk; v1 − v0 and v2 − v0 on a triangle; per triangle from the
+    /// texture coordinates on a mesh.
+    pub fn tangents(&self, prim: u32, point: Vec3) -> Tangents {
+        let t = |dpdu: Vec3, dpdv: Vec3| Tangents { dpdu, dpdv };
+        match self {
+            Shape::Sphere(s) => {
+                let n = s.normal_at(point);
+                let east = Vec3::new(n.z, 0.0, -n.x);
+                let cos_lat = east.length();
+                let dpdv = if cos_lat > 0.0 { (PI * s.radius / cos_lat) * (Vec3::Y - n * n.y) } else { Vec3::ZERO };
+                t(2.0 * PI * s.radius * east, dpdv)
+            }
+            Shape::Plane(s) => {
+                let f = Frame::from_normal(s.normal);
+                t(f.s, f.t)
+            }
+            Shape::Quad(s) => t(s.edge_u(), s.edge_v()),
+            Shape::Disk(s) => {
+                let d = point - s.center;
+                // The radial part of d (the point may sit a rounding error off the disk's plane).
+                let d = d - s.normal * s.normal.dot(d);
+                let r = d.length();
+                let dpdu = if r > 0.0 { (s.radius / r) * d } else { Vec3::ZERO };
+                t(dpdu, 2.0 * PI * s.normal.cross(d))
+            }
+            Shape::Triangle(s) => {
+                let [a, b, c] = s.vertices;
+                t(b - a, c - a)
+            }
+            Shape::Mesh(m) => {
+                let (dpdu, dpdv) = m.tangents(prim as usize);
+                t(dpdu, dpdv)
+            }
         }
     }
 
@@ -256,7 +286,10 @@ mod tests {
         for (k, shape) in shapes.iter().enumerate() {
             let at = |target: Vec3| {
                 let ray = Ray::new(eye, target - eye);
-                shape.intersect(&ray, f32::INFINITY).map(|h| shape.surface(&ray, &h))
+                shape.intersect(&ray, f32::INFINITY).map(|h| {
+                    let s = shape.surface(&ray, &h);
+                    (s, shape.tangents(h.prim, s.point))
+                })
             };
             // The mesh grid spans [0, 1]²; the others surround the origin.
             let targets = if k == 5 {
@@ -265,10 +298,10 @@ mod tests {
                 [Vec3::new(0.1, 0.0, 0.0), Vec3::new(0.3, -0.3, 0.0), Vec3::new(-0.2, -0.4, 0.0)]
             };
             for target in targets {
-                let p = at(target).unwrap_or_else(|| panic!("shape {k} missed {target}"));
-                for (d, step) in [(p.dpdu, Vec2::X), (p.dpdv, Vec2::Y)] {
+                let (p, tangents) = at(target).unwrap_or_else(|| panic!("shape {k} missed {target}"));
+                for (d, step) in [(tangents.dpdu, Vec2::X), (tangents.dpdv, Vec2::Y)] {
                     let h = 1e-3 / d.length().max(1e-6);
-                    let moved = at(p.point + d * h).unwrap();
+                    let (moved, _) = at(p.point + d * h).unwrap();
                     // Periodic coordinates (the sphere's u, the disk's v) may step across their seam.
                     let diff = moved.uv - p.uv;
                     let got = (diff - diff.round()) / h;

@@ -53,6 +53,12 @@ impl Transform {
         self.to_world.transform_point3(p)
     }
 
+    /// A point to object space.
+    #[inline]
+    pub fn point_to_object(&self, p: Vec3) -> Vec3 {
+        self.to_object.transform_point3(p)
+    }
+
     /// A vector (a tangent, a derivative of position) to world space.
     #[inline]
     pub fn vector_to_world(&self, v: Vec3) -> Vec3 {

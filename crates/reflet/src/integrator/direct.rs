@@ -25,7 +25,7 @@ pub fn li(scene: &Scene, ray: &Ray, sampler: &mut SampleStream) -> Radiance {
     let wo_world = -ray.dir;
     // Two-sided surfaces: the normals are turned toward the viewer, together, so the shading normal
     // stays on the geometric normal's side.
-    let shading = scene.materials[object.material as usize].shading(&hit);
+    let shading = scene.shading(&hit);
     let (ng, ns) =
         if hit.normal.dot(wo_world) < 0.0 { (-hit.normal, -shading.normal) } else { (hit.normal, shading.normal) };
     let mut value = Rgb::ZERO;

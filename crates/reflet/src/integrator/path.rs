@@ -106,7 +106,7 @@ pub fn li(scene: &Scene, camera_ray: &Ray, sampler: &mut SampleStream, settings:
         if depth == settings.max_depth {
             break;
         }
-        let shading = scene.materials[object.material as usize].shading(&hit);
+        let shading = scene.shading(&hit);
         let bsdf = shading.bsdf;
         // Two-sided opaque surfaces turn both normals to the viewer; glass keeps the shape's, whose
         // side tells inside from outside. The BSDF works in the shading frame; offsets and leak tests use

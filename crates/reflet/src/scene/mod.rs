@@ -17,10 +17,10 @@ use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::distribution::Distribution1D;
 use crate::film::Display;
-use crate::geometry::{PrimHit, Ray, Shape, SurfacePoint, Transform};
+use crate::geometry::{PrimHit, Ray, Shape, SurfacePoint, Tangents, Transform};
 use crate::integrator::Integrator;
 use crate::light::Light;
-use crate::material::Material;
+use crate::material::{Material, Shading};
 use glam::{Vec2, Vec3};
 
 /// Image size, sampling and output settings.
@@ -97,9 +97,18 @@ impl Object {
                     geometric_normal: tr.normal_to_world(s.geometric_normal),
                     shading_normal: tr.normal_to_world(s.shading_normal),
                     uv: s.uv,
-                    dpdu: tr.vector_to_world(s.dpdu),
-                    dpdv: tr.vector_to_world(s.dpdv),
                 }
+            }
+        }
+    }
+
+    /// ∂p/∂u and ∂p/∂v in world space at `point` (world space) of primitive `prim`.
+    pub fn tangents(&self, prim: u32, point: Vec3) -> Tangents {
+        match &self.transform {
+            None => self.shape.tangents(prim, point),
+            Some(tr) => {
+                let t = self.shape.tangents(prim, tr.point_to_object(point));
+                Tangents { dpdu: tr.vector_to_world(t.dpdu), dpdv: tr.vector_to_world(t.dpdv) }
             }
         }
     }
@@ -127,10 +136,6 @@ pub struct Hit {
     pub shading_normal: Vec3,
     /// Texture coordinates (v up).
     pub uv: Vec2,
-    /// ∂p/∂u (see [`SurfacePoint::dpdu`]).
-    pub dpdu: Vec3,
-    /// ∂p/∂v.
-    pub dpdv: Vec3,
     /// Index into [`Scene::objects`].
     pub object: u32,
     /// The triangle of a mesh (0 for other shapes).
@@ -313,11 +318,17 @@ impl Scene {
             normal: s.geometric_normal,
             shading_normal: s.shading_normal,
             uv: s.uv,
-            dpdu: s.dpdu,
-            dpdv: s.dpdv,
             object: i,
             prim: h.prim,
         })
+    }
+
+    /// The BSDF and shading normal at a hit: its material's, the tangents computed only if a normal map
+    /// needs them.
+    #[inline]
+    pub fn shading(&self, hit: &Hit) -> Shading {
+        let object = &self.objects[hit.object as usize];
+        self.materials[object.material as usize].shading(hit, || object.tangents(hit.prim, hit.point))
     }
 
     /// Whether any surface lies along `ray` closer than `t_max`.
