@@ -226,7 +226,10 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
             hash.write(format!("{t:?}").as_bytes());
         }
     }
-    hash.write(&textures.content.finish().to_le_bytes());
+    // (Only when images were read, so that an untextured scene keeps the hash it had before textures.)
+    if textures.content.finish() != super::ContentHasher::default().finish() {
+        hash.write(&textures.content.finish().to_le_bytes());
+    }
     for light in &lights {
         if let Light::Environment(EnvironmentLight { map: EnvironmentMap::Image(image), .. }) = light {
             let (w, h) = image.size();

@@ -251,6 +251,14 @@ impl TextureLoader {
                 images.iter().find(|(k, _)| k == key).map(|(_, b)| b.clone()).expect("resolved to an embedded image")
             }
             None => {
+                // A device or a pipe could be read forever: only regular files are images.
+                if std::fs::metadata(&source.file).is_ok_and(|m| !m.is_file()) {
+                    return Err(BuildError::new(
+                        path.clone(),
+                        format!("texture {name}: it is not a regular file"),
+                        "give the path of an image file",
+                    ));
+                }
                 let bytes = std::fs::read(&source.file).map_err(|e| {
                     let (why, help) = match e.kind() {
                         std::io::ErrorKind::NotFound => (
