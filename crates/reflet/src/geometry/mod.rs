@@ -80,8 +80,20 @@ pub struct SurfacePoint {
     pub geometric_normal: Vec3,
     /// Unit shading normal (interpolated vertex normals on meshes, the geometric normal elsewhere).
     pub shading_normal: Vec3,
-    /// Texture coordinates.
+    /// Texture coordinates (v up: see [`crate::texture`]).
     pub uv: Vec2,
+}
+
+/// The derivatives of the position along the texture coordinates at a surface point, ∂p/∂u and ∂p/∂v
+/// (not unit; zero where undefined, as at a sphere's poles): a normal map's tangent frame, and which way
+/// the coordinates turn (mirrored or not). Computed only when a normal map asks, by
+/// [`Shape::tangents`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tangents {
+    /// ∂p/∂u.
+    pub dpdu: Vec3,
+    /// ∂p/∂v.
+    pub dpdv: Vec3,
 }
 
 /// The closed set of shapes a scene can hold.
@@ -132,12 +144,18 @@ impl Shape {
     }
 
     /// The surface at a hit of `ray` found by [`Shape::intersect`], with its texture coordinates when
-    /// `with_uv` (they cost an `atan2` and an `acos` on a sphere, so the renderer asks for them only when
+    /// `with_uv` (they cost an `atan2` and an `asin` on a sphere, so the renderer asks for them only when
     /// a material reads them; without, `uv` is zero).
     ///
-    /// Texture coordinates: the sphere's are (φ / 2π, θ / π) about its +y axis; the quad's its (a, b)
-    /// coordinates; the disk's (r / radius, φ / 2π); the plane's the point's coordinates along a
-    /// tangent frame of the normal; a triangle's its barycentrics (b1, b2); a mesh's interpolated.
+    /// Texture coordinates (v up, see [`crate::texture`]):
+    /// * sphere: u = ½ + atan2(−n_x, −n_z)/(2π), the turn about its +y axis counter-clockwise seen from
+    ///   above, ½ on the side facing −z (the seam at +z); v = ½ + asin(n_y)/π, 0 at the bottom pole and
+    ///   1 at the top, so an equirectangular image wraps it upright and unmirrored seen from outside;
+    /// * quad: its (a, b) coordinates;
+    /// * disk: (r / radius, φ / 2π), φ about the normal from the first tangent of its frame;
+    /// * plane: the point's coordinates along the tangents (s, t) of its normal's frame, in scene units;
+    /// * triangle: its barycentrics (b1, b2);
+    /// * mesh: interpolated, or the barycentrics without texture coordinates.
     pub fn surface(&self, ray: &Ray, hit: &PrimHit, with_uv: bool) -> SurfacePoint {
         let flat = |point: Vec3, n: Vec3, uv: Vec2| SurfacePoint { point, geometric_normal: n, shading_normal: n, uv };
         match self {
@@ -147,7 +165,7 @@ impl Shape {
                 if !with_uv {
                     return flat(p, n, Vec2::ZERO);
                 }
-                let uv = Vec2::new(0.5 + n.z.atan2(n.x) / (2.0 * PI), n.y.clamp(-1.0, 1.0).acos() / PI);
+                let uv = Vec2::new(0.5 + (-n.x).atan2(-n.z) / (2.0 * PI), 0.5 + n.y.clamp(-1.0, 1.0).asin() / PI);
                 flat(p, n, uv)
             }
             Shape::Plane(s) => {
@@ -183,6 +201,45 @@ impl Shape {
         }
     }
 
+    /// ∂p/∂u and ∂p/∂v of the texture coordinates of [`Shape::surface`] at `point` of primitive `prim`
+    /// (a mesh's triangle): 2π r (ŷ × n) and π r (ŷ − n n_y) / cos(latitude) on the sphere; `edge_u`
+    /// and `edge_v` on the quad; the frame's tangents on the plane; radius · (the radial direction) and
+    /// 2π (n × (p − centre)) on the disk; v1 − v0 and v2 − v0 on a triangle; per triangle from the
+    /// texture coordinates on a mesh.
+    pub fn tangents(&self, prim: u32, point: Vec3) -> Tangents {
+        let t = |dpdu: Vec3, dpdv: Vec3| Tangents { dpdu, dpdv };
+        match self {
+            Shape::Sphere(s) => {
+                let n = s.normal_at(point);
+                let east = Vec3::new(n.z, 0.0, -n.x);
+                let cos_lat = east.length();
+                let dpdv = if cos_lat > 0.0 { (PI * s.radius / cos_lat) * (Vec3::Y - n * n.y) } else { Vec3::ZERO };
+                t(2.0 * PI * s.radius * east, dpdv)
+            }
+            Shape::Plane(s) => {
+                let f = Frame::from_normal(s.normal);
+                t(f.s, f.t)
+            }
+            Shape::Quad(s) => t(s.edge_u(), s.edge_v()),
+            Shape::Disk(s) => {
+                let d = point - s.center;
+                // The radial part of d (the point may sit a rounding error off the disk's plane).
+                let d = d - s.normal * s.normal.dot(d);
+                let r = d.length();
+                let dpdu = if r > 0.0 { (s.radius / r) * d } else { Vec3::ZERO };
+                t(dpdu, 2.0 * PI * s.normal.cross(d))
+            }
+            Shape::Triangle(s) => {
+                let [a, b, c] = s.vertices;
+                t(b - a, c - a)
+            }
+            Shape::Mesh(m) => {
+                let (dpdu, dpdv) = m.tangents(prim as usize);
+                t(dpdu, dpdv)
+            }
+        }
+    }
+
     /// The shape's box in its own space (`None` for the unbounded plane).
     pub fn bounds(&self) -> Option<Aabb> {
         Some(match self {
@@ -211,6 +268,58 @@ impl Shape {
             Shape::Disk(s) => PI * s.radius * s.radius,
             Shape::Triangle(s) => s.area(),
             Shape::Mesh(m) => m.area(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// ∂p/∂u and ∂p/∂v against finite differences: a step of h along ∂p/∂u moves (u, v) by (h, 0), one
+    /// along ∂p/∂v by (0, h), to first order, for every shape (hit again from the viewer's position).
+    #[test]
+    fn position_derivatives_match_finite_differences() {
+        let mut skewed = mesh::generate::grid(2);
+        // Texture coordinates rotated, sheared and mirrored against the positions.
+        skewed.uvs =
+            skewed.positions.iter().map(|p| Vec2::new(0.3 * p.x - 0.8 * p.y, -0.5 * p.x - 0.2 * p.y)).collect();
+        let shapes = [
+            Shape::Sphere(Sphere { center: Vec3::new(0.2, 0.1, 0.0), radius: 1.5 }),
+            Shape::Plane(Plane { point: Vec3::new(0.0, 0.0, 0.5), normal: Vec3::new(0.2, -0.3, -1.0).normalize() }),
+            Shape::Quad(Quad::new(Vec3::new(1.0, -1.0, 0.0), Vec3::new(-2.0, 0.3, 0.0), Vec3::new(0.4, 2.0, 0.1))),
+            Shape::Disk(Disk { center: Vec3::ZERO, normal: Vec3::new(0.1, 0.2, -1.0).normalize(), radius: 1.2 }),
+            Shape::Triangle(Triangle {
+                vertices: [Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.5, -0.8, 0.2), Vec3::new(0.0, 1.2, -0.1)],
+            }),
+            Shape::Mesh(Arc::new(Mesh::new(skewed).unwrap())),
+        ];
+        let eye = Vec3::new(0.1, 0.05, -6.0);
+        for (k, shape) in shapes.iter().enumerate() {
+            let at = |target: Vec3| {
+                let ray = Ray::new(eye, target - eye);
+                shape.intersect(&ray, f32::INFINITY).map(|h| {
+                    let s = shape.surface(&ray, &h, true);
+                    (s, shape.tangents(h.prim, s.point))
+                })
+            };
+            // The mesh grid spans [0, 1]²; the others surround the origin.
+            let targets = if k == 5 {
+                [Vec3::new(0.3, 0.4, 0.0), Vec3::new(0.6, 0.2, 0.0), Vec3::new(0.8, 0.7, 0.0)]
+            } else {
+                [Vec3::new(0.1, 0.0, 0.0), Vec3::new(0.3, -0.3, 0.0), Vec3::new(-0.2, -0.4, 0.0)]
+            };
+            for target in targets {
+                let (p, tangents) = at(target).unwrap_or_else(|| panic!("shape {k} missed {target}"));
+                for (d, step) in [(tangents.dpdu, Vec2::X), (tangents.dpdv, Vec2::Y)] {
+                    let h = 1e-3 / d.length().max(1e-6);
+                    let (moved, _) = at(p.point + d * h).unwrap();
+                    // Periodic coordinates (the sphere's u, the disk's v) may step across their seam.
+                    let diff = moved.uv - p.uv;
+                    let got = (diff - diff.round()) / h;
+                    assert!((got - step).length() < 2e-2, "shape {k} at {target}: {got} for {step}");
+                }
+            }
         }
     }
 }

@@ -101,6 +101,31 @@ mod tests {
         assert!(hit(&s, Vec3::ZERO, Vec3::new(0.0, 1.5e-7, 1.0)).is_none()); // passes 1.5e-3 from it
     }
 
+    /// Seen from −z (the image's right is −x), the sphere shows u = ½ in front, u growing to the
+    /// right, v growing upward; ∂p/∂u and ∂p/∂v point that way, and ∂p/∂u × ∂p/∂v along the normal.
+    #[test]
+    fn texture_coordinates_face_a_viewer_on_minus_z_upright_and_unmirrored() {
+        let s = Shape::Sphere(Sphere { center: Vec3::ZERO, radius: 2.0 });
+        let at = |target: Vec3| {
+            let ray = Ray::new(Vec3::new(0.0, 0.0, -10.0), target - Vec3::new(0.0, 0.0, -10.0));
+            let p = s.surface(&ray, &s.intersect(&ray, f32::INFINITY).unwrap(), true);
+            (p, s.tangents(0, p.point))
+        };
+        let (front, t) = at(Vec3::ZERO);
+        assert!((front.uv - glam::Vec2::new(0.5, 0.5)).length() < 1e-6, "{}", front.uv);
+        let (right, _) = at(Vec3::new(-0.5, 0.0, 0.0));
+        let (up, _) = at(Vec3::new(0.0, 0.5, 0.0));
+        assert!(right.uv.x > 0.5 && (right.uv.y - 0.5).abs() < 1e-6, "{}", right.uv);
+        assert!(up.uv.y > 0.5 && (up.uv.x - 0.5).abs() < 1e-6, "{}", up.uv);
+        // The derivatives in front: 2πr along −x and πr along +y.
+        assert!((t.dpdu - Vec3::new(-4.0 * std::f32::consts::PI, 0.0, 0.0)).length() < 1e-4, "{}", t.dpdu);
+        assert!((t.dpdv - Vec3::new(0.0, 2.0 * std::f32::consts::PI, 0.0)).length() < 1e-4, "{}", t.dpdv);
+        for target in [Vec3::new(-0.5, 0.0, 0.0), Vec3::new(0.0, 0.5, 0.0), Vec3::new(0.7, -1.1, 0.0)] {
+            let (p, t) = at(target);
+            assert!(t.dpdu.cross(t.dpdv).normalize().dot(p.geometric_normal) > 0.999);
+        }
+    }
+
     #[test]
     fn t_max_bounds_the_search() {
         let s = unit_sphere();

@@ -41,13 +41,11 @@ impl Shading {
     fn new(scene: &Scene, ray: &Ray, hit: &Hit) -> Self {
         let object = &scene.objects[hit.object as usize];
         let wo_world = -ray.dir;
+        let shading = scene.shading(hit);
         // Two-sided surfaces: the normals are turned toward the viewer, together, so the shading normal
         // stays on the geometric normal's side.
-        let (ng, ns) = if hit.normal.dot(wo_world) < 0.0 {
-            (-hit.normal, -hit.shading_normal)
-        } else {
-            (hit.normal, hit.shading_normal)
-        };
+        let (ng, ns) =
+            if hit.normal.dot(wo_world) < 0.0 { (-hit.normal, -shading.normal) } else { (hit.normal, shading.normal) };
         let emitted = object.light.map_or(Rgb::ZERO, |light| scene.emitted(light, hit.normal, wo_world));
         // The BSDF works in the shading frame; offsets and leak tests use the geometric normal.
         let frame = Frame::from_normal(ns);
@@ -58,7 +56,7 @@ impl Shading {
             origin: offset_ray_origin(hit.point, ng),
             wo: frame.to_local(wo_world),
             frame,
-            bsdf: scene.materials[object.material as usize].bsdf_at(),
+            bsdf: shading.bsdf,
         }
     }
 

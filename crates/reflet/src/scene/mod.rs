@@ -6,6 +6,8 @@ pub mod desc;
 pub mod error;
 pub mod import;
 pub mod load;
+mod texture_desc;
+mod textures;
 
 pub use error::SceneError;
 pub use load::{Overrides, SceneFormat, load_file, load_str, load_str_in};
@@ -16,10 +18,10 @@ use crate::color::Rgb;
 use crate::distribution::Distribution1D;
 use crate::film::Display;
 use crate::geometry::packet::{self, LANES, Lanes, RayPacket};
-use crate::geometry::{PrimHit, Ray, Shape, SurfacePoint, Transform};
+use crate::geometry::{PrimHit, Ray, Shape, SurfacePoint, Tangents, Transform};
 use crate::integrator::Integrator;
 use crate::light::Light;
-use crate::material::Material;
+use crate::material::{Material, Shading};
 use glam::{Vec2, Vec3};
 
 /// Image size, sampling and output settings.
@@ -102,6 +104,17 @@ impl Object {
         }
     }
 
+    /// ∂p/∂u and ∂p/∂v in world space at `point` (world space) of primitive `prim`.
+    pub fn tangents(&self, prim: u32, point: Vec3) -> Tangents {
+        match &self.transform {
+            None => self.shape.tangents(prim, point),
+            Some(tr) => {
+                let t = self.shape.tangents(prim, tr.point_to_object(point));
+                Tangents { dpdu: tr.vector_to_world(t.dpdu), dpdv: tr.vector_to_world(t.dpdv) }
+            }
+        }
+    }
+
     /// The world box (`None` when unbounded).
     pub fn bounds(&self) -> Option<Aabb> {
         let b = self.shape.bounds()?;
@@ -123,7 +136,7 @@ pub struct Hit {
     pub normal: Vec3,
     /// Unit shading normal, on the same side as `normal`: the BSDF's frame.
     pub shading_normal: Vec3,
-    /// Texture coordinates (zero unless [`Scene::needs_uv`]).
+    /// Texture coordinates (v up; zero unless [`Scene::needs_uv`]).
     pub uv: Vec2,
     /// Index into [`Scene::objects`].
     pub object: u32,
@@ -344,6 +357,14 @@ impl Scene {
         self.intersect_bvh(ray, &mut nearest, &mut found);
         let (i, h) = found?;
         Some(self.hit_record(ray, i, &h))
+    }
+
+    /// The BSDF and shading normal at a hit: its material's, the tangents computed only if a normal map
+    /// needs them.
+    #[inline]
+    pub fn shading(&self, hit: &Hit) -> Shading {
+        let object = &self.objects[hit.object as usize];
+        self.materials[object.material as usize].shading(hit, || object.tangents(hit.prim, hit.point))
     }
 
     /// Whether any surface lies along `ray` closer than `t_max`.
