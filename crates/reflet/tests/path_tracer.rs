@@ -254,3 +254,293 @@ fn environment_importance_sampling_agrees_with_bsdf_sampling_and_is_less_noisy()
     assert!(total_error(&nee) < 0.5 * total_error(&bsdf), "importance sampling did not reduce the variance");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+// ---------------------------------------------------------------------------------------------
+// Emitting meshes, transformed shapes and materials: each against an analytic light of the same shape
+// and place, per pixel.
+
+/// A scratch folder for mesh files.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("reflet-emitters-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Writes `mesh` as a Wavefront OBJ file (positions, normals when it has them, triangles).
+fn write_obj(path: &std::path::Path, mesh: &reflet::geometry::MeshData) {
+    use std::fmt::Write;
+    let mut text = String::new();
+    for p in &mesh.positions {
+        writeln!(text, "v {} {} {}", p.x, p.y, p.z).unwrap();
+    }
+    for n in &mesh.normals {
+        writeln!(text, "vn {} {} {}", n.x, n.y, n.z).unwrap();
+    }
+    for t in &mesh.indices {
+        let [a, b, c] = t.map(|i| i + 1);
+        if mesh.normals.is_empty() {
+            writeln!(text, "f {a} {b} {c}").unwrap();
+        } else {
+            writeln!(text, "f {a}//{a} {b}//{b} {c}//{c}").unwrap();
+        }
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+/// A white floor seen from above at an angle, lit only by the emitter `light` (TOML of objects or lights)
+/// hanging above it out of the camera's view.
+fn lit_floor(light: &str, integrator: &str) -> String {
+    format!(
+        r#"
+[render]
+width = 16
+height = 12
+spp = 64
+integrator = {integrator}
+[camera]
+position = [0, 0.6, 3]
+look_at = [0, 0, 0]
+fov_y = 40
+[materials.white]
+type = "lambert"
+reflectance = 0.8
+[materials.lamp]
+type = "lambert"
+reflectance = 0
+emission = 4
+[materials.black]
+type = "lambert"
+reflectance = 0
+[materials.lamp2]
+type = "lambert"
+reflectance = 0
+emission = 4
+two_sided = true
+[[objects]]
+shape = {{ type = "quad", corner = [-3, 0, -3], edge_u = [0, 0, 6], edge_v = [6, 0, 0] }}
+material = "white"
+{light}
+"#
+    )
+}
+
+/// Per-pixel mean and standard error of `runs` renders of `text`, mesh files read from `dir`.
+fn mean_and_error_in(text: &str, dir: &std::path::Path, runs: u64) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
+    let films: Vec<Vec<glam::Vec3>> = (0..runs)
+        .map(|seed| {
+            let overrides = Overrides { seed: Some(2000 + seed), ..Default::default() };
+            let scene = reflet::scene::load_str_in("test.toml", text, SceneFormat::Toml, &overrides, dir)
+                .unwrap_or_else(|e| panic!("{e}"));
+            let mut film = Film::new(scene.settings.width, scene.settings.height);
+            render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+            film.linear_pixels()
+        })
+        .collect();
+    let n = films[0].len();
+    let (mut mean, mut err) = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
+    for i in 0..n {
+        for c in 0..3 {
+            let xs: Vec<f64> = films.iter().map(|f| f64::from(f[i][c])).collect();
+            let m = xs.iter().sum::<f64>() / runs as f64;
+            let var = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (runs - 1) as f64;
+            mean[i][c] = m;
+            err[i][c] = (var / runs as f64).sqrt();
+        }
+    }
+    (mean, err)
+}
+
+const PATH: &str = "{ type = \"path\", max_depth = 3 }";
+
+/// The floor under a 1 × 1 square at height 1 facing down: a `[[lights]]` quad, the same quad as an
+/// emitting object, as a mesh of two triangles with an emitting material, and as a quad of other edges
+/// placed there by a non-uniform scale, a rotation and a translation.
+#[test]
+fn emitting_meshes_and_transformed_quads_equal_the_quad_light() {
+    let dir = scratch("quad");
+    let square = reflet::geometry::MeshData {
+        positions: vec![
+            glam::Vec3::new(-0.5, 1.0, -0.5),
+            glam::Vec3::new(0.5, 1.0, -0.5),
+            glam::Vec3::new(0.5, 1.0, 0.5),
+            glam::Vec3::new(-0.5, 1.0, 0.5),
+        ],
+        normals: vec![],
+        uvs: vec![],
+        indices: vec![[0, 1, 2], [0, 2, 3]],
+    };
+    write_obj(&dir.join("square.obj"), &square);
+    let runs = 10;
+    let reference = mean_and_error_in(
+        &lit_floor(
+            "[[lights]]\ntype = \"quad\"\ncorner = [-0.5, 1, -0.5]\nedge_u = [1, 0, 0]\nedge_v = [0, 0, 1]\nradiance = 4\n",
+            PATH,
+        ),
+        &dir,
+        runs,
+    );
+    for (name, light) in [
+        (
+            "an emitting quad object",
+            "[[objects]]\nshape = { type = \"quad\", corner = [-0.5, 1, -0.5], edge_u = [1, 0, 0], edge_v = [0, 0, 1] }\nmaterial = \"black\"\nemission = 4\n",
+        ),
+        (
+            "a mesh of two triangles",
+            "[[objects]]\nshape = { type = \"mesh\", file = \"square.obj\" }\nmaterial = \"lamp\"\n",
+        ),
+        (
+            "a transformed quad",
+            "[[objects]]\nshape = { type = \"quad\", corner = [-0.25, -0.5, 0], edge_u = [0.5, 0, 0], edge_v = [0, 1, 0] }\n\
+             transform = { scale = [2, 1, 1], rotate = { axis = [1, 0, 0], degrees = 90 }, translate = [0, 1, 0] }\n\
+             material = \"lamp\"\n",
+        ),
+    ] {
+        let other = mean_and_error_in(&lit_floor(light, PATH), &dir, runs);
+        assert_agree(name, &reference, &other);
+    }
+    // Two-sided: the same light flipped upside down (its normal up) lights the floor only if two-sided.
+    let flipped =
+        "[[objects]]\nshape = { type = \"quad\", corner = [-0.5, 1, -0.5], edge_u = [0, 0, 1], edge_v = [1, 0, 0] }\n";
+    let two_sided = mean_and_error_in(&lit_floor(&format!("{flipped}material = \"lamp2\"\n"), PATH), &dir, runs);
+    assert_agree("a two-sided quad facing away", &reference, &two_sided);
+    let one_sided = mean_and_error_in(&lit_floor(&format!("{flipped}material = \"lamp\"\n"), PATH), &dir, 2);
+    assert!(one_sided.0.iter().all(|p| p.iter().all(|&c| c == 0.0)), "a one-sided light facing away lit the floor");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A sphere light of radius 0.3 at height 1: the analytic sphere (cone sampling), an icosphere mesh
+/// (20 480 triangles; inscribed, so it subtends about 0.03 % less), the unit sphere scaled by 0.3 and
+/// moved there (a similarity: cone sampling of the world sphere).
+#[test]
+fn emitting_icospheres_and_transformed_spheres_equal_the_sphere_light() {
+    let dir = scratch("sphere");
+    let mut ico = reflet::geometry::mesh::generate::icosphere(5);
+    for p in &mut ico.positions {
+        *p = *p * 0.3 + glam::Vec3::new(0.0, 1.0, 0.0);
+    }
+    write_obj(&dir.join("ico.obj"), &ico);
+    let runs = 10;
+    let reference = mean_and_error_in(
+        &lit_floor("[[lights]]\ntype = \"sphere\"\ncenter = [0, 1, 0]\nradius = 0.3\nradiance = 4\n", PATH),
+        &dir,
+        runs,
+    );
+    for (name, light) in [
+        ("an icosphere", "[[objects]]\nshape = { type = \"mesh\", file = \"ico.obj\" }\nmaterial = \"lamp\"\n"),
+        (
+            "a scaled, moved sphere",
+            "[[objects]]\nshape = { type = \"sphere\", center = [0, 0, 0], radius = 1 }\n\
+             transform = { scale = 0.3, rotate = { axis = [1, 1, 0], degrees = 33 }, translate = [0, 1, 0] }\n\
+             material = \"black\"\nemission = 4\n",
+        ),
+    ] {
+        let other = mean_and_error_in(&lit_floor(light, PATH), &dir, runs);
+        assert_agree(name, &reference, &other);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Next-event estimation alone, BSDF sampling alone (which never uses the light's density) and MIS agree
+/// with an emitting mesh and with an emitting ellipsoid (a sphere under a non-uniform scale, sampled
+/// with its varying area Jacobian), both rotated.
+#[test]
+fn mis_light_only_and_bsdf_only_agree_with_mesh_and_ellipsoid_lights() {
+    let dir = scratch("strategies");
+    let mut ico = reflet::geometry::mesh::generate::icosphere(2);
+    for p in &mut ico.positions {
+        *p *= 0.3;
+    }
+    write_obj(&dir.join("ico.obj"), &ico);
+    let place =
+        "transform = { scale = [2, 0.5, 1], rotate = { axis = [0, 0, 1], degrees = 20 }, translate = [0, 1, 0] }";
+    let runs = 10;
+    for (name, light) in [
+        (
+            "mesh",
+            format!("[[objects]]\nshape = {{ type = \"mesh\", file = \"ico.obj\" }}\nmaterial = \"lamp\"\n{place}\n"),
+        ),
+        (
+            "ellipsoid",
+            format!(
+                "[[objects]]\nshape = {{ type = \"sphere\", center = [0, 0, 0], radius = 0.3 }}\nmaterial = \"lamp\"\n{place}\n"
+            ),
+        ),
+    ] {
+        let with = |strategy: &str| {
+            let integrator = format!("{{ type = \"path\", max_depth = 2, strategy = \"{strategy}\" }}");
+            mean_and_error_in(&lit_floor(&light, &integrator).replace("spp = 64", "spp = 256"), &dir, runs)
+        };
+        let mis = with("mis");
+        assert_agree(&format!("{name}: mis vs light"), &mis, &with("light"));
+        assert_agree(&format!("{name}: mis vs bsdf"), &mis, &with("bsdf"));
+    }
+    // And the ellipsoid against the icosphere under the same transform: both are area-sampled, one with
+    // a varying Jacobian, the other uniformly over its transformed triangles.
+    let mut fine = reflet::geometry::mesh::generate::icosphere(4);
+    for p in &mut fine.positions {
+        *p *= 0.3;
+    }
+    write_obj(&dir.join("fine.obj"), &fine);
+    let mesh = mean_and_error_in(
+        &lit_floor(
+            &format!("[[objects]]\nshape = {{ type = \"mesh\", file = \"fine.obj\" }}\nmaterial = \"lamp\"\n{place}\n"),
+            PATH,
+        ),
+        &dir,
+        runs,
+    );
+    let ellipsoid = mean_and_error_in(
+        &lit_floor(
+            &format!(
+                "[[objects]]\nshape = {{ type = \"sphere\", center = [0, 0, 0], radius = 0.3 }}\nmaterial = \"lamp\"\n{place}\n"
+            ),
+            PATH,
+        ),
+        &dir,
+        runs,
+    );
+    assert_agree("ellipsoid vs transformed icosphere", &ellipsoid, &mesh);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Emission in the scene file: located refusals for a plane and for `two_sided` without emission; a
+/// mesh file's every mesh emits; the power of a transformed mesh emitter is π L A.
+#[test]
+fn emitter_descriptions_build_or_are_refused_with_a_location() {
+    let dir = scratch("describe");
+    write_obj(&dir.join("cube.obj"), &reflet::geometry::mesh::generate::cube());
+    let base = lit_floor("", PATH);
+    let build = |extra: &str| {
+        reflet::scene::load_str_in("s.toml", &format!("{base}{extra}"), SceneFormat::Toml, &Overrides::default(), &dir)
+    };
+    let e = build(
+        "[[objects]]\nshape = { type = \"plane\", point = [0, 2, 0], normal = [0, 1, 0] }\nmaterial = \"lamp\"\n",
+    )
+    .unwrap_err();
+    assert!(e.message.contains("objects[1].material") && e.message.contains("`lamp` emits"), "{e}");
+    assert_eq!(e.location.map(|l| l.0), Some(32), "{e}");
+    let e = build("[[objects]]\nshape = { type = \"plane\", point = [0, 2, 0], normal = [0, 1, 0] }\nmaterial = \"white\"\nemission = 1\n")
+        .unwrap_err();
+    assert!(e.message.contains("objects[1].emission") && e.message.contains("infinite plane"), "{e}");
+    let e = build("[[objects]]\nshape = { type = \"sphere\", center = [0, 2, 0], radius = 1 }\nmaterial = \"white\"\ntwo_sided = true\n")
+        .unwrap_err();
+    assert!(e.message.contains("objects[1].two_sided") && e.to_string().contains("add emission"), "{e}");
+    let e = reflet::scene::load_str(
+        "s.toml",
+        &base.replace("emission = 4\ntwo_sided = true", "emision = 4"),
+        SceneFormat::Toml,
+        &Overrides::default(),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("did you mean `emission`?"), "{e}");
+
+    // A cube of side 2 stretched to 4 × 2 × 2: area 40, power π L 40 (luminance of grey L is L).
+    let scene = build("[[objects]]\nshape = { type = \"mesh\", file = \"cube.obj\" }\nmaterial = \"lamp\"\ntransform = { scale = [2, 1, 1], translate = [0, 3, 0] }\n")
+        .unwrap();
+    let reflet::light::Light::Area(light) = &scene.lights[0] else { panic!("{:?}", scene.lights[0]) };
+    assert!((light.area() - 40.0).abs() < 1e-4, "{}", light.area());
+    assert!((light.power() - glam::Vec3::splat(std::f32::consts::PI * 4.0 * 40.0)).abs().max_element() < 1e-3);
+    assert_eq!(scene.objects[1].light, Some(0));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

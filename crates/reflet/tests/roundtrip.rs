@@ -188,10 +188,27 @@ fn scene() -> impl Strategy<Value = SceneDesc> {
         (text(), text(), text()),
         render(),
         camera(),
-        btree_map(name(), material(), 0..4),
+        btree_map(
+            name(),
+            (material(), proptest::option::of(rgb()), proptest::option::of(any::<bool>()))
+                .prop_map(|(model, emission, two_sided)| SceneMaterialDesc { model, emission, two_sided }),
+            0..4,
+        ),
         vec(
-            (shape(), proptest::option::of(name()), proptest::option::of(rgb()), proptest::option::of(transform()))
-                .prop_map(|(shape, material, emission, transform)| ObjectDesc { shape, material, emission, transform }),
+            (
+                shape(),
+                proptest::option::of(name()),
+                proptest::option::of(rgb()),
+                proptest::option::of(any::<bool>()),
+                proptest::option::of(transform()),
+            )
+                .prop_map(|(shape, material, emission, two_sided, transform)| ObjectDesc {
+                    shape,
+                    material,
+                    emission,
+                    two_sided,
+                    transform,
+                }),
             0..4,
         ),
         vec(light(), 0..4),

@@ -147,7 +147,7 @@ fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Fa
             scene.materials.iter().find(|s| s.name == name).map(|s| s.bsdf).ok_or_else(|| {
                 Failure::Runtime(format!("{shown}: material `{name}` is described but was not built"))
             })?;
-        out.push(lab_material(name.to_owned(), m.clone(), bsdf)?);
+        out.push(lab_material(name.to_owned(), m.model.clone(), bsdf)?);
     }
     Ok(out)
 }

@@ -59,6 +59,32 @@ impl Transform {
         (self.normal * n).normalize_or_zero()
     }
 
+    /// A world normal back to object space, unit length: n_object ∝ Mᵀ n_world.
+    #[inline]
+    pub fn normal_to_object(&self, n: Vec3) -> Vec3 {
+        (self.to_world.matrix3.transpose() * n).normalize_or_zero()
+    }
+
+    /// The factor by which the transform scales areas at a surface point of world normal `n_world`:
+    /// dA_world = J dA_object with J = |det M| / |Mᵀ n_world| (Nanson's formula; `n_world` unit). It is
+    /// the same at every point of a flat shape, and |det M|^(2/3) everywhere for a similarity.
+    #[inline]
+    pub fn area_scale(&self, n_world: Vec3) -> f32 {
+        self.to_world.matrix3.determinant().abs() / (self.to_world.matrix3.transpose() * n_world).length()
+    }
+
+    /// `Some(s)` when the transform is a similarity (a rotation or reflection, a uniform scale s and a
+    /// translation), to a relative tolerance of 10⁻⁵: it maps spheres to spheres of s times the radius.
+    pub fn uniform_scale(&self) -> Option<f32> {
+        let m = self.to_world.matrix3;
+        let (a, b, c) = (Vec3::from(m.x_axis), Vec3::from(m.y_axis), Vec3::from(m.z_axis));
+        let s2 = (a.length_squared() + b.length_squared() + c.length_squared()) / 3.0;
+        let tolerance = 1e-5 * s2;
+        let lengths_equal = [a, b, c].iter().all(|v| (v.length_squared() - s2).abs() <= tolerance);
+        let orthogonal = a.dot(b).abs() <= tolerance && a.dot(c).abs() <= tolerance && b.dot(c).abs() <= tolerance;
+        (lengths_equal && orthogonal).then(|| s2.sqrt())
+    }
+
     /// The world box of an object-space box.
     pub fn bounds_to_world(&self, b: &Aabb) -> Aabb {
         b.transformed(|p| self.point_to_world(p))
@@ -89,5 +115,33 @@ mod tests {
         let tw = m.transform_vector3(tangent);
         assert!(t.normal_to_world(n).dot(tw).abs() < 1e-5);
         assert!(Transform::new(Affine3A::from_scale(Vec3::new(1.0, 0.0, 1.0))).is_none());
+    }
+
+    /// J = |det M| / |Mᵀ n| against the area of a transformed parallelogram measured directly.
+    #[test]
+    fn area_scale_is_the_ratio_of_areas() {
+        let m = Affine3A::from_scale_rotation_translation(
+            Vec3::new(2.0, 0.5, -3.0),
+            Quat::from_axis_angle(Vec3::new(1.0, 2.0, 0.5).normalize(), 1.1),
+            Vec3::new(1.0, -2.0, 3.0),
+        ) * Affine3A::from_cols_array(&[1.0, 0.3, 0.0, 0.0, 1.0, 0.2, 0.1, 0.0, 1.0, 0.0, 0.0, 0.0]);
+        let t = Transform::new(m).unwrap();
+        for (u, v) in [(Vec3::X, Vec3::Y), (Vec3::new(1.0, 2.0, 0.3), Vec3::new(-0.4, 0.1, 1.0))] {
+            let object_area = u.cross(v).length();
+            let world_area = m.transform_vector3(u).cross(m.transform_vector3(v)).length();
+            let n_world = t.normal_to_world(u.cross(v));
+            let j = t.area_scale(n_world);
+            assert!((j * object_area - world_area).abs() < 1e-4 * world_area, "{j} {object_area} {world_area}");
+            assert!((t.normal_to_object(n_world) - u.cross(v).normalize()).length() < 1e-5);
+        }
+        assert!(t.uniform_scale().is_none());
+        let similar = Affine3A::from_scale_rotation_translation(
+            Vec3::new(-2.0, 2.0, 2.0),
+            Quat::from_axis_angle(Vec3::Y, 0.4),
+            Vec3::ONE,
+        );
+        let s = Transform::new(similar).unwrap();
+        assert!((s.uniform_scale().unwrap() - 2.0).abs() < 1e-6);
+        assert!((s.area_scale(s.normal_to_world(Vec3::new(0.3, 0.4, 0.5).normalize())) - 4.0).abs() < 1e-5);
     }
 }

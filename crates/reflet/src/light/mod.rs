@@ -42,7 +42,11 @@ impl LightSample {
 }
 
 /// The closed set of lights.
+///
+/// An area light carries its transform and sampling tables inline, which makes it the largest variant by
+/// far; a scene holds few lights, so they are kept unboxed (no pointer to follow per light sample).
 #[derive(Clone, Debug, PartialEq)]
+#[allow(clippy::large_enum_variant)]
 pub enum Light {
     /// Isotropic point light.
     Point(PointLight),

@@ -52,9 +52,16 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
 
     let mut materials = Vec::with_capacity(desc.materials.len());
     let mut by_name = HashMap::new();
+    // The emission of each of the scene's materials, by index (the materials of mesh files emit nothing).
+    let mut material_emission = Vec::with_capacity(desc.materials.len());
     for (name, m) in &desc.materials {
+        let path = FieldPath::key("materials").at(name);
         by_name.insert(name.as_str(), materials.len() as u32);
-        materials.push(Material { name: name.clone(), bsdf: material(&FieldPath::key("materials").at(name), m)? });
+        materials.push(Material { name: name.clone(), bsdf: material(&path, &m.model)? });
+        if m.emission.is_none() && m.two_sided.is_some() {
+            return Err(not_emitting(path.at("two_sided"), &format!("material `{name}`")));
+        }
+        material_emission.push((m.emission.map(|e| colour(&path.at("emission"), e, None)).transpose()?, m.two_sided));
     }
 
     let started = Instant::now();
@@ -62,10 +69,10 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     let mut objects = Vec::with_capacity(desc.objects.len());
     let mut extra_lights = Vec::new();
     let mut default_material = None;
-    // The runtime object of each description object that is a single untransformed shape (the ones
-    // that can emit).
-    let mut emitter_candidate = vec![None; desc.objects.len()];
+    // The runtime objects each description object became (one shape, or the meshes of a file).
+    let mut made = Vec::with_capacity(desc.objects.len());
     for (i, o) in desc.objects.iter().enumerate() {
+        made.push(objects.len()..objects.len());
         let path = FieldPath::key("objects").index(i);
         let placed = match &o.transform {
             Some(t) => Some(transform(&path.at("transform"), t)?),
@@ -88,10 +95,8 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
                     ));
                 };
                 let transform = placed.map(|m| checked_transform(&path.at("transform"), m)).transpose()?.flatten();
-                if transform.is_none() {
-                    emitter_candidate[i] = Some(objects.len());
-                }
                 objects.push(Object { shape, transform, material, light: None });
+                made[i].end = objects.len();
                 continue;
             }
         };
@@ -113,6 +118,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
             let transform = checked_transform(&path.at("transform"), object_matrix * m.transform)?;
             objects.push(Object { shape: Shape::Mesh(m.mesh.clone()), transform, material, light: None });
         }
+        made[i].end = objects.len();
         if scene_lights {
             for l in &imported.lights {
                 extra_lights.push((file_path.clone(), moved_light(l, &object_matrix)));
@@ -139,20 +145,49 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     let mut warnings = files.warnings;
 
     let mut lights = Vec::with_capacity(desc.lights.len());
-    // Emissive objects are area lights whose surface is the object itself.
+    // Emissive objects are area lights whose surface is the object itself: the object's own emission, or
+    // else its material's.
     for (i, o) in desc.objects.iter().enumerate() {
-        let Some(emission) = o.emission else { continue };
-        let path = FieldPath::key("objects").index(i).at("emission");
-        let radiance = colour(&path, emission, None)?;
-        let Some(k) = emitter_candidate[i].filter(|&k| AreaLight::can_emit(&objects[k].shape)) else {
-            return Err(BuildError::new(
-                path,
-                "only a sphere, quad, disk or triangle without a transform can emit",
-                "an infinite plane cannot be sampled as a light, and emitting meshes and transformed shapes are not supported yet: use a quad or disk",
-            ));
+        let path = FieldPath::key("objects").index(i);
+        let named = o.material.as_deref().and_then(|n| by_name.get(n).copied());
+        let from_material = named.and_then(|m| {
+            let (emission, two_sided) = material_emission[m as usize];
+            emission.map(|e| (e, two_sided))
+        });
+        let (radiance, material_two_sided, key) = match (o.emission, from_material) {
+            (Some(e), m) => (colour(&path.at("emission"), e, None)?, m.and_then(|m| m.1), "emission"),
+            (None, Some((radiance, two_sided))) => (radiance, two_sided, "material"),
+            (None, None) => {
+                if o.two_sided.is_some() {
+                    return Err(not_emitting(path.at("two_sided"), &format!("object {i}")));
+                }
+                continue;
+            }
         };
-        objects[k].light = Some(lights.len() as u32);
-        lights.push(Light::Area(AreaLight { shape: objects[k].shape.clone(), radiance, samples: 1 }));
+        let two_sided = o.two_sided.or(material_two_sided).unwrap_or(false);
+        if radiance == Rgb::ZERO {
+            continue;
+        }
+        for k in made[i].clone() {
+            let object = &objects[k];
+            let Some(area) = AreaLight::new(object.shape.clone(), object.transform, radiance, 1, two_sided) else {
+                let why = if key == "material" {
+                    format!(
+                        "object {i} is an infinite plane, and its material `{}` emits",
+                        o.material.as_deref().unwrap_or("")
+                    )
+                } else {
+                    format!("object {i} is an infinite plane, which cannot emit")
+                };
+                return Err(BuildError::new(
+                    path.at(key),
+                    why,
+                    "an infinite plane cannot be sampled as a light: use a quad or disk of the size needed (or a material without emission)",
+                ));
+            };
+            objects[k].light = Some(lights.len() as u32);
+            lights.push(Light::Area(area));
+        }
     }
     let mut environment = None;
     for (i, l) in desc.lights.iter().enumerate() {
@@ -888,7 +923,16 @@ fn area_light(
             format!("give between 1 and {MAX_LIGHT_SAMPLES} samples per shading point"),
         ));
     }
-    Ok(Light::Area(AreaLight { shape, radiance, samples }))
+    Ok(Light::Area(AreaLight::new(shape, None, radiance, samples, false).expect("quads and spheres can emit")))
+}
+
+/// `two_sided` given where nothing emits.
+fn not_emitting(path: FieldPath, what: &str) -> BuildError {
+    BuildError::new(
+        path,
+        format!("{what} sets two_sided, but emits nothing (two_sided says which sides emit)"),
+        "add emission = [r, g, b] (radiance, W/(m² sr)), or remove two_sided",
+    )
 }
 
 /// Reads an equirectangular radiance image (.exr or .hdr, linear).

@@ -23,7 +23,7 @@ pub struct SceneDesc {
     pub camera: CameraDesc,
     /// Materials by name.
     #[serde(default)]
-    pub materials: BTreeMap<String, MaterialDesc>,
+    pub materials: BTreeMap<String, SceneMaterialDesc>,
     /// Shapes, each with a material name.
     #[serde(default)]
     pub objects: Vec<ObjectDesc>,
@@ -249,7 +249,32 @@ impl<'de> Deserialize<'de> for RgbDesc {
     }
 }
 
-/// `[materials.NAME]`, chosen by `type`.
+/// `[materials.NAME]`: a reflectance model, chosen by `type`, and the light the surface emits, if any.
+///
+/// The model's fields and `emission`/`two_sided` sit side by side in the one table; the model rejects
+/// fields it does not know, so typos are still caught.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SceneMaterialDesc {
+    /// The reflectance model and its parameters.
+    #[serde(flatten)]
+    pub model: MaterialDesc,
+    /// Radiance emitted by every surface made of this material, W/(m² sr), on the side of its normal
+    /// (both sides with `two_sided`): each such object becomes an area light. An object's own
+    /// `emission` takes precedence.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub emission: Option<RgbDesc>,
+    /// Whether the emission leaves both sides (default false). Needs `emission`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub two_sided: Option<bool>,
+}
+
+impl From<MaterialDesc> for SceneMaterialDesc {
+    fn from(model: MaterialDesc) -> Self {
+        SceneMaterialDesc { model, emission: None, two_sided: None }
+    }
+}
+
+/// A reflectance model, chosen by `type`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum MaterialDesc {
@@ -476,9 +501,12 @@ pub struct ObjectDesc {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub transform: Option<TransformDesc>,
     /// Radiance the surface emits on the side of its normal, W/(m² sr): the object becomes an area
-    /// light.
+    /// light (every mesh of a mesh file does). Takes precedence over the material's `emission`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub emission: Option<RgbDesc>,
+    /// Whether the emission leaves both sides (default: the material's, else false).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub two_sided: Option<bool>,
 }
 
 /// `transform = { translate = [..], rotate = { axis = [..], degrees = .. }, scale = .. }` applied as

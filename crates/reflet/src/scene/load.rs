@@ -169,6 +169,9 @@ pub fn inline_material(name: &str, body: &str) -> Result<(MaterialDesc, Bsdf), S
 /// serde reports an unknown field of a tagged enum (a material, a shape) at the start of its table;
 /// the key itself, found in that table (up to the next table header), is a better place to point at.
 fn unknown_key_offset(text: &str, span: std::ops::Range<usize>, message: &str) -> Option<usize> {
+    if let Some(variant) = message.strip_prefix("unknown variant `") {
+        return unknown_variant_offset(text, span, variant.split('`').next()?);
+    }
     let key = message.strip_prefix("unknown field `")?.split('`').next().filter(|k| !k.is_empty())?;
     let rest = text.get(span.start..)?;
     let first_line_end = rest.find('\n').unwrap_or(rest.len());
@@ -188,8 +191,38 @@ fn unknown_key_offset(text: &str, span: std::ops::Range<usize>, message: &str) -
     None
 }
 
+/// A material table is read whole before its `type` is looked at (its `emission` sits beside the model's
+/// fields), so serde reports an unknown `type` at the start of the table: point at the value instead.
+fn unknown_variant_offset(text: &str, span: std::ops::Range<usize>, variant: &str) -> Option<usize> {
+    let rest = text.get(span.start..)?;
+    let first_line_end = rest.find('\n').unwrap_or(rest.len());
+    let end = rest[first_line_end..].find("\n[").map_or(rest.len(), |i| first_line_end + i);
+    let region = &rest[..end];
+    let mut from = 0;
+    while let Some(i) = region[from..].find("type") {
+        let at = from + i;
+        let before_ok = region[..at].chars().next_back().is_none_or(|c| c.is_whitespace() || c == '{' || c == ',');
+        let after = region[at + 4..].trim_start_matches([' ', '\t']);
+        if before_ok && let Some(value) = after.strip_prefix('=') {
+            let value = value.trim_start_matches([' ', '\t']);
+            if value.strip_prefix(['"', '\'']).is_some_and(|v| v.starts_with(variant)) {
+                return Some(span.start + (region.len() - value.len()));
+            }
+        }
+        from = at + 4;
+    }
+    None
+}
+
 fn help_for_parse(message: &str) -> Option<String> {
     if let Some(s) = did_you_mean(message) {
+        return Some(format!("did you mean `{s}`?"));
+    }
+    // A material table's `emission` and `two_sided` sit beside the model's fields, which is what serde
+    // lists as expected; a typo of them is still worth naming.
+    if let Some(given) = message.strip_prefix("unknown field `").and_then(|m| m.split('`').next())
+        && let Some(s) = super::error::closest(given, ["emission", "two_sided"].into_iter())
+    {
         return Some(format!("did you mean `{s}`?"));
     }
     if message.starts_with("unknown field") {
