@@ -4,6 +4,7 @@ mod brdf;
 mod figures;
 mod interrupt;
 mod render_cmd;
+mod sky_cmd;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -32,6 +33,8 @@ enum Command {
         /// The scene file (.toml or .json).
         scene: PathBuf,
     },
+    /// Write a procedural daylight sky (Preetham et al. 1999, with the sun) as an equirectangular EXR.
+    Sky(sky_cmd::SkyArgs),
     /// The BRDF laboratory: plot a lobe, measure albedo, light a sphere, run the validation battery.
     Brdf {
         #[command(subcommand)]
@@ -62,6 +65,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render_cmd::run(args),
         Command::Figures(args) => figures::run(args),
         Command::Check { scene } => check(&scene),
+        Command::Sky(args) => sky_cmd::run(args),
         Command::Brdf { command } => brdf::run(command),
     };
     match result {

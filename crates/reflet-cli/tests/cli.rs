@@ -300,3 +300,41 @@ fn infinite_samples_are_reported_with_their_first_pixel_and_survive_resume() {
     assert_eq!(std::fs::read(dir.join("o.exr")).unwrap(), std::fs::read(dir.join("r.exr")).unwrap());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `reflet sky` writes an EXR of the asked width (height half of it) with the zenith on top and the sun
+/// where asked; bad values are refused with exit 2, on one line, naming the flag, writing nothing.
+#[test]
+fn sky_writes_an_equirectangular_exr_and_refuses_bad_values() {
+    let dir = temp_dir("sky");
+    let out =
+        reflet(&["sky", "--out", "s.exr", "--width", "128", "--sun-elevation", "45", "--sun-azimuth", "-90"], &dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("s.exr: 128×64 sky"));
+    let img = image::open(dir.join("s.exr")).unwrap().to_rgb32f();
+    assert_eq!(img.dimensions(), (128, 64));
+    // The brightest texel is the sun: azimuth −90° is −x, at u = ½ − ¼; elevation 45° at v = ¼.
+    let (mut best, mut at) = (0.0f32, (0, 0));
+    for (x, y, p) in img.enumerate_pixels() {
+        if p.0[1] > best {
+            (best, at) = (p.0[1], (x, y));
+        }
+    }
+    assert!((at.0 as i32 - 32).abs() <= 1 && (at.1 as i32 - 16).abs() <= 1, "sun at {at:?}");
+    for (args, expect) in [
+        (vec!["sky", "--out", "a.exr", "--turbidity", "20"], "--turbidity 20: out of range"),
+        (vec!["sky", "--out", "a.exr", "--sun-elevation", "-5"], "--sun-elevation -5: out of range"),
+        (vec!["sky", "--out", "a.exr", "--width", "33"], "--width 33: out of range"),
+        (vec!["sky", "--out", "a.png"], "written as OpenEXR"),
+        (vec!["sky", "--out", "missing/a.exr"], "does not exist"),
+    ] {
+        let out = reflet(&args, &dir);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.starts_with("error: ") && stderr.contains(expect) && stderr.lines().count() == 1,
+            "{args:?}: {stderr}"
+        );
+    }
+    assert!(!dir.join("a.exr").exists() && !dir.join("a.png").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

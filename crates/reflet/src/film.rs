@@ -132,6 +132,32 @@ impl Film {
     }
 }
 
+/// Writes `width × height` linear RGB pixels (row-major, three `f32` each) to `path` as a 32-bit float
+/// OpenEXR file, atomically (see [`write_atomically`]): the image itself, AOVs, procedural skies.
+pub fn write_exr(path: &Path, width: u32, height: u32, rgb: &[f32]) -> Result<(), WriteError> {
+    assert_eq!(rgb.len(), 3 * width as usize * height as usize, "pixels and size differ");
+    let mut encode_error = None;
+    let result = write_atomically(path, |out| {
+        image::write_buffer_with_format(
+            out,
+            bytes_of_f32(rgb).as_slice(),
+            width,
+            height,
+            image::ColorType::Rgb32F,
+            image::ImageFormat::OpenExr,
+        )
+        .map_err(|e| {
+            encode_error = Some(e.to_string());
+            io::Error::other("encoding failed")
+        })
+    });
+    match (result, encode_error) {
+        (Ok(()), _) => Ok(()),
+        (Err(_), Some(message)) => Err(WriteError::Encode { path: path.to_owned(), message }),
+        (Err(source), None) => Err(WriteError::Io { path: path.to_owned(), source }),
+    }
+}
+
 /// Writes a file so that `path` holds either its previous content or the whole new one, even if the
 /// process is killed or the machine loses power: `fill` writes into a temporary file beside `path` (see
 /// [`temporary_sibling`]), which is flushed to disk (`fsync`), renamed over `path`, and the folder is

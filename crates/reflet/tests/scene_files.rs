@@ -112,3 +112,71 @@ fn documented_material_snippets_parse() {
     }
     assert!(snippets >= 4, "only {snippets} snippets found");
 }
+
+/// The scene files of `scenes/` and `scenes/seed/`, `(path, text)`, sorted.
+fn every_scene_file() -> Vec<(std::path::PathBuf, String)> {
+    let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes"));
+    let mut v = Vec::new();
+    for dir in [root.to_path_buf(), root.join("seed")] {
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|e| e == "toml" || e == "json") {
+                let text = std::fs::read_to_string(&p).unwrap();
+                v.push((p, text));
+            }
+        }
+    }
+    v.sort();
+    v
+}
+
+/// Every scene in `scenes/` builds and renders (at 8 × 6 pixels, 4 samples) to finite pixels, so that no
+/// example rots. The sky scene's image is made first, small, in a scratch folder; scenes reading the
+/// shared data folder's meshes are rendered when it is there, and otherwise must fail for that reason
+/// only.
+#[test]
+fn every_scene_in_scenes_renders_at_a_tiny_size() {
+    use reflet::render::render;
+    use std::sync::atomic::AtomicBool;
+    let scratch = std::env::temp_dir().join(format!("reflet-scenes-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&scratch);
+    std::fs::create_dir_all(&scratch).unwrap();
+    let tiny = Overrides { width: Some(8), height: Some(6), spp: Some(4), seed: None };
+    let scenes = every_scene_file();
+    let names: Vec<String> =
+        scenes.iter().map(|(p, _)| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    for expected in ["cornell.toml", "furnace.toml", "sky.toml", "fig1-lambert.toml"] {
+        assert!(names.iter().any(|n| n == expected), "scenes/ lacks {expected}: {names:?}");
+    }
+    let mut rendered = 0;
+    for (path, text) in &scenes {
+        let name = path.display().to_string();
+        let mut base = path.parent().unwrap().to_path_buf();
+        if path.file_name().is_some_and(|n| n == "sky.toml") {
+            // Without its image, the sky scene says how to make it.
+            let e = reflet::scene::load_str_in(&name, text, SceneFormat::Toml, &tiny, &scratch).unwrap_err();
+            assert!(e.to_string().contains("reflet sky --out"), "{e}");
+            let sky = reflet::sky::generate(&reflet::sky::SkyParams { width: 64, ..Default::default() }).unwrap();
+            sky.write_exr(&scratch.join("sky.exr")).unwrap();
+            base = scratch.clone();
+        }
+        let scene = match reflet::scene::load_str_in(&name, text, SceneFormat::Toml, &tiny, &base) {
+            Ok(scene) => scene,
+            Err(e) if text.contains("shared/data") && e.to_string().contains("does not exist") => continue,
+            Err(e) => panic!("{e}"),
+        };
+        let mut film = reflet::Film::new(8, 6);
+        let report = render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+        assert_eq!(report.samples_per_pixel, 4, "{name}");
+        let pixels = film.linear_pixels();
+        assert!(pixels.iter().all(|p| p.is_finite() && p.min_element() >= 0.0), "{name}");
+        assert!(pixels.iter().any(|p| p.max_element() > 0.0), "{name} is black");
+        if name.ends_with("furnace.toml") {
+            let mean = pixels.iter().map(|p| f64::from(p.x + p.y + p.z) / 3.0).sum::<f64>() / pixels.len() as f64;
+            assert!((mean - 1.0).abs() < 0.05, "the furnace reads {mean}");
+        }
+        rendered += 1;
+    }
+    assert!(rendered >= 15, "only {rendered} scenes rendered");
+    std::fs::remove_dir_all(&scratch).unwrap();
+}

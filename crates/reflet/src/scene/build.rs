@@ -937,6 +937,16 @@ fn not_emitting(path: FieldPath, what: &str) -> BuildError {
 
 /// Reads an equirectangular radiance image (.exr or .hdr, linear).
 fn environment_image(path: &FieldPath, file: &Path) -> Result<EnvironmentImage> {
+    if !file.exists() {
+        return Err(BuildError::new(
+            path.clone(),
+            format!("the environment image {} does not exist", file.display()),
+            format!(
+                "make a procedural sky there with `reflet sky --out {}` (`cargo run --release -- sky --out {0}` from the repository; the scene file's comments may give its settings), or give the path of an .exr or .hdr image, relative to the scene file",
+                file.display()
+            ),
+        ));
+    }
     let img = image::open(file).map_err(|e| {
         BuildError::new(
             path.clone(),
