@@ -39,8 +39,8 @@ pub fn name(signal: i32) -> String {
 
 /// Names the files that may be being written when a second signal comes: their temporary siblings
 /// are removed before exiting.
-pub fn clean_up_on_exit(output: &Path, checkpoint: Option<&Path>) {
-    let files = std::iter::once(output).chain(checkpoint).map(reflet::film::temporary_sibling).collect();
+pub fn clean_up_on_exit(outputs: &[&Path], checkpoint: Option<&Path>) {
+    let files = outputs.iter().copied().chain(checkpoint).map(reflet::film::temporary_sibling).collect();
     let _ = TEMPORARIES.set(files);
 }
 

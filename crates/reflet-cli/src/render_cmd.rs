@@ -4,8 +4,9 @@ use crate::{Failure, interrupt, seed};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use reflet::checkpoint::{self, Header};
-use reflet::film::ImageFormat;
-use reflet::render::{RenderReport, render, render_with};
+use reflet::film::{AovFilm, ImageFormat, aov_path};
+use reflet::integrator::aov::Aov;
+use reflet::render::{RenderReport, render, render_with_aovs};
 use reflet::resources::{MemoryEstimate, available_memory};
 use reflet::scene::{Overrides, SceneFormat, load_file, load_str};
 use reflet::{Film, Scene};
@@ -54,6 +55,11 @@ pub struct RenderArgs {
     /// Refuse a render that needs more memory than this (e.g. 2GiB), besides the machine's available.
     #[arg(long, value_name = "SIZE", allow_hyphen_values = true)]
     max_memory: Option<String>,
+    /// Also write auxiliary images beside the output, as linear EXR: a comma-separated list of
+    /// `albedo`, `normal`, `depth` (`-o out.png --aov albedo,normal` writes out.albedo.exr and
+    /// out.normal.exr). They are taken with the image's own samples and survive --resume.
+    #[arg(long, value_name = "LIST")]
+    aov: Option<String>,
     /// Print nothing but errors.
     #[arg(short, long)]
     quiet: bool,
@@ -73,6 +79,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let time_limit = args.time_limit.as_deref().map(|t| duration("--time-limit", t)).transpose()?;
     let checkpoint_every = args.checkpoint_every.as_deref().map(|t| duration("--checkpoint-every", t)).transpose()?;
     let max_memory = args.max_memory.as_deref().map(|m| size("--max-memory", m)).transpose()?;
+    let aovs = args.aov.as_deref().map(parse_aovs).transpose()?.unwrap_or_default();
     let checkpoint_path = args.checkpoint.clone().or_else(|| args.resume.clone());
     if checkpoint_every.is_some() && checkpoint_path.is_none() {
         return Err(Failure::Input(
@@ -109,7 +116,17 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     if let Some(ck) = &checkpoint_path {
         check_checkpoint_path(ck, &output)?;
     }
-    check_memory(&scene_name, &scene, max_memory)?;
+    check_memory(&scene_name, &scene, aovs.len(), max_memory)?;
+    let aov_outputs: Vec<(Aov, PathBuf)> = aovs.iter().map(|&a| (a, aov_path(&output, a))).collect();
+    if let (Some(ck), Some((_, clash))) =
+        (&checkpoint_path, aov_outputs.iter().find(|(_, p)| Some(p) == checkpoint_path.as_ref()))
+    {
+        return Err(Failure::Input(format!(
+            "{}: the checkpoint would be overwritten by the AOV {} (help: name the checkpoint e.g. render.ck)",
+            ck.display(),
+            clash.display()
+        )));
+    }
 
     let mut previous_invalid = (0, None);
     let mut film = match &args.resume {
@@ -123,7 +140,10 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     };
     let resumed_from = film.samples_per_pixel();
 
-    interrupt::clean_up_on_exit(&output, checkpoint_path.as_deref());
+    let written: Vec<&Path> =
+        std::iter::once(output.as_path()).chain(aov_outputs.iter().map(|(_, p)| p.as_path())).collect();
+    interrupt::clean_up_on_exit(&written, checkpoint_path.as_deref());
+    let mut aov_film = (!aovs.is_empty()).then(|| AovFilm::new(scene.settings.width, scene.settings.height, &aovs));
     let mut saver = checkpoint_path.as_deref().map(|path| Saver {
         path,
         every: checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
@@ -133,9 +153,10 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     });
     let bar = progress_bar(!args.quiet && std::io::stderr().is_terminal());
     let start = Instant::now();
-    let mut report = render_with(
+    let mut report = render_with_aovs(
         &scene,
         &mut film,
+        aov_film.as_mut(),
         &|p| bar.set_position((p.fraction * 1000.0) as u64),
         interrupt::flag(),
         &mut |film, report| {
@@ -176,6 +197,13 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     report.invalid_samples += previous_invalid.0;
     report.first_invalid_pixel = previous_invalid.1.or(report.first_invalid_pixel);
     film.write(&output, scene.settings.display).map_err(|e| Failure::Runtime(e.to_string()))?;
+    // The AOVs hold the image's passes, unless a signal stopped them catching up with a resumed film.
+    let aovs_complete = aov_film.as_ref().is_some_and(|a| a.samples_per_pixel() == film.samples_per_pixel());
+    if let Some(a) = aov_film.as_ref().filter(|_| aovs_complete) {
+        for (aov, path) in &aov_outputs {
+            a.write(*aov, path).map_err(|e| Failure::Runtime(e.to_string()))?;
+        }
+    }
     if let Some(e) = save_error {
         return Err(Failure::Runtime(format!(
             "{e}; the image {} holds {} of {} samples per pixel",
@@ -191,6 +219,17 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             line.push_str(&format!("; resumed from {resumed_from} spp"));
         }
         crate::say(&line);
+        if !aov_outputs.is_empty() {
+            let names: Vec<String> = aov_outputs.iter().map(|(_, p)| p.display().to_string()).collect();
+            crate::say(&if aovs_complete {
+                format!("AOVs: {}", names.join(", "))
+            } else {
+                format!(
+                    "AOVs not written ({}): interrupted while they caught up with the resumed film",
+                    names.join(", ")
+                )
+            });
+        }
         if report.samples_per_pixel < scene.settings.spp {
             let why = match signal {
                 Some(name) => format!("interrupted by {}", interrupt::name(name)),
@@ -300,9 +339,34 @@ pub fn stats(scene: &Scene, report: &RenderReport, elapsed: Duration) -> String 
     )
 }
 
+/// `--aov albedo,normal`: the AOVs named, each once, in the order given.
+fn parse_aovs(list: &str) -> Result<Vec<Aov>, Failure> {
+    let names = || Aov::ALL.iter().map(|a| a.name()).collect::<Vec<_>>().join(", ");
+    let mut aovs = Vec::new();
+    for name in list.split(',').map(str::trim) {
+        let Some(aov) = Aov::from_name(name) else {
+            let near = reflet::scene::error::closest(name, Aov::ALL.iter().map(|a| a.name()))
+                .map_or(String::new(), |n| format!("did you mean `{n}`? "));
+            return Err(Failure::Input(format!(
+                "--aov {list}: unknown AOV `{name}` (help: {near}give a comma-separated list of {})",
+                names()
+            )));
+        };
+        if !aovs.contains(&aov) {
+            aovs.push(aov);
+        }
+    }
+    Ok(aovs)
+}
+
 /// Refuses a render whose estimated memory exceeds what the machine has available (or `--max-memory`).
-fn check_memory(scene_name: &str, scene: &Scene, max_memory: Option<u64>) -> Result<(), Failure> {
-    let estimate = MemoryEstimate::for_render(scene);
+fn check_memory(scene_name: &str, scene: &Scene, aovs: usize, max_memory: Option<u64>) -> Result<(), Failure> {
+    let mut estimate = MemoryEstimate::for_render(scene);
+    if aovs > 0 {
+        let pixels = u64::from(scene.settings.width) * u64::from(scene.settings.height);
+        // Sums and pass buffer (three f64 each), and the f32 copy written out.
+        estimate.add("AOVs", pixels * aovs as u64 * (24 + 24 + 12));
+    }
     let machine = available_memory().map(|m| (m, "MemAvailable in /proc/meminfo"));
     let flag = max_memory.map(|m| (m, "--max-memory"));
     let limit = match (machine, flag) {

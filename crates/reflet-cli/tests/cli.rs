@@ -338,3 +338,48 @@ fn sky_writes_an_equirectangular_exr_and_refuses_bad_values() {
     assert!(!dir.join("a.exr").exists() && !dir.join("a.png").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `--aov albedo,normal,depth` writes three linear EXRs beside the image, named after it; after an
+/// interrupted render resumed from its checkpoint (which holds the image only) they are the same bytes
+/// as an uninterrupted render's.
+#[test]
+fn aovs_are_written_beside_the_image_and_survive_resume() {
+    let dir = temp_dir("aov");
+    let scene = repo_root().join("scenes/cornell.toml");
+    let scene = scene.to_str().unwrap();
+    let small = ["--width", "24", "--height", "20", "--spp", "16"];
+    let mut args = vec!["render", scene, "-o", "out.png", "--aov", "albedo,normal,depth"];
+    args.extend(small);
+    let out = reflet(&args, &dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("AOVs: out.albedo.exr, out.normal.exr, out.depth.exr"), "{stdout}");
+    for name in ["albedo", "normal", "depth"] {
+        let bytes = std::fs::read(dir.join(format!("out.{name}.exr"))).unwrap();
+        assert_eq!(&bytes[..4], &[0x76, 0x2f, 0x31, 0x01], "out.{name}.exr is not OpenEXR");
+        let img = image::open(dir.join(format!("out.{name}.exr"))).unwrap().to_rgb32f();
+        assert_eq!(img.dimensions(), (24, 20));
+    }
+    // The centre sees the back wall (white, 0.73), 1 + 3.4 away, facing the camera.
+    let albedo = image::open(dir.join("out.albedo.exr")).unwrap().to_rgb32f();
+    let depth = image::open(dir.join("out.depth.exr")).unwrap().to_rgb32f();
+    let normal = image::open(dir.join("out.normal.exr")).unwrap().to_rgb32f();
+    assert!((albedo.get_pixel(12, 6).0[0] - 0.73).abs() < 1e-5, "{:?}", albedo.get_pixel(12, 6));
+    assert!((depth.get_pixel(12, 7).0[0] - 4.4).abs() < 0.05, "{:?}", depth.get_pixel(12, 7));
+    assert!((normal.get_pixel(12, 6).0[2] - 1.0).abs() < 1e-5, "{:?}", normal.get_pixel(12, 6));
+
+    let mut part = vec!["render", scene, "-o", "p.png", "--checkpoint", "r.ck", "--time-limit", "0s"];
+    part.extend(small);
+    assert!(reflet(&part, &dir).status.success());
+    let resumed = reflet(&["render", scene, "-o", "r.png", "--resume", "r.ck", "--aov", "depth,albedo,normal"], &dir);
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    assert_eq!(std::fs::read(dir.join("out.png")).unwrap(), std::fs::read(dir.join("r.png")).unwrap());
+    for name in ["albedo", "normal", "depth"] {
+        assert_eq!(
+            std::fs::read(dir.join(format!("out.{name}.exr"))).unwrap(),
+            std::fs::read(dir.join(format!("r.{name}.exr"))).unwrap(),
+            "{name} after resume"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -4,6 +4,7 @@
 //! each sample in its own pixel, so a pixel's value is the mean of its samples.
 
 use crate::color::{Rgb, srgb_encode};
+use crate::integrator::aov::Aov;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -130,6 +131,82 @@ impl Film {
             (Err(source), None) => Err(WriteError::Io { path: path.to_owned(), source }),
         }
     }
+}
+
+/// The auxiliary images of a render ([`Aov`]): per-pixel sums of each one's samples, taken with the
+/// image's own camera rays and passes, so each pixel's value is the mean over the same samples.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AovFilm {
+    width: u32,
+    height: u32,
+    aovs: Vec<Aov>,
+    /// Pixel-major: pixel i's sums of AOV j at `i * aovs.len() + j`.
+    sums: Vec<[f64; 3]>,
+    samples: u32,
+}
+
+impl AovFilm {
+    /// An empty film of the AOVs `aovs` (in that order, each once).
+    pub fn new(width: u32, height: u32, aovs: &[Aov]) -> Self {
+        let mut unique: Vec<Aov> = Vec::new();
+        for a in aovs {
+            if !unique.contains(a) {
+                unique.push(*a);
+            }
+        }
+        let n = width as usize * height as usize * unique.len();
+        AovFilm { width, height, aovs: unique, sums: vec![[0.0; 3]; n], samples: 0 }
+    }
+
+    /// The AOVs held, in order.
+    pub fn aovs(&self) -> &[Aov] {
+        &self.aovs
+    }
+
+    /// Samples per pixel accumulated so far.
+    pub fn samples_per_pixel(&self) -> u32 {
+        self.samples
+    }
+
+    /// Adds a pass of `spp` samples per pixel, given as sums laid out as the film's (pixel-major).
+    pub fn add_pass(&mut self, sums: &[[f64; 3]], spp: u32) {
+        assert_eq!(sums.len(), self.sums.len(), "pass and film sizes differ");
+        for (acc, s) in self.sums.iter_mut().zip(sums) {
+            acc[0] += s[0];
+            acc[1] += s[1];
+            acc[2] += s[2];
+        }
+        self.samples += spp;
+    }
+
+    /// The mean of `aov` per pixel, row-major, three channels each (`None` if the film does not hold it).
+    pub fn pixels(&self, aov: Aov) -> Option<Vec<[f32; 3]>> {
+        let j = self.aovs.iter().position(|&a| a == aov)?;
+        let k = self.aovs.len();
+        let n = f64::from(self.samples.max(1));
+        Some(
+            self.sums
+                .iter()
+                .skip(j)
+                .step_by(k)
+                .map(|s| [(s[0] / n) as f32, (s[1] / n) as f32, (s[2] / n) as f32])
+                .collect(),
+        )
+    }
+
+    /// Writes `aov` to `path` as a linear float OpenEXR file, atomically.
+    pub fn write(&self, aov: Aov, path: &Path) -> Result<(), WriteError> {
+        let pixels = self.pixels(aov).expect("the film holds this AOV");
+        let data: Vec<f32> = pixels.into_iter().flatten().collect();
+        write_exr(path, self.width, self.height, &data)
+    }
+}
+
+/// The file an AOV of the image `output` is written to: beside it, `NAME.AOV.exr` (`out.png` →
+/// `out.albedo.exr`, `out.normal.exr`, `out.depth.exr`).
+pub fn aov_path(output: &Path, aov: Aov) -> PathBuf {
+    let stem = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "render".into());
+    output.with_file_name(format!("{stem}.{}.exr", aov.name()))
 }
 
 /// Writes `width × height` linear RGB pixels (row-major, three `f32` each) to `path` as a 32-bit float

@@ -11,7 +11,8 @@
 //! sample's work. After every completed pass the caller's `after_pass` hook sees the film, and may stop the
 //! render there (a time limit) or save it (a checkpoint).
 
-use crate::film::Film;
+use crate::film::{AovFilm, Film};
+use crate::integrator::aov::Aov;
 use crate::sampling::{PixelStrata, SampleStream, SamplerKind, pixel_key};
 use crate::scene::Scene;
 use glam::Vec2;
@@ -79,15 +80,81 @@ pub fn render_with(
     cancel: &AtomicBool,
     after_pass: &mut dyn FnMut(&Film, &RenderReport) -> ControlFlow<()>,
 ) -> RenderReport {
+    render_with_aovs(scene, film, None, progress, cancel, after_pass)
+}
+
+/// [`render_with`], also taking the auxiliary images of `aovs` with the same samples, pass for pass.
+///
+/// When `film` already holds passes that `aovs` does not (a render resumed from a checkpoint, which keeps
+/// the image only), their AOV samples are taken first, pass by pass as they were, so the AOVs end as an
+/// uninterrupted render's, bit for bit. If the render is cancelled during that, it stops there with the
+/// film untouched and the AOVs behind it ([`AovFilm::samples_per_pixel`] tells).
+pub fn render_with_aovs(
+    scene: &Scene,
+    film: &mut Film,
+    mut aovs: Option<&mut AovFilm>,
+    progress: &(dyn Fn(Progress) + Sync),
+    cancel: &AtomicBool,
+    after_pass: &mut dyn FnMut(&Film, &RenderReport) -> ControlFlow<()>,
+) -> RenderReport {
     let (width, height) = (film.width(), film.height());
     assert_eq!((width, height), (scene.settings.width, scene.settings.height), "film and scene sizes differ");
     let spp = scene.settings.spp;
     let step = pass_size(spp);
     let strata = PixelStrata::new(spp);
-    let mut pass = vec![[0.0f64; 3]; width as usize * height as usize];
+    let pixels = width as usize * height as usize;
+    let mut pass = vec![[0.0f64; 3]; pixels];
+    let kinds: Vec<Aov> = aovs.as_ref().map_or(Vec::new(), |a| a.aovs().to_vec());
+    let mut aov_pass = vec![[0.0f64; 3]; pixels * kinds.len()];
     let mut report = RenderReport { samples_per_pixel: film.samples_per_pixel(), ..Default::default() };
     let total_pixel_samples = u64::from(spp) * u64::from(width) * u64::from(height);
     let done = AtomicU64::new(u64::from(film.samples_per_pixel()) * u64::from(width) * u64::from(height));
+    let band_pixels = (width * BAND_ROWS) as usize;
+
+    // One pass of samples `first..first + count` over the whole image into the pass buffers, the image's
+    // only if `radiance`; `None` if cancelled.
+    let run_pass = |first: u32, count: u32, radiance: bool, pass: &mut Vec<[f64; 3]>, aov_pass: &mut Vec<[f64; 3]>| {
+        let aov_bands: Vec<Option<&mut [[f64; 3]]>> = if kinds.is_empty() {
+            (0..pass.len().div_ceil(band_pixels)).map(|_| None).collect()
+        } else {
+            aov_pass.chunks_mut(band_pixels * kinds.len()).map(Some).collect()
+        };
+        let bands: Vec<BandResult> = pass
+            .par_chunks_mut(band_pixels)
+            .zip(aov_bands.into_par_iter())
+            .enumerate()
+            .map(|(band, (sums, aov_sums))| {
+                let aov = aov_sums.map(|s| (kinds.as_slice(), s));
+                let job = Band { y0: band as u32 * BAND_ROWS, samples: first..first + count, radiance };
+                let band_samples = u64::from(count) * sums.len() as u64;
+                let result = render_band(scene, &strata, &job, sums, aov, cancel);
+                if result.cancelled || !radiance {
+                    return result;
+                }
+                let now = done.fetch_add(band_samples, Ordering::Relaxed);
+                progress(Progress {
+                    samples_done: first,
+                    samples_total: spp,
+                    fraction: (now + band_samples) as f64 / total_pixel_samples as f64,
+                });
+                result
+            })
+            .collect();
+        (!bands.iter().any(|b| b.cancelled)).then_some(bands)
+    };
+
+    // AOVs behind the film (a resumed render): catch up, pass by pass.
+    if let Some(a) = aovs.as_deref_mut() {
+        while a.samples_per_pixel() < film.samples_per_pixel() {
+            let first = a.samples_per_pixel();
+            let count = step.min(film.samples_per_pixel() - first);
+            if cancel.load(Ordering::Relaxed) || run_pass(first, count, false, &mut pass, &mut aov_pass).is_none() {
+                report.cancelled = true;
+                return report;
+            }
+            a.add_pass(&aov_pass, count);
+        }
+    }
 
     while film.samples_per_pixel() < spp {
         if cancel.load(Ordering::Relaxed) {
@@ -96,27 +163,10 @@ pub fn render_with(
         }
         let first = film.samples_per_pixel();
         let count = step.min(spp - first);
-        let bands: Vec<BandResult> = pass
-            .par_chunks_mut((width * BAND_ROWS) as usize)
-            .enumerate()
-            .map(|(band, sums)| {
-                let result = render_band(scene, &strata, band as u32 * BAND_ROWS, sums, first..first + count, cancel);
-                if result.cancelled {
-                    return result;
-                }
-                let now = done.fetch_add(u64::from(count) * (sums.len() as u64), Ordering::Relaxed);
-                progress(Progress {
-                    samples_done: first,
-                    samples_total: spp,
-                    fraction: (now + u64::from(count) * sums.len() as u64) as f64 / total_pixel_samples as f64,
-                });
-                result
-            })
-            .collect();
-        if bands.iter().any(|b| b.cancelled) {
+        let Some(bands) = run_pass(first, count, true, &mut pass, &mut aov_pass) else {
             report.cancelled = true;
             break;
-        }
+        };
         for b in &bands {
             report.rays += b.rays;
             report.invalid_samples += b.invalid;
@@ -125,6 +175,9 @@ pub fn render_with(
             }
         }
         film.add_pass(&pass, count);
+        if let Some(a) = aovs.as_deref_mut() {
+            a.add_pass(&aov_pass, count);
+        }
         report.passes += 1;
         report.samples_per_pixel = film.samples_per_pixel();
         if film.samples_per_pixel() < spp && after_pass(film, &report).is_break() {
@@ -144,25 +197,34 @@ struct BandResult {
     cancelled: bool,
 }
 
-/// Renders samples `samples` of every pixel of the band starting at row `y0` into `sums`, unless
-/// `cancel` is raised (checked before each sample).
+/// What a band task renders: its first row, the samples, and whether the image's radiance (or only AOVs).
+struct Band {
+    y0: u32,
+    samples: std::ops::Range<u32>,
+    radiance: bool,
+}
+
+/// Renders samples `job.samples` of every pixel of the band starting at row `job.y0` into `sums`
+/// (radiance, when `job.radiance`) and `aov` (the AOVs asked for, pixel-major), unless `cancel` is
+/// raised (checked before each sample).
 fn render_band(
     scene: &Scene,
     strata: &PixelStrata,
-    y0: u32,
+    job: &Band,
     sums: &mut [[f64; 3]],
-    samples: std::ops::Range<u32>,
+    mut aov: Option<(&[Aov], &mut [[f64; 3]])>,
     cancel: &AtomicBool,
 ) -> BandResult {
     let width = scene.settings.width;
     let seed = scene.settings.seed;
     let mut result = BandResult::default();
     for (i, sum) in sums.iter_mut().enumerate() {
-        let (x, y) = (i as u32 % width, y0 + i as u32 / width);
+        let (x, y) = (i as u32 % width, job.y0 + i as u32 / width);
         let pixel = u64::from(y) * u64::from(width) + u64::from(x);
         let key = pixel_key(seed, pixel);
         let mut acc = [0.0f64; 3];
-        for s in samples.clone() {
+        let mut aov_acc = [[0.0f64; 3]; Aov::ALL.len()];
+        for s in job.samples.clone() {
             if cancel.load(Ordering::Relaxed) {
                 result.cancelled = true;
                 return result;
@@ -185,6 +247,18 @@ fn render_band(
                 }
             };
             let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + offset);
+            if let Some((kinds, _)) = &aov {
+                let a = crate::integrator::aov::sample(scene, &ray, key, s);
+                for (j, &kind) in kinds.iter().enumerate() {
+                    let v = a.get(kind);
+                    aov_acc[j][0] += f64::from(v.x);
+                    aov_acc[j][1] += f64::from(v.y);
+                    aov_acc[j][2] += f64::from(v.z);
+                }
+            }
+            if !job.radiance {
+                continue;
+            }
             let radiance = scene.integrator.li(scene, &ray, &mut sampler);
             result.rays += u64::from(radiance.rays);
             let v = radiance.value;
@@ -198,6 +272,10 @@ fn render_band(
             }
         }
         *sum = acc;
+        if let Some((kinds, out)) = aov.as_mut() {
+            let k = kinds.len();
+            out[i * k..(i + 1) * k].copy_from_slice(&aov_acc[..k]);
+        }
     }
     result
 }

@@ -93,6 +93,11 @@ impl CookTorrance {
         self.ms_colour != Rgb::ZERO
     }
 
+    /// The base colour: the diffuse albedo and F0 mixed by metalness, (1 − m) ρ + m F0.
+    pub fn base_colour(&self) -> Rgb {
+        self.diffuse.reflectance * (1.0 - self.metalness) + self.specular * self.metalness
+    }
+
     fn ggx(&self) -> Ggx {
         Ggx { ax: self.alpha, ay: self.alpha }
     }

@@ -243,6 +243,29 @@ impl Bsdf {
         }
     }
 
+    /// The model's base colour, in [0, 1] per channel: what the albedo AOV shows (the "albedo" a denoiser
+    /// such as Open Image Denoise takes). The diffuse reflectance of the diffuse models (Lambert,
+    /// Oren-Nayar, EON; plastic's and rough-plastic's `diffuse`), the base colour of the metalness models
+    /// ((1 − m) ρ + m F0 for Cook-Torrance, glTF's `base_color`), a conductor's reflectance at normal
+    /// incidence F(1), a mirror's reflectance and glass's transmittance (the integrator follows delta
+    /// surfaces, multiplying these, to the first non-delta one).
+    pub fn base_colour(&self) -> Rgb {
+        match self {
+            Bsdf::Lambert(b) => b.reflectance,
+            Bsdf::OrenNayar(b) => b.reflectance,
+            Bsdf::Fujii(b) => b.reflectance,
+            Bsdf::Eon(b) => b.reflectance,
+            Bsdf::Plastic(b) => b.diffuse,
+            Bsdf::CookTorrance(b) => b.base_colour(),
+            Bsdf::Conductor(b) => b.fresnel.eval(1.0),
+            Bsdf::MetalRough(b) => b.base_color,
+            Bsdf::RoughPlastic(b) => b.diffuse,
+            Bsdf::Mirror(b) => b.reflectance,
+            Bsdf::Dielectric(b) => b.transmittance,
+        }
+        .clamp(Rgb::ZERO, Rgb::ONE)
+    }
+
     /// A short name of the model, as the scene file spells its type.
     pub fn name(&self) -> &'static str {
         match self {

@@ -1,5 +1,6 @@
 //! Integrators: the radiance arriving along a camera ray.
 
+pub mod aov;
 pub mod direct;
 pub mod path;
 

@@ -1072,6 +1072,27 @@ mod tests {
         }
     }
 
+    /// The albedo AOV's base colours, against the parameters (and, for gold, R₀ = ((n − 1)² + κ²) /
+    /// ((n + 1)² + κ²) of docs/materials.md's table).
+    #[test]
+    fn base_colours() {
+        use glam::Vec3;
+        for (text, expected) in [
+            ("type = \"lambert\"\nreflectance = [0.3, 0.2, 0.1]", Vec3::new(0.3, 0.2, 0.1)),
+            ("type = \"oren-nayar\"\nsigma = 0.3\nreflectance = 0.6", Vec3::splat(0.6)),
+            ("type = \"plastic\"\ndiffuse = 0.4\nspecular = 0.1", Vec3::splat(0.4)),
+            ("type = \"cook-torrance\"\ndiffuse = 0.5\nspecular = 0.9\nmetalness = 0.5", Vec3::splat(0.7)),
+            ("type = \"conductor\"\nmetal = \"gold\"", Vec3::new(0.962, 0.837, 0.394)),
+            ("type = \"metal-rough\"\nbase_color = [0.8, 0.1, 0.1]\nmetallic = 0.3", Vec3::new(0.8, 0.1, 0.1)),
+            ("type = \"rough-plastic\"\ndiffuse = [0.1, 0.5, 0.2]", Vec3::new(0.1, 0.5, 0.2)),
+            ("type = \"mirror\"\nreflectance = 0.9", Vec3::splat(0.9)),
+            ("type = \"glass\"\ntransmittance = [1, 0.9, 0.8]", Vec3::new(1.0, 0.9, 0.8)),
+        ] {
+            let c = build(text).unwrap().base_colour();
+            assert!((c - expected).abs().max_element() < 1e-3, "{text}: {c} vs {expected}");
+        }
+    }
+
     #[test]
     fn multiscatter_defaults() {
         let on = |text: &str| match build(text).unwrap() {
