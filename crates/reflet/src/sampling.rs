@@ -42,12 +42,17 @@ pub enum SamplerKind {
 }
 
 /// The random numbers of one pixel sample, drawn dimension after dimension.
+///
+/// A Sobol stream computes its dimensions four at a time (`sobol_burley::sample_4d`, which gives exactly
+/// the values of four calls of `sample` in about the time of one) and hands them out one by one.
 #[derive(Clone, Debug)]
 pub struct SampleStream {
     key: u64,
     dimension: u32,
     /// `Some(index)` for a Sobol stream.
     sobol_index: Option<u32>,
+    /// The values of the set of four Sobol dimensions `4 · set.0 … 4 · set.0 + 3`.
+    set: (u32, [f32; 4]),
 }
 
 impl SampleStream {
@@ -60,7 +65,7 @@ impl SampleStream {
     /// [`SampleStream::new`], with the per-pixel part of the hashing done once.
     #[inline]
     pub fn for_pixel(key: u64, sample: u32) -> Self {
-        SampleStream { key: mix64(key ^ u64::from(sample)), dimension: 0, sobol_index: None }
+        SampleStream { key: mix64(key ^ u64::from(sample)), dimension: 0, sobol_index: None, set: (u32::MAX, [0.0; 4]) }
     }
 
     /// The Sobol stream of sample `sample` of the pixel whose [`pixel_key`] is `key`. Samples past
@@ -91,7 +96,10 @@ impl SampleStream {
             Some(index) if self.dimension < sobol_burley::NUM_DIMENSIONS => {
                 let d = self.dimension;
                 self.dimension += 1;
-                sobol_burley::sample(index, d, (self.key ^ (self.key >> 32)) as u32)
+                if self.set.0 != d >> 2 {
+                    self.set = (d >> 2, sobol_burley::sample_4d(index, d >> 2, (self.key ^ (self.key >> 32)) as u32));
+                }
+                self.set.1[(d & 3) as usize]
             }
             _ => u32_to_unit_f32(self.next_u32()),
         }
@@ -191,6 +199,28 @@ pub fn permute(mut i: u32, len: u32, pattern: u32) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Four dimensions at a time give exactly the values of one at a time, whatever the order of calls.
+    #[test]
+    fn sobol_sets_of_four_equal_single_dimensions() {
+        for sample in [0u32, 1, 7, 1000, 65_535] {
+            let key = pixel_key(3, 17);
+            let mut s = SampleStream::sobol(key, sample);
+            let seed = (s.key ^ (s.key >> 32)) as u32;
+            for d in 0..sobol_burley::NUM_DIMENSIONS {
+                assert_eq!(s.next_1d(), sobol_burley::sample(sample, d, seed), "sample {sample} dimension {d}");
+            }
+            // Past the table: independent numbers, as before.
+            assert!((0.0..1.0).contains(&s.next_1d()));
+        }
+        // A dimension skipped with next_u32 does not leave a stale set behind.
+        let mut s = SampleStream::sobol(pixel_key(1, 2), 5);
+        let seed = (s.key ^ (s.key >> 32)) as u32;
+        for _ in 0..5 {
+            s.next_u32();
+        }
+        assert_eq!(s.next_1d(), sobol_burley::sample(5, 5, seed));
+    }
 
     #[test]
     fn streams_are_reproducible_and_distinct() {
