@@ -153,7 +153,7 @@ fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Fa
             )));
         }
         let bsdf = built.bsdf;
-        out.push(lab_material(name.to_owned(), m.clone(), bsdf)?);
+        out.push(lab_material(name.to_owned(), m.model.clone(), bsdf)?);
     }
     Ok(out)
 }
