@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # Run a peer benchmark: `bash bench/peers/run.sh seed [options]`.
 #
-#   seed   reflet against Mitsuba 3 on the seed's figures (seed_figures.py; --help for options)
+#   seed     reflet against Mitsuba 3 on the seed's figures (seed_figures.py; --help for options)
+#   cornell  reflet against Mitsuba 3 on the Cornell box, equal spp and equal time (cornell.py)
 #
 # Sets up bench/peers/.venv first (setup.sh, fast when already done).
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 
-usage() { sed -n '2,5p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,6p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 
 [[ $# -ge 1 ]] || usage
 benchmark="$1"
@@ -16,6 +17,7 @@ shift
 
 case "$benchmark" in
     seed) script="$here/seed_figures.py" ;;
+    cornell) script="$here/cornell.py" ;;
     *) usage ;;
 esac
 
