@@ -3,7 +3,8 @@
 
 Usage (from the repository root):
 
-    python3 bench/peers/bvh.py [--rays 1000000] [--repeats 3] [--write-docs]
+    bash bench/peers/run.sh bvh [--rays 1000000] [--repeats 3] [--write-docs]
+    python3 bench/peers/bvh.py [--rays 1000000] [--repeats 3] [--write-docs]   (the same)
 
 It sets up its own virtual environment (bench/peers/.venv: embreex, numpy), builds the Rust side
 (`cargo build --release -p reflet-bench`), and for each mesh — the Stanford bunny from
@@ -31,12 +32,16 @@ VENV = ROOT / "bench" / "peers" / ".venv"
 def ensure_venv():
     """Re-runs this script inside bench/peers/.venv, creating it with embreex and numpy if needed."""
     python = VENV / "bin" / "python"
-    if Path(sys.prefix).resolve() == VENV.resolve():
-        return
-    if not python.exists():
-        subprocess.check_call([sys.executable, "-m", "venv", str(VENV)])
-        subprocess.check_call([str(python), "-m", "pip", "install", "-q", "embreex", "numpy"])
-    os.execv(str(python), [str(python), __file__, *sys.argv[1:]])
+    if Path(sys.prefix).resolve() != VENV.resolve():
+        if not python.exists():
+            subprocess.check_call([sys.executable, "-m", "venv", str(VENV)])
+        os.execv(str(python), [str(python), __file__, *sys.argv[1:]])
+    # The venv may have been made by setup.sh for Mitsuba alone.
+    try:
+        import embreex  # noqa: F401
+        import numpy  # noqa: F401
+    except ImportError:
+        subprocess.check_call([sys.executable, "-m", "pip", "install", "-q", "embreex", "numpy"])
 
 
 def embree(dir_, repeats):
@@ -144,7 +149,7 @@ def main():
             ours["mesh"] = label
             print(json.dumps(ours))
             results.append(ours)
-    cmd = "python3 bench/peers/bvh.py" + (f" --rays {args.rays}" if args.rays != 1_000_000 else "")
+    cmd = "bash bench/peers/run.sh bvh" + (f" --rays {args.rays}" if args.rays != 1_000_000 else "")
     text = table(results, args.rays, args.repeats, cmd)
     print(text)
     if args.write_docs:

@@ -3,13 +3,14 @@
 #
 #   seed     reflet against Mitsuba 3 on the seed's figures (seed_figures.py; --help for options)
 #   cornell  reflet against Mitsuba 3 on the Cornell box, equal spp and equal time (cornell.py)
+#   bvh      reflet's BVH against Embree 4 (embreex) and obvhs on the same rays (bvh.py)
 #
 # Sets up bench/peers/.venv first (setup.sh, fast when already done).
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 
-usage() { sed -n '2,6p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,7p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 
 [[ $# -ge 1 ]] || usage
 benchmark="$1"
@@ -18,6 +19,7 @@ shift
 case "$benchmark" in
     seed) script="$here/seed_figures.py" ;;
     cornell) script="$here/cornell.py" ;;
+    bvh) script="$here/bvh.py" ;;
     *) usage ;;
 esac
 

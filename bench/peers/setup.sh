@@ -2,7 +2,7 @@
 # Set up the environment for the peer benchmarks (bench/peers/).
 #
 # - installs Debian's libLLVM 19 if missing (Dr.Jit's LLVM backend loads it at run time);
-# - creates the virtual environment bench/peers/.venv with mitsuba and numpy.
+# - creates the virtual environment bench/peers/.venv with mitsuba, numpy and embreex (Embree 4).
 #
 # Idempotent: a second run only checks that everything is already there.
 # Use it as `bash bench/peers/setup.sh`; run.sh calls it for you.
@@ -13,7 +13,7 @@ venv="$here/.venv"
 libllvm=/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1
 
 # Python packages, pinned so a rerun measures the same peer.
-python_packages=(mitsuba==3.9.1 drjit==1.5.0 numpy)
+python_packages=(mitsuba==3.9.1 drjit==1.5.0 numpy embreex)
 
 if [[ ! -e "$libllvm" ]]; then
     echo "setup: installing libllvm19 (for Mitsuba's llvm_ad_rgb variant)" >&2
