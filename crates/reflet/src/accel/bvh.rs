@@ -1,13 +1,14 @@
 //! A bounding volume hierarchy: built as a binary tree with the binned surface area heuristic, then
-//! collapsed into a flat array of 4-wide nodes whose four child boxes are tested at once with SIMD.
+//! collapsed into a flat array of 8-wide nodes whose eight child boxes are tested at once with SIMD.
 //!
 //! * Build: binned SAH (Wald 2007, "On fast Construction of SAH-based Bounding Volume Hierarchies",
 //!   IEEE Symposium on Interactive Ray Tracing), 16 bins on each of the three axes, the two halves of
-//!   large nodes built in parallel (rayon). Primitives are never split.
-//! * Layout: the binary tree is collapsed into 4-wide nodes, each child slot taking the largest-area
-//!   grandchild until four slots are filled (the "BVH4" of Dammertz, Hanika & Keller 2008, "Shallow
-//!   Bounding Volume Hierarchies for Fast SIMD Ray Tracing of Incoherent Rays"); the nodes sit depth
-//!   first in one `Vec`, and a node's four boxes are stored as structure-of-arrays lanes.
+//!   large nodes built in parallel (rayon). Primitives are never split. A leaf of primitives tested a
+//!   block at a time (a mesh's triangle packets) costs the SAH its number of blocks.
+//! * Layout: the binary tree is collapsed into 8-wide nodes by the SAH-optimal dynamic programme of
+//!   Ylitie, Karras & Laine 2017 (which binary nodes become slots of which wide node); the nodes sit
+//!   depth first in one `Vec`, and a node's eight boxes are stored as structure-of-arrays lanes, two
+//!   `Vec4` halves per plane.
 //! * Traversal: nearest child first, children farther than the closest hit so far are skipped when
 //!   popped; shadow rays stop at the first hit. The slab test takes the far distance times
 //!   `1 + 2γ₃` so no hit is lost to rounding (Ize 2013, "Robust BVH Ray Traversal", JCGT 2(2)).
@@ -20,10 +21,18 @@ use glam::{Vec3, Vec4};
 
 /// Bins per axis of the SAH sweep.
 const BINS: usize = 16;
-/// The most primitives one leaf holds.
-pub const MAX_LEAF: usize = 4;
-/// Cost of one node visit relative to one primitive intersection, for the SAH.
+/// The most primitives one leaf holds (the leaf reference's 4-bit count).
+pub const MAX_LEAF: usize = 16;
+/// The leaf size of [`Bvh::build`].
+pub const DEFAULT_LEAF: usize = 4;
+/// Children per node.
+pub const WIDTH: usize = 8;
+/// Cost of one node visit relative to one primitive intersection, for the SAH of leaves of single
+/// primitives.
 const TRAVERSAL_COST: f32 = 1.5;
+/// Cost of one node visit relative to one block test, for the SAH of leaves of blocks
+/// ([`Bvh::build_blocked`]).
+const BLOCK_TRAVERSAL_COST: f32 = 1.0;
 /// Below this many primitives a subtree is built on the calling thread.
 const PARALLEL_THRESHOLD: usize = 16 * 1024;
 /// Past this depth, nodes are split at the median (a bounded depth whatever the input).
@@ -36,22 +45,23 @@ const EMPTY_CHILD: u32 = u32::MAX;
 /// 1 + 2γ₃ with γₙ = n ε / (1 − n ε), ε = 2⁻²⁴ (Ize 2013).
 const ROBUST_FAR: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
-/// Four child boxes and their references.
+/// Eight child boxes and their references.
 ///
-/// `bounds` holds `[min x, max x, min y, max y, min z, max z]`, one lane per child. A child reference is
-/// a node index, or `LEAF_BIT | count − 1 << 27 | first` for a leaf of at most 16 primitives, or
-/// `EMPTY_CHILD`, whose box is empty (min +∞, max −∞) and so never hit.
+/// `bounds[k][h]` holds plane `k` of `[min x, max x, min y, max y, min z, max z]` for children
+/// `4h … 4h + 3`, one lane per child. A child reference is a node index, or `LEAF_BIT | count − 1 << 27
+/// | first` for a leaf of at most 16 primitives, or `EMPTY_CHILD`, whose box is empty (min +∞, max −∞)
+/// and so never hit. 224 bytes, aligned to start a cache line.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(32))]
-pub struct Node4 {
-    bounds: [Vec4; 6],
-    children: [u32; 4],
+#[repr(C, align(64))]
+pub struct Node8 {
+    bounds: [[Vec4; 2]; 6],
+    children: [u32; WIDTH],
 }
 
 /// A bounding volume hierarchy over primitives known only by their boxes.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Bvh {
-    nodes: Vec<Node4>,
+    nodes: Vec<Node8>,
     order: Vec<u32>,
     bounds: Aabb,
 }
@@ -86,7 +96,7 @@ impl TraversalRay {
 /// Build statistics.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BvhStats {
-    /// 4-wide nodes.
+    /// 8-wide nodes.
     pub nodes: usize,
     /// Leaves.
     pub leaves: usize,
@@ -101,13 +111,14 @@ impl Bvh {
         self.nodes.is_empty()
     }
 
-    /// Builds the hierarchy over primitives with boxes `bounds`. Empty boxes are allowed (they are
-    /// never hit); non-finite boxes must be filtered out by the caller.
+    /// Builds the hierarchy over primitives with boxes `bounds`, leaves of at most [`DEFAULT_LEAF`].
+    /// Empty boxes are allowed (they are never hit); non-finite boxes must be filtered out by the
+    /// caller.
     ///
     /// # Panics
     /// If there are more than [`MAX_PRIMITIVES`] primitives.
     pub fn build(bounds: &[Aabb]) -> Bvh {
-        Self::build_with_leaf_size(bounds, MAX_LEAF)
+        Self::build_with_leaf_size(bounds, DEFAULT_LEAF)
     }
 
     /// [`Bvh::build`] with leaves of at most `max_leaf` primitives (1 … [`MAX_LEAF`]). The scene's top
@@ -115,6 +126,18 @@ impl Bvh {
     /// mesh's is a whole traversal), and the walls of a room overlap in boxes so much that the SAH
     /// would otherwise keep them together in a leaf every ray has to test one by one.
     pub fn build_with_leaf_size(bounds: &[Aabb], max_leaf: usize) -> Bvh {
+        Self::build_impl(bounds, max_leaf, 1, TRAVERSAL_COST)
+    }
+
+    /// [`Bvh::build_with_leaf_size`] for primitives tested `block` at a time (a mesh's SIMD triangle
+    /// packets): the SAH counts a leaf of `n` primitives as ⌈n / block⌉ tests, so leaves fill their
+    /// blocks.
+    pub fn build_blocked(bounds: &[Aabb], max_leaf: usize, block: usize) -> Bvh {
+        assert!(block >= 1, "block size out of range");
+        Self::build_impl(bounds, max_leaf, block, if block == 1 { TRAVERSAL_COST } else { BLOCK_TRAVERSAL_COST })
+    }
+
+    fn build_impl(bounds: &[Aabb], max_leaf: usize, block: usize, traversal_cost: f32) -> Bvh {
         assert!((1..=MAX_LEAF).contains(&max_leaf), "leaf size out of range");
         assert!(bounds.len() <= MAX_PRIMITIVES, "too many primitives for one BVH");
         let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
@@ -122,12 +145,12 @@ impl Bvh {
             return Bvh { nodes: Vec::new(), order, bounds: Aabb::EMPTY };
         }
         let centroids: Vec<Vec3> = bounds.iter().map(|b| if b.is_empty() { Vec3::ZERO } else { b.center() }).collect();
-        let prims = Prims { bounds, centroids: &centroids, max_leaf };
+        let prims = Prims { bounds, centroids: &centroids, max_leaf, block: block as u32, traversal_cost };
         let mut tree = Vec::with_capacity(2 * bounds.len() / 2 + 1);
         build_binary(&prims, &mut order, 0, 0, &mut tree);
         let root_bounds = tree[0].bounds;
-        let mut nodes = Vec::with_capacity(tree.len() / 2 + 1);
-        collapse(&tree, 0, &mut nodes);
+        let mut nodes = Vec::with_capacity(tree.len() / 4 + 1);
+        Collapse::plan(&tree, &prims).write(0, &mut nodes);
         Bvh { nodes, order, bounds: root_bounds }
     }
 
@@ -141,14 +164,33 @@ impl Bvh {
         &self.order
     }
 
+    /// Every leaf's range `(first, count)`, in no particular order.
+    pub fn leaves(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.nodes.iter().flat_map(|n| n.children).filter(|&c| is_leaf_code(c)).map(leaf_range)
+    }
+
+    /// Replaces every leaf's range `(first, count)` by `f(first, count)`, so that the leaf callback of
+    /// [`Bvh::traverse`] receives the new pair: a caller that stores its primitives in blocks hands out
+    /// block ranges. The new `count` must be 1 … [`MAX_LEAF`] and `first` below [`MAX_PRIMITIVES`].
+    pub fn relabel_leaves(&mut self, mut f: impl FnMut(usize, usize) -> (usize, usize)) {
+        for node in &mut self.nodes {
+            for c in &mut node.children {
+                if is_leaf_code(*c) {
+                    let (first, count) = leaf_range(*c);
+                    let (first, count) = f(first, count);
+                    assert!((1..=MAX_LEAF).contains(&count) && first < MAX_PRIMITIVES, "leaf range out of range");
+                    *c = leaf_code(first as u32, count as u32);
+                }
+            }
+        }
+    }
+
     /// Node count, leaf count and memory.
     pub fn stats(&self) -> BvhStats {
-        let leaves =
-            self.nodes.iter().flat_map(|n| n.children).filter(|&c| c != EMPTY_CHILD && c & LEAF_BIT != 0).count();
         BvhStats {
             nodes: self.nodes.len(),
-            leaves,
-            bytes: self.nodes.len() * std::mem::size_of::<Node4>() + self.order.len() * 4,
+            leaves: self.leaves().count(),
+            bytes: self.nodes.len() * std::mem::size_of::<Node8>() + self.order.len() * 4,
         }
     }
 
@@ -184,10 +226,20 @@ impl Bvh {
         let mut sp = 0usize;
         // Deeper than STACK entries only for pathological trees; kept correct, never fast.
         let mut spill: Vec<(u32, f32)> = Vec::new();
+        macro_rules! push {
+            ($e:expr) => {
+                if sp < STACK {
+                    stack[sp] = $e;
+                    sp += 1;
+                } else {
+                    spill.push($e);
+                }
+            };
+        }
         let mut found = false;
         let [ox, oy, oz] = ray.origin;
         let [ix, iy, iz] = ray.inv_dir;
-        // Lane indices known to be in 0..6, so the bounds checks fold away.
+        // Plane indices known to be in 0..6, so the bounds checks fold away.
         let (nx, ny, nz) = (ray.octant & 1, 2 + ((ray.octant >> 1) & 1), 4 + ((ray.octant >> 2) & 1));
         let (fx, fy, fz) = (nx ^ 1, ny ^ 1, nz ^ 1);
         let mut current = 0u32;
@@ -195,44 +247,63 @@ impl Bvh {
             if current & LEAF_BIT == 0 {
                 let node = &self.nodes[current as usize];
                 let b = &node.bounds;
-                let t_near = ((b[nx] - ox) * ix).max((b[ny] - oy) * iy).max((b[nz] - oz) * iz).max(Vec4::ZERO);
-                let t_far = ((b[fx] - ox) * ix).min((b[fy] - oy) * iy).min((b[fz] - oz) * iz).min(Vec4::splat(*t_max))
-                    * ROBUST_FAR;
-                let mask = t_near.cmple(t_far).bitmask();
+                let t_max4 = Vec4::splat(*t_max);
+                let slab = |h: usize| {
+                    let t_near = ((b[nx][h] - ox) * ix).max((b[ny][h] - oy) * iy).max((b[nz][h] - oz) * iz).max(Vec4::ZERO);
+                    let t_far =
+                        ((b[fx][h] - ox) * ix).min((b[fy][h] - oy) * iy).min((b[fz][h] - oz) * iz).min(t_max4) * ROBUST_FAR;
+                    (t_near, t_near.cmple(t_far).bitmask())
+                };
+                let (near_lo, mask_lo) = slab(0);
+                let (near_hi, mask_hi) = slab(1);
+                let mut mask = mask_lo | mask_hi << 4;
                 if mask != 0 {
-                    let t_near = t_near.to_array();
-                    let mut hits = [(0u32, 0.0f32); 4];
-                    let mut n = 0;
-                    for (i, (&child, &t)) in node.children.iter().zip(&t_near).enumerate() {
-                        if mask & (1 << i) != 0 {
-                            hits[n] = (child, t);
-                            n += 1;
+                    let [a0, a1, a2, a3] = near_lo.to_array();
+                    let [a4, a5, a6, a7] = near_hi.to_array();
+                    let t_near = [a0, a1, a2, a3, a4, a5, a6, a7];
+                    let i = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    let first = (node.children[i], t_near[i]);
+                    if mask == 0 {
+                        current = first.0;
+                        continue;
+                    }
+                    let j = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    let second = (node.children[j], t_near[j]);
+                    if mask == 0 {
+                        // Two children: the nearer now, the other on the stack.
+                        let (near, far) = if second.1 < first.1 { (second, first) } else { (first, second) };
+                        push!(far);
+                        current = near.0;
+                        continue;
+                    }
+                    let mut hits = [(0u32, 0.0f32); WIDTH];
+                    hits[0] = first;
+                    hits[1] = second;
+                    let mut n = 2;
+                    while mask != 0 {
+                        let k = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        hits[n] = (node.children[k], t_near[k]);
+                        n += 1;
+                    }
+                    // Farthest first, so the nearest is taken now and the others popped in order.
+                    for i in 1..n {
+                        let mut j = i;
+                        while j > 0 && hits[j - 1].1 < hits[j].1 {
+                            hits.swap(j - 1, j);
+                            j -= 1;
                         }
                     }
-                    if n > 1 {
-                        // Farthest first, so the nearest is taken now and the others popped in order.
-                        for i in 1..n {
-                            let mut j = i;
-                            while j > 0 && hits[j - 1].1 < hits[j].1 {
-                                hits.swap(j - 1, j);
-                                j -= 1;
-                            }
-                        }
-                        for &h in &hits[..n - 1] {
-                            if sp < STACK {
-                                stack[sp] = h;
-                                sp += 1;
-                            } else {
-                                spill.push(h);
-                            }
-                        }
+                    for &h in &hits[..n - 1] {
+                        push!(h);
                     }
                     current = hits[n - 1].0;
                     continue;
                 }
             } else {
-                let first = (current & ((1 << 27) - 1)) as usize;
-                let count = ((current >> 27) & 0xF) as usize + 1;
+                let (first, count) = leaf_range(current);
                 if leaf(first, count, t_max) {
                     found = true;
                     if ANY_HIT {
@@ -263,6 +334,17 @@ struct Prims<'a> {
     bounds: &'a [Aabb],
     centroids: &'a [Vec3],
     max_leaf: usize,
+    /// Primitives tested at once: a leaf of `n` costs ⌈n / block⌉.
+    block: u32,
+    /// Cost of a node visit, in tests.
+    traversal_cost: f32,
+}
+
+impl Prims<'_> {
+    #[inline]
+    fn blocks(&self, n: u32) -> f32 {
+        n.div_ceil(self.block) as f32
+    }
 }
 
 /// A node of the binary tree built first: a leaf holds `b` primitives from position `a`; an inner node
@@ -389,7 +471,7 @@ fn split(prims: &Prims, order: &mut [u32], bounds: &Aabb, centroid_bounds: &Aabb
         for k in (1..BINS).rev() {
             acc = acc.union(bins[k].bounds);
             n += bins[k].count;
-            right_cost[k] = acc.half_area() * n as f32;
+            right_cost[k] = acc.half_area() * prims.blocks(n);
         }
         let (mut acc, mut n) = (Aabb::EMPTY, 0u32);
         for k in 0..BINS - 1 {
@@ -398,15 +480,15 @@ fn split(prims: &Prims, order: &mut [u32], bounds: &Aabb, centroid_bounds: &Aabb
             if n == 0 || n as usize == count {
                 continue;
             }
-            let cost = acc.half_area() * n as f32 + right_cost[k + 1];
+            let cost = acc.half_area() * prims.blocks(n) + right_cost[k + 1];
             if cost < best.0 {
                 best = (cost, axis, k);
             }
         }
     }
     let area = bounds.half_area();
-    let leaf_cost = count as f32;
-    let split_cost = TRAVERSAL_COST + if area > 0.0 { best.0 / area } else { 0.0 };
+    let leaf_cost = prims.blocks(count as u32);
+    let split_cost = prims.traversal_cost + if area > 0.0 { best.0 / area } else { 0.0 };
     if best.0.is_infinite() {
         return (count > prims.max_leaf).then_some(count / 2);
     }
@@ -424,49 +506,114 @@ fn split(prims: &Prims, order: &mut [u32], bounds: &Aabb, centroid_bounds: &Aabb
     Some(mid)
 }
 
-/// Writes the 4-wide node for binary node `index` (an inner node, or a root leaf) and its subtree.
-fn collapse(tree: &[BinaryNode], index: u32, nodes: &mut Vec<Node4>) -> u32 {
-    let mut slots: Vec<u32> = if tree[index as usize].is_leaf() {
-        vec![index]
-    } else {
-        let n = &tree[index as usize];
-        vec![n.a, n.b & !LEAF_BIT]
-    };
-    // Open the inner slot of largest area until four slots are filled.
-    while slots.len() < 4 {
-        let best =
-            slots.iter().enumerate().filter(|&(_, &s)| !tree[s as usize].is_leaf()).max_by(|a, b| {
-                tree[*a.1 as usize].bounds.half_area().total_cmp(&tree[*b.1 as usize].bounds.half_area())
-            });
-        let Some((k, &s)) = best else { break };
-        let n = &tree[s as usize];
-        slots[k] = n.a;
-        slots.push(n.b & !LEAF_BIT);
+/// How the binary tree becomes 8-wide nodes: the dynamic programme of Ylitie, Karras & Laine 2017
+/// ("Efficient Incoherent Ray Traversal on GPUs Through Compressed Wide BVHs", HPG), which chooses
+/// for every binary node the cheapest way (by the SAH) to stand for its subtree with at most `i`
+/// child slots, `i` = 1 … 8, so that wide nodes fill their slots where that pays.
+struct Collapse<'a> {
+    tree: &'a [BinaryNode],
+    /// `pick[n][i − 1]` for `i` slots (`i` ≥ 2): 0 to take `n` as one slot, else `j << 4 | k` to give
+    /// `k` slots to the left child and `j − k` to the right. `pick[n][0]`: the split `k` of the 8
+    /// slots of the wide node made at `n`.
+    pick: Vec<[u8; WIDTH]>,
+}
+
+impl<'a> Collapse<'a> {
+    fn plan(tree: &'a [BinaryNode], prims: &Prims) -> Self {
+        // Children come after their parent in `tree`, so one backward pass sees them first.
+        let mut cost = vec![[0.0f32; WIDTH]; tree.len()];
+        let mut pick = vec![[0u8; WIDTH]; tree.len()];
+        for n in (0..tree.len()).rev() {
+            let node = &tree[n];
+            let area = node.bounds.half_area();
+            if node.is_leaf() {
+                cost[n] = [area * prims.blocks(node.b); WIDTH];
+                continue;
+            }
+            let (cl, cr) = (cost[node.a as usize], cost[(node.b & !LEAF_BIT) as usize]);
+            // dist[j]: the cheapest split of j slots between the two children.
+            let mut dist = [f32::INFINITY; WIDTH + 1];
+            let mut split = [1u8; WIDTH + 1];
+            for j in 2..=WIDTH {
+                for k in 1..j {
+                    let c = cl[k - 1] + cr[j - k - 1];
+                    if c < dist[j] {
+                        dist[j] = c;
+                        split[j] = k as u8;
+                    }
+                }
+            }
+            let mut best = area * prims.traversal_cost + dist[WIDTH];
+            let mut best_pick = 0u8;
+            cost[n][0] = best;
+            pick[n][0] = split[WIDTH];
+            for i in 2..=WIDTH {
+                if dist[i] < best {
+                    best = dist[i];
+                    best_pick = (i as u8) << 4 | split[i];
+                }
+                cost[n][i - 1] = best;
+                pick[n][i - 1] = best_pick;
+            }
+        }
+        Collapse { tree, pick }
     }
-    let me = nodes.len() as u32;
-    nodes.push(Node4 {
-        bounds: [
-            Vec4::INFINITY,
-            Vec4::NEG_INFINITY,
-            Vec4::INFINITY,
-            Vec4::NEG_INFINITY,
-            Vec4::INFINITY,
-            Vec4::NEG_INFINITY,
-        ],
-        children: [EMPTY_CHILD; 4],
-    });
-    for (lane, &s) in slots.iter().enumerate() {
-        let n = tree[s as usize];
-        let child = if n.is_leaf() { leaf_code(n.a, n.b) } else { collapse(tree, s, nodes) };
-        let node = &mut nodes[me as usize];
-        node.children[lane] = child;
-        let b = n.bounds;
-        for (axis, (lo, hi)) in [(b.min.x, b.max.x), (b.min.y, b.max.y), (b.min.z, b.max.z)].into_iter().enumerate() {
-            node.bounds[2 * axis][lane] = lo;
-            node.bounds[2 * axis + 1][lane] = hi;
+
+    /// The slots that stand for binary node `n` given at most `i` of them.
+    fn gather(&self, n: u32, i: usize, slots: &mut [u32; WIDTH], count: &mut usize) {
+        let node = &self.tree[n as usize];
+        let p = if node.is_leaf() || i == 1 { 0 } else { self.pick[n as usize][i - 1] };
+        if p == 0 {
+            slots[*count] = n;
+            *count += 1;
+        } else {
+            let (j, k) = ((p >> 4) as usize, (p & 15) as usize);
+            self.gather(node.a, k, slots, count);
+            self.gather(node.b & !LEAF_BIT, j - k, slots, count);
         }
     }
-    me
+
+    /// Writes the 8-wide node for binary node `n` (an inner node, or a root leaf) and its subtree.
+    fn write(&self, n: u32, nodes: &mut Vec<Node8>) -> u32 {
+        let tree = self.tree;
+        let mut slots = [0u32; WIDTH];
+        let mut count = 0;
+        let node = &tree[n as usize];
+        if node.is_leaf() {
+            slots[0] = n;
+            count = 1;
+        } else {
+            let k = self.pick[n as usize][0] as usize;
+            self.gather(node.a, k, &mut slots, &mut count);
+            self.gather(node.b & !LEAF_BIT, WIDTH - k, &mut slots, &mut count);
+        }
+        let me = nodes.len() as u32;
+        let (lo, hi) = ([Vec4::INFINITY; 2], [Vec4::NEG_INFINITY; 2]);
+        nodes.push(Node8 { bounds: [lo, hi, lo, hi, lo, hi], children: [EMPTY_CHILD; WIDTH] });
+        for (lane, &s) in slots[..count].iter().enumerate() {
+            let child = tree[s as usize];
+            let code = if child.is_leaf() { leaf_code(child.a, child.b) } else { self.write(s, nodes) };
+            let out = &mut nodes[me as usize];
+            out.children[lane] = code;
+            let b = child.bounds;
+            let (h, l) = (lane / 4, lane % 4);
+            for (axis, (lo, hi)) in [(b.min.x, b.max.x), (b.min.y, b.max.y), (b.min.z, b.max.z)].into_iter().enumerate()
+            {
+                out.bounds[2 * axis][h][l] = lo;
+                out.bounds[2 * axis + 1][h][l] = hi;
+            }
+        }
+        me
+    }
+}
+
+fn is_leaf_code(c: u32) -> bool {
+    c != EMPTY_CHILD && c & LEAF_BIT != 0
+}
+
+#[inline(always)]
+fn leaf_range(c: u32) -> (usize, usize) {
+    ((c & ((1 << 27) - 1)) as usize, ((c >> 27) & 0xF) as usize + 1)
 }
 
 fn leaf_code(first: u32, count: u32) -> u32 {
@@ -511,26 +658,67 @@ mod tests {
 
     #[test]
     fn every_primitive_sits_in_exactly_one_leaf() {
-        for max_leaf in [1, MAX_LEAF] {
-            for n in [1, 2, 3, 5, 17, 100, 1000, 40_000] {
+        for (max_leaf, block) in [(1, 1), (DEFAULT_LEAF, 1), (MAX_LEAF, 1), (8, 4), (MAX_LEAF, 4)] {
+            for n in [1, 2, 3, 5, 8, 9, 17, 100, 1000, 40_000] {
                 let boxes = row(n);
-                let bvh = Bvh::build_with_leaf_size(&boxes, max_leaf);
+                let bvh = Bvh::build_blocked(&boxes, max_leaf, block);
                 let mut seen = vec![0u32; n];
-                for node in &bvh.nodes {
-                    for &c in &node.children {
-                        if c != EMPTY_CHILD && c & LEAF_BIT != 0 {
-                            let first = (c & ((1 << 27) - 1)) as usize;
-                            let count = ((c >> 27) & 0xF) as usize + 1;
-                            assert!(count <= max_leaf, "a leaf of {count} > {max_leaf}");
-                            for pos in first..first + count {
-                                seen[bvh.order[pos] as usize] += 1;
-                            }
-                        }
+                for (first, count) in bvh.leaves() {
+                    assert!(count <= max_leaf, "a leaf of {count} > {max_leaf}");
+                    for pos in first..first + count {
+                        seen[bvh.order[pos] as usize] += 1;
                     }
                 }
                 assert!(seen.iter().all(|&s| s == 1), "n = {n}, leaves of at most {max_leaf}");
+                // Every node but the root is referenced exactly once, and no slot of a node is empty
+                // before a filled one.
+                let mut referenced = vec![0u32; bvh.nodes.len()];
+                for node in &bvh.nodes {
+                    let filled = node.children.iter().take_while(|&&c| c != EMPTY_CHILD).count();
+                    assert!(node.children[filled..].iter().all(|&c| c == EMPTY_CHILD));
+                    for &c in &node.children[..filled] {
+                        if c & LEAF_BIT == 0 {
+                            referenced[c as usize] += 1;
+                        }
+                    }
+                }
+                assert_eq!(referenced[0], 0);
+                assert!(referenced[1..].iter().all(|&r| r == 1), "n = {n}");
             }
         }
+    }
+
+    #[test]
+    fn nodes_are_filled_eight_wide() {
+        // Opening an inner slot always lowers the SAH cost, so a node holds fewer than 8 children only
+        // where the binary tree ran out of inner nodes to open: all its children are leaves.
+        let boxes = row(1000);
+        let bvh = Bvh::build_with_leaf_size(&boxes, 1);
+        for node in &bvh.nodes {
+            let filled = node.children.iter().filter(|&&c| c != EMPTY_CHILD).count();
+            assert!(filled >= 2);
+            if filled < WIDTH {
+                assert!(node.children[..filled].iter().all(|&c| c & LEAF_BIT != 0), "{node:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn relabelled_leaves_reach_the_callback() {
+        let boxes = row(100);
+        let mut bvh = Bvh::build(&boxes);
+        let before: Vec<(usize, usize)> = bvh.leaves().collect();
+        bvh.relabel_leaves(|first, count| (first + 1000, count));
+        let after: Vec<(usize, usize)> = bvh.leaves().collect();
+        assert_eq!(before.iter().map(|&(f, c)| (f + 1000, c)).collect::<Vec<_>>(), after);
+        let ray = TraversalRay::new(Vec3::new(-5.0, 0.5, 0.5), Vec3::X);
+        let mut t_max = f32::INFINITY;
+        let mut firsts = Vec::new();
+        bvh.traverse::<false>(&ray, &mut t_max, |first, _, _| {
+            firsts.push(first);
+            false
+        });
+        assert!(!firsts.is_empty() && firsts.iter().all(|&f| f >= 1000));
     }
 
     #[test]
