@@ -6,7 +6,7 @@
 //! geometric normal (from the triangle's edges) is kept beside them for ray offsets and light-leak
 //! tests.
 
-use super::triangle::WatertightRay;
+use super::triangle::{TrianglePacket, WatertightRay};
 use super::{PrimHit, Ray, SurfacePoint};
 use crate::accel::{Aabb, Bvh, BvhStats, TraversalRay};
 use glam::{Vec2, Vec3};
@@ -67,11 +67,19 @@ impl MeshData {
     }
 }
 
+/// Most triangles in one BVH leaf: two packets.
+const LEAF_TRIANGLES: usize = 8;
+
 /// A triangle mesh ready for ray queries: triangles in BVH order, their vertices copied beside them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
-    /// Each triangle's three vertices, in BVH leaf order (the hot data of the intersection test).
+    /// Each triangle's three vertices, in BVH leaf order.
     triangles: Vec<[Vec3; 3]>,
+    /// The same vertices in packets of four (the hot data of the intersection test): each leaf's
+    /// triangles fill ⌈n / 4⌉ packets of their own, and the BVH's leaves name packet ranges.
+    packets: Vec<TrianglePacket>,
+    /// The position in `triangles` of each packet's lane 0 (its other lanes follow).
+    packet_first: Vec<u32>,
     /// Each triangle's vertex indices, in the same order.
     indices: Vec<[u32; 3]>,
     normals: Vec<Vec3>,
@@ -88,15 +96,30 @@ impl Mesh {
         let MeshData { positions, normals, uvs, indices } = data;
         let corners = |t: &[u32; 3]| [positions[t[0] as usize], positions[t[1] as usize], positions[t[2] as usize]];
         let bounds: Vec<Aabb> = indices.iter().map(|t| Aabb::from_points(corners(t))).collect();
-        let bvh = Bvh::build(&bounds);
+        let mut bvh = Bvh::build_blocked(&bounds, LEAF_TRIANGLES, TrianglePacket::LANES);
         let order = bvh.primitive_order();
         let indices: Vec<[u32; 3]> = order.iter().map(|&i| indices[i as usize]).collect();
         let triangles: Vec<[Vec3; 3]> = indices.iter().map(corners).collect();
+        // Packets in the order of the leaves' positions, so the memory follows the tree.
+        let mut leaves: Vec<(usize, usize)> = bvh.leaves().collect();
+        leaves.sort_unstable();
+        let mut packets = Vec::with_capacity(triangles.len().div_ceil(TrianglePacket::LANES) + leaves.len());
+        let mut packet_first = Vec::with_capacity(packets.capacity());
+        let mut leaf_packets = vec![0u32; triangles.len()];
+        for &(first, count) in &leaves {
+            leaf_packets[first] = packets.len() as u32;
+            for start in (first..first + count).step_by(TrianglePacket::LANES) {
+                let end = (start + TrianglePacket::LANES).min(first + count);
+                packets.push(TrianglePacket::new(&triangles[start..end]));
+                packet_first.push(start as u32);
+            }
+        }
+        bvh.relabel_leaves(|first, count| (leaf_packets[first] as usize, count.div_ceil(TrianglePacket::LANES)));
         let area = triangles.iter().map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length()).sum();
         // Normals that cannot be normalised are dropped, so the interpolation never meets a NaN.
         let normals = if normals.iter().all(|n| n.is_finite()) { normals } else { Vec::new() };
         let uvs = if uvs.iter().all(|n| n.is_finite()) { uvs } else { Vec::new() };
-        Ok(Mesh { triangles, indices, normals, uvs, bvh, area, vertex_count: positions.len() })
+        Ok(Mesh { triangles, packets, packet_first, indices, normals, uvs, bvh, area, vertex_count: positions.len() })
     }
 
     /// Number of triangles.
@@ -137,6 +160,7 @@ impl Mesh {
     /// Bytes held by the mesh (triangles, indices, attributes, BVH).
     pub fn bytes(&self) -> usize {
         self.triangles.len() * 36
+            + self.packets.len() * (std::mem::size_of::<TrianglePacket>() + 4)
             + self.indices.len() * 12
             + self.normals.len() * 12
             + self.uvs.len() * 8
@@ -156,30 +180,34 @@ impl Mesh {
     /// The nearest triangle hit in `(0, t_max)`.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<PrimHit> {
-        let tri_ray = WatertightRay::new(ray);
+        let tri_ray = WatertightRay::new(ray).packet();
         let mut best = None;
         let mut t_max = t_max;
         self.bvh.traverse::<false>(&TraversalRay::new(ray.origin, ray.dir), &mut t_max, |first, count, t_max| {
             let mut hit = false;
-            for (k, [a, b, c]) in self.triangles[first..first + count].iter().enumerate() {
-                if let Some(h) = tri_ray.intersect(*a, *b, *c, *t_max) {
+            for (k, packet) in self.packets[first..first + count].iter().enumerate() {
+                if let Some((lane, h)) = tri_ray.intersect(packet, *t_max) {
                     *t_max = h.t;
-                    best = Some(PrimHit { t: h.t, prim: (first + k) as u32, barycentric: h.barycentric });
+                    best = Some((first + k, lane, h));
                     hit = true;
                 }
             }
             hit
         });
-        best
+        best.map(|(packet, lane, h)| PrimHit {
+            t: h.t,
+            prim: self.packet_first[packet] + lane as u32,
+            barycentric: h.barycentric,
+        })
     }
 
     /// Whether any triangle lies along the ray in `(0, t_max)`; stops at the first found.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
-        let tri_ray = WatertightRay::new(ray);
+        let tri_ray = WatertightRay::new(ray).packet();
         let mut t_max = t_max;
         self.bvh.traverse::<true>(&TraversalRay::new(ray.origin, ray.dir), &mut t_max, |first, count, t_max| {
-            self.triangles[first..first + count].iter().any(|[a, b, c]| tri_ray.intersect(*a, *b, *c, *t_max).is_some())
+            self.packets[first..first + count].iter().any(|packet| tri_ray.hits_any(packet, *t_max))
         })
     }
 

@@ -1,7 +1,7 @@
 //! A single triangle, and the watertight ray-triangle test every triangle and mesh uses.
 
 use super::Ray;
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 
 /// A triangle; its normal is `normalize((v1 − v0) × (v2 − v0))` (counter-clockwise front).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -83,6 +83,17 @@ impl WatertightRay {
         WatertightRay { origin, k: [kx, ky, kz], shear: Vec3::new(dir[kx] * sz, dir[ky] * sz, sz) }
     }
 
+    /// This ray for testing four triangles at once.
+    #[inline]
+    pub fn packet(&self) -> PacketRay {
+        let [kx, ky, kz] = self.k;
+        PacketRay {
+            origin: [Vec4::splat(self.origin[kx]), Vec4::splat(self.origin[ky]), Vec4::splat(self.origin[kz])],
+            shear: [Vec4::splat(self.shear.x), Vec4::splat(self.shear.y), Vec4::splat(self.shear.z)],
+            k: self.k,
+        }
+    }
+
     /// The hit with triangle `(p0, p1, p2)` in `(0, t_max)`, from either side; edges and vertices
     /// count as inside. Degenerate (zero-area) triangles are never hit.
     #[inline(always)]
@@ -119,6 +130,124 @@ impl WatertightRay {
             return None;
         }
         Some(TriangleHit { t, barycentric: Vec2::new(v * inv_det, w * inv_det) })
+    }
+}
+
+/// Up to four triangles side by side for [`PacketRay::intersect`]: `vertices[k][axis]` holds the
+/// coordinate along `axis` of vertex `k` of each lane's triangle. Lanes without a triangle hold NaN
+/// vertices, which fail every comparison and so are never hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrianglePacket {
+    vertices: [[Vec4; 3]; 3],
+}
+
+impl TrianglePacket {
+    /// Lanes per packet.
+    pub const LANES: usize = 4;
+
+    /// The packet of `triangles` (1 … 4 of them), in lane order.
+    pub fn new(triangles: &[[Vec3; 3]]) -> Self {
+        assert!((1..=Self::LANES).contains(&triangles.len()), "a packet holds 1 to 4 triangles");
+        let mut vertices = [[Vec4::NAN; 3]; 3];
+        for (lane, tri) in triangles.iter().enumerate() {
+            for (k, p) in tri.iter().enumerate() {
+                for axis in 0..3 {
+                    vertices[k][axis][lane] = p[axis];
+                }
+            }
+        }
+        TrianglePacket { vertices }
+    }
+}
+
+/// A [`WatertightRay`] with its origin and shear splatted across four lanes, for testing a
+/// [`TrianglePacket`] at once. Every lane computes exactly the operations of
+/// [`WatertightRay::intersect`] in the same order (IEEE single precision, no fused multiply-add), and
+/// a lane whose edge function is exactly zero is recomputed in double precision the same way, so a
+/// packet gives bit for bit the hits of the scalar test.
+#[derive(Clone, Copy, Debug)]
+pub struct PacketRay {
+    /// Origin along kx, ky, kz.
+    origin: [Vec4; 3],
+    /// Shear x, y, z.
+    shear: [Vec4; 3],
+    k: [usize; 3],
+}
+
+impl PacketRay {
+    /// The nearest hit among the packet's triangles in `(0, t_max)`: the lane and the hit, as the
+    /// scalar test of each lane in lane order would give it (the lowest lane among equal distances).
+    #[inline(always)]
+    pub fn intersect(&self, packet: &TrianglePacket, t_max: f32) -> Option<(usize, TriangleHit)> {
+        let (mask, t, v, w, inv_det) = self.test(packet, t_max);
+        if mask == 0 {
+            return None;
+        }
+        let t = t.to_array();
+        let mut best = mask.trailing_zeros() as usize;
+        let mut rest = mask & (mask - 1);
+        while rest != 0 {
+            let i = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            if t[i] < t[best] {
+                best = i;
+            }
+        }
+        let (v, w, inv_det) = (v.to_array(), w.to_array(), inv_det.to_array());
+        Some((best, TriangleHit { t: t[best], barycentric: Vec2::new(v[best] * inv_det[best], w[best] * inv_det[best]) }))
+    }
+
+    /// Whether any of the packet's triangles lies along the ray in `(0, t_max)`.
+    #[inline(always)]
+    pub fn hits_any(&self, packet: &TrianglePacket, t_max: f32) -> bool {
+        self.test(packet, t_max).0 != 0
+    }
+
+    /// The lanes hit (a bit mask) and each lane's t, v, w and 1 / det.
+    #[inline(always)]
+    fn test(&self, packet: &TrianglePacket, t_max: f32) -> (u32, Vec4, Vec4, Vec4, Vec4) {
+        // `min(2)` lets the compiler drop the bounds checks.
+        let [kx, ky, kz] = self.k.map(|k| k.min(2));
+        let [p0, p1, p2] = &packet.vertices;
+        let [ox, oy, oz] = self.origin;
+        let [sx, sy, sz] = self.shear;
+        let (az, bz, cz) = (p0[kz] - oz, p1[kz] - oz, p2[kz] - oz);
+        let ax = (p0[kx] - ox) - sx * az;
+        let ay = (p0[ky] - oy) - sy * az;
+        let bx = (p1[kx] - ox) - sx * bz;
+        let by = (p1[ky] - oy) - sy * bz;
+        let cx = (p2[kx] - ox) - sx * cz;
+        let cy = (p2[ky] - oy) - sy * cz;
+        let mut u = cx * by - cy * bx;
+        let mut v = ax * cy - ay * cx;
+        let mut w = bx * ay - by * ax;
+        let zero = (u.cmpeq(Vec4::ZERO) | v.cmpeq(Vec4::ZERO) | w.cmpeq(Vec4::ZERO)).bitmask();
+        if zero != 0 {
+            let e = |px: f32, py: f32, qx: f32, qy: f32| {
+                (f64::from(px) * f64::from(qy) - f64::from(py) * f64::from(qx)) as f32
+            };
+            let [ax, ay, bx, by, cx, cy] = [ax, ay, bx, by, cx, cy].map(|x| x.to_array());
+            let (mut ua, mut va, mut wa) = (u.to_array(), v.to_array(), w.to_array());
+            for i in 0..4 {
+                if zero & (1 << i) != 0 {
+                    ua[i] = e(cx[i], cy[i], bx[i], by[i]);
+                    va[i] = e(ax[i], ay[i], cx[i], cy[i]);
+                    wa[i] = e(bx[i], by[i], ax[i], ay[i]);
+                }
+            }
+            (u, v, w) = (Vec4::from_array(ua), Vec4::from_array(va), Vec4::from_array(wa));
+        }
+        let all_non_negative = u.cmpge(Vec4::ZERO) & v.cmpge(Vec4::ZERO) & w.cmpge(Vec4::ZERO);
+        let all_non_positive = u.cmple(Vec4::ZERO) & v.cmple(Vec4::ZERO) & w.cmple(Vec4::ZERO);
+        let det = u + v + w;
+        let t_scaled = u * (sz * az) + v * (sz * bz) + w * (sz * cz);
+        let inv_det = Vec4::ONE / det;
+        let t = t_scaled * inv_det;
+        let valid = (all_non_negative | all_non_positive)
+            & det.cmpne(Vec4::ZERO)
+            & t.cmpgt(Vec4::ZERO)
+            & t.cmplt(Vec4::splat(t_max));
+        (valid.bitmask(), t, v, w, inv_det)
     }
 }
 
@@ -183,5 +312,83 @@ mod tests {
             let h2 = w.intersect(a, c, d, f32::INFINITY);
             assert!(h1.is_some() || h2.is_some(), "ray {i} slipped through the shared edge");
         }
+    }
+
+    /// The nearest hit of the scalar test over the lanes in order, as `(lane, hit)`.
+    fn scalar_nearest(w: &WatertightRay, tris: &[[Vec3; 3]], t_max: f32) -> Option<(usize, TriangleHit)> {
+        let mut best = None;
+        let mut t_max = t_max;
+        for (lane, [a, b, c]) in tris.iter().enumerate() {
+            if let Some(h) = w.intersect(*a, *b, *c, t_max) {
+                t_max = h.t;
+                best = Some((lane, h));
+            }
+        }
+        best
+    }
+
+    fn bits(h: Option<(usize, TriangleHit)>) -> Option<(usize, u32, u32, u32)> {
+        h.map(|(l, h)| (l, h.t.to_bits(), h.barycentric.x.to_bits(), h.barycentric.y.to_bits()))
+    }
+
+    #[test]
+    fn packets_give_the_scalar_hits_bit_for_bit() {
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut f = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        // Integer coordinates on a small lattice make exactly zero edge functions (rays through
+        // vertices and along edges, axis-aligned and degenerate triangles) common; the rest are
+        // random.
+        let mut checked = [0usize; 3];
+        for case in 0..200_000 {
+            let lattice = case % 2 == 0;
+            let mut p = |scale: f32| {
+                let v = Vec3::new(f(), f(), f()) * 2.0 - 1.0;
+                if lattice { (v * 2.0).round() } else { v * scale }
+            };
+            let n = 1 + case % 4;
+            let tris: Vec<[Vec3; 3]> = (0..n).map(|_| [p(1.0), p(1.0), p(1.0)]).collect();
+            let origin = p(3.0);
+            let target = p(1.0);
+            let dir = if lattice || case % 3 == 0 { target - origin } else { Vec3::new(f(), f(), f()) - 0.5 };
+            if dir == Vec3::ZERO {
+                continue;
+            }
+            let t_max = if case % 5 == 0 { 0.5 + 2.0 * f() } else { f32::INFINITY };
+            let w = WatertightRay::from_parts(origin, dir);
+            let packet = TrianglePacket::new(&tris);
+            let expected = scalar_nearest(&w, &tris, t_max);
+            let got = w.packet().intersect(&packet, t_max);
+            assert_eq!(bits(got), bits(expected), "case {case}: {tris:?} {origin} {dir} {t_max}");
+            assert_eq!(w.packet().hits_any(&packet, t_max), expected.is_some(), "case {case}");
+            checked[usize::from(expected.is_some()) + usize::from(lattice) * usize::from(expected.is_some())] += 1;
+        }
+        // Misses, hits, and hits on the lattice (where the double-precision path runs) all happened.
+        assert!(checked.iter().all(|&c| c > 5_000), "{checked:?}");
+    }
+
+    #[test]
+    fn the_double_precision_path_of_a_packet_matches_the_scalar_one() {
+        // A ray straight through the shared vertex (0, 0, 2) of triangles in every lane: edge
+        // functions are exactly zero.
+        let tris = [
+            [Vec3::new(0.0, 0.0, 2.0), Vec3::new(1.0, 0.0, 2.0), Vec3::new(0.0, 1.0, 2.0)],
+            [Vec3::new(0.0, 0.0, 2.0), Vec3::new(0.0, 1.0, 2.0), Vec3::new(-1.0, 0.0, 2.0)],
+            [Vec3::new(0.0, 0.0, 2.0), Vec3::new(-1.0, 0.0, 2.0), Vec3::new(0.0, -1.0, 2.0)],
+        ];
+        for dir in [Vec3::Z, Vec3::new(1e-7, 0.0, 1.0), Vec3::new(0.0, -3e-8, 1.0)] {
+            let w = WatertightRay::from_parts(Vec3::ZERO, dir);
+            let expected = scalar_nearest(&w, &tris, f32::INFINITY);
+            assert!(expected.is_some());
+            assert_eq!(bits(w.packet().intersect(&TrianglePacket::new(&tris), f32::INFINITY)), bits(expected));
+        }
+        // An empty lane is never hit, even by a ray through NaN-free space everywhere.
+        let one = TrianglePacket::new(&tris[..1]);
+        let w = WatertightRay::from_parts(Vec3::new(-0.5, -0.5, 0.0), Vec3::Z);
+        assert!(w.packet().intersect(&one, f32::INFINITY).is_none());
     }
 }
