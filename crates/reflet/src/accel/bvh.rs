@@ -16,7 +16,7 @@
 //! The hierarchy knows nothing of the primitives: it hands the caller ranges `first..first + count`
 //! of [`Bvh::primitive_order`], and the caller stores its primitives in that order.
 
-use super::Aabb;
+use super::{Aabb, HugeVec};
 use glam::Vec3;
 use wide::f32x8;
 
@@ -51,17 +51,19 @@ const ROBUST_FAR: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f3
 /// `bounds[k]` holds plane `k` of `[min x, max x, min y, max y, min z, max z]`, one lane per child. A child reference is a node index, or `LEAF_BIT | count − 1 << 27
 /// | first` for a leaf of at most 16 primitives, or `EMPTY_CHILD`, whose box is empty (min +∞, max −∞)
 /// and so never hit. 224 bytes, aligned to start a cache line.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C, align(64))]
 pub struct Node8 {
     bounds: [[f32; WIDTH]; 6],
     children: [u32; WIDTH],
+    /// To the cache line's end (and no padding bytes, for `Pod`).
+    unused: [u32; WIDTH],
 }
 
 /// A bounding volume hierarchy over primitives known only by their boxes.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Bvh {
-    nodes: Vec<Node8>,
+    nodes: HugeVec<Node8>,
     order: Vec<u32>,
     bounds: Aabb,
 }
@@ -142,7 +144,7 @@ impl Bvh {
         assert!(bounds.len() <= MAX_PRIMITIVES, "too many primitives for one BVH");
         let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
         if bounds.is_empty() {
-            return Bvh { nodes: Vec::new(), order, bounds: Aabb::EMPTY };
+            return Bvh { nodes: HugeVec::default(), order, bounds: Aabb::EMPTY };
         }
         let centroids: Vec<Vec3> = bounds.iter().map(|b| if b.is_empty() { Vec3::ZERO } else { b.center() }).collect();
         let prims = Prims { bounds, centroids: &centroids, max_leaf, block: block as u32, traversal_cost };
@@ -151,7 +153,7 @@ impl Bvh {
         let root_bounds = tree[0].bounds;
         let mut nodes = Vec::with_capacity(tree.len() / 4 + 1);
         Collapse::plan(&tree, &prims).write(0, &mut nodes);
-        Bvh { nodes, order, bounds: root_bounds }
+        Bvh { nodes: HugeVec::new(nodes), order, bounds: root_bounds }
     }
 
     /// The box of everything.
@@ -173,7 +175,7 @@ impl Bvh {
     /// [`Bvh::traverse`] receives the new pair: a caller that stores its primitives in blocks hands out
     /// block ranges. The new `count` must be 1 … [`MAX_LEAF`] and `first` below [`MAX_PRIMITIVES`].
     pub fn relabel_leaves(&mut self, mut f: impl FnMut(usize, usize) -> (usize, usize)) {
-        for node in &mut self.nodes {
+        for node in self.nodes.iter_mut() {
             for c in &mut node.children {
                 if is_leaf_code(*c) {
                     let (first, count) = leaf_range(*c);
@@ -239,6 +241,7 @@ impl Bvh {
             };
         }
         let mut found = false;
+        let nodes: &[Node8] = &self.nodes;
         let [ox, oy, oz] = ray.origin;
         let [ix, iy, iz] = ray.inv_dir;
         // Plane indices known to be in 0..6, so the bounds checks fold away.
@@ -247,7 +250,7 @@ impl Bvh {
         let mut current = 0u32;
         loop {
             if current & LEAF_BIT == 0 {
-                let node = &self.nodes[current as usize];
+                let node = &nodes[current as usize];
                 let b = &node.bounds;
                 let plane = |k: usize| f32x8::from(b[k]);
                 let t_near = ((plane(nx) - ox) * ix)
@@ -590,7 +593,7 @@ impl<'a> Collapse<'a> {
         }
         let me = nodes.len() as u32;
         let (lo, hi) = ([f32::INFINITY; WIDTH], [f32::NEG_INFINITY; WIDTH]);
-        nodes.push(Node8 { bounds: [lo, hi, lo, hi, lo, hi], children: [EMPTY_CHILD; WIDTH] });
+        nodes.push(Node8 { bounds: [lo, hi, lo, hi, lo, hi], children: [EMPTY_CHILD; WIDTH], unused: [0; WIDTH] });
         for (lane, &s) in slots[..count].iter().enumerate() {
             let child = tree[s as usize];
             let code = if child.is_leaf() { leaf_code(child.a, child.b) } else { self.write(s, nodes) };
@@ -673,7 +676,7 @@ mod tests {
                 // Every node but the root is referenced exactly once, and no slot of a node is empty
                 // before a filled one.
                 let mut referenced = vec![0u32; bvh.nodes.len()];
-                for node in &bvh.nodes {
+                for node in bvh.nodes.iter() {
                     let filled = node.children.iter().take_while(|&&c| c != EMPTY_CHILD).count();
                     assert!(node.children[filled..].iter().all(|&c| c == EMPTY_CHILD));
                     for &c in &node.children[..filled] {
@@ -694,7 +697,7 @@ mod tests {
         // where the binary tree ran out of inner nodes to open: all its children are leaves.
         let boxes = row(1000);
         let bvh = Bvh::build_with_leaf_size(&boxes, 1);
-        for node in &bvh.nodes {
+        for node in bvh.nodes.iter() {
             let filled = node.children.iter().filter(|&&c| c != EMPTY_CHILD).count();
             assert!(filled >= 2);
             if filled < WIDTH {

@@ -3,6 +3,8 @@
 
 mod aabb;
 pub mod bvh;
+pub mod huge;
 
 pub use aabb::Aabb;
 pub use bvh::{Bvh, BvhStats, TraversalRay};
+pub use huge::HugeVec;

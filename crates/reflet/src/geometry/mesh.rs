@@ -8,7 +8,7 @@
 
 use super::triangle::{TrianglePacket, WatertightRay};
 use super::{PrimHit, Ray, SurfacePoint};
-use crate::accel::{Aabb, Bvh, BvhStats, TraversalRay};
+use crate::accel::{Aabb, Bvh, BvhStats, HugeVec, TraversalRay};
 use glam::{Vec2, Vec3};
 use std::fmt;
 
@@ -77,7 +77,7 @@ pub struct Mesh {
     triangles: Vec<[Vec3; 3]>,
     /// The same vertices in packets of four (the hot data of the intersection test): each leaf's
     /// triangles fill ⌈n / 4⌉ packets of their own, and the BVH's leaves name packet ranges.
-    packets: Vec<TrianglePacket>,
+    packets: HugeVec<TrianglePacket>,
     /// The position in `triangles` of each packet's lane 0 (its other lanes follow).
     packet_first: Vec<u32>,
     /// Each triangle's vertex indices, in the same order.
@@ -119,7 +119,7 @@ impl Mesh {
         // Normals that cannot be normalised are dropped, so the interpolation never meets a NaN.
         let normals = if normals.iter().all(|n| n.is_finite()) { normals } else { Vec::new() };
         let uvs = if uvs.iter().all(|n| n.is_finite()) { uvs } else { Vec::new() };
-        Ok(Mesh { triangles, packets, packet_first, indices, normals, uvs, bvh, area, vertex_count: positions.len() })
+        Ok(Mesh { triangles, packets: HugeVec::new(packets), packet_first, indices, normals, uvs, bvh, area, vertex_count: positions.len() })
     }
 
     /// Number of triangles.
@@ -183,9 +183,10 @@ impl Mesh {
         let tri_ray = WatertightRay::new(ray).packet();
         let mut best = None;
         let mut t_max = t_max;
+        let packets: &[TrianglePacket] = &self.packets;
         self.bvh.traverse::<false>(&TraversalRay::new(ray.origin, ray.dir), &mut t_max, |first, count, t_max| {
             let mut hit = false;
-            for (k, packet) in self.packets[first..first + count].iter().enumerate() {
+            for (k, packet) in packets[first..first + count].iter().enumerate() {
                 if let Some((lane, h)) = tri_ray.intersect(packet, *t_max) {
                     *t_max = h.t;
                     best = Some((first + k, lane, h));
@@ -206,8 +207,9 @@ impl Mesh {
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
         let tri_ray = WatertightRay::new(ray).packet();
         let mut t_max = t_max;
+        let packets: &[TrianglePacket] = &self.packets;
         self.bvh.traverse::<true>(&TraversalRay::new(ray.origin, ray.dir), &mut t_max, |first, count, t_max| {
-            self.packets[first..first + count].iter().any(|packet| tri_ray.hits_any(packet, *t_max))
+            packets[first..first + count].iter().any(|packet| tri_ray.hits_any(packet, *t_max))
         })
     }
 

@@ -136,7 +136,8 @@ impl WatertightRay {
 /// Up to four triangles side by side for [`PacketRay::intersect`]: `vertices[k][axis]` holds the
 /// coordinate along `axis` of vertex `k` of each lane's triangle. Lanes without a triangle hold NaN
 /// vertices, which fail every comparison and so are never hit.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
 pub struct TrianglePacket {
     vertices: [[Vec4; 3]; 3],
 }
