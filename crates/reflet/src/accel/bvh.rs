@@ -80,11 +80,10 @@ impl TraversalRay {
     /// Prepares `origin + t · dir` (`dir` need not be unit; zero components are allowed).
     #[inline]
     pub fn new(origin: Vec3, dir: Vec3) -> Self {
-        let inv = |d: f32| {
-            // A tiny finite reciprocal keeps 0 · ∞ = NaN out of the slab test.
-            if d.abs() < 1e-30 { 1e30f32.copysign(d) } else { 1.0 / d }
-        };
-        let inv_dir = Vec3::new(inv(dir.x), inv(dir.y), inv(dir.z));
+        // A tiny finite reciprocal keeps 0 · ∞ = NaN out of the slab test (one division for all three
+        // axes, and no branch).
+        let tiny = dir.abs().cmplt(Vec3::splat(1e-30));
+        let inv_dir = Vec3::select(tiny, Vec3::splat(1e30).copysign(dir), Vec3::ONE / dir);
         let octant =
             usize::from(inv_dir.x < 0.0) | usize::from(inv_dir.y < 0.0) << 1 | usize::from(inv_dir.z < 0.0) << 2;
         TraversalRay {

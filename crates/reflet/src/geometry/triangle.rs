@@ -66,29 +66,28 @@ impl WatertightRay {
     /// As [`WatertightRay::new`], from an origin and a direction.
     #[inline]
     pub fn from_parts(origin: Vec3, dir: Vec3) -> Self {
+        // The dominant axis kz (x on ties, then y), kx and ky the next two in cyclic order, swapped
+        // for a negative direction. Without branches and with array indices: random directions
+        // would mispredict a branch per choice.
         let a = dir.abs();
-        let kz = if a.x >= a.y && a.x >= a.z {
-            0
-        } else if a.y >= a.z {
-            1
-        } else {
-            2
-        };
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        if dir[kz] < 0.0 {
-            std::mem::swap(&mut kx, &mut ky);
-        }
-        let sz = 1.0 / dir[kz];
-        WatertightRay { origin, k: [kx, ky, kz], shear: Vec3::new(dir[kx] * sz, dir[ky] * sz, sz) }
+        let x_max = (a.x >= a.y) & (a.x >= a.z);
+        let y_max = a.y >= a.z;
+        let kz = usize::from(!x_max) * (1 + usize::from(!y_max));
+        let d = dir.to_array();
+        let (next, after) = ([1, 2, 0][kz], [2, 0, 1][kz]);
+        let negative = d[kz] < 0.0;
+        let (kx, ky) = if negative { (after, next) } else { (next, after) };
+        let sz = 1.0 / d[kz];
+        WatertightRay { origin, k: [kx, ky, kz], shear: Vec3::new(d[kx] * sz, d[ky] * sz, sz) }
     }
 
     /// This ray for testing four triangles at once.
     #[inline]
     pub fn packet(&self) -> PacketRay {
         let [kx, ky, kz] = self.k;
+        let o = self.origin.to_array();
         PacketRay {
-            origin: [Vec4::splat(self.origin[kx]), Vec4::splat(self.origin[ky]), Vec4::splat(self.origin[kz])],
+            origin: [Vec4::splat(o[kx]), Vec4::splat(o[ky]), Vec4::splat(o[kz])],
             shear: [Vec4::splat(self.shear.x), Vec4::splat(self.shear.y), Vec4::splat(self.shear.z)],
             k: self.k,
         }
@@ -98,8 +97,8 @@ impl WatertightRay {
     /// count as inside. Degenerate (zero-area) triangles are never hit.
     #[inline(always)]
     pub fn intersect(&self, p0: Vec3, p1: Vec3, p2: Vec3, t_max: f32) -> Option<TriangleHit> {
-        let [kx, ky, kz] = self.k;
-        let (a, b, c) = (p0 - self.origin, p1 - self.origin, p2 - self.origin);
+        let [kx, ky, kz] = self.k.map(|k| k.min(2));
+        let (a, b, c) = ((p0 - self.origin).to_array(), (p1 - self.origin).to_array(), (p2 - self.origin).to_array());
         let (sx, sy, sz) = (self.shear.x, self.shear.y, self.shear.z);
         let ax = a[kx] - sx * a[kz];
         let ay = a[ky] - sy * a[kz];
