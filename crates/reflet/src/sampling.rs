@@ -42,18 +42,45 @@ pub enum SamplerKind {
 }
 
 /// The random numbers of one pixel sample, drawn dimension after dimension.
+///
+/// A Sobol stream gives exactly the values of `sobol_burley::sample(index, dimension, seed)`, computed
+/// faster: the shuffled index is found once per stream, and each dimension's Sobol value is the XOR of
+/// two table entries, one per byte of that index ([`SobolTables`]), instead of a loop over its bits.
 #[derive(Clone, Debug)]
 pub struct SampleStream {
     /// The sample's own key, hashed with the dimension for independent numbers.
     key: u64,
     dimension: u32,
-    /// For a Sobol stream, the sample's index in the sequence and the pixel's scramble seed.
-    sobol: Option<(u32, u32)>,
-    /// The four Sobol dimensions of set `cached_set` (dimensions 4k … 4k + 3 for set k), computed
-    /// together: `sobol_burley::sample_4d` gives the numbers `sample` gives one by one, for about the
-    /// cost of one of them (the index scramble is shared and the rest runs in SIMD lanes).
-    cached: [f32; 4],
-    cached_set: u32,
+    /// `Some(index)` for a Sobol stream: the sample's index in the sequence.
+    sobol_index: Option<u32>,
+    /// For a Sobol stream: the two bytes of the shuffled, bit-reversed index (the only ones the
+    /// sequence reads), and the seed's part of every dimension's scramble.
+    shuffled: [u8; 2],
+    seed_scramble: u32,
+}
+
+/// Each dimension's Sobol values (`sobol_burley::parts::sobol_rev`) of the 256 indices whose only set bits
+/// lie in one byte of the top 16 bits of the bit-reversed index: the sequence is linear over GF(2), so
+/// the value of any index is the XOR of its two bytes' entries. 2 × 256 `u32` per dimension, 512 KiB
+/// for the 256 dimensions, made once.
+struct SobolTables(Vec<[[u32; 256]; 2]>);
+
+fn sobol_tables() -> &'static SobolTables {
+    static TABLES: std::sync::OnceLock<SobolTables> = std::sync::OnceLock::new();
+    TABLES.get_or_init(|| {
+        SobolTables(
+            (0..sobol_burley::NUM_DIMENSIONS)
+                .map(|d| {
+                    let mut t = [[0u32; 256]; 2];
+                    for b in 0..256u32 {
+                        t[0][b as usize] = sobol_burley::parts::sobol_rev(b << 24, d);
+                        t[1][b as usize] = sobol_burley::parts::sobol_rev(b << 16, d);
+                    }
+                    t
+                })
+                .collect(),
+        )
+    })
 }
 
 impl SampleStream {
@@ -69,9 +96,9 @@ impl SampleStream {
         SampleStream {
             key: mix64(key ^ u64::from(sample)),
             dimension: 0,
-            sobol: None,
-            cached: [0.0; 4],
-            cached_set: u32::MAX,
+            sobol_index: None,
+            shuffled: [0; 2],
+            seed_scramble: 0,
         }
     }
 
@@ -83,7 +110,15 @@ impl SampleStream {
     #[inline]
     pub fn sobol(key: u64, sample: u32) -> Self {
         let mut s = Self::for_pixel(key, sample);
-        s.sobol = (sample < (1 << 16)).then_some((sample, (key ^ (key >> 32)) as u32));
+        if sample < (1 << 16) {
+            // What sobol_burley::sample does first for every dimension, done once.
+            use sobol_burley::parts::{hash, owen_scramble_rev};
+            let seed = (key ^ (key >> 32)) as u32;
+            let index = owen_scramble_rev(sample.reverse_bits(), hash(seed ^ 0x79c6_8e4a));
+            s.sobol_index = Some(sample);
+            s.shuffled = [(index >> 24) as u8, (index >> 16) as u8];
+            s.seed_scramble = seed.wrapping_mul(0x9c8f_2d3b);
+        }
         s
     }
 
@@ -98,15 +133,17 @@ impl SampleStream {
     /// The next dimension as a number in [0, 1).
     #[inline]
     pub fn next_1d(&mut self) -> f32 {
-        match self.sobol {
-            Some((index, seed)) if self.dimension < sobol_burley::NUM_DIMENSIONS => {
+        match self.sobol_index {
+            Some(_) if self.dimension < sobol_burley::NUM_DIMENSIONS => {
+                use sobol_burley::parts::{hash, owen_scramble_rev, u32_to_f32_norm};
                 let d = self.dimension;
                 self.dimension += 1;
-                if d / 4 != self.cached_set {
-                    self.cached_set = d / 4;
-                    self.cached = sobol_burley::sample_4d(index, self.cached_set, seed);
-                }
-                self.cached[(d % 4) as usize]
+                let t = &sobol_tables().0[d as usize];
+                let sobol = t[0][usize::from(self.shuffled[0])] ^ t[1][usize::from(self.shuffled[1])];
+                // sobol_burley::sample's per-dimension Owen scramble, to the bit.
+                const LANES: [u32; 4] = [0x912f_69ba, 0x174f_18ab, 0x691e_72ca, 0xb40c_c1b8];
+                let scramble = (d >> 2) ^ self.seed_scramble ^ LANES[(d & 3) as usize];
+                u32_to_f32_norm(owen_scramble_rev(sobol, hash(scramble)).reverse_bits())
             }
             _ => u32_to_unit_f32(self.next_u32()),
         }
@@ -276,7 +313,8 @@ mod tests {
     }
 
     /// The stream's Sobol numbers are `sobol_burley::sample`'s, dimension by dimension, bit for bit (the
-    /// stream computes them four at a time), up to the table's end.
+    /// stream computes them from its tables), up to the table's end, and a dimension drawn with
+    /// `next_u32` is skipped in the sequence too.
     #[test]
     fn sobol_stream_draws_the_sequence_one_dimension_at_a_time() {
         for (key, sample) in [(pixel_key(3, 17), 0u32), (pixel_key(3, 18), 5), (pixel_key(9, 0), 1000)] {
@@ -286,6 +324,12 @@ mod tests {
                 assert_eq!(s.next_1d().to_bits(), sobol_burley::sample(sample, d, seed).to_bits(), "dimension {d}");
             }
         }
+        let key = pixel_key(1, 2);
+        let mut s = SampleStream::sobol(key, 5);
+        for _ in 0..5 {
+            s.next_u32();
+        }
+        assert_eq!(s.next_1d().to_bits(), sobol_burley::sample(5, 5, (key ^ (key >> 32)) as u32).to_bits());
     }
 
     /// The first `n` numbers of dimensions `dims` of one pixel's Sobol samples.

@@ -210,6 +210,62 @@ fn thousands_of_spheres_behind_the_top_level_bvh_match_a_linear_loop() {
     }
 }
 
+/// A small scene's spheres, quads and disks are tested in blocks, its other bounded objects (a
+/// transformed sphere, triangles, a mesh) through the BVH, and its plane alone: together they find exactly
+/// the hits and occlusions of a loop over the objects.
+#[test]
+fn blocks_of_shapes_beside_the_top_level_bvh_match_a_linear_loop() {
+    let dir = temp_dir("blocks");
+    std::fs::write(dir.join("ico.ply"), reflet::scene::import::ply::write(&generate::icosphere(2), true)).unwrap();
+    let mut rng = Rng(23);
+    let mut toml = HEAD.to_owned();
+    let mut object = |shape: String, transform: &str| {
+        toml += &format!("[[objects]]\nshape = {shape}\nmaterial = \"grey\"\n{transform}");
+    };
+    let v = |rng: &mut Rng, lo: f32, hi: f32| {
+        let c = rng.vec(lo, hi);
+        format!("[{}, {}, {}]", c.x, c.y, c.z)
+    };
+    for k in 0..21 {
+        let (a, b, c) = (v(&mut rng, -4.0, 4.0), v(&mut rng, -1.5, 1.5), v(&mut rng, -1.5, 1.5));
+        let r = rng.range(0.2, 1.0);
+        object(
+            match k % 3 {
+                0 => format!("{{ type = \"sphere\", center = {a}, radius = {r} }}"),
+                1 => format!("{{ type = \"quad\", corner = {a}, edge_u = {b}, edge_v = {c} }}"),
+                _ => format!("{{ type = \"disk\", center = {a}, normal = {b}, radius = {r} }}"),
+            },
+            "",
+        );
+    }
+    let (a, b, c) = (v(&mut rng, -4.0, 4.0), v(&mut rng, -4.0, 4.0), v(&mut rng, -4.0, 4.0));
+    object(format!("{{ type = \"triangle\", vertices = [{a}, {b}, {c}] }}"), "");
+    object(
+        "{ type = \"sphere\", center = [0, 0, 0], radius = 1 }".into(),
+        "transform = { scale = [2, 1, 1], translate = [1, 2, 0] }\n",
+    );
+    object("{ type = \"mesh\", file = \"ico.ply\" }".into(), "transform = { translate = [-2, -1, 1] }\n");
+    object("{ type = \"plane\", point = [0, -5, 0], normal = [0, 1, 0] }".into(), "");
+    let s = scene(&toml, &dir).unwrap();
+    assert_eq!(s.top_level.block_count(), 3, "7 spheres, 7 quads and 7 disks, a block each");
+    assert!(s.top_level.bvh_stats().leaves >= 3, "the other bounded objects sit in the BVH");
+    let mut hits = 0;
+    for i in 0..20_000 {
+        let ray = Ray { origin: rng.vec(-6.0, 6.0), dir: rng.dir() };
+        let mut best: Option<(f32, usize)> = None;
+        for (k, o) in s.objects.iter().enumerate() {
+            if let Some(h) = o.intersect(&ray, best.map_or(f32::INFINITY, |b| b.0)) {
+                best = Some((h.t, k));
+            }
+        }
+        let got = s.intersect(&ray, f32::INFINITY);
+        assert_eq!(got.map(|h| (h.t, h.object as usize)), best, "ray {i}");
+        assert_eq!(s.occluded(&ray, 2.0), best.is_some_and(|b| b.0 < 2.0), "ray {i}");
+        hits += usize::from(best.is_some_and(|b| !matches!(s.objects[b.1].shape, Shape::Plane(_))));
+    }
+    assert!(hits > 1000, "{hits} rays hit a bounded object");
+}
+
 #[test]
 fn a_scaled_sphere_is_an_ellipsoid() {
     let toml = format!(

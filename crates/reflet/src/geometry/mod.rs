@@ -11,6 +11,7 @@ pub mod mesh;
 pub mod packet;
 mod plane;
 mod quad;
+pub mod shape_lanes;
 mod sphere;
 mod transform;
 pub mod triangle;

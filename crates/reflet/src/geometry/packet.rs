@@ -51,6 +51,13 @@ impl RayPacket {
     }
 }
 
+/// `x` if it is positive, else 0 (NaN included): `f32::max(x, 0.0)` as a compare and a select, which
+/// LLVM vectorises where it keeps `max` scalar (its NaN rules).
+#[inline(always)]
+pub(super) fn positive_part(x: f32) -> f32 {
+    if x > 0.0 { x } else { 0.0 }
+}
+
 /// For each lane, the distance to `sphere` when it is in `(0, t[i])`, else `f32::INFINITY`
 /// ([`Sphere::intersect`], lane by lane).
 #[inline]
@@ -66,7 +73,7 @@ pub fn intersect_sphere(sphere: &Sphere, rays: &RayPacket, t: &Lanes) -> Lanes {
         let (px, py, pz) = (fx + b * dx[i], fy + b * dy[i], fz + b * dz[i]);
         let discriminant = r2 - ((px * px) + (py * py) + (pz * pz));
         let cc = ((fx * fx) + (fy * fy) + (fz * fz)) - r2;
-        let q = b + discriminant.max(0.0).sqrt().copysign(b);
+        let q = b + positive_part(discriminant).sqrt().copysign(b);
         let (t0, t1) = if q == 0.0 { (0.0, 0.0) } else { (cc / q, q) };
         let (near, far) = if t0 <= t1 { (t0, t1) } else { (t1, t0) };
         let near_ok = near > 0.0 && near < t[i];

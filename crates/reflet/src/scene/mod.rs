@@ -18,6 +18,7 @@ use crate::color::Rgb;
 use crate::distribution::Distribution1D;
 use crate::film::Display;
 use crate::geometry::packet::{self, LANES, Lanes, RayPacket};
+use crate::geometry::shape_lanes::ShapeBlock;
 use crate::geometry::{PrimHit, Ray, Shape, SurfacePoint, Tangents, Transform};
 use crate::integrator::Integrator;
 use crate::light::Light;
@@ -148,15 +149,24 @@ pub struct Hit {
 /// scenes (a sphere and a plane) a traversal costs more than the tests it would skip.
 const LINEAR_TOP_LEVEL: usize = 4;
 
-/// The scene's top level: a BVH over the bounded objects, and the unbounded ones (planes) beside it.
+/// Up to this many untransformed spheres, quads and disks are tested in blocks of [`LANES`]
+/// ([`ShapeBlock`]) rather than through the BVH: a Cornell box is two blocks, cheaper than the traversal
+/// that would reach most of its walls anyway. Four blocks of each kind still cost less than a traversal.
+const MAX_BLOCKED: usize = 4 * LANES;
+
+/// The scene's top level: blocks of simple shapes, a BVH over the other bounded objects, and the
+/// unbounded ones (planes) beside them.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TopLevel {
-    /// Empty when there are at most [`LINEAR_TOP_LEVEL`] bounded objects.
+    /// Empty when there are at most [`LINEAR_TOP_LEVEL`] bounded objects, or when the blocks hold them
+    /// all.
     bvh: Bvh,
-    /// Object indices in the BVH's leaf order.
+    /// Object indices in the BVH's leaf order; with no BVH, the bounded objects tested one by one.
     bounded: Vec<u32>,
     /// Objects without a box, tested one by one.
     unbounded: Vec<u32>,
+    /// Blocks of spheres, quads and disks, with the object of each lane (`u32::MAX` when unused).
+    blocks: Vec<(ShapeBlock, [u32; LANES])>,
 }
 
 impl TopLevel {
@@ -175,11 +185,51 @@ impl TopLevel {
             }
         }
         if boxes.len() <= LINEAR_TOP_LEVEL {
-            return TopLevel { bvh: Bvh::default(), bounded: ids, unbounded };
+            return TopLevel { bvh: Bvh::default(), bounded: ids, unbounded, blocks: Vec::new() };
+        }
+        let blockable = |i: u32| {
+            let o = &objects[i as usize];
+            o.transform.is_none() && ShapeBlock::kind_of(&o.shape).is_some()
+        };
+        let blocks = if ids.iter().filter(|&&i| blockable(i)).count() <= MAX_BLOCKED {
+            Self::blocks(objects, ids.iter().copied().filter(|&i| blockable(i)))
+        } else {
+            Vec::new()
+        };
+        let (boxes, ids): (Vec<Aabb>, Vec<u32>) =
+            boxes.into_iter().zip(ids).filter(|&(_, i)| blocks.is_empty() || !blockable(i)).unzip();
+        if ids.is_empty() {
+            return TopLevel { bvh: Bvh::default(), bounded: ids, unbounded, blocks };
         }
         let bvh = Bvh::build_with_leaf_size(&boxes, 1);
         let bounded = bvh.primitive_order().iter().map(|&k| ids[k as usize]).collect();
-        TopLevel { bvh, bounded, unbounded }
+        TopLevel { bvh, bounded, unbounded, blocks }
+    }
+
+    /// The objects `ids` in blocks of one kind each, in increasing object order within a block.
+    fn blocks(objects: &[Object], ids: impl Iterator<Item = u32>) -> Vec<(ShapeBlock, [u32; LANES])> {
+        let kind = |i: &u32| ShapeBlock::kind_of(&objects[*i as usize].shape);
+        let mut ids: Vec<u32> = ids.collect();
+        ids.sort_by_key(|i| (kind(i), *i));
+        let mut blocks = Vec::new();
+        for run in ids.chunk_by(|a, b| kind(a) == kind(b)) {
+            for chunk in run.chunks(LANES) {
+                let first = &objects[chunk[0] as usize].shape;
+                let mut block = ShapeBlock::for_shape(first).expect("a blockable shape");
+                let mut lanes = [u32::MAX; LANES];
+                for (lane, &i) in chunk.iter().enumerate() {
+                    block.set(lane, &objects[i as usize].shape);
+                    lanes[lane] = i;
+                }
+                blocks.push((block, lanes));
+            }
+        }
+        blocks
+    }
+
+    /// How many blocks of simple shapes the top level tests.
+    pub fn block_count(&self) -> usize {
+        self.blocks.len()
     }
 
     /// The BVH's size.
@@ -328,6 +378,31 @@ impl Scene {
         });
     }
 
+    /// The nearest hit among the top level's blocks of shapes, if nearer than `*nearest` (ties go to the
+    /// first lane of the first block).
+    #[inline]
+    fn intersect_blocks(&self, ray: &Ray, nearest: &mut f32, found: &mut Option<(u32, PrimHit)>) {
+        for (block, objects) in &self.top_level.blocks {
+            let t = block.distances(ray, *nearest);
+            let mut best = LANES;
+            for (lane, &t) in t.iter().enumerate() {
+                if t < *nearest {
+                    *nearest = t;
+                    best = lane;
+                }
+            }
+            if best < LANES {
+                *found = Some((objects[best], PrimHit::at(*nearest)));
+            }
+        }
+    }
+
+    /// Whether a shape of the top level's blocks lies along `ray` closer than `t_max`.
+    #[inline]
+    fn occluded_blocks(&self, ray: &Ray, t_max: f32) -> bool {
+        self.top_level.blocks.iter().any(|(block, _)| block.distances(ray, t_max).iter().any(|&t| t < f32::INFINITY))
+    }
+
     /// The full hit record of object `i`'s hit `h`.
     #[inline]
     fn hit_record(&self, ray: &Ray, i: u32, h: &PrimHit) -> Hit {
@@ -354,6 +429,7 @@ impl Scene {
                 found = Some((i, h));
             }
         }
+        self.intersect_blocks(ray, &mut nearest, &mut found);
         self.intersect_bvh(ray, &mut nearest, &mut found);
         let (i, h) = found?;
         Some(self.hit_record(ray, i, &h))
@@ -370,7 +446,9 @@ impl Scene {
     /// Whether any surface lies along `ray` closer than `t_max`.
     #[inline]
     pub fn occluded(&self, ray: &Ray, t_max: f32) -> bool {
-        self.linear_objects().any(|i| self.objects[i as usize].occluded(ray, t_max)) || self.occluded_bvh(ray, t_max)
+        self.linear_objects().any(|i| self.objects[i as usize].occluded(ray, t_max))
+            || self.occluded_blocks(ray, t_max)
+            || self.occluded_bvh(ray, t_max)
     }
 
     /// Whether an object of the top level's BVH lies along `ray` closer than `t_max`.
@@ -434,6 +512,7 @@ impl Scene {
                 continue;
             }
             let ray = rays.get(lane);
+            self.intersect_blocks(&ray, &mut nearest[lane], &mut found[lane]);
             self.intersect_bvh(&ray, &mut nearest[lane], &mut found[lane]);
             if let Some((i, h)) = found[lane] {
                 *hit = Some(self.hit_record(&ray, i, &h));
@@ -462,10 +541,11 @@ impl Scene {
                 }
             }
         }
-        if !self.top_level.bvh.is_empty() {
+        if !self.top_level.bvh.is_empty() || !self.top_level.blocks.is_empty() {
             for lane in 0..LANES {
                 if t_max[lane] > 0.0 && !blocked[lane] {
-                    blocked[lane] = self.occluded_bvh(&rays.get(lane), t_max[lane]);
+                    let ray = rays.get(lane);
+                    blocked[lane] = self.occluded_blocks(&ray, t_max[lane]) || self.occluded_bvh(&ray, t_max[lane]);
                 }
             }
         }

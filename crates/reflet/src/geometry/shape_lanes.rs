@@ -1,0 +1,283 @@
+//! Shape blocks: up to [`LANES`] spheres, quads or disks of one kind in structure-of-arrays form, tested
+//! against one ray at once — the transpose of [`super::packet`], which tests one shape against many
+//! rays. A small scene's objects (a Cornell box: seven quads and two spheres) are two blocks, two lane
+//! loops the compiler turns into SIMD instructions, where a BVH over them would cost a traversal and a
+//! scalar test per object it reaches (Wald, Benthin & Boulos 2008 make the same trade for wide BVH
+//! leaves, "Getting Rid of Packets").
+//!
+//! Each lane computes exactly what the scalar `intersect` of its shape computes, operation for
+//! operation, so a block and the scalar tests give bit-identical distances (the tests check it).
+
+use super::packet::{LANES, Lanes, positive_part};
+use super::{Ray, Shape};
+use glam::Vec3;
+
+/// A vector per lane, component by component.
+type LaneVec = [Lanes; 3];
+
+fn set(v: &mut LaneVec, lane: usize, x: Vec3) {
+    v[0][lane] = x.x;
+    v[1][lane] = x.y;
+    v[2][lane] = x.z;
+}
+
+/// Up to [`LANES`] spheres; unused lanes have a radius² of −∞, so they never hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SphereLanes {
+    center: LaneVec,
+    r2: Lanes,
+}
+
+/// Up to [`LANES`] parallelograms; unused lanes have a zero normal, so every ray is parallel to them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QuadLanes {
+    corner: LaneVec,
+    normal: LaneVec,
+    edge_u: LaneVec,
+    edge_v: LaneVec,
+    w: LaneVec,
+}
+
+/// Up to [`LANES`] disks; unused lanes have a zero normal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DiskLanes {
+    center: LaneVec,
+    normal: LaneVec,
+    r2: Lanes,
+}
+
+/// A block of shapes of one kind.
+// A scene holds a few blocks at most, inline so that a test reads one contiguous run of memory.
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ShapeBlock {
+    /// Spheres.
+    Spheres(SphereLanes),
+    /// Parallelograms.
+    Quads(QuadLanes),
+    /// Disks.
+    Disks(DiskLanes),
+}
+
+impl ShapeBlock {
+    /// Which kind of block `shape` goes into (0 spheres, 1 quads, 2 disks), if it has a block form.
+    pub fn kind_of(shape: &Shape) -> Option<usize> {
+        match shape {
+            Shape::Sphere(_) => Some(0),
+            Shape::Quad(_) => Some(1),
+            Shape::Disk(_) => Some(2),
+            Shape::Plane(_) | Shape::Triangle(_) | Shape::Mesh(_) => None,
+        }
+    }
+
+    /// An empty block of the kind of `shape`, if that kind has a block form.
+    pub fn for_shape(shape: &Shape) -> Option<ShapeBlock> {
+        let zero = [[0.0; LANES]; 3];
+        Some(match shape {
+            Shape::Sphere(_) => ShapeBlock::Spheres(SphereLanes { center: zero, r2: [f32::NEG_INFINITY; LANES] }),
+            Shape::Quad(_) => {
+                ShapeBlock::Quads(QuadLanes { corner: zero, normal: zero, edge_u: zero, edge_v: zero, w: zero })
+            }
+            Shape::Disk(_) => ShapeBlock::Disks(DiskLanes { center: zero, normal: zero, r2: [0.0; LANES] }),
+            Shape::Plane(_) | Shape::Triangle(_) | Shape::Mesh(_) => return None,
+        })
+    }
+
+    /// Puts `shape` in `lane`; false (and nothing changed) when it is not of the block's kind.
+    pub fn set(&mut self, lane: usize, shape: &Shape) -> bool {
+        match (self, shape) {
+            (ShapeBlock::Spheres(b), Shape::Sphere(s)) => {
+                set(&mut b.center, lane, s.center);
+                b.r2[lane] = s.radius * s.radius;
+            }
+            (ShapeBlock::Quads(b), Shape::Quad(q)) => {
+                set(&mut b.corner, lane, q.corner());
+                set(&mut b.normal, lane, q.normal());
+                set(&mut b.edge_u, lane, q.edge_u());
+                set(&mut b.edge_v, lane, q.edge_v());
+                set(&mut b.w, lane, q.coordinate_axis());
+            }
+            (ShapeBlock::Disks(b), Shape::Disk(d)) => {
+                set(&mut b.center, lane, d.center);
+                set(&mut b.normal, lane, d.normal);
+                b.r2[lane] = d.radius * d.radius;
+            }
+            _ => return false,
+        }
+        true
+    }
+
+    /// For each lane, the distance along `ray` to its shape when it is in `(0, t_max)`, else
+    /// `f32::INFINITY`.
+    #[inline]
+    pub fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
+        match self {
+            ShapeBlock::Spheres(b) => b.distances(ray, t_max),
+            ShapeBlock::Quads(b) => b.distances(ray, t_max),
+            ShapeBlock::Disks(b) => b.distances(ray, t_max),
+        }
+    }
+}
+
+impl SphereLanes {
+    /// [`super::Sphere::intersect`], lane by lane.
+    #[inline]
+    fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
+        let (o, d) = (ray.origin, ray.dir);
+        let [cx, cy, cz] = &self.center;
+        let mut out = [f32::INFINITY; LANES];
+        for i in 0..LANES {
+            let r2 = self.r2[i];
+            let (fx, fy, fz) = (o.x - cx[i], o.y - cy[i], o.z - cz[i]);
+            let b = -((fx * d.x) + (fy * d.y) + (fz * d.z));
+            let (px, py, pz) = (fx + b * d.x, fy + b * d.y, fz + b * d.z);
+            let discriminant = r2 - ((px * px) + (py * py) + (pz * pz));
+            let c = ((fx * fx) + (fy * fy) + (fz * fz)) - r2;
+            let q = b + positive_part(discriminant).sqrt().copysign(b);
+            // The roots c / q and q (0 and 0 when q is), ordered, chosen by selects: no branches, so the
+            // loop stays SIMD.
+            let t0 = if q == 0.0 { 0.0 } else { c / q };
+            let t1 = if q == 0.0 { 0.0 } else { q };
+            let near = if t0 <= t1 { t0 } else { t1 };
+            let far = if t0 <= t1 { t1 } else { t0 };
+            let far_or_miss = if (far > 0.0) & (far < t_max) { far } else { f32::INFINITY };
+            let hit = if (near > 0.0) & (near < t_max) { near } else { far_or_miss };
+            // `≥ 0` rather than `!(< 0)`: an unused lane's discriminant is −∞, and NaN never hits.
+            out[i] = if discriminant >= 0.0 { hit } else { f32::INFINITY };
+        }
+        out
+    }
+}
+
+/// The distance along `ray` to the plane through `point` with normal `n` in lane `i`, and whether it
+/// lies in `(0, t_max)` (rays parallel to the plane miss): the first step of every flat shape, as
+/// [`super::Quad::intersect`] and [`super::Disk::intersect`] compute it.
+#[inline(always)]
+fn plane_distance(point: &LaneVec, n: &LaneVec, i: usize, ray: &Ray, t_max: f32) -> (f32, bool) {
+    let (o, d) = (ray.origin, ray.dir);
+    let denom = (d.x * n[0][i]) + (d.y * n[1][i]) + (d.z * n[2][i]);
+    let num = ((point[0][i] - o.x) * n[0][i]) + ((point[1][i] - o.y) * n[1][i]) + ((point[2][i] - o.z) * n[2][i]);
+    let t = num / denom;
+    // `&`, not `&&`: no branches, so the loops around this stay SIMD.
+    (t, (denom != 0.0) & (t > 0.0) & (t < t_max))
+}
+
+impl QuadLanes {
+    /// [`super::Quad::intersect`], lane by lane.
+    #[inline]
+    fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
+        let (o, d) = (ray.origin, ray.dir);
+        let ([cx, cy, cz], [ux, uy, uz], [vx, vy, vz], [wx, wy, wz]) =
+            (&self.corner, &self.edge_u, &self.edge_v, &self.w);
+        let mut out = [f32::INFINITY; LANES];
+        for i in 0..LANES {
+            let (s, ok) = plane_distance(&self.corner, &self.normal, i, ray, t_max);
+            let (qx, qy, qz) = ((o.x + s * d.x) - cx[i], (o.y + s * d.y) - cy[i], (o.z + s * d.z) - cz[i]);
+            // q × edge_v and edge_u × q, as glam's `cross` computes them.
+            let (ax, ay, az) = (qy * vz[i] - vy[i] * qz, qz * vx[i] - vz[i] * qx, qx * vy[i] - vx[i] * qy);
+            let (bx, by, bz) = (uy[i] * qz - qy * uz[i], uz[i] * qx - qz * ux[i], ux[i] * qy - qx * uy[i]);
+            let a = (wx[i] * ax) + (wy[i] * ay) + (wz[i] * az);
+            let b = (wx[i] * bx) + (wy[i] * by) + (wz[i] * bz);
+            let inside = (0.0..=1.0).contains(&a) & (0.0..=1.0).contains(&b);
+            out[i] = if ok & inside { s } else { f32::INFINITY };
+        }
+        out
+    }
+}
+
+impl DiskLanes {
+    /// [`super::Disk::intersect`], lane by lane.
+    #[inline]
+    fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
+        let (o, d) = (ray.origin, ray.dir);
+        let [cx, cy, cz] = &self.center;
+        let mut out = [f32::INFINITY; LANES];
+        for i in 0..LANES {
+            let (s, ok) = plane_distance(&self.center, &self.normal, i, ray, t_max);
+            let (qx, qy, qz) = ((o.x + s * d.x) - cx[i], (o.y + s * d.y) - cy[i], (o.z + s * d.z) - cz[i]);
+            let inside = ((qx * qx) + (qy * qy) + (qz * qz)) <= self.r2[i];
+            out[i] = if ok & inside { s } else { f32::INFINITY };
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Disk, Plane, Quad, Sphere};
+    use super::*;
+    use crate::sampling::SampleStream;
+
+    /// Every lane of a block equals the scalar test of its shape, bit for bit, on random rays (hits,
+    /// misses, grazing ones, rays from inside, limited and unlimited), and unused lanes never hit.
+    fn check(shapes: &[Shape], target: Vec3, spread: f32) {
+        let mut block = ShapeBlock::for_shape(&shapes[0]).unwrap();
+        for (lane, s) in shapes.iter().enumerate() {
+            assert!(block.set(lane, s));
+        }
+        let mut stream = SampleStream::new(11, 0, 0);
+        let mut v =
+            |scale: f32| Vec3::new(stream.next_1d() - 0.5, stream.next_1d() - 0.5, stream.next_1d() - 0.5) * scale;
+        let (mut hits, rays) = (0, 4000);
+        for k in 0..rays {
+            let origin = target + v(12.0);
+            let aim = target + v(spread);
+            let t_max = if k % 3 == 0 { (aim - origin).length() } else { f32::INFINITY };
+            let ray = Ray::new(origin, aim - origin);
+            let got = block.distances(&ray, t_max);
+            for (lane, got) in got.iter().enumerate() {
+                let want = shapes.get(lane).and_then(|s| s.intersect(&ray, t_max)).map_or(f32::INFINITY, |h| h.t);
+                assert_eq!(got.to_bits(), want.to_bits(), "lane {lane} of {ray:?}: {got} vs {want}");
+                hits += usize::from(want.is_finite());
+            }
+        }
+        assert!(hits > rays / 10, "{hits} hits in {rays} rays");
+    }
+
+    #[test]
+    fn sphere_lanes_equal_the_scalar_test() {
+        let spheres: Vec<Shape> = (0..5)
+            .map(|i| {
+                let i = i as f32;
+                Shape::Sphere(Sphere { center: Vec3::new(i - 2.0, 0.3 * i, 0.5 * i), radius: 0.4 + 0.5 * i })
+            })
+            .collect();
+        check(&spheres, Vec3::ZERO, 6.0);
+    }
+
+    #[test]
+    fn quad_lanes_equal_the_scalar_test() {
+        let quads: Vec<Shape> = (0..LANES)
+            .map(|i| {
+                let i = i as f32;
+                Shape::Quad(Quad::new(
+                    Vec3::new(i - 4.0, 0.5, 2.0 - i),
+                    Vec3::new(2.0, 0.3 * i, 0.0),
+                    Vec3::new(0.5, -0.2, 1.8 + 0.1 * i),
+                ))
+            })
+            .collect();
+        check(&quads, Vec3::new(0.0, 0.5, 0.0), 8.0);
+    }
+
+    #[test]
+    fn disk_lanes_equal_the_scalar_test() {
+        let disks: Vec<Shape> = (0..3)
+            .map(|i| {
+                let i = i as f32;
+                let normal = Vec3::new(0.6, 0.1 * i, 0.8).normalize();
+                Shape::Disk(Disk { center: Vec3::new(i, 0.0, 2.0 - i), normal, radius: 1.2 })
+            })
+            .collect();
+        check(&disks, Vec3::new(1.0, 0.0, 1.0), 5.0);
+    }
+
+    #[test]
+    fn blocks_take_only_their_kind() {
+        let sphere = Shape::Sphere(Sphere { center: Vec3::ZERO, radius: 1.0 });
+        let quad = Shape::Quad(Quad::new(Vec3::ZERO, Vec3::X, Vec3::Y));
+        let mut block = ShapeBlock::for_shape(&sphere).unwrap();
+        assert!(!block.set(0, &quad));
+        assert!(ShapeBlock::for_shape(&Shape::Plane(Plane { point: Vec3::ZERO, normal: Vec3::Y })).is_none());
+    }
+}
