@@ -107,9 +107,33 @@ impl ShapeBlock {
         true
     }
 
+    /// The nearest lane's shape along `ray` in `(0, t_max)`: its distance and its lane (the first of
+    /// equally near lanes).
+    #[inline]
+    pub fn nearest(&self, ray: &Ray, t_max: f32) -> Option<(f32, usize)> {
+        let t = self.distances(ray, t_max);
+        // A tree of minima, not a chain: the lanes' order is unpredictable, so branches per lane would
+        // mispredict, and a chain of eight dependent minima waits on each. Distances are never NaN.
+        let min = |a: f32, b: f32| if b < a { b } else { a };
+        let m4: [f32; 4] = std::array::from_fn(|i| min(t[i], t[i + 4]));
+        let m = min(min(m4[0], m4[2]), min(m4[1], m4[3]));
+        if m < t_max {
+            let lane = t.iter().position(|&x| x == m).expect("the minimum is one of the lanes");
+            Some((m, lane))
+        } else {
+            None
+        }
+    }
+
+    /// Whether any lane's shape lies along `ray` in `(0, t_max)`.
+    #[inline]
+    pub fn any_hit(&self, ray: &Ray, t_max: f32) -> bool {
+        self.distances(ray, t_max).iter().fold(false, |any, &t| any | (t < f32::INFINITY))
+    }
+
     /// For each lane, the distance along `ray` to its shape when it is in `(0, t_max)`, else
     /// `f32::INFINITY`.
-    #[inline]
+    #[inline(always)]
     pub fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
         match self {
             ShapeBlock::Spheres(b) => b.distances(ray, t_max),
@@ -121,7 +145,7 @@ impl ShapeBlock {
 
 impl SphereLanes {
     /// [`super::Sphere::intersect`], lane by lane.
-    #[inline]
+    #[inline(always)]
     fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
         let (o, d) = (ray.origin, ray.dir);
         let [cx, cy, cz] = &self.center;
@@ -164,7 +188,7 @@ fn plane_distance(point: &LaneVec, n: &LaneVec, i: usize, ray: &Ray, t_max: f32)
 
 impl QuadLanes {
     /// [`super::Quad::intersect`], lane by lane.
-    #[inline]
+    #[inline(always)]
     fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
         let (o, d) = (ray.origin, ray.dir);
         let ([cx, cy, cz], [ux, uy, uz], [vx, vy, vz], [wx, wy, wz]) =
@@ -187,7 +211,7 @@ impl QuadLanes {
 
 impl DiskLanes {
     /// [`super::Disk::intersect`], lane by lane.
-    #[inline]
+    #[inline(always)]
     fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
         let (o, d) = (ray.origin, ray.dir);
         let [cx, cy, cz] = &self.center;

@@ -383,16 +383,9 @@ impl Scene {
     #[inline]
     fn intersect_blocks(&self, ray: &Ray, nearest: &mut f32, found: &mut Option<(u32, PrimHit)>) {
         for (block, objects) in &self.top_level.blocks {
-            let t = block.distances(ray, *nearest);
-            let mut best = LANES;
-            for (lane, &t) in t.iter().enumerate() {
-                if t < *nearest {
-                    *nearest = t;
-                    best = lane;
-                }
-            }
-            if best < LANES {
-                *found = Some((objects[best], PrimHit::at(*nearest)));
+            if let Some((t, lane)) = block.nearest(ray, *nearest) {
+                *nearest = t;
+                *found = Some((objects[lane], PrimHit::at(t)));
             }
         }
     }
@@ -400,7 +393,7 @@ impl Scene {
     /// Whether a shape of the top level's blocks lies along `ray` closer than `t_max`.
     #[inline]
     fn occluded_blocks(&self, ray: &Ray, t_max: f32) -> bool {
-        self.top_level.blocks.iter().any(|(block, _)| block.distances(ray, t_max).iter().any(|&t| t < f32::INFINITY))
+        self.top_level.blocks.iter().any(|(block, _)| block.any_hit(ray, t_max))
     }
 
     /// The full hit record of object `i`'s hit `h`.
