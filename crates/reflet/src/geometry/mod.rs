@@ -180,7 +180,7 @@ impl Shape {
             }
             Shape::Quad(s) => {
                 let p = ray.at(hit.t);
-                flat(p, s.normal(), s.coordinates(p))
+                flat(p, s.normal(), if with_uv { s.coordinates(p) } else { Vec2::ZERO })
             }
             Shape::Disk(s) => {
                 let p = ray.at(hit.t);
