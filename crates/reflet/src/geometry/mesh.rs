@@ -119,7 +119,17 @@ impl Mesh {
         // Normals that cannot be normalised are dropped, so the interpolation never meets a NaN.
         let normals = if normals.iter().all(|n| n.is_finite()) { normals } else { Vec::new() };
         let uvs = if uvs.iter().all(|n| n.is_finite()) { uvs } else { Vec::new() };
-        Ok(Mesh { triangles, packets: HugeVec::new(packets), packet_first, indices, normals, uvs, bvh, area, vertex_count: positions.len() })
+        Ok(Mesh {
+            triangles,
+            packets: HugeVec::new(packets),
+            packet_first,
+            indices,
+            normals,
+            uvs,
+            bvh,
+            area,
+            vertex_count: positions.len(),
+        })
     }
 
     /// Number of triangles.
@@ -445,5 +455,62 @@ mod tests {
         let s = m.surface(&h);
         assert!((s.uv - Vec2::new(0.3, 0.7)).length() < 1e-6, "{}", s.uv);
         assert_eq!(s.shading_normal, Vec3::Z);
+    }
+
+    #[test]
+    fn every_triangle_sits_in_exactly_one_packet_lane() {
+        for data in [cube(), icosphere(3), grid(37)] {
+            let m = Mesh::new(data).unwrap();
+            let mut seen = vec![0u32; m.triangle_count()];
+            for (p, packet) in m.packets.iter().enumerate() {
+                let first = m.packet_first[p] as usize;
+                for lane in 0..TrianglePacket::LANES {
+                    let tri = packet.lane(lane);
+                    if tri.iter().all(|v| v.is_nan()) {
+                        continue;
+                    }
+                    assert_eq!(tri, m.triangles[first + lane], "packet {p} lane {lane}");
+                    seen[first + lane] += 1;
+                }
+            }
+            assert!(seen.iter().all(|&s| s == 1), "{seen:?}");
+            // Every leaf names its own packets: together they are all the packets, once each.
+            let mut packets = vec![0u32; m.packets.len()];
+            for (first, count) in m.bvh.leaves() {
+                packets[first..first + count].iter_mut().for_each(|c| *c += 1);
+            }
+            assert!(packets.iter().all(|&c| c == 1));
+        }
+    }
+
+    #[test]
+    fn a_mesh_on_huge_pages_finds_the_brute_force_hits() {
+        // 125 000 triangles: their packets are large enough for the huge-page mapping.
+        let m = Mesh::new(grid(250)).unwrap();
+        assert!(m.packets.is_mapped() || !cfg!(target_os = "linux"));
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut f = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        for i in 0..300 {
+            let origin = Vec3::new(f() * 1.4 - 0.2, f() * 1.4 - 0.2, 0.2 + f());
+            let dir = Vec3::new(f() - 0.5, f() - 0.5, -f()).normalize();
+            let ray = Ray::new(origin, dir);
+            let w = WatertightRay::new(&ray);
+            let mut expected = None;
+            let mut t_max = f32::INFINITY;
+            for k in 0..m.triangle_count() {
+                let [a, b, c] = m.triangle(k);
+                if let Some(h) = w.intersect(a, b, c, t_max) {
+                    t_max = h.t;
+                    expected = Some(h.t);
+                }
+            }
+            assert_eq!(m.intersect(&ray, f32::INFINITY).map(|h| h.t.to_bits()), expected.map(f32::to_bits), "ray {i}");
+            assert_eq!(m.occluded(&ray, f32::INFINITY), expected.is_some(), "ray {i}");
+        }
     }
 }

@@ -158,6 +158,11 @@ impl TrianglePacket {
         }
         TrianglePacket { vertices }
     }
+
+    /// The triangle in `lane` (NaN vertices for an empty lane).
+    pub fn lane(&self, lane: usize) -> [Vec3; 3] {
+        self.vertices.map(|[x, y, z]| Vec3::new(x[lane], y[lane], z[lane]))
+    }
 }
 
 /// A [`WatertightRay`] with its origin and shear splatted across four lanes, for testing a
@@ -194,7 +199,10 @@ impl PacketRay {
             }
         }
         let (v, w, inv_det) = (v.to_array(), w.to_array(), inv_det.to_array());
-        Some((best, TriangleHit { t: t[best], barycentric: Vec2::new(v[best] * inv_det[best], w[best] * inv_det[best]) }))
+        Some((
+            best,
+            TriangleHit { t: t[best], barycentric: Vec2::new(v[best] * inv_det[best], w[best] * inv_det[best]) },
+        ))
     }
 
     /// Whether any of the packet's triangles lies along the ray in `(0, t_max)`.
