@@ -144,7 +144,10 @@ def main():
         for label, mesh in meshes:
             d = Path(tmp) / label.replace(" ", "-")
             subprocess.check_call([str(exe), "prepare", mesh, str(d), str(args.rays)], stdout=subprocess.DEVNULL)
-            ours = json.loads(subprocess.check_output([str(exe), "run", str(d), str(args.repeats)]))
+            # Each library in its own process, as Embree is in this one: reflet first (its hits file
+            # is what obvhs and Embree are compared with), then obvhs.
+            ours = json.loads(subprocess.check_output([str(exe), "run", str(d), str(args.repeats), "reflet"]))
+            ours.update(json.loads(subprocess.check_output([str(exe), "run", str(d), str(args.repeats), "obvhs"])))
             ours.update(embree(d, args.repeats))
             ours["mesh"] = label
             print(json.dumps(ours))

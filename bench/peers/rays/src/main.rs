@@ -4,8 +4,8 @@
 //!   square image framing the mesh) and `random.bin` (origins uniform in the mesh's box grown by 10 %,
 //!   directions uniform on the sphere). `MESH` is an `.obj`/`.ply`/`.gltf` file or `bumpy:N`, a
 //!   displaced cube-sphere of 12 N² triangles.
-//! * `run DIR` builds reflet's BVH and obvhs' CWBVH over `mesh.bin`, traces both ray files on one
-//!   thread with each, checks they agree, writes reflet's hits (`reflet-primary.bin`,
+//! * `run DIR [REPEATS] [reflet|obvhs|both]` builds reflet's BVH or obvhs' CWBVH (or both, one after the
+//!   other) over `mesh.bin`, traces both ray files on one thread, checks they agree, writes reflet's hits (`reflet-primary.bin`,
 //!   `reflet-random.bin`) for the Python side to compare with Embree's, and prints one JSON object.
 //!
 //! Formats (little-endian): `mesh.bin` = u32 vertex count, u32 triangle count, f32 xyz per vertex, u32
@@ -15,7 +15,7 @@
 use glam::Vec3;
 use reflet::geometry::triangle::WatertightRay;
 use reflet::geometry::{Mesh, MeshData, Ray};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 fn main() {
@@ -27,10 +27,12 @@ fn main() {
             args.get(4).map_or(1_000_000, |n| n.parse().expect("RAYS is a number")),
         ),
         Some("trace") if args.len() >= 4 => trace(Path::new(&args[2]), &args[3]),
-        Some("run") if args.len() >= 3 => {
-            run(Path::new(&args[2]), args.get(3).map_or(3, |n| n.parse().expect("a repeat count")))
-        }
-        _ => Err("usage: reflet-bvh-bench prepare MESH OUT_DIR [RAYS] | run DIR [REPEATS]".into()),
+        Some("run") if args.len() >= 3 => run(
+            Path::new(&args[2]),
+            args.get(3).map_or(3, |n| n.parse().expect("a repeat count")),
+            args.get(4).map_or("both", String::as_str),
+        ),
+        _ => Err("usage: reflet-bvh-bench prepare MESH OUT_DIR [RAYS] | run DIR [REPEATS] [reflet|obvhs|both]".into()),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");
@@ -241,12 +243,73 @@ fn trace(dir: &Path, set: &str) -> Result<()> {
     Ok(())
 }
 
-fn run(dir: &Path, repeats: usize) -> Result<()> {
+/// `run DIR REPEATS WHICH`: `reflet` or `obvhs` (each in its own process, as Embree is in Python's:
+/// a library built and traced after the other in one process ran up to 25 % slower, from the memory
+/// the first left behind), or `both` in one process.
+fn run(dir: &Path, repeats: usize, which: &str) -> Result<()> {
     let data = read_mesh(&dir.join("mesh.bin"))?;
-    let triangles: Vec<[Vec3; 3]> = data.indices.iter().map(|t| t.map(|i| data.positions[i as usize])).collect();
+    let mut report = vec![
+        format!("\"triangles\": {}", data.indices.len()),
+        format!("\"build_threads\": {}", rayon::current_num_threads()),
+    ];
+    match which {
+        "reflet" => run_reflet(dir, &data, repeats, &mut report)?,
+        "obvhs" => run_obvhs(dir, &data, repeats, &mut report)?,
+        "both" => {
+            run_reflet(dir, &data, repeats, &mut report)?;
+            run_obvhs(dir, &data, repeats, &mut report)?;
+        }
+        _ => return Err(format!("run takes reflet, obvhs or both, not {which}")),
+    }
+    println!("{{{}}}", report.join(", "));
+    Ok(())
+}
+
+/// Builds reflet's BVH, traces both ray sets (closest hit and any hit, which must agree) and writes the
+/// hits to `reflet-SET.bin`.
+fn run_reflet(dir: &Path, data: &MeshData, repeats: usize, report: &mut Vec<String>) -> Result<()> {
     let (reflet_build, mesh) = best_of(repeats, false, || Mesh::new(data.clone()).expect("valid mesh"));
     let stats = mesh.bvh_stats();
+    report.push(format!("\"reflet_build_s\": {reflet_build:.6}"));
+    report.push(format!("\"reflet_nodes\": {}", stats.nodes));
+    report.push(format!("\"reflet_leaves\": {}", stats.leaves));
+    report.push(format!("\"reflet_bytes\": {}", stats.bytes));
+    for set in ["primary", "random"] {
+        let rays = read_rays(&dir.join(format!("{set}.bin")))?;
+        let (t_reflet, hits) = best_of(repeats, true, || {
+            rays.iter()
+                .map(|r| {
+                    mesh.intersect(r, f32::INFINITY)
+                        .map_or((f32::INFINITY, u32::MAX), |h| (h.t, mesh.source_triangle(h.prim as usize)))
+                })
+                .collect::<Vec<_>>()
+        });
+        let (t_shadow, occluded) =
+            best_of(repeats, true, || rays.iter().filter(|r| mesh.occluded(r, f32::INFINITY)).count());
+        let hit_count = hits.iter().filter(|h| h.0.is_finite()).count();
+        if occluded != hit_count {
+            return Err(format!("{set}: any-hit found {occluded} occluded rays, closest-hit {hit_count} hits"));
+        }
+        let mut b = Vec::with_capacity(hits.len() * 8);
+        for (t, p) in &hits {
+            b.extend(t.to_le_bytes());
+            b.extend(p.to_le_bytes());
+        }
+        let out = dir.join(format!("reflet-{set}.bin"));
+        std::fs::write(&out, b).map_err(|e| e.to_string())?;
+        let n = rays.len() as f64;
+        report.push(format!("\"{set}_rays\": {}", rays.len()));
+        report.push(format!("\"{set}_hits\": {hit_count}"));
+        report.push(format!("\"{set}_reflet_mrays\": {:.3}", n / t_reflet / 1e6));
+        report.push(format!("\"{set}_reflet_shadow_mrays\": {:.3}", n / t_shadow / 1e6));
+    }
+    Ok(())
+}
 
+/// Builds obvhs' CWBVH, traces both ray sets with reflet's watertight triangle test, and counts the
+/// rays whose distance differs from reflet's (`reflet-SET.bin`, written by [`run_reflet`]).
+fn run_obvhs(dir: &Path, data: &MeshData, repeats: usize, report: &mut Vec<String>) -> Result<()> {
+    let triangles: Vec<[Vec3; 3]> = data.indices.iter().map(|t| t.map(|i| data.positions[i as usize])).collect();
     use obvhs::BvhBuildParams;
     let otris: Vec<obvhs::triangle::Triangle> = triangles
         .iter()
@@ -260,26 +323,9 @@ fn run(dir: &Path, repeats: usize) -> Result<()> {
         let mut core = std::time::Duration::ZERO;
         obvhs::cwbvh::builder::build_cwbvh_from_tris(&otris, BvhBuildParams::medium_build(), &mut core)
     });
-
-    let mut report = vec![
-        format!("\"triangles\": {}", triangles.len()),
-        format!("\"build_threads\": {}", rayon::current_num_threads()),
-        format!("\"reflet_build_s\": {reflet_build:.6}"),
-        format!("\"reflet_nodes\": {}", stats.nodes),
-        format!("\"reflet_leaves\": {}", stats.leaves),
-        format!("\"reflet_bytes\": {}", stats.bytes),
-        format!("\"obvhs_build_s\": {obvhs_build:.6}"),
-    ];
+    report.push(format!("\"obvhs_build_s\": {obvhs_build:.6}"));
     for set in ["primary", "random"] {
         let rays = read_rays(&dir.join(format!("{set}.bin")))?;
-        let (t_reflet, hits) = best_of(repeats, true, || {
-            rays.iter()
-                .map(|r| {
-                    mesh.intersect(r, f32::INFINITY)
-                        .map_or((f32::INFINITY, u32::MAX), |h| (h.t, mesh.source_triangle(h.prim as usize)))
-                })
-                .collect::<Vec<_>>()
-        });
         let (t_obvhs, ohits) = best_of(repeats, true, || {
             rays.iter()
                 .map(|r| {
@@ -302,29 +348,15 @@ fn run(dir: &Path, repeats: usize) -> Result<()> {
                 })
                 .collect::<Vec<_>>()
         });
-        let (t_shadow, occluded) =
-            best_of(repeats, true, || rays.iter().filter(|r| mesh.occluded(r, f32::INFINITY)).count());
-        let hit_count = hits.iter().filter(|h| h.0.is_finite()).count();
-        let disagree = hits.iter().zip(&ohits).filter(|(a, b)| a.0.to_bits() != b.0.to_bits()).count();
-        if occluded != hit_count {
-            return Err(format!("{set}: any-hit found {occluded} occluded rays, closest-hit {hit_count} hits"));
-        }
-        let mut b = Vec::with_capacity(hits.len() * 8);
-        for (t, p) in &hits {
-            b.extend(t.to_le_bytes());
-            b.extend(p.to_le_bytes());
-        }
-        let out = dir.join(format!("reflet-{set}.bin"));
-        std::fs::write(&out, b).map_err(|e| e.to_string())?;
-        let n = rays.len() as f64;
-        report.push(format!("\"{set}_rays\": {}", rays.len()));
-        report.push(format!("\"{set}_hits\": {hit_count}"));
-        report.push(format!("\"{set}_reflet_mrays\": {:.3}", n / t_reflet / 1e6));
-        report.push(format!("\"{set}_reflet_shadow_mrays\": {:.3}", n / t_shadow / 1e6));
-        report.push(format!("\"{set}_obvhs_mrays\": {:.3}", n / t_obvhs / 1e6));
+        let ours = std::fs::read(dir.join(format!("reflet-{set}.bin")))
+            .map_err(|e| format!("{e} (run `run DIR N reflet` first)"))?;
+        let disagree = ours
+            .chunks_exact(8)
+            .zip(&ohits)
+            .filter(|(a, b)| f32::from_le_bytes([a[0], a[1], a[2], a[3]]).to_bits() != b.0.to_bits())
+            .count();
+        report.push(format!("\"{set}_obvhs_mrays\": {:.3}", rays.len() as f64 / t_obvhs / 1e6));
         report.push(format!("\"{set}_obvhs_disagreements\": {disagree}"));
     }
-    let _ = PathBuf::new();
-    println!("{{{}}}", report.join(", "));
     Ok(())
 }
