@@ -44,10 +44,8 @@ pub enum SamplerKind {
 /// The random numbers of one pixel sample, drawn dimension after dimension.
 ///
 /// A Sobol stream gives exactly the values of `sobol_burley::sample(index, dimension, seed)`, computed
-/// faster from the crate's `parts` (its building blocks for samplers): the shuffled index is found once
-/// per stream; each dimension's Sobol value is the XOR of two table entries, one per byte of that index
-/// ([`SobolTables`]), instead of a loop over its bits; and dimensions are Owen-scrambled four at a time
-/// in SIMD lanes, as `sobol_burley::sample_4d` does, then handed out one by one.
+/// faster: the shuffled index is found once per stream, and each dimension's Sobol value is the XOR of
+/// two table entries, one per byte of that index ([`SobolTables`]), instead of a loop over its bits.
 #[derive(Clone, Debug)]
 pub struct SampleStream {
     /// The sample's own key, hashed with the dimension for independent numbers.
@@ -59,9 +57,6 @@ pub struct SampleStream {
     /// sequence reads), and the seed's part of every dimension's scramble.
     shuffled: [u8; 2],
     seed_scramble: u32,
-    /// The four dimensions of set `cached_set` (dimensions 4k … 4k + 3 for set k).
-    cached: [f32; 4],
-    cached_set: u32,
 }
 
 /// Each dimension's Sobol values (`sobol_burley::parts::sobol_rev`) of the 256 indices whose only set bits
@@ -104,8 +99,6 @@ impl SampleStream {
             sobol_index: None,
             shuffled: [0; 2],
             seed_scramble: 0,
-            cached: [0.0; 4],
-            cached_set: u32::MAX,
         }
     }
 
@@ -142,30 +135,18 @@ impl SampleStream {
     pub fn next_1d(&mut self) -> f32 {
         match self.sobol_index {
             Some(_) if self.dimension < sobol_burley::NUM_DIMENSIONS => {
+                use sobol_burley::parts::{hash, owen_scramble_rev, u32_to_f32_norm};
                 let d = self.dimension;
                 self.dimension += 1;
-                if d / 4 != self.cached_set {
-                    self.cached_set = d / 4;
-                    self.cached = self.sobol_set(self.cached_set);
-                }
-                self.cached[(d % 4) as usize]
+                let t = &sobol_tables().0[d as usize];
+                let sobol = t[0][usize::from(self.shuffled[0])] ^ t[1][usize::from(self.shuffled[1])];
+                // sobol_burley::sample's per-dimension Owen scramble, to the bit.
+                const LANES: [u32; 4] = [0x912f_69ba, 0x174f_18ab, 0x691e_72ca, 0xb40c_c1b8];
+                let scramble = (d >> 2) ^ self.seed_scramble ^ LANES[(d & 3) as usize];
+                u32_to_f32_norm(owen_scramble_rev(sobol, hash(scramble)).reverse_bits())
             }
             _ => u32_to_unit_f32(self.next_u32()),
         }
-    }
-
-    /// The four dimensions of set `set`: `sobol_burley::sample_4d`'s computation with the Sobol values
-    /// from the tables.
-    #[inline]
-    fn sobol_set(&self, set: u32) -> [f32; 4] {
-        use sobol_burley::parts::{Int4, hash_int4, owen_scramble_int4_rev};
-        let tables = &sobol_tables().0[(4 * set) as usize..][..4];
-        let (hi, lo) = (usize::from(self.shuffled[0]), usize::from(self.shuffled[1]));
-        let sobol: Int4 = std::array::from_fn::<u32, 4, _>(|k| tables[k][0][hi] ^ tables[k][1][lo]).into();
-        // sample_4d's per-dimension scramble seeds, to the bit (the tests compare with the crate).
-        let scramble: Int4 =
-            [0x912f_69ba, 0x174f_18ab, 0x691e_72ca, 0xb40c_c1b8].map(|lane| self.seed_scramble ^ set ^ lane).into();
-        owen_scramble_int4_rev(sobol, hash_int4(scramble)).reverse_bits().to_f32_norm()
     }
 
     /// The next two dimensions.
