@@ -177,6 +177,17 @@ fn scene(toml: &str, dir: &std::path::Path) -> Result<reflet::Scene, reflet::Sce
     load_str_in("test.toml", toml, SceneFormat::Toml, &Overrides::default(), dir)
 }
 
+/// The nearest object along `ray` and its distance, by testing every object in turn (ties to the first).
+fn nearest_by_loop(s: &reflet::Scene, ray: &Ray) -> Option<(f32, usize)> {
+    let mut best: Option<(f32, usize)> = None;
+    for (k, o) in s.objects.iter().enumerate() {
+        if let Some(h) = o.intersect(ray, best.map_or(f32::INFINITY, |b| b.0)) {
+            best = Some((h.t, k));
+        }
+    }
+    best
+}
+
 const HEAD: &str = "[render]\nwidth = 16\nheight = 16\nspp = 1\n[camera]\nposition = [0, 0, -5]\nlook_at = [0, 0, 0]\n[materials.grey]\ntype = \"lambert\"\n";
 
 #[test]
@@ -198,12 +209,7 @@ fn thousands_of_spheres_behind_the_top_level_bvh_match_a_linear_loop() {
     assert!(s.top_level.bvh_stats().leaves > 100);
     for i in 0..5000 {
         let ray = Ray { origin: rng.vec(-12.0, 12.0), dir: rng.dir() };
-        let mut best: Option<(f32, usize)> = None;
-        for (k, o) in s.objects.iter().enumerate() {
-            if let Some(h) = o.intersect(&ray, best.map_or(f32::INFINITY, |b| b.0)) {
-                best = Some((h.t, k));
-            }
-        }
+        let best = nearest_by_loop(&s, &ray);
         let got = s.intersect(&ray, f32::INFINITY);
         assert_eq!(got.map(|h| (h.t, h.object as usize)), best, "ray {i}");
         assert_eq!(s.occluded(&ray, 3.0), best.is_some_and(|b| b.0 < 3.0), "ray {i}");
@@ -252,12 +258,7 @@ fn blocks_of_shapes_beside_the_top_level_bvh_match_a_linear_loop() {
     let mut hits = 0;
     for i in 0..20_000 {
         let ray = Ray { origin: rng.vec(-6.0, 6.0), dir: rng.dir() };
-        let mut best: Option<(f32, usize)> = None;
-        for (k, o) in s.objects.iter().enumerate() {
-            if let Some(h) = o.intersect(&ray, best.map_or(f32::INFINITY, |b| b.0)) {
-                best = Some((h.t, k));
-            }
-        }
+        let best = nearest_by_loop(&s, &ray);
         let got = s.intersect(&ray, f32::INFINITY);
         assert_eq!(got.map(|h| (h.t, h.object as usize)), best, "ray {i}");
         assert_eq!(s.occluded(&ray, 2.0), best.is_some_and(|b| b.0 < 2.0), "ray {i}");
