@@ -42,6 +42,19 @@ enum Command {
     },
 }
 
+/// Refuses an output path whose folder does not exist, before any work.
+pub fn check_folder(path: &std::path::Path) -> Result<(), Failure> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    if !dir.is_dir() {
+        return Err(Failure::Input(format!(
+            "{}: the folder {} does not exist; create it first",
+            path.display(),
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
 /// A failure, with the exit code it maps to.
 pub enum Failure {
     /// Bad input (a scene, an argument, an output path): exit code 2.

@@ -397,15 +397,7 @@ fn progress_bar(show: bool) -> ProgressBar {
 /// Refuses an output path reflet cannot write, before any rendering.
 pub fn check_output(path: &Path) -> Result<(), Failure> {
     ImageFormat::from_path(path).map_err(|e| Failure::Input(e.to_string()))?;
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    if !dir.is_dir() {
-        return Err(Failure::Input(format!(
-            "{}: the folder {} does not exist; create it first",
-            path.display(),
-            dir.display()
-        )));
-    }
-    Ok(())
+    crate::check_folder(path)
 }
 
 /// Sizes rayon's global pool once per process.

@@ -78,13 +78,5 @@ fn check_output(path: &Path) -> Result<(), Failure> {
             path.display()
         )));
     }
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    if !dir.is_dir() {
-        return Err(Failure::Input(format!(
-            "{}: the folder {} does not exist; create it first",
-            path.display(),
-            dir.display()
-        )));
-    }
-    Ok(())
+    crate::check_folder(path)
 }

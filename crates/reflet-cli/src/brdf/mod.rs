@@ -280,7 +280,7 @@ impl DataArgs {
     /// Refuses a data file in a folder that does not exist, before any work.
     pub fn check(&self) -> Result<(), Failure> {
         match self.target() {
-            Some((_, p)) if p != Path::new("-") => check_folder(p),
+            Some((_, p)) if p != Path::new("-") => crate::check_folder(p),
             _ => Ok(()),
         }
     }
@@ -327,19 +327,6 @@ impl Csv {
     }
 }
 
-/// Refuses a path whose folder does not exist.
-pub fn check_folder(path: &Path) -> Result<(), Failure> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    if !dir.is_dir() {
-        return Err(Failure::Input(format!(
-            "{}: the folder {} does not exist; create it first",
-            path.display(),
-            dir.display()
-        )));
-    }
-    Ok(())
-}
-
 /// Refuses an image path whose extension is not one of `allowed` or whose folder does not exist.
 pub fn check_image_path(path: &Path, allowed: &[&str]) -> Result<(), Failure> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
@@ -350,7 +337,7 @@ pub fn check_image_path(path: &Path, allowed: &[&str]) -> Result<(), Failure> {
             allowed.iter().map(|e| format!(".{e}")).collect::<Vec<_>>().join(" or ")
         )));
     }
-    check_folder(path)
+    crate::check_folder(path)
 }
 
 /// Writes next to `path` and renames, so that a reader never sees half a file.
