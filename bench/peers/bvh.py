@@ -110,7 +110,7 @@ def table(results, rays, repeats, cmd):
             )
     lines += [
         "",
-        "| mesh | Embree build | reflet build | reflet / Embree | obvhs build | reflet BVH nodes (8-wide) | reflet BVH memory |",
+        "| mesh | Embree build | reflet build | reflet / Embree | obvhs build | reflet BVH nodes (16-wide) | reflet BVH memory |",
         "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for r in results:
