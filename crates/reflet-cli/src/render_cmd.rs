@@ -324,13 +324,14 @@ pub fn stats(scene: &Scene, report: &RenderReport, elapsed: Duration) -> String 
     let g = scene.geometry_stats;
     let secs = elapsed.as_secs_f64().max(1e-9);
     format!(
-        "stats: {} objects, {} meshes, {} triangles ({} with instances), {} BVH nodes, built in {:.3} s, \
-         {:.1} MiB of geometry; {} rays traced in {:.3} s, {:.2} Mrays/s",
+        "stats: {} objects, {} meshes, {} triangles ({} with instances), {} BVH nodes, {} shape blocks, \
+         built in {:.3} s, {:.1} MiB of geometry; {} rays traced in {:.3} s, {:.2} Mrays/s",
         scene.objects.len(),
         g.meshes,
         g.triangles,
         g.instanced_triangles,
         g.bvh_nodes,
+        g.shape_blocks,
         g.build_seconds,
         g.bytes as f64 / (1024.0 * 1024.0),
         report.rays,

@@ -36,6 +36,23 @@ fn default_render_writes_figure_1() {
 }
 
 #[test]
+fn stats_count_the_cornell_box_as_two_shape_blocks() {
+    // Five walls and the light (quads) and two spheres, untransformed: one block of quads and one of
+    // spheres, no BVH.
+    let dir = temp_dir("stats");
+    let scene = repo_root().join("scenes/cornell.toml");
+    let args = ["render", scene.to_str().unwrap(), "--width", "20", "--height", "20", "--spp", "1", "--stats"];
+    let out = reflet(&[&args[..], &["-o", "c.png"]].concat(), &dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("stats: 8 objects, 0 meshes,") && stdout.contains("0 BVH nodes, 2 shape blocks,"),
+        "{stdout}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn quiet_prints_nothing_and_exr_is_linear_float() {
     let dir = temp_dir("quiet");
     let out = reflet(&["render", "--width", "30", "--height", "20", "--spp", "2", "-o", "a.exr", "--quiet"], &dir);

@@ -247,6 +247,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
         objects.iter().map(|o| if let Shape::Mesh(m) = &o.shape { m.triangle_count() } else { 0 }).sum();
     let top = top_level.bvh_stats();
     geometry_stats.bvh_nodes += top.nodes;
+    geometry_stats.shape_blocks = top_level.block_count();
     geometry_stats.bytes += top.bytes;
     geometry_stats.build_seconds = started.elapsed().as_secs_f64();
 

@@ -249,6 +249,8 @@ pub struct GeometryStats {
     pub instanced_triangles: usize,
     /// BVH nodes, the meshes' and the top level's.
     pub bvh_nodes: usize,
+    /// SIMD blocks of spheres, quads and disks tested beside the top level's BVH.
+    pub shape_blocks: usize,
     /// Bytes of meshes and BVHs.
     pub bytes: usize,
     /// Time spent loading mesh files and building BVHs, seconds.
