@@ -488,13 +488,8 @@ mod tests {
         // 125 000 triangles: their packets are large enough for the huge-page mapping.
         let m = Mesh::new(grid(250)).unwrap();
         assert!(m.packets.is_mapped() || !cfg!(target_os = "linux"));
-        let mut state = 0x2545_F491_4F6C_DD1Du64;
-        let mut f = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut stream = crate::sampling::SampleStream::for_pixel(0x2545_F491_4F6C_DD1D, 0);
+        let mut f = move || stream.next_1d();
         for i in 0..300 {
             let origin = Vec3::new(f() * 1.4 - 0.2, f() * 1.4 - 0.2, 0.2 + f());
             let dir = Vec3::new(f() - 0.5, f() - 0.5, -f()).normalize();

@@ -341,13 +341,8 @@ mod tests {
 
     #[test]
     fn packets_give_the_scalar_hits_bit_for_bit() {
-        let mut state = 0x9E37_79B9_7F4A_7C15u64;
-        let mut f = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut stream = crate::sampling::SampleStream::for_pixel(0x9E37_79B9_7F4A_7C15, 0);
+        let mut f = move || stream.next_1d();
         // Integer coordinates on a small lattice make exactly zero edge functions (rays through
         // vertices and along edges, axis-aligned and degenerate triangles) common; the rest are
         // random.
