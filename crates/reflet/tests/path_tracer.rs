@@ -345,6 +345,16 @@ fn write_obj(path: &std::path::Path, mesh: &reflet::geometry::MeshData) {
     std::fs::write(path, text).unwrap();
 }
 
+/// Writes `name` in `dir`: the icosphere of `subdivisions`, its radius scaled to `radius` and its centre
+/// moved to `center`.
+fn write_icosphere(dir: &std::path::Path, name: &str, subdivisions: u32, radius: f32, center: glam::Vec3) {
+    let mut ico = reflet::geometry::mesh::generate::icosphere(subdivisions);
+    for p in &mut ico.positions {
+        *p = *p * radius + center;
+    }
+    write_obj(&dir.join(name), &ico);
+}
+
 /// A white floor seen from above at an angle, lit only by the emitter `light` (TOML of objects or lights)
 /// hanging above it out of the camera's view.
 fn lit_floor(light: &str, integrator: &str) -> String {
@@ -472,11 +482,7 @@ fn emitting_meshes_and_transformed_quads_equal_the_quad_light() {
 #[test]
 fn emitting_icospheres_and_transformed_spheres_equal_the_sphere_light() {
     let dir = scratch("sphere");
-    let mut ico = reflet::geometry::mesh::generate::icosphere(5);
-    for p in &mut ico.positions {
-        *p = *p * 0.3 + glam::Vec3::new(0.0, 1.0, 0.0);
-    }
-    write_obj(&dir.join("ico.obj"), &ico);
+    write_icosphere(&dir, "ico.obj", 5, 0.3, glam::Vec3::new(0.0, 1.0, 0.0));
     let runs = 10;
     let reference = mean_and_error_in(
         &lit_floor("[[lights]]\ntype = \"sphere\"\ncenter = [0, 1, 0]\nradius = 0.3\nradiance = 4\n", PATH),
@@ -504,11 +510,7 @@ fn emitting_icospheres_and_transformed_spheres_equal_the_sphere_light() {
 #[test]
 fn mis_light_only_and_bsdf_only_agree_with_mesh_and_ellipsoid_lights() {
     let dir = scratch("strategies");
-    let mut ico = reflet::geometry::mesh::generate::icosphere(2);
-    for p in &mut ico.positions {
-        *p *= 0.3;
-    }
-    write_obj(&dir.join("ico.obj"), &ico);
+    write_icosphere(&dir, "ico.obj", 2, 0.3, glam::Vec3::ZERO);
     let place =
         "transform = { scale = [2, 0.5, 1], rotate = { axis = [0, 0, 1], degrees = 20 }, translate = [0, 1, 0] }";
     let runs = 10;
@@ -534,11 +536,7 @@ fn mis_light_only_and_bsdf_only_agree_with_mesh_and_ellipsoid_lights() {
     }
     // And the ellipsoid against the icosphere under the same transform: both are area-sampled, one with
     // a varying Jacobian, the other uniformly over its transformed triangles.
-    let mut fine = reflet::geometry::mesh::generate::icosphere(4);
-    for p in &mut fine.positions {
-        *p *= 0.3;
-    }
-    write_obj(&dir.join("fine.obj"), &fine);
+    write_icosphere(&dir, "fine.obj", 4, 0.3, glam::Vec3::ZERO);
     let mesh = mean_and_error_in(
         &lit_floor(
             &format!("[[objects]]\nshape = {{ type = \"mesh\", file = \"fine.obj\" }}\nmaterial = \"lamp\"\n{place}\n"),
