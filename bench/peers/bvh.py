@@ -95,7 +95,9 @@ def table(results, rays, repeats, cmd):
         f"Command: `{cmd}` (best of {repeats} runs; tracing on one thread, timed as that thread's CPU "
         f"time so other work on the machine does not count; builds in wall-clock time on the machine's "
         f"{results[0]['build_threads']} cores for all three; reflet and obvhs run the same watertight "
-        "triangle test, so their rows compare hierarchies).",
+        "triangle test, so their rows compare hierarchies; each library returns every ray's distance and "
+        "triangle into an array, reflet's triangle in its leaf order, which is what its renderer shades "
+        "with, renumbered to the input's order after the timing for the comparison).",
         "",
         "| mesh | triangles | rays | Embree Mrays/s | reflet Mrays/s | reflet / Embree | obvhs Mrays/s | hits (Embree / reflet) | agreeing rays |",
         "| --- | ---: | --- | ---: | ---: | ---: | ---: | --- | ---: |",
