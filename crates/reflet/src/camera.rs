@@ -1,6 +1,7 @@
 //! The perspective pinhole camera.
 
 use crate::geometry::Ray;
+use crate::geometry::packet::{LANES, Lanes, RayPacket};
 use glam::{Vec2, Vec3};
 
 /// A pinhole camera at `position` looking at `look_at`, with vertical field of view `fov_y`.
@@ -41,10 +42,31 @@ impl Camera {
     /// The primary ray through image position `film` (in pixels, (0, 0) the top-left corner).
     #[inline]
     pub fn generate_ray(&self, film: Vec2) -> Ray {
+        Ray::new(self.position, self.direction(film))
+    }
+
+    /// [`Camera::generate_ray`] for [`LANES`] image positions, `(x[i], y[i])` (the same rays bit for bit, in
+    /// a loop that vectorises).
+    #[inline]
+    pub fn generate_packet(&self, x: &Lanes, y: &Lanes) -> RayPacket {
+        let mut packet = RayPacket::default();
+        for i in 0..LANES {
+            let dir = self.direction(Vec2::new(x[i], y[i])).normalize();
+            for axis in 0..3 {
+                packet.origin[axis][i] = self.position[axis];
+                packet.dir[axis][i] = dir[axis];
+            }
+        }
+        packet
+    }
+
+    /// The unnormalised direction through image position `film`.
+    #[inline(always)]
+    fn direction(&self, film: Vec2) -> Vec3 {
         let aspect = self.width / self.height;
         let x = (2.0 * film.x / self.width - 1.0) * self.tan_half_fov * aspect;
         let y = (1.0 - 2.0 * film.y / self.height) * self.tan_half_fov;
-        Ray::new(self.position, self.forward + x * self.right + y * self.up)
+        self.forward + x * self.right + y * self.up
     }
 
     /// Where the camera is.

@@ -94,20 +94,22 @@ pub fn square_to_uniform_sphere(u: Vec2) -> Vec3 {
 ///
 /// Wächter & Binder 2019, "A Fast and Robust Method for Avoiding Self-Intersection", Ray Tracing Gems,
 /// chapter 6. `n` must point to the side the new ray leaves on.
+#[inline(always)]
 pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
+    Vec3::new(nudge(p.x, n.x), nudge(p.y, n.y), nudge(p.z, n.z))
+}
+
+/// One coordinate of [`offset_ray_origin`]: both candidates computed and one selected, without a branch,
+/// so that lane loops over it vectorise.
+#[inline(always)]
+fn nudge(p: f32, n: f32) -> f32 {
     const ORIGIN: f32 = 1.0 / 32.0;
     const FLOAT_SCALE: f32 = 1.0 / 65536.0;
     const INT_SCALE: f32 = 256.0;
-    let nudge = |p: f32, n: f32| -> f32 {
-        if p.abs() < ORIGIN {
-            return p + FLOAT_SCALE * n;
-        }
-        let of_i = (INT_SCALE * n) as i32;
-        let bits = p.to_bits() as i32;
-        let moved = if p < 0.0 { bits - of_i } else { bits + of_i };
-        f32::from_bits(moved as u32)
-    };
-    Vec3::new(nudge(p.x, n.x), nudge(p.y, n.y), nudge(p.z, n.z))
+    let of_i = (INT_SCALE * n) as i32;
+    let bits = p.to_bits() as i32;
+    let moved = f32::from_bits((if p < 0.0 { bits.wrapping_sub(of_i) } else { bits.wrapping_add(of_i) }) as u32);
+    if p.abs() < ORIGIN { p + FLOAT_SCALE * n } else { moved }
 }
 
 #[cfg(test)]

@@ -12,10 +12,10 @@
 //! render there (a time limit) or save it (a checkpoint).
 
 use crate::film::{AovFilm, Film};
-use crate::geometry::packet::{LANES, RayPacket};
+use crate::geometry::packet::{LANES, Lanes, RayPacket};
 use crate::integrator::aov::Aov;
 use crate::integrator::{Integrator, Radiance, direct};
-use crate::sampling::{PixelStrata, SampleStream, SamplerKind, pixel_key};
+use crate::sampling::{PixelStrata, SampleStream, SamplerKind, first_2d, pixel_key};
 use crate::scene::Scene;
 use glam::Vec2;
 use rayon::prelude::*;
@@ -112,6 +112,7 @@ pub fn render_with_aovs(
     let total_pixel_samples = u64::from(spp) * u64::from(width) * u64::from(height);
     let done = AtomicU64::new(u64::from(film.samples_per_pixel()) * u64::from(width) * u64::from(height));
     let band_pixels = (width * BAND_ROWS) as usize;
+    let delta = (scene.integrator == Integrator::Direct).then(|| direct::lanes::DeltaLanes::new(scene)).flatten();
 
     // One pass of samples `first..first + count` over the whole image into the pass buffers, the image's
     // only if `radiance`; `None` if cancelled.
@@ -129,7 +130,7 @@ pub fn render_with_aovs(
                 let aov = aov_sums.map(|s| (kinds.as_slice(), s));
                 let job = Band { y0: band as u32 * BAND_ROWS, samples: first..first + count, radiance };
                 let band_samples = u64::from(count) * sums.len() as u64;
-                let result = render_band(scene, &strata, &job, sums, aov, cancel);
+                let result = render_band(scene, &strata, delta.as_ref(), &job, sums, aov, cancel);
                 if result.cancelled || !radiance {
                     return result;
                 }
@@ -248,17 +249,18 @@ struct Band {
 /// Renders samples `job.samples` of every pixel of the band starting at row `job.y0` into `sums`
 /// (radiance, when `job.radiance`) and `aov` (the AOVs asked for, pixel-major), unless `cancel` is
 /// raised (checked before each sample). The direct integrator's image without AOVs is taken in packets
-/// ([`render_band_packets`]).
+/// ([`render_band_packets`]), lane-wise when `delta` is the scene's [`direct::lanes::DeltaLanes`].
 fn render_band(
     scene: &Scene,
     strata: &PixelStrata,
+    delta: Option<&direct::lanes::DeltaLanes>,
     job: &Band,
     sums: &mut [[f64; 3]],
     mut aov: Option<(&[Aov], &mut [[f64; 3]])>,
     cancel: &AtomicBool,
 ) -> BandResult {
     if scene.integrator == Integrator::Direct && aov.is_none() && job.radiance {
-        return render_band_packets(scene, strata, job.y0, sums, job.samples.clone(), cancel);
+        return render_band_packets(scene, strata, delta, job.y0, sums, job.samples.clone(), cancel);
     }
     let width = scene.settings.width;
     let seed = scene.settings.seed;
@@ -301,10 +303,12 @@ fn render_band(
 }
 
 /// [`render_band`] for the direct integrator: the same samples, taken for [`LANES`] pixels of a row at
-/// once ([`direct::li_packet`]), and added to each pixel in the same order, so the sums are the same.
+/// once ([`direct::lanes::li`] with `delta`, else [`direct::li_packet`]), and added to each pixel in the
+/// same order, so the sums are the same.
 fn render_band_packets(
     scene: &Scene,
     strata: &PixelStrata,
+    delta: Option<&direct::lanes::DeltaLanes>,
     y0: u32,
     sums: &mut [[f64; 3]],
     samples: std::ops::Range<u32>,
@@ -321,33 +325,91 @@ fn render_band_packets(
             let lanes = chunk_sums.len();
             let keys: [u64; LANES] =
                 std::array::from_fn(|i| pixel_key(seed, u64::from(y) * width as u64 + u64::from(x0) + i as u64));
-            let mut acc = [[0.0f64; 3]; LANES];
+            let mut acc = Accumulator::default();
             let mut radiance = [Radiance::default(); LANES];
             for s in samples.clone() {
                 if cancel.load(Ordering::Relaxed) {
                     result.cancelled = true;
                     return result;
                 }
-                let mut rays = RayPacket::default();
-                let mut samplers: [SampleStream; LANES] = std::array::from_fn(|i| {
-                    if i >= lanes {
-                        // Past the row's end: an unused lane, never read.
-                        return SampleStream::for_pixel(0, 0);
+                match delta {
+                    Some(delta) => {
+                        let rays = camera_packet(scene, strata, &keys, s, x0, y);
+                        direct::lanes::li(scene, delta, &rays, lanes, &mut radiance);
                     }
-                    let (sampler, offset) = pixel_sample(scene, strata, keys[i], s);
-                    let film = Vec2::new((x0 + i as u32) as f32, y as f32) + offset;
-                    rays.set(i, &scene.camera.generate_ray(film));
-                    sampler
-                });
-                direct::li_packet(scene, &rays, lanes, &mut samplers, &mut scratch, &mut radiance);
-                for i in 0..lanes {
-                    result.add(&mut acc[i], radiance[i], x0 + i as u32, y);
+                    None => {
+                        let mut rays = RayPacket::default();
+                        let mut samplers: [SampleStream; LANES] = std::array::from_fn(|i| {
+                            if i >= lanes {
+                                // Past the row's end: an unused lane, never read.
+                                return SampleStream::for_pixel(0, 0);
+                            }
+                            let (sampler, offset) = pixel_sample(scene, strata, keys[i], s);
+                            let film = Vec2::new((x0 + i as u32) as f32, y as f32) + offset;
+                            rays.set(i, &scene.camera.generate_ray(film));
+                            sampler
+                        });
+                        direct::li_packet(scene, &rays, lanes, &mut samplers, &mut scratch, &mut radiance);
+                    }
                 }
+                acc.add(&radiance, lanes, &mut result, x0, y);
             }
-            chunk_sums.copy_from_slice(&acc[..lanes]);
+            for (i, sum) in chunk_sums.iter_mut().enumerate() {
+                *sum = [acc.sum[0][i], acc.sum[1][i], acc.sum[2][i]];
+            }
         }
     }
     result
+}
+
+/// The camera rays of sample `s` of the [`LANES`] pixels from `(x0, y)` whose keys are `keys` (some may lie
+/// past the row's end): those of [`pixel_sample`] and [`Camera::generate_ray`](crate::camera::Camera),
+/// lane-wise where the sampler allows.
+#[inline]
+fn camera_packet(scene: &Scene, strata: &PixelStrata, keys: &[u64; LANES], s: u32, x0: u32, y: u32) -> RayPacket {
+    let offsets = match scene.settings.sampler {
+        SamplerKind::Stratified => strata.positions(s, keys),
+        SamplerKind::Independent => Some([0, 1].map(|d| std::array::from_fn(|i| first_2d(keys[i], s)[d]))),
+        SamplerKind::Sobol => None,
+    };
+    let [ux, uy] = offsets.unwrap_or_else(|| {
+        let offsets: [Vec2; LANES] = std::array::from_fn(|i| pixel_sample(scene, strata, keys[i], s).1);
+        [offsets.map(|o| o.x), offsets.map(|o| o.y)]
+    });
+    let x: Lanes = std::array::from_fn(|i| (x0 + i as u32) as f32 + ux[i]);
+    let y: Lanes = std::array::from_fn(|i| y as f32 + uy[i]);
+    scene.camera.generate_packet(&x, &y)
+}
+
+/// A packet's pixel sums, lane-wise.
+#[derive(Default)]
+struct Accumulator {
+    sum: [[f64; LANES]; 3],
+}
+
+impl Accumulator {
+    /// [`BandResult::add`] for the first `lanes` lanes of `radiance`, the pixels from `(x0, y)`.
+    #[inline]
+    fn add(&mut self, radiance: &[Radiance; LANES], lanes: usize, result: &mut BandResult, x0: u32, y: u32) {
+        let mut all_finite = true;
+        for (i, r) in radiance.iter().enumerate().take(lanes) {
+            let finite = r.value.is_finite();
+            all_finite &= finite;
+            for c in 0..3 {
+                // The sums start at +0 and so never become −0: adding +0 leaves them as they are.
+                self.sum[c][i] += if finite { f64::from(r.value[c]) } else { 0.0 };
+            }
+            result.rays += u64::from(r.rays);
+        }
+        if !all_finite {
+            for (i, r) in radiance.iter().enumerate().take(lanes) {
+                if !r.value.is_finite() {
+                    result.invalid += 1;
+                    result.first_invalid.get_or_insert((x0 + i as u32, y));
+                }
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -6,11 +6,12 @@
 //! crate), whose every power-of-two prefix is stratified in each pair of dimensions, so that estimates
 //! converge faster than with independent numbers.
 
+use crate::geometry::packet::{LANES, Lanes};
 use glam::Vec2;
 
 /// The 64-bit finaliser of SplitMix64 (Steele, Lea & Flood 2014, "Fast Splittable Pseudorandom Number
 /// Generators"): a bijective mix whose output bits all depend on all input bits.
-#[inline]
+#[inline(always)]
 pub fn mix64(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
@@ -18,7 +19,7 @@ pub fn mix64(mut z: u64) -> u64 {
 }
 
 /// A `u32` in [0, 2³²) → an `f32` in [0, 1), using the top 24 bits so that 1.0 is never returned.
-#[inline]
+#[inline(always)]
 pub fn u32_to_unit_f32(x: u32) -> f32 {
     (x >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
 }
@@ -28,6 +29,26 @@ pub fn u32_to_unit_f32(x: u32) -> f32 {
 #[inline]
 pub fn pixel_key(seed: u64, pixel: u64) -> u64 {
     mix64(mix64(seed) ^ pixel)
+}
+
+/// The key of the independent stream of sample `sample` of the pixel whose [`pixel_key`] is `key`.
+#[inline(always)]
+fn stream_key(key: u64, sample: u32) -> u64 {
+    mix64(key ^ u64::from(sample))
+}
+
+/// Dimension `d`'s 32 random bits of the independent stream whose key is `stream`.
+#[inline(always)]
+fn hashed_u32(stream: u64, d: u32) -> u32 {
+    (mix64(stream ^ u64::from(d).wrapping_mul(0x9e37_79b9_7f4a_7c15)) >> 32) as u32
+}
+
+/// The first two numbers of the independent stream `SampleStream::for_pixel(key, sample)`, as
+/// [`SampleStream::next_2d`] draws them.
+#[inline(always)]
+pub fn first_2d(key: u64, sample: u32) -> Vec2 {
+    let stream = stream_key(key, sample);
+    Vec2::new(u32_to_unit_f32(hashed_u32(stream, 0)), u32_to_unit_f32(hashed_u32(stream, 1)))
 }
 
 /// Which sequence a render draws its numbers from.
@@ -94,7 +115,7 @@ impl SampleStream {
     #[inline]
     pub fn for_pixel(key: u64, sample: u32) -> Self {
         SampleStream {
-            key: mix64(key ^ u64::from(sample)),
+            key: stream_key(key, sample),
             dimension: 0,
             sobol_index: None,
             shuffled: [0; 2],
@@ -125,9 +146,9 @@ impl SampleStream {
     /// The next dimension's 32 random bits.
     #[inline]
     pub fn next_u32(&mut self) -> u32 {
-        let d = u64::from(self.dimension);
+        let d = self.dimension;
         self.dimension += 1;
-        (mix64(self.key ^ d.wrapping_mul(0x9e37_79b9_7f4a_7c15)) >> 32) as u32
+        hashed_u32(self.key, d)
     }
 
     /// The next dimension as a number in [0, 1).
@@ -186,17 +207,46 @@ impl PixelStrata {
     pub fn position(&self, index: u32, pixel_key: u32, u: Vec2) -> Vec2 {
         let count = self.nx * self.ny;
         let (cx, cy) = match self.shift {
-            Some(shift) => {
-                let cell = (index ^ pixel_key) & (count - 1);
-                (cell & (self.nx - 1), cell >> shift)
-            }
+            Some(shift) => self.power_of_two_cell(shift, index, pixel_key),
             None => {
                 let cell = permute(index % count, count, pixel_key);
                 (cell % self.nx, cell / self.nx)
             }
         };
-        Vec2::new((cx as f32 + u.x) / self.nx as f32, (cy as f32 + u.y) / self.ny as f32)
-            .min(Vec2::splat(1.0 - f32::EPSILON / 2.0))
+        self.in_cell(cx, cy, u)
+    }
+
+    /// [`PixelStrata::position`] for [`LANES`] pixels whose samples come from independent streams, the
+    /// first two numbers of `SampleStream::for_pixel(keys[i], index)` jittering each (the positions of
+    /// [`SamplerKind::Stratified`]'s samples, bit for bit, in a loop that vectorises); `None` unless the
+    /// strata are a power of two in each direction (the others' shuffle is a loop per pixel).
+    #[inline]
+    pub fn positions(&self, index: u32, keys: &[u64; LANES]) -> Option<[Lanes; 2]> {
+        let shift = self.shift?;
+        let mut out = [[0.0; LANES]; 2];
+        for (i, &key) in keys.iter().enumerate() {
+            let (cx, cy) = self.power_of_two_cell(shift, index, (key >> 40) as u32);
+            let p = self.in_cell(cx, cy, first_2d(key, index));
+            (out[0][i], out[1][i]) = (p.x, p.y);
+        }
+        Some(out)
+    }
+
+    /// The stratum `(column, row)` of sample `index` when both counts are powers of two (`shift` the
+    /// column count's log2): a per-pixel XOR shuffle.
+    #[inline(always)]
+    fn power_of_two_cell(&self, shift: u32, index: u32, pixel_key: u32) -> (u32, u32) {
+        let cell = (index ^ pixel_key) & (self.nx * self.ny - 1);
+        (cell & (self.nx - 1), cell >> shift)
+    }
+
+    /// The point `u` of stratum `(cx, cy)`, kept below 1 (compare and select rather than `f32::min`,
+    /// which equal each other here and only the first of which vectorises).
+    #[inline(always)]
+    fn in_cell(&self, cx: u32, cy: u32, u: Vec2) -> Vec2 {
+        const BELOW_ONE: f32 = 1.0 - f32::EPSILON / 2.0;
+        let below = |x: f32| if x < BELOW_ONE { x } else { BELOW_ONE };
+        Vec2::new(below((cx as f32 + u.x) / self.nx as f32), below((cy as f32 + u.y) / self.ny as f32))
     }
 }
 

@@ -60,7 +60,7 @@ pub(super) fn positive_part(x: f32) -> f32 {
 
 /// For each lane, the distance to `sphere` when it is in `(0, t[i])`, else `f32::INFINITY`
 /// ([`Sphere::intersect`], lane by lane).
-#[inline]
+#[inline(always)]
 pub fn intersect_sphere(sphere: &Sphere, rays: &RayPacket, t: &Lanes) -> Lanes {
     let c = sphere.center;
     let r2 = sphere.radius * sphere.radius;
@@ -90,35 +90,35 @@ pub fn intersect_sphere(sphere: &Sphere, rays: &RayPacket, t: &Lanes) -> Lanes {
     out
 }
 
-/// The distance along each lane to the plane through `point` with normal `n`, and whether it lies in
-/// `(0, t[i])` (rays parallel to the plane miss): the first step of every flat shape.
-#[inline]
-fn plane_distance(point: glam::Vec3, n: glam::Vec3, rays: &RayPacket, t: &Lanes) -> (Lanes, [bool; LANES]) {
+/// The distance along each lane to the plane through `point` with normal `n` if it lies in `(0, t[i])`,
+/// else `f32::INFINITY` (rays parallel to the plane miss): the first step of every flat shape. The flat
+/// shapes then test the point at that distance, which on a missing lane is not finite and fails their
+/// test, or else keeps the miss's infinity: so a miss needs no mask of its own.
+#[inline(always)]
+fn plane_distance(point: glam::Vec3, n: glam::Vec3, rays: &RayPacket, t: &Lanes) -> Lanes {
     let [ox, oy, oz] = &rays.origin;
     let [dx, dy, dz] = &rays.dir;
     let mut dist = [0.0; LANES];
-    let mut ok = [false; LANES];
     for i in 0..LANES {
         let denom = (dx[i] * n.x) + (dy[i] * n.y) + (dz[i] * n.z);
         let d = ((point.x - ox[i]) * n.x) + ((point.y - oy[i]) * n.y) + ((point.z - oz[i]) * n.z);
-        dist[i] = d / denom;
-        ok[i] = denom != 0.0 && dist[i] > 0.0 && dist[i] < t[i];
+        let s = d / denom;
+        dist[i] = if (denom != 0.0) & (s > 0.0) & (s < t[i]) { s } else { f32::INFINITY };
     }
-    (dist, ok)
+    dist
 }
 
 /// [`Plane::intersect`], lane by lane (`f32::INFINITY` for a miss).
-#[inline]
+#[inline(always)]
 pub fn intersect_plane(plane: &Plane, rays: &RayPacket, t: &Lanes) -> Lanes {
-    let (dist, ok) = plane_distance(plane.point, plane.normal, rays, t);
-    std::array::from_fn(|i| if ok[i] { dist[i] } else { f32::INFINITY })
+    plane_distance(plane.point, plane.normal, rays, t)
 }
 
 /// [`Quad::intersect`], lane by lane (`f32::INFINITY` for a miss).
-#[inline]
+#[inline(always)]
 pub fn intersect_quad(quad: &Quad, rays: &RayPacket, t: &Lanes) -> Lanes {
     let (corner, eu, ev, w) = (quad.corner(), quad.edge_u(), quad.edge_v(), quad.coordinate_axis());
-    let (dist, ok) = plane_distance(corner, quad.normal(), rays, t);
+    let dist = plane_distance(corner, quad.normal(), rays, t);
     let [ox, oy, oz] = &rays.origin;
     let [dx, dy, dz] = &rays.dir;
     let mut out = [f32::INFINITY; LANES];
@@ -132,17 +132,17 @@ pub fn intersect_quad(quad: &Quad, rays: &RayPacket, t: &Lanes) -> Lanes {
         let a = (w.x * ax) + (w.y * ay) + (w.z * az);
         let b = (w.x * bx) + (w.y * by) + (w.z * bz);
         let inside = (0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b);
-        out[i] = if ok[i] && inside { s } else { f32::INFINITY };
+        out[i] = if inside { s } else { f32::INFINITY };
     }
     out
 }
 
 /// [`Disk::intersect`], lane by lane (`f32::INFINITY` for a miss).
-#[inline]
+#[inline(always)]
 pub fn intersect_disk(disk: &Disk, rays: &RayPacket, t: &Lanes) -> Lanes {
     let c = disk.center;
     let r2 = disk.radius * disk.radius;
-    let (dist, ok) = plane_distance(c, disk.normal, rays, t);
+    let dist = plane_distance(c, disk.normal, rays, t);
     let [ox, oy, oz] = &rays.origin;
     let [dx, dy, dz] = &rays.dir;
     let mut out = [f32::INFINITY; LANES];
@@ -150,7 +150,7 @@ pub fn intersect_disk(disk: &Disk, rays: &RayPacket, t: &Lanes) -> Lanes {
         let s = dist[i];
         let (qx, qy, qz) = ((ox[i] + s * dx[i]) - c.x, (oy[i] + s * dy[i]) - c.y, (oz[i] + s * dz[i]) - c.z);
         let inside = ((qx * qx) + (qy * qy) + (qz * qz)) <= r2;
-        out[i] = if ok[i] && inside { s } else { f32::INFINITY };
+        out[i] = if inside { s } else { f32::INFINITY };
     }
     out
 }

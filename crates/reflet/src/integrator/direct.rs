@@ -4,10 +4,13 @@
 //!
 //! L = Le + Σ_lights (1/N) Σ_samples f(wo, wi) · (Li / pdf) · cos θi · V
 //!
-//! Two forms compute the same numbers: [`li`], one camera ray at a time, and [`li_packet`], which traces
+//! Three forms compute the same numbers: [`li`], one camera ray at a time; [`li_packet`], which traces
 //! the camera rays of [`LANES`] neighbouring pixels together and then their shadow rays together
-//! ([`Scene::intersect_packet`], [`Scene::occluded_packet`]); the shading between the two stays one lane
-//! at a time. The render driver uses the packet form.
+//! ([`Scene::intersect_packet`], [`Scene::occluded_packet`]), the shading between the two one lane at a
+//! time; and, for scenes lit by delta lights only, [`lanes::li`], which shades the packet lane-wise
+//! too. The render driver uses the packet forms.
+
+pub mod lanes;
 
 use super::Radiance;
 use crate::bsdf::Bsdf;
@@ -24,6 +27,7 @@ use glam::{Vec2, Vec3};
 const SHADOW_EPSILON: f32 = 1e-4;
 
 /// What the lights' samples at a hit need: its frame, BSDF and ray origin.
+#[derive(Clone, Copy, Debug)]
 struct Shading {
     /// Light the surface emits toward the camera.
     emitted: Rgb,

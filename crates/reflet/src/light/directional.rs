@@ -1,7 +1,7 @@
 //! Directional light: parallel light of irradiance E (W/m², on a surface facing it) travelling along
 //! `direction`, as from a very distant source.
 
-use super::LightSample;
+use super::{DeltaSample, LightSample};
 use crate::color::Rgb;
 use glam::Vec3;
 
@@ -18,6 +18,12 @@ impl DirectionalLight {
     /// The single exact sample, from infinitely far away.
     #[inline]
     pub fn sample_li(&self) -> LightSample {
-        LightSample { wi: -self.direction, distance: f32::INFINITY, radiance: self.irradiance, pdf: 1.0 }
+        self.delta_sample().into_sample().expect("a directional light always has a sample")
+    }
+
+    /// [`DirectionalLight::sample_li`] in the form of the other delta lights' lane samples.
+    #[inline(always)]
+    pub fn delta_sample(&self) -> DeltaSample {
+        DeltaSample { wi: -self.direction, distance: f32::INFINITY, radiance: self.irradiance, exists: true }
     }
 }

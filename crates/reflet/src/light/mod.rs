@@ -35,9 +35,37 @@ pub struct LightSample {
 
 impl LightSample {
     /// Radiance over density: what one sample contributes before the BSDF and the cosine.
-    #[inline]
+    #[inline(always)]
     pub fn contribution(&self) -> Rgb {
         self.radiance / self.pdf
+    }
+}
+
+/// A delta light's sample, computed whether or not it exists so that lane loops need no branch:
+/// [`DeltaSample::into_sample`] is what [`Light::sample_li`] returns (the density is 1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DeltaSample {
+    /// Unit direction from the point toward the light.
+    pub wi: Vec3,
+    /// Distance to the light (∞ for a directional light).
+    pub distance: f32,
+    /// The irradiance term.
+    pub radiance: Rgb,
+    /// Whether light arrives at all; the other fields are meaningless when not.
+    pub exists: bool,
+}
+
+impl DeltaSample {
+    /// The light sample, if it exists.
+    #[inline(always)]
+    pub fn into_sample(self) -> Option<LightSample> {
+        self.exists.then_some(self.sample())
+    }
+
+    /// The light sample, whether or not it exists.
+    #[inline(always)]
+    pub fn sample(self) -> LightSample {
+        LightSample { wi: self.wi, distance: self.distance, radiance: self.radiance, pdf: 1.0 }
     }
 }
 

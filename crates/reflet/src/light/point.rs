@@ -1,6 +1,6 @@
 //! Isotropic point light of radiant intensity I (W/sr): irradiance I / d² on a surface facing it.
 
-use super::LightSample;
+use super::{DeltaSample, LightSample};
 use crate::color::Rgb;
 use glam::Vec3;
 
@@ -17,13 +17,16 @@ impl PointLight {
     /// The single exact sample: I / d² from the light's direction.
     #[inline]
     pub fn sample_li(&self, p: Vec3) -> Option<LightSample> {
+        self.delta_sample(p).into_sample()
+    }
+
+    /// [`PointLight::sample_li`] without a branch, for lane loops: none at the light's own position.
+    #[inline(always)]
+    pub fn delta_sample(&self, p: Vec3) -> DeltaSample {
         let to_light = self.position - p;
         let d2 = to_light.length_squared();
-        if d2 == 0.0 {
-            return None;
-        }
         let distance = d2.sqrt();
-        Some(LightSample { wi: to_light / distance, distance, radiance: self.intensity / d2, pdf: 1.0 })
+        DeltaSample { wi: to_light / distance, distance, radiance: self.intensity / d2, exists: d2 != 0.0 }
     }
 }
 

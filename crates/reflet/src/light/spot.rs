@@ -1,7 +1,7 @@
 //! Spot light: a point light whose intensity falls off smoothly from `inner_angle` to zero at
 //! `outer_angle` off its axis (the smoothstep falloff of pbrt-v4, Pharr, Jakob & Humphreys 2023, §12.1).
 
-use super::LightSample;
+use super::{DeltaSample, LightSample};
 use crate::color::Rgb;
 use glam::Vec3;
 
@@ -23,7 +23,7 @@ pub struct SpotLight {
 impl SpotLight {
     /// Intensity scale at angle θ off the axis, given cos θ: 1 inside the inner cone, 0 outside the outer
     /// one, smoothstep in cos θ between.
-    #[inline]
+    #[inline(always)]
     pub fn falloff(&self, cos_theta: f32) -> f32 {
         if self.cos_inner <= self.cos_outer {
             return if cos_theta >= self.cos_outer { 1.0 } else { 0.0 };
@@ -35,15 +35,19 @@ impl SpotLight {
     /// The single exact sample.
     #[inline]
     pub fn sample_li(&self, p: Vec3) -> Option<LightSample> {
+        self.delta_sample(p).into_sample()
+    }
+
+    /// [`SpotLight::sample_li`] without a branch, for lane loops: none at the light's position or outside
+    /// the cone.
+    #[inline(always)]
+    pub fn delta_sample(&self, p: Vec3) -> DeltaSample {
         let to_light = self.position - p;
         let d2 = to_light.length_squared();
-        if d2 == 0.0 {
-            return None;
-        }
         let distance = d2.sqrt();
         let wi = to_light / distance;
         let scale = self.falloff((-wi).dot(self.direction));
-        (scale > 0.0).then(|| LightSample { wi, distance, radiance: self.intensity * (scale / d2), pdf: 1.0 })
+        DeltaSample { wi, distance, radiance: self.intensity * (scale / d2), exists: (d2 != 0.0) & (scale > 0.0) }
     }
 }
 

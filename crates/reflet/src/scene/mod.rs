@@ -145,6 +145,36 @@ pub struct Hit {
     pub prim: u32,
 }
 
+/// What [`Scene::nearest_packet`] finds along each lane of a packet, lane-wise.
+#[derive(Clone, Copy, Debug)]
+pub struct PacketHits {
+    /// Distance to the nearest hit (the lane's `t_max` when there is none).
+    pub t: Lanes,
+    /// Index into [`Scene::objects`] of the object hit, `u32::MAX` for none.
+    pub object: [u32; LANES],
+    /// Whether the lane's hit was found by a scalar test, its record then in `prim`; the analytic shapes'
+    /// hits are `PrimHit::at(t)`.
+    scalar: [bool; LANES],
+    prim: [PrimHit; LANES],
+}
+
+impl PacketHits {
+    /// Lane `lane`'s hit: the object and what its intersection test returned.
+    #[inline]
+    pub fn get(&self, lane: usize) -> Option<(u32, PrimHit)> {
+        let prim = if self.scalar[lane] { self.prim[lane] } else { PrimHit::at(self.t[lane]) };
+        (self.object[lane] != u32::MAX).then_some((self.object[lane], prim))
+    }
+
+    #[inline]
+    fn set(&mut self, lane: usize, object: u32, hit: PrimHit) {
+        self.t[lane] = hit.t;
+        self.object[lane] = object;
+        self.scalar[lane] = true;
+        self.prim[lane] = hit;
+    }
+}
+
 /// Up to this many bounded objects are tested one by one rather than through the BVH: for the seed's
 /// scenes (a sphere and a plane) a traversal costs more than the tests it would skip.
 const LINEAR_TOP_LEVEL: usize = 4;
@@ -398,7 +428,7 @@ impl Scene {
 
     /// The full hit record of object `i`'s hit `h`.
     #[inline]
-    fn hit_record(&self, ray: &Ray, i: u32, h: &PrimHit) -> Hit {
+    pub fn hit_record(&self, ray: &Ray, i: u32, h: &PrimHit) -> Hit {
         let s = self.objects[i as usize].surface(ray, h, self.needs_uv);
         Hit {
             t: h.t,
@@ -459,7 +489,7 @@ impl Scene {
 
     /// The distances to object `o` along the lanes of `rays` (`f32::INFINITY` for a miss, as for lanes
     /// whose `t_max` is 0), if it has a packet form.
-    #[inline]
+    #[inline(always)]
     fn packet_distances(o: &Object, rays: &RayPacket, t_max: &Lanes) -> Option<Lanes> {
         if o.transform.is_some() {
             return None;
@@ -473,43 +503,57 @@ impl Scene {
         })
     }
 
-    /// [`Scene::intersect`] for each lane of `rays` closer than its `t_max` (0 for an unused lane), into
-    /// `hits`: the same hits, bit for bit, with the analytic shapes tested on every lane at once.
-    pub fn intersect_packet(&self, rays: &RayPacket, t_max: &Lanes, hits: &mut [Option<Hit>; LANES]) {
-        let mut nearest = *t_max;
-        let mut found: [Option<(u32, PrimHit)>; LANES] = [None; LANES];
+    /// The nearest object along each lane of `rays` closer than its `t_max` (0 for an unused lane):
+    /// [`Scene::intersect`]'s search without the hit records, the analytic shapes tested on every lane at
+    /// once and the results kept lane-wise, so that callers can shade lane-wise too.
+    pub fn nearest_packet(&self, rays: &RayPacket, t_max: &Lanes) -> PacketHits {
+        let mut hits = PacketHits {
+            t: *t_max,
+            object: [u32::MAX; LANES],
+            scalar: [false; LANES],
+            prim: [PrimHit::at(0.0); LANES],
+        };
         for i in self.linear_objects() {
             let o = &self.objects[i as usize];
-            match Self::packet_distances(o, rays, &nearest) {
+            match Self::packet_distances(o, rays, &hits.t) {
                 Some(t) => {
                     for lane in 0..LANES {
-                        if t[lane] < nearest[lane] {
-                            nearest[lane] = t[lane];
-                            found[lane] = Some((i, PrimHit::at(t[lane])));
-                        }
+                        let closer = t[lane] < hits.t[lane];
+                        hits.t[lane] = if closer { t[lane] } else { hits.t[lane] };
+                        hits.object[lane] = if closer { i } else { hits.object[lane] };
+                        hits.scalar[lane] &= !closer;
                     }
                 }
                 None => {
                     for lane in (0..LANES).filter(|&l| t_max[l] > 0.0) {
-                        if let Some(h) = o.intersect(&rays.get(lane), nearest[lane]) {
-                            nearest[lane] = h.t;
-                            found[lane] = Some((i, h));
+                        if let Some(h) = o.intersect(&rays.get(lane), hits.t[lane]) {
+                            hits.set(lane, i, h);
                         }
                     }
                 }
             }
         }
-        for (lane, hit) in hits.iter_mut().enumerate() {
-            *hit = None;
-            if t_max[lane] <= 0.0 {
-                continue;
-            }
+        if self.top_level.blocks.is_empty() && self.top_level.bvh.is_empty() {
+            return hits;
+        }
+        for lane in (0..LANES).filter(|&l| t_max[l] > 0.0) {
             let ray = rays.get(lane);
-            self.intersect_blocks(&ray, &mut nearest[lane], &mut found[lane]);
-            self.intersect_bvh(&ray, &mut nearest[lane], &mut found[lane]);
-            if let Some((i, h)) = found[lane] {
-                *hit = Some(self.hit_record(&ray, i, &h));
+            let mut found = hits.get(lane);
+            self.intersect_blocks(&ray, &mut hits.t[lane], &mut found);
+            self.intersect_bvh(&ray, &mut hits.t[lane], &mut found);
+            if let Some((i, h)) = found {
+                hits.set(lane, i, h);
             }
+        }
+        hits
+    }
+
+    /// [`Scene::intersect`] for each lane of `rays` closer than its `t_max` (0 for an unused lane), into
+    /// `hits`: the same hits, bit for bit, with the analytic shapes tested on every lane at once.
+    pub fn intersect_packet(&self, rays: &RayPacket, t_max: &Lanes, hits: &mut [Option<Hit>; LANES]) {
+        let nearest = self.nearest_packet(rays, t_max);
+        for (lane, hit) in hits.iter_mut().enumerate() {
+            *hit = nearest.get(lane).map(|(i, h)| self.hit_record(&rays.get(lane), i, &h));
         }
     }
 
