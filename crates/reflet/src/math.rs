@@ -106,16 +106,40 @@ fn nudge(p: f32, n: f32) -> f32 {
     const ORIGIN: f32 = 1.0 / 32.0;
     const FLOAT_SCALE: f32 = 1.0 / 65536.0;
     const INT_SCALE: f32 = 256.0;
-    let of_i = (INT_SCALE * n) as i32;
+    let of_i = small_float_to_int(INT_SCALE * n);
     let bits = p.to_bits() as i32;
     let moved = f32::from_bits((if p < 0.0 { bits.wrapping_sub(of_i) } else { bits.wrapping_add(of_i) }) as u32);
     if p.abs() < ORIGIN { p + FLOAT_SCALE * n } else { moved }
+}
+
+/// `x as i32` (rounded toward zero, NaN to 0) for |x| ≤ 2²², and 0 beyond (where `as` saturates): exact
+/// float arithmetic and a select, which vectorise, where LLVM does a saturating `as` one lane at a time.
+/// [`nudge`]'s argument is 256 times a unit normal's coordinate, within ±256.
+#[inline(always)]
+fn small_float_to_int(x: f32) -> i32 {
+    const LIMIT: f32 = (1 << 22) as f32;
+    // 1.5 · 2²³: adding it to an integer of magnitude ≤ 2²² leaves that integer in the low mantissa bits.
+    const MAGIC: f32 = (3 << 22) as f32;
+    let t = x.trunc();
+    let t = if t.abs() <= LIMIT { t } else { 0.0 };
+    ((t + MAGIC).to_bits() as i32).wrapping_sub(MAGIC.to_bits() as i32)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use approx::assert_abs_diff_eq;
+
+    #[test]
+    fn small_floats_convert_as_as_does() {
+        let mut s = crate::sampling::SampleStream::new(3, 0, 0);
+        let specials = [0.0, -0.0, 0.5, -0.5, 0.999_999_9, -1.0, 255.9, -256.0, 4_194_304.0, -4_194_303.5, f32::NAN];
+        let random = (0..10_000).map(|_| (s.next_1d() - 0.5) * 600.0);
+        for x in specials.into_iter().chain(random) {
+            assert_eq!(small_float_to_int(x), x as i32, "{x}");
+        }
+        assert_eq!(small_float_to_int(1e9), 0);
+    }
 
     #[test]
     fn frames_are_orthonormal_and_invert() {

@@ -419,29 +419,42 @@ mod tests {
 
     /// The driver's packets give the film the one-ray-at-a-time integrator would: every pixel's sum, bit
     /// for bit, with a width that leaves a partial packet at the end of each row and passes of several
-    /// samples.
+    /// samples; for each sampler (the stratified one with strata of both kinds), through the lane-wise
+    /// delta-light form (Figures 1 and 3, a point light) and the other (an area light added).
     #[test]
     fn packet_bands_sum_what_single_rays_sum() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/seed/fig3a-plastic-s8.toml");
-        let toml = std::fs::read_to_string(path).unwrap();
-        let overrides = Overrides { width: Some(43), height: Some(17), spp: Some(6), seed: None };
-        let scene = load_str("fig3a.toml", &toml, SceneFormat::Toml, &overrides).unwrap();
-        let mut film = Film::new(43, 17);
-        render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
-        let strata = PixelStrata::new(6);
-        for y in 0..17u32 {
-            for x in 0..43u32 {
-                let key = pixel_key(scene.settings.seed, u64::from(y) * 43 + u64::from(x));
-                let mut want = [0.0f64; 3];
-                for s in 0..6 {
-                    let (mut sampler, offset) = pixel_sample(&scene, &strata, key, s);
-                    let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + offset);
-                    let v = direct::li(&scene, &ray, &mut sampler).value;
-                    for (w, c) in want.iter_mut().zip(v.to_array()) {
-                        *w += f64::from(c);
+        let area = "[[lights]]\ntype = \"quad\"\ncorner = [-1, 3, 0]\nedge_u = [2, 0, 0]\nedge_v = [0, 0, 2]\nradiance = [3, 3, 3]\n";
+        let cases = [
+            ("fig3a-plastic-s8", "stratified", 6, ""),
+            ("fig1-lambert", "stratified", 8, ""),
+            ("fig1-lambert", "independent", 3, ""),
+            ("fig1-lambert", "sobol", 4, ""),
+            ("fig1-lambert", "stratified", 4, area),
+        ];
+        for (file, sampler, spp, extra) in cases {
+            let path = format!("{}/../../scenes/seed/{file}.toml", env!("CARGO_MANIFEST_DIR"));
+            let toml =
+                std::fs::read_to_string(path).unwrap().replace("\"stratified\"", &format!("\"{sampler}\"")) + extra;
+            let overrides = Overrides { width: Some(43), height: Some(17), spp: Some(spp), seed: None };
+            let scene = load_str("fig.toml", &toml, SceneFormat::Toml, &overrides).unwrap();
+            assert_eq!(direct::lanes::DeltaLanes::new(&scene).is_some(), extra.is_empty());
+            let mut film = Film::new(43, 17);
+            render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+            let strata = PixelStrata::new(spp);
+            for y in 0..17u32 {
+                for x in 0..43u32 {
+                    let key = pixel_key(scene.settings.seed, u64::from(y) * 43 + u64::from(x));
+                    let mut want = [0.0f64; 3];
+                    for s in 0..spp {
+                        let (mut sampler, offset) = pixel_sample(&scene, &strata, key, s);
+                        let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + offset);
+                        let v = direct::li(&scene, &ray, &mut sampler).value;
+                        for (w, c) in want.iter_mut().zip(v.to_array()) {
+                            *w += f64::from(c);
+                        }
                     }
+                    assert_eq!(film.sums()[(y * 43 + x) as usize], want, "{file} {sampler}: pixel ({x}, {y})");
                 }
-                assert_eq!(film.sums()[(y * 43 + x) as usize], want, "pixel ({x}, {y})");
             }
         }
     }

@@ -235,14 +235,17 @@ mod tests {
     use super::*;
     use crate::scene::{Overrides, SceneFormat, load_str};
 
-    /// Every lane of `li_packet` equals `li` on the same ray and sampler, bit for bit, over a band of
-    /// pixels with several samples each, including packets with unused lanes.
-    fn packet_equals_scalar(toml: &str) {
+    /// Every lane of `li_packet`, and of `lanes::li` when the scene is lit by delta lights only, equals
+    /// `li` on the same ray and sampler, bit for bit, over a band of pixels with several samples each,
+    /// including packets with unused lanes. Returns how many lanes `lanes::li` shaded lane-wise.
+    fn packet_equals_scalar(toml: &str) -> usize {
         let scene =
             load_str("test.toml", toml, SceneFormat::Toml, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
+        let delta = lanes::DeltaLanes::new(&scene);
         let mut scratch = PacketScratch::default();
         let (w, h) = (scene.settings.width, scene.settings.height);
         let mut compared = 0;
+        let mut shaded_lane_wise = 0;
         for y in 0..h {
             for x0 in (0..w).step_by(LANES) {
                 let lanes = LANES.min((w - x0) as usize).min(if y % 3 == 0 { 5 } else { LANES });
@@ -259,22 +262,31 @@ mod tests {
                     }
                     let mut got = [Radiance::default(); LANES];
                     li_packet(&scene, &packet, lanes, &mut samplers, &mut scratch, &mut got);
-                    for (i, want) in scalar.iter().enumerate() {
-                        assert_eq!(got[i].rays, want.rays, "pixel ({}, {y}) sample {s}", x0 + i as u32);
-                        assert_eq!(
-                            got[i].value.to_array().map(f32::to_bits),
-                            want.value.to_array().map(f32::to_bits),
-                            "pixel ({}, {y}) sample {s}: {} vs {}",
-                            x0 + i as u32,
-                            got[i].value,
-                            want.value
-                        );
-                        compared += 1;
+                    let mut forms = vec![("li_packet", got)];
+                    if let Some(delta) = &delta {
+                        lanes::li(&scene, delta, &packet, lanes, &mut got);
+                        forms.push(("lanes::li", got));
+                        shaded_lane_wise += delta.lane_wise(&scene, &packet, lanes);
+                    }
+                    for (form, got) in forms {
+                        for (i, want) in scalar.iter().enumerate() {
+                            assert_eq!(got[i].rays, want.rays, "{form}: pixel ({}, {y}) sample {s}", x0 + i as u32);
+                            assert_eq!(
+                                got[i].value.to_array().map(f32::to_bits),
+                                want.value.to_array().map(f32::to_bits),
+                                "{form}: pixel ({}, {y}) sample {s}: {} vs {}",
+                                x0 + i as u32,
+                                got[i].value,
+                                want.value
+                            );
+                            compared += 1;
+                        }
                     }
                 }
             }
         }
         assert!(compared > 100);
+        shaded_lane_wise
     }
 
     const CAMERA: &str = r#"
@@ -292,13 +304,13 @@ mod tests {
             "/../../scenes/seed/fig4c-cook-torrance-metal1.toml"
         ))
         .unwrap();
-        packet_equals_scalar(&toml.replace("width = 600", "width = 37").replace("height = 400", "height = 23"));
+        let small = toml.replace("width = 600", "width = 37").replace("height = 400", "height = 23");
+        assert!(packet_equals_scalar(&small) > 0);
     }
 
-    #[test]
-    fn packets_equal_single_rays_with_area_lights_quads_disks_and_many_spheres() {
-        // Eight spheres put the top level's BVH to work; a triangle and a transformed sphere take the
-        // one-lane fallback; the quad light's samples draw from the samplers.
+    /// A scene of many shapes and materials, lit by `lights`: eight spheres put the top level's BVH to
+    /// work; a triangle and a transformed sphere take the one-lane fallback; rays over the horizon miss.
+    fn mixed_scene(lights: &str) -> String {
         let mut toml = format!(
             r#"
             [render]
@@ -308,11 +320,23 @@ mod tests {
             [materials.white]
             type = "lambert"
             reflectance = [0.8, 0.8, 0.8]
+            [materials.black]
+            type = "lambert"
+            reflectance = [0, 0, 0]
             [materials.gold]
             type = "cook-torrance"
             specular = [1, 0.85, 0.57]
             roughness = 0.4
             metalness = 1
+            [materials.rough]
+            type = "oren-nayar"
+            reflectance = [0.5, 0.6, 0.7]
+            sigma = 0.3
+            [materials.plastic]
+            type = "plastic"
+            diffuse = [0.35, 0.2, 0.35]
+            specular = [0.15, 0.15, 0.15]
+            shininess = 16
             [[objects]]
             shape = {{ type = "plane", point = [0, -1.5, 0], normal = [0, 1, 0] }}
             material = "white"
@@ -320,8 +344,14 @@ mod tests {
             shape = {{ type = "quad", corner = [-2, -1.4, 4], edge_u = [4, 0, 0], edge_v = [0, 0, 3] }}
             material = "gold"
             [[objects]]
+            shape = {{ type = "quad", corner = [-3, 1.5, 6], edge_u = [1.5, 0, 0], edge_v = [0, 1, 0.5] }}
+            material = "white"
+            [[objects]]
             shape = {{ type = "disk", center = [1.5, 0.5, 5], normal = [-0.5, 0, -1], radius = 0.7 }}
             material = "white"
+            [[objects]]
+            shape = {{ type = "disk", center = [2.5, 1.5, 6], normal = [0, 0, 1], radius = 0.5 }}
+            material = "black"
             [[objects]]
             shape = {{ type = "triangle", vertices = [[-2, -1, 5], [-1, 1, 5.5], [-2.5, 1, 4.5]] }}
             material = "gold"
@@ -329,6 +359,41 @@ mod tests {
             shape = {{ type = "sphere", center = [0, 1.2, 5], radius = 0.4 }}
             material = "white"
             transform = {{ scale = [1.5, 1, 1] }}
+            {lights}
+            "#
+        );
+        let materials = ["white", "gold", "rough", "plastic"];
+        for k in 0..8 {
+            let (x, z) = (-2.0 + 0.6 * k as f32, 3.5 + 0.3 * k as f32);
+            toml += &format!(
+                "[[objects]]\nshape = {{ type = \"sphere\", center = [{x}, -1.1, {z}], radius = 0.35 }}\nmaterial = \"{}\"\n",
+                materials[k % 4]
+            );
+        }
+        toml
+    }
+
+    const DELTA_LIGHTS: &str = r#"
+        [[lights]]
+        type = "point"
+        position = [0, 0, -2]
+        intensity = [30, 30, 30]
+        [[lights]]
+        type = "spot"
+        position = [2, 2, 2]
+        direction = [-0.3, -1, 0.6]
+        intensity = [20, 20, 20]
+        outer_angle = 40
+        [[lights]]
+        type = "directional"
+        direction = [0.3, -1, 0.5]
+        irradiance = [2, 1.5, 1]
+    "#;
+
+    #[test]
+    fn packets_equal_single_rays_with_area_lights_quads_disks_and_many_spheres() {
+        // The quad light's samples draw from the samplers: no lane-wise form.
+        let area = r#"
             [[lights]]
             type = "quad"
             corner = [-1, 3, 3]
@@ -336,25 +401,23 @@ mod tests {
             edge_v = [0, 0, 2]
             radiance = [5, 5, 5]
             samples = 3
-            [[lights]]
-            type = "point"
-            position = [0, 0, -2]
-            intensity = [30, 30, 30]
-            [[lights]]
-            type = "spot"
-            position = [2, 2, 2]
-            direction = [-0.3, -1, 0.6]
-            intensity = [20, 20, 20]
-            outer_angle = 40
-            "#
-        );
-        for k in 0..8 {
-            let (x, z) = (-2.0 + 0.6 * k as f32, 3.5 + 0.3 * k as f32);
-            toml += &format!(
-                "[[objects]]\nshape = {{ type = \"sphere\", center = [{x}, -1.1, {z}], radius = 0.35 }}\nmaterial = \"{}\"\n",
-                if k % 2 == 0 { "white" } else { "gold" }
-            );
+        "#;
+        assert_eq!(packet_equals_scalar(&mixed_scene(&format!("{area}{DELTA_LIGHTS}"))), 0);
+    }
+
+    #[test]
+    fn lanes_equal_single_rays_under_point_spot_and_directional_lights() {
+        // Lambert spheres, planes, quads and disks are shaded lane-wise; the other materials, the
+        // triangle and the transformed sphere one lane at a time, in the same packets.
+        let n = packet_equals_scalar(&mixed_scene(DELTA_LIGHTS));
+        assert!(n > 500, "{n} lanes shaded lane-wise");
+    }
+
+    #[test]
+    fn lanes_equal_single_rays_with_one_light_of_each_kind_and_none() {
+        for light in DELTA_LIGHTS.split("[[lights]]").skip(1) {
+            assert!(packet_equals_scalar(&mixed_scene(&format!("[[lights]]{light}"))) > 500);
         }
-        packet_equals_scalar(&toml);
+        assert!(packet_equals_scalar(&mixed_scene("")) > 500);
     }
 }

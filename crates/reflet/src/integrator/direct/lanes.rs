@@ -81,12 +81,7 @@ impl DeltaLanes {
         let mut g = LaneObjects::default();
         let miss = self.objects.len() - 1;
         for (i, &k) in object.iter().enumerate() {
-            let o = &self.objects[(k as usize).min(miss)];
-            g.fast[i] = o.fast;
-            g.sphere[i] = o.sphere;
-            put(&mut g.a, i, o.a);
-            g.radius[i] = o.radius;
-            put(&mut g.f, i, o.f);
+            g.set(i, &self.objects[(k as usize).min(miss)]);
         }
         g
     }
@@ -100,6 +95,17 @@ struct LaneObjects {
     a: Vec3Lanes,
     radius: Lanes,
     f: Vec3Lanes,
+}
+
+impl LaneObjects {
+    #[inline(always)]
+    fn set(&mut self, i: usize, o: &LaneObject) {
+        self.fast[i] = o.fast;
+        self.sphere[i] = o.sphere;
+        put(&mut self.a, i, o.a);
+        self.radius[i] = o.radius;
+        put(&mut self.f, i, o.f);
+    }
 }
 
 /// A lane-wise `Vec3`.
@@ -247,5 +253,15 @@ fn sample_light(s: &Surfaces, terms: &mut LightTerms, sample: impl Fn(Vec3) -> D
         put(&mut terms.shadow.dir, i, light.wi);
         terms.length[i] = if traced { light.distance * (1.0 - SHADOW_EPSILON) } else { 0.0 };
         terms.traced[i] = traced;
+    }
+}
+
+#[cfg(test)]
+impl DeltaLanes {
+    /// How many of the first `lanes` lanes of `rays` [`li`] shades lane-wise (the tests' coverage).
+    pub(super) fn lane_wise(&self, scene: &Scene, rays: &RayPacket, lanes: usize) -> usize {
+        let t_max: Lanes = std::array::from_fn(|i| if i < lanes { f32::INFINITY } else { 0.0 });
+        let objects = self.gather(&scene.nearest_packet(rays, &t_max).object);
+        objects.fast.iter().filter(|&&fast| fast).count()
     }
 }
