@@ -246,7 +246,9 @@ impl PixelStrata {
     fn in_cell(&self, cx: u32, cy: u32, u: Vec2) -> Vec2 {
         const BELOW_ONE: f32 = 1.0 - f32::EPSILON / 2.0;
         let below = |x: f32| if x < BELOW_ONE { x } else { BELOW_ONE };
-        Vec2::new(below((cx as f32 + u.x) / self.nx as f32), below((cy as f32 + u.y) / self.ny as f32))
+        // Dividing by a power of two is multiplying by its reciprocal, exactly (and faster).
+        let scale = |x: f32, n: u32| if self.shift.is_some() { x * (1.0 / n as f32) } else { x / n as f32 };
+        Vec2::new(below(scale(cx as f32 + u.x, self.nx)), below(scale(cy as f32 + u.y, self.ny)))
     }
 }
 

@@ -80,12 +80,25 @@ impl DeltaLanes {
     fn gather(&self, object: &[u32; LANES]) -> LaneObjects {
         let mut g = LaneObjects::default();
         let miss = self.objects.len() - 1;
-        for (i, &k) in object.iter().enumerate() {
-            g.set(i, &self.objects[(k as usize).min(miss)]);
+        if miss > SELECTED_OBJECTS {
+            for (i, &k) in object.iter().enumerate() {
+                g.set(i, true, &self.objects[(k as usize).min(miss)]);
+            }
+            return g;
+        }
+        // Few objects: each one's fields are selected into the lanes that hit it, in vector loops, rather
+        // than stored lane by lane and read back as vectors (which stalls on the stores).
+        for (k, o) in self.objects[..miss].iter().enumerate() {
+            for i in 0..LANES {
+                g.set(i, object[i] == k as u32, o);
+            }
         }
         g
     }
 }
+
+/// Up to this many objects, [`DeltaLanes::gather`] selects rather than loads.
+const SELECTED_OBJECTS: usize = 8;
 
 /// [`LaneObject`]s lane-wise.
 #[derive(Default)]
@@ -98,13 +111,16 @@ struct LaneObjects {
 }
 
 impl LaneObjects {
+    /// Lane `i` becomes `o` if `this`.
     #[inline(always)]
-    fn set(&mut self, i: usize, o: &LaneObject) {
-        self.fast[i] = o.fast;
-        self.sphere[i] = o.sphere;
-        put(&mut self.a, i, o.a);
-        self.radius[i] = o.radius;
-        put(&mut self.f, i, o.f);
+    fn set(&mut self, i: usize, this: bool, o: &LaneObject) {
+        self.fast[i] = if this { o.fast } else { self.fast[i] };
+        self.sphere[i] = if this { o.sphere } else { self.sphere[i] };
+        self.radius[i] = if this { o.radius } else { self.radius[i] };
+        for c in 0..3 {
+            self.a[c][i] = if this { o.a[c] } else { self.a[c][i] };
+            self.f[c][i] = if this { o.f[c] } else { self.f[c][i] };
+        }
     }
 }
 
@@ -207,7 +223,8 @@ pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &RayPacket, lanes: usize, out
         out[i] = if hit[i] {
             Radiance { value: get(&value, i), rays: count[i] }
         } else {
-            Radiance { value: scene.escaped(rays.dir_of(i)), rays: 1 }
+            // What `Scene::escaped` returns without an environment.
+            Radiance { value: scene.background, rays: 1 }
         };
     }
 }
