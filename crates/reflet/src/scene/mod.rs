@@ -506,6 +506,7 @@ impl Scene {
     /// The nearest object along each lane of `rays` closer than its `t_max` (0 for an unused lane):
     /// [`Scene::intersect`]'s search without the hit records, the analytic shapes tested on every lane at
     /// once and the results kept lane-wise, so that callers can shade lane-wise too.
+    #[allow(clippy::needless_range_loop)] // Lane loops, in the form LLVM vectorises.
     pub fn nearest_packet(&self, rays: &RayPacket, t_max: &Lanes) -> PacketHits {
         let mut hits = PacketHits {
             t: *t_max,

@@ -77,6 +77,7 @@ impl DeltaLanes {
 
     /// The objects of the lanes (`u32::MAX` for a miss), field by field.
     #[inline]
+    #[allow(clippy::needless_range_loop)] // A lane loop, in the form LLVM vectorises.
     fn gather(&self, object: &[u32; LANES]) -> LaneObjects {
         let mut g = LaneObjects::default();
         let miss = self.objects.len() - 1;
@@ -165,6 +166,8 @@ struct LightTerms {
 
 /// [`super::li`] for the first `lanes` rays of `rays` in a scene `delta` was built for, into `out`: the
 /// same values bit for bit.
+// Lane loops index several arrays by lane: the form LLVM vectorises (iterators here cost time).
+#[allow(clippy::needless_range_loop)]
 pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &RayPacket, lanes: usize, out: &mut [Radiance; LANES]) {
     let t_max: Lanes = std::array::from_fn(|i| if i < lanes { f32::INFINITY } else { 0.0 });
     let hits = scene.nearest_packet(rays, &t_max);
@@ -232,6 +235,7 @@ pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &RayPacket, lanes: usize, out
 /// The hit points, viewer-facing normals, shadow-ray origins and cos θo of every lane at distance `t`,
 /// as [`Shape::surface`] and [`Shading::new`] compute them for the lanes' `objects`.
 #[inline]
+#[allow(clippy::needless_range_loop)]
 fn surfaces(rays: &RayPacket, t: &Lanes, o: &LaneObjects) -> Surfaces {
     let mut s = Surfaces::default();
     for i in 0..LANES {
