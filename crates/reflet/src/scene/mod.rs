@@ -520,11 +520,16 @@ impl Scene {
             let o = &self.objects[i as usize];
             match Self::packet_distances(o, rays, &hits.t) {
                 Some(t) => {
+                    // One loop per array: merged into one, LLVM kept this lane by lane with branches.
+                    let closer: [bool; LANES] = std::array::from_fn(|lane| t[lane] < hits.t[lane]);
                     for lane in 0..LANES {
-                        let closer = t[lane] < hits.t[lane];
-                        hits.t[lane] = if closer { t[lane] } else { hits.t[lane] };
-                        hits.object[lane] = if closer { i } else { hits.object[lane] };
-                        hits.scalar[lane] &= !closer;
+                        hits.t[lane] = if closer[lane] { t[lane] } else { hits.t[lane] };
+                    }
+                    for lane in 0..LANES {
+                        hits.object[lane] = if closer[lane] { i } else { hits.object[lane] };
+                    }
+                    for lane in 0..LANES {
+                        hits.scalar[lane] &= !closer[lane];
                     }
                 }
                 None => {
