@@ -54,8 +54,9 @@ fn samples_held(stdout: &str) -> u32 {
     stdout[at + 6..].split_whitespace().next().unwrap().parse().unwrap()
 }
 
-/// The seed's Figure 1 at 64×48: each pass of 16 spp takes milliseconds, the whole render seconds.
-const LONG: &[&str] = &["render", "--width", "64", "--height", "48", "--spp", "4096", "-o", "out.exr"];
+/// The seed's Figure 1 at 128×96: each pass of 16 spp takes milliseconds, the whole render about a
+/// second (at 64×48 it became too short to be interrupted reliably once Figure 1 went lane-wise).
+const LONG: &[&str] = &["render", "--width", "128", "--height", "96", "--spp", "4096", "-o", "out.exr"];
 
 fn interrupt_after_first_pass(signal_name: &str, code: i32) {
     let dir = temp_dir(signal_name);
@@ -75,7 +76,7 @@ fn interrupt_after_first_pass(signal_name: &str, code: i32) {
     let saved = checkpoint::read(&dir.join("render.ck")).unwrap();
     assert_eq!(saved.film.samples_per_pixel(), held);
     let image = image::open(dir.join("out.exr")).unwrap().to_rgb32f();
-    assert_eq!(image.dimensions(), (64, 48));
+    assert_eq!(image.dimensions(), (128, 96));
     let expected: Vec<f32> = saved.film.linear_pixels().iter().flat_map(|c| [c.x, c.y, c.z]).collect();
     assert_eq!(image.as_raw(), &expected);
     assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".tmp")));
@@ -176,7 +177,7 @@ fn kill_9_while_a_checkpoint_is_written_leaves_the_previous_one_valid() {
 #[test]
 fn an_interrupted_render_resumed_ends_byte_for_byte_as_an_uninterrupted_one() {
     let dir = temp_dir("resume");
-    let base = ["render", "--width", "64", "--height", "48", "--spp", "1024", "--seed", "5"];
+    let base = ["render", "--width", "128", "--height", "96", "--spp", "1024", "--seed", "5"];
     let whole = std::process::Command::new(env!("CARGO_BIN_EXE_reflet"))
         .args(base)
         .args(["-o", "whole.exr", "--quiet"])
@@ -200,7 +201,7 @@ fn an_interrupted_render_resumed_ends_byte_for_byte_as_an_uninterrupted_one() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    assert!(stdout.contains("64×48, 1024 spp") && stdout.contains("resumed from"), "{stdout}");
+    assert!(stdout.contains("128×96, 1024 spp") && stdout.contains("resumed from"), "{stdout}");
     let a = std::fs::read(dir.join("whole.exr")).unwrap();
     let b = std::fs::read(dir.join("resumed.exr")).unwrap();
     assert!(a == b, "the resumed image differs from the uninterrupted one");
@@ -210,7 +211,15 @@ fn an_interrupted_render_resumed_ends_byte_for_byte_as_an_uninterrupted_one() {
 #[test]
 fn time_limit_stops_after_the_pass_that_ends_past_it() {
     let dir = temp_dir("time-limit");
-    let mut args = LONG.to_vec();
+    // Four times LONG's pixels: seconds of work, against a limit of 300 ms.
+    let mut args: Vec<&str> = LONG
+        .iter()
+        .map(|&a| match a {
+            "128" => "256",
+            "96" => "192",
+            other => other,
+        })
+        .collect();
     args.extend(["--time-limit", "300ms"]);
     let t = Instant::now();
     let (status, stdout, stderr, _) = finish(start(&args, &dir));
@@ -219,6 +228,6 @@ fn time_limit_stops_after_the_pass_that_ends_past_it() {
     assert!(stdout.contains("stopped at the time limit"), "{stdout}");
     let held = samples_held(&stdout);
     assert!(held % 16 == 0 && held > 0 && held < 4096, "{held}");
-    assert!(stdout.contains(&format!("64×48, {held} of 4096 spp")), "{stdout}");
+    assert!(stdout.contains(&format!("256×192, {held} of 4096 spp")), "{stdout}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
