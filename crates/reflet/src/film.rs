@@ -3,6 +3,7 @@
 //! Samples are accumulated in `f64` so that long renders do not lose precision; the box filter keeps
 //! each sample in its own pixel, so a pixel's value is the mean of its samples.
 
+use crate::accel::HugeVec;
 use crate::color::{Rgb, srgb_encode};
 use crate::integrator::aov::Aov;
 use std::fs::File;
@@ -23,14 +24,14 @@ pub enum Display {
 pub struct Film {
     width: u32,
     height: u32,
-    sums: Vec<[f64; 3]>,
+    sums: HugeVec<[f64; 3]>,
     samples: u32,
 }
 
 impl Film {
     /// An empty film.
     pub fn new(width: u32, height: u32) -> Self {
-        Film { width, height, sums: vec![[0.0; 3]; width as usize * height as usize], samples: 0 }
+        Film { width, height, sums: HugeVec::zeroed(width as usize * height as usize), samples: 0 }
     }
 
     /// Width in pixels.
@@ -50,7 +51,7 @@ impl Film {
     /// checkpoint stores them.
     pub fn from_sums(width: u32, height: u32, sums: Vec<[f64; 3]>, samples: u32) -> Self {
         assert_eq!(sums.len(), width as usize * height as usize, "sums and film sizes differ");
-        Film { width, height, sums, samples }
+        Film { width, height, sums: HugeVec::new(sums), samples }
     }
 
     /// The per-pixel sums of samples, row-major.

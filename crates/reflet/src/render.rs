@@ -11,6 +11,7 @@
 //! sample's work. After every completed pass the caller's `after_pass` hook sees the film, and may stop the
 //! render there (a time limit) or save it (a checkpoint).
 
+use crate::accel::HugeVec;
 use crate::film::{AovFilm, Film};
 use crate::geometry::packet::{LANES, Lanes, RayPacket};
 use crate::integrator::aov::Aov;
@@ -105,7 +106,7 @@ pub fn render_with_aovs(
     let step = pass_size(spp);
     let strata = PixelStrata::new(spp);
     let pixels = width as usize * height as usize;
-    let mut pass = vec![[0.0f64; 3]; pixels];
+    let mut pass = HugeVec::<[f64; 3]>::zeroed(pixels);
     let kinds: Vec<Aov> = aovs.as_ref().map_or(Vec::new(), |a| a.aovs().to_vec());
     let mut aov_pass = vec![[0.0f64; 3]; pixels * kinds.len()];
     let mut report = RenderReport { samples_per_pixel: film.samples_per_pixel(), ..Default::default() };
@@ -116,7 +117,7 @@ pub fn render_with_aovs(
 
     // One pass of samples `first..first + count` over the whole image into the pass buffers, the image's
     // only if `radiance`; `None` if cancelled.
-    let run_pass = |first: u32, count: u32, radiance: bool, pass: &mut Vec<[f64; 3]>, aov_pass: &mut Vec<[f64; 3]>| {
+    let run_pass = |first: u32, count: u32, radiance: bool, pass: &mut [[f64; 3]], aov_pass: &mut Vec<[f64; 3]>| {
         let aov_bands: Vec<Option<&mut [[f64; 3]]>> = if kinds.is_empty() {
             (0..pass.len().div_ceil(band_pixels)).map(|_| None).collect()
         } else {

@@ -41,6 +41,23 @@ impl<T: Pod> HugeVec<T> {
         HugeVec { storage: Storage::Mapped { map, len: v.len() } }
     }
 
+    /// `len` zeroed elements, on huge pages when large enough: a large buffer is then faulted in 2 MiB
+    /// at a time, not 4 KiB (a 600 × 400 film of `f64` sums is 1 400 small pages, each fault zeroing
+    /// its page in the kernel, a visible share of a render of a tenth of a second).
+    pub fn zeroed(len: usize) -> Self {
+        let bytes = len * std::mem::size_of::<T>();
+        if bytes < HUGE_BYTES || !cfg!(target_os = "linux") {
+            return HugeVec { storage: Storage::Heap(vec![T::zeroed(); len]) };
+        }
+        let Ok(map) = memmap2::MmapMut::map_anon(bytes) else {
+            return HugeVec { storage: Storage::Heap(vec![T::zeroed(); len]) };
+        };
+        // An anonymous mapping is zero-filled; advised before any access, it is faulted in huge.
+        #[cfg(target_os = "linux")]
+        let _ = map.advise(memmap2::Advice::HugePage);
+        HugeVec { storage: Storage::Mapped { map, len } }
+    }
+
     /// Whether the array lives in a huge-page mapping.
     pub fn is_mapped(&self) -> bool {
         matches!(self.storage, Storage::Mapped { .. })
@@ -110,5 +127,10 @@ mod tests {
         assert_eq!(copy, big);
         assert_eq!(copy[5], 7);
         assert_eq!(HugeVec::<u32>::default().len(), 0);
+        for len in [3, n] {
+            let zeros = HugeVec::<[f64; 3]>::zeroed(len);
+            assert_eq!(zeros.is_mapped(), len == n && cfg!(target_os = "linux"));
+            assert!(zeros.len() == len && zeros.iter().all(|z| *z == [0.0; 3]));
+        }
     }
 }
