@@ -173,30 +173,28 @@ impl SphereLanes {
     }
 }
 
-/// The distance along `ray` to the plane through `point` with normal `n` in lane `i`, and whether it
-/// lies in `(0, t_max)` (rays parallel to the plane miss): the first step of every flat shape, as
-/// [`super::Quad::intersect`] and [`super::Disk::intersect`] compute it.
+/// The distance along `ray` to the plane through `point` with normal `n` in lane `i`, whether it lies in
+/// `(0, t_max)` (rays parallel to the plane miss), and the hit point relative to `point`: the first steps
+/// of every flat shape, as [`super::Quad::intersect`] and [`super::Disk::intersect`] compute them.
 #[inline(always)]
-fn plane_distance(point: &LaneVec, n: &LaneVec, i: usize, ray: &Ray, t_max: f32) -> (f32, bool) {
+fn plane_hit(point: &LaneVec, n: &LaneVec, i: usize, ray: &Ray, t_max: f32) -> (f32, bool, [f32; 3]) {
     let (o, d) = (ray.origin, ray.dir);
     let denom = (d.x * n[0][i]) + (d.y * n[1][i]) + (d.z * n[2][i]);
     let num = ((point[0][i] - o.x) * n[0][i]) + ((point[1][i] - o.y) * n[1][i]) + ((point[2][i] - o.z) * n[2][i]);
     let t = num / denom;
+    let q = [(o.x + t * d.x) - point[0][i], (o.y + t * d.y) - point[1][i], (o.z + t * d.z) - point[2][i]];
     // `&`, not `&&`: no branches, so the loops around this stay SIMD.
-    (t, (denom != 0.0) & (t > 0.0) & (t < t_max))
+    (t, (denom != 0.0) & (t > 0.0) & (t < t_max), q)
 }
 
 impl QuadLanes {
     /// [`super::Quad::intersect`], lane by lane.
     #[inline(always)]
     fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
-        let (o, d) = (ray.origin, ray.dir);
-        let ([cx, cy, cz], [ux, uy, uz], [vx, vy, vz], [wx, wy, wz]) =
-            (&self.corner, &self.edge_u, &self.edge_v, &self.w);
+        let ([ux, uy, uz], [vx, vy, vz], [wx, wy, wz]) = (&self.edge_u, &self.edge_v, &self.w);
         let mut out = [f32::INFINITY; LANES];
         for i in 0..LANES {
-            let (s, ok) = plane_distance(&self.corner, &self.normal, i, ray, t_max);
-            let (qx, qy, qz) = ((o.x + s * d.x) - cx[i], (o.y + s * d.y) - cy[i], (o.z + s * d.z) - cz[i]);
+            let (s, ok, [qx, qy, qz]) = plane_hit(&self.corner, &self.normal, i, ray, t_max);
             // q × edge_v and edge_u × q, as glam's `cross` computes them.
             let (ax, ay, az) = (qy * vz[i] - vy[i] * qz, qz * vx[i] - vz[i] * qx, qx * vy[i] - vx[i] * qy);
             let (bx, by, bz) = (uy[i] * qz - qy * uz[i], uz[i] * qx - qz * ux[i], ux[i] * qy - qx * uy[i]);
@@ -213,16 +211,11 @@ impl DiskLanes {
     /// [`super::Disk::intersect`], lane by lane.
     #[inline(always)]
     fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
-        let (o, d) = (ray.origin, ray.dir);
-        let [cx, cy, cz] = &self.center;
-        let mut out = [f32::INFINITY; LANES];
-        for i in 0..LANES {
-            let (s, ok) = plane_distance(&self.center, &self.normal, i, ray, t_max);
-            let (qx, qy, qz) = ((o.x + s * d.x) - cx[i], (o.y + s * d.y) - cy[i], (o.z + s * d.z) - cz[i]);
+        std::array::from_fn(|i| {
+            let (s, ok, [qx, qy, qz]) = plane_hit(&self.center, &self.normal, i, ray, t_max);
             let inside = ((qx * qx) + (qy * qy) + (qz * qz)) <= self.r2[i];
-            out[i] = if ok & inside { s } else { f32::INFINITY };
-        }
-        out
+            if ok & inside { s } else { f32::INFINITY }
+        })
     }
 }
 
