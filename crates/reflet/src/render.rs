@@ -370,7 +370,10 @@ fn render_band_packets(
 fn camera_packet(scene: &Scene, strata: &PixelStrata, keys: &[u64; LANES], s: u32, x0: u32, y: u32) -> RayPacket {
     let offsets = match scene.settings.sampler {
         SamplerKind::Stratified => strata.positions(s, keys),
-        SamplerKind::Independent => Some([0, 1].map(|d| std::array::from_fn(|i| first_2d(keys[i], s)[d]))),
+        SamplerKind::Independent => {
+            let u: [Vec2; LANES] = std::array::from_fn(|i| first_2d(keys[i], s));
+            Some([u.map(|u| u.x), u.map(|u| u.y)])
+        }
         SamplerKind::Sobol => None,
     };
     let [ux, uy] = offsets.unwrap_or_else(|| {

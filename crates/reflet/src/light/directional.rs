@@ -18,7 +18,8 @@ impl DirectionalLight {
     /// The single exact sample, from infinitely far away.
     #[inline]
     pub fn sample_li(&self) -> LightSample {
-        self.delta_sample().into_sample().expect("a directional light always has a sample")
+        // It always exists.
+        self.delta_sample().sample()
     }
 
     /// [`DirectionalLight::sample_li`] in the form of the other delta lights' lane samples.
