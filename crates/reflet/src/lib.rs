@@ -33,6 +33,7 @@ pub mod render;
 pub mod resources;
 pub mod sampling;
 pub mod scene;
+pub mod simd;
 pub mod sky;
 pub mod texture;
 

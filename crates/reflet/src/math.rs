@@ -1,7 +1,9 @@
 //! Vectors, orthonormal frames and the warps that turn uniform numbers into directions.
 
+use crate::simd::{F32s, U32s, Vec3s, select, select_u32};
 pub use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_PI_4, PI};
+use wide::bytemuck::cast;
 
 /// An orthonormal basis `(s, t, n)`; `n` is the shading normal and becomes `z` in local coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -110,6 +112,29 @@ fn nudge(p: f32, n: f32) -> f32 {
     let bits = p.to_bits() as i32;
     let moved = f32::from_bits((if p < 0.0 { bits.wrapping_sub(of_i) } else { bits.wrapping_add(of_i) }) as u32);
     if p.abs() < ORIGIN { p + FLOAT_SCALE * n } else { moved }
+}
+
+/// [`offset_ray_origin`] for a packet's points, the same values bit for bit.
+#[inline(always)]
+pub fn offset_ray_origins(p: Vec3s, n: Vec3s) -> Vec3s {
+    Vec3s { x: nudge_lanes(p.x, n.x), y: nudge_lanes(p.y, n.y), z: nudge_lanes(p.z, n.z) }
+}
+
+/// [`nudge`] lane-wise.
+#[inline(always)]
+fn nudge_lanes(p: F32s, n: F32s) -> F32s {
+    const ORIGIN: f32 = 1.0 / 32.0;
+    const FLOAT_SCALE: f32 = 1.0 / 65536.0;
+    const INT_SCALE: f32 = 256.0;
+    const LIMIT: f32 = (1 << 22) as f32;
+    const MAGIC: f32 = (3 << 22) as f32;
+    // small_float_to_int(INT_SCALE · n), as integer bits.
+    let t = (n * INT_SCALE).trunc();
+    let t = select(t.abs().simd_le(F32s::splat(LIMIT)), t, F32s::ZERO);
+    let of_i = cast::<F32s, U32s>(t + MAGIC) - U32s::splat(MAGIC.to_bits());
+    let bits = cast::<F32s, U32s>(p);
+    let moved = cast::<U32s, F32s>(select_u32(p.simd_lt(F32s::ZERO), bits - of_i, bits + of_i));
+    select(p.abs().simd_lt(F32s::splat(ORIGIN)), p + n * FLOAT_SCALE, moved)
 }
 
 /// `x as i32` (rounded toward zero, NaN to 0) for |x| ≤ 2²², and 0 beyond (where `as` saturates): exact

@@ -13,7 +13,7 @@
 
 use crate::accel::HugeVec;
 use crate::film::{AovFilm, Film};
-use crate::geometry::packet::{LANES, Lanes, RayPacket};
+use crate::geometry::packet::{LANES, Lanes, RayPacket, Rays};
 use crate::integrator::aov::Aov;
 use crate::integrator::{Integrator, Radiance, direct};
 use crate::sampling::{PixelStrata, SampleStream, SamplerKind, first_2d, pixel_key};
@@ -336,7 +336,7 @@ fn render_band_packets(
                 match delta {
                     Some(delta) => {
                         let rays = camera_packet(scene, strata, &keys, s, x0, y);
-                        direct::lanes::li(scene, delta, &rays, lanes, &mut radiance);
+                        direct::lanes::li(scene, delta, &Rays::from(&rays), lanes, &mut radiance);
                     }
                     None => {
                         let mut rays = RayPacket::default();

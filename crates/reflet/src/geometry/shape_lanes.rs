@@ -1,4 +1,4 @@
-//! Shape blocks: up to [`LANES`] spheres, quads or disks of one kind in structure-of-arrays form, tested
+//! Shape blocks: up to [`BLOCK_SHAPES`] spheres, quads or disks of one kind in structure-of-arrays form, tested
 //! against one ray at once — the transpose of [`super::packet`], which tests one shape against many
 //! rays. A small scene's objects (a Cornell box: seven quads and two spheres) are two blocks, two lane
 //! loops the compiler turns into SIMD instructions, where a BVH over them would cost a traversal and a
@@ -8,9 +8,16 @@
 //! Each lane computes exactly what the scalar `intersect` of its shape computes, operation for
 //! operation, so a block and the scalar tests give bit-identical distances (the tests check it).
 
-use super::packet::{LANES, Lanes, positive_part};
+use super::packet::positive_part;
 use super::{Ray, Shape};
 use glam::Vec3;
+
+/// Shapes per block: eight `f32`s fill an AVX register (a block is tested against one ray, so sixteen
+/// would leave half the lanes empty in most scenes).
+pub const BLOCK_SHAPES: usize = 8;
+
+/// A lane-wise `f32`.
+type Lanes = [f32; BLOCK_SHAPES];
 
 /// A vector per lane, component by component.
 type LaneVec = [Lanes; 3];
@@ -21,14 +28,14 @@ fn set(v: &mut LaneVec, lane: usize, x: Vec3) {
     v[2][lane] = x.z;
 }
 
-/// Up to [`LANES`] spheres; unused lanes have a radius² of −∞, so they never hit.
+/// Up to [`BLOCK_SHAPES`] spheres; unused lanes have a radius² of −∞, so they never hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SphereLanes {
     center: LaneVec,
     r2: Lanes,
 }
 
-/// Up to [`LANES`] parallelograms; unused lanes have a zero normal, so every ray is parallel to them.
+/// Up to [`BLOCK_SHAPES`] parallelograms; unused lanes have a zero normal, so every ray is parallel to them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct QuadLanes {
     corner: LaneVec,
@@ -38,7 +45,7 @@ pub struct QuadLanes {
     w: LaneVec,
 }
 
-/// Up to [`LANES`] disks; unused lanes have a zero normal.
+/// Up to [`BLOCK_SHAPES`] disks; unused lanes have a zero normal.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DiskLanes {
     center: LaneVec,
@@ -72,13 +79,15 @@ impl ShapeBlock {
 
     /// An empty block of the kind of `shape`, if that kind has a block form.
     pub fn for_shape(shape: &Shape) -> Option<ShapeBlock> {
-        let zero = [[0.0; LANES]; 3];
+        let zero = [[0.0; BLOCK_SHAPES]; 3];
         Some(match shape {
-            Shape::Sphere(_) => ShapeBlock::Spheres(SphereLanes { center: zero, r2: [f32::NEG_INFINITY; LANES] }),
+            Shape::Sphere(_) => {
+                ShapeBlock::Spheres(SphereLanes { center: zero, r2: [f32::NEG_INFINITY; BLOCK_SHAPES] })
+            }
             Shape::Quad(_) => {
                 ShapeBlock::Quads(QuadLanes { corner: zero, normal: zero, edge_u: zero, edge_v: zero, w: zero })
             }
-            Shape::Disk(_) => ShapeBlock::Disks(DiskLanes { center: zero, normal: zero, r2: [0.0; LANES] }),
+            Shape::Disk(_) => ShapeBlock::Disks(DiskLanes { center: zero, normal: zero, r2: [0.0; BLOCK_SHAPES] }),
             Shape::Plane(_) | Shape::Triangle(_) | Shape::Mesh(_) => return None,
         })
     }
@@ -149,8 +158,8 @@ impl SphereLanes {
     fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
         let (o, d) = (ray.origin, ray.dir);
         let [cx, cy, cz] = &self.center;
-        let mut out = [f32::INFINITY; LANES];
-        for i in 0..LANES {
+        let mut out = [f32::INFINITY; BLOCK_SHAPES];
+        for i in 0..BLOCK_SHAPES {
             let r2 = self.r2[i];
             let (fx, fy, fz) = (o.x - cx[i], o.y - cy[i], o.z - cz[i]);
             let b = -((fx * d.x) + (fy * d.y) + (fz * d.z));
@@ -192,8 +201,8 @@ impl QuadLanes {
     #[inline(always)]
     fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
         let ([ux, uy, uz], [vx, vy, vz], [wx, wy, wz]) = (&self.edge_u, &self.edge_v, &self.w);
-        let mut out = [f32::INFINITY; LANES];
-        for i in 0..LANES {
+        let mut out = [f32::INFINITY; BLOCK_SHAPES];
+        for i in 0..BLOCK_SHAPES {
             let (s, ok, [qx, qy, qz]) = plane_hit(&self.corner, &self.normal, i, ray, t_max);
             // q × edge_v and edge_u × q, as glam's `cross` computes them.
             let (ax, ay, az) = (qy * vz[i] - vy[i] * qz, qz * vx[i] - vz[i] * qx, qx * vy[i] - vx[i] * qy);
@@ -264,7 +273,7 @@ mod tests {
 
     #[test]
     fn quad_lanes_equal_the_scalar_test() {
-        let quads: Vec<Shape> = (0..LANES)
+        let quads: Vec<Shape> = (0..BLOCK_SHAPES)
             .map(|i| {
                 let i = i as f32;
                 Shape::Quad(Quad::new(

@@ -16,11 +16,12 @@ use super::Radiance;
 use crate::bsdf::Bsdf;
 use crate::color::Rgb;
 use crate::geometry::Ray;
-use crate::geometry::packet::{LANES, Lanes, RayPacket};
+use crate::geometry::packet::{LANES, Lanes, RayPacket, Rays};
 use crate::light::Light;
 use crate::math::{Frame, offset_ray_origin};
 use crate::sampling::SampleStream;
 use crate::scene::{Hit, Scene};
+use crate::simd::{F32s, to_bools};
 use glam::{Vec2, Vec3};
 
 /// Shadow rays stop this fraction short of the light, so that they never hit the light's own surface.
@@ -203,7 +204,7 @@ pub fn li_packet(
             packet.set(i, ray);
             length[i] = *len;
         }
-        let blocked = scene.occluded_packet(&packet, &length);
+        let blocked = to_bools(scene.occluded_packet(&Rays::from(&packet), F32s::new(length)));
         for (&(_, _, k), blocked) in chunk.iter().zip(blocked) {
             samples[k as usize].visible = !blocked;
         }
@@ -264,9 +265,9 @@ mod tests {
                     li_packet(&scene, &packet, lanes, &mut samplers, &mut scratch, &mut got);
                     let mut forms = vec![("li_packet", got)];
                     if let Some(delta) = &delta {
-                        lanes::li(&scene, delta, &packet, lanes, &mut got);
+                        lanes::li(&scene, delta, &Rays::from(&packet), lanes, &mut got);
                         forms.push(("lanes::li", got));
-                        shaded_lane_wise += delta.lane_wise(&scene, &packet, lanes);
+                        shaded_lane_wise += delta.lane_wise(&scene, &Rays::from(&packet), lanes);
                     }
                     for (form, got) in forms {
                         for (i, want) in scalar.iter().enumerate() {

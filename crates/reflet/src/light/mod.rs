@@ -18,6 +18,8 @@ pub use point::PointLight;
 pub use spot::SpotLight;
 
 use crate::color::Rgb;
+use crate::geometry::packet::LANES;
+use crate::simd::{F32s, Mask, Vec3s, from_bools};
 use glam::{Vec2, Vec3};
 
 /// Light arriving at a point from one sampled direction.
@@ -66,6 +68,48 @@ impl DeltaSample {
     #[inline(always)]
     pub fn sample(self) -> LightSample {
         LightSample { wi: self.wi, distance: self.distance, radiance: self.radiance, pdf: 1.0 }
+    }
+}
+
+/// [`DeltaSample`]s for a packet's points, lane-wise.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct DeltaSamples {
+    /// Unit directions toward the light.
+    pub wi: Vec3s,
+    /// Distances to the light.
+    pub distance: F32s,
+    /// The irradiance terms.
+    pub radiance: Vec3s,
+    /// The lanes where light arrives.
+    pub exists: Mask,
+}
+
+impl DeltaSamples {
+    /// Lane `i` is `sample(i)`: the lane form of a light that has none of its own.
+    #[inline(always)]
+    pub fn from_lanes(sample: impl Fn(usize) -> DeltaSample) -> Self {
+        let mut out = DeltaSamples::default();
+        let mut exists = [false; LANES];
+        for (i, e) in exists.iter_mut().enumerate() {
+            let s = sample(i);
+            out.wi.set_lane(i, s.wi);
+            out.distance.as_mut_array()[i] = s.distance;
+            out.radiance.set_lane(i, s.radiance);
+            *e = s.exists;
+        }
+        out.exists = from_bools(&exists);
+        out
+    }
+
+    /// Every lane `s`.
+    #[inline(always)]
+    pub fn splat(s: DeltaSample) -> Self {
+        DeltaSamples {
+            wi: Vec3s::splat(s.wi),
+            distance: F32s::splat(s.distance),
+            radiance: Vec3s::splat(s.radiance),
+            exists: from_bools(&[s.exists; LANES]),
+        }
     }
 }
 

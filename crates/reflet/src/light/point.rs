@@ -1,7 +1,8 @@
 //! Isotropic point light of radiant intensity I (W/sr): irradiance I / d² on a surface facing it.
 
-use super::{DeltaSample, LightSample};
+use super::{DeltaSample, DeltaSamples, LightSample};
 use crate::color::Rgb;
+use crate::simd::{F32s, Vec3s};
 use glam::Vec3;
 
 /// A point light.
@@ -28,6 +29,20 @@ impl PointLight {
         let distance = d2.sqrt();
         DeltaSample { wi: to_light / distance, distance, radiance: self.intensity / d2, exists: d2 != 0.0 }
     }
+
+    /// [`PointLight::delta_sample`] at a packet's points, the same values bit for bit.
+    #[inline(always)]
+    pub fn delta_samples(&self, p: Vec3s) -> DeltaSamples {
+        let to_light = Vec3s::splat(self.position) - p;
+        let d2 = to_light.dot(to_light);
+        let distance = d2.sqrt();
+        DeltaSamples {
+            wi: to_light / distance,
+            distance,
+            radiance: Vec3s::splat(self.intensity) / d2,
+            exists: d2.simd_ne(F32s::ZERO),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -41,5 +56,34 @@ mod tests {
         assert!((s.contribution().x - 60.0 / 16.0).abs() < 1e-6);
         assert!((s.wi + Vec3::Z).length() < 1e-6);
         assert!((s.distance - 4.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn lanes_equal_the_single_sample_bit_for_bit() {
+        let l = PointLight { position: Vec3::new(0.5, 1.0, -2.0), intensity: Rgb::new(60.0, 30.0, 7.0) };
+        let mut stream = crate::sampling::SampleStream::new(5, 0, 0);
+        let points: [Vec3; crate::geometry::packet::LANES] = std::array::from_fn(|i| {
+            if i == 3 {
+                l.position
+            } else {
+                (Vec3::new(stream.next_1d(), stream.next_1d(), stream.next_1d()) - 0.5) * 9.0
+            }
+        });
+        let mut p = Vec3s::default();
+        for (i, &q) in points.iter().enumerate() {
+            p.set_lane(i, q);
+        }
+        let lanes = l.delta_samples(p);
+        let exists = crate::simd::to_bools(lanes.exists);
+        for (i, &q) in points.iter().enumerate() {
+            let one = l.delta_sample(q);
+            assert_eq!(exists[i], one.exists);
+            if one.exists {
+                assert_eq!(lanes.wi.lane(i), one.wi);
+                assert_eq!(lanes.distance.as_array()[i], one.distance);
+                assert_eq!(lanes.radiance.lane(i), one.radiance);
+            }
+        }
+        assert!(!exists[3]);
     }
 }

@@ -17,12 +17,13 @@ use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::distribution::Distribution1D;
 use crate::film::Display;
-use crate::geometry::packet::{self, LANES, Lanes, RayPacket};
-use crate::geometry::shape_lanes::ShapeBlock;
+use crate::geometry::packet::{self, LANES, Lanes, RayPacket, Rays};
+use crate::geometry::shape_lanes::{BLOCK_SHAPES, ShapeBlock};
 use crate::geometry::{PrimHit, Ray, Shape, SurfacePoint, Tangents, Transform};
 use crate::integrator::Integrator;
 use crate::light::Light;
 use crate::material::{Material, Shading};
+use crate::simd::{F32s, Mask, U32s, from_bools, mask_of, select, select_u32, to_bools};
 use glam::{Vec2, Vec3};
 
 /// Image size, sampling and output settings.
@@ -149,12 +150,19 @@ pub struct Hit {
 #[derive(Clone, Copy, Debug)]
 pub struct PacketHits {
     /// Distance to the nearest hit (the lane's `t_max` when there is none).
-    pub t: Lanes,
+    pub t: F32s,
     /// Index into [`Scene::objects`] of the object hit, `u32::MAX` for none.
-    pub object: [u32; LANES],
-    /// Whether the lane's hit was found by a scalar test, its record then in `prim`; the analytic shapes'
-    /// hits are `PrimHit::at(t)`.
-    scalar: [bool; LANES],
+    pub object: U32s,
+    /// The hits found by scalar tests, if any (the analytic shapes' hits are `PrimHit::at(t)`): kept
+    /// apart, so that packets of analytic shapes only keep theirs in registers.
+    scalar: Option<ScalarHits>,
+}
+
+/// The lanes of a [`PacketHits`] whose hit a scalar test found, with their records.
+#[derive(Clone, Copy, Debug)]
+struct ScalarHits {
+    /// The lanes, as bits.
+    lanes: u32,
     prim: [PrimHit; LANES],
 }
 
@@ -162,16 +170,29 @@ impl PacketHits {
     /// Lane `lane`'s hit: the object and what its intersection test returned.
     #[inline]
     pub fn get(&self, lane: usize) -> Option<(u32, PrimHit)> {
-        let prim = if self.scalar[lane] { self.prim[lane] } else { PrimHit::at(self.t[lane]) };
-        (self.object[lane] != u32::MAX).then_some((self.object[lane], prim))
+        let t = self.t.as_array()[lane];
+        let prim = match &self.scalar {
+            Some(s) if s.lanes & (1 << lane) != 0 => s.prim[lane],
+            _ => PrimHit::at(t),
+        };
+        let object = self.object.as_array()[lane];
+        (object != u32::MAX).then_some((object, prim))
     }
 
+    /// The lanes that hit something.
+    #[inline(always)]
+    pub fn hit(&self) -> Mask {
+        mask_of(self.object.simd_ne(U32s::splat(u32::MAX)))
+    }
+
+    /// Lane `lane` hit `object` as the scalar test found it.
     #[inline]
     fn set(&mut self, lane: usize, object: u32, hit: PrimHit) {
-        self.t[lane] = hit.t;
-        self.object[lane] = object;
-        self.scalar[lane] = true;
-        self.prim[lane] = hit;
+        self.t.as_mut_array()[lane] = hit.t;
+        self.object.as_mut_array()[lane] = object;
+        let s = self.scalar.get_or_insert(ScalarHits { lanes: 0, prim: [PrimHit::at(0.0); LANES] });
+        s.lanes |= 1 << lane;
+        s.prim[lane] = hit;
     }
 }
 
@@ -182,7 +203,7 @@ const LINEAR_TOP_LEVEL: usize = 4;
 /// Up to this many untransformed spheres, quads and disks are tested in blocks of [`LANES`]
 /// ([`ShapeBlock`]) rather than through the BVH: a Cornell box is two blocks, cheaper than the traversal
 /// that would reach most of its walls anyway. Four blocks of each kind still cost less than a traversal.
-const MAX_BLOCKED: usize = 4 * LANES;
+const MAX_BLOCKED: usize = 4 * BLOCK_SHAPES;
 
 /// The scene's top level: blocks of simple shapes, a BVH over the other bounded objects, and the
 /// unbounded ones (planes) beside them.
@@ -196,7 +217,7 @@ pub struct TopLevel {
     /// Objects without a box, tested one by one.
     unbounded: Vec<u32>,
     /// Blocks of spheres, quads and disks, with the object of each lane (`u32::MAX` when unused).
-    blocks: Vec<(ShapeBlock, [u32; LANES])>,
+    blocks: Vec<(ShapeBlock, [u32; BLOCK_SHAPES])>,
 }
 
 impl TopLevel {
@@ -237,16 +258,16 @@ impl TopLevel {
     }
 
     /// The objects `ids` in blocks of one kind each, in increasing object order within a block.
-    fn blocks(objects: &[Object], ids: impl Iterator<Item = u32>) -> Vec<(ShapeBlock, [u32; LANES])> {
+    fn blocks(objects: &[Object], ids: impl Iterator<Item = u32>) -> Vec<(ShapeBlock, [u32; BLOCK_SHAPES])> {
         let kind = |i: &u32| ShapeBlock::kind_of(&objects[*i as usize].shape);
         let mut ids: Vec<u32> = ids.collect();
         ids.sort_by_key(|i| (kind(i), *i));
         let mut blocks = Vec::new();
         for run in ids.chunk_by(|a, b| kind(a) == kind(b)) {
-            for chunk in run.chunks(LANES) {
+            for chunk in run.chunks(BLOCK_SHAPES) {
                 let first = &objects[chunk[0] as usize].shape;
                 let mut block = ShapeBlock::for_shape(first).expect("a blockable shape");
-                let mut lanes = [u32::MAX; LANES];
+                let mut lanes = [u32::MAX; BLOCK_SHAPES];
                 for (lane, &i) in chunk.iter().enumerate() {
                     block.set(lane, &objects[i as usize].shape);
                     lanes[lane] = i;
@@ -492,7 +513,7 @@ impl Scene {
     /// The distances to object `o` along the lanes of `rays` (`f32::INFINITY` for a miss, as for lanes
     /// whose `t_max` is 0), if it has a packet form.
     #[inline(always)]
-    fn packet_distances(o: &Object, rays: &RayPacket, t_max: &Lanes) -> Option<Lanes> {
+    fn packet_distances(o: &Object, rays: &Rays, t_max: F32s) -> Option<F32s> {
         if o.transform.is_some() {
             return None;
         }
@@ -507,48 +528,53 @@ impl Scene {
 
     /// The nearest object along each lane of `rays` closer than its `t_max` (0 for an unused lane):
     /// [`Scene::intersect`]'s search without the hit records, the analytic shapes tested on every lane at
-    /// once and the results kept lane-wise, so that callers can shade lane-wise too.
-    #[allow(clippy::needless_range_loop)] // Lane loops, in the form LLVM vectorises.
-    pub fn nearest_packet(&self, rays: &RayPacket, t_max: &Lanes) -> PacketHits {
-        let mut hits = PacketHits {
-            t: *t_max,
-            object: [u32::MAX; LANES],
-            scalar: [false; LANES],
-            prim: [PrimHit::at(0.0); LANES],
-        };
+    /// once and the results kept lane-wise, so that callers can shade lane-wise too. Inlined, so that a
+    /// caller's packet stays in registers; the objects without a packet form are tested out of line.
+    #[inline(always)]
+    pub fn nearest_packet(&self, rays: &Rays, t_max: F32s) -> PacketHits {
+        let mut hits = PacketHits { t: t_max, object: U32s::splat(u32::MAX), scalar: None };
         for i in self.linear_objects() {
             let o = &self.objects[i as usize];
-            match Self::packet_distances(o, rays, &hits.t) {
+            match Self::packet_distances(o, rays, hits.t) {
                 Some(t) => {
-                    // One loop per array: merged into one, LLVM kept this lane by lane with branches.
-                    let closer: [bool; LANES] = std::array::from_fn(|lane| t[lane] < hits.t[lane]);
-                    for lane in 0..LANES {
-                        hits.t[lane] = if closer[lane] { t[lane] } else { hits.t[lane] };
-                    }
-                    for lane in 0..LANES {
-                        hits.object[lane] = if closer[lane] { i } else { hits.object[lane] };
-                    }
-                    for lane in 0..LANES {
-                        hits.scalar[lane] &= !closer[lane];
+                    let closer = t.simd_lt(hits.t);
+                    hits.t = select(closer, t, hits.t);
+                    hits.object = select_u32(closer, U32s::splat(i), hits.object);
+                    if let Some(s) = &mut hits.scalar {
+                        s.lanes &= !closer.to_bitmask();
                     }
                 }
-                None => {
-                    for lane in (0..LANES).filter(|&l| t_max[l] > 0.0) {
-                        if let Some(h) = o.intersect(&rays.get(lane), hits.t[lane]) {
-                            hits.set(lane, i, h);
-                        }
-                    }
-                }
+                None => hits = self.nearest_one_by_one(i, rays, t_max, hits),
             }
         }
-        if self.top_level.blocks.is_empty() && self.top_level.bvh.is_empty() {
-            return hits;
+        if !self.top_level.blocks.is_empty() || !self.top_level.bvh.is_empty() {
+            hits = self.nearest_top_level_one_by_one(rays, t_max, hits);
         }
-        for lane in (0..LANES).filter(|&l| t_max[l] > 0.0) {
-            let ray = rays.get(lane);
+        hits
+    }
+
+    /// [`Scene::nearest_packet`]'s test of object `i`, which has no packet form, one lane at a time.
+    #[inline(never)]
+    fn nearest_one_by_one(&self, i: u32, rays: &Rays, t_max: F32s, mut hits: PacketHits) -> PacketHits {
+        let o = &self.objects[i as usize];
+        for lane in (0..LANES).filter(|&l| t_max.as_array()[l] > 0.0) {
+            let ray = Ray { origin: rays.origin.lane(lane), dir: rays.dir.lane(lane) };
+            if let Some(h) = o.intersect(&ray, hits.t.as_array()[lane]) {
+                hits.set(lane, i, h);
+            }
+        }
+        hits
+    }
+
+    /// [`Scene::nearest_packet`]'s search of the top level's shape blocks and BVH, one lane at a time.
+    #[inline(never)]
+    fn nearest_top_level_one_by_one(&self, rays: &Rays, t_max: F32s, mut hits: PacketHits) -> PacketHits {
+        for lane in (0..LANES).filter(|&l| t_max.as_array()[l] > 0.0) {
+            let ray = Ray { origin: rays.origin.lane(lane), dir: rays.dir.lane(lane) };
             let mut found = hits.get(lane);
-            self.intersect_blocks(&ray, &mut hits.t[lane], &mut found);
-            self.intersect_bvh(&ray, &mut hits.t[lane], &mut found);
+            let mut t = hits.t.as_array()[lane];
+            self.intersect_blocks(&ray, &mut t, &mut found);
+            self.intersect_bvh(&ray, &mut t, &mut found);
             if let Some((i, h)) = found {
                 hits.set(lane, i, h);
             }
@@ -559,42 +585,46 @@ impl Scene {
     /// [`Scene::intersect`] for each lane of `rays` closer than its `t_max` (0 for an unused lane), into
     /// `hits`: the same hits, bit for bit, with the analytic shapes tested on every lane at once.
     pub fn intersect_packet(&self, rays: &RayPacket, t_max: &Lanes, hits: &mut [Option<Hit>; LANES]) {
-        let nearest = self.nearest_packet(rays, t_max);
+        let nearest = self.nearest_packet(&Rays::from(rays), F32s::new(*t_max));
         for (lane, hit) in hits.iter_mut().enumerate() {
             *hit = nearest.get(lane).map(|(i, h)| self.hit_record(&rays.get(lane), i, &h));
         }
     }
 
     /// [`Scene::occluded`] for each lane of `rays` with its `t_max` (0 for an unused lane, which is
-    /// reported unoccluded).
-    pub fn occluded_packet(&self, rays: &RayPacket, t_max: &Lanes) -> [bool; LANES] {
-        let mut blocked = [false; LANES];
+    /// reported unoccluded), as a mask. Inlined, like [`Scene::nearest_packet`].
+    #[inline(always)]
+    pub fn occluded_packet(&self, rays: &Rays, t_max: F32s) -> Mask {
+        let mut blocked = Mask::ZERO;
         for i in self.linear_objects() {
             let o = &self.objects[i as usize];
             match Self::packet_distances(o, rays, t_max) {
-                Some(t) => {
-                    for lane in 0..LANES {
-                        blocked[lane] |= t[lane] < f32::INFINITY;
-                    }
-                }
-                None => {
-                    for lane in 0..LANES {
-                        if t_max[lane] > 0.0 && !blocked[lane] {
-                            blocked[lane] = o.occluded(&rays.get(lane), t_max[lane]);
-                        }
-                    }
-                }
+                Some(t) => blocked |= t.simd_lt(F32s::splat(f32::INFINITY)),
+                None => blocked = self.occluded_one_by_one(Some(o), rays, t_max, blocked),
             }
         }
         if !self.top_level.bvh.is_empty() || !self.top_level.blocks.is_empty() {
-            for lane in 0..LANES {
-                if t_max[lane] > 0.0 && !blocked[lane] {
-                    let ray = rays.get(lane);
-                    blocked[lane] = self.occluded_blocks(&ray, t_max[lane]) || self.occluded_bvh(&ray, t_max[lane]);
-                }
-            }
+            blocked = self.occluded_one_by_one(None, rays, t_max, blocked);
         }
         blocked
+    }
+
+    /// [`Scene::occluded_packet`]'s test of object `o` (which has no packet form), or with `None` of the
+    /// top level's shape blocks and BVH, one lane at a time on the lanes not yet `blocked`.
+    #[inline(never)]
+    fn occluded_one_by_one(&self, o: Option<&Object>, rays: &Rays, t_max: F32s, blocked: Mask) -> Mask {
+        let mut out = to_bools(blocked);
+        for (lane, blocked) in out.iter_mut().enumerate() {
+            let t_max = t_max.as_array()[lane];
+            if t_max > 0.0 && !*blocked {
+                let ray = Ray { origin: rays.origin.lane(lane), dir: rays.dir.lane(lane) };
+                *blocked = match o {
+                    Some(o) => o.occluded(&ray, t_max),
+                    None => self.occluded_blocks(&ray, t_max) || self.occluded_bvh(&ray, t_max),
+                };
+            }
+        }
+        from_bools(&out)
     }
 
     /// Radiance emitted by area light `light` toward direction `w_out` at a point of geometric normal

@@ -1,6 +1,6 @@
 //! The direct integrator lane by lane, for scenes lit by delta lights only (point, spot, directional):
 //! [`li`] takes the camera rays of [`LANES`] pixels through hit points, normals, light samples, shadow
-//! rays and sums in structure-of-arrays loops that the compiler turns into SIMD instructions.
+//! rays and sums in lane vectors ([`crate::simd`]), kept in registers from the camera rays to the sums.
 //!
 //! With delta lights only, a camera sample draws no random numbers past its pixel position, so no
 //! sampler is needed. Lanes that hit an untransformed sphere or flat shape (plane, quad, disk) with a
@@ -12,12 +12,13 @@
 use super::{SHADOW_EPSILON, Shading};
 use crate::bsdf::Bsdf;
 use crate::color::Rgb;
-use crate::geometry::packet::{LANES, Lanes, RayPacket};
-use crate::geometry::{Shape, Sphere};
+use crate::geometry::Shape;
+use crate::geometry::packet::{LANES, Rays};
 use crate::integrator::Radiance;
-use crate::light::{DeltaSample, Light};
-use crate::math::offset_ray_origin;
+use crate::light::{DeltaSamples, Light};
+use crate::math::offset_ray_origins;
 use crate::scene::Scene;
+use crate::simd::{F32s, Mask, U32s, Vec3s, first_lanes, from_bools, mask_of, select, to_bools};
 use glam::{Vec2, Vec3};
 
 /// What the lane-wise shading needs of an object.
@@ -76,23 +77,17 @@ impl DeltaLanes {
     }
 
     /// The objects of the lanes (`u32::MAX` for a miss), field by field.
-    #[inline]
-    #[allow(clippy::needless_range_loop)] // A lane loop, in the form LLVM vectorises.
-    fn gather(&self, object: &[u32; LANES]) -> LaneObjects {
-        let mut g = LaneObjects::default();
+    #[inline(always)]
+    fn gather(&self, object: U32s) -> LaneObjects {
         let miss = self.objects.len() - 1;
         if miss > SELECTED_OBJECTS {
-            for (i, &k) in object.iter().enumerate() {
-                g.set(i, true, &self.objects[(k as usize).min(miss)]);
-            }
-            return g;
+            let object = object.to_array();
+            return LaneObjects::from_lanes(|i| &self.objects[(object[i] as usize).min(miss)]);
         }
-        // Few objects: each one's fields are selected into the lanes that hit it, in vector loops, rather
-        // than stored lane by lane and read back as vectors (which stalls on the stores).
+        // Few objects: each one's fields are selected into the lanes that hit it.
+        let mut g = LaneObjects::from_lanes(|_| &self.objects[miss]);
         for (k, o) in self.objects[..miss].iter().enumerate() {
-            for i in 0..LANES {
-                g.set(i, object[i] == k as u32, o);
-            }
+            g.select(mask_of(object.simd_eq(U32s::splat(k as u32))), o);
         }
         g
     }
@@ -102,129 +97,118 @@ impl DeltaLanes {
 const SELECTED_OBJECTS: usize = 8;
 
 /// [`LaneObject`]s lane-wise.
-#[derive(Default)]
 struct LaneObjects {
-    fast: [bool; LANES],
-    sphere: [bool; LANES],
-    a: Vec3Lanes,
-    radius: Lanes,
-    f: Vec3Lanes,
+    fast: Mask,
+    sphere: Mask,
+    a: Vec3s,
+    radius: F32s,
+    f: Vec3s,
 }
 
 impl LaneObjects {
-    /// Lane `i` becomes `o` if `this`.
+    /// Lane `i` is `object(i)`.
     #[inline(always)]
-    fn set(&mut self, i: usize, this: bool, o: &LaneObject) {
-        self.fast[i] = if this { o.fast } else { self.fast[i] };
-        self.sphere[i] = if this { o.sphere } else { self.sphere[i] };
-        self.radius[i] = if this { o.radius } else { self.radius[i] };
-        for c in 0..3 {
-            self.a[c][i] = if this { o.a[c] } else { self.a[c][i] };
-            self.f[c][i] = if this { o.f[c] } else { self.f[c][i] };
+    fn from_lanes<'a>(object: impl Fn(usize) -> &'a LaneObject) -> Self {
+        let objects: [&LaneObject; LANES] = std::array::from_fn(object);
+        let (mut a, mut f) = (Vec3s::default(), Vec3s::default());
+        for (i, o) in objects.iter().enumerate() {
+            a.set_lane(i, o.a);
+            f.set_lane(i, o.f);
         }
+        LaneObjects {
+            fast: from_bools(&objects.map(|o| o.fast)),
+            sphere: from_bools(&objects.map(|o| o.sphere)),
+            a,
+            radius: F32s::new(objects.map(|o| o.radius)),
+            f,
+        }
+    }
+
+    /// The lanes of `this` become `o`.
+    #[inline(always)]
+    fn select(&mut self, this: Mask, o: &LaneObject) {
+        let all = |b: bool| from_bools(&[b; LANES]);
+        self.fast = select(this, all(o.fast), self.fast);
+        self.sphere = select(this, all(o.sphere), self.sphere);
+        self.a = Vec3s::select(this, Vec3s::splat(o.a), self.a);
+        self.radius = select(this, F32s::splat(o.radius), self.radius);
+        self.f = Vec3s::select(this, Vec3s::splat(o.f), self.f);
     }
 }
 
-/// A lane-wise `Vec3`.
-type Vec3Lanes = [Lanes; 3];
-
-#[inline(always)]
-fn get(v: &Vec3Lanes, i: usize) -> Vec3 {
-    Vec3::new(v[0][i], v[1][i], v[2][i])
-}
-
-#[inline(always)]
-fn put(v: &mut Vec3Lanes, i: usize, x: Vec3) {
-    (v[0][i], v[1][i], v[2][i]) = (x.x, x.y, x.z);
-}
-
 /// The hit points of a packet, lane-wise (meaningful on the lanes shaded lane-wise).
-#[derive(Default)]
 struct Surfaces {
-    point: Vec3Lanes,
+    point: Vec3s,
     /// Geometric normal turned toward the viewer (the shading normal too: these shapes have no other).
-    normal: Vec3Lanes,
+    normal: Vec3s,
     /// Origin of shadow rays.
-    origin: Vec3Lanes,
+    origin: Vec3s,
     /// cos θo: the direction to the viewer's z in the shading frame.
-    wo_z: Lanes,
+    wo_z: F32s,
     /// The lanes shaded lane-wise.
-    fast: [bool; LANES],
-    f: Vec3Lanes,
-    f_nonzero: [bool; LANES],
+    fast: Mask,
+    f: Vec3s,
+    f_nonzero: Mask,
 }
 
 /// One light's samples for a packet: the terms if visible and the shadow rays that decide them.
-#[derive(Default)]
 struct LightTerms {
-    term: Vec3Lanes,
-    shadow: RayPacket,
+    term: Vec3s,
+    shadow: Rays,
     /// Shadow-ray lengths (0 where none is traced).
-    length: Lanes,
-    traced: [bool; LANES],
+    length: F32s,
+    traced: Mask,
 }
 
 /// [`super::li`] for the first `lanes` rays of `rays` in a scene `delta` was built for, into `out`: the
 /// same values bit for bit.
-// Lane loops index several arrays by lane: the form LLVM vectorises (iterators here cost time).
-#[allow(clippy::needless_range_loop)]
-pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &RayPacket, lanes: usize, out: &mut [Radiance; LANES]) {
-    let t_max: Lanes = std::array::from_fn(|i| if i < lanes { f32::INFINITY } else { 0.0 });
-    let hits = scene.nearest_packet(rays, &t_max);
-    let hit: [bool; LANES] = std::array::from_fn(|i| hits.object[i] != u32::MAX);
-    let objects = delta.gather(&hits.object);
-    let surfaces = surfaces(rays, &hits.t, &objects);
+#[inline(always)]
+pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &Rays, lanes: usize, out: &mut [Radiance; LANES]) {
+    let t_max = select(first_lanes(lanes), F32s::splat(f32::INFINITY), F32s::ZERO);
+    let hits = scene.nearest_packet(rays, t_max);
+    let hit = hits.hit();
+    let objects = delta.gather(hits.object);
+    let surfaces = surfaces(rays, hits.t, &objects);
+    let mut value = Vec3s::default();
+    let mut count = U32s::splat(1);
     // The other hits, one lane at a time (none, mostly: then no `Shading` is built or moved).
-    let any_slow = (0..LANES).any(|i| hit[i] & !objects.fast[i]);
-    let slow: Option<[Option<Shading>; LANES]> = any_slow.then(|| {
+    let slow_lanes = hit & !objects.fast;
+    let slow: Option<[Option<Shading>; LANES]> = slow_lanes.any().then(|| {
+        let slow = to_bools(slow_lanes);
         std::array::from_fn(|i| {
-            let (object, h) = hits.get(i).filter(|_| !objects.fast[i])?;
-            let ray = rays.get(i);
+            let (object, h) = hits.get(i).filter(|_| slow[i])?;
+            let ray = crate::geometry::Ray { origin: rays.origin.lane(i), dir: rays.dir.lane(i) };
             Some(Shading::new(scene, &ray, &scene.hit_record(&ray, object, &h)))
         })
     });
     let slow = slow.as_ref().map_or(&[][..], |s| &s[..]);
-    let mut value = [[0.0; LANES]; 3];
     for (i, s) in slow.iter().enumerate() {
         if let Some(s) = s {
-            put(&mut value, i, s.emitted);
+            value.set_lane(i, s.emitted);
         }
     }
-    let mut count = [1u32; LANES];
     for light in &scene.lights {
-        let mut terms = LightTerms::default();
-        match light {
-            // The lights are copied into the closures: loads through a reference into the scene might
-            // alias the packets' buffers, as far as the compiler knows, and keep the loop scalar.
-            &Light::Point(l) => sample_light(&surfaces, &mut terms, move |p| l.delta_sample(p)),
-            &Light::Spot(l) => sample_light(&surfaces, &mut terms, move |p| l.delta_sample(p)),
-            &Light::Directional(l) => sample_light(&surfaces, &mut terms, move |_| l.delta_sample()),
+        let p = surfaces.point;
+        let samples = match light {
+            Light::Point(l) => l.delta_samples(p),
+            Light::Spot(l) => DeltaSamples::from_lanes(|i| l.delta_sample(p.lane(i))),
+            Light::Directional(l) => DeltaSamples::splat(l.delta_sample()),
             Light::Area(_) | Light::Environment(_) => unreachable!("DeltaLanes is built for delta lights only"),
+        };
+        let mut terms = light_terms(&surfaces, &samples);
+        if !slow.is_empty() {
+            slow_light_terms(slow, light, &mut terms);
         }
-        for (i, s) in slow.iter().enumerate() {
-            let Some(s) = s else { continue };
-            let sample = s.light_sample(light, Vec2::ZERO);
-            terms.traced[i] = sample.is_some();
-            terms.length[i] = 0.0;
-            if let Some((c, shadow, length)) = sample {
-                put(&mut terms.term, i, c);
-                terms.shadow.set(i, &shadow);
-                terms.length[i] = length;
-            }
-        }
-        let blocked = scene.occluded_packet(&terms.shadow, &terms.length);
+        let blocked = scene.occluded_packet(&terms.shadow, terms.length);
         // The scalar sum adds a zero for a shadowed or untraced sample, which is not always a no-op (−0).
-        for i in 0..LANES {
-            let visible = terms.traced[i] & !blocked[i];
-            for c in 0..3 {
-                value[c][i] += if visible { terms.term[c][i] } else { 0.0 };
-            }
-            count[i] += u32::from(terms.traced[i]);
-        }
+        let visible = terms.traced & !blocked;
+        value = value + Vec3s::select(visible, terms.term, Vec3s::default());
+        count += wide::bytemuck::cast::<Mask, U32s>(terms.traced) & U32s::splat(1);
     }
+    let (hit, count) = (to_bools(hit), count.to_array());
     for i in 0..lanes {
         out[i] = if hit[i] {
-            Radiance { value: get(&value, i), rays: count[i] }
+            Radiance { value: value.lane(i), rays: count[i] }
         } else {
             // What `Scene::escaped` returns without an environment.
             Radiance { value: scene.background, rays: 1 }
@@ -234,55 +218,71 @@ pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &RayPacket, lanes: usize, out
 
 /// The hit points, viewer-facing normals, shadow-ray origins and cos θo of every lane at distance `t`,
 /// as [`Shape::surface`] and [`Shading::new`] compute them for the lanes' `objects`.
-#[inline]
-#[allow(clippy::needless_range_loop)]
-fn surfaces(rays: &RayPacket, t: &Lanes, o: &LaneObjects) -> Surfaces {
-    let mut s = Surfaces::default();
-    for i in 0..LANES {
-        let d = get(&rays.dir, i);
-        let at = get(&rays.origin, i) + t[i] * d;
-        let a = get(&o.a, i);
-        let sphere = Sphere { center: a, radius: o.radius[i] };
-        let on_sphere = sphere.project(at);
-        let (point, n) = if o.sphere[i] { (on_sphere, sphere.normal_at(on_sphere)) } else { (at, a) };
-        let wo = -d;
-        let n = if n.dot(wo) < 0.0 { -n } else { n };
-        put(&mut s.point, i, point);
-        put(&mut s.normal, i, n);
-        put(&mut s.origin, i, offset_ray_origin(point, n));
-        s.wo_z[i] = wo.dot(n);
-        let f = get(&o.f, i);
-        s.fast[i] = o.fast[i];
-        put(&mut s.f, i, f);
-        s.f_nonzero[i] = f != Rgb::ZERO;
+#[inline(always)]
+fn surfaces(rays: &Rays, t: F32s, o: &LaneObjects) -> Surfaces {
+    let d = rays.dir;
+    let at = rays.origin + d * t;
+    // Sphere::project, then Sphere::normal_at.
+    let from_center = at - o.a;
+    let on_sphere = o.a + from_center * (o.radius / from_center.length());
+    let sphere_normal = (on_sphere - o.a).normalize();
+    let point = Vec3s::select(o.sphere, on_sphere, at);
+    let n = Vec3s::select(o.sphere, sphere_normal, o.a);
+    let wo = -d;
+    let n = Vec3s::select(n.dot(wo).simd_lt(F32s::ZERO), -n, n);
+    Surfaces {
+        point,
+        normal: n,
+        origin: offset_ray_origins(point, n),
+        wo_z: wo.dot(n),
+        fast: o.fast,
+        f: o.f,
+        f_nonzero: o.f.ne(Vec3s::default()),
     }
-    s
 }
 
-/// One delta light's sample at every lane shaded lane-wise, from `sample(point)`: the steps of
-/// [`Shading::light_sample`] for a Lambert surface whose shading normal is its geometric one.
+/// One delta light's `samples` at every lane shaded lane-wise: the steps of [`Shading::light_sample`]
+/// for a Lambert surface whose shading normal is its geometric one.
 #[inline(always)]
-fn sample_light(s: &Surfaces, terms: &mut LightTerms, sample: impl Fn(Vec3) -> DeltaSample) {
-    for i in 0..LANES {
-        let n = get(&s.normal, i);
-        let light = sample(get(&s.point, i));
-        // The leak test's cosine and cos θi are one dot product here.
-        let cos_i = light.wi.dot(n);
-        let traced = s.fast[i] & light.exists & (cos_i > 0.0) & (s.wo_z[i] > 0.0) & s.f_nonzero[i];
-        put(&mut terms.term, i, get(&s.f, i) * light.sample().contribution() * cos_i);
-        put(&mut terms.shadow.origin, i, get(&s.origin, i));
-        put(&mut terms.shadow.dir, i, light.wi);
-        terms.length[i] = if traced { light.distance * (1.0 - SHADOW_EPSILON) } else { 0.0 };
-        terms.traced[i] = traced;
+fn light_terms(s: &Surfaces, samples: &DeltaSamples) -> LightTerms {
+    let zero = F32s::ZERO;
+    // The leak test's cosine and cos θi are one dot product here.
+    let cos_i = samples.wi.dot(s.normal);
+    let traced = s.fast & samples.exists & cos_i.simd_gt(zero) & s.wo_z.simd_gt(zero) & s.f_nonzero;
+    // A delta light's density is 1: its contribution is its radiance.
+    LightTerms {
+        term: s.f * samples.radiance * cos_i,
+        shadow: Rays { origin: s.origin, dir: samples.wi },
+        length: select(traced, samples.distance * (1.0 - SHADOW_EPSILON), zero),
+        traced,
     }
+}
+
+/// The light terms of the lanes with a scalar `Shading`, into `terms`.
+#[inline(never)]
+fn slow_light_terms(slow: &[Option<Shading>], light: &Light, terms: &mut LightTerms) {
+    let mut traced = to_bools(terms.traced);
+    for (i, s) in slow.iter().enumerate() {
+        let Some(s) = s else { continue };
+        let sample = s.light_sample(light, Vec2::ZERO);
+        traced[i] = sample.is_some();
+        terms.length.as_mut_array()[i] = 0.0;
+        if let Some((c, shadow, length)) = sample {
+            terms.term.set_lane(i, c);
+            terms.shadow.origin.set_lane(i, shadow.origin);
+            terms.shadow.dir.set_lane(i, shadow.dir);
+            terms.length.as_mut_array()[i] = length;
+        }
+    }
+    terms.traced = from_bools(&traced);
 }
 
 #[cfg(test)]
 impl DeltaLanes {
     /// How many of the first `lanes` lanes of `rays` [`li`] shades lane-wise (the tests' coverage).
-    pub(super) fn lane_wise(&self, scene: &Scene, rays: &RayPacket, lanes: usize) -> usize {
-        let t_max: Lanes = std::array::from_fn(|i| if i < lanes { f32::INFINITY } else { 0.0 });
-        let objects = self.gather(&scene.nearest_packet(rays, &t_max).object);
-        objects.fast.iter().filter(|&&fast| fast).count()
+    pub(super) fn lane_wise(&self, scene: &Scene, rays: &Rays, lanes: usize) -> usize {
+        let t_max = select(first_lanes(lanes), F32s::splat(f32::INFINITY), F32s::ZERO);
+        let objects = self.gather(scene.nearest_packet(rays, t_max).object);
+        to_bools(objects.fast).iter().filter(|&&fast| fast).count()
     }
 }

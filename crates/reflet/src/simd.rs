@@ -1,0 +1,236 @@
+//! A packet's lanes in registers: [`F32s`] (the `wide` crate's `f32x16`: one AVX-512 register, or two AVX
+//! ones) and [`Vec3s`], [`LANES`] `Vec3`s component by component, for the lane-wise kernels (ray packets,
+//! delta-light shading).
+//!
+//! Each operation is the one glam's scalar `Vec3` does, in the same order (`dot` is `(x·x + y·y) + z·z`,
+//! `normalize` multiplies by `1 / length`), and `wide` rounds like scalar `f32` code (no fused
+//! multiply-add), so a lane gives bit for bit what the scalar code gives for it. Written with explicit
+//! vectors rather than loops over arrays: LLVM's vectoriser turned those into shuffles and mask moves.
+
+use crate::geometry::packet::{LANES, Lanes};
+use glam::Vec3;
+use std::ops::{Add, Div, Mul, Neg, Sub};
+pub use wide::{f32x16 as F32s, u32x16 as U32s};
+
+/// A lane mask: all bits set in the lanes where it holds, as `wide`'s comparisons return it.
+pub type Mask = F32s;
+
+/// `if_true` in the lanes of `mask`, else `if_false`.
+#[inline(always)]
+pub fn select(mask: Mask, if_true: F32s, if_false: F32s) -> F32s {
+    mask.select(if_true, if_false)
+}
+
+/// `if_true` in the lanes of `mask`, else `if_false`, for integers.
+#[inline(always)]
+pub fn select_u32(mask: Mask, if_true: U32s, if_false: U32s) -> U32s {
+    wide::bytemuck::cast::<Mask, U32s>(mask).select(if_true, if_false)
+}
+
+/// An integer comparison's result as a [`Mask`].
+#[inline(always)]
+pub fn mask_of(m: U32s) -> Mask {
+    wide::bytemuck::cast(m)
+}
+
+/// The lane indices 0, 1, … as floats.
+#[inline(always)]
+pub fn lane_indices() -> F32s {
+    F32s::new(std::array::from_fn::<f32, LANES, _>(|i| i as f32))
+}
+
+/// The lanes below `lanes`.
+#[inline(always)]
+pub fn first_lanes(lanes: usize) -> Mask {
+    lane_indices().simd_lt(F32s::splat(lanes as f32))
+}
+
+/// The lanes of `mask` as booleans.
+#[inline(always)]
+pub fn to_bools(mask: Mask) -> [bool; LANES] {
+    let bits = mask.to_bitmask();
+    std::array::from_fn(|i| bits & (1 << i) != 0)
+}
+
+/// A mask from booleans.
+#[inline(always)]
+pub fn from_bools(b: &[bool; LANES]) -> Mask {
+    F32s::new(b.map(|b| if b { 1.0f32 } else { 0.0 })).simd_ne(F32s::ZERO)
+}
+
+/// [`LANES`] `Vec3`s, component by component.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Vec3s {
+    /// The x components.
+    pub x: F32s,
+    /// The y components.
+    pub y: F32s,
+    /// The z components.
+    pub z: F32s,
+}
+
+impl Vec3s {
+    /// Every lane `v`.
+    #[inline(always)]
+    pub fn splat(v: Vec3) -> Self {
+        Vec3s { x: F32s::splat(v.x), y: F32s::splat(v.y), z: F32s::splat(v.z) }
+    }
+
+    /// From structure-of-arrays lanes.
+    #[inline(always)]
+    pub fn load(v: &[Lanes; 3]) -> Self {
+        Vec3s { x: F32s::new(v[0]), y: F32s::new(v[1]), z: F32s::new(v[2]) }
+    }
+
+    /// To structure-of-arrays lanes.
+    #[inline(always)]
+    pub fn store(self) -> [Lanes; 3] {
+        [self.x.to_array(), self.y.to_array(), self.z.to_array()]
+    }
+
+    /// Lane `i`.
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> Vec3 {
+        Vec3::new(self.x.as_array()[i], self.y.as_array()[i], self.z.as_array()[i])
+    }
+
+    /// Lane `i` becomes `v`.
+    #[inline(always)]
+    pub fn set_lane(&mut self, i: usize, v: Vec3) {
+        self.x.as_mut_array()[i] = v.x;
+        self.y.as_mut_array()[i] = v.y;
+        self.z.as_mut_array()[i] = v.z;
+    }
+
+    /// `(x·x + y·y) + z·z` against `o`, as [`Vec3::dot`].
+    #[inline(always)]
+    pub fn dot(self, o: Self) -> F32s {
+        (self.x * o.x) + (self.y * o.y) + (self.z * o.z)
+    }
+
+    /// The dot product with one vector.
+    #[inline(always)]
+    pub fn dot1(self, o: Vec3) -> F32s {
+        (self.x * o.x) + (self.y * o.y) + (self.z * o.z)
+    }
+
+    /// [`Vec3::length`].
+    #[inline(always)]
+    pub fn length(self) -> F32s {
+        self.dot(self).sqrt()
+    }
+
+    /// [`Vec3::normalize`]: times `1 / length`.
+    #[inline(always)]
+    pub fn normalize(self) -> Self {
+        self * (F32s::ONE / self.length())
+    }
+
+    /// `a` in the lanes of `mask`, else `b`.
+    #[inline(always)]
+    pub fn select(mask: Mask, a: Self, b: Self) -> Self {
+        Vec3s { x: select(mask, a.x, b.x), y: select(mask, a.y, b.y), z: select(mask, a.z, b.z) }
+    }
+
+    /// The lanes where any component differs from `o`'s (`Vec3 != Vec3`).
+    #[inline(always)]
+    pub fn ne(self, o: Self) -> Mask {
+        self.x.simd_ne(o.x) | self.y.simd_ne(o.y) | self.z.simd_ne(o.z)
+    }
+}
+
+impl Add for Vec3s {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        Vec3s { x: self.x + o.x, y: self.y + o.y, z: self.z + o.z }
+    }
+}
+
+impl Sub for Vec3s {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        Vec3s { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
+    }
+}
+
+/// Each lane divided by its own divisor, as `Vec3 / f32`.
+impl Div<F32s> for Vec3s {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, s: F32s) -> Self {
+        Vec3s { x: self.x / s, y: self.y / s, z: self.z / s }
+    }
+}
+
+impl Neg for Vec3s {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Vec3s { x: -self.x, y: -self.y, z: -self.z }
+    }
+}
+
+/// Component-wise, as `Vec3 * Vec3`.
+impl Mul for Vec3s {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        Vec3s { x: self.x * o.x, y: self.y * o.y, z: self.z * o.z }
+    }
+}
+
+/// Each lane scaled by its own factor, as `Vec3 * f32`.
+impl Mul<F32s> for Vec3s {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, s: F32s) -> Self {
+        Vec3s { x: self.x * s, y: self.y * s, z: self.z * s }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::SampleStream;
+
+    fn random_vec3s(s: &mut SampleStream) -> (Vec3s, [Vec3; LANES]) {
+        let v: [Vec3; LANES] =
+            std::array::from_fn(|_| Vec3::new(s.next_1d() - 0.5, s.next_1d() * 10.0, -s.next_1d()) * 3.0);
+        let mut out = Vec3s::default();
+        for (i, &x) in v.iter().enumerate() {
+            out.set_lane(i, x);
+        }
+        (out, v)
+    }
+
+    #[test]
+    fn lanes_equal_glam_bit_for_bit() {
+        let mut s = SampleStream::new(7, 0, 0);
+        for _ in 0..200 {
+            let (a, va) = random_vec3s(&mut s);
+            let (b, vb) = random_vec3s(&mut s);
+            let (dot, len, norm, sum, diff) = (a.dot(b), a.length(), a.normalize(), a + b, a - b);
+            for i in 0..LANES {
+                assert_eq!(dot.as_array()[i].to_bits(), va[i].dot(vb[i]).to_bits());
+                assert_eq!(len.as_array()[i].to_bits(), va[i].length().to_bits());
+                assert_eq!(norm.lane(i), va[i].normalize());
+                assert_eq!(sum.lane(i), va[i] + vb[i]);
+                assert_eq!(diff.lane(i), va[i] - vb[i]);
+                assert_eq!((a * b).lane(i), va[i] * vb[i]);
+                assert_eq!((a / b.y).lane(i), va[i] / vb[i].y);
+                assert_eq!((-a).lane(i), -va[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn masks_convert_both_ways() {
+        let b: [bool; LANES] = std::array::from_fn(|i| (i * 7) % 3 == 0);
+        assert_eq!(to_bools(from_bools(&b)), b);
+        assert_eq!(to_bools(first_lanes(3)), std::array::from_fn(|i| i < 3));
+        let picked = select(from_bools(&b), F32s::ONE, F32s::ZERO).to_array();
+        assert_eq!(picked, b.map(|b| f32::from(u8::from(b))));
+    }
+}
