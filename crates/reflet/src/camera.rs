@@ -1,7 +1,8 @@
 //! The perspective pinhole camera.
 
 use crate::geometry::Ray;
-use crate::geometry::packet::{LANES, Lanes, RayPacket};
+use crate::geometry::packet::Rays;
+use crate::simd::{F32s, Vec3s};
 use glam::{Vec2, Vec3};
 
 /// A pinhole camera at `position` looking at `look_at`, with vertical field of view `fov_y`.
@@ -45,19 +46,16 @@ impl Camera {
         Ray::new(self.position, self.direction(film))
     }
 
-    /// [`Camera::generate_ray`] for [`LANES`] image positions, `(x[i], y[i])` (the same rays bit for bit, in
-    /// a loop that vectorises).
-    #[inline]
-    pub fn generate_packet(&self, x: &Lanes, y: &Lanes) -> RayPacket {
-        let mut packet = RayPacket::default();
-        for i in 0..LANES {
-            let dir = self.direction(Vec2::new(x[i], y[i])).normalize();
-            for axis in 0..3 {
-                packet.origin[axis][i] = self.position[axis];
-                packet.dir[axis][i] = dir[axis];
-            }
-        }
-        packet
+    /// [`Camera::generate_ray`] for a packet of image positions, `(x, y)` lane by lane: the same rays bit
+    /// for bit.
+    #[inline(always)]
+    pub fn generate_rays(&self, x: F32s, y: F32s) -> Rays {
+        // Camera::direction's operations, in its order.
+        let aspect = self.width / self.height;
+        let sx = ((F32s::splat(2.0) * x / self.width - 1.0) * self.tan_half_fov) * aspect;
+        let sy = (F32s::ONE - F32s::splat(2.0) * y / self.height) * self.tan_half_fov;
+        let dir = (Vec3s::splat(self.forward) + Vec3s::splat(self.right) * sx) + Vec3s::splat(self.up) * sy;
+        Rays { origin: Vec3s::splat(self.position), dir: dir.normalize() }
     }
 
     /// The unnormalised direction through image position `film`.

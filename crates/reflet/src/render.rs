@@ -15,9 +15,11 @@ use crate::accel::HugeVec;
 use crate::film::{AovFilm, Film};
 use crate::geometry::packet::{LANES, Lanes, RayPacket, Rays};
 use crate::integrator::aov::Aov;
+use crate::integrator::direct::lanes::LaneRadiance;
 use crate::integrator::{Integrator, Radiance, direct};
 use crate::sampling::{PixelStrata, SampleStream, SamplerKind, first_2d, pixel_key};
 use crate::scene::Scene;
+use crate::simd::{F32s, U32s, first_lanes, select_u32, to_bools};
 use glam::Vec2;
 use rayon::prelude::*;
 use std::ops::ControlFlow;
@@ -336,7 +338,9 @@ fn render_band_packets(
                 match delta {
                     Some(delta) => {
                         let rays = camera_packet(scene, strata, &keys, s, x0, y);
-                        direct::lanes::li(scene, delta, &Rays::from(&rays), lanes, &mut radiance);
+                        let radiance = direct::lanes::li(scene, delta, &rays, lanes);
+                        acc.add_lanes(&radiance, lanes, &mut result, x0, y);
+                        continue;
                     }
                     None => {
                         let mut rays = RayPacket::default();
@@ -367,7 +371,7 @@ fn render_band_packets(
 /// past the row's end): those of [`pixel_sample`] and [`Camera::generate_ray`](crate::camera::Camera),
 /// lane-wise where the sampler allows.
 #[inline]
-fn camera_packet(scene: &Scene, strata: &PixelStrata, keys: &[u64; LANES], s: u32, x0: u32, y: u32) -> RayPacket {
+fn camera_packet(scene: &Scene, strata: &PixelStrata, keys: &[u64; LANES], s: u32, x0: u32, y: u32) -> Rays {
     let offsets = match scene.settings.sampler {
         SamplerKind::Stratified => strata.positions(s, keys),
         SamplerKind::Independent => {
@@ -382,7 +386,7 @@ fn camera_packet(scene: &Scene, strata: &PixelStrata, keys: &[u64; LANES], s: u3
     });
     let x: Lanes = std::array::from_fn(|i| (x0 + i as u32) as f32 + ux[i]);
     let y: Lanes = std::array::from_fn(|i| y as f32 + uy[i]);
-    scene.camera.generate_packet(&x, &y)
+    scene.camera.generate_rays(F32s::new(x), F32s::new(y))
 }
 
 /// A packet's pixel sums, lane-wise.
@@ -392,6 +396,28 @@ struct Accumulator {
 }
 
 impl Accumulator {
+    /// [`Accumulator::add`] for lane-wise radiance.
+    #[inline(always)]
+    fn add_lanes(&mut self, radiance: &LaneRadiance, lanes: usize, result: &mut BandResult, x0: u32, y: u32) {
+        let v = radiance.value;
+        let finite = to_bools(v.x.is_finite() & v.y.is_finite() & v.z.is_finite());
+        for (sum, v) in self.sum.iter_mut().zip(v.store()) {
+            for i in 0..LANES {
+                // The sums start at +0 and so never become −0: adding +0 leaves them as they are. The lanes
+                // past `lanes` add the background to sums nobody reads.
+                sum[i] += if finite[i] { f64::from(v[i]) } else { 0.0 };
+            }
+        }
+        let rays = select_u32(first_lanes(lanes), radiance.rays, U32s::splat(0)).to_array();
+        result.rays += rays.iter().map(|&r| u64::from(r)).sum::<u64>();
+        if !finite[..lanes].iter().all(|&f| f) {
+            for i in (0..lanes).filter(|&i| !finite[i]) {
+                result.invalid += 1;
+                result.first_invalid.get_or_insert((x0 + i as u32, y));
+            }
+        }
+    }
+
     /// [`BandResult::add`] for the first `lanes` lanes of `radiance`, the pixels from `(x0, y)`.
     #[inline]
     fn add(&mut self, radiance: &[Radiance; LANES], lanes: usize, result: &mut BandResult, x0: u32, y: u32) {

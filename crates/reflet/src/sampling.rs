@@ -37,18 +37,32 @@ fn stream_key(key: u64, sample: u32) -> u64 {
     mix64(key ^ u64::from(sample))
 }
 
+/// Dimensions `2p` and `2p + 1` of the independent stream whose key is `stream`, as the high and low 32
+/// bits of one hash. The first pair is the key's own bits: the key is a `mix64` output already (of the
+/// pixel's key and the sample), so the pixel position, which every sample draws, costs one hash.
+#[inline(always)]
+fn hashed_pair(stream: u64, p: u32) -> u64 {
+    if p == 0 { stream } else { mix64(stream ^ u64::from(p).wrapping_mul(0x9e37_79b9_7f4a_7c15)) }
+}
+
 /// Dimension `d`'s 32 random bits of the independent stream whose key is `stream`.
 #[inline(always)]
 fn hashed_u32(stream: u64, d: u32) -> u32 {
-    (mix64(stream ^ u64::from(d).wrapping_mul(0x9e37_79b9_7f4a_7c15)) >> 32) as u32
+    let pair = hashed_pair(stream, d >> 1);
+    if d & 1 == 0 { (pair >> 32) as u32 } else { pair as u32 }
+}
+
+/// The two numbers of a [`hashed_pair`].
+#[inline(always)]
+fn pair_to_unit_f32(pair: u64) -> Vec2 {
+    Vec2::new(u32_to_unit_f32((pair >> 32) as u32), u32_to_unit_f32(pair as u32))
 }
 
 /// The first two numbers of the independent stream `SampleStream::for_pixel(key, sample)`, as
 /// [`SampleStream::next_2d`] draws them.
 #[inline(always)]
 pub fn first_2d(key: u64, sample: u32) -> Vec2 {
-    let stream = stream_key(key, sample);
-    Vec2::new(u32_to_unit_f32(hashed_u32(stream, 0)), u32_to_unit_f32(hashed_u32(stream, 1)))
+    pair_to_unit_f32(hashed_pair(stream_key(key, sample), 0))
 }
 
 /// Which sequence a render draws its numbers from.
@@ -170,9 +184,14 @@ impl SampleStream {
         }
     }
 
-    /// The next two dimensions.
+    /// The next two dimensions (from one hash when they are a pair of the independent stream).
     #[inline]
     pub fn next_2d(&mut self) -> Vec2 {
+        if self.sobol_index.is_none() && self.dimension % 2 == 0 {
+            let pair = hashed_pair(self.key, self.dimension / 2);
+            self.dimension += 2;
+            return pair_to_unit_f32(pair);
+        }
         Vec2::new(self.next_1d(), self.next_1d())
     }
 }
@@ -315,6 +334,57 @@ mod tests {
         assert_ne!(a[0], other.next_u32());
         let mut other_seed = SampleStream::new(8, 12, 3);
         assert_ne!(a[0], other_seed.next_u32());
+    }
+
+    #[test]
+    fn pairs_draw_what_single_dimensions_draw() {
+        for start in 0..3 {
+            let mut pairs = SampleStream::for_pixel(0x1234_5678_9abc, 5);
+            let mut singles = pairs.clone();
+            for _ in 0..start {
+                pairs.next_1d();
+                singles.next_1d();
+            }
+            for _ in 0..4 {
+                assert_eq!(pairs.next_2d(), Vec2::new(singles.next_1d(), singles.next_1d()));
+            }
+        }
+        assert_eq!(first_2d(99, 7), SampleStream::for_pixel(99, 7).next_2d());
+    }
+
+    /// The first dimensions of many streams, pairwise: uncorrelated (|r| within 5 standard errors of 0),
+    /// the two halves of a pair included, and the pixel position's pair uniform over a 16 × 16 grid
+    /// (a chi-square test at the 0.1 % level).
+    #[test]
+    fn independent_dimensions_are_uncorrelated_and_uniform() {
+        const DIMS: usize = 6;
+        let n = 200_000;
+        let mut sums = [0.0f64; DIMS];
+        let mut products = [[0.0f64; DIMS]; DIMS];
+        let mut cells = [0u32; 256];
+        for k in 0..n {
+            let mut s = SampleStream::new(3, k / 16, (k % 16) as u32);
+            let u: [f64; DIMS] = std::array::from_fn(|_| f64::from(s.next_1d()));
+            cells[(u[0] * 16.0) as usize * 16 + (u[1] * 16.0) as usize] += 1;
+            for i in 0..DIMS {
+                sums[i] += u[i];
+                for j in 0..DIMS {
+                    products[i][j] += u[i] * u[j];
+                }
+            }
+        }
+        let n = n as f64;
+        for i in 0..DIMS {
+            for j in i + 1..DIMS {
+                let cov = products[i][j] / n - sums[i] / n * sums[j] / n;
+                let r = cov / (1.0 / 12.0);
+                assert!(r.abs() < 5.0 / n.sqrt(), "dimensions {i} and {j}: r = {r}");
+            }
+        }
+        let expected = n / 256.0;
+        let chi2: f64 = cells.iter().map(|&c| (f64::from(c) - expected).powi(2) / expected).sum();
+        // The chi-square distribution with 255 degrees of freedom exceeds 330.5 with probability 0.001.
+        assert!(chi2 < 330.5, "chi-square {chi2}");
     }
 
     #[test]

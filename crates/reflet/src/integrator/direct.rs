@@ -265,8 +265,8 @@ mod tests {
                     li_packet(&scene, &packet, lanes, &mut samplers, &mut scratch, &mut got);
                     let mut forms = vec![("li_packet", got)];
                     if let Some(delta) = &delta {
-                        lanes::li(&scene, delta, &Rays::from(&packet), lanes, &mut got);
-                        forms.push(("lanes::li", got));
+                        let lane_radiance = lanes::li(&scene, delta, &Rays::from(&packet), lanes);
+                        forms.push(("lanes::li", std::array::from_fn(|i| lane_radiance.get(i))));
                         shaded_lane_wise += delta.lane_wise(&scene, &Rays::from(&packet), lanes);
                     }
                     for (form, got) in forms {

@@ -18,7 +18,7 @@ use crate::integrator::Radiance;
 use crate::light::{DeltaSamples, Light};
 use crate::math::offset_ray_origins;
 use crate::scene::Scene;
-use crate::simd::{F32s, Mask, U32s, Vec3s, first_lanes, from_bools, mask_of, select, to_bools};
+use crate::simd::{F32s, Mask, U32s, Vec3s, first_lanes, from_bools, mask_of, select, select_u32, to_bools};
 use glam::{Vec2, Vec3};
 
 /// What the lane-wise shading needs of an object.
@@ -160,10 +160,27 @@ struct LightTerms {
     traced: Mask,
 }
 
-/// [`super::li`] for the first `lanes` rays of `rays` in a scene `delta` was built for, into `out`: the
-/// same values bit for bit.
+/// What [`li`] measured, lane-wise.
+#[derive(Clone, Copy, Debug)]
+pub struct LaneRadiance {
+    /// The radiance estimates.
+    pub value: Vec3s,
+    /// Rays traced for each.
+    pub rays: U32s,
+}
+
+impl LaneRadiance {
+    /// Lane `i`.
+    #[inline]
+    pub fn get(&self, i: usize) -> Radiance {
+        Radiance { value: self.value.lane(i), rays: self.rays.as_array()[i] }
+    }
+}
+
+/// [`super::li`] for the first `lanes` rays of `rays` in a scene `delta` was built for: the same values bit
+/// for bit (the other lanes see the background).
 #[inline(always)]
-pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &Rays, lanes: usize, out: &mut [Radiance; LANES]) {
+pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &Rays, lanes: usize) -> LaneRadiance {
     let t_max = select(first_lanes(lanes), F32s::splat(f32::INFINITY), F32s::ZERO);
     let hits = scene.nearest_packet(rays, t_max);
     let hit = hits.hit();
@@ -205,14 +222,10 @@ pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &Rays, lanes: usize, out: &mu
         value = value + Vec3s::select(visible, terms.term, Vec3s::default());
         count += wide::bytemuck::cast::<Mask, U32s>(terms.traced) & U32s::splat(1);
     }
-    let (hit, count) = (to_bools(hit), count.to_array());
-    for i in 0..lanes {
-        out[i] = if hit[i] {
-            Radiance { value: value.lane(i), rays: count[i] }
-        } else {
-            // What `Scene::escaped` returns without an environment.
-            Radiance { value: scene.background, rays: 1 }
-        };
+    // A miss sees what `Scene::escaped` returns without an environment, for one ray.
+    LaneRadiance {
+        value: Vec3s::select(hit, value, Vec3s::splat(scene.background)),
+        rays: select_u32(hit, count, U32s::splat(1)),
     }
 }
 
