@@ -70,6 +70,16 @@ impl Film {
         self.samples += spp;
     }
 
+    /// Takes `totals` as the film's sums after a pass of `spp` samples per pixel, each already added to
+    /// the film's sum (`sums()[i] + pass[i]`, as [`Film::add_pass`] adds them), and gives back the old sums
+    /// in `totals` for the next pass to fill: the renderer adds each pass where it computes it, in
+    /// parallel, and the film changes only once the pass is whole.
+    pub fn swap_in_totals(&mut self, totals: &mut HugeVec<[f64; 3]>, spp: u32) {
+        assert_eq!(totals.len(), self.sums.len(), "pass and film sizes differ");
+        std::mem::swap(&mut self.sums, totals);
+        self.samples += spp;
+    }
+
     /// The mean radiance of pixel `(x, y)`.
     pub fn pixel(&self, x: u32, y: u32) -> Rgb {
         let s = self.sums[(y * self.width + x) as usize];

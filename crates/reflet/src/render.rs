@@ -19,7 +19,7 @@ use crate::integrator::direct::lanes::LaneRadiance;
 use crate::integrator::{Integrator, Radiance, direct};
 use crate::sampling::{PixelStrata, SampleStream, SamplerKind, first_2d, pixel_key};
 use crate::scene::Scene;
-use crate::simd::{F32s, U32s, first_lanes, select_u32, to_bools};
+use crate::simd::{F32s, U32s, Vec3s, first_lanes, select_u32, to_bools};
 use glam::Vec2;
 use rayon::prelude::*;
 use std::ops::ControlFlow;
@@ -118,8 +118,13 @@ pub fn render_with_aovs(
     let delta = (scene.integrator == Integrator::Direct).then(|| direct::lanes::DeltaLanes::new(scene)).flatten();
 
     // One pass of samples `first..first + count` over the whole image into the pass buffers, the image's
-    // only if `radiance`; `None` if cancelled.
-    let run_pass = |first: u32, count: u32, radiance: bool, pass: &mut [[f64; 3]], aov_pass: &mut Vec<[f64; 3]>| {
+    // only if `radiance` and added to the film's sums `base`; `None` if cancelled.
+    let run_pass = |first: u32,
+                    count: u32,
+                    radiance: bool,
+                    pass: &mut [[f64; 3]],
+                    base: &[[f64; 3]],
+                    aov_pass: &mut Vec<[f64; 3]>| {
         let aov_bands: Vec<Option<&mut [[f64; 3]]>> = if kinds.is_empty() {
             (0..pass.len().div_ceil(band_pixels)).map(|_| None).collect()
         } else {
@@ -127,13 +132,14 @@ pub fn render_with_aovs(
         };
         let bands: Vec<BandResult> = pass
             .par_chunks_mut(band_pixels)
+            .zip(base.par_chunks(band_pixels))
             .zip(aov_bands.into_par_iter())
             .enumerate()
-            .map(|(band, (sums, aov_sums))| {
+            .map(|(band, ((sums, base), aov_sums))| {
                 let aov = aov_sums.map(|s| (kinds.as_slice(), s));
                 let job = Band { y0: band as u32 * BAND_ROWS, samples: first..first + count, radiance };
                 let band_samples = u64::from(count) * sums.len() as u64;
-                let result = render_band(scene, &strata, delta.as_ref(), &job, sums, aov, cancel);
+                let result = render_band(scene, &strata, delta.as_ref(), &job, (sums, base), aov, cancel);
                 if result.cancelled || !radiance {
                     return result;
                 }
@@ -154,7 +160,9 @@ pub fn render_with_aovs(
         while a.samples_per_pixel() < film.samples_per_pixel() {
             let first = a.samples_per_pixel();
             let count = step.min(film.samples_per_pixel() - first);
-            if cancel.load(Ordering::Relaxed) || run_pass(first, count, false, &mut pass, &mut aov_pass).is_none() {
+            let base = film.sums();
+            if cancel.load(Ordering::Relaxed) || run_pass(first, count, false, &mut pass, base, &mut aov_pass).is_none()
+            {
                 report.cancelled = true;
                 return report;
             }
@@ -169,7 +177,7 @@ pub fn render_with_aovs(
         }
         let first = film.samples_per_pixel();
         let count = step.min(spp - first);
-        let Some(bands) = run_pass(first, count, true, &mut pass, &mut aov_pass) else {
+        let Some(bands) = run_pass(first, count, true, &mut pass, film.sums(), &mut aov_pass) else {
             report.cancelled = true;
             break;
         };
@@ -180,7 +188,7 @@ pub fn render_with_aovs(
                 report.first_invalid_pixel = b.first_invalid;
             }
         }
-        film.add_pass(&pass, count);
+        film.swap_in_totals(&mut pass, count);
         if let Some(a) = aovs.as_deref_mut() {
             a.add_pass(&aov_pass, count);
         }
@@ -249,8 +257,8 @@ struct Band {
     radiance: bool,
 }
 
-/// Renders samples `job.samples` of every pixel of the band starting at row `job.y0` into `sums`
-/// (radiance, when `job.radiance`) and `aov` (the AOVs asked for, pixel-major), unless `cancel` is
+/// Renders samples `job.samples` of every pixel of the band starting at row `job.y0` into `sums`, each
+/// pixel's sum added to its sum in `base` (radiance, when `job.radiance`) and `aov` (the AOVs asked for, pixel-major), unless `cancel` is
 /// raised (checked before each sample). The direct integrator's image without AOVs is taken in packets
 /// ([`render_band_packets`]), lane-wise when `delta` is the scene's [`direct::lanes::DeltaLanes`].
 fn render_band(
@@ -258,17 +266,17 @@ fn render_band(
     strata: &PixelStrata,
     delta: Option<&direct::lanes::DeltaLanes>,
     job: &Band,
-    sums: &mut [[f64; 3]],
+    (sums, base): (&mut [[f64; 3]], &[[f64; 3]]),
     mut aov: Option<(&[Aov], &mut [[f64; 3]])>,
     cancel: &AtomicBool,
 ) -> BandResult {
     if scene.integrator == Integrator::Direct && aov.is_none() && job.radiance {
-        return render_band_packets(scene, strata, delta, job.y0, sums, job.samples.clone(), cancel);
+        return render_band_packets(scene, strata, delta, job.y0, (sums, base), job.samples.clone(), cancel);
     }
     let width = scene.settings.width;
     let seed = scene.settings.seed;
     let mut result = BandResult::default();
-    for (i, sum) in sums.iter_mut().enumerate() {
+    for (i, (sum, base)) in sums.iter_mut().zip(base).enumerate() {
         let (x, y) = (i as u32 % width, job.y0 + i as u32 / width);
         let pixel = u64::from(y) * u64::from(width) + u64::from(x);
         let key = pixel_key(seed, pixel);
@@ -296,7 +304,7 @@ fn render_band(
             let radiance = scene.integrator.li(scene, &ray, &mut sampler);
             result.add(&mut acc, radiance, x, y);
         }
-        *sum = acc;
+        *sum = [base[0] + acc[0], base[1] + acc[1], base[2] + acc[2]];
         if let Some((kinds, out)) = aov.as_mut() {
             let k = kinds.len();
             out[i * k..(i + 1) * k].copy_from_slice(&aov_acc[..k]);
@@ -313,7 +321,7 @@ fn render_band_packets(
     strata: &PixelStrata,
     delta: Option<&direct::lanes::DeltaLanes>,
     y0: u32,
-    sums: &mut [[f64; 3]],
+    (sums, base): (&mut [[f64; 3]], &[[f64; 3]]),
     samples: std::ops::Range<u32>,
     cancel: &AtomicBool,
 ) -> BandResult {
@@ -321,9 +329,9 @@ fn render_band_packets(
     let seed = scene.settings.seed;
     let mut result = BandResult::default();
     let mut scratch = direct::PacketScratch::default();
-    for (row, row_sums) in sums.chunks_mut(width).enumerate() {
+    for (row, (row_sums, row_base)) in sums.chunks_mut(width).zip(base.chunks(width)).enumerate() {
         let y = y0 + row as u32;
-        for (chunk, chunk_sums) in row_sums.chunks_mut(LANES).enumerate() {
+        for (chunk, (chunk_sums, chunk_base)) in row_sums.chunks_mut(LANES).zip(row_base.chunks(LANES)).enumerate() {
             let x0 = (chunk * LANES) as u32;
             let lanes = chunk_sums.len();
             let keys: [u64; LANES] =
@@ -359,8 +367,9 @@ fn render_band_packets(
                 }
                 acc.add(&radiance, lanes, &mut result, x0, y);
             }
-            for (i, sum) in chunk_sums.iter_mut().enumerate() {
-                *sum = [acc.sum[0][i], acc.sum[1][i], acc.sum[2][i]];
+            result.rays += acc.rays.to_array().iter().map(|&r| u64::from(r)).sum::<u64>();
+            for (i, (sum, base)) in chunk_sums.iter_mut().zip(chunk_base).enumerate() {
+                *sum = [base[0] + acc.sum[0][i], base[1] + acc.sum[1][i], base[2] + acc.sum[2][i]];
             }
         }
     }
@@ -393,25 +402,29 @@ fn camera_packet(scene: &Scene, strata: &PixelStrata, keys: &[u64; LANES], s: u3
 #[derive(Default)]
 struct Accumulator {
     sum: [[f64; LANES]; 3],
+    /// Rays traced, lane-wise ([`Accumulator::add_lanes`] counts here).
+    rays: U32s,
 }
 
 impl Accumulator {
-    /// [`Accumulator::add`] for lane-wise radiance.
+    /// [`Accumulator::add`] for lane-wise radiance, its rays counted lane-wise (in `rays`).
     #[inline(always)]
     fn add_lanes(&mut self, radiance: &LaneRadiance, lanes: usize, result: &mut BandResult, x0: u32, y: u32) {
         let v = radiance.value;
-        let finite = to_bools(v.x.is_finite() & v.y.is_finite() & v.z.is_finite());
+        let finite = v.x.is_finite() & v.y.is_finite() & v.z.is_finite();
+        // The sums start at +0 and so never become −0: adding +0 leaves them as they are. The lanes past
+        // `lanes` add the background to sums nobody reads.
+        let v = Vec3s::select(finite, v, Vec3s::default());
         for (sum, v) in self.sum.iter_mut().zip(v.store()) {
             for i in 0..LANES {
-                // The sums start at +0 and so never become −0: adding +0 leaves them as they are. The lanes
-                // past `lanes` add the background to sums nobody reads.
-                sum[i] += if finite[i] { f64::from(v[i]) } else { 0.0 };
+                sum[i] += f64::from(v[i]);
             }
         }
-        let rays = select_u32(first_lanes(lanes), radiance.rays, U32s::splat(0)).to_array();
-        result.rays += rays.iter().map(|&r| u64::from(r)).sum::<u64>();
-        if !finite[..lanes].iter().all(|&f| f) {
-            for i in (0..lanes).filter(|&i| !finite[i]) {
+        let used = first_lanes(lanes);
+        self.rays += select_u32(used, radiance.rays, U32s::splat(0));
+        let invalid = used & !finite;
+        if invalid.any() {
+            for (i, _) in to_bools(invalid).iter().enumerate().filter(|(_, invalid)| **invalid) {
                 result.invalid += 1;
                 result.first_invalid.get_or_insert((x0 + i as u32, y));
             }
