@@ -82,14 +82,19 @@ impl Film {
 
     /// The mean radiance of pixel `(x, y)`.
     pub fn pixel(&self, x: u32, y: u32) -> Rgb {
-        let s = self.sums[(y * self.width + x) as usize];
+        self.mean(&self.sums[(y * self.width + x) as usize])
+    }
+
+    /// The mean radiance of a pixel whose sum is `s`.
+    #[inline]
+    fn mean(&self, s: &[f64; 3]) -> Rgb {
         let n = f64::from(self.samples.max(1));
         Rgb::new((s[0] / n) as f32, (s[1] / n) as f32, (s[2] / n) as f32)
     }
 
     /// The developed linear image, row-major.
     pub fn linear_pixels(&self) -> Vec<Rgb> {
-        (0..self.height).flat_map(|y| (0..self.width).map(move |x| (x, y))).map(|(x, y)| self.pixel(x, y)).collect()
+        self.sums.iter().map(|s| self.mean(s)).collect()
     }
 
     /// The 8-bit RGB bytes of the image for `display`.
@@ -101,7 +106,12 @@ impl Film {
             };
             (v * 255.0).round() as u8
         };
-        self.linear_pixels().into_iter().flat_map(|c| [encode(c.x), encode(c.y), encode(c.z)]).collect()
+        let mut bytes = Vec::with_capacity(self.sums.len() * 3);
+        for s in self.sums.iter() {
+            let c = self.mean(s);
+            bytes.extend_from_slice(&[encode(c.x), encode(c.y), encode(c.z)]);
+        }
+        bytes
     }
 
     /// Writes the image to `path`: PNG (8-bit, `display`) or OpenEXR (linear 32-bit float) by extension,
@@ -120,7 +130,10 @@ impl Film {
                     image::ImageFormat::Png,
                 ),
                 ImageFormat::Exr => {
-                    let data: Vec<f32> = self.linear_pixels().into_iter().flat_map(|c| [c.x, c.y, c.z]).collect();
+                    let mut data = Vec::with_capacity(self.sums.len() * 3);
+                    for s in self.sums.iter() {
+                        data.extend_from_slice(&self.mean(s).to_array());
+                    }
                     image::write_buffer_with_format(
                         out,
                         bytes_of_f32(&data).as_slice(),

@@ -13,7 +13,7 @@
 
 use crate::accel::HugeVec;
 use crate::film::{AovFilm, Film};
-use crate::geometry::packet::{LANES, Lanes, RayPacket, Rays};
+use crate::geometry::packet::{LANES, Lanes, Rays};
 use crate::integrator::aov::Aov;
 use crate::integrator::direct::lanes::LaneRadiance;
 use crate::integrator::{Integrator, Radiance, direct};
@@ -351,7 +351,7 @@ fn render_band_packets(
                         continue;
                     }
                     None => {
-                        let mut rays = RayPacket::default();
+                        let mut rays = Rays::default();
                         let mut samplers: [SampleStream; LANES] = std::array::from_fn(|i| {
                             if i >= lanes {
                                 // Past the row's end: an unused lane, never read.

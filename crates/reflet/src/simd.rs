@@ -76,12 +76,6 @@ impl Vec3s {
         Vec3s { x: F32s::splat(v.x), y: F32s::splat(v.y), z: F32s::splat(v.z) }
     }
 
-    /// From structure-of-arrays lanes.
-    #[inline(always)]
-    pub fn load(v: &[Lanes; 3]) -> Self {
-        Vec3s { x: F32s::new(v[0]), y: F32s::new(v[1]), z: F32s::new(v[2]) }
-    }
-
     /// To structure-of-arrays lanes.
     #[inline(always)]
     pub fn store(self) -> [Lanes; 3] {

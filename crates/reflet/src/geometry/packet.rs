@@ -1,5 +1,5 @@
-//! Ray packets: [`LANES`] rays in structure-of-arrays form, intersected with the analytic shapes lane by
-//! lane in loops the compiler turns into SIMD instructions (the camera and shadow rays of neighbouring
+//! Ray packets: [`LANES`] rays in structure-of-arrays form, in SIMD registers ([`crate::simd`]),
+//! intersected with the analytic shapes on every lane at once (the camera and shadow rays of neighbouring
 //! pixels are coherent, so the lanes mostly agree; Wald, Slusallek, Benthin & Wagner 2001, "Interactive
 //! Rendering with Coherent Ray Tracing").
 //!
@@ -21,42 +21,7 @@ pub const LANES: usize = 16;
 /// A lane-wise `f32`.
 pub type Lanes = [f32; LANES];
 
-/// [`LANES`] rays, component by component.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct RayPacket {
-    /// Origins, x, y and z.
-    pub origin: [Lanes; 3],
-    /// Unit directions, x, y and z.
-    pub dir: [Lanes; 3],
-}
-
-impl RayPacket {
-    /// Lane `i` is `ray`.
-    #[inline]
-    pub fn set(&mut self, i: usize, ray: &Ray) {
-        for (axis, (o, d)) in self.origin.iter_mut().zip(&mut self.dir).enumerate() {
-            o[i] = ray.origin[axis];
-            d[i] = ray.dir[axis];
-        }
-    }
-
-    /// Lane `i`'s direction.
-    #[inline]
-    pub fn dir_of(&self, i: usize) -> glam::Vec3 {
-        glam::Vec3::new(self.dir[0][i], self.dir[1][i], self.dir[2][i])
-    }
-
-    /// Lane `i`.
-    #[inline]
-    pub fn get(&self, i: usize) -> Ray {
-        Ray {
-            origin: glam::Vec3::new(self.origin[0][i], self.origin[1][i], self.origin[2][i]),
-            dir: glam::Vec3::new(self.dir[0][i], self.dir[1][i], self.dir[2][i]),
-        }
-    }
-}
-
-/// A [`RayPacket`] in registers.
+/// [`LANES`] rays, component by component, in registers.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Rays {
     /// Origins.
@@ -65,18 +30,18 @@ pub struct Rays {
     pub dir: Vec3s,
 }
 
-impl From<&RayPacket> for Rays {
-    #[inline(always)]
-    fn from(p: &RayPacket) -> Self {
-        Rays { origin: Vec3s::load(&p.origin), dir: Vec3s::load(&p.dir) }
-    }
-}
-
 impl Rays {
-    /// The packet in memory.
-    #[inline(always)]
-    pub fn store(&self) -> RayPacket {
-        RayPacket { origin: self.origin.store(), dir: self.dir.store() }
+    /// Lane `i` becomes `ray`.
+    #[inline]
+    pub fn set(&mut self, i: usize, ray: &Ray) {
+        self.origin.set_lane(i, ray.origin);
+        self.dir.set_lane(i, ray.dir);
+    }
+
+    /// Lane `i`.
+    #[inline]
+    pub fn get(&self, i: usize) -> Ray {
+        Ray { origin: self.origin.lane(i), dir: self.dir.lane(i) }
     }
 }
 
@@ -204,13 +169,13 @@ mod tests {
         let rays = random_rays(7, target, spread);
         let mut hits = 0;
         for chunk in rays.chunks(LANES) {
-            let mut p = RayPacket::default();
+            let mut p = Rays::default();
             let mut t = [0.0; LANES];
             for (i, (r, tm)) in chunk.iter().enumerate() {
                 p.set(i, r);
                 t[i] = *tm;
             }
-            let got = packet(&Rays::from(&p), F32s::new(t)).to_array();
+            let got = packet(&p, F32s::new(t)).to_array();
             for (i, (r, tm)) in chunk.iter().enumerate() {
                 let want = shape.intersect(r, *tm).map_or(f32::INFINITY, |h| h.t);
                 assert_eq!(got[i].to_bits(), want.to_bits(), "lane {i} of {r:?}: {} vs {want}", got[i]);

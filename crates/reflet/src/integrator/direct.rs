@@ -16,7 +16,7 @@ use super::Radiance;
 use crate::bsdf::Bsdf;
 use crate::color::Rgb;
 use crate::geometry::Ray;
-use crate::geometry::packet::{LANES, Lanes, RayPacket, Rays};
+use crate::geometry::packet::{LANES, Lanes, Rays};
 use crate::light::Light;
 use crate::math::{Frame, offset_ray_origin};
 use crate::sampling::SampleStream;
@@ -165,7 +165,7 @@ impl Default for PacketScratch {
 /// them.
 pub fn li_packet(
     scene: &Scene,
-    rays: &RayPacket,
+    rays: &Rays,
     lanes: usize,
     samplers: &mut [SampleStream; LANES],
     scratch: &mut PacketScratch,
@@ -198,13 +198,13 @@ pub fn li_packet(
         );
     }
     for chunk in shadows.chunks(LANES) {
-        let mut packet = RayPacket::default();
+        let mut packet = Rays::default();
         let mut length = [0.0; LANES];
         for (i, (ray, len, _)) in chunk.iter().enumerate() {
             packet.set(i, ray);
             length[i] = *len;
         }
-        let blocked = to_bools(scene.occluded_packet(&Rays::from(&packet), F32s::new(length)));
+        let blocked = to_bools(scene.occluded_packet(&packet, F32s::new(length)));
         for (&(_, _, k), blocked) in chunk.iter().zip(blocked) {
             samples[k as usize].visible = !blocked;
         }
@@ -212,7 +212,7 @@ pub fn li_packet(
     let mut next = 0;
     for lane in 0..lanes {
         if hits[lane].is_none() {
-            out[lane] = Radiance { value: scene.escaped(rays.dir_of(lane)), rays: 1 };
+            out[lane] = Radiance { value: scene.escaped(rays.dir.lane(lane)), rays: 1 };
             continue;
         }
         let first = next;
@@ -251,7 +251,7 @@ mod tests {
             for x0 in (0..w).step_by(LANES) {
                 let lanes = LANES.min((w - x0) as usize).min(if y % 3 == 0 { 5 } else { LANES });
                 for s in 0..3 {
-                    let mut packet = RayPacket::default();
+                    let mut packet = Rays::default();
                     let mut samplers: [SampleStream; LANES] =
                         std::array::from_fn(|i| SampleStream::new(1, u64::from(y * w + x0) + i as u64, s));
                     let mut scalar = Vec::new();
@@ -265,9 +265,9 @@ mod tests {
                     li_packet(&scene, &packet, lanes, &mut samplers, &mut scratch, &mut got);
                     let mut forms = vec![("li_packet", got)];
                     if let Some(delta) = &delta {
-                        let lane_radiance = lanes::li(&scene, delta, &Rays::from(&packet), lanes);
+                        let lane_radiance = lanes::li(&scene, delta, &packet, lanes);
                         forms.push(("lanes::li", std::array::from_fn(|i| lane_radiance.get(i))));
-                        shaded_lane_wise += delta.lane_wise(&scene, &Rays::from(&packet), lanes);
+                        shaded_lane_wise += delta.lane_wise(&scene, &packet, lanes);
                     }
                     for (form, got) in forms {
                         for (i, want) in scalar.iter().enumerate() {

@@ -17,7 +17,7 @@ use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::distribution::Distribution1D;
 use crate::film::Display;
-use crate::geometry::packet::{self, LANES, Lanes, RayPacket, Rays};
+use crate::geometry::packet::{self, LANES, Lanes, Rays};
 use crate::geometry::shape_lanes::{BLOCK_SHAPES, ShapeBlock};
 use crate::geometry::{PrimHit, Ray, Shape, SurfacePoint, Tangents, Transform};
 use crate::integrator::Integrator;
@@ -558,7 +558,7 @@ impl Scene {
     fn nearest_one_by_one(&self, i: u32, rays: &Rays, t_max: F32s, mut hits: PacketHits) -> PacketHits {
         let o = &self.objects[i as usize];
         for lane in (0..LANES).filter(|&l| t_max.as_array()[l] > 0.0) {
-            let ray = Ray { origin: rays.origin.lane(lane), dir: rays.dir.lane(lane) };
+            let ray = rays.get(lane);
             if let Some(h) = o.intersect(&ray, hits.t.as_array()[lane]) {
                 hits.set(lane, i, h);
             }
@@ -570,7 +570,7 @@ impl Scene {
     #[inline(never)]
     fn nearest_top_level_one_by_one(&self, rays: &Rays, t_max: F32s, mut hits: PacketHits) -> PacketHits {
         for lane in (0..LANES).filter(|&l| t_max.as_array()[l] > 0.0) {
-            let ray = Ray { origin: rays.origin.lane(lane), dir: rays.dir.lane(lane) };
+            let ray = rays.get(lane);
             let mut found = hits.get(lane);
             let mut t = hits.t.as_array()[lane];
             self.intersect_blocks(&ray, &mut t, &mut found);
@@ -584,8 +584,8 @@ impl Scene {
 
     /// [`Scene::intersect`] for each lane of `rays` closer than its `t_max` (0 for an unused lane), into
     /// `hits`: the same hits, bit for bit, with the analytic shapes tested on every lane at once.
-    pub fn intersect_packet(&self, rays: &RayPacket, t_max: &Lanes, hits: &mut [Option<Hit>; LANES]) {
-        let nearest = self.nearest_packet(&Rays::from(rays), F32s::new(*t_max));
+    pub fn intersect_packet(&self, rays: &Rays, t_max: &Lanes, hits: &mut [Option<Hit>; LANES]) {
+        let nearest = self.nearest_packet(rays, F32s::new(*t_max));
         for (lane, hit) in hits.iter_mut().enumerate() {
             *hit = nearest.get(lane).map(|(i, h)| self.hit_record(&rays.get(lane), i, &h));
         }
@@ -617,7 +617,7 @@ impl Scene {
         for (lane, blocked) in out.iter_mut().enumerate() {
             let t_max = t_max.as_array()[lane];
             if t_max > 0.0 && !*blocked {
-                let ray = Ray { origin: rays.origin.lane(lane), dir: rays.dir.lane(lane) };
+                let ray = rays.get(lane);
                 *blocked = match o {
                     Some(o) => o.occluded(&ray, t_max),
                     None => self.occluded_blocks(&ray, t_max) || self.occluded_bvh(&ray, t_max),

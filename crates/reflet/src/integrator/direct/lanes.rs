@@ -194,7 +194,7 @@ pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &Rays, lanes: usize) -> LaneR
         let slow = to_bools(slow_lanes);
         std::array::from_fn(|i| {
             let (object, h) = hits.get(i).filter(|_| slow[i])?;
-            let ray = crate::geometry::Ray { origin: rays.origin.lane(i), dir: rays.dir.lane(i) };
+            let ray = rays.get(i);
             Some(Shading::new(scene, &ray, &scene.hit_record(&ray, object, &h)))
         })
     });
