@@ -3,7 +3,6 @@
 use crate::simd::{F32s, U32s, Vec3s, select, select_u32};
 pub use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_PI_4, PI};
-use wide::bytemuck::cast;
 
 /// An orthonormal basis `(s, t, n)`; `n` is the shading normal and becomes `z` in local coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -131,9 +130,9 @@ fn nudge_lanes(p: F32s, n: F32s) -> F32s {
     // small_float_to_int(INT_SCALE · n), as integer bits.
     let t = (n * INT_SCALE).trunc();
     let t = select(t.abs().simd_le(F32s::splat(LIMIT)), t, F32s::ZERO);
-    let of_i = cast::<F32s, U32s>(t + MAGIC) - U32s::splat(MAGIC.to_bits());
-    let bits = cast::<F32s, U32s>(p);
-    let moved = cast::<U32s, F32s>(select_u32(p.simd_lt(F32s::ZERO), bits - of_i, bits + of_i));
+    let of_i = (t + MAGIC).to_bits() - U32s::splat(MAGIC.to_bits());
+    let bits = p.to_bits();
+    let moved = F32s::from_bits(select_u32(p.simd_lt(F32s::ZERO), bits - of_i, bits + of_i));
     select(p.abs().simd_lt(F32s::splat(ORIGIN)), p + n * FLOAT_SCALE, moved)
 }
 

@@ -1,18 +1,255 @@
-//! A packet's lanes in registers: [`F32s`] (the `wide` crate's `f32x16`: one AVX-512 register, or two AVX
-//! ones) and [`Vec3s`], [`LANES`] `Vec3`s component by component, for the lane-wise kernels (ray packets,
-//! delta-light shading).
+//! A packet's lanes in registers: [`F32s`] and [`U32s`] (sixteen lanes as two AVX registers of the `wide`
+//! crate) and [`Vec3s`], [`LANES`] `Vec3`s component by component, for the lane-wise kernels (ray
+//! packets, delta-light shading).
 //!
 //! Each operation is the one glam's scalar `Vec3` does, in the same order (`dot` is `(x·x + y·y) + z·z`,
 //! `normalize` multiplies by `1 / length`), and `wide` rounds like scalar `f32` code (no fused
 //! multiply-add), so a lane gives bit for bit what the scalar code gives for it. Written with explicit
 //! vectors rather than loops over arrays: LLVM's vectoriser turned those into shuffles and mask moves.
+//!
+//! Why two AVX halves rather than one AVX-512 register (`wide::f32x16`): the lane kernels are chains of
+//! divisions and square roots, and two independent halves overlap each other's latency where one wide
+//! register waits; Figure 1 renders 9 % faster so (docs/benchmarks.md). Machines without AVX-512 run
+//! the same code.
 
 use crate::geometry::packet::{LANES, Lanes};
 use glam::Vec3;
-use std::ops::{Add, Div, Mul, Neg, Sub};
-pub use wide::{f32x16 as F32s, u32x16 as U32s};
+use std::ops::{Add, AddAssign, BitAnd, BitOr, BitOrAssign, Div, Mul, Neg, Not, Sub};
+use wide::bytemuck;
+use wide::{f32x8, u32x8};
 
-/// A lane mask: all bits set in the lanes where it holds, as `wide`'s comparisons return it.
+const _: () = assert!(LANES == 16, "F32s and U32s hold sixteen lanes");
+
+/// Sixteen `f32` lanes, as two AVX registers.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct F32s([f32x8; 2]);
+
+/// Sixteen `u32` lanes, as two AVX registers.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct U32s([u32x8; 2]);
+
+/// Both halves through `f`.
+macro_rules! each {
+    ($t:ident, $a:expr, |$h:ident| $e:expr) => {{
+        let [lo, hi] = $a.0;
+        $t([
+            {
+                let $h = lo;
+                $e
+            },
+            {
+                let $h = hi;
+                $e
+            },
+        ])
+    }};
+}
+
+/// Lane-wise binary operators, half by half.
+macro_rules! binary {
+    ($t:ident, $tr:ident, $f:ident) => {
+        impl $tr for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                $t([self.0[0].$f(o.0[0]), self.0[1].$f(o.0[1])])
+            }
+        }
+    };
+    ($t:ident, $tr:ident, $f:ident, $scalar:ty) => {
+        binary!($t, $tr, $f);
+        impl $tr<$scalar> for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: $scalar) -> Self {
+                $t([self.0[0].$f(o), self.0[1].$f(o)])
+            }
+        }
+    };
+}
+
+binary!(F32s, Add, add, f32);
+binary!(F32s, Sub, sub, f32);
+binary!(F32s, Mul, mul, f32);
+binary!(F32s, Div, div, f32);
+binary!(F32s, BitAnd, bitand);
+binary!(F32s, BitOr, bitor);
+binary!(U32s, Add, add);
+binary!(U32s, Sub, sub);
+binary!(U32s, BitAnd, bitand);
+
+/// Lane-wise comparisons, half by half, returning masks.
+macro_rules! comparisons {
+    ($t:ident: $($f:ident),*) => {
+        impl $t {
+            $(
+                #[doc = concat!("The lanes where `", stringify!($f), "` holds, as a mask.")]
+                #[inline(always)]
+                pub fn $f(self, o: Self) -> Self {
+                    $t([self.0[0].$f(o.0[0]), self.0[1].$f(o.0[1])])
+                }
+            )*
+        }
+    };
+}
+
+comparisons!(F32s: simd_lt, simd_le, simd_gt, simd_ge, simd_eq, simd_ne);
+comparisons!(U32s: simd_eq, simd_ne);
+
+impl Neg for F32s {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        each!(F32s, self, |h| -h)
+    }
+}
+
+impl Not for F32s {
+    type Output = Self;
+    #[inline(always)]
+    fn not(self) -> Self {
+        each!(F32s, self, |h| !h)
+    }
+}
+
+impl BitOrAssign for F32s {
+    #[inline(always)]
+    fn bitor_assign(&mut self, o: Self) {
+        *self = *self | o;
+    }
+}
+
+impl AddAssign for U32s {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Self) {
+        *self = *self + o;
+    }
+}
+
+impl F32s {
+    /// Every lane 0.
+    pub const ZERO: F32s = F32s::splat(0.0);
+    /// Every lane 1.
+    pub const ONE: F32s = F32s::splat(1.0);
+
+    /// Every lane `x`.
+    #[inline(always)]
+    pub const fn splat(x: f32) -> Self {
+        F32s([f32x8::splat(x); 2])
+    }
+
+    /// From an array, lane by lane.
+    #[inline(always)]
+    pub fn new(a: Lanes) -> Self {
+        F32s(bytemuck::cast(a))
+    }
+
+    /// To an array, lane by lane.
+    #[inline(always)]
+    pub fn to_array(self) -> Lanes {
+        bytemuck::cast(self.0)
+    }
+
+    /// The lanes as an array.
+    #[inline(always)]
+    pub fn as_array(&self) -> &Lanes {
+        bytemuck::cast_ref(&self.0)
+    }
+
+    /// The lanes as a mutable array.
+    #[inline(always)]
+    pub fn as_mut_array(&mut self) -> &mut Lanes {
+        bytemuck::cast_mut(&mut self.0)
+    }
+
+    /// The square roots.
+    #[inline(always)]
+    pub fn sqrt(self) -> Self {
+        each!(F32s, self, |h| h.sqrt())
+    }
+
+    /// The absolute values.
+    #[inline(always)]
+    pub fn abs(self) -> Self {
+        each!(F32s, self, |h| h.abs())
+    }
+
+    /// Rounded toward zero.
+    #[inline(always)]
+    pub fn trunc(self) -> Self {
+        each!(F32s, self, |h| h.trunc())
+    }
+
+    /// The finite lanes, as a mask.
+    #[inline(always)]
+    pub fn is_finite(self) -> Self {
+        each!(F32s, self, |h| h.is_finite())
+    }
+
+    /// `if_true` in the lanes of this mask, else `if_false`.
+    #[inline(always)]
+    pub fn select(self, if_true: Self, if_false: Self) -> Self {
+        F32s([self.0[0].select(if_true.0[0], if_false.0[0]), self.0[1].select(if_true.0[1], if_false.0[1])])
+    }
+
+    /// One bit per lane of this mask, lane 0 the lowest.
+    #[inline(always)]
+    pub fn to_bitmask(self) -> u32 {
+        self.0[0].to_bitmask() | (self.0[1].to_bitmask() << 8)
+    }
+
+    /// Whether any lane of this mask holds.
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        (self.0[0] | self.0[1]).any()
+    }
+
+    /// The lanes' bits, as integers.
+    #[inline(always)]
+    pub fn to_bits(self) -> U32s {
+        U32s(bytemuck::cast(self.0))
+    }
+
+    /// Floats with the lanes' bits.
+    #[inline(always)]
+    pub fn from_bits(bits: U32s) -> Self {
+        F32s(bytemuck::cast(bits.0))
+    }
+}
+
+impl U32s {
+    /// Every lane `x`.
+    #[inline(always)]
+    pub const fn splat(x: u32) -> Self {
+        U32s([u32x8::splat(x); 2])
+    }
+
+    /// To an array, lane by lane.
+    #[inline(always)]
+    pub fn to_array(self) -> [u32; LANES] {
+        bytemuck::cast(self.0)
+    }
+
+    /// The lanes as an array.
+    #[inline(always)]
+    pub fn as_array(&self) -> &[u32; LANES] {
+        bytemuck::cast_ref(&self.0)
+    }
+
+    /// The lanes as a mutable array.
+    #[inline(always)]
+    pub fn as_mut_array(&mut self) -> &mut [u32; LANES] {
+        bytemuck::cast_mut(&mut self.0)
+    }
+
+    /// `if_true` in the lanes of this mask, else `if_false`.
+    #[inline(always)]
+    pub fn select(self, if_true: Self, if_false: Self) -> Self {
+        U32s([self.0[0].select(if_true.0[0], if_false.0[0]), self.0[1].select(if_true.0[1], if_false.0[1])])
+    }
+}
+
+/// A lane mask: all bits set in the lanes where it holds, as the comparisons return it.
 pub type Mask = F32s;
 
 /// `if_true` in the lanes of `mask`, else `if_false`.
@@ -24,13 +261,13 @@ pub fn select(mask: Mask, if_true: F32s, if_false: F32s) -> F32s {
 /// `if_true` in the lanes of `mask`, else `if_false`, for integers.
 #[inline(always)]
 pub fn select_u32(mask: Mask, if_true: U32s, if_false: U32s) -> U32s {
-    wide::bytemuck::cast::<Mask, U32s>(mask).select(if_true, if_false)
+    mask.to_bits().select(if_true, if_false)
 }
 
 /// An integer comparison's result as a [`Mask`].
 #[inline(always)]
 pub fn mask_of(m: U32s) -> Mask {
-    wide::bytemuck::cast(m)
+    F32s::from_bits(m)
 }
 
 /// The lane indices 0, 1, … as floats.

@@ -27,7 +27,15 @@ impl PointLight {
         let to_light = self.position - p;
         let d2 = to_light.length_squared();
         let distance = d2.sqrt();
-        DeltaSample { wi: to_light / distance, distance, radiance: self.intensity / d2, exists: d2 != 0.0 }
+        // One division, for the direction and the inverse square (divisions are the lane code's
+        // bottleneck).
+        let inv_distance = 1.0 / distance;
+        DeltaSample {
+            wi: to_light * inv_distance,
+            distance,
+            radiance: self.intensity * (inv_distance * inv_distance),
+            exists: d2 != 0.0,
+        }
     }
 
     /// [`PointLight::delta_sample`] at a packet's points, the same values bit for bit.
@@ -36,10 +44,11 @@ impl PointLight {
         let to_light = Vec3s::splat(self.position) - p;
         let d2 = to_light.dot(to_light);
         let distance = d2.sqrt();
+        let inv_distance = F32s::ONE / distance;
         DeltaSamples {
-            wi: to_light / distance,
+            wi: to_light * inv_distance,
             distance,
-            radiance: Vec3s::splat(self.intensity) / d2,
+            radiance: Vec3s::splat(self.intensity) * (inv_distance * inv_distance),
             exists: d2.simd_ne(F32s::ZERO),
         }
     }

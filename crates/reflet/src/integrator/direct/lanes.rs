@@ -220,7 +220,7 @@ pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &Rays, lanes: usize) -> LaneR
         // The scalar sum adds a zero for a shadowed or untraced sample, which is not always a no-op (−0).
         let visible = terms.traced & !blocked;
         value = value + Vec3s::select(visible, terms.term, Vec3s::default());
-        count += wide::bytemuck::cast::<Mask, U32s>(terms.traced) & U32s::splat(1);
+        count += terms.traced.to_bits() & U32s::splat(1);
     }
     // A miss sees what `Scene::escaped` returns without an environment, for one ray.
     LaneRadiance {
