@@ -104,7 +104,7 @@ impl Film {
                 Display::Srgb => srgb_encode(v),
                 Display::Linear => v.clamp(0.0, 1.0),
             };
-            (v * 255.0).round() as u8
+            unit_to_byte(v)
         };
         let mut bytes = Vec::with_capacity(self.sums.len() * 3);
         for s in self.sums.iter() {
@@ -351,9 +351,29 @@ pub enum WriteError {
     },
 }
 
+/// `round(v · 255) as u8` for `v` in [0, 1] (NaN gives 0): rounding half away from zero, as `f32::round`
+/// does, from `trunc` and a comparison (exact here), which compile to instructions where `round` is a
+/// call into libm, a visible share of writing a PNG.
+#[inline]
+fn unit_to_byte(v: f32) -> u8 {
+    let x = v * 255.0;
+    let t = x.trunc();
+    (if x - t >= 0.5 { t + 1.0 } else { t }) as u8
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bytes_round_as_f32_round_does() {
+        let mut s = crate::sampling::SampleStream::new(1, 2, 3);
+        let halves = (0..=255).map(|i| (i as f32 + 0.5) / 255.0);
+        let specials = [0.0, 1.0, 0.5, 0.499_999_97, f32::NAN, 1.0 - f32::EPSILON];
+        for v in specials.into_iter().chain(halves).chain((0..100_000).map(|_| s.next_1d())) {
+            assert_eq!(unit_to_byte(v), (v * 255.0).round() as u8, "{v}");
+        }
+    }
 
     #[test]
     fn mean_of_passes() {
