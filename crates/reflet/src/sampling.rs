@@ -8,6 +8,7 @@
 
 use crate::geometry::packet::{LANES, Lanes};
 use glam::Vec2;
+use wide::{f32x8, u32x8};
 
 /// The 64-bit finaliser of SplitMix64 (Steele, Lea & Flood 2014, "Fast Splittable Pseudorandom Number
 /// Generators"): a bijective mix whose output bits all depend on all input bits.
@@ -65,8 +66,9 @@ pub enum SamplerKind {
 /// The random numbers of one pixel sample, drawn dimension after dimension.
 ///
 /// A Sobol stream gives exactly the values of `sobol_burley::sample(index, dimension, seed)`, computed
-/// faster: the shuffled index is found once per stream, and each dimension's Sobol value is the XOR of
-/// two table entries, one per byte of that index ([`SobolTables`]), instead of a loop over its bits.
+/// faster: the shuffled index is found once per stream, each dimension's Sobol value is the XOR of two
+/// table entries, one per byte of that index ([`SobolTables`]), instead of a loop over its bits, and
+/// the dimensions are scrambled [`SOBOL_BLOCK`] at a time in SIMD lanes, then handed out one by one.
 #[derive(Clone, Debug)]
 pub struct SampleStream {
     /// The sample's own key, hashed with the dimension for independent numbers.
@@ -78,29 +80,36 @@ pub struct SampleStream {
     /// sequence reads), and the seed's part of every dimension's scramble.
     shuffled: [u8; 2],
     seed_scramble: u32,
+    /// For a Sobol stream: the numbers of the block of dimensions that ends below `block_end` (0 when
+    /// none has been made).
+    block: [f32; SOBOL_BLOCK],
+    block_end: u32,
 }
+
+/// Dimensions of a Sobol stream made at once: eight `u32` lanes fill an AVX register. A path takes six
+/// or seven dimensions per bounce, so a block serves about one bounce.
+const SOBOL_BLOCK: usize = 8;
+
+/// `sobol_burley::sample`'s per-dimension constants, indexed by the dimension's two low bits.
+const DIMENSION_SCRAMBLES: [u32; 4] = [0x912f_69ba, 0x174f_18ab, 0x691e_72ca, 0xb40c_c1b8];
 
 /// Each dimension's Sobol values (`sobol_burley::parts::sobol_rev`) of the 256 indices whose only set bits
 /// lie in one byte of the top 16 bits of the bit-reversed index: the sequence is linear over GF(2), so
-/// the value of any index is the XOR of its two bytes' entries. 2 × 256 `u32` per dimension, 512 KiB
-/// for the 256 dimensions, made once.
-struct SobolTables(Vec<[[u32; 256]; 2]>);
+/// the value of any index is the XOR of its two bytes' entries. Indexed by the byte's place (the top
+/// byte first), its value and the dimension, so that a block of dimensions is one load: 2 × 256 × 256
+/// `u32`, 512 KiB, made once.
+struct SobolTables([Vec<[u32; DIMENSIONS]>; 2]);
+
+/// The dimensions of the Sobol sequence.
+const DIMENSIONS: usize = sobol_burley::NUM_DIMENSIONS as usize;
 
 fn sobol_tables() -> &'static SobolTables {
     static TABLES: std::sync::OnceLock<SobolTables> = std::sync::OnceLock::new();
     TABLES.get_or_init(|| {
-        SobolTables(
-            (0..sobol_burley::NUM_DIMENSIONS)
-                .map(|d| {
-                    let mut t = [[0u32; 256]; 2];
-                    for b in 0..256u32 {
-                        t[0][b as usize] = sobol_burley::parts::sobol_rev(b << 24, d);
-                        t[1][b as usize] = sobol_burley::parts::sobol_rev(b << 16, d);
-                    }
-                    t
-                })
-                .collect(),
-        )
+        let table = |shift: u32| {
+            (0..256u32).map(|b| std::array::from_fn(|d| sobol_burley::parts::sobol_rev(b << shift, d as u32))).collect()
+        };
+        SobolTables([table(24), table(16)])
     })
 }
 
@@ -120,6 +129,8 @@ impl SampleStream {
             sobol_index: None,
             shuffled: [0; 2],
             seed_scramble: 0,
+            block: [0.0; SOBOL_BLOCK],
+            block_end: 0,
         }
     }
 
@@ -154,20 +165,47 @@ impl SampleStream {
     /// The next dimension as a number in [0, 1).
     #[inline]
     pub fn next_1d(&mut self) -> f32 {
+        let d = self.dimension;
+        if d < self.block_end {
+            self.dimension += 1;
+            return self.block[d as usize % SOBOL_BLOCK];
+        }
+        self.next_1d_unbuffered()
+    }
+
+    /// [`SampleStream::next_1d`] past the block made last: the next block of a Sobol stream, or an
+    /// independent number.
+    #[inline]
+    fn next_1d_unbuffered(&mut self) -> f32 {
         match self.sobol_index {
             Some(_) if self.dimension < sobol_burley::NUM_DIMENSIONS => {
-                use sobol_burley::parts::{hash, owen_scramble_rev, u32_to_f32_norm};
-                let d = self.dimension;
-                self.dimension += 1;
-                let t = &sobol_tables().0[d as usize];
-                let sobol = t[0][usize::from(self.shuffled[0])] ^ t[1][usize::from(self.shuffled[1])];
-                // sobol_burley::sample's per-dimension Owen scramble, to the bit.
-                const LANES: [u32; 4] = [0x912f_69ba, 0x174f_18ab, 0x691e_72ca, 0xb40c_c1b8];
-                let scramble = (d >> 2) ^ self.seed_scramble ^ LANES[(d & 3) as usize];
-                u32_to_f32_norm(owen_scramble_rev(sobol, hash(scramble)).reverse_bits())
+                self.make_sobol_block();
+                self.next_1d()
             }
             _ => u32_to_unit_f32(self.next_u32()),
         }
+    }
+
+    /// The numbers of the [`SOBOL_BLOCK`] dimensions from the current one rounded down, lane by lane as
+    /// `sobol_burley::sample` computes them one at a time: the Sobol value from the tables, Owen
+    /// scrambled with a hash of the dimension and the seed, bits reversed, to a float. Out of line: once a
+    /// bounce, it would only crowd its callers.
+    #[inline(never)]
+    fn make_sobol_block(&mut self) {
+        let first = self.dimension as usize / SOBOL_BLOCK * SOBOL_BLOCK;
+        let [high, low] = &sobol_tables().0;
+        let entries = |row: &[u32; DIMENSIONS]| {
+            u32x8::new(row[first..first + SOBOL_BLOCK].try_into().expect("a block of dimensions"))
+        };
+        let sobol = entries(&high[usize::from(self.shuffled[0])]) ^ entries(&low[usize::from(self.shuffled[1])]);
+        let dimensions = u32x8::new(std::array::from_fn(|i| (first + i) as u32));
+        let per_dimension = u32x8::new(std::array::from_fn(|i| DIMENSION_SCRAMBLES[(first + i) % 4]));
+        let scramble = (dimensions >> 2) ^ u32x8::splat(self.seed_scramble) ^ per_dimension;
+        let scrambled = reverse_bits(owen_scramble_rev(sobol, hash(scramble)));
+        // u32_to_f32_norm: the top 23 bits as the mantissa of a number in [1, 2), minus 1.
+        let in_one_two: f32x8 = wide::bytemuck::cast((scrambled >> 9) | u32x8::splat(0x3f80_0000));
+        self.block = (in_one_two - f32x8::ONE).to_array();
+        self.block_end = (first + SOBOL_BLOCK) as u32;
     }
 
     /// The next two dimensions.
@@ -175,6 +213,38 @@ impl SampleStream {
     pub fn next_2d(&mut self) -> Vec2 {
         Vec2::new(self.next_1d(), self.next_1d())
     }
+}
+
+/// `sobol_burley::parts::hash`, lane by lane.
+#[inline(always)]
+fn hash(mut n: u32x8) -> u32x8 {
+    n ^= u32x8::splat(0xe6fe_3beb);
+    n ^= n >> 16;
+    n *= u32x8::splat(0x7feb_352d);
+    n ^= n >> 15;
+    n *= u32x8::splat(0x846c_a68b);
+    n ^ (n >> 16)
+}
+
+/// `sobol_burley::parts::owen_scramble_rev`, lane by lane (`u32x8`'s products wrap, as its
+/// `wrapping_mul`s do).
+#[inline(always)]
+fn owen_scramble_rev(mut n: u32x8, scramble: u32x8) -> u32x8 {
+    n ^= n * u32x8::splat(0x3d20_adea);
+    n += scramble;
+    n *= (scramble >> 16) | u32x8::splat(1);
+    n ^= n * u32x8::splat(0x0552_6c56);
+    n ^ (n * u32x8::splat(0x53a2_2864))
+}
+
+/// `u32::reverse_bits`, lane by lane: neighbouring bits, pairs, nibbles, bytes and halves swapped.
+#[inline(always)]
+fn reverse_bits(mut x: u32x8) -> u32x8 {
+    for (shift, mask) in [(1, 0x5555_5555), (2, 0x3333_3333), (4, 0x0f0f_0f0f), (8, 0x00ff_00ff)] {
+        let mask = u32x8::splat(mask);
+        x = ((x >> shift) & mask) | ((x & mask) << shift);
+    }
+    (x >> 16) | (x << 16)
 }
 
 /// Stratification of a pixel's `spp` samples into `nx × ny` cells, `nx · ny = spp`, as square as the
@@ -382,6 +452,33 @@ mod tests {
             s.next_u32();
         }
         assert_eq!(s.next_1d().to_bits(), sobol_burley::sample(5, 5, (key ^ (key >> 32)) as u32).to_bits());
+        // Dimensions skipped with `next_u32` inside a block and across a block's end.
+        let seed = (key ^ (key >> 32)) as u32;
+        let mut s = SampleStream::sobol(key, 7);
+        for d in 0..sobol_burley::NUM_DIMENSIONS {
+            if d % 5 == 3 || d % 8 == 0 {
+                s.next_u32();
+            } else {
+                assert_eq!(s.next_1d().to_bits(), sobol_burley::sample(7, d, seed).to_bits(), "dimension {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn lane_wise_bit_operations_equal_the_scalar_ones() {
+        use sobol_burley::parts;
+        let mut s = SampleStream::new(3, 4, 5);
+        for _ in 0..1000 {
+            let (a, b): ([u32; 8], [u32; 8]) =
+                (std::array::from_fn(|_| s.next_u32()), std::array::from_fn(|_| s.next_u32()));
+            let (va, vb) = (u32x8::new(a), u32x8::new(b));
+            assert_eq!(hash(va).to_array(), a.map(parts::hash));
+            assert_eq!(reverse_bits(va).to_array(), a.map(u32::reverse_bits));
+            assert_eq!(
+                owen_scramble_rev(va, vb).to_array(),
+                std::array::from_fn(|i| parts::owen_scramble_rev(a[i], b[i]))
+            );
+        }
     }
 
     /// The first `n` numbers of dimensions `dims` of one pixel's Sobol samples.
