@@ -258,8 +258,8 @@ struct Band {
 }
 
 /// Renders samples `job.samples` of every pixel of the band starting at row `job.y0` into `sums`, each
-/// pixel's sum added to its sum in `base` (radiance, when `job.radiance`) and `aov` (the AOVs asked for, pixel-major), unless `cancel` is
-/// raised (checked before each sample). The direct integrator's image without AOVs is taken in packets
+/// pixel's sum added to its sum in `base` (radiance, when `job.radiance`), and into `aov` (the AOVs asked
+/// for, pixel-major), unless `cancel` is raised (checked before each sample). The direct integrator's image without AOVs is taken in packets
 /// ([`render_band_packets`]), lane-wise when `delta` is the scene's [`direct::lanes::DeltaLanes`].
 fn render_band(
     scene: &Scene,

@@ -289,6 +289,12 @@ pub fn to_bools(mask: Mask) -> [bool; LANES] {
     std::array::from_fn(|i| bits & (1 << i) != 0)
 }
 
+/// Every lane `b`, as a mask.
+#[inline(always)]
+pub fn splat_mask(b: bool) -> Mask {
+    F32s::from_bits(U32s::splat(if b { u32::MAX } else { 0 }))
+}
+
 /// A mask from booleans.
 #[inline(always)]
 pub fn from_bools(b: &[bool; LANES]) -> Mask {

@@ -19,7 +19,7 @@ pub use spot::SpotLight;
 
 use crate::color::Rgb;
 use crate::geometry::packet::LANES;
-use crate::simd::{F32s, Mask, Vec3s, from_bools};
+use crate::simd::{F32s, Mask, Vec3s, from_bools, splat_mask};
 use glam::{Vec2, Vec3};
 
 /// Light arriving at a point from one sampled direction.
@@ -108,7 +108,7 @@ impl DeltaSamples {
             wi: Vec3s::splat(s.wi),
             distance: F32s::splat(s.distance),
             radiance: Vec3s::splat(s.radiance),
-            exists: from_bools(&[s.exists; LANES]),
+            exists: splat_mask(s.exists),
         }
     }
 }

@@ -18,7 +18,9 @@ use crate::integrator::Radiance;
 use crate::light::{DeltaSamples, Light};
 use crate::math::offset_ray_origins;
 use crate::scene::Scene;
-use crate::simd::{F32s, Mask, U32s, Vec3s, first_lanes, from_bools, mask_of, select, select_u32, to_bools};
+use crate::simd::{
+    F32s, Mask, U32s, Vec3s, first_lanes, from_bools, mask_of, select, select_u32, splat_mask, to_bools,
+};
 use glam::{Vec2, Vec3};
 
 /// What the lane-wise shading needs of an object.
@@ -85,7 +87,7 @@ impl DeltaLanes {
             return LaneObjects::from_lanes(|i| &self.objects[(object[i] as usize).min(miss)]);
         }
         // Few objects: each one's fields are selected into the lanes that hit it.
-        let mut g = LaneObjects::from_lanes(|_| &self.objects[miss]);
+        let mut g = LaneObjects::splat(&self.objects[miss]);
         for (k, o) in self.objects[..miss].iter().enumerate() {
             g.select(mask_of(object.simd_eq(U32s::splat(k as u32))), o);
         }
@@ -124,15 +126,27 @@ impl LaneObjects {
         }
     }
 
+    /// Every lane `o`.
+    #[inline(always)]
+    fn splat(o: &LaneObject) -> Self {
+        LaneObjects {
+            fast: splat_mask(o.fast),
+            sphere: splat_mask(o.sphere),
+            a: Vec3s::splat(o.a),
+            radius: F32s::splat(o.radius),
+            f: Vec3s::splat(o.f),
+        }
+    }
+
     /// The lanes of `this` become `o`.
     #[inline(always)]
     fn select(&mut self, this: Mask, o: &LaneObject) {
-        let all = |b: bool| from_bools(&[b; LANES]);
-        self.fast = select(this, all(o.fast), self.fast);
-        self.sphere = select(this, all(o.sphere), self.sphere);
-        self.a = Vec3s::select(this, Vec3s::splat(o.a), self.a);
-        self.radius = select(this, F32s::splat(o.radius), self.radius);
-        self.f = Vec3s::select(this, Vec3s::splat(o.f), self.f);
+        let o = LaneObjects::splat(o);
+        self.fast = select(this, o.fast, self.fast);
+        self.sphere = select(this, o.sphere, self.sphere);
+        self.a = Vec3s::select(this, o.a, self.a);
+        self.radius = select(this, o.radius, self.radius);
+        self.f = Vec3s::select(this, o.f, self.f);
     }
 }
 
