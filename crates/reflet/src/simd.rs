@@ -210,7 +210,7 @@ impl F32s {
         U32s(bytemuck::cast(self.0))
     }
 
-    /// Floats with the lanes' bits.
+    /// Floats with the lanes' bits (an integer comparison's result as a [`Mask`]).
     #[inline(always)]
     pub fn from_bits(bits: U32s) -> Self {
         F32s(bytemuck::cast(bits.0))
@@ -262,12 +262,6 @@ pub fn select(mask: Mask, if_true: F32s, if_false: F32s) -> F32s {
 #[inline(always)]
 pub fn select_u32(mask: Mask, if_true: U32s, if_false: U32s) -> U32s {
     mask.to_bits().select(if_true, if_false)
-}
-
-/// An integer comparison's result as a [`Mask`].
-#[inline(always)]
-pub fn mask_of(m: U32s) -> Mask {
-    F32s::from_bits(m)
 }
 
 /// The lane indices 0, 1, … as floats.

@@ -23,7 +23,7 @@ use crate::geometry::{PrimHit, Ray, Shape, SurfacePoint, Tangents, Transform};
 use crate::integrator::Integrator;
 use crate::light::Light;
 use crate::material::{Material, Shading};
-use crate::simd::{F32s, Mask, U32s, from_bools, mask_of, select, select_u32, to_bools};
+use crate::simd::{F32s, Mask, U32s, from_bools, select, select_u32, to_bools};
 use glam::{Vec2, Vec3};
 
 /// Image size, sampling and output settings.
@@ -182,7 +182,7 @@ impl PacketHits {
     /// The lanes that hit something.
     #[inline(always)]
     pub fn hit(&self) -> Mask {
-        mask_of(self.object.simd_ne(U32s::splat(u32::MAX)))
+        F32s::from_bits(self.object.simd_ne(U32s::splat(u32::MAX)))
     }
 
     /// Lane `lane` hit `object` as the scalar test found it.

@@ -18,9 +18,7 @@ use crate::integrator::Radiance;
 use crate::light::{DeltaSamples, Light};
 use crate::math::offset_ray_origins;
 use crate::scene::Scene;
-use crate::simd::{
-    F32s, Mask, U32s, Vec3s, first_lanes, from_bools, mask_of, select, select_u32, splat_mask, to_bools,
-};
+use crate::simd::{F32s, Mask, U32s, Vec3s, first_lanes, from_bools, select, select_u32, splat_mask, to_bools};
 use glam::{Vec2, Vec3};
 
 /// What the lane-wise shading needs of an object.
@@ -89,7 +87,7 @@ impl DeltaLanes {
         // Few objects: each one's fields are selected into the lanes that hit it.
         let mut g = LaneObjects::splat(&self.objects[miss]);
         for (k, o) in self.objects[..miss].iter().enumerate() {
-            g.select(mask_of(object.simd_eq(U32s::splat(k as u32))), o);
+            g.select(F32s::from_bits(object.simd_eq(U32s::splat(k as u32))), o);
         }
         g
     }
