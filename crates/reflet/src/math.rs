@@ -48,6 +48,42 @@ impl Frame {
     }
 }
 
+/// [`Frame`]s lane-wise, for the lane kernels.
+#[derive(Clone, Copy, Debug)]
+pub struct Frames {
+    /// First tangents.
+    pub s: Vec3s,
+    /// Second tangents.
+    pub t: Vec3s,
+    /// Normals.
+    pub n: Vec3s,
+}
+
+impl Frames {
+    /// [`Frame::from_normal`] lane by lane, the same values bit for bit.
+    #[inline(always)]
+    pub fn from_normal(n: Vec3s) -> Self {
+        let sign = n.z.signum_of_bits();
+        let a = F32s::splat(-1.0) / (sign + n.z);
+        let b = n.x * n.y * a;
+        let s = Vec3s { x: F32s::ONE + sign * n.x * n.x * a, y: sign * b, z: -sign * n.x };
+        let t = Vec3s { x: b, y: sign + n.y * n.y * a, z: -n.y };
+        Frames { s, t, n }
+    }
+
+    /// [`Frame::to_local`] lane by lane.
+    #[inline(always)]
+    pub fn to_local(&self, v: Vec3s) -> Vec3s {
+        Vec3s { x: v.dot(self.s), y: v.dot(self.t), z: v.dot(self.n) }
+    }
+
+    /// [`Frame::to_world`] lane by lane.
+    #[inline(always)]
+    pub fn to_world(&self, v: Vec3s) -> Vec3s {
+        self.s * v.x + self.t * v.y + self.n * v.z
+    }
+}
+
 /// Mirror reflection of `w` about the unit normal `n` (both pointing away from the surface).
 #[inline]
 pub fn reflect(w: Vec3, n: Vec3) -> Vec3 {
@@ -56,17 +92,44 @@ pub fn reflect(w: Vec3, n: Vec3) -> Vec3 {
 
 /// Concentric map of the unit square onto the unit disk (Shirley & Chiu 1997, "A Low Distortion Map
 /// Between Disk and Square").
+///
+/// The angle is π/4 · (y / x) in the two octant pairs around the x axis and π/2 − π/4 · (x / y) in the
+/// others; the second pair takes the cosine and sine of π/4 · (x / y) swapped, so that both need them
+/// only on [−π/4, π/4], where [`cos_sin_quarter`] is a short polynomial.
 pub fn square_to_concentric_disk(u: Vec2) -> Vec2 {
     let p = 2.0 * u - Vec2::ONE;
     if p.x == 0.0 && p.y == 0.0 {
         return Vec2::ZERO;
     }
-    let (r, theta) = if p.x.abs() > p.y.abs() {
-        (p.x, FRAC_PI_4 * (p.y / p.x))
+    if p.x.abs() > p.y.abs() {
+        let (cos, sin) = cos_sin_quarter(FRAC_PI_4 * (p.y / p.x));
+        p.x * Vec2::new(cos, sin)
     } else {
-        (p.y, 2.0 * FRAC_PI_4 - FRAC_PI_4 * (p.x / p.y))
-    };
-    r * Vec2::new(theta.cos(), theta.sin())
+        let (cos, sin) = cos_sin_quarter(FRAC_PI_4 * (p.x / p.y));
+        p.y * Vec2::new(sin, cos)
+    }
+}
+
+/// cos φ and sin φ for φ ∈ [−π/4, π/4]: their Taylor polynomials to φ⁸ and φ⁹ (the first terms left
+/// out are below 2.5 · 10⁻⁸ there, under half an ulp of the results), in Horner form. Plain multiplies
+/// and adds, no fused ones, so that [`cos_sin_quarters`] gives the same bits lane by lane.
+#[inline(always)]
+fn cos_sin_quarter(phi: f32) -> (f32, f32) {
+    let p2 = phi * phi;
+    let cos = 1.0 + p2 * (-1.0 / 2.0 + p2 * (1.0 / 24.0 + p2 * (-1.0 / 720.0 + p2 * (1.0 / 40320.0))));
+    let sin = phi * (1.0 + p2 * (-1.0 / 6.0 + p2 * (1.0 / 120.0 + p2 * (-1.0 / 5040.0 + p2 * (1.0 / 362_880.0)))));
+    (cos, sin)
+}
+
+/// [`cos_sin_quarter`] lane by lane.
+#[inline(always)]
+fn cos_sin_quarters(phi: F32s) -> (F32s, F32s) {
+    let c = F32s::splat;
+    let p2 = phi * phi;
+    let cos = c(1.0) + p2 * (c(-1.0 / 2.0) + p2 * (c(1.0 / 24.0) + p2 * (c(-1.0 / 720.0) + p2 * c(1.0 / 40320.0))));
+    let sin = phi
+        * (c(1.0) + p2 * (c(-1.0 / 6.0) + p2 * (c(1.0 / 120.0) + p2 * (c(-1.0 / 5040.0) + p2 * c(1.0 / 362_880.0)))));
+    (cos, sin)
 }
 
 /// Cosine-weighted direction on the upper hemisphere (Malley's method); pdf = cos θ / π.
@@ -74,6 +137,22 @@ pub fn square_to_cosine_hemisphere(u: Vec2) -> Vec3 {
     let d = square_to_concentric_disk(u);
     let z = (1.0 - d.length_squared()).max(0.0).sqrt();
     Vec3::new(d.x, d.y, z)
+}
+
+/// [`square_to_cosine_hemisphere`] lane by lane, the same values bit for bit.
+#[inline(always)]
+pub fn square_to_cosine_hemispheres(ux: F32s, uy: F32s) -> Vec3s {
+    // square_to_concentric_disk's steps, both octant pairs computed and one selected.
+    let px = F32s::splat(2.0) * ux - 1.0;
+    let py = F32s::splat(2.0) * uy - 1.0;
+    let x_major = px.abs().simd_gt(py.abs());
+    let (r, phi) = (select(x_major, px, py), F32s::splat(FRAC_PI_4) * select(x_major, py / px, px / py));
+    let (cos, sin) = cos_sin_quarters(phi);
+    let centre = px.simd_eq(F32s::ZERO) & py.simd_eq(F32s::ZERO);
+    let dx = select(centre, F32s::ZERO, r * select(x_major, cos, sin));
+    let dy = select(centre, F32s::ZERO, r * select(x_major, sin, cos));
+    let z = (F32s::ONE - (dx * dx + dy * dy)).max(F32s::ZERO).sqrt();
+    Vec3s { x: dx, y: dy, z }
 }
 
 /// Density of [`square_to_cosine_hemisphere`] in solid angle.
@@ -152,6 +231,60 @@ fn small_float_to_int(x: f32) -> i32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::packet::LANES;
+    use crate::sampling::SampleStream;
+
+    #[test]
+    fn quarter_cosines_and_sines_are_within_an_ulp_of_double_precision() {
+        let (mut worst_cos, mut worst_sin) = (0.0f64, 0.0f64);
+        for k in -100_000..=100_000 {
+            let phi = FRAC_PI_4 * k as f32 / 100_000.0;
+            let (c, s) = cos_sin_quarter(phi);
+            let x = f64::from(phi);
+            worst_cos = worst_cos.max((f64::from(c) - x.cos()).abs());
+            worst_sin = worst_sin.max((f64::from(s) - x.sin()).abs());
+        }
+        // An ulp of numbers in [0.5, 1) is 6e-8.
+        assert!(worst_cos < 9e-8 && worst_sin < 9e-8, "cos {worst_cos:e}, sin {worst_sin:e}");
+    }
+
+    #[test]
+    fn concentric_map_matches_its_trigonometric_form() {
+        let mut s = SampleStream::new(5, 0, 0);
+        for _ in 0..100_000 {
+            let u = s.next_2d();
+            let p = 2.0 * u.as_dvec2() - glam::DVec2::ONE;
+            let (r, theta) = if p.x.abs() > p.y.abs() {
+                (p.x, std::f64::consts::FRAC_PI_4 * (p.y / p.x))
+            } else {
+                (p.y, std::f64::consts::FRAC_PI_2 - std::f64::consts::FRAC_PI_4 * (p.x / p.y))
+            };
+            let want = r * glam::DVec2::new(theta.cos(), theta.sin());
+            let got = square_to_concentric_disk(u).as_dvec2();
+            assert!((got - want).length() < 3e-7, "{u}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn cosine_hemisphere_lanes_equal_the_scalar_map_bit_for_bit() {
+        let mut s = SampleStream::new(9, 0, 0);
+        for round in 0..2000 {
+            let u: [Vec2; LANES] = std::array::from_fn(|i| match (round, i) {
+                // The centre, the diagonals and the edges.
+                (0, 0) => Vec2::splat(0.5),
+                (0, 1) => Vec2::new(0.75, 0.75),
+                (0, 2) => Vec2::new(0.25, 0.75),
+                (0, 3) => Vec2::new(0.0, 0.5),
+                (0, 4) => Vec2::new(0.5, 0.0),
+                _ => s.next_2d(),
+            });
+            let got = square_to_cosine_hemispheres(F32s::new(u.map(|u| u.x)), F32s::new(u.map(|u| u.y)));
+            for (i, u) in u.iter().enumerate() {
+                let want = square_to_cosine_hemisphere(*u);
+                assert_eq!(got.lane(i).to_array().map(f32::to_bits), want.to_array().map(f32::to_bits), "{u}");
+            }
+        }
+    }
     use approx::assert_abs_diff_eq;
 
     #[test]

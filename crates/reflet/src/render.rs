@@ -16,7 +16,7 @@ use crate::film::{AovFilm, Film};
 use crate::geometry::packet::{LANES, Lanes, Rays};
 use crate::integrator::aov::Aov;
 use crate::integrator::direct::lanes::LaneRadiance;
-use crate::integrator::{Integrator, Radiance, direct};
+use crate::integrator::{Integrator, PathSettings, Radiance, direct, path};
 use crate::sampling::{PixelStrata, SampleStream, SamplerKind, first_2d, pixel_key};
 use crate::scene::Scene;
 use crate::simd::{F32s, U32s, Vec3s, first_lanes, select_u32, to_bools};
@@ -115,7 +115,7 @@ pub fn render_with_aovs(
     let total_pixel_samples = u64::from(spp) * u64::from(width) * u64::from(height);
     let done = AtomicU64::new(u64::from(film.samples_per_pixel()) * u64::from(width) * u64::from(height));
     let band_pixels = (width * BAND_ROWS) as usize;
-    let delta = (scene.integrator == Integrator::Direct).then(|| direct::lanes::DeltaLanes::new(scene)).flatten();
+    let tables = LaneTables::new(scene);
 
     // One pass of samples `first..first + count` over the whole image into the pass buffers, the image's
     // only if `radiance` and added to the film's sums `base`; `None` if cancelled.
@@ -139,7 +139,7 @@ pub fn render_with_aovs(
                 let aov = aov_sums.map(|s| (kinds.as_slice(), s));
                 let job = Band { y0: band as u32 * BAND_ROWS, samples: first..first + count, radiance };
                 let band_samples = u64::from(count) * sums.len() as u64;
-                let result = render_band(scene, &strata, delta.as_ref(), &job, (sums, base), aov, cancel);
+                let result = render_band(scene, &strata, &tables, &job, (sums, base), aov, cancel);
                 if result.cancelled || !radiance {
                     return result;
                 }
@@ -250,6 +250,23 @@ impl BandResult {
     }
 }
 
+/// The lane-wise kernels' views of the scene, built once per render: the direct integrator's for
+/// scenes lit by delta lights only, the path tracer's.
+struct LaneTables {
+    delta: Option<direct::lanes::DeltaLanes>,
+    path: Option<path::lanes::PathLanes>,
+}
+
+impl LaneTables {
+    fn new(scene: &Scene) -> Self {
+        let direct = scene.integrator == Integrator::Direct;
+        LaneTables {
+            delta: direct.then(|| direct::lanes::DeltaLanes::new(scene)).flatten(),
+            path: matches!(scene.integrator, Integrator::Path(_)).then(|| path::lanes::PathLanes::new(scene)),
+        }
+    }
+}
+
 /// What a band task renders: its first row, the samples, and whether the image's radiance (or only AOVs).
 struct Band {
     y0: u32,
@@ -259,19 +276,30 @@ struct Band {
 
 /// Renders samples `job.samples` of every pixel of the band starting at row `job.y0` into `sums`, each
 /// pixel's sum added to its sum in `base` (radiance, when `job.radiance`), and into `aov` (the AOVs asked
-/// for, pixel-major), unless `cancel` is raised (checked before each sample). The direct integrator's image without AOVs is taken in packets
-/// ([`render_band_packets`]), lane-wise when `delta` is the scene's [`direct::lanes::DeltaLanes`].
+/// for, pixel-major), unless `cancel` is raised (checked before each sample). Images without AOVs are
+/// taken in packets: the direct integrator's by [`render_band_packets`] (lane-wise when the scene has
+/// [`direct::lanes::DeltaLanes`]), the path tracer's by [`render_band_paths`].
 fn render_band(
     scene: &Scene,
     strata: &PixelStrata,
-    delta: Option<&direct::lanes::DeltaLanes>,
+    tables: &LaneTables,
     job: &Band,
     (sums, base): (&mut [[f64; 3]], &[[f64; 3]]),
     mut aov: Option<(&[Aov], &mut [[f64; 3]])>,
     cancel: &AtomicBool,
 ) -> BandResult {
-    if scene.integrator == Integrator::Direct && aov.is_none() && job.radiance {
-        return render_band_packets(scene, strata, delta, job.y0, (sums, base), job.samples.clone(), cancel);
+    if aov.is_none() && job.radiance {
+        match (&scene.integrator, &tables.path) {
+            (Integrator::Direct, _) => {
+                let delta = tables.delta.as_ref();
+                return render_band_packets(scene, strata, delta, job.y0, (sums, base), job.samples.clone(), cancel);
+            }
+            (Integrator::Path(settings), Some(table)) => {
+                let job = (job.y0, job.samples.clone());
+                return render_band_paths(scene, strata, (table, settings), job, (sums, base), cancel);
+            }
+            _ => {}
+        }
     }
     let width = scene.settings.width;
     let seed = scene.settings.seed;
@@ -370,6 +398,44 @@ fn render_band_packets(
             result.rays += acc.rays.to_array().iter().map(|&r| u64::from(r)).sum::<u64>();
             for (i, (sum, base)) in chunk_sums.iter_mut().zip(chunk_base).enumerate() {
                 *sum = [base[0] + acc.sum[0][i], base[1] + acc.sum[1][i], base[2] + acc.sum[2][i]];
+            }
+        }
+    }
+    result
+}
+
+/// [`render_band`] for the path tracer: the samples `samples` of the band from row `y0`, [`LANES`]
+/// pixels of a row at a time ([`path::lanes::render`]), each pixel's estimates added in the order of its
+/// samples, so the sums are the same.
+fn render_band_paths(
+    scene: &Scene,
+    strata: &PixelStrata,
+    (table, settings): (&path::lanes::PathLanes, &PathSettings),
+    (y0, samples): (u32, std::ops::Range<u32>),
+    (sums, base): (&mut [[f64; 3]], &[[f64; 3]]),
+    cancel: &AtomicBool,
+) -> BandResult {
+    let width = scene.settings.width as usize;
+    let seed = scene.settings.seed;
+    let mut result = BandResult::default();
+    for (row, (row_sums, row_base)) in sums.chunks_mut(width).zip(base.chunks(width)).enumerate() {
+        let y = y0 + row as u32;
+        for (chunk, (chunk_sums, chunk_base)) in row_sums.chunks_mut(LANES).zip(row_base.chunks(LANES)).enumerate() {
+            let x0 = (chunk * LANES) as u32;
+            let keys: [u64; LANES] =
+                std::array::from_fn(|i| pixel_key(seed, u64::from(y) * width as u64 + u64::from(x0) + i as u64));
+            let mut acc = [[0.0f64; 3]; LANES];
+            let start = |i: usize, s: u32| {
+                let (sampler, offset) = pixel_sample(scene, strata, keys[i], s);
+                (sampler, scene.camera.generate_ray(Vec2::new((x0 + i as u32) as f32, y as f32) + offset))
+            };
+            let finish = |i: usize, r: Radiance| result.add(&mut acc[i], r, x0 + i as u32, y);
+            if !path::lanes::render(scene, table, settings, chunk_sums.len(), samples.clone(), start, finish, cancel) {
+                result.cancelled = true;
+                return result;
+            }
+            for ((sum, base), acc) in chunk_sums.iter_mut().zip(chunk_base).zip(&acc) {
+                *sum = [base[0] + acc[0], base[1] + acc[1], base[2] + acc[2]];
             }
         }
     }
@@ -499,6 +565,42 @@ mod tests {
                     assert_eq!(film.sums()[(y * 43 + x) as usize], want, "{file} {sampler}: pixel ({x}, {y})");
                 }
             }
+        }
+    }
+
+    /// The path tracer's packets give the film what one path at a time gives, bit for bit: the Cornell box
+    /// with a partial packet at each row's end and passes of several samples, for each sampler.
+    #[test]
+    fn path_bands_sum_what_single_paths_sum() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/cornell.toml");
+        for sampler in ["sobol", "stratified", "independent"] {
+            let toml = std::fs::read_to_string(path).unwrap();
+            let toml = toml.replacen("[render]\n", &format!("[render]\nsampler = \"{sampler}\"\n"), 1);
+            let overrides = Overrides { width: Some(43), height: Some(17), spp: Some(9), seed: None };
+            let scene = load_str("cornell.toml", &toml, SceneFormat::Toml, &overrides).unwrap();
+            let Integrator::Path(settings) = scene.integrator else { panic!("the Cornell box is path traced") };
+            let mut film = Film::new(43, 17);
+            let report = render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+            assert_eq!(report.passes, 9, "passes of one sample each");
+            let strata = PixelStrata::new(9);
+            let mut rays = 0;
+            for y in 0..17u32 {
+                for x in 0..43u32 {
+                    let key = pixel_key(scene.settings.seed, u64::from(y) * 43 + u64::from(x));
+                    let mut want = [0.0f64; 3];
+                    for s in 0..9 {
+                        let (mut sampler, offset) = pixel_sample(&scene, &strata, key, s);
+                        let ray = scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + offset);
+                        let r = path::li(&scene, &ray, &mut sampler, &settings);
+                        rays += u64::from(r.rays);
+                        for (w, c) in want.iter_mut().zip(r.value.to_array()) {
+                            *w += f64::from(c);
+                        }
+                    }
+                    assert_eq!(film.sums()[(y * 43 + x) as usize], want, "{sampler}: pixel ({x}, {y})");
+                }
+            }
+            assert_eq!(report.rays, rays, "{sampler}");
         }
     }
 }

@@ -77,6 +77,7 @@ binary!(F32s, BitOr, bitor);
 binary!(U32s, Add, add);
 binary!(U32s, Sub, sub);
 binary!(U32s, BitAnd, bitand);
+binary!(U32s, BitOr, bitor);
 
 /// Lane-wise comparisons, half by half, returning masks.
 macro_rules! comparisons {
@@ -172,6 +173,26 @@ impl F32s {
     #[inline(always)]
     pub fn abs(self) -> Self {
         each!(F32s, self, |h| h.abs())
+    }
+
+    /// `if self > o { self } else { o }`, lane by lane: glam's maximum, and `f32::max` where `o` is not
+    /// NaN and the two are not zeros of opposite signs.
+    #[inline(always)]
+    pub fn max(self, o: Self) -> Self {
+        self.simd_gt(o).select(self, o)
+    }
+
+    /// `if self < o { self } else { o }`, lane by lane: `f32::min` where `o` is not NaN and the two are
+    /// not zeros of opposite signs.
+    #[inline(always)]
+    pub fn min(self, o: Self) -> Self {
+        self.simd_lt(o).select(self, o)
+    }
+
+    /// `1` with the sign of each lane (of −0 too), as `1f32.copysign(x)`.
+    #[inline(always)]
+    pub fn signum_of_bits(self) -> Self {
+        F32s::from_bits((self.to_bits() & U32s::splat(0x8000_0000)) | U32s::splat(1f32.to_bits()))
     }
 
     /// Rounded toward zero.
@@ -361,6 +382,18 @@ impl Vec3s {
     #[inline(always)]
     pub fn select(mask: Mask, a: Self, b: Self) -> Self {
         Vec3s { x: select(mask, a.x, b.x), y: select(mask, a.y, b.y), z: select(mask, a.z, b.z) }
+    }
+
+    /// [`Vec3::max_element`]: `x.max(y.max(z))`.
+    #[inline(always)]
+    pub fn max_element(self) -> F32s {
+        self.x.max(self.y.max(self.z))
+    }
+
+    /// The lanes whose components are all finite (`Vec3::is_finite`).
+    #[inline(always)]
+    pub fn is_finite(self) -> Mask {
+        self.x.is_finite() & self.y.is_finite() & self.z.is_finite()
     }
 
     /// The lanes where any component differs from `o`'s (`Vec3 != Vec3`).

@@ -232,7 +232,7 @@ pub fn li_packet(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::scene::{Overrides, SceneFormat, load_str};
 
@@ -311,7 +311,7 @@ mod tests {
 
     /// A scene of many shapes and materials, lit by `lights`: eight spheres put the top level's BVH to
     /// work; a triangle and a transformed sphere take the one-lane fallback; rays over the horizon miss.
-    fn mixed_scene(lights: &str) -> String {
+    pub(crate) fn mixed_scene(lights: &str) -> String {
         let mut toml = format!(
             r#"
             [render]

@@ -2,6 +2,7 @@
 
 pub mod aov;
 pub mod direct;
+pub mod lanes;
 pub mod path;
 
 pub use path::{PathSettings, Strategy};

@@ -24,6 +24,7 @@ use crate::color::Rgb;
 use crate::distribution::Distribution1D;
 use crate::geometry::{PrimHit, Shape, Transform};
 use crate::math::{Frame, square_to_concentric_disk, square_to_uniform_sphere};
+use crate::simd::{F32s, Mask, Vec3s, splat_mask};
 use glam::{Vec2, Vec3};
 use std::f32::consts::{PI, TAU};
 
@@ -114,6 +115,22 @@ impl AreaLight {
     pub fn power(&self) -> Rgb {
         let sides = if self.two_sided { 2.0 } else { 1.0 };
         self.radiance * (sides * PI * self.area)
+    }
+
+    /// The light as [`QuadEmitter::sample_li_lanes`] samples it, when it is an untransformed quad.
+    pub fn quad_emitter(&self) -> Option<QuadEmitter> {
+        match (&self.shape, &self.transform) {
+            (Shape::Quad(q), None) => Some(QuadEmitter {
+                corner: q.corner(),
+                edge_u: q.edge_u(),
+                edge_v: q.edge_v(),
+                normal: q.normal(),
+                pdf_area: self.pdf_area(q.normal()),
+                radiance: self.radiance,
+                two_sided: self.two_sided,
+            }),
+            _ => None,
+        }
     }
 
     /// A point of the light as seen from `p`, drawn with `u`.
@@ -542,5 +559,56 @@ mod tests {
         let above = light.sample_li(Vec3::new(0.0, 2.0, 0.0), Vec2::splat(0.5)).unwrap();
         let below = light.sample_li(Vec3::ZERO, Vec2::splat(0.5)).unwrap();
         assert!((above.pdf - below.pdf).abs() < 1e-6 * below.pdf);
+    }
+}
+
+/// An untransformed quad light, for sampling lane-wise.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QuadEmitter {
+    corner: Vec3,
+    edge_u: Vec3,
+    edge_v: Vec3,
+    normal: Vec3,
+    pdf_area: f32,
+    radiance: Rgb,
+    two_sided: bool,
+}
+
+/// Light samples lane-wise.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LaneLightSamples {
+    /// The lanes with a sample ([`AreaLight::sample_li`] returned one).
+    pub exists: Mask,
+    /// Unit directions toward the light.
+    pub wi: Vec3s,
+    /// Distances to the sampled points.
+    pub distance: F32s,
+    /// Radiance arriving from them.
+    pub radiance: Vec3s,
+    /// Solid-angle densities.
+    pub pdf: F32s,
+}
+
+impl QuadEmitter {
+    /// [`AreaLight::sample_li`] from the points `p` with the numbers `(ux, uy)`, lane by lane: the same
+    /// values bit for bit.
+    #[inline(always)]
+    pub fn sample_li_lanes(&self, p: Vec3s, ux: F32s, uy: F32s) -> LaneLightSamples {
+        // Quad::point, then sample_li's steps.
+        let q = Vec3s::splat(self.corner) + Vec3s::splat(self.edge_u) * ux + Vec3s::splat(self.edge_v) * uy;
+        let to_light = q - p;
+        let d2 = to_light.dot(to_light);
+        let distance = d2.sqrt();
+        let wi = to_light / distance;
+        let cos = -wi.dot1(self.normal);
+        let cos_light = if self.two_sided { cos.abs() } else { cos };
+        let exists = d2.simd_ne(F32s::ZERO) & cos_light.simd_gt(F32s::ZERO) & splat_mask(self.pdf_area > 0.0);
+        LaneLightSamples {
+            exists,
+            wi,
+            distance,
+            radiance: Vec3s::splat(self.radiance),
+            pdf: F32s::splat(self.pdf_area) * d2 / cos_light,
+        }
     }
 }

@@ -11,7 +11,7 @@ mod environment;
 mod point;
 mod spot;
 
-pub use area::{AreaLight, sample_area};
+pub use area::{AreaLight, LaneLightSamples, QuadEmitter, sample_area};
 pub use directional::DirectionalLight;
 pub use environment::{EnvironmentImage, EnvironmentLight, EnvironmentMap};
 pub use point::PointLight;

@@ -218,6 +218,9 @@ pub struct TopLevel {
     unbounded: Vec<u32>,
     /// Blocks of spheres, quads and disks, with the object of each lane (`u32::MAX` when unused).
     blocks: Vec<(ShapeBlock, [u32; BLOCK_SHAPES])>,
+    /// The blocks' objects, block by block and lane by lane: the packet searches test them one by one
+    /// against all their rays at once, in the order that keeps the blocks' choice among equal distances.
+    blocked: Vec<u32>,
 }
 
 impl TopLevel {
@@ -236,7 +239,7 @@ impl TopLevel {
             }
         }
         if boxes.len() <= LINEAR_TOP_LEVEL {
-            return TopLevel { bvh: Bvh::default(), bounded: ids, unbounded, blocks: Vec::new() };
+            return TopLevel { bvh: Bvh::default(), bounded: ids, unbounded, blocks: Vec::new(), blocked: Vec::new() };
         }
         let blockable = |i: u32| {
             let o = &objects[i as usize];
@@ -247,14 +250,15 @@ impl TopLevel {
         } else {
             Vec::new()
         };
+        let blocked = blocks.iter().flat_map(|(_, lanes)| lanes.iter().copied().filter(|&i| i != u32::MAX)).collect();
         let (boxes, ids): (Vec<Aabb>, Vec<u32>) =
             boxes.into_iter().zip(ids).filter(|&(_, i)| blocks.is_empty() || !blockable(i)).unzip();
         if ids.is_empty() {
-            return TopLevel { bvh: Bvh::default(), bounded: ids, unbounded, blocks };
+            return TopLevel { bvh: Bvh::default(), bounded: ids, unbounded, blocks, blocked };
         }
         let bvh = Bvh::build_with_leaf_size(&boxes, 1);
         let bounded = bvh.primitive_order().iter().map(|&k| ids[k as usize]).collect();
-        TopLevel { bvh, bounded, unbounded, blocks }
+        TopLevel { bvh, bounded, unbounded, blocks, blocked }
     }
 
     /// The objects `ids` in blocks of one kind each, in increasing object order within a block.
@@ -533,7 +537,8 @@ impl Scene {
     #[inline(always)]
     pub fn nearest_packet(&self, rays: &Rays, t_max: F32s) -> PacketHits {
         let mut hits = PacketHits { t: t_max, object: U32s::splat(u32::MAX), scalar: None };
-        for i in self.linear_objects() {
+        // The blocks' shapes all have a packet form.
+        for i in self.linear_objects().chain(self.top_level.blocked.iter().copied()) {
             let o = &self.objects[i as usize];
             match Self::packet_distances(o, rays, hits.t) {
                 Some(t) => {
@@ -547,8 +552,8 @@ impl Scene {
                 None => hits = self.nearest_one_by_one(i, rays, t_max, hits),
             }
         }
-        if !self.top_level.blocks.is_empty() || !self.top_level.bvh.is_empty() {
-            hits = self.nearest_top_level_one_by_one(rays, t_max, hits);
+        if !self.top_level.bvh.is_empty() {
+            hits = self.nearest_bvh_one_by_one(rays, t_max, hits);
         }
         hits
     }
@@ -566,14 +571,13 @@ impl Scene {
         hits
     }
 
-    /// [`Scene::nearest_packet`]'s search of the top level's shape blocks and BVH, one lane at a time.
+    /// [`Scene::nearest_packet`]'s search of the top level's BVH, one lane at a time.
     #[inline(never)]
-    fn nearest_top_level_one_by_one(&self, rays: &Rays, t_max: F32s, mut hits: PacketHits) -> PacketHits {
+    fn nearest_bvh_one_by_one(&self, rays: &Rays, t_max: F32s, mut hits: PacketHits) -> PacketHits {
         for lane in (0..LANES).filter(|&l| t_max.as_array()[l] > 0.0) {
             let ray = rays.get(lane);
             let mut found = hits.get(lane);
             let mut t = hits.t.as_array()[lane];
-            self.intersect_blocks(&ray, &mut t, &mut found);
             self.intersect_bvh(&ray, &mut t, &mut found);
             if let Some((i, h)) = found {
                 hits.set(lane, i, h);
@@ -596,21 +600,21 @@ impl Scene {
     #[inline(always)]
     pub fn occluded_packet(&self, rays: &Rays, t_max: F32s) -> Mask {
         let mut blocked = Mask::ZERO;
-        for i in self.linear_objects() {
+        for i in self.linear_objects().chain(self.top_level.blocked.iter().copied()) {
             let o = &self.objects[i as usize];
             match Self::packet_distances(o, rays, t_max) {
                 Some(t) => blocked |= t.simd_lt(F32s::splat(f32::INFINITY)),
                 None => blocked = self.occluded_one_by_one(Some(o), rays, t_max, blocked),
             }
         }
-        if !self.top_level.bvh.is_empty() || !self.top_level.blocks.is_empty() {
+        if !self.top_level.bvh.is_empty() {
             blocked = self.occluded_one_by_one(None, rays, t_max, blocked);
         }
         blocked
     }
 
     /// [`Scene::occluded_packet`]'s test of object `o` (which has no packet form), or with `None` of the
-    /// top level's shape blocks and BVH, one lane at a time on the lanes not yet `blocked`.
+    /// top level's BVH, one lane at a time on the lanes not yet `blocked`.
     #[inline(never)]
     fn occluded_one_by_one(&self, o: Option<&Object>, rays: &Rays, t_max: F32s, blocked: Mask) -> Mask {
         let mut out = to_bools(blocked);
@@ -620,7 +624,7 @@ impl Scene {
                 let ray = rays.get(lane);
                 *blocked = match o {
                     Some(o) => o.occluded(&ray, t_max),
-                    None => self.occluded_blocks(&ray, t_max) || self.occluded_bvh(&ray, t_max),
+                    None => self.occluded_bvh(&ray, t_max),
                 };
             }
         }

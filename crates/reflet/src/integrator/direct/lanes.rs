@@ -10,58 +10,20 @@
 //! [`super::li`], in the same order, so the values are equal bit for bit (the tests check it).
 
 use super::{SHADOW_EPSILON, Shading};
-use crate::bsdf::Bsdf;
-use crate::color::Rgb;
-use crate::geometry::Shape;
 use crate::geometry::packet::{LANES, Rays};
 use crate::integrator::Radiance;
+use crate::integrator::lanes::{LaneObjects, LaneSurfaces, ObjectLanes};
 use crate::light::{DeltaSamples, Light};
 use crate::math::offset_ray_origins;
 use crate::scene::Scene;
-use crate::simd::{F32s, Mask, U32s, Vec3s, first_lanes, from_bools, select, select_u32, splat_mask, to_bools};
-use glam::{Vec2, Vec3};
+use crate::simd::{F32s, Mask, U32s, Vec3s, first_lanes, from_bools, select, select_u32, to_bools};
+use glam::Vec2;
 
-/// What the lane-wise shading needs of an object.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct LaneObject {
-    /// Whether its hits are shaded lane-wise (else by the scalar [`Shading`]).
-    fast: bool,
-    /// A sphere (else a flat shape).
-    sphere: bool,
-    /// The sphere's centre, or the flat shape's normal.
-    a: Vec3,
-    /// The sphere's radius.
-    radius: f32,
-    /// The Lambert BSDF's constant value.
-    f: Rgb,
-}
-
-impl LaneObject {
-    fn new(scene: &Scene, object: &crate::scene::Object) -> Self {
-        let material = &scene.materials[object.material as usize];
-        let f = match material.bsdf {
-            // Lambert's value does not depend on the directions (its callers check that both are above
-            // the surface).
-            Bsdf::Lambert(l) if !material.is_textured() => l.eval(Vec3::Z, Vec3::Z),
-            _ => return LaneObject::default(),
-        };
-        let (sphere, a, radius) = match &object.shape {
-            Shape::Sphere(s) => (true, s.center, s.radius),
-            Shape::Plane(s) => (false, s.normal, 0.0),
-            Shape::Quad(s) => (false, s.normal(), 0.0),
-            Shape::Disk(s) => (false, s.normal, 0.0),
-            Shape::Triangle(_) | Shape::Mesh(_) => return LaneObject::default(),
-        };
-        let fast = object.transform.is_none() && object.light.is_none();
-        LaneObject { fast, sphere, a, radius, f }
-    }
-}
-
-/// A scene's objects as the lane-wise shading sees them; built once per render.
+/// A scene's objects as the lane-wise shading sees them, for a scene lit by delta lights only; built
+/// once per render.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DeltaLanes {
-    /// One per object, and a last one (not fast) for the lanes that miss.
-    objects: Vec<LaneObject>,
+    objects: ObjectLanes,
 }
 
 impl DeltaLanes {
@@ -71,80 +33,7 @@ impl DeltaLanes {
         if !scene.lights.iter().all(Light::is_delta) || scene.environment.is_some() {
             return None;
         }
-        let mut objects: Vec<LaneObject> = scene.objects.iter().map(|o| LaneObject::new(scene, o)).collect();
-        objects.push(LaneObject::default());
-        Some(DeltaLanes { objects })
-    }
-
-    /// The objects of the lanes (`u32::MAX` for a miss), field by field.
-    #[inline(always)]
-    fn gather(&self, object: U32s) -> LaneObjects {
-        let miss = self.objects.len() - 1;
-        if miss > SELECTED_OBJECTS {
-            let object = object.to_array();
-            return LaneObjects::from_lanes(|i| &self.objects[(object[i] as usize).min(miss)]);
-        }
-        // Few objects: each one's fields are selected into the lanes that hit it.
-        let mut g = LaneObjects::splat(&self.objects[miss]);
-        for (k, o) in self.objects[..miss].iter().enumerate() {
-            g.select(F32s::from_bits(object.simd_eq(U32s::splat(k as u32))), o);
-        }
-        g
-    }
-}
-
-/// Up to this many objects, [`DeltaLanes::gather`] selects rather than loads.
-const SELECTED_OBJECTS: usize = 8;
-
-/// [`LaneObject`]s lane-wise.
-struct LaneObjects {
-    fast: Mask,
-    sphere: Mask,
-    a: Vec3s,
-    radius: F32s,
-    f: Vec3s,
-}
-
-impl LaneObjects {
-    /// Lane `i` is `object(i)`.
-    #[inline(always)]
-    fn from_lanes<'a>(object: impl Fn(usize) -> &'a LaneObject) -> Self {
-        let objects: [&LaneObject; LANES] = std::array::from_fn(object);
-        let (mut a, mut f) = (Vec3s::default(), Vec3s::default());
-        for (i, o) in objects.iter().enumerate() {
-            a.set_lane(i, o.a);
-            f.set_lane(i, o.f);
-        }
-        LaneObjects {
-            fast: from_bools(&objects.map(|o| o.fast)),
-            sphere: from_bools(&objects.map(|o| o.sphere)),
-            a,
-            radius: F32s::new(objects.map(|o| o.radius)),
-            f,
-        }
-    }
-
-    /// Every lane `o`.
-    #[inline(always)]
-    fn splat(o: &LaneObject) -> Self {
-        LaneObjects {
-            fast: splat_mask(o.fast),
-            sphere: splat_mask(o.sphere),
-            a: Vec3s::splat(o.a),
-            radius: F32s::splat(o.radius),
-            f: Vec3s::splat(o.f),
-        }
-    }
-
-    /// The lanes of `this` become `o`.
-    #[inline(always)]
-    fn select(&mut self, this: Mask, o: &LaneObject) {
-        let o = LaneObjects::splat(o);
-        self.fast = select(this, o.fast, self.fast);
-        self.sphere = select(this, o.sphere, self.sphere);
-        self.a = Vec3s::select(this, o.a, self.a);
-        self.radius = select(this, o.radius, self.radius);
-        self.f = Vec3s::select(this, o.f, self.f);
+        Some(DeltaLanes { objects: ObjectLanes::new(scene) })
     }
 }
 
@@ -196,7 +85,7 @@ pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &Rays, lanes: usize) -> LaneR
     let t_max = select(first_lanes(lanes), F32s::splat(f32::INFINITY), F32s::ZERO);
     let hits = scene.nearest_packet(rays, t_max);
     let hit = hits.hit();
-    let objects = delta.gather(hits.object);
+    let objects = delta.objects.gather(hits.object);
     let surfaces = surfaces(rays, hits.t, &objects);
     let mut value = Vec3s::default();
     let mut count = U32s::splat(1);
@@ -242,18 +131,12 @@ pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &Rays, lanes: usize) -> LaneR
 }
 
 /// The hit points, viewer-facing normals, shadow-ray origins and cos θo of every lane at distance `t`,
-/// as [`Shape::surface`] and [`Shading::new`] compute them for the lanes' `objects`.
+/// as [`Shape::surface`](crate::geometry::Shape::surface) and [`Shading::new`] compute them for the
+/// lanes' `objects`.
 #[inline(always)]
 fn surfaces(rays: &Rays, t: F32s, o: &LaneObjects) -> Surfaces {
-    let d = rays.dir;
-    let at = rays.origin + d * t;
-    // Sphere::project, then Sphere::normal_at.
-    let from_center = at - o.a;
-    let on_sphere = o.a + from_center * (o.radius / from_center.length());
-    let sphere_normal = (on_sphere - o.a).normalize();
-    let point = Vec3s::select(o.sphere, on_sphere, at);
-    let n = Vec3s::select(o.sphere, sphere_normal, o.a);
-    let wo = -d;
+    let LaneSurfaces { point, normal: n } = o.surfaces(rays, t);
+    let wo = -rays.dir;
     let n = Vec3s::select(n.dot(wo).simd_lt(F32s::ZERO), -n, n);
     Surfaces {
         point,
@@ -307,7 +190,7 @@ impl DeltaLanes {
     /// How many of the first `lanes` lanes of `rays` [`li`] shades lane-wise (the tests' coverage).
     pub(super) fn lane_wise(&self, scene: &Scene, rays: &Rays, lanes: usize) -> usize {
         let t_max = select(first_lanes(lanes), F32s::splat(f32::INFINITY), F32s::ZERO);
-        let objects = self.gather(scene.nearest_packet(rays, t_max).object);
+        let objects = self.objects.gather(scene.nearest_packet(rays, t_max).object);
         to_bools(objects.fast).iter().filter(|&&fast| fast).count()
     }
 }

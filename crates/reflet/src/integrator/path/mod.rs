@@ -10,12 +10,15 @@
 //! min(1, max throughput) and are reweighted (Russian roulette, Arvo & Kirk 1990), which keeps the
 //! estimate unbiased. Nothing is clamped unless the labelled, biased `clamp` is set.
 
+pub mod lanes;
+
 use super::Radiance;
+use crate::bsdf::Lobe;
 use crate::color::Rgb;
 use crate::geometry::Ray;
 use crate::math::{Frame, offset_ray_origin};
 use crate::sampling::SampleStream;
-use crate::scene::Scene;
+use crate::scene::{Hit, Scene};
 use glam::Vec3;
 
 /// Shadow rays stop this fraction short of the light, so that they never hit the light's own surface.
@@ -55,58 +58,88 @@ pub fn power_heuristic(a: f32, b: f32) -> f32 {
 
 /// What the previous vertex knew when it sampled the BSDF: where it was and with which density, to
 /// weigh an emitter the new ray hits.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct BsdfVertex {
     point: Vec3,
     pdf: f32,
     delta: bool,
 }
 
-/// Radiance along a camera ray.
-pub fn li(scene: &Scene, camera_ray: &Ray, sampler: &mut SampleStream, settings: &PathSettings) -> Radiance {
-    let mut value = Rgb::ZERO;
-    let mut throughput = Rgb::ONE;
-    let mut ray = *camera_ray;
-    let mut rays = 0;
-    let mut previous: Option<BsdfVertex> = None;
-    let use_nee = settings.strategy != Strategy::BsdfOnly;
+/// A path under way: what it has gathered, what it carries, and how it got here.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PathState {
+    value: Rgb,
+    throughput: Rgb,
+    /// Rays traced so far.
+    rays: u32,
+    /// The vertex the current ray left by BSDF sampling (`None` for the camera ray).
+    previous: Option<BsdfVertex>,
+}
 
-    for depth in 0..=settings.max_depth {
-        rays += 1;
-        let hit = scene.intersect(&ray, f32::INFINITY);
-        let Some(hit) = hit else {
-            match scene.environment {
-                Some(env) => {
-                    let le = scene.escaped(ray.dir);
-                    let w = emitter_weight(scene, settings, previous, || {
-                        scene.light_probability(env) * scene.lights[env as usize].pdf_li_at_infinity(ray.dir)
-                    });
-                    value += throughput * le * w;
-                }
-                // Camera rays that leave see the background; it lights nothing.
-                None if depth == 0 => value += scene.background,
-                None => {}
+/// A shadow ray, and what reaches the path if nothing lies along it.
+#[derive(Clone, Copy, Debug)]
+struct ShadowTest {
+    ray: Ray,
+    t_max: f32,
+    contribution: Rgb,
+}
+
+/// What a vertex did: the shadow ray of its light sample, if any, and the ray the path continues
+/// along, if it does.
+struct Scattered {
+    shadow: Option<ShadowTest>,
+    next: Option<Ray>,
+}
+
+impl PathState {
+    const START: PathState = PathState { value: Rgb::ZERO, throughput: Rgb::ONE, rays: 0, previous: None };
+
+    /// The current `ray`, the path's `depth`-th segment, left the scene.
+    fn escape(&mut self, scene: &Scene, settings: &PathSettings, ray: &Ray, depth: u32) {
+        match scene.environment {
+            Some(env) => {
+                let le = scene.escaped(ray.dir);
+                let w = emitter_weight(settings, self.previous, || {
+                    scene.light_probability(env) * scene.lights[env as usize].pdf_li_at_infinity(ray.dir)
+                });
+                self.value += self.throughput * le * w;
             }
-            break;
-        };
+            // Camera rays that leave see the background; it lights nothing.
+            None if depth == 0 => self.value += scene.background,
+            None => {}
+        }
+    }
+
+    /// The vertex where the path's `depth`-th segment `ray` found `hit`: its emission, then (below the
+    /// last segment) a light sample and the BSDF sample that continues the path.
+    fn scatter(
+        &mut self,
+        scene: &Scene,
+        settings: &PathSettings,
+        ray: &Ray,
+        hit: &Hit,
+        depth: u32,
+        sampler: &mut SampleStream,
+    ) -> Scattered {
+        let mut shadow = None;
         let object = &scene.objects[hit.object as usize];
         let wo_world = -ray.dir;
         if let Some(light) = object.light {
             let le = scene.emitted(light, hit.normal, wo_world);
             if le != Rgb::ZERO {
-                let w = emitter_weight(scene, settings, previous, || {
-                    let p = previous.map_or(ray.origin, |v| v.point);
+                let w = emitter_weight(settings, self.previous, || {
+                    let p = self.previous.map_or(ray.origin, |v| v.point);
                     scene.light_probability(light) * scene.lights[light as usize].pdf_li_at(p, hit.point, hit.normal)
                 });
-                value += throughput * le * w;
+                self.value += self.throughput * le * w;
             }
         }
 
         // The last segment only looks for emitters; it scatters no further.
         if depth == settings.max_depth {
-            break;
+            return Scattered { shadow, next: None };
         }
-        let shading = scene.shading(&hit);
+        let shading = scene.shading(hit);
         let bsdf = shading.bsdf;
         // Two-sided opaque surfaces turn both normals to the viewer; glass keeps the shape's, whose
         // side tells inside from outside. The BSDF works in the shading frame; offsets and leak tests use
@@ -120,6 +153,7 @@ pub fn li(scene: &Scene, camera_ray: &Ray, sampler: &mut SampleStream, settings:
         let wo = frame.to_local(wo_world);
 
         // Next-event estimation: one light, chosen by power.
+        let use_nee = settings.strategy != Strategy::BsdfOnly;
         if use_nee
             && !bsdf.is_delta()
             && let Some(selection) = &scene.light_selection
@@ -141,12 +175,12 @@ pub fn li(scene: &Scene, camera_ray: &Ray, sampler: &mut SampleStream, settings:
                         (true, _) | (false, Strategy::LightOnly) => 1.0,
                         _ => power_heuristic(light_pdf, bsdf_pdf),
                     };
-                    rays += 1;
-                    let shadow =
-                        Ray { origin: offset_ray_origin(hit.point, side_normal(hit.normal, ls.wi)), dir: ls.wi };
-                    if !scene.occluded(&shadow, ls.distance * (1.0 - SHADOW_EPSILON)) {
-                        value += throughput * f * ls.radiance * (wi.z.abs() * w / light_pdf);
-                    }
+                    self.rays += 1;
+                    shadow = Some(ShadowTest {
+                        ray: Ray { origin: offset_ray_origin(hit.point, side_normal(hit.normal, ls.wi)), dir: ls.wi },
+                        t_max: ls.distance * (1.0 - SHADOW_EPSILON),
+                        contribution: self.throughput * f * ls.radiance * (wi.z.abs() * w / light_pdf),
+                    });
                 }
             }
         } else if use_nee {
@@ -158,32 +192,60 @@ pub fn li(scene: &Scene, camera_ray: &Ray, sampler: &mut SampleStream, settings:
         // Continue the path by sampling the BSDF.
         let uc = sampler.next_1d();
         let u = sampler.next_2d();
-        let Some(s) = bsdf.sample(wo, uc, u) else { break };
+        let Some(s) = bsdf.sample(wo, uc, u) else { return Scattered { shadow, next: None } };
         let wi_world = frame.to_world(s.wi);
-        throughput *= s.weight;
-        previous =
-            Some(BsdfVertex { point: hit.point, pdf: s.pdf, delta: s.lobe.contains(crate::bsdf::Lobe::SPECULAR) });
-        if throughput == Rgb::ZERO {
-            break;
+        self.throughput *= s.weight;
+        self.previous = Some(BsdfVertex { point: hit.point, pdf: s.pdf, delta: s.lobe.contains(Lobe::SPECULAR) });
+        if self.throughput == Rgb::ZERO {
+            return Scattered { shadow, next: None };
         }
         if depth + 1 >= settings.rr_depth {
-            let survive = throughput.max_element().min(1.0);
+            let survive = self.throughput.max_element().min(1.0);
             if sampler.next_1d() >= survive {
-                break;
+                return Scattered { shadow, next: None };
             }
-            throughput /= survive;
+            self.throughput /= survive;
         }
-        ray =
+        let next =
             Ray { origin: offset_ray_origin(hit.point, side_normal(hit.normal, wi_world)), dir: wi_world.normalize() };
+        Scattered { shadow, next: Some(next) }
     }
 
-    if let Some(c) = settings.clamp {
-        let m = value.max_element();
-        if m > c {
-            value *= c / m;
+    /// The path's estimate, clamped if the settings ask for it.
+    fn finish(self, settings: &PathSettings) -> Radiance {
+        let mut value = self.value;
+        if let Some(c) = settings.clamp {
+            let m = value.max_element();
+            if m > c {
+                value *= c / m;
+            }
+        }
+        Radiance { value, rays: self.rays }
+    }
+}
+
+/// Radiance along a camera ray.
+pub fn li(scene: &Scene, camera_ray: &Ray, sampler: &mut SampleStream, settings: &PathSettings) -> Radiance {
+    let mut path = PathState::START;
+    let mut ray = *camera_ray;
+    for depth in 0..=settings.max_depth {
+        path.rays += 1;
+        let Some(hit) = scene.intersect(&ray, f32::INFINITY) else {
+            path.escape(scene, settings, &ray, depth);
+            break;
+        };
+        let step = path.scatter(scene, settings, &ray, &hit, depth, sampler);
+        if let Some(s) = step.shadow
+            && !scene.occluded(&s.ray, s.t_max)
+        {
+            path.value += s.contribution;
+        }
+        match step.next {
+            Some(next) => ray = next,
+            None => break,
         }
     }
-    Radiance { value, rays }
+    path.finish(settings)
 }
 
 /// The geometric normal turned to the side `w` leaves on, to offset a new ray's origin.
@@ -195,13 +257,7 @@ fn side_normal(n: Vec3, w: Vec3) -> Vec3 {
 /// The MIS weight of an emitter reached by the BSDF-sampled ray from `previous`; `light_pdf` is the
 /// density with which NEE would have chosen the same point (pick probability included).
 #[inline]
-fn emitter_weight(
-    scene: &Scene,
-    settings: &PathSettings,
-    previous: Option<BsdfVertex>,
-    light_pdf: impl FnOnce() -> f32,
-) -> f32 {
-    let _ = scene;
+fn emitter_weight(settings: &PathSettings, previous: Option<BsdfVertex>, light_pdf: impl FnOnce() -> f32) -> f32 {
     match previous {
         // Seen from the camera, or through a delta lobe: NEE could not have found it.
         None => 1.0,

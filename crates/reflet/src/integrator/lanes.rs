@@ -1,0 +1,163 @@
+//! What the integrators' lane-wise kernels share: the scene's objects as those kernels see them
+//! ([`ObjectLanes`]), gathered into the lanes of a packet ([`LaneObjects`]), and the hit points and
+//! normals those objects give ([`LaneSurfaces`]).
+//!
+//! An object is shaded lane-wise ("fast") when it is an untransformed sphere or flat shape (plane, quad,
+//! disk) with a constant Lambert BSDF that emits nothing; the integrators take the other hits one lane at
+//! a time through their scalar code.
+
+use crate::bsdf::Bsdf;
+use crate::color::Rgb;
+use crate::geometry::Shape;
+use crate::geometry::packet::{LANES, Rays};
+use crate::scene::{Object, Scene};
+use crate::simd::{F32s, Mask, U32s, Vec3s, from_bools, select, splat_mask};
+use glam::Vec3;
+
+/// What the lane-wise shading needs of an object.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct LaneObject {
+    /// Whether its hits are shaded lane-wise.
+    fast: bool,
+    /// A sphere (else a flat shape).
+    sphere: bool,
+    /// The sphere's centre, or the flat shape's normal.
+    a: Vec3,
+    /// The sphere's radius.
+    radius: f32,
+    /// The Lambert BSDF's constant value.
+    f: Rgb,
+}
+
+impl LaneObject {
+    fn new(scene: &Scene, object: &Object) -> Self {
+        let material = &scene.materials[object.material as usize];
+        let f = match material.bsdf {
+            // Lambert's value does not depend on the directions (its callers check that both are above
+            // the surface).
+            Bsdf::Lambert(l) if !material.is_textured() => l.eval(Vec3::Z, Vec3::Z),
+            _ => return LaneObject::default(),
+        };
+        let (sphere, a, radius) = match &object.shape {
+            Shape::Sphere(s) => (true, s.center, s.radius),
+            Shape::Plane(s) => (false, s.normal, 0.0),
+            Shape::Quad(s) => (false, s.normal(), 0.0),
+            Shape::Disk(s) => (false, s.normal, 0.0),
+            Shape::Triangle(_) | Shape::Mesh(_) => return LaneObject::default(),
+        };
+        let fast = object.transform.is_none() && object.light.is_none();
+        LaneObject { fast, sphere, a, radius, f }
+    }
+}
+
+/// A scene's objects as the lane-wise shading sees them; built once per render.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectLanes {
+    /// One per object, and a last one (not fast) for the lanes that miss.
+    objects: Vec<LaneObject>,
+}
+
+/// Up to this many objects, [`ObjectLanes::gather`] selects rather than loads.
+const SELECTED_OBJECTS: usize = 8;
+
+impl ObjectLanes {
+    /// The lane-wise view of `scene`'s objects.
+    pub fn new(scene: &Scene) -> Self {
+        let mut objects: Vec<LaneObject> = scene.objects.iter().map(|o| LaneObject::new(scene, o)).collect();
+        objects.push(LaneObject::default());
+        ObjectLanes { objects }
+    }
+
+    /// The objects of the lanes (`u32::MAX` for a miss), field by field.
+    #[inline(always)]
+    pub fn gather(&self, object: U32s) -> LaneObjects {
+        let miss = self.objects.len() - 1;
+        if miss > SELECTED_OBJECTS {
+            let object = object.to_array();
+            return LaneObjects::from_lanes(|i| &self.objects[(object[i] as usize).min(miss)]);
+        }
+        // Few objects: each one's fields are selected into the lanes that hit it.
+        let mut g = LaneObjects::splat(&self.objects[miss]);
+        for (k, o) in self.objects[..miss].iter().enumerate() {
+            g.select(F32s::from_bits(object.simd_eq(U32s::splat(k as u32))), o);
+        }
+        g
+    }
+}
+
+/// [`ObjectLanes`]' objects in the lanes of a packet.
+pub struct LaneObjects {
+    /// The lanes shaded lane-wise.
+    pub fast: Mask,
+    sphere: Mask,
+    a: Vec3s,
+    radius: F32s,
+    /// The Lambert BSDF's constant value (meaningful on the fast lanes).
+    pub f: Vec3s,
+}
+
+impl LaneObjects {
+    /// Lane `i` is `object(i)`.
+    #[inline(always)]
+    fn from_lanes<'a>(object: impl Fn(usize) -> &'a LaneObject) -> Self {
+        let objects: [&LaneObject; LANES] = std::array::from_fn(object);
+        let (mut a, mut f) = (Vec3s::default(), Vec3s::default());
+        for (i, o) in objects.iter().enumerate() {
+            a.set_lane(i, o.a);
+            f.set_lane(i, o.f);
+        }
+        LaneObjects {
+            fast: from_bools(&objects.map(|o| o.fast)),
+            sphere: from_bools(&objects.map(|o| o.sphere)),
+            a,
+            radius: F32s::new(objects.map(|o| o.radius)),
+            f,
+        }
+    }
+
+    /// Every lane `o`.
+    #[inline(always)]
+    fn splat(o: &LaneObject) -> Self {
+        LaneObjects {
+            fast: splat_mask(o.fast),
+            sphere: splat_mask(o.sphere),
+            a: Vec3s::splat(o.a),
+            radius: F32s::splat(o.radius),
+            f: Vec3s::splat(o.f),
+        }
+    }
+
+    /// The lanes of `this` become `o`.
+    #[inline(always)]
+    fn select(&mut self, this: Mask, o: &LaneObject) {
+        let o = LaneObjects::splat(o);
+        self.fast = select(this, o.fast, self.fast);
+        self.sphere = select(this, o.sphere, self.sphere);
+        self.a = Vec3s::select(this, o.a, self.a);
+        self.radius = select(this, o.radius, self.radius);
+        self.f = Vec3s::select(this, o.f, self.f);
+    }
+
+    /// The points at distance `t` along `rays` on these objects and their geometric normals, as
+    /// [`Shape::surface`] computes them (meaningful on the fast lanes).
+    #[inline(always)]
+    pub fn surfaces(&self, rays: &Rays, t: F32s) -> LaneSurfaces {
+        let at = rays.origin + rays.dir * t;
+        // Sphere::project, then Sphere::normal_at.
+        let from_center = at - self.a;
+        let on_sphere = self.a + from_center * (self.radius / from_center.length());
+        let sphere_normal = (on_sphere - self.a).normalize();
+        LaneSurfaces {
+            point: Vec3s::select(self.sphere, on_sphere, at),
+            normal: Vec3s::select(self.sphere, sphere_normal, self.a),
+        }
+    }
+}
+
+/// Hit points lane-wise.
+pub struct LaneSurfaces {
+    /// The points, on the surfaces.
+    pub point: Vec3s,
+    /// The unit geometric normals, as the shapes orient them (not turned toward the rays).
+    pub normal: Vec3s,
+}

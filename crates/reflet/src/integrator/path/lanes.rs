@@ -1,0 +1,542 @@
+//! The path tracer [`LANES`] paths at a time: one packet of rays per segment, the paths' state in lane
+//! vectors ([`crate::simd`]).
+//!
+//! Each lane runs the samples of one pixel, one path after another: when a lane's path ends, the lane
+//! starts that pixel's next sample at once (path regeneration), so that the packets stay full while
+//! paths of different lengths end at different depths. Every segment, the packet is intersected at once
+//! ([`Scene::nearest_packet`]); the vertices on untransformed spheres and flat shapes of constant Lambert
+//! BSDF that emit nothing (most of a Cornell box) are shaded lane-wise — the light sample, the BSDF
+//! value and densities, the MIS weight, the cosine-weighted BSDF sample, Russian roulette — and the
+//! other vertices (other BSDFs, emitters, meshes, textures) one lane at a time by the scalar
+//! [`PathState::scatter`]. The shadow rays of both go out in one packet
+//! ([`Scene::occluded_packet`]).
+//!
+//! Each lane performs exactly the operations of the scalar [`super::li`], in the same order and with
+//! the same random numbers, so each path's estimate is the same bit for bit (the tests check it), and
+//! each pixel receives its samples in the same order.
+
+use super::{BsdfVertex, PathSettings, PathState, SHADOW_EPSILON, Strategy};
+use crate::geometry::Ray;
+use crate::geometry::packet::{LANES, Rays};
+use crate::integrator::Radiance;
+use crate::integrator::lanes::{LaneSurfaces, ObjectLanes};
+use crate::light::Light;
+use crate::light::{LaneLightSamples, QuadEmitter};
+use crate::math::{Frames, offset_ray_origins, square_to_cosine_hemispheres};
+use crate::sampling::SampleStream;
+use crate::scene::{PacketHits, Scene};
+use crate::simd::{F32s, Mask, U32s, Vec3s, select, select_u32, splat_mask, to_bools};
+use glam::Vec2;
+use std::f32::consts::PI;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// What the lane-wise path tracer needs of a scene; built once per render.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathLanes {
+    objects: ObjectLanes,
+    /// The scene's only light, when it is an untransformed quad (sampled lane-wise).
+    quad_light: Option<QuadEmitter>,
+}
+
+impl PathLanes {
+    /// The lane-wise view of `scene`.
+    pub fn new(scene: &Scene) -> Self {
+        let quad_light = match scene.lights.as_slice() {
+            [Light::Area(a)] => a.quad_emitter(),
+            _ => None,
+        };
+        PathLanes { objects: ObjectLanes::new(scene), quad_light }
+    }
+}
+
+/// The paths under way, lane by lane.
+#[derive(Clone, Copy, Default)]
+struct Paths {
+    /// The lanes with a path under way.
+    active: Mask,
+    /// Each path's current ray.
+    ray: Rays,
+    /// The index of that ray's segment (0 for the camera ray).
+    depth: F32s,
+    value: Vec3s,
+    throughput: Vec3s,
+    rays: U32s,
+    /// [`PathState::previous`]: whether there is one, and its fields.
+    has_previous: Mask,
+    previous_point: Vec3s,
+    previous_pdf: F32s,
+    previous_delta: Mask,
+}
+
+impl Paths {
+    /// Lane `i`'s path as the scalar code holds it.
+    fn state(&self, i: usize) -> PathState {
+        let bit = |m: Mask| m.to_bitmask() & (1 << i) != 0;
+        PathState {
+            value: self.value.lane(i),
+            throughput: self.throughput.lane(i),
+            rays: self.rays.as_array()[i],
+            previous: bit(self.has_previous).then(|| BsdfVertex {
+                point: self.previous_point.lane(i),
+                pdf: self.previous_pdf.as_array()[i],
+                delta: bit(self.previous_delta),
+            }),
+        }
+    }
+
+    /// Lane `i`'s path becomes `p`.
+    fn set_state(&mut self, i: usize, p: &PathState) {
+        self.value.set_lane(i, p.value);
+        self.throughput.set_lane(i, p.throughput);
+        self.rays.as_mut_array()[i] = p.rays;
+        set_bit(&mut self.has_previous, i, p.previous.is_some());
+        if let Some(v) = p.previous {
+            self.previous_point.set_lane(i, v.point);
+            self.previous_pdf.as_mut_array()[i] = v.pdf;
+            set_bit(&mut self.previous_delta, i, v.delta);
+        }
+    }
+
+    /// Lane `i` starts a path along the camera ray `ray`.
+    fn start(&mut self, i: usize, ray: &Ray) {
+        self.ray.set(i, ray);
+        self.depth.as_mut_array()[i] = 0.0;
+        set_bit(&mut self.active, i, true);
+        self.set_state(i, &PathState::START);
+    }
+}
+
+/// Lane `i` of `mask` becomes `on`.
+fn set_bit(mask: &mut Mask, i: usize, on: bool) {
+    mask.as_mut_array()[i] = f32::from_bits(if on { u32::MAX } else { 0 });
+}
+
+/// What one segment's vertices send out: shadow rays and their contributions, and the continuing rays.
+#[derive(Default)]
+struct Segment {
+    shadow: Rays,
+    /// Shadow-ray lengths, 0 where none is traced.
+    shadow_length: F32s,
+    contribution: Vec3s,
+    /// The lanes with a shadow ray.
+    traced: Mask,
+    /// The lanes whose path goes on along `next`.
+    continues: Mask,
+    next: Rays,
+}
+
+/// Renders samples `samples` of `lanes` pixels, one per lane: `start(lane, sample)` gives a sample's
+/// random numbers and camera ray, and `finish(lane, radiance)` takes its estimate, for each lane in the
+/// order of its samples. Each estimate is [`super::li`]'s, bit for bit. Returns `false` if `cancel` was
+/// raised (checked before every segment), leaving some samples unfinished.
+#[allow(clippy::too_many_arguments)]
+pub fn render(
+    scene: &Scene,
+    table: &PathLanes,
+    settings: &PathSettings,
+    lanes: usize,
+    samples: std::ops::Range<u32>,
+    mut start: impl FnMut(usize, u32) -> (SampleStream, Ray),
+    mut finish: impl FnMut(usize, Radiance),
+    cancel: &AtomicBool,
+) -> bool {
+    let mut paths = Paths::default();
+    let mut next_sample = [samples.start; LANES];
+    let mut samplers: [SampleStream; LANES] = std::array::from_fn(|_| SampleStream::for_pixel(0, 0));
+    let mut begin = |paths: &mut Paths, samplers: &mut [SampleStream; LANES], i: usize| {
+        if next_sample[i] < samples.end {
+            let (sampler, ray) = start(i, next_sample[i]);
+            samplers[i] = sampler;
+            paths.start(i, &ray);
+            next_sample[i] += 1;
+        }
+    };
+    for i in 0..lanes {
+        begin(&mut paths, &mut samplers, i);
+    }
+    while paths.active.any() {
+        if cancel.load(Ordering::Relaxed) {
+            return false;
+        }
+        let ended = segment(scene, table, settings, &mut paths, &mut samplers);
+        if ended.any() {
+            for (i, _) in to_bools(ended).iter().enumerate().filter(|(_, e)| **e) {
+                finish(i, paths.state(i).finish(settings));
+                set_bit(&mut paths.active, i, false);
+                begin(&mut paths, &mut samplers, i);
+            }
+        }
+    }
+    true
+}
+
+/// Takes every active path one segment further: intersects its ray, gathers what the vertex or the
+/// escape gives, traces the light samples' shadow rays; returns the lanes whose path ended.
+#[inline(always)]
+fn segment(
+    scene: &Scene,
+    table: &PathLanes,
+    settings: &PathSettings,
+    paths: &mut Paths,
+    samplers: &mut [SampleStream; LANES],
+) -> Mask {
+    let active = paths.active;
+    let t_max = select(active, F32s::splat(f32::INFINITY), F32s::ZERO);
+    let hits = scene.nearest_packet(&paths.ray, t_max);
+    paths.rays += select_u32(active, U32s::splat(1), U32s::splat(0));
+    let hit = hits.hit() & active;
+    let objects = table.objects.gather(hits.object);
+    let last = paths.depth.simd_eq(F32s::splat(settings.max_depth as f32));
+    let fast = hit & objects.fast & !last;
+    let slow = hit & !objects.fast;
+    let mut out = Segment::default();
+
+    if fast.any() {
+        let surfaces = objects.surfaces(&paths.ray, hits.t);
+        scatter_lambert(scene, table, settings, paths, &surfaces, objects.f, fast, samplers, &mut out);
+    }
+    let one_by_one = (active & !hit) | slow;
+    if one_by_one.any() {
+        scatter_one_by_one(scene, settings, paths, &hits, one_by_one, samplers, &mut out);
+    }
+
+    let blocked = scene.occluded_packet(&out.shadow, out.shadow_length);
+    let visible = out.traced & !blocked;
+    // Added only where visible: adding a zero is not always a no-op (−0).
+    paths.value = Vec3s::select(visible, paths.value + out.contribution, paths.value);
+    paths.ray.origin = Vec3s::select(out.continues, out.next.origin, paths.ray.origin);
+    paths.ray.dir = Vec3s::select(out.continues, out.next.dir, paths.ray.dir);
+    paths.depth = select(out.continues, paths.depth + 1.0, paths.depth);
+    active & !out.continues
+}
+
+/// The lanes of `lanes` whose ray left the scene or met a vertex not shaded lane-wise, one at a time
+/// through the scalar [`PathState::escape`] and [`PathState::scatter`].
+#[inline(never)]
+fn scatter_one_by_one(
+    scene: &Scene,
+    settings: &PathSettings,
+    paths: &mut Paths,
+    hits: &PacketHits,
+    lanes: Mask,
+    samplers: &mut [SampleStream; LANES],
+    out: &mut Segment,
+) {
+    let lanes = to_bools(lanes);
+    for i in (0..LANES).filter(|&i| lanes[i]) {
+        let ray = paths.ray.get(i);
+        let depth = paths.depth.as_array()[i] as u32;
+        let mut path = paths.state(i);
+        match hits.get(i) {
+            None => path.escape(scene, settings, &ray, depth),
+            Some((object, h)) => {
+                let hit = scene.hit_record(&ray, object, &h);
+                let step = path.scatter(scene, settings, &ray, &hit, depth, &mut samplers[i]);
+                if let Some(s) = step.shadow {
+                    out.shadow.set(i, &s.ray);
+                    out.shadow_length.as_mut_array()[i] = s.t_max;
+                    out.contribution.set_lane(i, s.contribution);
+                    set_bit(&mut out.traced, i, true);
+                }
+                if let Some(next) = step.next {
+                    out.next.set(i, &next);
+                    set_bit(&mut out.continues, i, true);
+                }
+            }
+        }
+        paths.set_state(i, &path);
+    }
+}
+
+/// The vertices of the lanes `fast`: Lambert surfaces of constant value `f` at `s`, shaded lane-wise
+/// with [`PathState::scatter`]'s operations.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn scatter_lambert(
+    scene: &Scene,
+    table: &PathLanes,
+    settings: &PathSettings,
+    paths: &mut Paths,
+    s: &LaneSurfaces,
+    f: Vec3s,
+    fast: Mask,
+    samplers: &mut [SampleStream; LANES],
+    out: &mut Segment,
+) {
+    let zero = F32s::ZERO;
+    let lanes = to_bools(fast);
+    #[cfg(test)]
+    LAMBERT_VERTICES.with(|n| n.set(n.get() + lanes.iter().filter(|&&l| l).count()));
+    let wo_world = -paths.ray.dir;
+    // Both normals turned to the viewer (a Lambert surface's shading normal is its geometric one).
+    let ng = Vec3s::select(s.normal.dot(wo_world).simd_ge(zero), s.normal, -s.normal);
+    let frame = Frames::from_normal(ng);
+    let wo = frame.to_local(wo_world);
+
+    // Next-event estimation.
+    let use_nee = settings.strategy != Strategy::BsdfOnly;
+    match &scene.light_selection {
+        Some(selection) if use_nee => {
+            let (mut ux, mut uy, mut pick) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+            let mut light_index = [0usize; LANES];
+            for i in (0..LANES).filter(|&i| lanes[i]) {
+                let u = samplers[i].next_2d();
+                let (index, p, _) = selection.sample_discrete(samplers[i].next_1d());
+                (ux[i], uy[i], pick[i], light_index[i]) = (u.x, u.y, p, index);
+            }
+            let (ls, delta) = match &table.quad_light {
+                Some(q) => (q.sample_li_lanes(s.point, F32s::new(ux), F32s::new(uy)), splat_mask(false)),
+                None => light_samples_one_by_one(scene, s.point, &lanes, &light_index, &ux, &uy),
+            };
+            let valid = fast & ls.exists & ls.pdf.simd_gt(zero) & ls.wi.dot(ng).simd_gt(zero);
+            let wi = frame.to_local(ls.wi);
+            // Lambert's eval_pdf: f and cos θi / π above the surface, zeros below.
+            let above = wo.z.simd_gt(zero) & wi.z.simd_gt(zero);
+            let f_light = Vec3s::select(above, f, Vec3s::default());
+            let bsdf_pdf = select(above, wi.z.max(zero) / PI, zero);
+            let traced = valid & f_light.ne(Vec3s::default());
+            let light_pdf = ls.pdf * F32s::new(pick);
+            let w = if settings.strategy == Strategy::LightOnly {
+                F32s::ONE
+            } else {
+                select(delta, F32s::ONE, power_heuristic_lanes(light_pdf, bsdf_pdf))
+            };
+            paths.rays += select_u32(traced, U32s::splat(1), U32s::splat(0));
+            let side = Vec3s::select(s.normal.dot(ls.wi).simd_ge(zero), s.normal, -s.normal);
+            let contribution = paths.throughput * f_light * ls.radiance * (wi.z.abs() * w / light_pdf);
+            out.shadow.origin = Vec3s::select(traced, offset_ray_origins(s.point, side), out.shadow.origin);
+            out.shadow.dir = Vec3s::select(traced, ls.wi, out.shadow.dir);
+            out.shadow_length = select(traced, ls.distance * (1.0 - SHADOW_EPSILON), out.shadow_length);
+            out.contribution = Vec3s::select(traced, contribution, out.contribution);
+            out.traced |= traced;
+        }
+        None if use_nee => {
+            // Keep the dimensions in step, as the scalar code does.
+            for i in (0..LANES).filter(|&i| lanes[i]) {
+                samplers[i].next_1d();
+                samplers[i].next_2d();
+            }
+        }
+        _ => {}
+    }
+
+    // The cosine-weighted BSDF sample (the lobe number is drawn and unused, as the scalar code does).
+    let (mut ux, mut uy) = ([0.0; LANES], [0.0; LANES]);
+    for i in (0..LANES).filter(|&i| lanes[i]) {
+        samplers[i].next_1d();
+        let u = samplers[i].next_2d();
+        (ux[i], uy[i]) = (u.x, u.y);
+    }
+    let wi = square_to_cosine_hemispheres(F32s::new(ux), F32s::new(uy));
+    let pdf = wi.z.max(zero) / PI;
+    let sampled = fast & wo.z.simd_gt(zero) & wi.z.simd_gt(zero) & wi.is_finite() & pdf.simd_gt(zero) & pdf.is_finite();
+    let weight = f * (wi.z / pdf);
+    let wi_world = frame.to_world(wi);
+    let throughput = paths.throughput * weight;
+    paths.throughput = Vec3s::select(sampled, throughput, paths.throughput);
+    paths.has_previous |= sampled;
+    paths.previous_point = Vec3s::select(sampled, s.point, paths.previous_point);
+    paths.previous_pdf = select(sampled, pdf, paths.previous_pdf);
+    paths.previous_delta = select(sampled, splat_mask(false), paths.previous_delta);
+    let mut continues = sampled & throughput.ne(Vec3s::default());
+
+    // Russian roulette.
+    let roulette = continues & (paths.depth + 1.0).simd_ge(F32s::splat(settings.rr_depth as f32));
+    if roulette.any() {
+        let survive = throughput.max_element().min(F32s::ONE);
+        let mut u = [0.0; LANES];
+        let play = to_bools(roulette);
+        for i in (0..LANES).filter(|&i| play[i]) {
+            u[i] = samplers[i].next_1d();
+        }
+        continues = continues & !(roulette & F32s::new(u).simd_ge(survive));
+        paths.throughput = Vec3s::select(roulette & continues, paths.throughput / survive, paths.throughput);
+    }
+
+    let side = Vec3s::select(s.normal.dot(wi_world).simd_ge(zero), s.normal, -s.normal);
+    out.next.origin = Vec3s::select(continues, offset_ray_origins(s.point, side), out.next.origin);
+    out.next.dir = Vec3s::select(continues, wi_world.normalize(), out.next.dir);
+    out.continues |= continues;
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Vertices [`scatter_lambert`] shaded on this thread, for the tests' coverage.
+    static LAMBERT_VERTICES: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// Light samples of the lanes `lanes` by the scalar [`Light::sample_li`], and which are of delta lights.
+#[inline(never)]
+fn light_samples_one_by_one(
+    scene: &Scene,
+    p: Vec3s,
+    lanes: &[bool; LANES],
+    light: &[usize; LANES],
+    ux: &[f32; LANES],
+    uy: &[f32; LANES],
+) -> (LaneLightSamples, Mask) {
+    let mut ls = LaneLightSamples::default();
+    let mut delta = Mask::ZERO;
+    for i in (0..LANES).filter(|&i| lanes[i]) {
+        let light = &scene.lights[light[i]];
+        set_bit(&mut delta, i, light.is_delta());
+        if let Some(s) = light.sample_li(p.lane(i), Vec2::new(ux[i], uy[i])) {
+            set_bit(&mut ls.exists, i, true);
+            ls.wi.set_lane(i, s.wi);
+            ls.distance.as_mut_array()[i] = s.distance;
+            ls.radiance.set_lane(i, s.radiance);
+            ls.pdf.as_mut_array()[i] = s.pdf;
+        }
+    }
+    (ls, delta)
+}
+
+/// [`super::power_heuristic`] lane by lane.
+#[inline(always)]
+fn power_heuristic_lanes(a: F32s, b: F32s) -> F32s {
+    let (a2, b2) = (a * a, b * b);
+    let zero = a2.simd_eq(F32s::ZERO) | b2.simd_eq(F32s::splat(f32::INFINITY));
+    select(zero, F32s::ZERO, a2 / (a2 + b2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrator::direct::tests::mixed_scene;
+    use crate::integrator::{Integrator, path};
+    use crate::scene::{Overrides, SceneFormat, load_str};
+
+    /// Every path [`render`] traces equals [`path::li`] on the same camera ray and random numbers, bit for
+    /// bit, for each pixel's samples in order: rows of pixels with a partial packet at each row's end,
+    /// with the Sobol and the independent streams. Returns how many vertices [`scatter_lambert`] shaded
+    /// (the tests' coverage).
+    fn lanes_equal_scalar(toml: &str, overrides: &Overrides) -> usize {
+        let scene = load_str("test.toml", toml, SceneFormat::Toml, overrides).unwrap_or_else(|e| panic!("{e}"));
+        let Integrator::Path(settings) = scene.integrator else { panic!("not a path-traced scene") };
+        let table = PathLanes::new(&scene);
+        let (w, h) = (scene.settings.width, scene.settings.height);
+        let samples = 0..3;
+        let mut compared = 0;
+        for sobol in [true, false] {
+            for y in 0..h {
+                for x0 in (0..w).step_by(LANES) {
+                    let lanes = LANES.min((w - x0) as usize);
+                    let stream = |i: usize, s: u32| {
+                        let key = u64::from(y * w + x0) + i as u64;
+                        let mut sampler =
+                            if sobol { SampleStream::sobol(key, s) } else { SampleStream::for_pixel(key, s) };
+                        let offset = sampler.next_2d();
+                        let ray = scene.camera.generate_ray(Vec2::new((x0 + i as u32) as f32, y as f32) + offset);
+                        (sampler, ray)
+                    };
+                    let mut got: Vec<Vec<Radiance>> = vec![Vec::new(); lanes];
+                    let finished = render(
+                        &scene,
+                        &table,
+                        &settings,
+                        lanes,
+                        samples.clone(),
+                        stream,
+                        |i, r| got[i].push(r),
+                        &AtomicBool::new(false),
+                    );
+                    assert!(finished);
+                    for (i, got) in got.iter().enumerate() {
+                        assert_eq!(got.len(), samples.len());
+                        for (s, got) in samples.clone().zip(got) {
+                            let (mut sampler, ray) = stream(i, s);
+                            let want = path::li(&scene, &ray, &mut sampler, &settings);
+                            let at = format!("pixel ({}, {y}) sample {s} (sobol {sobol})", x0 + i as u32);
+                            assert_eq!(got.rays, want.rays, "{at}");
+                            assert_eq!(
+                                got.value.to_array().map(f32::to_bits),
+                                want.value.to_array().map(f32::to_bits),
+                                "{at}: {} vs {}",
+                                got.value,
+                                want.value
+                            );
+                            compared += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(compared > 100);
+        LAMBERT_VERTICES.with(|n| n.replace(0))
+    }
+
+    fn path_scene(toml: &str, integrator: &str) -> String {
+        toml.replacen("[render]\n", &format!("[render]\nintegrator = {integrator}\n"), 1)
+    }
+
+    fn cornell(integrator: &str) -> String {
+        let toml = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/cornell.toml")).unwrap();
+        toml.replace(
+            "integrator = { type = \"path\", max_depth = 8, rr_depth = 5 }\n",
+            &format!("integrator = {integrator}\n"),
+        )
+    }
+
+    const SMALL: Overrides = Overrides { width: Some(37), height: Some(11), spp: Some(3), seed: None };
+
+    #[test]
+    fn lanes_equal_single_paths_in_the_cornell_box() {
+        let n = lanes_equal_scalar(&cornell("{ type = \"path\", max_depth = 8, rr_depth = 5 }"), &SMALL);
+        assert!(n > 2000, "{n} vertices shaded lane-wise");
+    }
+
+    #[test]
+    fn lanes_equal_single_paths_with_every_strategy_depth_and_clamp() {
+        for integrator in [
+            "{ type = \"path\", max_depth = 1 }",
+            "{ type = \"path\", max_depth = 3, rr_depth = 1 }",
+            "{ type = \"path\", max_depth = 6, strategy = \"light\" }",
+            "{ type = \"path\", max_depth = 6, strategy = \"bsdf\" }",
+            "{ type = \"path\", max_depth = 6, clamp_biased = 0.5 }",
+        ] {
+            assert!(lanes_equal_scalar(&cornell(integrator), &SMALL) > 300, "{integrator}");
+        }
+    }
+
+    #[test]
+    fn lanes_equal_single_paths_among_many_shapes_materials_and_lights() {
+        let quad = r#"
+            [[lights]]
+            type = "quad"
+            corner = [-1, 3, 3]
+            edge_u = [2, 0, 0]
+            edge_v = [0, 0, 2]
+            radiance = [5, 5, 5]
+        "#;
+        // An emitting object, both sides: the only light, sampled lane-wise.
+        let two_sided = r#"
+            [[objects]]
+            shape = { type = "quad", corner = [-1, 3, 3], edge_u = [2, 0, 0], edge_v = [0, 0, 2] }
+            material = "white"
+            emission = [5, 5, 5]
+            two_sided = true
+        "#;
+        let point = "[[lights]]\ntype = \"point\"\nposition = [0, 0, -2]\nintensity = [30, 30, 30]\n";
+        let sphere = "[[lights]]\ntype = \"sphere\"\ncenter = [1, 2, 4]\nradius = 0.3\nradiance = [9, 8, 7]\n";
+        let sky = "[[lights]]\ntype = \"environment\"\nradiance = [0.3, 0.4, 0.6]\n";
+        let glass = r#"
+            [materials.glass]
+            type = "glass"
+            ior = 1.5
+            [materials.mirror]
+            type = "mirror"
+            [[objects]]
+            shape = { type = "sphere", center = [0.8, -0.6, 3.5], radius = 0.5 }
+            material = "glass"
+            [[objects]]
+            shape = { type = "quad", corner = [2, -1.5, 3], edge_u = [0, 3, 0], edge_v = [0, 0, 3] }
+            material = "mirror"
+        "#;
+        let integrator = "{ type = \"path\", max_depth = 5, rr_depth = 2 }";
+        let small = Overrides { width: Some(29), height: Some(21), spp: Some(3), seed: None };
+        for lights in [quad, two_sided, &format!("{quad}{point}"), sphere, &format!("{sky}{glass}")] {
+            let n = lanes_equal_scalar(&path_scene(&mixed_scene(lights), integrator), &small);
+            assert!(n > 100, "{n} vertices shaded lane-wise with {lights}");
+        }
+    }
+}
