@@ -2,7 +2,7 @@
 
 use crate::simd::{F32s, U32s, Vec3s, select, select_u32};
 pub use glam::{Vec2, Vec3};
-use std::f32::consts::{FRAC_PI_4, PI};
+use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 /// An orthonormal basis `(s, t, n)`; `n` is the shading normal and becomes `z` in local coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -118,6 +118,32 @@ fn cos_sin_quarter(phi: f32) -> (f32, f32) {
     let p2 = phi * phi;
     let cos = 1.0 + p2 * (-1.0 / 2.0 + p2 * (1.0 / 24.0 + p2 * (-1.0 / 720.0 + p2 * (1.0 / 40320.0))));
     let sin = phi * (1.0 + p2 * (-1.0 / 6.0 + p2 * (1.0 / 120.0 + p2 * (-1.0 / 5040.0 + p2 * (1.0 / 362_880.0)))));
+    (cos, sin)
+}
+
+/// cos 2πu and sin 2πu for u ∈ [0, 1]: 2πu is k quarter turns (k the nearest integer to 4u) and an
+/// angle ψ ∈ [−π/4, π/4], whose cosine and sine [`cos_sin_quarter`] gives and the quarter turns swap
+/// and negate exactly.
+#[inline(always)]
+pub fn cos_sin_turn(u: f32) -> (f32, f32) {
+    let k = (4.0 * u + 0.5).trunc();
+    let (c, s) = cos_sin_quarter((4.0 * u - k) * FRAC_PI_2);
+    match k as u32 % 4 {
+        0 => (c, s),
+        1 => (-s, c),
+        2 => (-c, -s),
+        _ => (s, -c),
+    }
+}
+
+/// [`cos_sin_turn`] lane by lane, the same values bit for bit.
+#[inline(always)]
+pub fn cos_sin_turns(u: F32s) -> (F32s, F32s) {
+    let k = (F32s::splat(4.0) * u + 0.5).trunc();
+    let (c, s) = cos_sin_quarters((F32s::splat(4.0) * u - k) * FRAC_PI_2);
+    let (k1, k2, k3) = (k.simd_eq(F32s::splat(1.0)), k.simd_eq(F32s::splat(2.0)), k.simd_eq(F32s::splat(3.0)));
+    let cos = select(k1, -s, select(k2, -c, select(k3, s, c)));
+    let sin = select(k1, c, select(k2, -s, select(k3, -c, s)));
     (cos, sin)
 }
 
@@ -246,6 +272,35 @@ mod tests {
         }
         // An ulp of numbers in [0.5, 1) is 6e-8.
         assert!(worst_cos < 9e-8 && worst_sin < 9e-8, "cos {worst_cos:e}, sin {worst_sin:e}");
+    }
+
+    #[test]
+    fn turns_are_within_an_ulp_of_double_precision_and_lanes_equal_them() {
+        let n = 400_000;
+        let mut worst = 0.0f64;
+        for i in 0..=n {
+            let u = i as f32 / n as f32;
+            let (c, s) = cos_sin_turn(u);
+            let x = std::f64::consts::TAU * f64::from(u);
+            worst = worst.max((f64::from(c) - x.cos()).abs()).max((f64::from(s) - x.sin()).abs());
+        }
+        assert!(worst < 1.5e-7, "{worst:e}");
+        let mut rng = SampleStream::new(3, 0, 0);
+        for round in 0..1000 {
+            let u: [f32; LANES] = std::array::from_fn(|i| match (round, i) {
+                (0, i) => i as f32 / 15.0,
+                _ => rng.next_1d(),
+            });
+            let (c, s) = cos_sin_turns(F32s::new(u));
+            for (i, &u) in u.iter().enumerate() {
+                let want = cos_sin_turn(u);
+                assert_eq!(
+                    (c.as_array()[i].to_bits(), s.as_array()[i].to_bits()),
+                    (want.0.to_bits(), want.1.to_bits()),
+                    "{u}"
+                );
+            }
+        }
     }
 
     #[test]

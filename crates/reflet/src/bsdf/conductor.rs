@@ -68,6 +68,10 @@ impl Conductor {
 
     #[inline]
     fn weights(&self, wo: Vec3) -> [f32; 2] {
+        // Without compensation there is one lobe, whatever its weight: skip the Fresnel and E(µ).
+        if self.ms_colour == Rgb::ZERO {
+            return [0.0, 1.0];
+        }
         let a = self.ggx.alpha_mean();
         let spec = weight_of(self.fresnel.eval(wo.z)) * kulla_conty::e(wo.z, a);
         [weight_of(self.ms_colour) * kulla_conty::ms_albedo(a, wo.z), spec.max(1e-4)]

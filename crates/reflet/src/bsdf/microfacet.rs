@@ -4,6 +4,7 @@
 //! EGSR; Heitz 2014, "Understanding the Masking-Shadowing Function in Microfacet-Based BRDFs", JCGT 3(2).
 //! Directions are in the local frame (z = normal).
 
+use crate::math::cos_sin_turn;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
@@ -134,10 +135,10 @@ impl Ggx {
     #[inline]
     pub fn sample_visible_normal(&self, wo: Vec3, u: Vec2) -> Vec3 {
         let wo_std = Vec3::new(wo.x * self.ax, wo.y * self.ay, wo.z).normalize();
-        let phi = 2.0 * PI * u.x;
+        let (cos_phi, sin_phi) = cos_sin_turn(u.x);
         let z = (1.0 - u.y) * (1.0 + wo_std.z) - wo_std.z;
         let sin_theta = (1.0 - z * z).max(0.0).sqrt();
-        let c = Vec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), z);
+        let c = Vec3::new(sin_theta * cos_phi, sin_theta * sin_phi, z);
         let m_std = c + wo_std;
         Vec3::new(m_std.x * self.ax, m_std.y * self.ay, m_std.z.max(0.0)).normalize_or(Vec3::Z)
     }

@@ -21,6 +21,7 @@ pub mod kulla_conty;
 #[rustfmt::skip]
 mod kulla_conty_table;
 pub mod lambert;
+pub mod lanes;
 pub mod metal_rough;
 pub mod microfacet;
 pub mod oren_nayar;

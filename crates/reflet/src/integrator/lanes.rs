@@ -2,23 +2,28 @@
 //! ([`ObjectLanes`]), gathered into the lanes of a packet ([`LaneObjects`]), and the hit points and
 //! normals those objects give ([`LaneSurfaces`]).
 //!
-//! An object is shaded lane-wise ("fast") when it is an untransformed sphere or flat shape (plane, quad,
-//! disk) with a constant Lambert BSDF that emits nothing; the integrators take the other hits one lane at
-//! a time through their scalar code.
+//! An object is shaded lane-wise when it is an untransformed sphere or flat shape (plane, quad, disk)
+//! that emits nothing, with a constant Lambert BSDF ("fast") or, for the path tracer, a constant
+//! single-scattering conductor with the exact Fresnel equations ("metal"); the integrators take the
+//! other hits one lane at a time through their scalar code.
 
 use crate::bsdf::Bsdf;
+use crate::bsdf::lanes::{ConductorLanes, ConductorParams};
 use crate::color::Rgb;
 use crate::geometry::Shape;
 use crate::geometry::packet::{LANES, Rays};
 use crate::scene::{Object, Scene};
-use crate::simd::{F32s, Mask, U32s, Vec3s, from_bools, select, splat_mask};
+use crate::simd::{F32s, Mask, U32s, Vec3s, from_bools, select, splat_mask, to_bools};
 use glam::Vec3;
 
 /// What the lane-wise shading needs of an object.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct LaneObject {
-    /// Whether its hits are shaded lane-wise.
+    /// Whether its hits are shaded lane-wise as Lambert surfaces.
     fast: bool,
+    /// Whether they are shaded lane-wise as conductors ([`ObjectLanes::conductors`]; the path tracer
+    /// only).
+    metal: bool,
     /// A sphere (else a flat shape).
     sphere: bool,
     /// The sphere's centre, or the flat shape's normal.
@@ -27,17 +32,16 @@ struct LaneObject {
     radius: f32,
     /// The Lambert BSDF's constant value.
     f: Rgb,
+    /// The conductor's parameters.
+    conductor: ConductorParams,
 }
 
 impl LaneObject {
     fn new(scene: &Scene, object: &Object) -> Self {
         let material = &scene.materials[object.material as usize];
-        let f = match material.bsdf {
-            // Lambert's value does not depend on the directions (its callers check that both are above
-            // the surface).
-            Bsdf::Lambert(l) if !material.is_textured() => l.eval(Vec3::Z, Vec3::Z),
-            _ => return LaneObject::default(),
-        };
+        if object.transform.is_some() || object.light.is_some() || material.is_textured() {
+            return LaneObject::default();
+        }
         let (sphere, a, radius) = match &object.shape {
             Shape::Sphere(s) => (true, s.center, s.radius),
             Shape::Plane(s) => (false, s.normal, 0.0),
@@ -45,8 +49,16 @@ impl LaneObject {
             Shape::Disk(s) => (false, s.normal, 0.0),
             Shape::Triangle(_) | Shape::Mesh(_) => return LaneObject::default(),
         };
-        let fast = object.transform.is_none() && object.light.is_none();
-        LaneObject { fast, sphere, a, radius, f }
+        let shape = LaneObject { sphere, a, radius, ..LaneObject::default() };
+        match material.bsdf {
+            // Lambert's value does not depend on the directions (its callers check that both are above
+            // the surface).
+            Bsdf::Lambert(l) => LaneObject { fast: true, f: l.eval(Vec3::Z, Vec3::Z), ..shape },
+            ref bsdf => match ConductorParams::of(bsdf) {
+                Some(conductor) => LaneObject { metal: true, conductor, ..shape },
+                None => LaneObject::default(),
+            },
+        }
     }
 }
 
@@ -83,12 +95,23 @@ impl ObjectLanes {
         }
         g
     }
+
+    /// The conductors of the lanes `metal`, whose objects are `object`.
+    #[inline(never)]
+    pub fn conductors(&self, object: U32s, metal: Mask) -> ConductorLanes {
+        let (object, metal) = (object.to_array(), to_bools(metal));
+        ConductorLanes::from_lanes(|i| {
+            if metal[i] { self.objects[object[i] as usize].conductor } else { Default::default() }
+        })
+    }
 }
 
 /// [`ObjectLanes`]' objects in the lanes of a packet.
 pub struct LaneObjects {
-    /// The lanes shaded lane-wise.
+    /// The lanes shaded lane-wise as Lambert surfaces.
     pub fast: Mask,
+    /// The lanes shaded lane-wise as conductors.
+    pub metal: Mask,
     sphere: Mask,
     a: Vec3s,
     radius: F32s,
@@ -108,6 +131,7 @@ impl LaneObjects {
         }
         LaneObjects {
             fast: from_bools(&objects.map(|o| o.fast)),
+            metal: from_bools(&objects.map(|o| o.metal)),
             sphere: from_bools(&objects.map(|o| o.sphere)),
             a,
             radius: F32s::new(objects.map(|o| o.radius)),
@@ -120,6 +144,7 @@ impl LaneObjects {
     fn splat(o: &LaneObject) -> Self {
         LaneObjects {
             fast: splat_mask(o.fast),
+            metal: splat_mask(o.metal),
             sphere: splat_mask(o.sphere),
             a: Vec3s::splat(o.a),
             radius: F32s::splat(o.radius),
@@ -132,6 +157,7 @@ impl LaneObjects {
     fn select(&mut self, this: Mask, o: &LaneObject) {
         let o = LaneObjects::splat(o);
         self.fast = select(this, o.fast, self.fast);
+        self.metal = select(this, o.metal, self.metal);
         self.sphere = select(this, o.sphere, self.sphere);
         self.a = Vec3s::select(this, o.a, self.a);
         self.radius = select(this, o.radius, self.radius);

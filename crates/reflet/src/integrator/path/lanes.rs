@@ -16,6 +16,7 @@
 //! each pixel receives its samples in the same order.
 
 use super::{BsdfVertex, PathSettings, PathState, SHADOW_EPSILON, Strategy};
+use crate::bsdf::lanes::ConductorLanes;
 use crate::geometry::Ray;
 use crate::geometry::packet::{LANES, Rays};
 use crate::integrator::Radiance;
@@ -187,13 +188,20 @@ fn segment(
     let hit = hits.hit() & active;
     let objects = table.objects.gather(hits.object);
     let last = paths.depth.simd_eq(F32s::splat(settings.max_depth as f32));
-    let fast = hit & objects.fast & !last;
-    let slow = hit & !objects.fast;
+    let lane_wise = objects.fast | objects.metal;
+    let fast = hit & lane_wise & !last;
+    let slow = hit & !lane_wise;
     let mut out = Segment::default();
 
     if fast.any() {
         let surfaces = objects.surfaces(&paths.ray, hits.t);
-        scatter_lambert(scene, table, settings, paths, &surfaces, objects.f, fast, samplers, &mut out);
+        let metal = fast & objects.metal;
+        let bsdfs = LaneBsdfs {
+            lambert: objects.f,
+            metal,
+            conductors: metal.any().then(|| table.objects.conductors(hits.object, metal)),
+        };
+        scatter_fast(scene, table, settings, paths, &surfaces, &bsdfs, fast, samplers, &mut out);
     }
     let one_by_one = (active & !hit) | slow;
     if one_by_one.any() {
@@ -248,17 +256,54 @@ fn scatter_one_by_one(
     }
 }
 
-/// The vertices of the lanes `fast`: Lambert surfaces of constant value `f` at `s`, shaded lane-wise
-/// with [`PathState::scatter`]'s operations.
+/// The BSDFs of the lanes shaded lane-wise: Lambert's constant value, except in the lanes `metal`,
+/// which hold `conductors`.
+struct LaneBsdfs {
+    lambert: Vec3s,
+    metal: Mask,
+    conductors: Option<ConductorLanes>,
+}
+
+impl LaneBsdfs {
+    /// [`crate::bsdf::Bsdf::eval_pdf`].
+    #[inline(always)]
+    fn eval_pdf(&self, wo: Vec3s, wi: Vec3s) -> (Vec3s, F32s) {
+        let zero = F32s::ZERO;
+        // Lambert: f and cos θi / π above the surface, zeros below.
+        let above = wo.z.simd_gt(zero) & wi.z.simd_gt(zero);
+        let f = Vec3s::select(above, self.lambert, Vec3s::default());
+        let pdf = select(above, wi.z.max(zero) / PI, zero);
+        match &self.conductors {
+            Some(c) => {
+                let (fc, pdf_c) = c.eval_pdf(wo, wi);
+                (Vec3s::select(self.metal, fc, f), select(self.metal, pdf_c, pdf))
+            }
+            None => (f, pdf),
+        }
+    }
+
+    /// The direction [`crate::bsdf::Bsdf::sample`] draws with `(ux, uy)` (each model has one lobe).
+    #[inline(always)]
+    fn sample_wi(&self, wo: Vec3s, ux: F32s, uy: F32s) -> Vec3s {
+        let cosine = square_to_cosine_hemispheres(ux, uy);
+        match &self.conductors {
+            Some(c) => Vec3s::select(self.metal, c.sample_wi(wo, ux, uy), cosine),
+            None => cosine,
+        }
+    }
+}
+
+/// The vertices of the lanes `fast` at `s`, of BSDFs `bsdfs`, shaded lane-wise with
+/// [`PathState::scatter`]'s operations.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn scatter_lambert(
+fn scatter_fast(
     scene: &Scene,
     table: &PathLanes,
     settings: &PathSettings,
     paths: &mut Paths,
     s: &LaneSurfaces,
-    f: Vec3s,
+    bsdfs: &LaneBsdfs,
     fast: Mask,
     samplers: &mut [SampleStream; LANES],
     out: &mut Segment,
@@ -266,9 +311,9 @@ fn scatter_lambert(
     let zero = F32s::ZERO;
     let lanes = to_bools(fast);
     #[cfg(test)]
-    LAMBERT_VERTICES.with(|n| n.set(n.get() + lanes.iter().filter(|&&l| l).count()));
+    LANE_VERTICES.with(|n| n.set(n.get() + lanes.iter().filter(|&&l| l).count()));
     let wo_world = -paths.ray.dir;
-    // Both normals turned to the viewer (a Lambert surface's shading normal is its geometric one).
+    // Both normals turned to the viewer (these shapes' shading normal is their geometric one).
     let ng = Vec3s::select(s.normal.dot(wo_world).simd_ge(zero), s.normal, -s.normal);
     let frame = Frames::from_normal(ng);
     let wo = frame.to_local(wo_world);
@@ -290,10 +335,7 @@ fn scatter_lambert(
             };
             let valid = fast & ls.exists & ls.pdf.simd_gt(zero) & ls.wi.dot(ng).simd_gt(zero);
             let wi = frame.to_local(ls.wi);
-            // Lambert's eval_pdf: f and cos θi / π above the surface, zeros below.
-            let above = wo.z.simd_gt(zero) & wi.z.simd_gt(zero);
-            let f_light = Vec3s::select(above, f, Vec3s::default());
-            let bsdf_pdf = select(above, wi.z.max(zero) / PI, zero);
+            let (f_light, bsdf_pdf) = bsdfs.eval_pdf(wo, wi);
             let traced = valid & f_light.ne(Vec3s::default());
             let light_pdf = ls.pdf * F32s::new(pick);
             let w = if settings.strategy == Strategy::LightOnly {
@@ -320,15 +362,15 @@ fn scatter_lambert(
         _ => {}
     }
 
-    // The cosine-weighted BSDF sample (the lobe number is drawn and unused, as the scalar code does).
+    // The BSDF sample (the lobe number is drawn and unused: these models have one lobe each).
     let (mut ux, mut uy) = ([0.0; LANES], [0.0; LANES]);
     for i in (0..LANES).filter(|&i| lanes[i]) {
         samplers[i].next_1d();
         let u = samplers[i].next_2d();
         (ux[i], uy[i]) = (u.x, u.y);
     }
-    let wi = square_to_cosine_hemispheres(F32s::new(ux), F32s::new(uy));
-    let pdf = wi.z.max(zero) / PI;
+    let wi = bsdfs.sample_wi(wo, F32s::new(ux), F32s::new(uy));
+    let (f, pdf) = bsdfs.eval_pdf(wo, wi);
     let sampled = fast & wo.z.simd_gt(zero) & wi.z.simd_gt(zero) & wi.is_finite() & pdf.simd_gt(zero) & pdf.is_finite();
     let weight = f * (wi.z / pdf);
     let wi_world = frame.to_world(wi);
@@ -361,8 +403,8 @@ fn scatter_lambert(
 
 #[cfg(test)]
 thread_local! {
-    /// Vertices [`scatter_lambert`] shaded on this thread, for the tests' coverage.
-    static LAMBERT_VERTICES: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    /// Vertices [`scatter_fast`] shaded on this thread, for the tests' coverage.
+    static LANE_VERTICES: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
 /// Light samples of the lanes `lanes` by the scalar [`Light::sample_li`], and which are of delta lights.
@@ -408,7 +450,7 @@ mod tests {
 
     /// Every path [`render`] traces equals [`path::li`] on the same camera ray and random numbers, bit for
     /// bit, for each pixel's samples in order: rows of pixels with a partial packet at each row's end,
-    /// with the Sobol and the independent streams. Returns how many vertices [`scatter_lambert`] shaded
+    /// with the Sobol and the independent streams. Returns how many vertices [`scatter_fast`] shaded
     /// (the tests' coverage).
     fn lanes_equal_scalar(toml: &str, overrides: &Overrides) -> usize {
         let scene = load_str("test.toml", toml, SceneFormat::Toml, overrides).unwrap_or_else(|e| panic!("{e}"));
@@ -462,7 +504,7 @@ mod tests {
             }
         }
         assert!(compared > 100);
-        LAMBERT_VERTICES.with(|n| n.replace(0))
+        LANE_VERTICES.with(|n| n.replace(0))
     }
 
     fn path_scene(toml: &str, integrator: &str) -> String {
