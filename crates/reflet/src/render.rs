@@ -404,39 +404,47 @@ fn render_band_packets(
     result
 }
 
-/// [`render_band`] for the path tracer: the samples `samples` of the band from row `y0`, [`LANES`]
-/// pixels of a row at a time ([`path::lanes::render`]), each pixel's estimates added in the order of its
+/// [`render_band`] for the path tracer: the samples `samples` of the band from row `y0`, a row at a time
+/// ([`path::lanes::render`] over the row's samples), each pixel's estimates added in the order of its
 /// samples, so the sums are the same.
 fn render_band_paths(
     scene: &Scene,
     strata: &PixelStrata,
-    (table, settings): (&path::lanes::PathLanes, &PathSettings),
+    tracer: (&path::lanes::PathLanes, &PathSettings),
     (y0, samples): (u32, std::ops::Range<u32>),
     (sums, base): (&mut [[f64; 3]], &[[f64; 3]]),
     cancel: &AtomicBool,
 ) -> BandResult {
     let width = scene.settings.width as usize;
     let seed = scene.settings.seed;
+    let per_pixel = samples.len();
     let mut result = BandResult::default();
+    let mut estimates = vec![Radiance::default(); width * per_pixel];
     for (row, (row_sums, row_base)) in sums.chunks_mut(width).zip(base.chunks(width)).enumerate() {
         let y = y0 + row as u32;
-        for (chunk, (chunk_sums, chunk_base)) in row_sums.chunks_mut(LANES).zip(row_base.chunks(LANES)).enumerate() {
-            let x0 = (chunk * LANES) as u32;
-            let keys: [u64; LANES] =
-                std::array::from_fn(|i| pixel_key(seed, u64::from(y) * width as u64 + u64::from(x0) + i as u64));
-            let mut acc = [[0.0f64; 3]; LANES];
-            let start = |i: usize, s: u32| {
-                let (sampler, offset) = pixel_sample(scene, strata, keys[i], s);
-                (sampler, scene.camera.generate_ray(Vec2::new((x0 + i as u32) as f32, y as f32) + offset))
-            };
-            let finish = |i: usize, r: Radiance| result.add(&mut acc[i], r, x0 + i as u32, y);
-            if !path::lanes::render(scene, table, settings, chunk_sums.len(), samples.clone(), start, finish, cancel) {
-                result.cancelled = true;
-                return result;
+        let first_pixel = u64::from(y) * width as u64;
+        // Sample k of the row is sample samples.start + k / width of pixel k % width.
+        let start = |k: usize| {
+            let x = (k % width) as u32;
+            let (sampler, offset) = pixel_sample(
+                scene,
+                strata,
+                pixel_key(seed, first_pixel + u64::from(x)),
+                samples.start + (k / width) as u32,
+            );
+            (sampler, scene.camera.generate_ray(Vec2::new(x as f32, y as f32) + offset))
+        };
+        let finish = |k: usize, r: Radiance| estimates[k] = r;
+        if !path::lanes::render(scene, tracer, width * per_pixel, start, finish, cancel) {
+            result.cancelled = true;
+            return result;
+        }
+        for (x, (sum, base)) in row_sums.iter_mut().zip(row_base).enumerate() {
+            let mut acc = [0.0f64; 3];
+            for s in 0..per_pixel {
+                result.add(&mut acc, estimates[s * width + x], x as u32, y);
             }
-            for ((sum, base), acc) in chunk_sums.iter_mut().zip(chunk_base).zip(&acc) {
-                *sum = [base[0] + acc[0], base[1] + acc[1], base[2] + acc[2]];
-            }
+            *sum = [base[0] + acc[0], base[1] + acc[1], base[2] + acc[2]];
         }
     }
     result

@@ -126,34 +126,35 @@ struct Segment {
     next: Rays,
 }
 
-/// Renders samples `samples` of `lanes` pixels, one per lane: `start(lane, sample)` gives a sample's
-/// random numbers and camera ray, and `finish(lane, radiance)` takes its estimate, for each lane in the
-/// order of its samples. Each estimate is [`super::li`]'s, bit for bit. Returns `false` if `cancel` was
-/// raised (checked before every segment), leaving some samples unfinished.
-#[allow(clippy::too_many_arguments)]
+/// Traces the paths of `count` camera samples, [`LANES`] at a time: `start(k)` gives sample `k`'s random
+/// numbers and camera ray, `finish(k, radiance)` takes its estimate. A lane whose path ends starts the
+/// next sample not yet started, so the lanes stay busy until the last paths. Each estimate is
+/// [`super::li`]'s, bit for bit; samples finish out of order. Returns `false` if `cancel` was raised
+/// (checked before every segment), leaving some samples unfinished.
 pub fn render(
     scene: &Scene,
-    table: &PathLanes,
-    settings: &PathSettings,
-    lanes: usize,
-    samples: std::ops::Range<u32>,
-    mut start: impl FnMut(usize, u32) -> (SampleStream, Ray),
+    (table, settings): (&PathLanes, &PathSettings),
+    count: usize,
+    mut start: impl FnMut(usize) -> (SampleStream, Ray),
     mut finish: impl FnMut(usize, Radiance),
     cancel: &AtomicBool,
 ) -> bool {
     let mut paths = Paths::default();
-    let mut next_sample = [samples.start; LANES];
     let mut samplers: [SampleStream; LANES] = std::array::from_fn(|_| SampleStream::for_pixel(0, 0));
-    let mut begin = |paths: &mut Paths, samplers: &mut [SampleStream; LANES], i: usize| {
-        if next_sample[i] < samples.end {
-            let (sampler, ray) = start(i, next_sample[i]);
+    // The sample each lane traces, and the next one to start.
+    let mut sample_of = [0usize; LANES];
+    let mut next = 0;
+    let mut begin = |paths: &mut Paths, samplers: &mut [SampleStream; LANES], sample_of: &mut [usize], i: usize| {
+        if next < count {
+            let (sampler, ray) = start(next);
             samplers[i] = sampler;
             paths.start(i, &ray);
-            next_sample[i] += 1;
+            sample_of[i] = next;
+            next += 1;
         }
     };
-    for i in 0..lanes {
-        begin(&mut paths, &mut samplers, i);
+    for i in 0..LANES {
+        begin(&mut paths, &mut samplers, &mut sample_of, i);
     }
     while paths.active.any() {
         if cancel.load(Ordering::Relaxed) {
@@ -162,9 +163,9 @@ pub fn render(
         let ended = segment(scene, table, settings, &mut paths, &mut samplers);
         if ended.any() {
             for (i, _) in to_bools(ended).iter().enumerate().filter(|(_, e)| **e) {
-                finish(i, paths.state(i).finish(settings));
+                finish(sample_of[i], paths.state(i).finish(settings));
                 set_bit(&mut paths.active, i, false);
-                begin(&mut paths, &mut samplers, i);
+                begin(&mut paths, &mut samplers, &mut sample_of, i);
             }
         }
     }
@@ -449,62 +450,65 @@ mod tests {
     use crate::scene::{Overrides, SceneFormat, load_str};
 
     /// Every path [`render`] traces equals [`path::li`] on the same camera ray and random numbers, bit for
-    /// bit, for each pixel's samples in order: rows of pixels with a partial packet at each row's end,
-    /// with the Sobol and the independent streams. Returns how many vertices [`scatter_fast`] shaded
-    /// (the tests' coverage).
+    /// bit: three samples of every pixel, with the Sobol and the independent streams. Returns how many
+    /// vertices [`scatter_fast`] shaded (the tests' coverage).
     fn lanes_equal_scalar(toml: &str, overrides: &Overrides) -> usize {
         let scene = load_str("test.toml", toml, SceneFormat::Toml, overrides).unwrap_or_else(|e| panic!("{e}"));
         let Integrator::Path(settings) = scene.integrator else { panic!("not a path-traced scene") };
         let table = PathLanes::new(&scene);
         let (w, h) = (scene.settings.width, scene.settings.height);
-        let samples = 0..3;
-        let mut compared = 0;
+        let spp = 3;
         for sobol in [true, false] {
-            for y in 0..h {
-                for x0 in (0..w).step_by(LANES) {
-                    let lanes = LANES.min((w - x0) as usize);
-                    let stream = |i: usize, s: u32| {
-                        let key = u64::from(y * w + x0) + i as u64;
-                        let mut sampler =
-                            if sobol { SampleStream::sobol(key, s) } else { SampleStream::for_pixel(key, s) };
-                        let offset = sampler.next_2d();
-                        let ray = scene.camera.generate_ray(Vec2::new((x0 + i as u32) as f32, y as f32) + offset);
-                        (sampler, ray)
-                    };
-                    let mut got: Vec<Vec<Radiance>> = vec![Vec::new(); lanes];
-                    let finished = render(
-                        &scene,
-                        &table,
-                        &settings,
-                        lanes,
-                        samples.clone(),
-                        stream,
-                        |i, r| got[i].push(r),
-                        &AtomicBool::new(false),
-                    );
-                    assert!(finished);
-                    for (i, got) in got.iter().enumerate() {
-                        assert_eq!(got.len(), samples.len());
-                        for (s, got) in samples.clone().zip(got) {
-                            let (mut sampler, ray) = stream(i, s);
-                            let want = path::li(&scene, &ray, &mut sampler, &settings);
-                            let at = format!("pixel ({}, {y}) sample {s} (sobol {sobol})", x0 + i as u32);
-                            assert_eq!(got.rays, want.rays, "{at}");
-                            assert_eq!(
-                                got.value.to_array().map(f32::to_bits),
-                                want.value.to_array().map(f32::to_bits),
-                                "{at}: {} vs {}",
-                                got.value,
-                                want.value
-                            );
-                            compared += 1;
-                        }
-                    }
-                }
+            // Sample k is sample k % spp of pixel k / spp.
+            let stream = |k: usize| {
+                let (pixel, s) = ((k / spp) as u32, (k % spp) as u32);
+                let key = u64::from(pixel);
+                let mut sampler = if sobol { SampleStream::sobol(key, s) } else { SampleStream::for_pixel(key, s) };
+                let offset = sampler.next_2d();
+                let film = Vec2::new((pixel % w) as f32, (pixel / w) as f32) + offset;
+                (sampler, scene.camera.generate_ray(film))
+            };
+            let count = (w * h) as usize * spp;
+            let mut got: Vec<Option<Radiance>> = vec![None; count];
+            let finished =
+                render(&scene, (&table, &settings), count, stream, |k, r| got[k] = Some(r), &AtomicBool::new(false));
+            assert!(finished);
+            for (k, got) in got.iter().enumerate() {
+                let got = got.unwrap_or_else(|| panic!("sample {k} not finished"));
+                let (mut sampler, ray) = stream(k);
+                let want = path::li(&scene, &ray, &mut sampler, &settings);
+                let at = format!("pixel {} sample {} (sobol {sobol})", k / spp, k % spp);
+                assert_eq!(got.rays, want.rays, "{at}");
+                assert_eq!(
+                    got.value.to_array().map(f32::to_bits),
+                    want.value.to_array().map(f32::to_bits),
+                    "{at}: {} vs {}",
+                    got.value,
+                    want.value
+                );
             }
+            assert!(count > 100);
         }
-        assert!(compared > 100);
         LANE_VERTICES.with(|n| n.replace(0))
+    }
+
+    /// Cancelled before it starts, a render finishes nothing.
+    #[test]
+    fn a_raised_flag_stops_the_paths() {
+        let scene = load_str("c.toml", &cornell("{ type = \"path\" }"), SceneFormat::Toml, &SMALL).unwrap();
+        let Integrator::Path(settings) = scene.integrator else { panic!() };
+        let start = |_| (SampleStream::for_pixel(0, 0), scene.camera.generate_ray(Vec2::splat(5.0)));
+        let mut finished = 0;
+        let done = render(
+            &scene,
+            (&PathLanes::new(&scene), &settings),
+            40,
+            start,
+            |_, _| finished += 1,
+            &AtomicBool::new(true),
+        );
+        assert!(!done);
+        assert_eq!(finished, 0);
     }
 
     fn path_scene(toml: &str, integrator: &str) -> String {
