@@ -319,16 +319,27 @@ fn scatter_fast(
     let frame = Frames::from_normal(ng);
     let wo = frame.to_local(wo_world);
 
-    // Next-event estimation.
+    // The vertex's random numbers, lane by lane in the scalar code's order: with NEE, the light sample's
+    // pair and the light's choice (or the three numbers the scalar code skips without a light), then the
+    // lobe number and the BSDF sample's pair. A stream's numbers depend only on their dimension, so
+    // drawing them together changes none of them, and the streams' blocks are made in one loop.
     let use_nee = settings.strategy != Strategy::BsdfOnly;
+    let first_bsdf = if use_nee { 3 } else { 0 };
+    let mut u = [[0.0f32; LANES]; 6];
+    for i in (0..LANES).filter(|&i| lanes[i]) {
+        for row in &mut u[..first_bsdf + 3] {
+            row[i] = samplers[i].next_1d();
+        }
+    }
+
+    // Next-event estimation.
     match &scene.light_selection {
         Some(selection) if use_nee => {
-            let (mut ux, mut uy, mut pick) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-            let mut light_index = [0usize; LANES];
+            let [ux, uy, choice, ..] = u;
+            let (mut pick, mut light_index) = ([0.0; LANES], [0usize; LANES]);
             for i in (0..LANES).filter(|&i| lanes[i]) {
-                let u = samplers[i].next_2d();
-                let (index, p, _) = selection.sample_discrete(samplers[i].next_1d());
-                (ux[i], uy[i], pick[i], light_index[i]) = (u.x, u.y, p, index);
+                let (index, p, _) = selection.sample_discrete(choice[i]);
+                (pick[i], light_index[i]) = (p, index);
             }
             let (ls, delta) = match &table.quad_light {
                 Some(q) => (q.sample_li_lanes(s.point, F32s::new(ux), F32s::new(uy)), splat_mask(false)),
@@ -353,24 +364,11 @@ fn scatter_fast(
             out.contribution = Vec3s::select(traced, contribution, out.contribution);
             out.traced |= traced;
         }
-        None if use_nee => {
-            // Keep the dimensions in step, as the scalar code does.
-            for i in (0..LANES).filter(|&i| lanes[i]) {
-                samplers[i].next_1d();
-                samplers[i].next_2d();
-            }
-        }
         _ => {}
     }
 
-    // The BSDF sample (the lobe number is drawn and unused: these models have one lobe each).
-    let (mut ux, mut uy) = ([0.0; LANES], [0.0; LANES]);
-    for i in (0..LANES).filter(|&i| lanes[i]) {
-        samplers[i].next_1d();
-        let u = samplers[i].next_2d();
-        (ux[i], uy[i]) = (u.x, u.y);
-    }
-    let wi = bsdfs.sample_wi(wo, F32s::new(ux), F32s::new(uy));
+    // The BSDF sample (the lobe number goes unused: these models have one lobe each).
+    let wi = bsdfs.sample_wi(wo, F32s::new(u[first_bsdf + 1]), F32s::new(u[first_bsdf + 2]));
     let (f, pdf) = bsdfs.eval_pdf(wo, wi);
     let sampled = fast & wo.z.simd_gt(zero) & wi.z.simd_gt(zero) & wi.is_finite() & pdf.simd_gt(zero) & pdf.is_finite();
     let weight = f * (wi.z / pdf);
