@@ -391,19 +391,21 @@ pub(crate) mod tests {
         irradiance = [2, 1.5, 1]
     "#;
 
+    /// A square light above [`mixed_scene`]'s objects, sampled three times per point by this integrator.
+    pub(crate) const QUAD_LIGHT: &str = r#"
+        [[lights]]
+        type = "quad"
+        corner = [-1, 3, 3]
+        edge_u = [2, 0, 0]
+        edge_v = [0, 0, 2]
+        radiance = [5, 5, 5]
+        samples = 3
+    "#;
+
     #[test]
     fn packets_equal_single_rays_with_area_lights_quads_disks_and_many_spheres() {
         // The quad light's samples draw from the samplers: no lane-wise form.
-        let area = r#"
-            [[lights]]
-            type = "quad"
-            corner = [-1, 3, 3]
-            edge_u = [2, 0, 0]
-            edge_v = [0, 0, 2]
-            radiance = [5, 5, 5]
-            samples = 3
-        "#;
-        assert_eq!(packet_equals_scalar(&mixed_scene(&format!("{area}{DELTA_LIGHTS}"))), 0);
+        assert_eq!(packet_equals_scalar(&mixed_scene(&format!("{QUAD_LIGHT}{DELTA_LIGHTS}"))), 0);
     }
 
     #[test]

@@ -1,19 +1,18 @@
 //! The path tracer [`LANES`] paths at a time: one packet of rays per segment, the paths' state in lane
 //! vectors ([`crate::simd`]).
 //!
-//! Each lane runs the samples of one pixel, one path after another: when a lane's path ends, the lane
-//! starts that pixel's next sample at once (path regeneration), so that the packets stay full while
-//! paths of different lengths end at different depths. Every segment, the packet is intersected at once
-//! ([`Scene::nearest_packet`]); the vertices on untransformed spheres and flat shapes of constant Lambert
-//! BSDF that emit nothing (most of a Cornell box) are shaded lane-wise — the light sample, the BSDF
-//! value and densities, the MIS weight, the cosine-weighted BSDF sample, Russian roulette — and the
-//! other vertices (other BSDFs, emitters, meshes, textures) one lane at a time by the scalar
-//! [`PathState::scatter`]. The shadow rays of both go out in one packet
-//! ([`Scene::occluded_packet`]).
+//! The lanes take camera samples from one queue: when a lane's path ends, the lane starts the next
+//! sample at once (path regeneration), so that the packets stay full while paths of different lengths
+//! end at different depths. Every segment, the packet is intersected at once
+//! ([`Scene::nearest_packet`]); the vertices on untransformed spheres and flat shapes that emit nothing,
+//! with a constant Lambert BSDF or a single-scattering exact-Fresnel conductor (all of a Cornell box's),
+//! are shaded lane-wise — the light sample, the BSDF value and densities, the MIS weight, the BSDF
+//! sample, Russian roulette — and the other vertices (escapes, emitters, other BSDFs, meshes, textures)
+//! one lane at a time by the scalar [`PathState::escape`] and [`PathState::scatter`]. The shadow rays of
+//! both go out in one packet ([`Scene::occluded_packet`]).
 //!
 //! Each lane performs exactly the operations of the scalar [`super::li`], in the same order and with
-//! the same random numbers, so each path's estimate is the same bit for bit (the tests check it), and
-//! each pixel receives its samples in the same order.
+//! the same random numbers, so each path's estimate is the same bit for bit (the tests check it).
 
 use super::{BsdfVertex, PathSettings, PathState, SHADOW_EPSILON, Strategy};
 use crate::bsdf::lanes::ConductorLanes;
@@ -443,7 +442,7 @@ fn power_heuristic_lanes(a: F32s, b: F32s) -> F32s {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrator::direct::tests::mixed_scene;
+    use crate::integrator::direct::tests::{QUAD_LIGHT, mixed_scene};
     use crate::integrator::{Integrator, path};
     use crate::scene::{Overrides, SceneFormat, load_str};
 
@@ -544,14 +543,7 @@ mod tests {
 
     #[test]
     fn lanes_equal_single_paths_among_many_shapes_materials_and_lights() {
-        let quad = r#"
-            [[lights]]
-            type = "quad"
-            corner = [-1, 3, 3]
-            edge_u = [2, 0, 0]
-            edge_v = [0, 0, 2]
-            radiance = [5, 5, 5]
-        "#;
+        let quad = QUAD_LIGHT;
         // An emitting object, both sides: the only light, sampled lane-wise.
         let two_sided = r#"
             [[objects]]
