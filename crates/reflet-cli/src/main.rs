@@ -1,9 +1,11 @@
 //! `reflet`: render scenes, reproduce the seed report's figures, validate scene files, and study BRDFs.
 
 mod brdf;
+mod convert_cmd;
 mod figures;
 mod interrupt;
 mod render_cmd;
+mod scene_args;
 mod sky_cmd;
 
 use clap::{Parser, Subcommand};
@@ -30,9 +32,13 @@ enum Command {
     Figures(figures::FiguresArgs),
     /// Validate a scene file without rendering it.
     Check {
-        /// The scene file (.toml or .json).
+        /// The scene file (.toml, .json, or Mitsuba 3 .xml).
         scene: PathBuf,
+        #[command(flatten)]
+        mitsuba: scene_args::MitsubaArgs,
     },
+    /// Convert a scene between reflet's TOML or JSON and Mitsuba 3's XML, both ways.
+    Convert(convert_cmd::ConvertArgs),
     /// Write a procedural daylight sky (Preetham et al. 1999, with the sun) as an equirectangular EXR.
     Sky(sky_cmd::SkyArgs),
     /// The BRDF laboratory: plot a lobe, measure albedo, light a sphere, run the validation battery.
@@ -77,7 +83,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => render_cmd::run(args),
         Command::Figures(args) => figures::run(args),
-        Command::Check { scene } => check(&scene),
+        Command::Check { scene, mitsuba } => check(&scene, &mitsuba),
+        Command::Convert(args) => convert_cmd::run(args),
         Command::Sky(args) => sky_cmd::run(args),
         Command::Brdf { command } => brdf::run(command),
     };
@@ -107,8 +114,8 @@ fn report_error(message: &str) {
     let _ = writeln!(std::io::stderr(), "error: {}", reflet::scene::error::one_line(message));
 }
 
-fn check(path: &std::path::Path) -> Result<(), Failure> {
-    let scene = reflet::scene::load_file(path, &Default::default())?;
+fn check(path: &std::path::Path, mitsuba: &scene_args::MitsubaArgs) -> Result<(), Failure> {
+    let (scene, _) = scene_args::load(path, &Default::default(), mitsuba)?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }

@@ -8,7 +8,7 @@ use reflet::film::{AovFilm, ImageFormat, aov_path};
 use reflet::integrator::aov::Aov;
 use reflet::render::{RenderReport, render, render_with_aovs};
 use reflet::resources::{MemoryEstimate, available_memory};
-use reflet::scene::{Overrides, SceneFormat, load_file, load_str};
+use reflet::scene::{Overrides, SceneFormat, load_str};
 use reflet::{Film, Scene};
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
@@ -19,8 +19,10 @@ use std::time::{Duration, Instant};
 /// Arguments of `reflet render`.
 #[derive(Args)]
 pub struct RenderArgs {
-    /// The scene file (.toml or .json); without one, the seed's Figure 1.
+    /// The scene file (.toml, .json, or Mitsuba 3 .xml); without one, the seed's Figure 1.
     scene: Option<PathBuf>,
+    #[command(flatten)]
+    mitsuba: crate::scene_args::MitsubaArgs,
     /// Output image: .png (8-bit) or .exr (linear float). Default: the scene's name with .png.
     #[arg(short, long)]
     output: Option<PathBuf>,
@@ -79,7 +81,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let time_limit = args.time_limit.as_deref().map(|t| duration("--time-limit", t)).transpose()?;
     let checkpoint_every = args.checkpoint_every.as_deref().map(|t| duration("--checkpoint-every", t)).transpose()?;
     let max_memory = args.max_memory.as_deref().map(|m| size("--max-memory", m)).transpose()?;
-    let aovs = args.aov.as_deref().map(parse_aovs).transpose()?.unwrap_or_default();
+    let mut aovs = args.aov.as_deref().map(parse_aovs).transpose()?.unwrap_or_default();
     let checkpoint_path = args.checkpoint.clone().or_else(|| args.resume.clone());
     if checkpoint_every.is_some() && checkpoint_path.is_none() {
         return Err(Failure::Input(
@@ -97,11 +99,18 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         seed: args.seed.or(resume_header.map(|h| h.seed)),
     };
     let (scene, default_name, scene_name) = match &args.scene {
-        Some(path) => (
-            load_file(path, &overrides)?,
-            path.file_stem().map_or("render".into(), |s| s.to_string_lossy().into_owned()),
-            path.display().to_string(),
-        ),
+        Some(path) => {
+            let (scene, scene_aovs) = crate::scene_args::load(path, &overrides, &args.mitsuba)?;
+            // The AOVs a Mitsuba scene's `aov` integrator names, unless --aov says which.
+            if args.aov.is_none() && !scene_aovs.is_empty() {
+                aovs = parse_aovs(&scene_aovs.join(","))?;
+            }
+            (
+                scene,
+                path.file_stem().map_or("render".into(), |s| s.to_string_lossy().into_owned()),
+                path.display().to_string(),
+            )
+        }
         None => {
             let (name, text) = seed::SEED_SCENES[0];
             let scene_name = format!("<built-in {name}>");

@@ -132,6 +132,17 @@ impl Mesh {
         })
     }
 
+    /// The mesh as data again (triangles in BVH order), to derive another mesh from it.
+    pub fn to_data(&self) -> MeshData {
+        let mut positions = vec![Vec3::ZERO; self.vertex_count];
+        for (t, corners) in self.indices.iter().zip(&self.triangles) {
+            for (&i, &p) in t.iter().zip(corners) {
+                positions[i as usize] = p;
+            }
+        }
+        MeshData { positions, normals: self.normals.clone(), uvs: self.uvs.clone(), indices: self.indices.clone() }
+    }
+
     /// Number of triangles.
     pub fn triangle_count(&self) -> usize {
         self.triangles.len()

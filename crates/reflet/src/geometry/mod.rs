@@ -8,6 +8,7 @@
 
 mod disk;
 pub mod mesh;
+pub mod mesh_normals;
 pub mod packet;
 mod plane;
 mod quad;

@@ -15,7 +15,7 @@ use super::LightSample;
 use crate::color::{Rgb, luminance};
 use crate::distribution::Distribution2D;
 use crate::math::square_to_uniform_sphere;
-use glam::{Vec2, Vec3};
+use glam::{Mat3, Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, PI, TAU};
 
 /// An equirectangular radiance image.
@@ -77,6 +77,8 @@ pub struct EnvironmentLight {
     pub scale: f32,
     /// Turn about +y, radians.
     pub rotation: f32,
+    /// A further rotation of the map, after `rotation` (map frame to world), if any.
+    pub frame: Option<Mat3>,
 }
 
 impl EnvironmentLight {
@@ -147,6 +149,10 @@ impl EnvironmentLight {
     }
 
     fn direction_to_uv(&self, w: Vec3) -> Vec2 {
+        let w = match &self.frame {
+            Some(m) => m.transpose() * w,
+            None => w,
+        };
         let (s, c) = self.rotation.sin_cos();
         // Undo the rotation about y.
         let x = c * w.x - s * w.z;
@@ -162,7 +168,11 @@ impl EnvironmentLight {
         let theta = uv.y * PI;
         let (x, z) = (theta.sin() * phi.sin(), -theta.sin() * phi.cos());
         let (s, c) = self.rotation.sin_cos();
-        Vec3::new(c * x + s * z, theta.cos(), -s * x + c * z)
+        let d = Vec3::new(c * x + s * z, theta.cos(), -s * x + c * z);
+        match &self.frame {
+            Some(m) => *m * d,
+            None => d,
+        }
     }
 }
 
@@ -180,6 +190,7 @@ mod tests {
             map: EnvironmentMap::Image(Box::new(EnvironmentImage::new(w, h, texels))),
             scale: 1.0,
             rotation,
+            frame: None,
         }
     }
 
@@ -194,6 +205,15 @@ mod tests {
                 let back = env.direction_to_uv(w);
                 assert!((back - uv).length() < 1e-4, "{uv} → {w} → {back}");
             }
+        }
+        // A frame turns the map: its zenith (+y of the map) along the frame's image of +y, here +z.
+        let mut turned = sky(0.3);
+        turned.frame = Some(Mat3::from_rotation_x(std::f32::consts::FRAC_PI_2));
+        assert!((turned.uv_to_direction(Vec2::new(0.7, 0.0)) - Vec3::Z).length() < 1e-5);
+        for k in 0..50 {
+            let uv = Vec2::new((k % 10) as f32 / 10.0 + 0.04, (k / 10) as f32 / 5.0 + 0.05);
+            let back = turned.direction_to_uv(turned.uv_to_direction(uv));
+            assert!((back - uv).length() < 1e-4, "{uv} → {back}");
         }
         let env = sky(0.0);
         assert!((env.uv_to_direction(Vec2::new(0.5, 0.5)) - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-6);
@@ -240,7 +260,7 @@ mod tests {
 
     #[test]
     fn constant_environment() {
-        let env = EnvironmentLight { map: EnvironmentMap::Constant(Rgb::splat(2.0)), scale: 0.5, rotation: 0.0 };
+        let env = EnvironmentLight { map: EnvironmentMap::Constant(Rgb::splat(2.0)), scale: 0.5, rotation: 0.0, frame: None };
         let ls = env.sample_li(Vec2::new(0.3, 0.6)).unwrap();
         assert_eq!(ls.radiance, Rgb::ONE);
         assert!((ls.pdf - 1.0 / (4.0 * PI)).abs() < 1e-7);
@@ -269,6 +289,7 @@ mod irradiance_tests {
             map: EnvironmentMap::Image(Box::new(EnvironmentImage::new(w, h, texels))),
             scale: 1.0,
             rotation: 0.0,
+            frame: None,
         };
         let n = Vec3::new(1.0, 1.0, -1.0).normalize();
         let mut s = SampleStream::new(5, 6, 7);

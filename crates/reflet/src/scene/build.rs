@@ -82,9 +82,11 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
             Some(name) => Some(material_by_name(desc, &by_name, &path, i, name)?),
             None => None,
         };
-        let (file, scene_lights, use_camera) = match &o.shape {
-            ShapeDesc::Mesh { file } => (file, false, false),
-            ShapeDesc::GltfScene { file, lights, camera } => (file, *lights, *camera),
+        let (file, scene_lights, use_camera, options) = match &o.shape {
+            ShapeDesc::Mesh { file, index, normals, flip_normals } => {
+                (file, false, false, Some(MeshOptions { index: *index, normals: *normals, flip: *flip_normals }))
+            }
+            ShapeDesc::GltfScene { file, lights, camera } => (file, *lights, *camera, None),
             other => {
                 let shape = shape(&path.at("shape"), other)?;
                 let Some(material) = named else {
@@ -101,7 +103,10 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
             }
         };
         let file_path = path.at("shape").at("file");
-        let (imported, offset) = files.load(&file_path, base_dir, file, &mut materials, &mut textures)?;
+        let (mut imported, offset) = files.load(&file_path, base_dir, file, &mut materials, &mut textures)?;
+        if let Some(options) = options.filter(|o| *o != MeshOptions::default()) {
+            imported = files.with_options(&path.at("shape"), &imported, file, options)?;
+        }
         let object_matrix = placed.unwrap_or(Affine3A::IDENTITY);
         for m in &imported.meshes {
             let material = match (named, m.material) {
@@ -361,10 +366,20 @@ fn material_by_name(
     ))
 }
 
+/// What a `type = "mesh"` object asks of its file's meshes beyond reading them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+struct MeshOptions {
+    index: Option<u32>,
+    normals: MeshNormalsDesc,
+    flip: bool,
+}
+
 /// Mesh files read so far, each once: the same file named twice is instanced, not copied.
 #[derive(Default)]
 struct Files {
     loaded: HashMap<PathBuf, (Arc<Imported>, u32)>,
+    /// Meshes derived from a file's by [`MeshOptions`], by the file's imported meshes and the options.
+    derived: HashMap<(usize, MeshOptions), Arc<Imported>>,
     warnings: Vec<String>,
     stats: GeometryStats,
     /// The bytes of every mesh file read, in the order first read, for the scene's content hash.
@@ -372,6 +387,51 @@ struct Files {
 }
 
 impl Files {
+    /// The file's meshes as `options` ask: one of them, with other normals or turned around.
+    fn with_options(
+        &mut self,
+        path: &FieldPath,
+        imported: &Arc<Imported>,
+        file: &str,
+        options: MeshOptions,
+    ) -> Result<Arc<Imported>> {
+        let key = (Arc::as_ptr(imported) as usize, options);
+        if let Some(d) = self.derived.get(&key) {
+            return Ok(d.clone());
+        }
+        let mut meshes = imported.meshes.clone();
+        if let Some(i) = options.index {
+            let count = meshes.len();
+            if i as usize >= count {
+                return Err(BuildError::new(
+                    path.at("index"),
+                    format!("{file} holds {count} mesh(es), so there is no mesh {i}"),
+                    format!("give an index from 0 to {}", count.saturating_sub(1)),
+                ));
+            }
+            meshes = vec![meshes.swap_remove(i as usize)];
+        }
+        if options.normals != MeshNormalsDesc::File || options.flip {
+            for m in &mut meshes {
+                let mut data = m.mesh.to_data();
+                match options.normals {
+                    MeshNormalsDesc::File => {}
+                    MeshNormalsDesc::Flat => crate::geometry::mesh_normals::flatten(&mut data),
+                    MeshNormalsDesc::Smooth => crate::geometry::mesh_normals::smooth(&mut data),
+                }
+                if options.flip {
+                    crate::geometry::mesh_normals::flip(&mut data);
+                }
+                let mesh = crate::geometry::Mesh::new(data)
+                    .map_err(|e| BuildError::new(path.at("file"), format!("{file}: {}", e.message), "fix the file"))?;
+                m.mesh = Arc::new(mesh);
+            }
+        }
+        let derived = Arc::new(Imported { meshes, ..(**imported).clone() });
+        self.derived.insert(key, derived.clone());
+        Ok(derived)
+    }
+
     /// The file's contents and the index of its first material in `materials` (added on first load).
     fn load(
         &mut self,
@@ -957,7 +1017,7 @@ fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path) -> Result<Light> {
             });
             area_light(path, shape, radiance, power, samples)?
         }
-        LightDesc::Environment { radiance, ref file, scale, rotation } => {
+        LightDesc::Environment { radiance, ref file, scale, rotation, ref transform } => {
             let scale = non_negative(&path.at("scale"), scale, "scale multiplies the radiance; 1 leaves it as it is")?;
             if !rotation.is_finite() {
                 return Err(BuildError::new(
@@ -979,9 +1039,27 @@ fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path) -> Result<Light> {
                     ));
                 }
             };
-            Light::Environment(EnvironmentLight { map, scale, rotation: rotation.to_radians() })
+            let frame = match transform {
+                Some(t) => Some(environment_frame(&path.at("transform"), t)?),
+                None => None,
+            };
+            Light::Environment(EnvironmentLight { map, scale, rotation: rotation.to_radians(), frame })
         }
     })
+}
+
+/// The rotation of an environment's `transform`, refused unless its 3 × 3 part is a rotation.
+fn environment_frame(path: &FieldPath, t: &TransformDesc) -> Result<glam::Mat3> {
+    let m = glam::Mat3::from(transform(path, t)?.matrix3);
+    let orthonormal = (m.transpose() * m - glam::Mat3::IDENTITY).to_cols_array().iter().all(|x| x.abs() < 1e-3);
+    if !orthonormal || m.determinant() < 0.0 {
+        return Err(BuildError::new(
+            path.clone(),
+            "an environment's transform must be a rotation (no scale, shear or mirror)",
+            "keep only rotations (and translations, which do not matter) in the transform",
+        ));
+    }
+    Ok(m)
 }
 
 fn area_light(

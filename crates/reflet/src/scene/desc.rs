@@ -660,6 +660,19 @@ pub enum ShapeDesc {
     Mesh {
         /// The file, relative to the scene file's folder.
         file: String,
+        /// Only this mesh of the file, counted from 0 in file order (a `.serialized` file's shapes; for
+        /// Mitsuba's `shape_index`). Default: every mesh.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        index: Option<u32>,
+        /// Shading normals: `"file"` (default: the file's vertex normals, else the triangles' own),
+        /// `"flat"` (the triangles' own, ignoring the file's), `"smooth"` (the file's, else vertex normals
+        /// computed from the triangles, weighted by their angles, as Mitsuba does).
+        #[serde(default, skip_serializing_if = "MeshNormalsDesc::is_default")]
+        normals: MeshNormalsDesc,
+        /// Turn every triangle and normal around (which side emits, and which side is a dielectric's
+        /// outside).
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        flip_normals: bool,
     },
     /// `type = "gltf-scene"`: a whole glTF 2.0 scene, its meshes and materials, and optionally its
     /// KHR_lights_punctual lights and first camera.
@@ -673,6 +686,25 @@ pub enum ShapeDesc {
         #[serde(default)]
         camera: bool,
     },
+}
+
+/// `normals` of a mesh.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MeshNormalsDesc {
+    /// The file's vertex normals if it has them, else the triangles' geometric normals.
+    #[default]
+    File,
+    /// The triangles' geometric normals (faceted).
+    Flat,
+    /// The file's vertex normals, else angle-weighted vertex normals computed from the triangles.
+    Smooth,
+}
+
+impl MeshNormalsDesc {
+    fn is_default(&self) -> bool {
+        *self == MeshNormalsDesc::File
+    }
 }
 
 /// `[[lights]]`, chosen by `type`.
@@ -756,6 +788,10 @@ pub enum LightDesc {
         /// Turn about +y, degrees.
         #[serde(default)]
         rotation: f32,
+        /// A rotation of the map after `rotation` (`rotate` or a `matrix` whose 3 × 3 part is a
+        /// rotation; a translation is ignored, the environment being infinitely far).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        transform: Option<TransformDesc>,
     },
 }
 

@@ -40,7 +40,8 @@ pub struct Overrides {
 }
 
 impl Overrides {
-    fn apply(&self, desc: &mut SceneDesc) {
+    /// Writes the overrides into `desc`.
+    pub fn apply(&self, desc: &mut SceneDesc) {
         let r = &mut desc.render;
         r.width = self.width.unwrap_or(r.width);
         r.height = self.height.unwrap_or(r.height);

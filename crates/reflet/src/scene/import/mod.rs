@@ -1,4 +1,4 @@
-//! Asset importers: OBJ (+ MTL), PLY and glTF 2.0 files turned into meshes, materials, lights and
+//! Asset importers: OBJ (+ MTL), PLY, glTF 2.0 and Mitsuba's serialized files turned into meshes, materials, lights and
 //! cameras for the scene builder.
 //!
 //! An importer never panics on a bad file: it returns an [`ImportError`] naming the file and the place
@@ -8,6 +8,8 @@
 pub mod gltf;
 pub mod obj;
 pub mod ply;
+pub mod mitsuba;
+pub mod serialized;
 
 use super::desc::{CameraDesc, LightDesc, MaterialDesc};
 use crate::geometry::{Mesh, MeshData};
@@ -86,6 +88,8 @@ pub enum AssetFormat {
     Ply,
     /// glTF 2.0, JSON or binary.
     Gltf,
+    /// Mitsuba's serialized meshes (several meshes per file).
+    Serialized,
 }
 
 impl AssetFormat {
@@ -96,6 +100,7 @@ impl AssetFormat {
             "obj" => Some(AssetFormat::Obj),
             "ply" => Some(AssetFormat::Ply),
             "gltf" | "glb" => Some(AssetFormat::Gltf),
+            "serialized" => Some(AssetFormat::Serialized),
             _ => None,
         }
     }
@@ -107,7 +112,12 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
         Some(AssetFormat::Obj) => obj::import(path),
         Some(AssetFormat::Ply) => ply::import(path),
         Some(AssetFormat::Gltf) => gltf::import(path),
-        None => Err(ImportError::new(path, None, "unknown mesh format: reflet reads .obj, .ply, .gltf and .glb")),
+        Some(AssetFormat::Serialized) => serialized::import(path),
+        None => Err(ImportError::new(
+            path,
+            None,
+            "unknown mesh format: reflet reads .obj, .ply, .gltf, .glb and .serialized",
+        )),
     }
 }
 
@@ -125,6 +135,51 @@ pub(crate) fn read(path: &Path) -> Result<Vec<u8>, ImportError> {
         };
         ImportError::new(path, None, why)
     })
+}
+
+/// Rewrites every file name of `desc` (meshes, images, environment maps), given relative to folder
+/// `from`, relative to folder `to` instead: what a converted scene written elsewhere needs.
+pub fn relocate_files(desc: &mut super::desc::SceneDesc, from: &Path, to: &Path) {
+    fn walk(v: &mut serde_json::Value, f: &dyn Fn(&str) -> String) {
+        match v {
+            serde_json::Value::Object(map) => {
+                for (k, x) in map.iter_mut() {
+                    match x {
+                        serde_json::Value::String(s) if k == "file" => *s = f(s),
+                        _ => walk(x, f),
+                    }
+                }
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(|x| walk(x, f)),
+            _ => {}
+        }
+    }
+    let Ok(mut value) = serde_json::to_value(&*desc) else { return };
+    walk(&mut value, &|file| {
+        if Path::new(file).is_absolute() { file.to_owned() } else { relative_path(&from.join(file), to) }
+    });
+    if let Ok(d) = serde_json::from_value(value) {
+        *desc = d;
+    }
+}
+
+/// `path` relative to folder `dir` (both resolved), with `..` where it lies outside; absolute when they
+/// share no ancestor or cannot be resolved.
+pub fn relative_path(path: &Path, dir: &Path) -> String {
+    let (Ok(p), Ok(d)) = (path.canonicalize(), dir.canonicalize()) else { return path.display().to_string() };
+    let (pc, dc): (Vec<_>, Vec<_>) = (p.components().collect(), d.components().collect());
+    let common = pc.iter().zip(&dc).take_while(|(a, b)| a == b).count();
+    if common <= 1 {
+        return p.display().to_string();
+    }
+    let mut out = std::path::PathBuf::new();
+    for _ in common..dc.len() {
+        out.push("..");
+    }
+    for c in &pc[common..] {
+        out.push(c);
+    }
+    out.to_string_lossy().replace('\\', "/")
 }
 
 /// A file of the project's shared data folder (`../shared/data/` beside the repository, or the folder

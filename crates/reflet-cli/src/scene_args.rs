@@ -1,0 +1,46 @@
+//! How `render`, `check` and `convert` read a scene: TOML, JSON, or Mitsuba 3 XML with its options.
+
+use clap::Args;
+use reflet::scene::import::mitsuba::{self, Options};
+use reflet::scene::{Overrides, Scene, SceneError};
+use std::path::Path;
+
+/// Options of Mitsuba scene files (`.xml`).
+#[derive(Args, Clone, Debug, Default)]
+pub struct MitsubaArgs {
+    /// Mitsuba scenes: give the scene's `$NAME` this value (before its <default>s); repeatable.
+    #[arg(long = "define", short = 'D', value_name = "NAME=VALUE", value_parser = parse_define)]
+    pub defines: Vec<(String, String)>,
+    /// Mitsuba scenes: render what reflet can, with one warning per construct it cannot (saying what the
+    /// image lacks), instead of refusing the scene.
+    #[arg(long)]
+    pub lenient: bool,
+    /// Read files (meshes, images, includes) outside the scene's folder.
+    #[arg(long)]
+    pub allow_outside: bool,
+}
+
+impl MitsubaArgs {
+    /// The library's options.
+    pub fn options(&self) -> Options {
+        Options { defines: self.defines.clone(), lenient: self.lenient, allow_outside: self.allow_outside }
+    }
+}
+
+fn parse_define(s: &str) -> Result<(String, String), String> {
+    match s.split_once('=') {
+        Some((k, v)) if !k.is_empty() && k.chars().all(|c| c.is_alphanumeric() || c == '_') => {
+            Ok((k.to_owned(), v.to_owned()))
+        }
+        _ => Err(format!("`{s}` is not NAME=VALUE (a name of letters, digits and _)")),
+    }
+}
+
+/// Reads and builds the scene at `path`, whatever its format; with the AOVs a Mitsuba scene asks for.
+pub fn load(path: &Path, overrides: &Overrides, args: &MitsubaArgs) -> Result<(Scene, Vec<String>), SceneError> {
+    if mitsuba::is_mitsuba(path) {
+        mitsuba::load_file(path, overrides, &args.options())
+    } else {
+        Ok((reflet::scene::load_file(path, overrides)?, Vec::new()))
+    }
+}
