@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs one fuzz target for a given time: fuzz/run.sh TARGET SECONDS [extra libFuzzer flags]
-#   targets: scene_toml, scene_json, checkpoint, mesh_obj, mesh_ply, mesh_gltf (`cargo fuzz list` in fuzz/)
+#   targets: scene_toml, scene_json, scene_mitsuba, checkpoint, mesh_obj, mesh_ply, mesh_gltf, mesh_serialized (`cargo fuzz list` in fuzz/)
 # Needs cargo-fuzz (`cargo install cargo-fuzz`). cargo fuzz passes nightly-only flags to rustc; on a stable
 # toolchain RUSTC_BOOTSTRAP=1 lets it. The corpus grows in fuzz/corpus/TARGET (not committed); crashes land
 # in fuzz/artifacts/TARGET: copy each into crates/reflet/tests/fuzz_regressions/ and fix it.
@@ -14,6 +14,9 @@ mkdir -p "corpus/$target"
 case $target in
   scene_toml) cp -n ../scenes/seed/*.toml ../tests/bad/*.toml "corpus/$target/" 2>/dev/null || true ;;
   scene_json) cp -n ../tests/bad/*.json "corpus/$target/" 2>/dev/null || true ;;
+  # Small Mitsuba scenes covering the grammar (defaults, refs, transforms) and the common plugins.
+  scene_mitsuba) printf '%s' '<scene version="3.0.0"><default name="spp" value="4"/><integrator type="path"><integer name="max_depth" value="4"/></integrator><sensor type="perspective"><float name="fov" value="45"/><transform name="to_world"><lookat origin="0,0,-4" target="0,0,0" up="0,1,0"/></transform><sampler type="independent"><integer name="sample_count" value="$spp"/></sampler><film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="6"/><rfilter type="box"/></film></sensor><bsdf type="twosided" id="w"><bsdf type="diffuse"><rgb name="reflectance" value="0.8, 0.5, 0.2"/></bsdf></bsdf><shape type="sphere"><ref id="w"/></shape><shape type="rectangle"><transform name="to_world"><scale value="3"/><translate z="2"/></transform><bsdf type="roughconductor"><string name="material" value="Au"/><float name="alpha" value="0.1"/></bsdf></shape><shape type="rectangle"><transform name="to_world"><rotate x="1" angle="90"/><translate y="2"/></transform><emitter type="area"><spectrum name="radiance" value="400:1, 700:3"/></emitter></shape><emitter type="point"><point name="position" x="1" y="1" z="-2"/><rgb name="intensity" value="5"/></emitter></scene>' \
+      > "corpus/$target/small.xml" ;;
   checkpoint)
     # A few valid checkpoints, made by reflet itself.
     if [ ! -e "corpus/$target/seed-4x3.ck" ]; then
@@ -31,6 +34,9 @@ case $target in
       > "corpus/$target/tetra.ply" ;;
   mesh_gltf) printf '%s' '{"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","max":[1,1,0],"min":[0,0,0]}],"bufferViews":[{"buffer":0,"byteLength":36}],"buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}]}' \
       > "corpus/$target/triangle.gltf" ;;
+  # A serialized triangle (version 3, zlib-compressed), written with Python's zlib.
+  mesh_serialized) python3 -c 'import struct,zlib,sys; body=struct.pack("<IQQ",0x1000,3,1)+struct.pack("<9f",0,0,0,1,0,0,0,1,0)+struct.pack("<3I",0,1,2); sys.stdout.buffer.write(struct.pack("<HH",0x041C,3)+zlib.compress(body)+struct.pack("<II",0,1))' \
+      > "corpus/$target/triangle.serialized" ;;
 esac
 export RUSTC_BOOTSTRAP=1
 exec cargo fuzz run --sanitizer none "$target" "corpus/$target" -- \

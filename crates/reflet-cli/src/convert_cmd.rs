@@ -32,16 +32,41 @@ pub fn run(args: ConvertArgs) -> Result<(), Failure> {
     }
     let (text, warnings) = if mitsuba::is_mitsuba(&args.input) {
         if mitsuba::is_mitsuba(&args.output) {
-            return Err(Failure::Input("convert: both files are Mitsuba XML (help: -o scene.toml or scene.json)".into()));
+            return Err(Failure::Input(
+                "convert: both files are Mitsuba XML (help: -o scene.toml or scene.json)".into(),
+            ));
         }
         let imported = mitsuba::read_file(&args.input, &args.mitsuba.options())?;
         let desc = relocated(imported.desc, &args.input, &args.output);
         (serialise(&desc, SceneFormat::from_path(&args.output))?, imported.warnings)
     } else {
-        return Err(Failure::Input(format!(
-            "convert: {} is not Mitsuba XML; writing Mitsuba XML is not available yet (help: convert a .xml scene to .toml)",
-            args.input.display()
-        )));
+        if !mitsuba::is_mitsuba(&args.output) {
+            return Err(Failure::Input(format!(
+                "convert: {} and {} are both reflet scenes (help: -o scene.xml writes Mitsuba XML)",
+                args.input.display(),
+                args.output.display()
+            )));
+        }
+        let text = std::fs::read_to_string(&args.input)
+            .map_err(|e| Failure::Input(format!("{}: cannot read the scene file: {e}", args.input.display())))?;
+        let name = args.input.display().to_string();
+        let desc = reflet::scene::load::parse(&name, &text, SceneFormat::from_path(&args.input))?;
+        let desc = relocated(desc, &args.input, &args.output);
+        let stem = args.output.file_stem().map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+        let exported = reflet::scene::export::mitsuba::to_xml(&desc, &stem);
+        let dir = args.output.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        for (file, bytes) in &exported.files {
+            let path = dir.join(file);
+            if path.exists() && std::fs::read(&path).ok().as_deref() != Some(bytes.as_slice()) {
+                return Err(Failure::Input(format!(
+                    "{}: exists and differs; reflet does not overwrite it (help: remove it, or choose another -o)",
+                    path.display()
+                )));
+            }
+            write_new(&path, bytes)?;
+        }
+        let notes = exported.notes.iter().map(|n| format!("Mitsuba renders this differently: {n}")).collect();
+        (exported.xml, notes)
     };
     for w in &warnings {
         eprintln!("warning: {w}");
@@ -64,7 +89,9 @@ fn relocated(mut desc: SceneDesc, input: &Path, output: &Path) -> SceneDesc {
 fn serialise(desc: &SceneDesc, format: SceneFormat) -> Result<String, Failure> {
     match format {
         SceneFormat::Toml => toml::to_string(desc).map_err(|e| Failure::Runtime(format!("cannot write TOML: {e}"))),
-        SceneFormat::Json => serde_json::to_string_pretty(desc).map_err(|e| Failure::Runtime(format!("cannot write JSON: {e}"))),
+        SceneFormat::Json => {
+            serde_json::to_string_pretty(desc).map_err(|e| Failure::Runtime(format!("cannot write JSON: {e}")))
+        }
     }
 }
 

@@ -49,8 +49,6 @@ fn material<'a>(i: &'a Imported, object: usize) -> &'a MaterialDesc {
     &i.desc.materials[name].model
 }
 
-const SPHERE: &str = r#"<shape type="sphere"><float name="radius" value="1"/></shape>"#;
-
 fn sphere_with(bsdf: &str) -> String {
     format!(r#"<shape type="sphere">{bsdf}</shape>"#)
 }
@@ -72,32 +70,51 @@ fn defaults_substitution_and_defines() {
     // --define takes precedence over <default>, and an unused one is reported.
     let dir = folder("defines");
     write(&dir, "s.xml", &scene("3.0.0", body));
-    let options = Options {
-        defines: vec![("spp".into(), "3".into()), ("nothing".into(), "1".into())],
-        ..Default::default()
-    };
+    let options =
+        Options { defines: vec![("spp".into(), "3".into()), ("nothing".into(), "1".into())], ..Default::default() };
     let i = read(&dir, "s.xml", &options).unwrap();
     assert_eq!(i.desc.render.spp, 3);
     assert!(i.warnings.iter().any(|w| w.contains("--define nothing=1")), "{:?}", i.warnings);
     // An escaped dollar stays; an undefined parameter is located at its attribute.
-    let e = read_err("undefined", "<integrator type=\"path\">\n  <integer name=\"max_depth\" value=\"$depth\"/></integrator>");
-    assert_eq!(e.location, Some((3, 41)), "{e}");
-    assert!(e.message.contains("`$depth` is not defined") && e.help.unwrap().contains("--define depth="), "{e}");
+    let e = read_err(
+        "undefined",
+        "<integrator type=\"path\">\n  <integer name=\"max_depth\" value=\"$depth\"/></integrator>",
+    );
+    assert_eq!(e.location, Some((3, 36)), "{e}");
+    assert!(
+        e.message.contains("`$depth` is not defined") && e.help.as_deref().unwrap().contains("--define depth="),
+        "{e}"
+    );
 }
 
 #[test]
 fn includes_merge_their_scene_and_resolve_relative_to_the_including_file() {
     let dir = folder("includes");
-    write(&dir, "parts/materials.xml", &scene("3.0.0", r#"<bsdf type="diffuse" id="white"><rgb name="reflectance" value="0.8"/></bsdf>"#));
+    write(
+        &dir,
+        "parts/materials.xml",
+        &scene("3.0.0", r#"<bsdf type="diffuse" id="white"><rgb name="reflectance" value="0.8"/></bsdf>"#),
+    );
     write(&dir, "parts/all.xml", &scene("3.0.0", r#"<include filename="materials.xml"/>"#));
-    write(&dir, "s.xml", &scene("3.0.0", r#"<include filename="parts/all.xml"/><shape type="sphere"><ref id="white"/></shape>"#));
+    write(
+        &dir,
+        "s.xml",
+        &scene("3.0.0", r#"<include filename="parts/all.xml"/><shape type="sphere"><ref id="white"/></shape>"#),
+    );
     let i = read(&dir, "s.xml", &Options::default()).unwrap();
-    assert_eq!(material(&i, 0), &MaterialDesc::Lambert { reflectance: ColourDesc::constant([0.8; 3]), normal_map: None });
+    assert_eq!(
+        material(&i, 0),
+        &MaterialDesc::Lambert { reflectance: ColourDesc::constant([0.8; 3]), normal_map: None }
+    );
     // An error inside an included file names that file.
-    write(&dir, "parts/bad.xml", &scene("3.0.0", "\n  <bsdf type=\"diffuse\"><float name=\"x\" value=\"one\"/></bsdf>"));
+    write(
+        &dir,
+        "parts/bad.xml",
+        &scene("3.0.0", "\n  <bsdf type=\"diffuse\"><float name=\"x\" value=\"one\"/></bsdf>"),
+    );
     write(&dir, "t.xml", &scene("3.0.0", r#"<include filename="parts/bad.xml"/>"#));
     let e = read(&dir, "t.xml", &Options::default()).unwrap_err();
-    assert!(e.file.ends_with("bad.xml") && e.location == Some((3, 25)), "{e}");
+    assert!(e.file.ends_with("bad.xml") && e.location == Some((3, 24)), "{e}");
 }
 
 #[test]
@@ -108,8 +125,14 @@ fn references_may_come_first_aliases_and_ids_are_checked() {
            <bsdf type="diffuse" id="red"><rgb name="reflectance" value="0.9, 0.1, 0.1"/></bsdf>
            <alias id="red" as="m"/>"#,
     );
-    assert_eq!(material(&i, 0), &MaterialDesc::Lambert { reflectance: ColourDesc::constant([0.9, 0.1, 0.1]), normal_map: None });
-    let e = read_err("missing-ref", "<bsdf type=\"diffuse\" id=\"white\"/>\n<shape type=\"sphere\"><ref id=\"whit\"/></shape>");
+    assert_eq!(
+        material(&i, 0),
+        &MaterialDesc::Lambert { reflectance: ColourDesc::constant([0.9, 0.1, 0.1]), normal_map: None }
+    );
+    let e = read_err(
+        "missing-ref",
+        "<bsdf type=\"diffuse\" id=\"white\"/>\n<shape type=\"sphere\"><ref id=\"whit\"/></shape>",
+    );
     assert_eq!(e.location, Some((3, 22)), "{e}");
     assert_eq!(e.help.as_deref(), Some("did you mean `white`?"));
     let e = read_err("duplicate-id", "<bsdf type=\"diffuse\" id=\"a\"/>\n<bsdf type=\"diffuse\" id=\"a\"/>");
@@ -158,8 +181,15 @@ fn version_one_files_are_upgraded() {
         ),
     );
     let i = read(&dir, "s.xml", &Options::default()).unwrap();
-    assert!(matches!(material(&i, 0), MaterialDesc::Glass { ior, .. } if (*ior - 1.33).abs() < 1e-6), "{:?}", material(&i, 0));
-    assert_eq!(material(&i, 1), &MaterialDesc::Lambert { reflectance: ColourDesc::constant([0.25; 3]), normal_map: None });
+    assert!(
+        matches!(material(&i, 0), MaterialDesc::Glass { ior, .. } if (*ior - 1.33).abs() < 1e-6),
+        "{:?}",
+        material(&i, 0)
+    );
+    assert_eq!(
+        material(&i, 1),
+        &MaterialDesc::Lambert { reflectance: ColourDesc::constant([0.25; 3]), normal_map: None }
+    );
     assert_eq!(mitsuba::xml::camel_to_snake("diffuseReflectance"), "diffuse_reflectance");
     assert_eq!(mitsuba::xml::camel_to_snake("intIOR"), "int_ior");
 }
@@ -193,7 +223,8 @@ fn unsupported_constructs_are_refused_or_with_lenient_warned_about() {
     let i = read(&dir, "s.xml", &Options { lenient: true, ..Default::default() }).unwrap();
     assert_eq!(i.desc.objects.len(), 1, "the curve is left out");
     assert!(matches!(material(&i, 0), MaterialDesc::Glass { .. }));
-    let lacks: Vec<&String> = i.warnings.iter().filter(|w| w.contains("s.xml:3:3") || w.contains("s.xml:5:1")).collect();
+    let lacks: Vec<&String> =
+        i.warnings.iter().filter(|w| w.contains("s.xml:3:3") || w.contains("s.xml:5:1")).collect();
     assert_eq!(lacks.len(), 2, "{:?}", i.warnings);
     assert!(lacks[0].contains("lacks the blur"), "{lacks:?}");
     // An unknown parameter (a typo) is refused too.
@@ -209,7 +240,10 @@ fn files_resolve_inside_the_scene_folder_unless_allowed() {
     write(&outer, "other.xml", &scene("3.0.0", ""));
     write(&dir, "s.xml", &scene("3.0.0", r#"<include filename="../other.xml"/>"#));
     let e = read(&dir, "s.xml", &Options::default()).unwrap_err();
-    assert!(e.message.contains("outside the scene's folder") && e.help.unwrap().contains("--allow-outside"), "{e}");
+    assert!(
+        e.message.contains("outside the scene's folder") && e.help.as_deref().unwrap().contains("--allow-outside"),
+        "{e}"
+    );
     read(&dir, "s.xml", &Options { allow_outside: true, ..Default::default() }).unwrap();
     // <path> folders are searched for files, and must be inside too.
     write(&dir, "s.xml", &scene("3.0.0", r#"<path value=".."/>"#));
@@ -234,10 +268,24 @@ fn fields_of_view_along_every_axis_become_vertical() {
     let fov_y = |i: &Imported| t(f64::from(i.desc.camera.fov_y));
     // Along x on a 2:1 image: tan(fy/2) = tan(fx/2)/2.
     assert!((fov_y(&camera(r#"<float name="fov" value="60"/>"#, 200, 100)) - t(60.0) / 2.0).abs() < 1e-6);
-    assert!((fov_y(&camera(r#"<float name="fov" value="60"/><string name="fov_axis" value="y"/>"#, 200, 100)) - t(60.0)).abs() < 1e-6);
+    assert!(
+        (fov_y(&camera(r#"<float name="fov" value="60"/><string name="fov_axis" value="y"/>"#, 200, 100)) - t(60.0))
+            .abs()
+            < 1e-6
+    );
     // `smaller` is y on a landscape image, x on a portrait one.
-    assert!((fov_y(&camera(r#"<float name="fov" value="40"/><string name="fov_axis" value="smaller"/>"#, 200, 100)) - t(40.0)).abs() < 1e-6);
-    assert!((fov_y(&camera(r#"<float name="fov" value="40"/><string name="fov_axis" value="smaller"/>"#, 100, 200)) - 2.0 * t(40.0)).abs() < 1e-6);
+    assert!(
+        (fov_y(&camera(r#"<float name="fov" value="40"/><string name="fov_axis" value="smaller"/>"#, 200, 100))
+            - t(40.0))
+        .abs()
+            < 1e-6
+    );
+    assert!(
+        (fov_y(&camera(r#"<float name="fov" value="40"/><string name="fov_axis" value="smaller"/>"#, 100, 200))
+            - 2.0 * t(40.0))
+        .abs()
+            < 1e-6
+    );
     // Diagonal: the half-diagonal's tangent splits as the image's sides.
     let d = fov_y(&camera(r#"<float name="fov" value="50"/><string name="fov_axis" value="diagonal"/>"#, 300, 400));
     assert!((d - t(50.0) * 400.0 / 500.0).abs() < 1e-6, "{d}");
@@ -245,9 +293,15 @@ fn fields_of_view_along_every_axis_become_vertical() {
     let f = fov_y(&camera(r#"<string name="focal_length" value="50mm"/>"#, 300, 200));
     let half_diagonal = (36.0f64.hypot(24.0)) / 2.0 / 50.0;
     assert!((f - half_diagonal * 200.0 / 300f64.hypot(200.0)).abs() < 1e-6, "{f}");
-    let e = read_err("both-fovs", r#"<sensor type="perspective"><float name="fov" value="30"/><string name="focal_length" value="35mm"/></sensor>"#);
+    let e = read_err(
+        "both-fovs",
+        r#"<sensor type="perspective"><float name="fov" value="30"/><string name="focal_length" value="35mm"/></sensor>"#,
+    );
     assert!(e.message.contains("both"), "{e}");
-    let e = read_err("mirrored", r#"<sensor type="perspective"><transform name="to_world"><scale x="-1"/></transform></sensor>"#);
+    let e = read_err(
+        "mirrored",
+        r#"<sensor type="perspective"><transform name="to_world"><scale x="-1"/></transform></sensor>"#,
+    );
     assert!(e.message.contains("mirrors the image"), "{e}");
 }
 
@@ -260,15 +314,25 @@ fn samplers_films_and_integrators_map() {
            <film type="hdrfilm"><integer name="width" value="32"/><integer name="height" value="24"/></film></sensor>"#,
     );
     // Mitsuba's max_depth counts the camera segment: 6 is 5 bounces in reflet.
-    assert_eq!(i.desc.render.integrator, IntegratorDesc::Path { max_depth: 5, rr_depth: 3, strategy: StrategyDesc::Mis, clamp_biased: None });
+    assert_eq!(
+        i.desc.render.integrator,
+        IntegratorDesc::Path { max_depth: 5, rr_depth: 3, strategy: StrategyDesc::Mis, clamp_biased: None }
+    );
     assert_eq!((i.desc.render.sampler, i.desc.render.spp, i.desc.render.seed), (SamplerDesc::Sobol, 64, 9));
     assert_eq!((i.desc.render.width, i.desc.render.height), (32, 24));
     assert!(i.warnings.iter().any(|w| w.contains("gaussian pixel filter")), "the default filter is Mitsuba's Gaussian");
     let unbounded = read_ok("infinite", r#"<integrator type="path"/>"#);
     assert!(matches!(unbounded.desc.render.integrator, IntegratorDesc::Path { max_depth: 1024, .. }));
-    let direct = read_ok("direct", r#"<integrator type="direct"><integer name="bsdf_samples" value="0"/></integrator>"#);
-    assert_eq!(direct.desc.render.integrator, IntegratorDesc::Path { max_depth: 1, rr_depth: 5, strategy: StrategyDesc::Light, clamp_biased: None });
-    let aov = read_ok("aov", r#"<integrator type="aov"><string name="aovs" value="dd.y:depth,nn:sh_normal,a:albedo"/><integrator type="path"/></integrator>"#);
+    let direct =
+        read_ok("direct", r#"<integrator type="direct"><integer name="bsdf_samples" value="0"/></integrator>"#);
+    assert_eq!(
+        direct.desc.render.integrator,
+        IntegratorDesc::Path { max_depth: 1, rr_depth: 5, strategy: StrategyDesc::Light, clamp_biased: None }
+    );
+    let aov = read_ok(
+        "aov",
+        r#"<integrator type="aov"><string name="aovs" value="dd.y:depth,nn:sh_normal,a:albedo"/><integrator type="path"/></integrator>"#,
+    );
     assert_eq!(aov.aovs, ["depth", "normal", "albedo"]);
     let e = read_err("depth-one", r#"<integrator type="path"><integer name="max_depth" value="1"/></integrator>"#);
     assert!(e.message.contains("max_depth = 1"), "{e}");
@@ -283,19 +347,40 @@ fn bsdfs_map_to_reflet_models() {
         let i = read_ok("bsdf", &sphere_with(bsdf));
         material(&i, 0).clone()
     };
-    assert_eq!(m(r#"<bsdf type="diffuse"/>"#), MaterialDesc::Lambert { reflectance: ColourDesc::constant([0.5; 3]), normal_map: None });
+    assert_eq!(
+        m(r#"<bsdf type="diffuse"/>"#),
+        MaterialDesc::Lambert { reflectance: ColourDesc::constant([0.5; 3]), normal_map: None }
+    );
     // twosided is the BSDF itself (reflet's surfaces reflect on both sides).
-    assert_eq!(m(r#"<bsdf type="twosided"><bsdf type="diffuse"><float name="reflectance" value="0.3"/></bsdf></bsdf>"#), MaterialDesc::Lambert { reflectance: ColourDesc::constant([0.3; 3]), normal_map: None });
+    assert_eq!(
+        m(r#"<bsdf type="twosided"><bsdf type="diffuse"><float name="reflectance" value="0.3"/></bsdf></bsdf>"#),
+        MaterialDesc::Lambert { reflectance: ColourDesc::constant([0.3; 3]), normal_map: None }
+    );
     // roughconductor: α = r², eta and k as given, single scattering like Mitsuba's.
-    match m(r#"<bsdf type="roughconductor"><string name="distribution" value="ggx"/><float name="alpha" value="0.09"/><rgb name="eta" value="0.2, 0.9, 1.1"/><rgb name="k" value="3.9, 2.4, 2.1"/></bsdf>"#) {
-        MaterialDesc::Conductor { roughness: Some(ScalarDesc::Constant(r)), eta: Some(eta), k: Some(k), multiscatter: false, .. } => {
+    match m(
+        r#"<bsdf type="roughconductor"><string name="distribution" value="ggx"/><float name="alpha" value="0.09"/><rgb name="eta" value="0.2, 0.9, 1.1"/><rgb name="k" value="3.9, 2.4, 2.1"/></bsdf>"#,
+    ) {
+        MaterialDesc::Conductor {
+            roughness: Some(ScalarDesc::Constant(r)),
+            eta: Some(eta),
+            k: Some(k),
+            multiscatter: false,
+            ..
+        } => {
             assert!((r - 0.3).abs() < 1e-6);
             assert_eq!((eta.0, k.0), ([0.2, 0.9, 1.1], [3.9, 2.4, 2.1]));
         }
         other => panic!("{other:?}"),
     }
-    match m(r#"<bsdf type="roughconductor"><string name="distribution" value="ggx"/><float name="alpha_u" value="0.04"/><float name="alpha_v" value="0.25"/></bsdf>"#) {
-        MaterialDesc::Conductor { roughness: None, roughness_u: Some(ScalarDesc::Constant(u)), roughness_v: Some(ScalarDesc::Constant(v)), .. } => {
+    match m(
+        r#"<bsdf type="roughconductor"><string name="distribution" value="ggx"/><float name="alpha_u" value="0.04"/><float name="alpha_v" value="0.25"/></bsdf>"#,
+    ) {
+        MaterialDesc::Conductor {
+            roughness: None,
+            roughness_u: Some(ScalarDesc::Constant(u)),
+            roughness_v: Some(ScalarDesc::Constant(v)),
+            ..
+        } => {
             assert!((u - 0.2).abs() < 1e-6 && (v - 0.5).abs() < 1e-6);
         }
         other => panic!("{other:?}"),
@@ -305,10 +390,18 @@ fn bsdfs_map_to_reflet_models() {
         MaterialDesc::Conductor { eta: Some(eta), .. } => assert_eq!(eta.0, mitsuba::conductor("Au").unwrap().0),
         other => panic!("{other:?}"),
     }
-    assert_eq!(m(r#"<bsdf type="conductor"/>"#), MaterialDesc::Mirror { reflectance: ColourDesc::constant([1.0; 3]), normal_map: None });
-    assert_eq!(m(r#"<bsdf type="conductor"><rgb name="specular_reflectance" value="0.7"/></bsdf>"#), MaterialDesc::Mirror { reflectance: ColourDesc::constant([0.7; 3]), normal_map: None });
+    assert_eq!(
+        m(r#"<bsdf type="conductor"/>"#),
+        MaterialDesc::Mirror { reflectance: ColourDesc::constant([1.0; 3]), normal_map: None }
+    );
+    assert_eq!(
+        m(r#"<bsdf type="conductor"><rgb name="specular_reflectance" value="0.7"/></bsdf>"#),
+        MaterialDesc::Mirror { reflectance: ColourDesc::constant([0.7; 3]), normal_map: None }
+    );
     // Dielectrics: named indices, the ratio interior / exterior.
-    match m(r#"<bsdf type="dielectric"><string name="int_ior" value="water"/><string name="ext_ior" value="vacuum"/></bsdf>"#) {
+    match m(
+        r#"<bsdf type="dielectric"><string name="int_ior" value="water"/><string name="ext_ior" value="vacuum"/></bsdf>"#,
+    ) {
         MaterialDesc::Glass { ior, .. } => assert!((ior - 1.333).abs() < 1e-6),
         other => panic!("{other:?}"),
     }
@@ -317,17 +410,30 @@ fn bsdfs_map_to_reflet_models() {
         other => panic!("{other:?}"),
     }
     // Plastics become rough-plastic.
-    match m(r#"<bsdf type="roughplastic"><string name="distribution" value="ggx"/><float name="alpha" value="0.16"/><rgb name="diffuse_reflectance" value="0.1, 0.2, 0.3"/></bsdf>"#) {
+    match m(
+        r#"<bsdf type="roughplastic"><string name="distribution" value="ggx"/><float name="alpha" value="0.16"/><rgb name="diffuse_reflectance" value="0.1, 0.2, 0.3"/></bsdf>"#,
+    ) {
         MaterialDesc::RoughPlastic { diffuse, roughness: ScalarDesc::Constant(r), ior, .. } => {
             assert_eq!(diffuse, ColourDesc::constant([0.1, 0.2, 0.3]));
             assert!((r - 0.4).abs() < 1e-6 && (ior - 1.49 / 1.000277).abs() < 1e-5);
         }
         other => panic!("{other:?}"),
     }
-    assert!(matches!(m(r#"<bsdf type="plastic"/>"#), MaterialDesc::RoughPlastic { roughness: ScalarDesc::Constant(0.0), .. }));
+    assert!(matches!(
+        m(r#"<bsdf type="plastic"/>"#),
+        MaterialDesc::RoughPlastic { roughness: ScalarDesc::Constant(0.0), .. }
+    ));
     // principled → metal-rough.
-    match m(r#"<bsdf type="principled"><rgb name="base_color" value="0.8, 0.6, 0.2"/><float name="metallic" value="1"/><float name="roughness" value="0.3"/></bsdf>"#) {
-        MaterialDesc::MetalRough { base_color, metallic: ScalarDesc::Constant(1.0), roughness: ScalarDesc::Constant(r), multiscatter: false, .. } => {
+    match m(
+        r#"<bsdf type="principled"><rgb name="base_color" value="0.8, 0.6, 0.2"/><float name="metallic" value="1"/><float name="roughness" value="0.3"/></bsdf>"#,
+    ) {
+        MaterialDesc::MetalRough {
+            base_color,
+            metallic: ScalarDesc::Constant(1.0),
+            roughness: ScalarDesc::Constant(r),
+            multiscatter: false,
+            ..
+        } => {
             assert_eq!(base_color, ColourDesc::constant([0.8, 0.6, 0.2]));
             assert!((r - 0.3).abs() < 1e-6);
         }
@@ -337,7 +443,9 @@ fn bsdfs_map_to_reflet_models() {
     assert!(e.message.contains("`sheen`"), "{e}");
     // Spectra: a flat reflectance spectrum is its value (under D65, white stays white).
     match m(r#"<bsdf type="diffuse"><spectrum name="reflectance" value="400:0.5, 700:0.5"/></bsdf>"#) {
-        MaterialDesc::Lambert { reflectance: ColourDesc::Constant(c), .. } => assert!(c.0.iter().all(|x| (x - 0.5).abs() < 5e-3), "{c:?}"),
+        MaterialDesc::Lambert { reflectance: ColourDesc::Constant(c), .. } => {
+            assert!(c.0.iter().all(|x| (x - 0.5).abs() < 5e-3), "{c:?}")
+        }
         other => panic!("{other:?}"),
     }
 }
@@ -347,7 +455,11 @@ fn textures_follow_each_shapes_texture_coordinates() {
     let dir = folder("textures");
     write(&dir, "wood.png", "");
     write(&dir, "mesh.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
-    write(&dir, "mesh.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nproperty float u\nproperty float v\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0 0 0\n1 0 0 1 0\n0 1 0 0 1\n3 0 1 2\n");
+    write(
+        &dir,
+        "mesh.ply",
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nproperty float u\nproperty float v\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0 0 0\n1 0 0 1 0\n0 1 0 0 1\n3 0 1 2\n",
+    );
     let bsdf = r#"<bsdf type="diffuse" id="wood"><texture type="bitmap" name="reflectance"><string name="filename" value="wood.png"/>
         <transform name="to_uv"><scale x="4" y="2"/><translate x="0.5" y="0.25"/></transform></texture></bsdf>"#;
     write(
@@ -364,7 +476,10 @@ fn textures_follow_each_shapes_texture_coordinates() {
     );
     let i = read(&dir, "s.xml", &Options::default()).unwrap();
     let texture = |k: usize| match material(&i, k) {
-        MaterialDesc::Lambert { reflectance: ColourDesc::Texture(TextureDesc::Image { scale, offset, encoding, .. }), .. } => (scale.0, *offset, *encoding),
+        MaterialDesc::Lambert {
+            reflectance: ColourDesc::Texture(TextureDesc::Image { scale, offset, encoding, .. }),
+            ..
+        } => (scale.0, *offset, *encoding),
         other => panic!("{other:?}"),
     };
     // Mitsuba samples the image's row (from the top) at to_uv(u, v).v; reflet at 1 − its v. The OBJ's v
@@ -382,7 +497,10 @@ fn textures_follow_each_shapes_texture_coordinates() {
            <transform name="to_uv"><scale value="8"/></transform></texture></bsdf></shape>"#,
     );
     match material(&c, 0) {
-        MaterialDesc::Lambert { reflectance: ColourDesc::Texture(TextureDesc::Checkerboard { even, odd, scale, offset }), .. } => {
+        MaterialDesc::Lambert {
+            reflectance: ColourDesc::Texture(TextureDesc::Checkerboard { even, odd, scale, offset }),
+            ..
+        } => {
             assert_eq!((even.0, odd.0, scale.0, *offset), ([0.2; 3], [0.4; 3], [8.0, 8.0], [0.0, 0.0]));
         }
         other => panic!("{other:?}"),
@@ -449,9 +567,18 @@ fn emitters_map_to_lights_and_emission() {
 fn environment_maps_keep_their_orientation() {
     let dir = folder("envmap");
     write(&dir, "sky.exr", "");
-    write(&dir, "s.xml", &scene("3.0.0", r#"<emitter type="envmap"><string name="filename" value="sky.exr"/><float name="scale" value="3"/><transform name="to_world"><rotate x="1" angle="90"/></transform></emitter>"#));
+    write(
+        &dir,
+        "s.xml",
+        &scene(
+            "3.0.0",
+            r#"<emitter type="envmap"><string name="filename" value="sky.exr"/><float name="scale" value="3"/><transform name="to_world"><rotate x="1" angle="90"/></transform></emitter>"#,
+        ),
+    );
     let i = read(&dir, "s.xml", &Options::default()).unwrap();
-    let LightDesc::Environment { file: Some(f), scale, transform: Some(t), .. } = &i.desc.lights[0] else { panic!("{:?}", i.desc.lights) };
+    let LightDesc::Environment { file: Some(f), scale, transform: Some(t), .. } = &i.desc.lights[0] else {
+        panic!("{:?}", i.desc.lights)
+    };
     assert_eq!((f.as_str(), *scale), ("sky.exr", 3.0));
     let m = t.matrix.unwrap();
     // Rx(90°) · Ry(180°): x → −x, y → z, z → y (rows of the matrix).
@@ -476,9 +603,15 @@ fn analytic_shapes_map_to_reflet_shapes() {
     );
     let o = &i.desc.objects;
     assert_eq!(o[0].shape, ShapeDesc::Sphere { center: [3.0, 0.0, 1.0], radius: 6.0 });
-    assert_eq!(o[1].shape, ShapeDesc::Quad { corner: [-2.0, -3.0, 5.0], edge_u: [4.0, 0.0, 0.0], edge_v: [0.0, 6.0, 0.0] });
+    assert_eq!(
+        o[1].shape,
+        ShapeDesc::Quad { corner: [-2.0, -3.0, 5.0], edge_u: [4.0, 0.0, 0.0], edge_v: [0.0, 6.0, 0.0] }
+    );
     // Flipped: the edges swap, so edge_u × edge_v points along −z.
-    assert_eq!(o[2].shape, ShapeDesc::Quad { corner: [-1.0, -1.0, 0.0], edge_u: [0.0, 2.0, 0.0], edge_v: [2.0, 0.0, 0.0] });
+    assert_eq!(
+        o[2].shape,
+        ShapeDesc::Quad { corner: [-1.0, -1.0, 0.0], edge_u: [0.0, 2.0, 0.0], edge_v: [2.0, 0.0, 0.0] }
+    );
     match &o[3].shape {
         ShapeDesc::Disk { center, normal, radius } => {
             assert_eq!((*center, *radius), ([0.0; 3], 0.5));
@@ -503,10 +636,15 @@ fn instances_place_their_group() {
            <shape type="instance"><ref id="pair"/><transform name="to_world"><translate y="5"/></transform></shape>
            <shape type="instance"><ref id="pair"/><transform name="to_world"><translate y="-5"/></transform></shape>"#,
     );
-    let centres: Vec<[f32; 3]> = i.desc.objects.iter().map(|o| match o.shape {
-        ShapeDesc::Sphere { center, .. } => center,
-        _ => panic!(),
-    }).collect();
+    let centres: Vec<[f32; 3]> = i
+        .desc
+        .objects
+        .iter()
+        .map(|o| match o.shape {
+            ShapeDesc::Sphere { center, .. } => center,
+            _ => panic!(),
+        })
+        .collect();
     assert_eq!(centres, [[1.0, 5.0, 0.0], [0.0, 5.0, 0.0], [1.0, -5.0, 0.0], [0.0, -5.0, 0.0]]);
 }
 
@@ -530,14 +668,37 @@ fn mesh_files_keep_their_options_and_serialized_meshes_load() {
         ),
     );
     let i = read(&dir, "s.xml", &Options::default()).unwrap();
-    assert_eq!(i.desc.objects[0].shape, ShapeDesc::Mesh { file: "m.serialized".into(), index: Some(1), normals: MeshNormalsDesc::Flat, flip_normals: false });
-    assert_eq!(i.desc.objects[1].shape, ShapeDesc::Mesh { file: "m.serialized".into(), index: Some(0), normals: MeshNormalsDesc::Smooth, flip_normals: true });
+    assert_eq!(
+        i.desc.objects[0].shape,
+        ShapeDesc::Mesh {
+            file: "m.serialized".into(),
+            index: Some(1),
+            normals: MeshNormalsDesc::Flat,
+            flip_normals: false
+        }
+    );
+    assert_eq!(
+        i.desc.objects[1].shape,
+        ShapeDesc::Mesh {
+            file: "m.serialized".into(),
+            index: Some(0),
+            normals: MeshNormalsDesc::Smooth,
+            flip_normals: true
+        }
+    );
     // It builds: the index picks the mesh (its triangle at z = 2).
-    let (scene, _) = mitsuba::load_file(&dir.join("s.xml"), &Default::default(), &Options::default()).unwrap();
-    let bounds = scene.objects[0].bounds().unwrap();
+    let (built, _) = mitsuba::load_file(&dir.join("s.xml"), &Default::default(), &Options::default()).unwrap();
+    let bounds = built.objects[0].bounds().unwrap();
     assert_eq!(bounds.min.z, 2.0);
     // A shape index past the file's meshes is refused, with the count.
-    write(&dir, "t.xml", &scene("3.0.0", r#"<shape type="serialized"><string name="filename" value="m.serialized"/><integer name="shape_index" value="2"/></shape>"#));
+    write(
+        &dir,
+        "t.xml",
+        &scene(
+            "3.0.0",
+            r#"<shape type="serialized"><string name="filename" value="m.serialized"/><integer name="shape_index" value="2"/></shape>"#,
+        ),
+    );
     let e = mitsuba::load_file(&dir.join("t.xml"), &Default::default(), &Options::default()).err().unwrap();
     assert!(e.message.contains("holds 2 mesh(es)"), "{e}");
     // A truncated serialized file names its shape.
@@ -546,15 +707,15 @@ fn mesh_files_keep_their_options_and_serialized_meshes_load() {
     let e = mitsuba::load_file(&dir.join("s.xml"), &Default::default(), &Options::default()).err().unwrap();
     assert!(e.message.contains("m.serialized"), "{e}");
     let missing = read_err("no-file", r#"<shape type="ply"><string name="filename" value="nothere.ply"/></shape>"#);
-    assert!(missing.message.contains("`nothere.ply` does not exist") && missing.location == Some((2, 20)), "{missing}");
+    assert!(missing.message.contains("`nothere.ply` does not exist") && missing.location == Some((2, 19)), "{missing}");
 }
 
 // ----------------------------------------------------------------------------------------------
 // A render
 
 /// A diffuse sphere of reflectance 0.5 and radius 1 at distance 3 in front of a Mitsuba camera, lit by a
-/// point light of 60 W/sr behind the camera: the centre pixel is ρ/π · I / d² with d = 4, the seed's
-/// closed form, through Mitsuba's camera conventions (look-at, fov along x) and units.
+/// point light of 60 W/sr 1 behind the camera: the centre pixel is ρ/π · I / d² with d = 3 (the sphere's
+/// nearest point faces the light), through Mitsuba's camera conventions (look-at, fov along x) and units.
 #[test]
 fn a_mitsuba_scene_renders_its_closed_form() {
     let dir = folder("render");
@@ -576,6 +737,133 @@ fn a_mitsuba_scene_renders_its_closed_form() {
     let mut film = reflet::Film::new(scene.settings.width, scene.settings.height);
     reflet::render::render(&scene, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));
     let centre = film.pixel(4, 4);
-    let expected = 0.5 / std::f32::consts::PI * 60.0 / 16.0;
+    let expected = 0.5 / std::f32::consts::PI * 60.0 / 9.0;
     assert!((centre.x - expected).abs() < 0.01 * expected, "{centre:?} against {expected}");
+}
+
+// ----------------------------------------------------------------------------------------------
+// Writing Mitsuba XML, and reading it back
+
+/// A reflet scene written as Mitsuba XML and read back is the same scene, for the features both
+/// renderers have: the Cornell box (quads, spheres, Lambert walls, gold, the quad light, the path
+/// tracer), plus a disk, glass, a mirror, a point and a directional light.
+#[test]
+fn toml_to_xml_to_toml_keeps_the_scene() {
+    let dir = folder("round-trip");
+    let cornell =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell.toml")).unwrap();
+    let extra = r#"
+[materials.glass]
+type = "glass"
+ior = 1.33
+
+[materials.mirror]
+type = "mirror"
+reflectance = 0.9
+
+[[objects]]
+shape = { type = "disk", center = [0, 0.5, 0.5], normal = [0, 1, 1], radius = 0.2 }
+material = "glass"
+
+[[objects]]
+shape = { type = "sphere", center = [0.5, 1.5, 0], radius = 0.1 }
+material = "mirror"
+
+[[lights]]
+type = "point"
+position = [0, 1.9, 0]
+intensity = [1, 2, 3]
+
+[[lights]]
+type = "directional"
+direction = [0, -1, 0.5]
+irradiance = 0.5
+"#;
+    let original =
+        reflet::scene::load::parse("cornell.toml", &format!("{cornell}{extra}"), reflet::scene::SceneFormat::Toml)
+            .unwrap();
+    let exported = reflet::scene::export::mitsuba::to_xml(&original, "cornell");
+    write(&dir, "cornell.xml", &exported.xml);
+    let back = read(&dir, "cornell.xml", &Options::default()).unwrap_or_else(|e| panic!("{e}\n{}", exported.xml)).desc;
+    let (a, b) = (&original, &back);
+    assert_eq!((b.render.width, b.render.height, b.render.spp), (a.render.width, a.render.height, a.render.spp));
+    assert_eq!(b.render.integrator, a.render.integrator);
+    assert!((b.camera.fov_y - a.camera.fov_y).abs() < 1e-4);
+    let close = |x: [f32; 3], y: [f32; 3]| x.iter().zip(y).all(|(p, q)| (p - q).abs() < 1e-4);
+    assert!(close(b.camera.position, a.camera.position));
+    // Materials keep their names and models; the gold's metal becomes its η and κ.
+    for name in ["white", "red", "green", "glass", "mirror"] {
+        assert_eq!(b.materials[name].model, a.materials[name].model, "{name}");
+    }
+    match (&a.materials["gold"].model, &b.materials["gold"].model) {
+        (
+            MaterialDesc::Conductor { roughness: Some(ra), .. },
+            MaterialDesc::Conductor { roughness: Some(rb), eta: Some(eta), multiscatter: false, .. },
+        ) => {
+            assert!((ra.as_constant().unwrap() - rb.as_constant().unwrap()).abs() < 1e-6);
+            assert_eq!(eta.0, reflet::bsdf::fresnel::metal("gold").unwrap().eta.to_array());
+        }
+        other => panic!("{other:?}"),
+    }
+    // Objects in order, each shape the same; then the quad light as an emitting quad.
+    for (k, o) in a.objects.iter().enumerate() {
+        let p = &b.objects[k];
+        assert_eq!(p.material, o.material, "object {k}");
+        match (&o.shape, &p.shape) {
+            (
+                ShapeDesc::Quad { corner: c0, edge_u: u0, edge_v: v0 },
+                ShapeDesc::Quad { corner: c1, edge_u: u1, edge_v: v1 },
+            ) => {
+                assert!(close(*c0, *c1) && close(*u0, *u1) && close(*v0, *v1), "object {k}: {o:?} against {p:?}");
+            }
+            (ShapeDesc::Sphere { center: c0, radius: r0 }, ShapeDesc::Sphere { center: c1, radius: r1 }) => {
+                assert!(close(*c0, *c1) && (r0 - r1).abs() < 1e-6);
+            }
+            (
+                ShapeDesc::Disk { center: c0, normal: n0, radius: r0 },
+                ShapeDesc::Disk { center: c1, normal: n1, radius: r1 },
+            ) => {
+                let n0 = glam::Vec3::from(*n0).normalize().to_array();
+                assert!(close(*c0, *c1) && close(n0, *n1) && (r0 - r1).abs() < 1e-5, "{o:?} against {p:?}");
+            }
+            other => panic!("object {k}: {other:?}"),
+        }
+    }
+    let LightDesc::Quad { corner, edge_u, edge_v, radiance: Some(radiance), .. } = &a.lights[0] else { panic!() };
+    let light = &b.objects[a.objects.len()];
+    assert_eq!(light.emission, Some(*radiance));
+    let ShapeDesc::Quad { corner: c, edge_u: u, edge_v: v } = light.shape else { panic!("{light:?}") };
+    assert!(close(c, *corner) && close(u, *edge_u) && close(v, *edge_v));
+    assert_eq!(b.lights[0], a.lights[1]);
+    let (
+        LightDesc::Directional { direction: d0, irradiance: e0 },
+        LightDesc::Directional { direction: d1, irradiance: e1 },
+    ) = (&a.lights[2], &b.lights[1])
+    else {
+        panic!()
+    };
+    assert!(close(*d0, *d1) && e0 == e1);
+    assert!(
+        exported.notes.is_empty() || exported.notes.iter().all(|n| !n.contains("left out")),
+        "{:?}",
+        exported.notes
+    );
+}
+
+/// The seed's figures use what Mitsuba has no equivalent for (an infinite plane, a background that lights
+/// nothing); the writer says so and writes the nearest scene.
+#[test]
+fn what_mitsuba_cannot_express_is_reported() {
+    let fig1 =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/seed/fig1-lambert.toml"))
+            .unwrap();
+    let desc = reflet::scene::load::parse("fig1.toml", &fig1, reflet::scene::SceneFormat::Toml).unwrap();
+    let exported = reflet::scene::export::mitsuba::to_xml(&desc, "fig1");
+    let notes = exported.notes.join("\n");
+    assert!(notes.contains("infinite plane") && notes.contains("composite"), "{notes}");
+    assert!(exported.xml.contains("pixel_format\" value=\"rgba\""));
+    let dir = folder("fig1");
+    write(&dir, "fig1.xml", &exported.xml);
+    let back = read(&dir, "fig1.xml", &Options::default()).unwrap().desc;
+    assert_eq!(back.objects.len(), 1 + 5, "the sphere, and the plane as five rectangles");
 }

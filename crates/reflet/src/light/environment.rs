@@ -260,7 +260,8 @@ mod tests {
 
     #[test]
     fn constant_environment() {
-        let env = EnvironmentLight { map: EnvironmentMap::Constant(Rgb::splat(2.0)), scale: 0.5, rotation: 0.0, frame: None };
+        let env =
+            EnvironmentLight { map: EnvironmentMap::Constant(Rgb::splat(2.0)), scale: 0.5, rotation: 0.0, frame: None };
         let ls = env.sample_li(Vec2::new(0.3, 0.6)).unwrap();
         assert_eq!(ls.radiance, Rgb::ONE);
         assert!((ls.pdf - 1.0 / (4.0 * PI)).abs() < 1e-7);

@@ -4,6 +4,7 @@
 pub mod build;
 pub mod desc;
 pub mod error;
+pub mod export;
 pub mod import;
 pub mod load;
 mod texture_desc;

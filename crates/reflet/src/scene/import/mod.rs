@@ -6,9 +6,9 @@
 //! the import (an absent MTL file, a feature reflet ignores) come back as warnings.
 
 pub mod gltf;
+pub mod mitsuba;
 pub mod obj;
 pub mod ply;
-pub mod mitsuba;
 pub mod serialized;
 
 use super::desc::{CameraDesc, LightDesc, MaterialDesc};

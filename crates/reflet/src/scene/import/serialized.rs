@@ -60,7 +60,9 @@ pub fn parse(bytes: &[u8]) -> Result<Vec<(String, MeshData)>, Failure> {
     if version != 3 && version != 4 {
         return Err((
             at(2),
-            format!("format version {version} is not supported (reflet reads versions 3 and 4, what Mitsuba 0.5 to 3.x write)"),
+            format!(
+                "format version {version} is not supported (reflet reads versions 3 and 4, what Mitsuba 0.5 to 3.x write)"
+            ),
         ));
     }
     let offsets = dictionary(bytes, version)?;
@@ -83,14 +85,10 @@ fn dictionary_len(count: usize, version: u16) -> usize {
 /// The byte offset of every shape, from the dictionary at the end of the file.
 fn dictionary(bytes: &[u8], version: u16) -> Result<Vec<usize>, Failure> {
     let n = bytes.len();
-    let truncated = || {
-        (
-            format!("byte {n}"),
-            "the file ends without its shape dictionary (truncated?)".to_owned(),
-        )
-    };
+    let truncated = || (format!("byte {n}"), "the file ends without its shape dictionary (truncated?)".to_owned());
     let count = u32::from_le_bytes(bytes[n.checked_sub(4).ok_or_else(truncated)?..].try_into().unwrap()) as usize;
-    let table = count.checked_mul(if version == 4 { 8 } else { 4 }).and_then(|t| t.checked_add(4)).filter(|&t| t + 4 <= n);
+    let table =
+        count.checked_mul(if version == 4 { 8 } else { 4 }).and_then(|t| t.checked_add(4)).filter(|&t| t + 4 <= n);
     let Some(table) = table else {
         return Err((
             format!("byte {}", n - 4),
@@ -206,9 +204,10 @@ struct Reader<'a> {
 
 impl Reader<'_> {
     fn take<const N: usize>(&mut self) -> Result<[u8; N], String> {
-        let b = self.bytes.get(self.pos..self.pos + N).ok_or_else(|| {
-            format!("its stream ends at byte {} inside a field (truncated)", self.bytes.len())
-        })?;
+        let b = self
+            .bytes
+            .get(self.pos..self.pos + N)
+            .ok_or_else(|| format!("its stream ends at byte {} inside a field (truncated)", self.bytes.len()))?;
         self.pos += N;
         Ok(b.try_into().unwrap())
     }
@@ -242,7 +241,9 @@ pub fn write(shapes: &[(&str, &MeshData)], version: u16) -> Vec<u8> {
         out.extend_from_slice(&MAGIC.to_le_bytes());
         out.extend_from_slice(&version.to_le_bytes());
         let mut s = Vec::new();
-        let flags = 0x1000 | if data.normals.is_empty() { 0 } else { HAS_NORMALS } | if data.uvs.is_empty() { 0 } else { HAS_TEXCOORDS };
+        let flags = 0x1000
+            | if data.normals.is_empty() { 0 } else { HAS_NORMALS }
+            | if data.uvs.is_empty() { 0 } else { HAS_TEXCOORDS };
         s.extend_from_slice(&(flags as u32).to_le_bytes());
         if version == 4 {
             s.extend_from_slice(name.as_bytes());
@@ -250,7 +251,12 @@ pub fn write(shapes: &[(&str, &MeshData)], version: u16) -> Vec<u8> {
         }
         s.extend_from_slice(&(data.positions.len() as u64).to_le_bytes());
         s.extend_from_slice(&(data.indices.len() as u64).to_le_bytes());
-        let floats = data.positions.iter().flat_map(|p| p.to_array()).chain(data.normals.iter().flat_map(|n| n.to_array())).chain(data.uvs.iter().flat_map(|t| t.to_array()));
+        let floats = data
+            .positions
+            .iter()
+            .flat_map(|p| p.to_array())
+            .chain(data.normals.iter().flat_map(|n| n.to_array()))
+            .chain(data.uvs.iter().flat_map(|t| t.to_array()));
         for x in floats {
             s.extend_from_slice(&x.to_le_bytes());
         }
@@ -276,7 +282,12 @@ mod tests {
 
     fn quad(z: f32, with: bool) -> MeshData {
         MeshData {
-            positions: vec![Vec3::new(0.0, 0.0, z), Vec3::new(1.0, 0.0, z), Vec3::new(1.0, 1.0, z), Vec3::new(0.0, 1.0, z)],
+            positions: vec![
+                Vec3::new(0.0, 0.0, z),
+                Vec3::new(1.0, 0.0, z),
+                Vec3::new(1.0, 1.0, z),
+                Vec3::new(0.0, 1.0, z),
+            ],
             normals: if with { vec![Vec3::Z; 4] } else { Vec::new() },
             uvs: if with { vec![Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y] } else { Vec::new() },
             indices: vec![[0, 1, 2], [0, 2, 3]],
@@ -329,27 +340,39 @@ mod tests {
         let cases: Vec<(Vec<u8>, &str)> = vec![
             (file[..file.len() - 3].to_vec(), "dictionary"),
             (file[..2].to_vec(), "too few"),
-            ({
-                let mut f = file.clone();
-                f[0] = 0;
-                f
-            }, "magic"),
-            ({
-                let mut f = file.clone();
-                f[2] = 9;
-                f
-            }, "version 9"),
-            ({
-                // The second shape's stream cut short, the dictionary kept.
-                let mut f = file[..first_end + 20].to_vec();
-                f.extend_from_slice(&file[file.len() - 20..]);
-                f
-            }, "shape 1"),
-            ({
-                let mut f = file.clone();
-                f[10] ^= 0xFF; // inside the first zlib stream
-                f
-            }, "shape 0"),
+            (
+                {
+                    let mut f = file.clone();
+                    f[0] = 0;
+                    f
+                },
+                "magic",
+            ),
+            (
+                {
+                    let mut f = file.clone();
+                    f[2] = 9;
+                    f
+                },
+                "version 9",
+            ),
+            (
+                {
+                    // The second shape's stream cut short, the dictionary kept.
+                    let mut f = file[..first_end + 20].to_vec();
+                    f.extend_from_slice(&file[file.len() - 20..]);
+                    f
+                },
+                "shape 1",
+            ),
+            (
+                {
+                    let mut f = file.clone();
+                    f[10] ^= 0xFF; // inside the first zlib stream
+                    f
+                },
+                "shape 0",
+            ),
         ];
         for (bytes, needle) in cases {
             let (place, message) = parse(&bytes).expect_err(needle);

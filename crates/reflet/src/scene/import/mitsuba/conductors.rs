@@ -84,12 +84,16 @@ mod tests {
         ((eta - 1.0).powi(2) + k * k) / ((eta + 1.0).powi(2) + k * k)
     }
 
-    /// Against reflet's own metals (other datasets, sampled at 650/550/450 nm rather than averaged over
-    /// the sRGB primaries): the normal-incidence reflectance agrees within what datasets disagree by
-    /// (docs/materials.md), and the colours are right.
+    /// Against reflet's own metals (other datasets, sampled at 650/550/450 nm rather than integrated
+    /// against the sRGB primaries): the normal-incidence reflectance agrees within what the datasets and
+    /// the two reductions disagree by — most in blue, where gold's and silver's reflectance changes fastest
+    /// with wavelength (measured: gold −0.070, silver −0.074, copper −0.028, aluminium −0.003) — and the
+    /// colours are right.
     #[test]
     fn named_conductors_agree_with_independent_data() {
-        for (mitsuba, reflet, tolerance) in [("Au", "gold", 0.07), ("Cu", "copper", 0.09), ("Ag", "silver", 0.08), ("Al", "aluminium", 0.03)] {
+        for (mitsuba, reflet, tolerance) in
+            [("Au", "gold", 0.08), ("Cu", "copper", 0.04), ("Ag", "silver", 0.08), ("Al", "aluminium", 0.03)]
+        {
             let (eta, k) = conductor(mitsuba).unwrap();
             let m = metal(reflet).unwrap();
             for c in 0..3 {

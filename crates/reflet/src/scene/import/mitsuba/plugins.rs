@@ -147,7 +147,8 @@ impl<'a> Mapper<'a> {
             if p.read.contains(prop.name.as_str()) || prop.name.starts_with("_arg_") {
                 continue;
             }
-            let message = format!("<{} type=\"{}\">: the parameter `{}` is not supported", node.tag, node.plugin, prop.name);
+            let message =
+                format!("<{} type=\"{}\">: the parameter `{}` is not supported", node.tag, node.plugin, prop.name);
             self.refuse(prop.loc, message, "it is ignored")?;
         }
         Ok(())
@@ -172,7 +173,9 @@ impl<'a> Mapper<'a> {
         match params.get(name) {
             None => Ok(default),
             Some(Prop { value: Value::Integer(i), .. }) => Ok(*i),
-            Some(p) => Err(self.error(p.loc, format!("`{name}` is {}, not an integer", p.value.kind()), "give an <integer>")),
+            Some(p) => {
+                Err(self.error(p.loc, format!("`{name}` is {}, not an integer", p.value.kind()), "give an <integer>"))
+            }
         }
     }
 
@@ -180,7 +183,9 @@ impl<'a> Mapper<'a> {
         match params.get(name) {
             None => Ok(default),
             Some(Prop { value: Value::Bool(b), .. }) => Ok(*b),
-            Some(p) => Err(self.error(p.loc, format!("`{name}` is {}, not a boolean", p.value.kind()), "give a <boolean>")),
+            Some(p) => {
+                Err(self.error(p.loc, format!("`{name}` is {}, not a boolean", p.value.kind()), "give a <boolean>"))
+            }
         }
     }
 
@@ -188,7 +193,9 @@ impl<'a> Mapper<'a> {
         match params.get(name) {
             None => Ok(default.to_owned()),
             Some(Prop { value: Value::String(s), .. }) => Ok(s.clone()),
-            Some(p) => Err(self.error(p.loc, format!("`{name}` is {}, not a string", p.value.kind()), "give a <string>")),
+            Some(p) => {
+                Err(self.error(p.loc, format!("`{name}` is {}, not a string", p.value.kind()), "give a <string>"))
+            }
         }
     }
 
@@ -196,7 +203,9 @@ impl<'a> Mapper<'a> {
         match params.get(name) {
             None => Ok(DMat4::IDENTITY),
             Some(Prop { value: Value::Transform(m), .. }) => Ok(*m),
-            Some(p) => Err(self.error(p.loc, format!("`{name}` is {}, not a transform", p.value.kind()), "give a <transform>")),
+            Some(p) => {
+                Err(self.error(p.loc, format!("`{name}` is {}, not a transform", p.value.kind()), "give a <transform>"))
+            }
         }
     }
 
@@ -223,12 +232,19 @@ impl<'a> Mapper<'a> {
                 let n = self.node(*i);
                 return Err(self.error(
                     p.loc,
-                    format!("`{}` is a <{} type=\"{}\">, where reflet takes a constant colour", p.name, n.tag, n.plugin),
+                    format!(
+                        "`{}` is a <{} type=\"{}\">, where reflet takes a constant colour",
+                        p.name, n.tag, n.plugin
+                    ),
                     "give an <rgb> or a <spectrum>",
                 ));
             }
             other => {
-                return Err(self.error(p.loc, format!("`{}` is {}, not a colour", p.name, other.kind()), "give an <rgb>"));
+                return Err(self.error(
+                    p.loc,
+                    format!("`{}` is {}, not a colour", p.name, other.kind()),
+                    "give an <rgb>",
+                ));
             }
         };
         Ok(c.map(|x| x as f32))
@@ -309,7 +325,11 @@ impl<'a> Mapper<'a> {
     /// A file a plugin names, relative to the scene's folder for the description.
     fn file(&self, p: &Prop) -> Result<String> {
         let Value::String(name) = &p.value else {
-            return Err(self.error(p.loc, format!("`{}` is {}, not a file name", p.name, p.value.kind()), "give a <string>"));
+            return Err(self.error(
+                p.loc,
+                format!("`{}` is {}, not a file name", p.name, p.value.kind()),
+                "give a <string>",
+            ));
         };
         let found = self.doc.resolve(p.loc, name, self.access)?;
         Ok(super::super::relative_path(&found, &self.dir))
@@ -327,12 +347,8 @@ impl<'a> Mapper<'a> {
         // and the path tracer.
         self.desc.render.spp = 4;
         self.desc.render.sampler = SamplerDesc::Independent;
-        self.desc.render.integrator = IntegratorDesc::Path {
-            max_depth: 1024,
-            rr_depth: 5,
-            strategy: StrategyDesc::Mis,
-            clamp_biased: None,
-        };
+        self.desc.render.integrator =
+            IntegratorDesc::Path { max_depth: 1024, rr_depth: 5, strategy: StrategyDesc::Mis, clamp_biased: None };
         let mut sensor = false;
         for (prop, child) in root.children() {
             let node = self.node(child);
@@ -350,7 +366,10 @@ impl<'a> Mapper<'a> {
                 // Materials and textures at the top level are used through references.
                 "bsdf" | "texture" | "spectrum" => {}
                 _ => {
-                    let message = format!("<{} type=\"{}\"> is not supported (reflet renders no participating media)", node.tag, node.plugin);
+                    let message = format!(
+                        "<{} type=\"{}\"> is not supported (reflet renders no participating media)",
+                        node.tag, node.plugin
+                    );
                     self.refuse(prop.loc, message, "it is ignored")?
                 }
             }
@@ -383,7 +402,8 @@ impl<'a> Mapper<'a> {
                 p.ignore(&["aperture_radius", "focus_distance"]);
                 self.refuse(
                     node.loc,
-                    "the thin-lens camera (<sensor type=\"thinlens\">) is not supported: reflet has a pinhole camera".into(),
+                    "the thin-lens camera (<sensor type=\"thinlens\">) is not supported: reflet has a pinhole camera"
+                        .into(),
                     "rendered with a pinhole camera, the image lacks the depth of field",
                 )?;
             }
@@ -404,7 +424,11 @@ impl<'a> Mapper<'a> {
                 "sampler" => self.sampler(child)?,
                 _ => {
                     let c = self.node(child);
-                    self.refuse(prop.loc, format!("<{} type=\"{}\"> inside a sensor is not supported", c.tag, c.plugin), "it is ignored")?;
+                    self.refuse(
+                        prop.loc,
+                        format!("<{} type=\"{}\"> inside a sensor is not supported", c.tag, c.plugin),
+                        "it is ignored",
+                    )?;
                 }
             }
         }
@@ -424,7 +448,11 @@ impl<'a> Mapper<'a> {
             None => None,
             Some(q) => {
                 let Value::String(s) = &q.value else {
-                    return Err(self.error(q.loc, "`focal_length` is not a string such as \"50mm\"", "write value=\"50mm\""));
+                    return Err(self.error(
+                        q.loc,
+                        "`focal_length` is not a string such as \"50mm\"",
+                        "write value=\"50mm\"",
+                    ));
                 };
                 Some(s.trim().trim_end_matches("mm").trim().parse::<f64>().map_err(|_| {
                     self.error(q.loc, format!("`{s}` is not a focal length"), "write it in millimetres, e.g. \"35mm\"")
@@ -434,14 +462,26 @@ impl<'a> Mapper<'a> {
         if fov.is_some() && focal.is_some() {
             return Err(self.error(node.loc, "the sensor gives both `fov` and `focal_length`", "keep one of them"));
         }
-        let x = fov_x(fov, &axis, if fov.is_none() { Some(focal.unwrap_or(50.0)) } else { None }, aspect)
-            .ok_or_else(|| self.error(node.loc, format!("fov_axis `{axis}` is not x, y, diagonal, smaller or larger"), "choose one of them"))?;
+        let x = fov_x(fov, &axis, if fov.is_none() { Some(focal.unwrap_or(50.0)) } else { None }, aspect).ok_or_else(
+            || {
+                self.error(
+                    node.loc,
+                    format!("fov_axis `{axis}` is not x, y, diagonal, smaller or larger"),
+                    "choose one of them",
+                )
+            },
+        )?;
         if !(x > 0.0 && x < 180.0) {
-            return Err(self.error(node.loc, format!("a horizontal field of view of {x:.3}° is not in (0°, 180°)"), "give a narrower field of view"));
+            return Err(self.error(
+                node.loc,
+                format!("a horizontal field of view of {x:.3}° is not in (0°, 180°)"),
+                "give a narrower field of view",
+            ));
         }
         self.desc.camera.fov_y = fov_y_of(x, aspect) as f32;
         let m = self.transform_or_identity(&mut p, "to_world")?;
-        let (position, forward, up) = (m.transform_point3(DVec3::ZERO), m.transform_vector3(DVec3::Z), m.transform_vector3(DVec3::Y));
+        let (position, forward, up) =
+            (m.transform_point3(DVec3::ZERO), m.transform_vector3(DVec3::Z), m.transform_vector3(DVec3::Y));
         if m.determinant() < 0.0 {
             let loc = node.get("to_world").map_or(node.loc, |q| q.loc);
             return Err(self.error(
@@ -457,14 +497,21 @@ impl<'a> Mapper<'a> {
             if let Some(q) = p.get(name)
                 && self.float(q)? != 0.0
             {
-                self.refuse(q.loc, format!("`{name}`: reflet's camera has its principal point at the image's centre"), "the image is not shifted")?;
+                self.refuse(
+                    q.loc,
+                    format!("`{name}`: reflet's camera has its principal point at the image's centre"),
+                    "the image is not shifted",
+                )?;
             }
         }
         let near = self.float_or(&mut p, "near_clip", 1e-2)?;
         let far = self.float_or(&mut p, "far_clip", 1e4)?;
         p.ignore(&["focus_distance", "shutter_open", "shutter_close", "aperture_radius"]);
         if near > 0.1 || far < 1e4 {
-            self.approximate(node.loc, format!("the clipping planes (near {near}, far {far}) are ignored: reflet's camera sees everything"));
+            self.approximate(
+                node.loc,
+                format!("the clipping planes (near {near}, far {far}) are ignored: reflet's camera sees everything"),
+            );
         }
         self.finish(p)
     }
@@ -480,7 +527,11 @@ impl<'a> Mapper<'a> {
             let v = self.integer_or(&mut p, name, default)?;
             if v <= 0 || v > i64::from(crate::scene::build::MAX_SIDE) {
                 let loc = node.get(name).map_or(node.loc, |q| q.loc);
-                return Err(self.error(loc, format!("{name} = {v} is out of range"), format!("give 1 … {}", crate::scene::build::MAX_SIDE)));
+                return Err(self.error(
+                    loc,
+                    format!("{name} = {v} is out of range"),
+                    format!("give 1 … {}", crate::scene::build::MAX_SIDE),
+                ));
             }
             size[k] = v as u32;
         }
@@ -506,7 +557,15 @@ impl<'a> Mapper<'a> {
                 self.refuse(q.loc, format!("`{name}`: reflet renders the whole image"), "the whole image is rendered")?;
             }
         }
-        p.ignore(&["pixel_format", "component_format", "file_format", "banner", "sample_border", "compensate", "high_quality_edges"]);
+        p.ignore(&[
+            "pixel_format",
+            "component_format",
+            "file_format",
+            "banner",
+            "sample_border",
+            "compensate",
+            "high_quality_edges",
+        ]);
         self.finish(p)?;
         Ok((size[0], size[1]))
     }
@@ -519,14 +578,21 @@ impl<'a> Mapper<'a> {
             "stratified" | "multijitter" | "orthogonal" => SamplerDesc::Stratified,
             "ldsampler" => SamplerDesc::Sobol,
             other => {
-                self.approximate(node.loc, format!("<sampler type=\"{other}\"> is unknown: reflet's Sobol sampler is used"));
+                self.approximate(
+                    node.loc,
+                    format!("<sampler type=\"{other}\"> is unknown: reflet's Sobol sampler is used"),
+                );
                 SamplerDesc::Sobol
             }
         };
         let spp = self.integer_or(&mut p, "sample_count", 4)?;
         if spp <= 0 || spp > i64::from(crate::scene::build::MAX_SPP) {
             let loc = node.get("sample_count").map_or(node.loc, |q| q.loc);
-            return Err(self.error(loc, format!("sample_count = {spp} is out of range"), "give a positive sample count"));
+            return Err(self.error(
+                loc,
+                format!("sample_count = {spp} is out of range"),
+                "give a positive sample count",
+            ));
         }
         self.desc.render.spp = spp as u32;
         self.desc.render.seed = self.integer_or(&mut p, "seed", 0)?.max(0) as u64;
@@ -560,7 +626,11 @@ impl<'a> Mapper<'a> {
                 };
                 if self.bool_or(&mut p, "hide_emitters", false)? {
                     let loc = node.get("hide_emitters").unwrap().loc;
-                    self.refuse(loc, "hide_emitters: reflet's camera always sees emitters".into(), "emitters stay visible")?;
+                    self.refuse(
+                        loc,
+                        "hide_emitters: reflet's camera always sees emitters".into(),
+                        "emitters stay visible",
+                    )?;
                 }
                 self.desc.render.integrator = IntegratorDesc::Path {
                     max_depth,
@@ -574,14 +644,21 @@ impl<'a> Mapper<'a> {
                 let bsdf = self.integer_or(&mut p, "bsdf_samples", 1)?;
                 let shading = p.get("shading_samples").map(|q| (q.loc, self.float(q)));
                 if let Some((loc, _)) = shading {
-                    self.approximate(loc, "shading_samples: reflet takes one light and one BSDF sample per pixel sample".into());
+                    self.approximate(
+                        loc,
+                        "shading_samples: reflet takes one light and one BSDF sample per pixel sample".into(),
+                    );
                 }
                 let strategy = match (emitter > 0, bsdf > 0) {
                     (true, true) => StrategyDesc::Mis,
                     (true, false) => StrategyDesc::Light,
                     (false, true) => StrategyDesc::Bsdf,
                     (false, false) => {
-                        return Err(self.error(node.loc, "a direct integrator without emitter or BSDF samples renders black", "give emitter_samples or bsdf_samples > 0"));
+                        return Err(self.error(
+                            node.loc,
+                            "a direct integrator without emitter or BSDF samples renders black",
+                            "give emitter_samples or bsdf_samples > 0",
+                        ));
                     }
                 };
                 if emitter > 1 || bsdf > 1 {
@@ -589,10 +666,15 @@ impl<'a> Mapper<'a> {
                 }
                 if self.bool_or(&mut p, "hide_emitters", false)? {
                     let loc = node.get("hide_emitters").unwrap().loc;
-                    self.refuse(loc, "hide_emitters: reflet's camera always sees emitters".into(), "emitters stay visible")?;
+                    self.refuse(
+                        loc,
+                        "hide_emitters: reflet's camera always sees emitters".into(),
+                        "emitters stay visible",
+                    )?;
                 }
                 // Mitsuba's direct integrator is one bounce with MIS: reflet's path tracer of depth 1.
-                self.desc.render.integrator = IntegratorDesc::Path { max_depth: 1, rr_depth: 5, strategy, clamp_biased: None };
+                self.desc.render.integrator =
+                    IntegratorDesc::Path { max_depth: 1, rr_depth: 5, strategy, clamp_biased: None };
             }
             "aov" => {
                 let list = self.string_or(&mut p, "aovs", "")?;
@@ -603,20 +685,32 @@ impl<'a> Mapper<'a> {
                         "albedo" => self.aovs.push("albedo".into()),
                         "sh_normal" => self.aovs.push("normal".into()),
                         "depth" => self.aovs.push("depth".into()),
-                        other => self.refuse(loc, format!("the AOV `{other}` is not one reflet writes (albedo, sh_normal, depth)"), "it is not written")?,
+                        other => self.refuse(
+                            loc,
+                            format!("the AOV `{other}` is not one reflet writes (albedo, sh_normal, depth)"),
+                            "it is not written",
+                        )?,
                     }
                 }
-                let inner: Vec<usize> = node.children().map(|(q, c)| {
-                    p.read.insert(q.name.as_str());
-                    c
-                }).collect();
+                let inner: Vec<usize> = node
+                    .children()
+                    .map(|(q, c)| {
+                        p.read.insert(q.name.as_str());
+                        c
+                    })
+                    .collect();
                 match inner.first() {
                     Some(&c) => self.integrator(c)?,
-                    None => self.approximate(node.loc, "the aov integrator has no inner integrator: the image is path traced".into()),
+                    None => self.approximate(
+                        node.loc,
+                        "the aov integrator has no inner integrator: the image is path traced".into(),
+                    ),
                 }
             }
             other => {
-                let message = format!("<integrator type=\"{other}\"> is not supported: reflet has the path and direct integrators");
+                let message = format!(
+                    "<integrator type=\"{other}\"> is not supported: reflet has the path and direct integrators"
+                );
                 self.refuse(node.loc, message, "rendered by the path tracer")?;
                 return Ok(());
             }
@@ -648,7 +742,11 @@ impl<'a> Mapper<'a> {
                 }
                 "medium" => {
                     p.read.insert(prop.name.as_str());
-                    self.refuse(prop.loc, format!("the medium `{}`: reflet renders no participating media", prop.name), "the shape is rendered without it")?;
+                    self.refuse(
+                        prop.loc,
+                        format!("the medium `{}`: reflet renders no participating media", prop.name),
+                        "the shape is rendered without it",
+                    )?;
                 }
                 _ => {}
             }
@@ -667,20 +765,34 @@ impl<'a> Mapper<'a> {
             "obj" | "ply" | "serialized" => {
                 let file = match p.get("filename") {
                     Some(q) => self.file(q)?,
-                    None => return Err(self.error(node.loc, format!("<shape type=\"{}\"> needs a `filename`", node.plugin), "add <string name=\"filename\" value=\"…\"/>")),
+                    None => {
+                        return Err(self.error(
+                            node.loc,
+                            format!("<shape type=\"{}\"> needs a `filename`", node.plugin),
+                            "add <string name=\"filename\" value=\"…\"/>",
+                        ));
+                    }
                 };
                 let index = if node.plugin == "serialized" {
                     let k = self.integer_or(&mut p, "shape_index", 0)?;
                     if k < 0 {
                         let loc = node.get("shape_index").unwrap().loc;
-                        return Err(self.error(loc, "shape_index must be ≥ 0", "give the index of the mesh in the file"));
+                        return Err(self.error(
+                            loc,
+                            "shape_index must be ≥ 0",
+                            "give the index of the mesh in the file",
+                        ));
                     }
                     Some(k as u32)
                 } else {
                     None
                 };
                 let flip_uv = self.bool_or(&mut p, "flip_tex_coords", node.plugin == "obj")?;
-                let normals = if self.bool_or(&mut p, "face_normals", false)? { MeshNormalsDesc::Flat } else { MeshNormalsDesc::Smooth };
+                let normals = if self.bool_or(&mut p, "face_normals", false)? {
+                    MeshNormalsDesc::Flat
+                } else {
+                    MeshNormalsDesc::Smooth
+                };
                 let uv = if flip_uv { Uv::Flipped } else { Uv::Same };
                 (ShapeDesc::Mesh { file, index, normals, flip_normals: flip }, matrix(&to_world), uv)
             }
@@ -688,34 +800,55 @@ impl<'a> Mapper<'a> {
                 let center = p.get("center").map(|q| self.vector(q)).transpose()?.unwrap_or(DVec3::ZERO);
                 let radius = self.float_or(&mut p, "radius", 1.0)?;
                 if flip && (emission.is_some() || bsdf.is_some_and(|b| self.node(b).plugin.contains("dielectric"))) {
-                    self.refuse(node.loc, "flip_normals on a sphere that emits or refracts: reflet's spheres face outward".into(), "it faces outward")?;
+                    self.refuse(
+                        node.loc,
+                        "flip_normals on a sphere that emits or refracts: reflet's spheres face outward".into(),
+                        "it faces outward",
+                    )?;
                 }
                 match similarity(&to_world) {
                     Some(s) => {
                         let c = to_world.transform_point3(center);
                         (ShapeDesc::Sphere { center: to_f32(c), radius: (radius * s) as f32 }, None, Uv::Same)
                     }
-                    None => (ShapeDesc::Sphere { center: to_f32(center), radius: radius as f32 }, matrix(&to_world), Uv::Same),
+                    None => (
+                        ShapeDesc::Sphere { center: to_f32(center), radius: radius as f32 },
+                        matrix(&to_world),
+                        Uv::Same,
+                    ),
                 }
             }
             "rectangle" => {
                 let corner = to_world.transform_point3(DVec3::new(-1.0, -1.0, 0.0));
-                let (eu, ev) = (to_world.transform_vector3(DVec3::new(2.0, 0.0, 0.0)), to_world.transform_vector3(DVec3::new(0.0, 2.0, 0.0)));
+                let (eu, ev) = (
+                    to_world.transform_vector3(DVec3::new(2.0, 0.0, 0.0)),
+                    to_world.transform_vector3(DVec3::new(0.0, 2.0, 0.0)),
+                );
                 // reflet's quad faces edge_u × edge_v; Mitsuba's rectangle faces its transformed normal.
                 let turned = flip ^ (to_world.determinant() < 0.0);
                 let (eu, ev) = if turned { (ev, eu) } else { (eu, ev) };
                 (ShapeDesc::Quad { corner: to_f32(corner), edge_u: to_f32(eu), edge_v: to_f32(ev) }, None, Uv::Same)
             }
             "disk" => {
-                let normal = (to_world.inverse().transpose().transform_vector3(DVec3::Z) * if flip { -1.0 } else { 1.0 }).normalize();
+                let normal = (to_world.inverse().transpose().transform_vector3(DVec3::Z)
+                    * if flip { -1.0 } else { 1.0 })
+                .normalize();
                 match similarity(&to_world) {
                     Some(s) => (
-                        ShapeDesc::Disk { center: to_f32(to_world.transform_point3(DVec3::ZERO)), normal: to_f32(normal), radius: s as f32 },
+                        ShapeDesc::Disk {
+                            center: to_f32(to_world.transform_point3(DVec3::ZERO)),
+                            normal: to_f32(normal),
+                            radius: s as f32,
+                        },
                         None,
                         Uv::Same,
                     ),
                     None => (
-                        ShapeDesc::Disk { center: [0.0; 3], normal: [0.0, 0.0, if flip { -1.0 } else { 1.0 }], radius: 1.0 },
+                        ShapeDesc::Disk {
+                            center: [0.0; 3],
+                            normal: [0.0, 0.0, if flip { -1.0 } else { 1.0 }],
+                            radius: 1.0,
+                        },
                         matrix(&to_world),
                         Uv::Same,
                     ),
@@ -750,41 +883,59 @@ impl<'a> Mapper<'a> {
             "instance" => {
                 let group = node.children().find(|(_, c)| self.node(*c).plugin == "shapegroup");
                 let Some((prop, g)) = group else {
-                    return Err(self.error(node.loc, "an instance needs a <ref> to a shapegroup", "add <ref id=\"GROUP\"/>"));
+                    return Err(self.error(
+                        node.loc,
+                        "an instance needs a <ref> to a shapegroup",
+                        "add <ref id=\"GROUP\"/>",
+                    ));
                 };
                 p.read.insert(prop.name.as_str());
-                let members: Vec<usize> = self.node(g).children().filter(|(_, c)| self.node(*c).tag == "shape").map(|(_, c)| c).collect();
+                let members: Vec<usize> =
+                    self.node(g).children().filter(|(_, c)| self.node(*c).tag == "shape").map(|(_, c)| c).collect();
                 for member in members {
                     self.shape(member, to_world)?;
                 }
                 return self.finish(p);
             }
             "merge" => {
-                let members: Vec<usize> = node.children().filter(|(_, c)| self.node(*c).tag == "shape").map(|(q, c)| {
-                    p.read.insert(q.name.as_str());
-                    c
-                }).collect();
+                let members: Vec<usize> = node
+                    .children()
+                    .filter(|(_, c)| self.node(*c).tag == "shape")
+                    .map(|(q, c)| {
+                        p.read.insert(q.name.as_str());
+                        c
+                    })
+                    .collect();
                 for member in members {
                     self.shape(member, to_world)?;
                 }
                 return self.finish(p);
             }
             other => {
-                let message = format!("<shape type=\"{other}\"> is not supported (reflet has meshes, spheres, rectangles, disks and cubes)");
+                let message = format!(
+                    "<shape type=\"{other}\"> is not supported (reflet has meshes, spheres, rectangles, disks and cubes)"
+                );
                 for (q, _) in node.children() {
                     p.read.insert(q.name.as_str());
                 }
                 return self.refuse(node.loc, message, "the shape is left out of the image");
             }
         };
-        if matches!(shape, ShapeDesc::Quad { .. } | ShapeDesc::Disk { .. }) && flip && matches!(shape, ShapeDesc::Disk { .. }) {
+        if matches!(shape, ShapeDesc::Quad { .. } | ShapeDesc::Disk { .. })
+            && flip
+            && matches!(shape, ShapeDesc::Disk { .. })
+        {
             // (the disk's flip is in its normal)
         }
         let material = self.shape_material(bsdf, uv, node.loc)?;
         if matches!(node.plugin.as_str(), "sphere" | "disk")
             && self.desc.materials.get(&material).is_some_and(|m| is_textured(&m.model))
         {
-            self.refuse(node.loc, format!("a textured <shape type=\"{}\">: its texture coordinates differ from reflet's", node.plugin), "the texture is laid out differently")?;
+            self.refuse(
+                node.loc,
+                format!("a textured <shape type=\"{}\">: its texture coordinates differ from reflet's", node.plugin),
+                "the texture is laid out differently",
+            )?;
         }
         self.desc.objects.push(ObjectDesc {
             shape,
@@ -800,14 +951,19 @@ impl<'a> Mapper<'a> {
     fn area_emitter(&mut self, i: usize) -> Result<Option<[f32; 3]>> {
         let node = self.node(i);
         if node.plugin != "area" {
-            let message = format!("<emitter type=\"{}\"> inside a shape: only area emitters belong to shapes", node.plugin);
+            let message =
+                format!("<emitter type=\"{}\"> inside a shape: only area emitters belong to shapes", node.plugin);
             self.refuse(node.loc, message, "the shape does not emit")?;
             return Ok(None);
         }
         let mut p = Params::new(node);
         let radiance = match p.get("radiance") {
             Some(q) if matches!(q.value, Value::Object(_)) => {
-                self.refuse(q.loc, "a textured area emitter: reflet's emission is one colour".into(), "it emits white")?;
+                self.refuse(
+                    q.loc,
+                    "a textured area emitter: reflet's emission is one colour".into(),
+                    "it emits white",
+                )?;
                 [1.0; 3]
             }
             Some(q) => self.constant_colour(q, true)?,
@@ -827,7 +983,10 @@ impl<'a> Mapper<'a> {
                 }
                 // Mitsuba's default BSDF: a diffuse of reflectance 0.5.
                 let name = self.unique_name("default-diffuse");
-                self.desc.materials.insert(name.clone(), MaterialDesc::Lambert { reflectance: ColourDesc::constant([0.5; 3]), normal_map: None }.into());
+                self.desc.materials.insert(
+                    name.clone(),
+                    MaterialDesc::Lambert { reflectance: ColourDesc::constant([0.5; 3]), normal_map: None }.into(),
+                );
                 self.default_material = Some(name.clone());
                 Ok(name)
             }
@@ -875,7 +1034,9 @@ impl<'a> Mapper<'a> {
         let node = self.node(i);
         let mut p = Params::new(node);
         let model = match node.plugin.as_str() {
-            "diffuse" => MaterialDesc::Lambert { reflectance: self.colour_or(&mut p, "reflectance", 0.5, uv)?, normal_map: None },
+            "diffuse" => {
+                MaterialDesc::Lambert { reflectance: self.colour_or(&mut p, "reflectance", 0.5, uv)?, normal_map: None }
+            }
             "twosided" => {
                 // reflet's surfaces reflect on both sides already.
                 let inner: Vec<(&Prop, usize)> = node.children().filter(|(_, c)| self.node(*c).tag == "bsdf").collect();
@@ -883,7 +1044,11 @@ impl<'a> Mapper<'a> {
                     p.read.insert(q.name.as_str());
                 }
                 if inner.len() > 1 {
-                    self.refuse(inner[1].0.loc, "a twosided BSDF with a different BSDF on each side: reflet's surfaces have one".into(), "both sides use the first")?;
+                    self.refuse(
+                        inner[1].0.loc,
+                        "a twosided BSDF with a different BSDF on each side: reflet's surfaces have one".into(),
+                        "both sides use the first",
+                    )?;
                 }
                 let Some(&(_, c)) = inner.first() else {
                     return Err(self.error(node.loc, "a twosided BSDF needs a BSDF inside", "nest one"));
@@ -900,15 +1065,29 @@ impl<'a> Mapper<'a> {
                 if let Some(q) = p.get("specular_reflectance")
                     && self.constant_colour(q, false).ok() != Some([1.0; 3])
                 {
-                    self.refuse(q.loc, "specular_reflectance ≠ 1 on a dielectric: reflet's glass reflects by the Fresnel term alone".into(), "it reflects as if it were 1")?;
+                    self.refuse(
+                        q.loc,
+                        "specular_reflectance ≠ 1 on a dielectric: reflet's glass reflects by the Fresnel term alone"
+                            .into(),
+                        "it reflects as if it were 1",
+                    )?;
                 }
                 let ior = if node.plugin == "thindielectric" {
-                    self.refuse(node.loc, "the thin dielectric (thindielectric) is not supported: reflet has no thin sheet of glass".into(), "rendered as a clear pane of index 1 that neither reflects nor bends light")?;
+                    self.refuse(
+                        node.loc,
+                        "the thin dielectric (thindielectric) is not supported: reflet has no thin sheet of glass"
+                            .into(),
+                        "rendered as a clear pane of index 1 that neither reflects nor bends light",
+                    )?;
                     1.0
                 } else {
                     if node.plugin == "roughdielectric" {
                         p.ignore(&["distribution", "alpha", "alpha_u", "alpha_v", "sample_visible"]);
-                        self.refuse(node.loc, "the rough dielectric (roughdielectric) is not supported: reflet's glass is smooth".into(), "rendered as smooth glass, the image lacks the blur of its reflections and refractions")?;
+                        self.refuse(
+                            node.loc,
+                            "the rough dielectric (roughdielectric) is not supported: reflet's glass is smooth".into(),
+                            "rendered as smooth glass, the image lacks the blur of its reflections and refractions",
+                        )?;
                     }
                     int / ext
                 };
@@ -921,7 +1100,11 @@ impl<'a> Mapper<'a> {
                 if let Some(q) = p.get("specular_reflectance")
                     && self.constant_colour(q, false).ok() != Some([1.0; 3])
                 {
-                    self.refuse(q.loc, "specular_reflectance ≠ 1: reflet's plastic coat reflects by the Fresnel term alone".into(), "it reflects as if it were 1")?;
+                    self.refuse(
+                        q.loc,
+                        "specular_reflectance ≠ 1: reflet's plastic coat reflects by the Fresnel term alone".into(),
+                        "it reflects as if it were 1",
+                    )?;
                 }
                 let nonlinear = self.bool_or(&mut p, "nonlinear", false)?;
                 let roughness = if node.plugin == "roughplastic" {
@@ -939,7 +1122,12 @@ impl<'a> Mapper<'a> {
                         if nonlinear { ", without Mitsuba's nonlinear internal scattering" } else { "" }
                     ),
                 );
-                MaterialDesc::RoughPlastic { diffuse, roughness: ScalarDesc::Constant(roughness as f32), ior: (int / ext) as f32, normal_map: None }
+                MaterialDesc::RoughPlastic {
+                    diffuse,
+                    roughness: ScalarDesc::Constant(roughness as f32),
+                    ior: (int / ext) as f32,
+                    normal_map: None,
+                }
             }
             "principled" => {
                 let base_color = self.colour_or(&mut p, "base_color", 0.5, uv)?;
@@ -949,27 +1137,60 @@ impl<'a> Mapper<'a> {
                     if let Some(q) = p.get(name)
                         && self.float(q).ok() != Some(default)
                     {
-                        self.approximate(q.loc, format!("`{name}` ≠ {default}: reflet's metal-rough dielectric has F0 = 0.04 (specular 0.5)"));
+                        self.approximate(
+                            q.loc,
+                            format!(
+                                "`{name}` ≠ {default}: reflet's metal-rough dielectric has F0 = 0.04 (specular 0.5)"
+                            ),
+                        );
                     }
                 }
-                for name in ["anisotropic", "sheen", "clearcoat", "spec_trans", "flatness", "spec_tint", "sheen_tint", "clearcoat_gloss"] {
+                for name in [
+                    "anisotropic",
+                    "sheen",
+                    "clearcoat",
+                    "spec_trans",
+                    "flatness",
+                    "spec_tint",
+                    "sheen_tint",
+                    "clearcoat_gloss",
+                ] {
                     if let Some(q) = p.get(name)
                         && self.float(q).map_or(true, |x| x != 0.0)
                     {
-                        self.refuse(q.loc, format!("the principled BSDF's `{name}` is not supported by reflet's metal-rough model"), "the lobe is left out")?;
+                        self.refuse(
+                            q.loc,
+                            format!("the principled BSDF's `{name}` is not supported by reflet's metal-rough model"),
+                            "the lobe is left out",
+                        )?;
                     }
                 }
-                p.ignore(&["eta", "main_specular_sampling_rate", "clearcoat_sampling_rate", "diffuse_reflectance_sampling_rate"]);
+                p.ignore(&[
+                    "eta",
+                    "main_specular_sampling_rate",
+                    "clearcoat_sampling_rate",
+                    "diffuse_reflectance_sampling_rate",
+                ]);
                 self.approximate(node.loc, "principled becomes reflet's metal-rough (glTF's BRDF: Lambert diffuse instead of Disney's retro-reflective one, height-correlated Smith G)".into());
                 MaterialDesc::MetalRough { base_color, metallic, roughness, multiscatter: false, normal_map: None }
             }
             "normalmap" => {
                 let map = match p.get("normalmap") {
                     Some(q) => self.colour(q, uv)?,
-                    None => return Err(self.error(node.loc, "a normalmap BSDF needs its `normalmap` texture", "add <texture name=\"normalmap\" type=\"bitmap\">")),
+                    None => {
+                        return Err(self.error(
+                            node.loc,
+                            "a normalmap BSDF needs its `normalmap` texture",
+                            "add <texture name=\"normalmap\" type=\"bitmap\">",
+                        ));
+                    }
                 };
                 let ColourDesc::Texture(TextureDesc::Image { file, wrap, filter, scale, offset, .. }) = map else {
-                    return Err(self.error(node.loc, "the normal map must be a bitmap texture", "give a <texture type=\"bitmap\">"));
+                    return Err(self.error(
+                        node.loc,
+                        "the normal map must be a bitmap texture",
+                        "give a <texture type=\"bitmap\">",
+                    ));
                 };
                 let inner = node.children().find(|(_, c)| self.node(*c).tag == "bsdf");
                 let Some((q, c)) = inner else {
@@ -993,20 +1214,32 @@ impl<'a> Mapper<'a> {
                 };
                 self.refuse(node.loc, what.0.into(), what.1)?;
                 let Some((_, c)) = inner else {
-                    return Err(self.error(node.loc, format!("a {} BSDF needs a BSDF inside", node.plugin), "nest one"));
+                    return Err(self.error(
+                        node.loc,
+                        format!("a {} BSDF needs a BSDF inside", node.plugin),
+                        "nest one",
+                    ));
                 };
                 self.bsdf(c, uv)?
             }
             "blendbsdf" => {
-                let inner: Vec<usize> = node.children().filter(|(_, c)| self.node(*c).tag == "bsdf").map(|(q, c)| {
-                    p.read.insert(q.name.as_str());
-                    c
-                }).collect();
+                let inner: Vec<usize> = node
+                    .children()
+                    .filter(|(_, c)| self.node(*c).tag == "bsdf")
+                    .map(|(q, c)| {
+                        p.read.insert(q.name.as_str());
+                        c
+                    })
+                    .collect();
                 let weight = match p.get("weight") {
                     Some(q) if !matches!(q.value, Value::Object(_)) => self.float(q)?,
                     _ => 0.5,
                 };
-                self.refuse(node.loc, "blends of BSDFs (blendbsdf) are not supported: reflet's materials are single models".into(), "the BSDF with the larger weight is used")?;
+                self.refuse(
+                    node.loc,
+                    "blends of BSDFs (blendbsdf) are not supported: reflet's materials are single models".into(),
+                    "the BSDF with the larger weight is used",
+                )?;
                 let Some(&c) = inner.get(usize::from(weight > 0.5)) else {
                     return Err(self.error(node.loc, "a blendbsdf needs two BSDFs inside", "nest two"));
                 };
@@ -1033,21 +1266,36 @@ impl<'a> Mapper<'a> {
             "ggx" => {}
             "beckmann" => self.approximate(
                 node.get("distribution").map_or(node.loc, |q| q.loc),
-                format!("{}: Mitsuba's default Beckmann distribution becomes GGX of the same α (GGX has longer tails)", node.plugin),
+                format!(
+                    "{}: Mitsuba's default Beckmann distribution becomes GGX of the same α (GGX has longer tails)",
+                    node.plugin
+                ),
             ),
             other => {
                 let loc = node.get("distribution").unwrap().loc;
-                return Err(self.error(loc, format!("`{other}` is not a microfacet distribution"), "use ggx or beckmann"));
+                return Err(self.error(
+                    loc,
+                    format!("`{other}` is not a microfacet distribution"),
+                    "use ggx or beckmann",
+                ));
             }
         }
         p.ignore(&["sample_visible"]);
         let alpha = |s: &Self, q: &Prop| -> Result<f64> {
             if matches!(q.value, Value::Object(_)) {
-                return Err(s.error(q.loc, format!("a textured `{}`: reflet's roughness textures hold r = √α, not α", q.name), "give a constant α"));
+                return Err(s.error(
+                    q.loc,
+                    format!("a textured `{}`: reflet's roughness textures hold r = √α, not α", q.name),
+                    "give a constant α",
+                ));
             }
             let a = s.float(q)?;
             if !(0.0..=1.0).contains(&a) {
-                return Err(s.error(q.loc, format!("{} = {a}: reflet's roughness covers α in [0, 1]", q.name), "give α in [0, 1]"));
+                return Err(s.error(
+                    q.loc,
+                    format!("{} = {a}: reflet's roughness covers α in [0, 1]", q.name),
+                    "give α in [0, 1]",
+                ));
             }
             Ok(a)
         };
@@ -1075,7 +1323,11 @@ impl<'a> Mapper<'a> {
             }
             (e, k) => {
                 if material != "none" {
-                    return Err(self.error(node.loc, "a conductor takes either (eta, k) or a material, not both", "keep one"));
+                    return Err(self.error(
+                        node.loc,
+                        "a conductor takes either (eta, k) or a material, not both",
+                        "keep one",
+                    ));
                 }
                 let eta = e.map(|q| self.constant_colour(q, true)).transpose()?.unwrap_or([0.0; 3]);
                 let k = k.map(|q| self.constant_colour(q, true)).transpose()?.unwrap_or([1.0; 3]);
@@ -1089,7 +1341,11 @@ impl<'a> Mapper<'a> {
                 let c = self.colour(q, _uv)?;
                 return Ok(MaterialDesc::Mirror { reflectance: c, normal_map: None });
             }
-            self.refuse(q.loc, "specular_reflectance ≠ 1 on a conductor with a Fresnel term: reflet's conductors have no tint".into(), "it is left out")?;
+            self.refuse(
+                q.loc,
+                "specular_reflectance ≠ 1 on a conductor with a Fresnel term: reflet's conductors have no tint".into(),
+                "it is left out",
+            )?;
         }
         let (roughness, anisotropic) = if node.plugin == "roughconductor" {
             let (alpha, aniso) = self.microfacet(node, p)?;
@@ -1127,26 +1383,48 @@ impl<'a> Mapper<'a> {
         let (s, o) = (DVec3::new(to_uv.x_axis.x, to_uv.y_axis.y, 1.0), to_uv.w_axis);
         if to_uv.y_axis.x != 0.0 || to_uv.x_axis.y != 0.0 {
             let loc = node.get("to_uv").unwrap().loc;
-            return Err(self.error(loc, "to_uv rotates or shears the texture; reflet's textures take a scale and an offset", "keep only scale and translate in to_uv"));
+            return Err(self.error(
+                loc,
+                "to_uv rotates or shears the texture; reflet's textures take a scale and an offset",
+                "keep only scale and translate in to_uv",
+            ));
         }
         let (sx, sy, ox, oy) = (s.x as f32, s.y as f32, o.x as f32, o.y as f32);
         let desc = match node.plugin.as_str() {
             "bitmap" => {
                 let file = match p.get("filename") {
                     Some(q) => self.file(q)?,
-                    None => return Err(self.error(node.loc, "a bitmap needs a `filename`", "add <string name=\"filename\" value=\"…\"/>")),
+                    None => {
+                        return Err(self.error(
+                            node.loc,
+                            "a bitmap needs a `filename`",
+                            "add <string name=\"filename\" value=\"…\"/>",
+                        ));
+                    }
                 };
                 let raw = self.bool_or(&mut p, "raw", false)?;
                 let filter = match self.string_or(&mut p, "filter_type", "bilinear")?.as_str() {
                     "nearest" => FilterDesc::Nearest,
                     "bilinear" => FilterDesc::Bilinear,
-                    other => return Err(self.error(node.loc, format!("filter_type `{other}` is not nearest or bilinear"), "choose one")),
+                    other => {
+                        return Err(self.error(
+                            node.loc,
+                            format!("filter_type `{other}` is not nearest or bilinear"),
+                            "choose one",
+                        ));
+                    }
                 };
                 let wrap = match self.string_or(&mut p, "wrap_mode", "repeat")?.as_str() {
                     "repeat" => WrapModeDesc::Repeat,
                     "mirror" => WrapModeDesc::Mirror,
                     "clamp" => WrapModeDesc::Clamp,
-                    other => return Err(self.error(node.loc, format!("wrap_mode `{other}` is not repeat, mirror or clamp"), "choose one")),
+                    other => {
+                        return Err(self.error(
+                            node.loc,
+                            format!("wrap_mode `{other}` is not repeat, mirror or clamp"),
+                            "choose one",
+                        ));
+                    }
                 };
                 p.ignore(&["format", "accel"]);
                 let float_image = [".exr", ".hdr", ".pfm"].iter().any(|e| file.to_ascii_lowercase().ends_with(e));
@@ -1181,7 +1459,13 @@ impl<'a> Mapper<'a> {
                 for q in &node.props {
                     p.read.insert(q.name.as_str());
                 }
-                self.refuse(used.loc, format!("<texture type=\"{other}\"> is not supported (reflet has bitmap and checkerboard textures)"), "its mean is replaced by grey 0.5")?;
+                self.refuse(
+                    used.loc,
+                    format!(
+                        "<texture type=\"{other}\"> is not supported (reflet has bitmap and checkerboard textures)"
+                    ),
+                    "its mean is replaced by grey 0.5",
+                )?;
                 return Ok(ColourDesc::constant([0.5; 3]));
             }
         };
@@ -1207,7 +1491,10 @@ impl<'a> Mapper<'a> {
                     Some(q) => self.vector(q)?,
                     None => to_world.transform_point3(DVec3::ZERO),
                 };
-                LightDesc::Point { position: to_f32(position), intensity: RgbDesc(self.constant_colour_or(&mut p, "intensity", 1.0, true)?) }
+                LightDesc::Point {
+                    position: to_f32(position),
+                    intensity: RgbDesc(self.constant_colour_or(&mut p, "intensity", 1.0, true)?),
+                }
             }
             "spot" => {
                 let cutoff = self.float_or(&mut p, "cutoff_angle", 20.0)?;
@@ -1229,7 +1516,10 @@ impl<'a> Mapper<'a> {
                     Some(q) => self.vector(q)?,
                     None => to_world.transform_vector3(DVec3::Z),
                 };
-                LightDesc::Directional { direction: to_f32(direction), irradiance: RgbDesc(self.constant_colour_or(&mut p, "irradiance", 1.0, true)?) }
+                LightDesc::Directional {
+                    direction: to_f32(direction),
+                    irradiance: RgbDesc(self.constant_colour_or(&mut p, "irradiance", 1.0, true)?),
+                }
             }
             "constant" => LightDesc::Environment {
                 radiance: Some(RgbDesc(self.constant_colour_or(&mut p, "radiance", 1.0, true)?)),
@@ -1241,7 +1531,13 @@ impl<'a> Mapper<'a> {
             "envmap" => {
                 let file = match p.get("filename") {
                     Some(q) => self.file(q)?,
-                    None => return Err(self.error(node.loc, "an envmap needs a `filename`", "add <string name=\"filename\" value=\"…\"/>")),
+                    None => {
+                        return Err(self.error(
+                            node.loc,
+                            "an envmap needs a `filename`",
+                            "add <string name=\"filename\" value=\"…\"/>",
+                        ));
+                    }
                 };
                 let scale = self.float_or(&mut p, "scale", 1.0)?;
                 p.ignore(&["filter_type", "mis_compensation"]);
@@ -1250,10 +1546,17 @@ impl<'a> Mapper<'a> {
                 let turned = to_world * DMat4::from_rotation_y(std::f64::consts::PI);
                 let rotation = DMat4::from_mat3(glam::DMat3::from_mat4(turned));
                 let linear = glam::DMat3::from_mat4(turned);
-                let orthonormal = (linear.transpose() * linear - glam::DMat3::IDENTITY).to_cols_array().iter().all(|x| x.abs() < 1e-3);
+                let orthonormal = (linear.transpose() * linear - glam::DMat3::IDENTITY)
+                    .to_cols_array()
+                    .iter()
+                    .all(|x| x.abs() < 1e-3);
                 if !orthonormal || linear.determinant() < 0.0 {
                     let loc = node.get("to_world").map_or(node.loc, |q| q.loc);
-                    return Err(self.error(loc, "the envmap's to_world scales, shears or mirrors it; reflet takes a rotation", "keep only rotations in the transform"));
+                    return Err(self.error(
+                        loc,
+                        "the envmap's to_world scales, shears or mirrors it; reflet takes a rotation",
+                        "keep only rotations in the transform",
+                    ));
                 }
                 self.approximate(node.loc, "the environment map is looked up per texel (Mitsuba interpolates bilinearly): the visible background is a little blockier".into());
                 LightDesc::Environment {
@@ -1266,7 +1569,9 @@ impl<'a> Mapper<'a> {
             }
             other => {
                 p.read.extend(node.props.iter().map(|q| q.name.as_str()));
-                let message = format!("<emitter type=\"{other}\"> is not supported (reflet has point, spot, directional, area, constant and envmap emitters)");
+                let message = format!(
+                    "<emitter type=\"{other}\"> is not supported (reflet has point, spot, directional, area, constant and envmap emitters)"
+                );
                 return self.refuse(node.loc, message, "the scene is rendered without it");
             }
         };
@@ -1299,7 +1604,9 @@ fn set_normal_map(m: &mut MaterialDesc, map: NormalMapDesc) {
 fn fov_x(fov: Option<f64>, axis: &str, focal: Option<f64>, aspect: f64) -> Option<f64> {
     let (fov, axis) = match (fov, focal) {
         (Some(f), _) => (f, axis),
-        (None, Some(mm)) => (2.0 * ((36.0f64 * 36.0 + 24.0 * 24.0).sqrt() / (2.0 * mm)).atan().to_degrees(), "diagonal"),
+        (None, Some(mm)) => {
+            (2.0 * ((36.0f64 * 36.0 + 24.0 * 24.0).sqrt() / (2.0 * mm)).atan().to_degrees(), "diagonal")
+        }
         (None, None) => return None,
     };
     let axis = match axis {

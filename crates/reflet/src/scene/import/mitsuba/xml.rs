@@ -393,7 +393,11 @@ impl Reader<'_> {
         if let Some(id) = &id {
             if let Some(&previous) = self.ids.get(id) {
                 let at = self.doc.place(self.doc.nodes[previous].loc);
-                return Err(self.error(loc, format!("the id `{id}` is used twice (first at {at})"), "give each object its own id"));
+                return Err(self.error(
+                    loc,
+                    format!("the id `{id}` is used twice (first at {at})"),
+                    "give each object its own id",
+                ));
             }
             self.ids.insert(id.clone(), index);
         }
@@ -414,7 +418,9 @@ impl Reader<'_> {
             self.error(
                 Loc { file, offset },
                 format!("`${name}` is not defined"),
-                format!("define it with --define {name}=VALUE, or add <default name=\"{name}\" value=\"…\"/> to the scene"),
+                format!(
+                    "define it with --define {name}=VALUE, or add <default name=\"{name}\" value=\"…\"/> to the scene"
+                ),
             )
         })
     }
@@ -499,9 +505,14 @@ impl Reader<'_> {
                 }
                 let name = self.attr(e, "filename", file)?;
                 let path = self.include_path(loc, &name, file)?;
-                let bytes = read(&path).map_err(|err| self.error(loc, format!("<include>: {err}"), "check the file"))?;
+                let bytes =
+                    read(&path).map_err(|err| self.error(loc, format!("<include>: {err}"), "check the file"))?;
                 let text = String::from_utf8(bytes).map_err(|err| {
-                    self.error(loc, format!("<include>: {} is not UTF-8 text ({err})", path.display()), "save it as UTF-8")
+                    self.error(
+                        loc,
+                        format!("<include>: {} is not UTF-8 text ({err})", path.display()),
+                        "save it as UTF-8",
+                    )
                 })?;
                 let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
                 self.file(path.display().to_string(), dir, Arc::from(text), Some((parent, loc)), depth + 1)?;
@@ -512,10 +523,18 @@ impl Reader<'_> {
                 check_attributes(self, e, file, &["id", "as"], &[])?;
                 let (id, alias) = (self.attr(e, "id", file)?, self.attr(e, "as", file)?);
                 let Some(&target) = self.ids.get(&id) else {
-                    return Err(self.error(loc, format!("<alias>: there is no object with id `{id}` before it"), "define the object first"));
+                    return Err(self.error(
+                        loc,
+                        format!("<alias>: there is no object with id `{id}` before it"),
+                        "define the object first",
+                    ));
                 };
                 if self.ids.contains_key(&alias) {
-                    return Err(self.error(loc, format!("<alias>: the id `{alias}` already exists"), "choose another name"));
+                    return Err(self.error(
+                        loc,
+                        format!("<alias>: the id `{alias}` already exists"),
+                        "choose another name",
+                    ));
                 }
                 self.ids.insert(alias, target);
                 return Ok(());
@@ -532,12 +551,20 @@ impl Reader<'_> {
             "path" => {
                 check_attributes(self, e, file, &["value"], &[])?;
                 if parent != 0 {
-                    return Err(self.error(loc, "<path> may only appear directly in the scene", "move it to the top level"));
+                    return Err(self.error(
+                        loc,
+                        "<path> may only appear directly in the scene",
+                        "move it to the top level",
+                    ));
                 }
                 let v = self.attr(e, "value", file)?;
                 let dir = self.doc.files[file].dir.join(&v);
                 if !dir.is_dir() {
-                    return Err(self.error(loc, format!("<path>: the folder {} does not exist", dir.display()), "check the path"));
+                    return Err(self.error(
+                        loc,
+                        format!("<path>: the folder {} does not exist", dir.display()),
+                        "check the path",
+                    ));
                 }
                 inside(&dir, self.access).map_err(|why| self.error(loc, format!("<path>: {why}"), outside_help()))?;
                 self.doc.search.push(dir);
@@ -568,11 +595,7 @@ impl Reader<'_> {
 
     fn include_path(&self, loc: Loc, name: &str, file: usize) -> Result<PathBuf, SceneError> {
         let own = self.doc.files[file].dir.join(name);
-        let path = if own.exists() {
-            own
-        } else {
-            self.doc.resolve(loc, name, &Access { root: None })?
-        };
+        let path = if own.exists() { own } else { self.doc.resolve(loc, name, &Access { root: None })? };
         inside(&path, self.access).map_err(|why| self.error(loc, format!("<include>: {why}"), outside_help()))?;
         Ok(path)
     }
@@ -663,12 +686,20 @@ impl Reader<'_> {
         let tag = e.tag_name().name().to_owned();
         if let Some(v) = self.opt_attr(e, "value", file)? {
             if e.attribute("x").is_some() || e.attribute("y").is_some() || e.attribute("z").is_some() {
-                return Err(self.error(loc, format!("<{tag}> mixes `value` with `x`, `y`, `z`"), "use one or the other"));
+                return Err(self.error(
+                    loc,
+                    format!("<{tag}> mixes `value` with `x`, `y`, `z`"),
+                    "use one or the other",
+                ));
             }
             return match numbers(&v).as_deref() {
                 Some([x]) => Ok(DVec3::splat(*x)),
                 Some([x, y, z]) => Ok(DVec3::new(*x, *y, *z)),
-                _ => Err(self.error(loc, format!("<{tag}>: `{v}` is not one or three numbers"), "write value=\"x, y, z\"")),
+                _ => Err(self.error(
+                    loc,
+                    format!("<{tag}>: `{v}` is not one or three numbers"),
+                    "write value=\"x, y, z\"",
+                )),
             };
         }
         let mut out = [default; 3];
@@ -705,8 +736,8 @@ impl Reader<'_> {
                 check_attributes(self, op, file, &["angle"], &["x", "y", "z", "value"])?;
                 let axis = self.xyz(op, file, 0.0, false)?;
                 let a = self.attr(op, "angle", file)?;
-                let angle =
-                    number(&a).ok_or_else(|| self.error(loc, format!("<rotate>: angle `{a}` is not a number"), "give degrees"))?;
+                let angle = number(&a)
+                    .ok_or_else(|| self.error(loc, format!("<rotate>: angle `{a}` is not a number"), "give degrees"))?;
                 if axis == DVec3::ZERO {
                     return Err(self.error(loc, "<rotate> about a zero axis", "give the axis, e.g. y=\"1\""));
                 }
@@ -725,7 +756,11 @@ impl Reader<'_> {
                 let target = vector(self, "target")?.unwrap_or_default();
                 let up = vector(self, "up")?.unwrap_or_default();
                 look_at(origin, target, up).ok_or_else(|| {
-                    self.error(loc, "<lookat>: the target is the origin, or up is along the view", "move the target, or give another up")
+                    self.error(
+                        loc,
+                        "<lookat>: the target is the origin, or up is along the view",
+                        "move the target, or give another up",
+                    )
                 })?
             }
             "matrix" => {
@@ -779,11 +814,14 @@ impl Reader<'_> {
         let mut stack: Vec<(usize, usize)> = vec![(0, 0)];
         state[0] = 1;
         while let Some(&mut (node, ref mut next)) = stack.last_mut() {
-            let children: Vec<(usize, Loc)> =
-                self.doc.nodes[node].props.iter().filter_map(|p| match p.value {
+            let children: Vec<(usize, Loc)> = self.doc.nodes[node]
+                .props
+                .iter()
+                .filter_map(|p| match p.value {
                     Value::Object(i) => Some((i, p.loc)),
                     _ => None,
-                }).collect();
+                })
+                .collect();
             if *next < children.len() {
                 let (child, loc) = children[*next];
                 *next += 1;
@@ -792,7 +830,13 @@ impl Reader<'_> {
                         state[child] = 1;
                         stack.push((child, 0));
                     }
-                    1 => return Err(self.error(loc, "this reference makes a cycle (an object that contains itself)", "remove the reference")),
+                    1 => {
+                        return Err(self.error(
+                            loc,
+                            "this reference makes a cycle (an object that contains itself)",
+                            "remove the reference",
+                        ));
+                    }
                     _ => {}
                 }
             } else {
@@ -824,9 +868,15 @@ fn upgrade(doc: &mut Document) {
             Some(Value::Integer(i)) => Some(*i as f64),
             _ => None,
         };
-        let (uo, vo, us, vs) = (scalar(node, "uoffset"), scalar(node, "voffset"), scalar(node, "uscale"), scalar(node, "vscale"));
+        let (uo, vo, us, vs) =
+            (scalar(node, "uoffset"), scalar(node, "voffset"), scalar(node, "uscale"), scalar(node, "vscale"));
         if uo.is_some() || vo.is_some() || us.is_some() || vs.is_some() {
-            let loc = node.props.iter().find(|p| ["uoffset", "voffset", "uscale", "vscale"].contains(&p.name.as_str())).unwrap().loc;
+            let loc = node
+                .props
+                .iter()
+                .find(|p| ["uoffset", "voffset", "uscale", "vscale"].contains(&p.name.as_str()))
+                .unwrap()
+                .loc;
             let m = DMat4::from_scale(DVec3::new(us.unwrap_or(1.0), vs.unwrap_or(1.0), 1.0))
                 * DMat4::from_translation(DVec3::new(uo.unwrap_or(0.0), vo.unwrap_or(0.0), 0.0));
             node.props.retain(|p| !["uoffset", "voffset", "uscale", "vscale"].contains(&p.name.as_str()));

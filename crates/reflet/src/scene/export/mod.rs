@@ -1,0 +1,3 @@
+//! Scene descriptions written in other renderers' formats.
+
+pub mod mitsuba;
