@@ -44,7 +44,7 @@ fn read_err(name: &str, body: &str) -> reflet::SceneError {
     read(&dir, "s.xml", &Options::default()).expect_err("the scene should be refused")
 }
 
-fn material<'a>(i: &'a Imported, object: usize) -> &'a MaterialDesc {
+fn material(i: &Imported, object: usize) -> &MaterialDesc {
     let name = i.desc.objects[object].material.as_ref().unwrap();
     &i.desc.materials[name].model
 }

@@ -262,8 +262,15 @@ fn light() -> impl Strategy<Value = LightDesc> {
         (v3(), num(), proptest::option::of(rgb()), proptest::option::of(rgb()), any::<u32>()).prop_map(
             |(center, radius, radiance, power, samples)| LightDesc::Sphere { center, radius, radiance, power, samples }
         ),
-        (proptest::option::of(rgb()), proptest::option::of(name()), num(), num())
-            .prop_map(|(radiance, file, scale, rotation)| LightDesc::Environment { radiance, file, scale, rotation }),
+        (proptest::option::of(rgb()), proptest::option::of(name()), num(), num()).prop_map(
+            |(radiance, file, scale, rotation)| LightDesc::Environment {
+                radiance,
+                file,
+                scale,
+                rotation,
+                transform: None
+            }
+        ),
         (v3(), v3(), v3(), proptest::option::of(rgb()), proptest::option::of(rgb()), any::<u32>()).prop_map(
             |(corner, edge_u, edge_v, radiance, power, samples)| LightDesc::Quad {
                 corner,

@@ -244,7 +244,7 @@ pub fn write(shapes: &[(&str, &MeshData)], version: u16) -> Vec<u8> {
         let flags = 0x1000
             | if data.normals.is_empty() { 0 } else { HAS_NORMALS }
             | if data.uvs.is_empty() { 0 } else { HAS_TEXCOORDS };
-        s.extend_from_slice(&(flags as u32).to_le_bytes());
+        s.extend_from_slice(&flags.to_le_bytes());
         if version == 4 {
             s.extend_from_slice(name.as_bytes());
             s.push(0);

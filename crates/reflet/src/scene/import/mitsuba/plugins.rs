@@ -1156,7 +1156,7 @@ impl<'a> Mapper<'a> {
                     "clearcoat_gloss",
                 ] {
                     if let Some(q) = p.get(name)
-                        && self.float(q).map_or(true, |x| x != 0.0)
+                        && self.float(q).ok() != Some(0.0)
                     {
                         self.refuse(
                             q.loc,
@@ -1652,7 +1652,7 @@ fn matrix(m: &DMat4) -> Option<TransformDesc> {
 fn similarity(m: &DMat4) -> Option<f64> {
     let l = glam::DMat3::from_mat4(*m);
     let s = l.determinant().cbrt();
-    if !(s > 0.0) {
+    if s.is_nan() || s <= 0.0 {
         return None;
     }
     let r = l * (1.0 / s);

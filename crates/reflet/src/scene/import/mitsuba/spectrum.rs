@@ -14,7 +14,7 @@ const SAMPLES: usize = 95;
 const MIN: f64 = 360.0;
 const MAX: f64 = 830.0;
 /// 1/∫ȳ as Mitsuba's sum evaluates it: a unit spectrum integrates to luminance 1.
-const Y_NORMALIZATION: f64 = 1.0 / 106.7502593994140625;
+const Y_NORMALIZATION: f64 = 1.0 / 106.750_259_399_414_06;
 /// 1/∫ȳ·D65/100 over the same sum, so that D65 itself has luminance 1.
 const D65_NORMALIZATION: f64 = 1.0 / 98.99741751876255;
 

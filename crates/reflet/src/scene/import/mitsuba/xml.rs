@@ -224,7 +224,7 @@ impl Params {
             return;
         }
         self.list.push((name.to_owned(), value.to_owned(), command_line, !command_line));
-        self.list.sort_by(|a, b| b.0.len().cmp(&a.0.len()));
+        self.list.sort_by_key(|p| std::cmp::Reverse(p.0.len()));
     }
 
     /// `value` with every `$name` replaced; the first undefined name is the error.
