@@ -363,13 +363,18 @@ impl<'a> Mapper<'a> {
                     sensor = true;
                 }
                 "integrator" => self.integrator(child)?,
-                // Materials and textures at the top level are used through references.
+                // Materials and textures at the top level are used through references, and so are
+                // samplers, films and filters with an id (a medium's use is refused where it is used).
                 "bsdf" | "texture" | "spectrum" => {}
+                "sampler" | "film" | "rfilter" | "medium" | "phase" | "volume" if node.id.is_some() => {}
                 _ => {
-                    let message = format!(
-                        "<{} type=\"{}\"> is not supported (reflet renders no participating media)",
-                        node.tag, node.plugin
-                    );
+                    let why = if matches!(node.tag.as_str(), "medium" | "phase" | "volume") {
+                        "reflet renders no participating media"
+                    } else {
+                        "it belongs inside another element"
+                    };
+                    let message =
+                        format!("<{} type=\"{}\"> is not supported at the top level ({why})", node.tag, node.plugin);
                     self.refuse(prop.loc, message, "it is ignored")?
                 }
             }

@@ -558,7 +558,18 @@ impl Reader<'_> {
                     ));
                 }
                 let v = self.attr(e, "value", file)?;
-                let dir = self.doc.files[file].dir.join(&v);
+                // As Mitsuba: relative to the file that names it, else to the folders searched so far
+                // (the scene's, then earlier <path>s).
+                let own = self.doc.files[file].dir.join(&v);
+                let dir = if own.is_dir() {
+                    own
+                } else {
+                    std::iter::once(&self.doc.files[0].dir)
+                        .chain(self.doc.search.iter().rev())
+                        .map(|d| d.join(&v))
+                        .find(|d| d.is_dir())
+                        .unwrap_or(own)
+                };
                 if !dir.is_dir() {
                     return Err(self.error(
                         loc,
