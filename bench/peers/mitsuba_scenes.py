@@ -1,7 +1,7 @@
 """Peer benchmark: Mitsuba 3's own scenes rendered by reflet (reading their XML) and by Mitsuba 3.
 
-For each scene of Mitsuba's public data repository (mitsuba-data: its documentation scenes, the Cornell
-box, `hello.xml`), at the scene's own resolution and an equal sample count:
+For every scene of Mitsuba's public data repository (mitsuba-data: its documentation scenes, its example
+scenes and the scenes of its render tests), at the scene's own resolution and an equal sample count:
 
 - reflet: `target/release/reflet render SCENE.xml -o OUT.exr --spp N --threads 2 --quiet --lenient
   --allow-outside` as a whole process (reading the XML, meshes and images included); what it mapped
@@ -13,7 +13,8 @@ box, `hello.xml`), at the scene's own resolution and an equal sample count:
   means reflet's image differs from Mitsuba's by noise alone; well above 1, by a model difference (the
   "mapped" column says which).
 
-Scenes reflet refuses without `--lenient` are listed with the first refusal.
+Scenes reflet refuses without `--lenient` are listed with their first refusal; a few (LENIENT) are also
+rendered with `--lenient` to show what the fallback gives.
 
 The data: a checkout of mitsuba-data given by --data (or MITSUBA_DATA); the script never copies it into
 the repository. Results go between `<!-- mitsuba-scenes:begin -->` and `<!-- mitsuba-scenes:end -->` in
@@ -44,44 +45,33 @@ DOC = REPO / "docs" / "benchmarks.md"
 REFLET = REPO / "target" / "release" / "reflet"
 BEGIN, END = "<!-- mitsuba-scenes:begin -->", "<!-- mitsuba-scenes:end -->"
 THREADS = 2
+# The documentation scenes' `$spp` (the sample count itself is set by --spp).
+DEFINE = ["-D", "spp=4"]
 
-# Scenes of mitsuba-data, relative to its root: every feature reflet maps, and a few it refuses.
-SCENES = [
-    "scenes/cbox/cbox-rgb.xml",
-    "scenes/cbox/cbox.xml",
-    "scenes/hello.xml",
-    "docs/scenes/variants_cbox_rgb.xml",
-    "docs/scenes/bsdf_twosided_cbox.xml",
-    "docs/scenes/bsdf_twosided_cbox_onesided.xml",
-    "docs/scenes/bsdf_diffuse_plain.xml",
-    "docs/scenes/bsdf_diffuse_textured.xml",
-    "docs/scenes/bsdf_conductor_gold.xml",
-    "docs/scenes/bsdf_conductor_aluminium.xml",
-    "docs/scenes/bsdf_roughconductor_copper.xml",
-    "docs/scenes/bsdf_roughconductor_anisotropic_aluminium.xml",
-    "docs/scenes/bsdf_dielectric_glass.xml",
-    "docs/scenes/bsdf_dielectric_diamond.xml",
-    "docs/scenes/bsdf_plastic_default.xml",
-    "docs/scenes/bsdf_roughplastic_ggx.xml",
-    "docs/scenes/bsdf_roughplastic_beckmann.xml",
-    "docs/scenes/bsdf_normalmap_with.xml",
+# Where the scenes are in mitsuba-data: its documentation scenes, its example scenes and the scenes of its
+# render tests (`include/` and `fragments/` folders hold pieces of scenes, not scenes).
+FOLDERS = ["scenes", "docs/scenes", "tests/scenes"]
+
+# Scenes reflet refuses that are still rendered with --lenient, to show what the fallback gives.
+LENIENT = [
     "docs/scenes/bsdf_roughdielectric_glass.xml",
     "docs/scenes/bsdf_thindielectric_glass.xml",
     "docs/scenes/bsdf_blendbsdf.xml",
-    "docs/scenes/integrator_direct_both.xml",
-    "docs/scenes/integrator_depth_2.xml",
-    "docs/scenes/integrator_depth_inf.xml",
-    "docs/scenes/emitter_spot_no_texture.xml",
-    "docs/scenes/sensor_perspective.xml",
+    "docs/scenes/bsdf_bumpmap_with.xml",
     "docs/scenes/sensor_thinlens.xml",
-    "docs/scenes/shape_ply_bunny.xml",
-    "docs/scenes/shape_ply_bunny_facet.xml",
-    "docs/scenes/shape_rectangle.xml",
-    "docs/scenes/shape_disk.xml",
-    "docs/scenes/shape_sphere_basic.xml",
     "docs/scenes/shape_cylinder_onesided.xml",
-    "docs/scenes/texture_checkerboard.xml",
 ]
+
+
+def scenes(data: Path) -> list[str]:
+    """Every scene file of the data set, relative to its root, sorted."""
+    found = []
+    for folder in FOLDERS:
+        for path in sorted((data / folder).rglob("*.xml")):
+            rel = path.relative_to(data)
+            if not {"include", "fragments"} & set(rel.parts):
+                found.append(rel.as_posix())
+    return found
 
 
 def set_up_mitsuba() -> None:
@@ -100,11 +90,16 @@ def rmse(a: np.ndarray, b: np.ndarray) -> float:
 
 def reflet_warnings(scene: Path) -> tuple[bool, list[str]]:
     """Whether reflet reads the scene without --lenient, and its warnings (or the refusal)."""
-    strict = subprocess.run([str(REFLET), "check", "--allow-outside", str(scene)], capture_output=True, text=True)
+    strict = subprocess.run([str(REFLET), "check", "--allow-outside", *DEFINE, str(scene)], capture_output=True, text=True)
     if strict.returncode != 0:
         return False, [strict.stderr.strip().removeprefix("error: ")]
     lines = [l.removeprefix("warning: ") for l in strict.stderr.splitlines() if l.startswith("warning: ")]
     return True, lines
+
+
+def refusal(error: str) -> str:
+    """The first refusal without its file position and its help."""
+    return re.sub(r"^\S+:\d+:\d+: ", "", error).split(" (help:")[0][:140]
 
 
 def summary(warnings: list[str]) -> str:
@@ -119,7 +114,7 @@ def summary(warnings: list[str]) -> str:
 
 def render_reflet(scene: Path, spp: int, out: Path) -> tuple[float, np.ndarray | None, str]:
     command = [str(REFLET), "render", str(scene), "-o", str(out), "--spp", str(spp), "--threads", str(THREADS),
-               "--quiet", "--lenient", "--allow-outside"]
+               "--quiet", "--lenient", "--allow-outside", *DEFINE]
     start = time.perf_counter()
     run = subprocess.run(command, capture_output=True, text=True)
     elapsed = time.perf_counter() - start
@@ -129,7 +124,14 @@ def render_reflet(scene: Path, spp: int, out: Path) -> tuple[float, np.ndarray |
 
 
 def render_mitsuba(scene: Path, spp: int) -> tuple[float, np.ndarray, np.ndarray]:
-    loaded = mi.load_file(str(scene))
+    # Some scenes take their sample count as `$spp` without a <default>; Mitsuba refuses a parameter the
+    # scene does not use, so it is given only where needed (reflet merely warns about an unused one).
+    try:
+        loaded = mi.load_file(str(scene), spp=spp)
+    except Exception as error:  # noqa: BLE001 - Mitsuba raises RuntimeError for an unused parameter
+        if "unused parameters" not in str(error).lower():
+            raise
+        loaded = mi.load_file(str(scene))
     first = np.array(mi.render(loaded, spp=spp, seed=0), dtype=np.float64)[..., :3]
     start = time.perf_counter()
     second = np.array(mi.render(loaded, spp=spp, seed=1), dtype=np.float64)[..., :3]
@@ -155,32 +157,52 @@ def main() -> None:
     set_up_mitsuba()
     OUT.mkdir(parents=True, exist_ok=True)
     rows = []
-    for rel in SCENES:
+    counts = {"exact or approximated": 0, "lenient": 0, "refused": 0, "Mitsuba fails": 0}
+    ratios = []
+    for rel in scenes(data):
         if args.only and args.only not in rel:
             continue
         scene = data / rel
-        name = Path(rel).stem
-        if not scene.exists():
-            rows.append(f"| `{rel}` | missing from the data | | | | |")
-            continue
+        name = rel.removesuffix(".xml").replace("/", "-")
         strict, warnings = reflet_warnings(scene)
+        if not strict and rel not in LENIENT:
+            counts["refused"] += 1
+            rows.append(f"| `{rel}` | refused: {refusal(warnings[0])} | | | | |")
+            print(rows[-1], flush=True)
+            continue
         r_time, r_image, r_error = render_reflet(scene, args.spp, OUT / f"{name}.reflet.exr")
         try:
             m_time, m0, m1 = render_mitsuba(scene, args.spp)
         except Exception as error:  # noqa: BLE001 - report whatever Mitsuba refuses
+            counts["Mitsuba fails"] += 1
             rows.append(f"| `{rel}` | {summary(warnings)} | Mitsuba fails: {str(error).splitlines()[0][:80]} | | | |")
+            print(rows[-1], flush=True)
             continue
         floor = rmse(m0, m1)
         if r_image is None or r_image.shape != m0.shape:
             why = r_error.splitlines()[0][:120] if r_error else f"size {None if r_image is None else r_image.shape}"
+            counts["refused"] += 1
             rows.append(f"| `{rel}` | refused: {why} | | {floor:.4f} | | {m_time:.2f} s |")
+            print(rows[-1], flush=True)
             continue
         error = rmse(r_image, m0)
         save_png(r_image, OUT / f"{name}.reflet.png")
         save_png(m0, OUT / f"{name}.mitsuba.png")
+        counts["exact or approximated" if strict else "lenient"] += 1
+        ratio = error / floor if floor else float("inf")
+        if strict:
+            ratios.append(ratio)
         mapped = ("" if strict else "(lenient) ") + summary(warnings if strict else reflet_warnings_lenient(scene))
-        rows.append(f"| `{rel}` | {mapped} | {error:.4f} | {floor:.4f} | {error / floor if floor else float('inf'):.2f} | {r_time:.2f} s / {m_time:.2f} s |")
+        rows.append(f"| `{rel}` | {mapped} | {error:.4f} | {floor:.4f} | {ratio:.2f} | {r_time:.2f} s / {m_time:.2f} s |")
         print(rows[-1], flush=True)
+    within = sum(r < 1.5 for r in ratios)
+    tally = (
+        f"{sum(counts.values())} scene files: {counts['exact or approximated']} read by reflet as they are and rendered "
+        f"by both ({within} of them within 1.5 × the noise floor, median ratio "
+        f"{float(np.median(ratios)) if ratios else float('nan'):.2f}), {counts['lenient']} refused but rendered with "
+        f"--lenient to show the fallback, {counts['refused']} refused (the first refusal shown), "
+        f"{counts['Mitsuba fails']} that Mitsuba itself does not load."
+    )
     section = "\n".join([
         BEGIN,
         f"Mitsuba 3's own scenes (mitsuba-data), {args.spp} spp each, both renderers at the scene's resolution, "
@@ -189,6 +211,8 @@ def main() -> None:
         "with another seed; ratio = RMSE / floor. reflet's time is the whole process (reading the XML, meshes and "
         "images), Mitsuba's a warm `mi.render` (llvm_ad_rgb). The machine is shared with other jobs: times are "
         "indicative.",
+        "",
+        tally,
         "",
         "| scene | mapped / dropped (reflet's warnings) | RMSE | noise floor | ratio | time reflet / Mitsuba |",
         "| --- | --- | ---: | ---: | ---: | ---: |",
@@ -206,7 +230,7 @@ def main() -> None:
 
 
 def reflet_warnings_lenient(scene: Path) -> list[str]:
-    run = subprocess.run([str(REFLET), "check", "--allow-outside", "--lenient", str(scene)], capture_output=True, text=True)
+    run = subprocess.run([str(REFLET), "check", "--allow-outside", "--lenient", *DEFINE, str(scene)], capture_output=True, text=True)
     return [l.removeprefix("warning: ") for l in run.stderr.splitlines() if l.startswith("warning: ")]
 
 

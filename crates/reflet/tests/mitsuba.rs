@@ -334,6 +334,18 @@ fn samplers_films_and_integrators_map() {
         r#"<integrator type="aov"><string name="aovs" value="dd.y:depth,nn:sh_normal,a:albedo"/><integrator type="path"/></integrator>"#,
     );
     assert_eq!(aov.aovs, ["depth", "normal", "albedo"]);
+    // Mitsuba's test scenes wrap their integrator in `moment`: the image is the nested one's.
+    let moment = read_ok(
+        "moment",
+        r#"<integrator type="moment"><integrator type="path"><integer name="max_depth" value="3"/></integrator></integrator>"#,
+    );
+    assert_eq!(
+        moment.desc.render.integrator,
+        IntegratorDesc::Path { max_depth: 2, rr_depth: 5, strategy: StrategyDesc::Mis, clamp_biased: None }
+    );
+    assert!(moment.warnings.iter().any(|w| w.contains("second-moment AOVs")), "{:?}", moment.warnings);
+    let e = read_err("moment-empty", r#"<integrator type="moment"/>"#);
+    assert!(e.message.contains("no nested integrator"), "{e}");
     let e = read_err("depth-one", r#"<integrator type="path"><integer name="max_depth" value="1"/></integrator>"#);
     assert!(e.message.contains("max_depth = 1"), "{e}");
 }

@@ -712,6 +712,32 @@ impl<'a> Mapper<'a> {
                     ),
                 }
             }
+            "moment" => {
+                // Mitsuba's moment integrator renders its first nested integrator's image and adds
+                // second-moment AOVs (its statistical tests read them): the image is the first one's.
+                let inner: Vec<usize> = node
+                    .children()
+                    .map(|(q, c)| {
+                        p.read.insert(q.name.as_str());
+                        c
+                    })
+                    .collect();
+                match inner.first() {
+                    Some(&c) => self.integrator(c)?,
+                    None => {
+                        return Err(self.error(
+                            node.loc,
+                            "the moment integrator has no nested integrator",
+                            "nest one, e.g. <integrator type=\"path\"/>",
+                        ));
+                    }
+                }
+                let dropped = if inner.len() > 1 { " and the images of its other nested integrators" } else { "" };
+                self.approximate(
+                    node.loc,
+                    format!("the moment integrator renders its first nested integrator's image; its second-moment AOVs{dropped} are not written"),
+                );
+            }
             other => {
                 let message = format!(
                     "<integrator type=\"{other}\"> is not supported: reflet has the path and direct integrators"
