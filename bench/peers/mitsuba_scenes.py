@@ -20,7 +20,7 @@ The data: a checkout of mitsuba-data given by --data (or MITSUBA_DATA); the scri
 the repository. Results go between `<!-- mitsuba-scenes:begin -->` and `<!-- mitsuba-scenes:end -->` in
 docs/benchmarks.md, images under bench/peers/out/mitsuba-scenes/.
 
-    bash bench/peers/run.sh mitsuba-scenes --data /path/to/mitsuba-data [--spp 32] [--only NAME] [--no-doc]
+    bash bench/peers/run.sh mitsuba-scenes --data /path/to/mitsuba-data [--spp 32] [--downscale K] [--only NAME] [--no-doc]
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ import argparse
 import datetime
 import os
 import re
+import shutil
 import subprocess
 import sys
 import time
@@ -61,6 +62,21 @@ LENIENT = [
     "docs/scenes/sensor_thinlens.xml",
     "docs/scenes/shape_cylinder_onesided.xml",
 ]
+
+
+def downscaled(data: Path, factor: int) -> Path:
+    """A copy of the data under OUT whose films of 256 pixels or more across are `factor` times smaller
+    (both renderers then read the same smaller scenes); the data itself is left as it is."""
+    copy = OUT / f"data-{factor}x"
+    if not copy.exists():
+        shutil.copytree(data, copy, ignore=shutil.ignore_patterns(".git"))
+        size = re.compile(r'(<integer\s+name="(?:width|height)"\s+value=")(\d+)(")')
+        for xml in copy.rglob("*.xml"):
+            text = xml.read_text()
+            smaller = size.sub(lambda m: m[1] + (str(max(1, int(m[2]) // factor)) if int(m[2]) >= 256 else m[2]) + m[3], text)
+            if smaller != text:
+                xml.write_text(smaller)
+    return copy
 
 
 def scenes(data: Path) -> list[str]:
@@ -106,6 +122,8 @@ def summary(warnings: list[str]) -> str:
     """The warnings without their file positions, one phrase each, deduplicated."""
     seen = []
     for w in warnings:
+        if w.startswith(f"--define {DEFINE[1]}"):
+            continue  # the benchmark's own $spp, unused by this scene
         phrase = re.sub(r"^\S+:\d+:\d+: ", "", w).split(":")[0].split(";")[0]
         if phrase not in seen:
             seen.append(phrase)
@@ -148,6 +166,7 @@ def main() -> None:
     parser.add_argument("--data", default=os.environ.get("MITSUBA_DATA"), help="a checkout of mitsuba-data")
     parser.add_argument("--spp", type=int, default=32)
     parser.add_argument("--only", help="scenes whose path contains this")
+    parser.add_argument("--downscale", type=int, default=1, help="divide films of 256 pixels or more by this")
     parser.add_argument("--no-doc", action="store_true")
     args = parser.parse_args()
     if not args.data:
@@ -156,6 +175,8 @@ def main() -> None:
     subprocess.run(["cargo", "build", "--release", "--quiet", "-p", "reflet-cli"], cwd=REPO, check=True)
     set_up_mitsuba()
     OUT.mkdir(parents=True, exist_ok=True)
+    if args.downscale > 1:
+        data = downscaled(data, args.downscale)
     rows = []
     counts = {"exact or approximated": 0, "lenient": 0, "refused": 0, "Mitsuba fails": 0}
     ratios = []
@@ -205,8 +226,11 @@ def main() -> None:
     )
     section = "\n".join([
         BEGIN,
-        f"Mitsuba 3's own scenes (mitsuba-data), {args.spp} spp each, both renderers at the scene's resolution, "
-        f"2 threads, {datetime.date.today()} (`bash bench/peers/run.sh mitsuba-scenes --data DIR --spp {args.spp}`). "
+        f"Mitsuba 3's own scenes (mitsuba-data), {args.spp} spp each, both renderers at the scene's resolution"
+        + (f" divided by {args.downscale} where it is 256 pixels or more" if args.downscale > 1 else "")
+        + f", 2 threads, {datetime.date.today()} (`bash bench/peers/run.sh mitsuba-scenes --data DIR --spp {args.spp}"
+        + (f" --downscale {args.downscale}" if args.downscale > 1 else "")
+        + "`). "
         "RMSE over all pixels and channels (values clamped to [0, 10]); the noise floor is Mitsuba against itself "
         "with another seed; ratio = RMSE / floor. reflet's time is the whole process (reading the XML, meshes and "
         "images), Mitsuba's a warm `mi.render` (llvm_ad_rgb). The machine is shared with other jobs: times are "

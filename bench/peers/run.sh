@@ -5,13 +5,14 @@
 #   cornell  reflet against Mitsuba 3 on the Cornell box, equal spp and equal time (cornell.py)
 #   bvh      reflet's BVH against Embree 4 (embreex) and obvhs on the same rays (bvh.py)
 #   mitsuba-scenes  Mitsuba 3's own scenes (mitsuba-data, --data DIR) read by reflet and by Mitsuba (mitsuba_scenes.py)
+#   mitsuba-export  reflet's scenes written as XML by `reflet convert` and rendered by Mitsuba (mitsuba_export.py)
 #
 # Sets up bench/peers/.venv first (setup.sh, fast when already done).
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 
-usage() { sed -n '2,8p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,9p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 
 [[ $# -ge 1 ]] || usage
 benchmark="$1"
@@ -22,6 +23,7 @@ case "$benchmark" in
     cornell) script="$here/cornell.py" ;;
     bvh) script="$here/bvh.py" ;;
     mitsuba-scenes) script="$here/mitsuba_scenes.py" ;;
+    mitsuba-export) script="$here/mitsuba_export.py" ;;
     *) usage ;;
 esac
 

@@ -29,6 +29,7 @@ pub mod integrator;
 pub mod light;
 pub mod material;
 pub mod math;
+pub mod pixel_filter;
 pub mod render;
 pub mod resources;
 pub mod sampling;

@@ -211,10 +211,11 @@ struct BandResult {
     cancelled: bool,
 }
 
-/// The random numbers of sample `s` of pixel `(x, y)` and its position in the pixel.
+/// The random numbers of sample `s` of pixel `(x, y)` and its position relative to the pixel's corner
+/// (outside the pixel where the pixel filter reaches beyond it).
 #[inline]
 fn pixel_sample(scene: &Scene, strata: &PixelStrata, key: u64, s: u32) -> (SampleStream, Vec2) {
-    match scene.settings.sampler {
+    let (stream, u) = match scene.settings.sampler {
         SamplerKind::Sobol => {
             let mut stream = SampleStream::sobol(key, s);
             let offset = stream.next_2d();
@@ -230,7 +231,8 @@ fn pixel_sample(scene: &Scene, strata: &PixelStrata, key: u64, s: u32) -> (Sampl
             let offset = stream.next_2d();
             (stream, offset)
         }
-    }
+    };
+    (stream, scene.settings.filter.offset(u))
 }
 
 impl BandResult {

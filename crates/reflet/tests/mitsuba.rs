@@ -320,7 +320,26 @@ fn samplers_films_and_integrators_map() {
     );
     assert_eq!((i.desc.render.sampler, i.desc.render.spp, i.desc.render.seed), (SamplerDesc::Sobol, 64, 9));
     assert_eq!((i.desc.render.width, i.desc.render.height), (32, 24));
-    assert!(i.warnings.iter().any(|w| w.contains("gaussian pixel filter")), "the default filter is Mitsuba's Gaussian");
+    assert_eq!(i.desc.render.filter, PixelFilterDesc::Gaussian { stddev: 0.5 }, "Mitsuba's default filter");
+    let film = |rfilter: &str| {
+        read_ok("rfilter", &format!(r#"<sensor type="perspective"><film type="hdrfilm">{rfilter}</film></sensor>"#))
+    };
+    assert_eq!(film(r#"<rfilter type="box"/>"#).desc.render.filter, PixelFilterDesc::Box);
+    assert_eq!(
+        film(r#"<rfilter type="tent"><float name="radius" value="1.5"/></rfilter>"#).desc.render.filter,
+        PixelFilterDesc::Tent { radius: 1.5 }
+    );
+    assert_eq!(
+        film(r#"<rfilter type="gaussian"><float name="stddev" value="0.3"/></rfilter>"#).desc.render.filter,
+        PixelFilterDesc::Gaussian { stddev: 0.3 }
+    );
+    let mitchell = film(r#"<rfilter type="mitchell"/>"#);
+    assert_eq!(mitchell.desc.render.filter, PixelFilterDesc::Gaussian { stddev: 0.5 });
+    assert!(
+        mitchell.warnings.iter().any(|w| w.contains("mitchell pixel filter becomes a Gaussian")),
+        "{:?}",
+        mitchell.warnings
+    );
     let unbounded = read_ok("infinite", r#"<integrator type="path"/>"#);
     assert!(matches!(unbounded.desc.render.integrator, IntegratorDesc::Path { max_depth: 1024, .. }));
     let direct =
@@ -751,6 +770,59 @@ fn a_mitsuba_scene_renders_its_closed_form() {
     let centre = film.pixel(4, 4);
     let expected = 0.5 / std::f32::consts::PI * 60.0 / 9.0;
     assert!((centre.x - expected).abs() < 0.01 * expected, "{centre:?} against {expected}");
+}
+
+/// Each pixel filter blurs an edge as its profile says: the camera looks at the edge of an emitting
+/// half-plane (radiance 1) along a pixel boundary, so a column whose centre lies d pixels from the edge
+/// receives the filter's mass beyond d: for a tent of radius 1, (1 − d)²/2 (0.125 at d = 0.5, 0 from
+/// d = 1); for Mitsuba's Gaussian its tail integrated numerically; for the box, 0 or 1.
+#[test]
+fn pixel_filters_blur_an_edge_by_their_profile() {
+    let tail = |profile: &dyn Fn(f64) -> f64, r: f64, d: f64| {
+        let steps = 20_000;
+        let integral = |a: f64, b: f64| {
+            (0..steps).map(|k| profile(a + (b - a) * (k as f64 + 0.5) / steps as f64)).sum::<f64>() * (b - a)
+                / steps as f64
+        };
+        if d >= r { 0.0 } else { integral(d, r) / integral(-r, r) }
+    };
+    let tent = |x: f64| (1.0 - x.abs()).max(0.0);
+    let gauss = |x: f64| ((-x * x / (2.0 * 0.25)).exp() - (-8.0f64).exp()).max(0.0);
+    let cases: [(&str, [f64; 2]); 3] = [
+        (r#"<rfilter type="box"/>"#, [0.0, 0.0]),
+        (r#"<rfilter type="tent"/>"#, [tail(&tent, 1.0, 0.5), tail(&tent, 1.0, 1.5)]),
+        (r#"<rfilter type="gaussian"/>"#, [tail(&gauss, 2.0, 0.5), tail(&gauss, 2.0, 1.5)]),
+    ];
+    assert!((cases[1].1[0] - 0.125).abs() < 1e-6, "the tent's tail by hand");
+    for (rfilter, [near, far]) in cases {
+        let dir = folder("edge");
+        write(
+            &dir,
+            "s.xml",
+            &scene(
+                "3.0.0",
+                &format!(
+                    r#"<integrator type="direct"/>
+                   <sensor type="perspective"><float name="fov" value="10"/>
+                     <transform name="to_world"><lookat origin="0, 0, 0" target="0, 0, 1" up="0, 1, 0"/></transform>
+                     <sampler type="ldsampler"><integer name="sample_count" value="4096"/></sampler>
+                     <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="2"/>{rfilter}</film></sensor>
+                   <shape type="rectangle"><transform name="to_world"><rotate y="1" angle="180"/><scale value="50"/><translate x="50" z="5"/></transform>
+                     <emitter type="area"><rgb name="radiance" value="1"/></emitter></shape>"#
+                ),
+            ),
+        );
+        let (scene, _) = mitsuba::load_file(&dir.join("s.xml"), &Default::default(), &Options::default()).unwrap();
+        let mut film = reflet::Film::new(scene.settings.width, scene.settings.height);
+        reflet::render::render(&scene, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));
+        let column = |x: u32| f64::from(film.pixel(x, 0).x + film.pixel(x, 1).x) / 2.0;
+        // Which side the half-plane is on (Mitsuba's +x is the image's left).
+        let lit = |x: u32| if column(0) > 0.5 { x } else { 7 - x };
+        let expected = [(lit(0), 1.0), (lit(2), 1.0 - far), (lit(3), 1.0 - near), (lit(4), near), (lit(5), far)];
+        for (x, want) in expected {
+            assert!((column(x) - want).abs() < 0.01, "{rfilter}: column {x} is {} against {want}", column(x));
+        }
+    }
 }
 
 // ----------------------------------------------------------------------------------------------

@@ -52,8 +52,13 @@ fn render() -> impl Strategy<Value = RenderDesc> {
             }
         ),
     ];
-    (any::<u32>(), any::<u32>(), any::<u32>(), any::<u64>(), sampler, integrator, rgb(), display).prop_map(
-        |(width, height, spp, seed, sampler, integrator, background, display)| RenderDesc {
+    let filter = prop_oneof![
+        Just(PixelFilterDesc::Box),
+        num().prop_map(|radius| PixelFilterDesc::Tent { radius }),
+        num().prop_map(|stddev| PixelFilterDesc::Gaussian { stddev }),
+    ];
+    (any::<u32>(), any::<u32>(), any::<u32>(), any::<u64>(), sampler, integrator, rgb(), display, filter).prop_map(
+        |(width, height, spp, seed, sampler, integrator, background, display, filter)| RenderDesc {
             width,
             height,
             spp,
@@ -62,6 +67,7 @@ fn render() -> impl Strategy<Value = RenderDesc> {
             integrator,
             background,
             display,
+            filter,
         },
     )
 }

@@ -16,6 +16,7 @@ use crate::light::{
     AreaLight, DirectionalLight, EnvironmentImage, EnvironmentLight, EnvironmentMap, Light, PointLight, SpotLight,
 };
 use crate::material::{FresnelTemplate, Material, Template};
+use crate::pixel_filter::PixelFilter;
 use crate::sampling::SamplerKind;
 use crate::texture::Texture;
 use glam::{Affine3A, Mat4, Vec3};
@@ -610,7 +611,28 @@ fn render_settings(r: &RenderDesc) -> Result<RenderSettings> {
         SamplerDesc::Stratified => SamplerKind::Stratified,
         SamplerDesc::Independent => SamplerKind::Independent,
     };
-    Ok(RenderSettings { width: r.width, height: r.height, spp: r.spp, seed: r.seed, sampler, display })
+    let filter = pixel_filter(&path.at("filter"), r.filter)?;
+    Ok(RenderSettings { width: r.width, height: r.height, spp: r.spp, seed: r.seed, sampler, display, filter })
+}
+
+/// The widest pixel filter reflet takes, in pixels from the centre: wider blurs the image.
+const MAX_FILTER_RADIUS: f32 = 8.0;
+
+fn pixel_filter(path: &FieldPath, f: PixelFilterDesc) -> Result<PixelFilter> {
+    let (filter, key, value) = match f {
+        PixelFilterDesc::Box => return Ok(PixelFilter::Box),
+        PixelFilterDesc::Tent { radius } => (PixelFilter::Tent { radius }, "radius", radius),
+        PixelFilterDesc::Gaussian { stddev } => (PixelFilter::Gaussian { stddev }, "stddev", stddev),
+    };
+    let radius = filter.radius();
+    if !(value > 0.0 && radius <= MAX_FILTER_RADIUS) {
+        return Err(BuildError::new(
+            path.at(key),
+            format!("{key} = {value} is out of range"),
+            format!("give a {key} above 0 that keeps the filter within {MAX_FILTER_RADIUS} pixels of the centre"),
+        ));
+    }
+    Ok(filter)
 }
 
 fn camera(c: &CameraDesc, s: &RenderSettings) -> Result<Camera> {

@@ -79,6 +79,41 @@ pub struct RenderDesc {
     pub background: RgbDesc,
     /// How the PNG encodes linear values.
     pub display: DisplayDesc,
+    /// The pixel filter: `{ type = "box" }` (the default), `{ type = "tent", radius = 1 }` or
+    /// `{ type = "gaussian", stddev = 0.5 }` (Mitsuba's default), in pixels.
+    #[serde(skip_serializing_if = "PixelFilterDesc::is_box")]
+    pub filter: PixelFilterDesc,
+}
+
+/// `filter` of `[render]`: where around its pixel's centre each sample is placed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum PixelFilterDesc {
+    /// Uniform over the pixel.
+    #[default]
+    Box,
+    /// Linear falloff to 0 at `radius` pixels from the centre.
+    Tent {
+        /// In pixels (default 1).
+        #[serde(default = "one")]
+        radius: f32,
+    },
+    /// A Gaussian of standard deviation `stddev` pixels, cut at 4 of them (Mitsuba's).
+    Gaussian {
+        /// In pixels (default 0.5).
+        #[serde(default = "half")]
+        stddev: f32,
+    },
+}
+
+impl PixelFilterDesc {
+    fn is_box(&self) -> bool {
+        *self == PixelFilterDesc::Box
+    }
+}
+
+fn half() -> f32 {
+    0.5
 }
 
 impl Default for RenderDesc {
@@ -92,6 +127,7 @@ impl Default for RenderDesc {
             integrator: IntegratorDesc::Direct,
             background: RgbDesc([0.0; 3]),
             display: DisplayDesc::Srgb,
+            filter: PixelFilterDesc::Box,
         }
     }
 }

@@ -42,6 +42,8 @@ pub struct RenderSettings {
     pub sampler: crate::sampling::SamplerKind,
     /// PNG encoding.
     pub display: Display,
+    /// Where samples fall around their pixel.
+    pub filter: crate::pixel_filter::PixelFilter,
 }
 
 /// A shape with its material, placed by an optional transform, and the light it is when it emits.

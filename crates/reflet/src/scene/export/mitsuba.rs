@@ -184,7 +184,19 @@ impl Writer {
         let background = r.background.0 != [0.0; 3];
         self.string("pixel_format", if background { "rgba" } else { "rgb" });
         self.string("component_format", "float32");
-        self.line("<rfilter type=\"box\"/>");
+        match r.filter {
+            PixelFilterDesc::Box => self.line("<rfilter type=\"box\"/>"),
+            PixelFilterDesc::Tent { radius } => {
+                self.open("<rfilter type=\"tent\">");
+                self.float("radius", f64::from(radius));
+                self.close("rfilter");
+            }
+            PixelFilterDesc::Gaussian { stddev } => {
+                self.open("<rfilter type=\"gaussian\">");
+                self.float("stddev", f64::from(stddev));
+                self.close("rfilter");
+            }
+        }
         self.close("film");
         self.close("sensor");
         if background && !desc.lights.iter().any(|l| matches!(l, LightDesc::Environment { .. })) {

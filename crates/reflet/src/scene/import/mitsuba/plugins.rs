@@ -394,7 +394,8 @@ impl<'a> Mapper<'a> {
         self.desc.render.height = h;
         let fov_x = fov_x(None, "x", Some(50.0), w as f64 / h as f64).unwrap_or(39.6);
         self.desc.camera.fov_y = fov_y_of(fov_x, w as f64 / h as f64) as f32;
-        self.approximate(self.node(0).loc, "the scene has no <sensor>: Mitsuba's default camera (50 mm lens at the origin, looking along +z) and film (768 × 576, Gaussian filter, here a box filter) are used".into());
+        self.approximate(self.node(0).loc, "the scene has no <sensor>: Mitsuba's default camera (50 mm lens at the origin, looking along +z) and film (768 × 576, Gaussian filter) are used".into());
+        self.desc.render.filter = PixelFilterDesc::Gaussian { stddev: 0.5 };
         Ok(())
     }
 
@@ -547,14 +548,26 @@ impl<'a> Mapper<'a> {
                 filter = Some(child);
             }
         }
-        let filter_name = filter.map_or("gaussian".to_owned(), |f| self.node(f).plugin.clone());
-        if filter_name != "box" {
-            let loc = filter.map_or(node.loc, |f| self.node(f).loc);
-            self.approximate(loc, format!("the {filter_name} pixel filter is replaced by reflet's box filter: edges are a little sharper than Mitsuba's"));
-        }
+        // Mitsuba's default reconstruction filter is a Gaussian of σ = 0.5 pixel.
+        self.desc.render.filter = PixelFilterDesc::Gaussian { stddev: 0.5 };
         if let Some(f) = filter {
-            let mut fp = Params::new(self.node(f));
-            fp.ignore(&["radius", "stddev", "b", "c", "lobes"]);
+            let rfilter = self.node(f);
+            let mut fp = Params::new(rfilter);
+            self.desc.render.filter = match rfilter.plugin.as_str() {
+                "box" => PixelFilterDesc::Box,
+                "tent" => PixelFilterDesc::Tent { radius: self.float_or(&mut fp, "radius", 1.0)? as f32 },
+                "gaussian" => PixelFilterDesc::Gaussian { stddev: self.float_or(&mut fp, "stddev", 0.5)? as f32 },
+                other => {
+                    // Mitchell, Catmull-Rom and Lanczos have negative lobes, which filter importance
+                    // sampling cannot give.
+                    fp.ignore(&["radius", "b", "c", "lobes"]);
+                    self.approximate(
+                        rfilter.loc,
+                        format!("the {other} pixel filter becomes a Gaussian of σ = 0.5 pixel: reflet's filters are never negative, so edges are a little softer"),
+                    );
+                    PixelFilterDesc::Gaussian { stddev: 0.5 }
+                }
+            };
             self.finish(fp)?;
         }
         for name in ["crop_offset_x", "crop_offset_y", "crop_width", "crop_height"] {
