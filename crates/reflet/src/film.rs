@@ -97,19 +97,21 @@ impl Film {
         self.sums.iter().map(|s| self.mean(s)).collect()
     }
 
+    /// The developed linear image written into `out`, row-major, three `f32` per pixel (the values an
+    /// EXR of the film holds): for a caller that owns the buffer, such as a numpy array.
+    pub fn develop_linear(&self, out: &mut [f32]) {
+        assert_eq!(out.len(), 3 * self.sums.len(), "buffer and film sizes differ");
+        for (o, s) in out.chunks_exact_mut(3).zip(self.sums.iter()) {
+            o.copy_from_slice(&self.mean(s).to_array());
+        }
+    }
+
     /// The 8-bit RGB bytes of the image for `display`.
     pub fn to_rgb8(&self, display: Display) -> Vec<u8> {
-        let encode = |v: f32| -> u8 {
-            let v = match display {
-                Display::Srgb => srgb_encode(v),
-                Display::Linear => v.clamp(0.0, 1.0),
-            };
-            unit_to_byte(v)
-        };
         let mut bytes = Vec::with_capacity(self.sums.len() * 3);
         for s in self.sums.iter() {
             let c = self.mean(s);
-            bytes.extend_from_slice(&[encode(c.x), encode(c.y), encode(c.z)]);
+            bytes.extend_from_slice(&[encode_byte(c.x, display), encode_byte(c.y, display), encode_byte(c.z, display)]);
         }
         bytes
     }
@@ -153,6 +155,48 @@ impl Film {
             (Ok(()), _) => Ok(()),
             (Err(_), Some(message)) => Err(WriteError::Encode { path: path.to_owned(), message }),
             (Err(source), None) => Err(WriteError::Io { path: path.to_owned(), source }),
+        }
+    }
+}
+
+/// One linear value as the 8-bit value a PNG of `display` stores.
+#[inline]
+fn encode_byte(v: f32, display: Display) -> u8 {
+    unit_to_byte(match display {
+        Display::Srgb => srgb_encode(v),
+        Display::Linear => v.clamp(0.0, 1.0),
+    })
+}
+
+/// Writes `width × height` linear RGB pixels (row-major, three `f32` each) to `path`, atomically: PNG
+/// (8-bit, encoded for `display`) or OpenEXR (linear 32-bit float) by extension, the bytes a film of
+/// these values gives ([`Film::write`]).
+pub fn write_pixels(path: &Path, width: u32, height: u32, rgb: &[f32], display: Display) -> Result<(), WriteError> {
+    assert_eq!(rgb.len(), 3 * width as usize * height as usize, "pixels and size differ");
+    match ImageFormat::from_path(path)? {
+        ImageFormat::Exr => write_exr(path, width, height, rgb),
+        ImageFormat::Png => {
+            let bytes: Vec<u8> = rgb.iter().map(|&v| encode_byte(v, display)).collect();
+            let mut encode_error = None;
+            let result = write_atomically(path, |out| {
+                image::write_buffer_with_format(
+                    out,
+                    &bytes,
+                    width,
+                    height,
+                    image::ColorType::Rgb8,
+                    image::ImageFormat::Png,
+                )
+                .map_err(|e| {
+                    encode_error = Some(e.to_string());
+                    io::Error::other("encoding failed")
+                })
+            });
+            match (result, encode_error) {
+                (Ok(()), _) => Ok(()),
+                (Err(_), Some(message)) => Err(WriteError::Encode { path: path.to_owned(), message }),
+                (Err(source), None) => Err(WriteError::Io { path: path.to_owned(), source }),
+            }
         }
     }
 }
@@ -383,6 +427,29 @@ mod tests {
         assert_eq!(film.samples_per_pixel(), 4);
         assert_eq!(film.pixel(0, 0), Rgb::new(1.0, 1.0, 1.0));
         assert_eq!(film.pixel(1, 0), Rgb::splat(1.0));
+    }
+
+    /// Pixels developed into a caller's buffer and written by [`write_pixels`] are the film's own: the
+    /// same values, the same PNG and EXR bytes as [`Film::write`].
+    #[test]
+    fn pixels_written_from_a_buffer_are_the_films_bytes() {
+        let dir = std::env::temp_dir().join(format!("reflet-pixels-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut film = Film::new(4, 3);
+        let sums: Vec<[f64; 3]> = (0..12).map(|i| [i as f64 * 0.37, 0.1 + i as f64, 2.0 - i as f64 * 0.3]).collect();
+        film.add_pass(&sums, 3);
+        let mut rgb = vec![0.0f32; 36];
+        film.develop_linear(&mut rgb);
+        assert_eq!(rgb, film.linear_pixels().iter().flat_map(|c| c.to_array()).collect::<Vec<_>>());
+        for (name, display) in [("a.png", Display::Srgb), ("b.png", Display::Linear), ("c.exr", Display::Srgb)] {
+            film.write(&dir.join(name), display).unwrap();
+            write_pixels(&dir.join(format!("copy-{name}")), 4, 3, &rgb, display).unwrap();
+            assert_eq!(
+                std::fs::read(dir.join(name)).unwrap(),
+                std::fs::read(dir.join(format!("copy-{name}"))).unwrap()
+            );
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -16,7 +16,8 @@ mod sphere;
 use crate::Failure;
 use clap::{Args, Subcommand};
 use reflet::bsdf::Bsdf;
-use reflet::scene::desc::{ColourDesc, MaterialDesc};
+use reflet::lab::{inline_label, white_parameters};
+use reflet::scene::desc::MaterialDesc;
 use reflet::scene::error::{FieldPath, closest};
 use reflet::scene::{SceneFormat, build, load};
 use std::path::{Path, PathBuf};
@@ -158,87 +159,10 @@ fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Fa
     Ok(out)
 }
 
-/// The furnace's version of a material: every reflectance and F0 set to 1, conductors given F = 1;
-/// Phong plastic keeps its diffuse-to-specular ratio with kd + ks = 1 (its white is not kd = ks = 1,
-/// which reflects up to twice what it receives by construction). Roughness and the other parameters
-/// stay.
-pub fn white_parameters(desc: &MaterialDesc) -> MaterialDesc {
-    let one = ColourDesc::constant([1.0; 3]);
-    let mut w = desc.clone();
-    match &mut w {
-        MaterialDesc::Lambert { reflectance, .. } | MaterialDesc::OrenNayar { reflectance, .. } => *reflectance = one,
-        MaterialDesc::Plastic { diffuse, specular, .. } => {
-            // Constant parameters only here (the laboratory refuses textured materials).
-            let mean = |c: &ColourDesc| c.as_constant().map_or(0.5, |c| c.0.iter().sum::<f32>() / 3.0);
-            let (kd, ks) = (mean(diffuse), mean(specular));
-            let (kd, ks) = if kd + ks > 0.0 { (kd / (kd + ks), ks / (kd + ks)) } else { (1.0, 0.0) };
-            *diffuse = ColourDesc::constant([kd; 3]);
-            *specular = ColourDesc::constant([ks; 3]);
-        }
-        MaterialDesc::CookTorrance { diffuse, specular, .. } => {
-            *diffuse = one.clone();
-            *specular = one;
-        }
-        MaterialDesc::Conductor { metal, eta, k, base_color, specular_color, .. } => {
-            *metal = None;
-            *eta = None;
-            *k = None;
-            *base_color = Some(one);
-            *specular_color = None;
-        }
-        MaterialDesc::MetalRough { base_color, .. } => *base_color = one,
-        MaterialDesc::RoughPlastic { diffuse, .. } => *diffuse = one,
-        MaterialDesc::Mirror { reflectance, .. } => *reflectance = one,
-        MaterialDesc::Glass { transmittance, .. } => *transmittance = one,
-    }
-    w
-}
-
 /// A legend entry: the label, and the model when the label does not name it.
 pub fn legend_label(label: &str, model: &str) -> String {
     let kind = model.split(' ').next().unwrap_or(model);
     if label.contains(kind) { label.to_owned() } else { format!("{label} ({model})") }
-}
-
-/// A label for an inline material: its type, then its other `key=value` pairs in the order given, e.g.
-/// `cook-torrance (roughness=0.3, metalness=1)`.
-fn inline_label(body: &str) -> String {
-    let body = body.trim();
-    let body = body.strip_prefix('{').and_then(|b| b.strip_suffix('}')).unwrap_or(body);
-    let mut kind = None;
-    let mut rest = Vec::new();
-    for pair in split_top_level(body) {
-        let Some((key, value)) = pair.split_once('=') else { continue };
-        let (key, value) = (key.trim(), value.split_whitespace().collect::<Vec<_>>().join(" "));
-        if key == "type" {
-            kind = Some(value.trim_matches(['"', '\'']).to_owned());
-        } else {
-            rest.push(format!("{key}={}", value.trim_matches(['"', '\''])));
-        }
-    }
-    let kind = kind.unwrap_or_default();
-    if rest.is_empty() { kind } else { format!("{kind} ({})", rest.join(", ")) }
-}
-
-/// `a = 1, b = [1, 2], c = "x, y"` → the three pairs: commas outside brackets and quotes.
-fn split_top_level(s: &str) -> Vec<&str> {
-    let (mut depth, mut quote, mut start, mut out) = (0i32, None, 0, Vec::new());
-    for (i, c) in s.char_indices() {
-        match (quote, c) {
-            (Some(q), c) if c == q => quote = None,
-            (Some(_), _) => {}
-            (None, '"' | '\'') => quote = Some(c),
-            (None, '[' | '{') => depth += 1,
-            (None, ']' | '}') => depth -= 1,
-            (None, ',') if depth == 0 => {
-                out.push(&s[start..i]);
-                start = i + 1;
-            }
-            _ => {}
-        }
-    }
-    out.push(&s[start..]);
-    out
 }
 
 /// `--json [FILE]` and `--csv [FILE]`: the numbers, to stdout or to a file.
@@ -423,35 +347,6 @@ pub fn angle_in(flag: &str, value: f32, lo: f32, hi: f32) -> Result<f32, Failure
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn labels_keep_the_given_order() {
-        assert_eq!(
-            inline_label(r#"type = "cook-torrance", roughness = 0.3, metalness = 1"#),
-            "cook-torrance (roughness=0.3, metalness=1)"
-        );
-        assert_eq!(
-            inline_label(r#"{ type = "conductor", metal = "gold", base_color = [1, 0.8,  0.5] }"#),
-            "conductor (metal=gold, base_color=[1, 0.8, 0.5])"
-        );
-    }
-
-    #[test]
-    fn white_parameters_build_and_are_white() {
-        for body in [
-            r#"type = "conductor", metal = "gold", roughness = 0.4"#,
-            r#"type = "plastic", diffuse = 0.3, specular = 0.1"#,
-            r#"type = "cook-torrance", diffuse = [1, 0.8, 0.5], metalness = 0.5"#,
-            r#"type = "oren-nayar", model = "eon", roughness = 0.5, reflectance = 0.2"#,
-        ] {
-            let (desc, _) = load::inline_material("m", body).unwrap();
-            build::material(&FieldPath::key("m"), &white_parameters(&desc)).unwrap();
-        }
-        let (desc, _) = load::inline_material("m", r#"type = "plastic", diffuse = 0.3, specular = 0.1"#).unwrap();
-        let MaterialDesc::Plastic { diffuse, specular, .. } = white_parameters(&desc) else { unreachable!() };
-        let (diffuse, specular) = (diffuse.as_constant().unwrap(), specular.as_constant().unwrap());
-        assert!((diffuse.0[0] - 0.75).abs() < 1e-6 && (specular.0[0] - 0.25).abs() < 1e-6);
-    }
 
     #[test]
     fn csv_quotes_what_needs_quoting() {

@@ -44,11 +44,51 @@ pub fn build(desc: &SceneDesc) -> Result<Scene> {
 /// Validates `desc` and builds the scene it describes; files it names are looked for relative to
 /// `base_dir` (the scene file's folder).
 pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
+    build_with(desc, base_dir, &mut Assets::default())
+}
+
+/// What builds read from files, kept from one build to the next so that rebuilding an edited
+/// description ([`super::params`]) reuses every mesh, texture and environment image whose bytes have not
+/// changed: each file is still read (its bytes are part of the scene's content hash, and a file edited on
+/// disk is noticed), but not parsed, decoded or given a BVH again.
+#[derive(Default)]
+pub struct Assets {
+    /// Imported mesh files by canonical path, with the hash of their bytes.
+    meshes: HashMap<PathBuf, (u64, Arc<Imported>)>,
+    /// Decoded texture images.
+    textures: TextureLoader,
+    /// Environment images by path, with the hash of their bytes.
+    environments: HashMap<PathBuf, (u64, EnvironmentImage)>,
+    /// What the last build folded into the content hash from files, for [`super::params`]'s in-place
+    /// updates (which read no file): the mesh files' and the textures' hashes.
+    pub(super) last_file_hashes: Option<(u64, u64)>,
+}
+
+impl std::fmt::Debug for Assets {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.debug_struct("Assets")
+            .field("meshes", &self.meshes.len())
+            .field("environments", &self.environments.len())
+            .finish_non_exhaustive()
+    }
+}
+
+/// The 64-bit FNV-1a hash of `bytes`.
+fn bytes_hash(bytes: &[u8]) -> u64 {
+    let mut h = super::ContentHasher::default();
+    h.write(bytes);
+    h.finish()
+}
+
+/// [`build_in`], reusing (and adding to) the files already read into `assets`.
+pub fn build_with(desc: &SceneDesc, base_dir: &Path, assets: &mut Assets) -> Result<Scene> {
     let settings = render_settings(&desc.render)?;
     let mut camera = camera(&desc.camera, &settings)?;
     let background = colour(&FieldPath::key("render").at("background"), desc.render.background, None)?;
 
-    let mut textures = TextureLoader::default();
+    assets.last_file_hashes = None;
+    let textures = &mut assets.textures;
+    textures.start_build();
     let mut materials = Vec::with_capacity(desc.materials.len());
     let mut by_name = HashMap::new();
     // The emission of each of the scene's materials, by index (the materials of mesh files emit nothing).
@@ -56,7 +96,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     for (name, m) in &desc.materials {
         let path = FieldPath::key("materials").at(name);
         by_name.insert(name.as_str(), materials.len() as u32);
-        let mut context = TextureContext::new(&mut textures, Origin::scene(base_dir));
+        let mut context = TextureContext::new(textures, Origin::scene(base_dir));
         materials.push(scene_material(name.clone(), &path, &m.model, &mut context)?);
         if m.emission.is_none() && m.two_sided.is_some() {
             return Err(not_emitting(path.at("two_sided"), &format!("material `{name}`")));
@@ -65,7 +105,13 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     }
 
     let started = Instant::now();
-    let mut files = Files::default();
+    let mut files = Files {
+        loaded: &mut assets.meshes,
+        this_build: HashMap::new(),
+        warnings: Vec::new(),
+        stats: GeometryStats::default(),
+        content: super::ContentHasher::default(),
+    };
     let mut objects = Vec::with_capacity(desc.objects.len());
     let mut extra_lights = Vec::new();
     let mut default_material = None;
@@ -101,7 +147,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
             }
         };
         let file_path = path.at("shape").at("file");
-        let (imported, offset) = files.load(&file_path, base_dir, file, &mut materials, &mut textures)?;
+        let (imported, offset) = files.load(&file_path, base_dir, file, &mut materials, textures)?;
         let object_matrix = placed.unwrap_or(Affine3A::IDENTITY);
         for m in &imported.meshes {
             let material = match (named, m.material) {
@@ -156,7 +202,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
                 self::camera(&moved, &settings).map_err(|e| BuildError::new(file_path.clone(), e.message, e.help))?;
         }
     }
-    let mut warnings = files.warnings;
+    let mut warnings = std::mem::take(&mut files.warnings);
     warnings.append(&mut textures.warnings);
 
     let mut lights = Vec::with_capacity(desc.lights.len());
@@ -207,7 +253,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     let mut environment = None;
     for (i, l) in desc.lights.iter().enumerate() {
         let path = FieldPath::key("lights").index(i);
-        let light = light(&path, l, base_dir)?;
+        let light = light(&path, l, base_dir, &mut assets.environments)?;
         match &light {
             Light::Area(a) => {
                 // The emitter is also a surface that camera rays can see; it reflects nothing.
@@ -234,14 +280,14 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
         lights.push(light);
     }
     for (path, l) in &extra_lights {
-        match light(path, l, base_dir) {
+        match light(path, l, base_dir, &mut assets.environments) {
             Ok(light) => lights.push(light),
             Err(e) => warnings.push(format!("{path}: a light of the file is skipped: {}", e.message)),
         }
     }
 
     let top_level = TopLevel::build(&objects);
-    let files_content = files.content;
+    let files_content = files.content.finish();
     let mut geometry_stats = files.stats;
     geometry_stats.instanced_triangles =
         objects.iter().map(|o| if let Shape::Mesh(m) = &o.shape { m.triangle_count() } else { 0 }).sum();
@@ -251,33 +297,9 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     geometry_stats.bytes += top.bytes;
     geometry_stats.build_seconds = started.elapsed().as_secs_f64();
 
-    // The description names files; their content is part of the scene too: mesh files' bytes, the
-    // materials they brought (an MTL file's, say), environment images' texels.
-    let mut hash = super::content_hasher(desc);
-    hash.write(&files_content.finish().to_le_bytes());
-    for m in &materials {
-        hash.write(format!("{:?}", m.bsdf).as_bytes());
-        // A textured material's parameters (images by their size; their bytes come next).
-        if let Some(t) = &m.textures {
-            hash.write(format!("{t:?}").as_bytes());
-        }
-    }
-    // (Only when images were read, so that an untextured scene keeps the hash it had before textures.)
-    if textures.content.finish() != super::ContentHasher::default().finish() {
-        hash.write(&textures.content.finish().to_le_bytes());
-    }
-    for light in &lights {
-        if let Light::Environment(EnvironmentLight { map: EnvironmentMap::Image(image), .. }) = light {
-            let (w, h) = image.size();
-            hash.write(&(w as u64).to_le_bytes());
-            hash.write(&(h as u64).to_le_bytes());
-            for t in image.texels() {
-                hash.write(&t.x.to_le_bytes());
-                hash.write(&t.y.to_le_bytes());
-                hash.write(&t.z.to_le_bytes());
-            }
-        }
-    }
+    let textures_content = assets.textures.content.finish();
+    assets.last_file_hashes = Some((files_content, textures_content));
+    let content_hash = scene_hash(desc, (files_content, textures_content), &materials, &lights);
 
     let needs_uv = materials.iter().any(Material::is_textured);
     let scene = Scene {
@@ -295,9 +317,68 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
         warnings,
         geometry_stats,
         needs_uv,
-        content_hash: hash.finish(),
+        content_hash,
     };
     Ok(scene.with_light_selection())
+}
+
+/// The content hash of a scene built from `desc` ([`super::content_hash`]'s, with what the files named
+/// hold): the mesh files' and texture images' bytes (`file_hashes`, hashed as they were read), the
+/// materials the files brought, the environment images' texels.
+pub(super) fn scene_hash(desc: &SceneDesc, file_hashes: (u64, u64), materials: &[Material], lights: &[Light]) -> u64 {
+    let (files_content, textures_content) = file_hashes;
+    let mut hash = super::content_hasher(desc);
+    hash.write(&files_content.to_le_bytes());
+    for m in materials {
+        hash.write(format!("{:?}", m.bsdf).as_bytes());
+        // A textured material's parameters (images by their size; their bytes come next).
+        if let Some(t) = &m.textures {
+            hash.write(format!("{t:?}").as_bytes());
+        }
+    }
+    // (Only when images were read, so that an untextured scene keeps the hash it had before textures.)
+    if textures_content != super::ContentHasher::default().finish() {
+        hash.write(&textures_content.to_le_bytes());
+    }
+    for light in lights {
+        if let Light::Environment(EnvironmentLight { map: EnvironmentMap::Image(image), .. }) = light {
+            let (w, h) = image.size();
+            hash.write(&(w as u64).to_le_bytes());
+            hash.write(&(h as u64).to_le_bytes());
+            for t in image.texels() {
+                hash.write(&t.x.to_le_bytes());
+                hash.write(&t.y.to_le_bytes());
+                hash.write(&t.z.to_le_bytes());
+            }
+        }
+    }
+    hash.finish()
+}
+
+/// What `[render]` builds: the settings, the integrator, the background.
+pub(super) struct RenderParts {
+    pub settings: RenderSettings,
+    pub integrator: Integrator,
+    pub background: Rgb,
+}
+
+/// Validates `[render]` as [`build_in`] does.
+pub(super) fn render_parts(r: &RenderDesc) -> Result<RenderParts> {
+    Ok(RenderParts {
+        settings: render_settings(r)?,
+        integrator: integrator(&r.integrator)?,
+        background: colour(&FieldPath::key("render").at("background"), r.background, None)?,
+    })
+}
+
+/// Validates `[camera]` as [`build_in`] does.
+pub(super) fn camera_of(c: &CameraDesc, s: &RenderSettings) -> Result<Camera> {
+    camera(c, s)
+}
+
+/// A scene's material without textures or normal map, as [`build_in`] builds it.
+pub(super) fn constant_material(name: &str, path: &FieldPath, m: &MaterialDesc) -> Result<Material> {
+    scene_material(name.to_owned(), path, m, &mut TextureContext::constants_only())
 }
 
 fn integrator(i: &IntegratorDesc) -> Result<Integrator> {
@@ -361,17 +442,19 @@ fn material_by_name(
     ))
 }
 
-/// Mesh files read so far, each once: the same file named twice is instanced, not copied.
-#[derive(Default)]
-struct Files {
-    loaded: HashMap<PathBuf, (Arc<Imported>, u32)>,
+/// Mesh files read by one build, each once: the same file named twice is instanced, not copied.
+struct Files<'a> {
+    /// Every file imported by this build or an earlier one, with the hash of its bytes.
+    loaded: &'a mut HashMap<PathBuf, (u64, Arc<Imported>)>,
+    /// The files of this build, with the index of their first material.
+    this_build: HashMap<PathBuf, (Arc<Imported>, u32)>,
     warnings: Vec<String>,
     stats: GeometryStats,
     /// The bytes of every mesh file read, in the order first read, for the scene's content hash.
     content: super::ContentHasher,
 }
 
-impl Files {
+impl Files<'_> {
     /// The file's contents and the index of its first material in `materials` (added on first load).
     fn load(
         &mut self,
@@ -383,26 +466,37 @@ impl Files {
     ) -> Result<(Arc<Imported>, u32)> {
         let full = base_dir.join(file);
         let key = full.canonicalize().unwrap_or_else(|_| full.clone());
-        if let Some((imported, offset)) = self.loaded.get(&key) {
+        if let Some((imported, offset)) = self.this_build.get(&key) {
             return Ok((imported.clone(), *offset));
         }
-        let imported = import::import(&full).map_err(|e| {
-            let help = if e.message.contains("does not exist") && e.place.is_none() {
-                format!(
-                    "put the file at {}, or change `file` (a path relative to the scene file's folder, {})",
-                    full.display(),
-                    base_dir.display()
-                )
-            } else {
-                "fix or re-export the file".to_owned()
-            };
-            BuildError::new(path.clone(), e.to_string(), help)
-        })?;
         // The file's bytes are part of the scene: resuming a checkpoint against an edited mesh is refused.
-        if let Ok(bytes) = std::fs::read(&full) {
+        let bytes = std::fs::read(&full).ok();
+        if let Some(bytes) = &bytes {
             self.content.write(file.as_bytes());
-            self.content.write(&bytes);
+            self.content.write(bytes);
         }
+        let hash = bytes.as_deref().map(bytes_hash);
+        let imported = match self.loaded.get(&key) {
+            Some((h, imported)) if Some(*h) == hash => imported.clone(),
+            _ => {
+                let imported = Arc::new(import::import(&full).map_err(|e| {
+                    let help = if e.message.contains("does not exist") && e.place.is_none() {
+                        format!(
+                            "put the file at {}, or change `file` (a path relative to the scene file's folder, {})",
+                            full.display(),
+                            base_dir.display()
+                        )
+                    } else {
+                        "fix or re-export the file".to_owned()
+                    };
+                    BuildError::new(path.clone(), e.to_string(), help)
+                })?);
+                if let Some(h) = hash {
+                    self.loaded.insert(key.clone(), (h, imported.clone()));
+                }
+                imported
+            }
+        };
         let offset = materials.len() as u32;
         // The file's materials name their textures relative to the file's own folder.
         let file_dir = full.parent().unwrap_or(Path::new("."));
@@ -429,8 +523,7 @@ impl Files {
                 self.stats.bytes += m.mesh.bytes();
             }
         }
-        let imported = Arc::new(imported);
-        self.loaded.insert(key, (imported.clone(), offset));
+        self.this_build.insert(key, (imported.clone(), offset));
         Ok((imported, offset))
     }
 }
@@ -913,7 +1006,10 @@ fn parallelogram(path: &FieldPath, corner: Vec3Desc, edge_u: Vec3Desc, edge_v: V
     Ok(Quad::new(corner, u, v))
 }
 
-fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path) -> Result<Light> {
+/// Environment images read so far, by path, with the hash of their file's bytes.
+type EnvironmentCache = HashMap<PathBuf, (u64, EnvironmentImage)>;
+
+fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path, environments: &mut EnvironmentCache) -> Result<Light> {
     Ok(match *l {
         LightDesc::Point { position, intensity } => Light::Point(PointLight {
             position: point(&path.at("position"), position)?,
@@ -968,9 +1064,11 @@ fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path) -> Result<Light> {
             }
             let map = match (radiance, file) {
                 (Some(r), None) => EnvironmentMap::Constant(colour(&path.at("radiance"), r, None)?),
-                (None, Some(f)) => {
-                    EnvironmentMap::Image(Box::new(environment_image(&path.at("file"), &base_dir.join(f))?))
-                }
+                (None, Some(f)) => EnvironmentMap::Image(Box::new(cached_environment_image(
+                    &path.at("file"),
+                    &base_dir.join(f),
+                    environments,
+                )?)),
                 _ => {
                     return Err(BuildError::new(
                         path.clone(),
@@ -1019,6 +1117,21 @@ fn not_emitting(path: FieldPath, what: &str) -> BuildError {
         format!("{what} sets two_sided, but emits nothing (two_sided says which sides emit)"),
         "add emission = [r, g, b] (radiance, W/(m² sr)), or remove two_sided",
     )
+}
+
+/// [`environment_image`], or the image read before from the same bytes.
+fn cached_environment_image(path: &FieldPath, file: &Path, cache: &mut EnvironmentCache) -> Result<EnvironmentImage> {
+    let hash = std::fs::read(file).ok().map(|b| bytes_hash(&b));
+    if let (Some(h), Some((cached, image))) = (hash, cache.get(file))
+        && h == *cached
+    {
+        return Ok(image.clone());
+    }
+    let image = environment_image(path, file)?;
+    if let Some(h) = hash {
+        cache.insert(file.to_owned(), (h, image.clone()));
+    }
+    Ok(image)
 }
 
 /// Reads an equirectangular radiance image (.exr or .hdr, linear).

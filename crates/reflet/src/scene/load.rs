@@ -66,6 +66,40 @@ impl Overrides {
 
 /// Reads, parses and builds the scene file at `path`.
 pub fn load_file(path: &Path, overrides: &Overrides) -> Result<Scene, SceneError> {
+    let (_, scene) = read_file(path)?.build(overrides, &mut build::Assets::default())?;
+    Ok(scene)
+}
+
+/// A scene file read and parsed, not yet built: its description, and its text for locating the
+/// builder's errors.
+#[derive(Clone, Debug)]
+pub struct Parsed {
+    /// The file's name in messages.
+    pub name: String,
+    /// The description.
+    pub desc: SceneDesc,
+    /// The file's text.
+    pub text: String,
+    /// Its syntax.
+    pub format: SceneFormat,
+    /// The folder its files are looked for in.
+    pub base_dir: std::path::PathBuf,
+}
+
+impl Parsed {
+    /// Builds the description with `overrides` applied, files read through `assets`; returns the
+    /// description built and the scene. Errors are located in the file's text.
+    pub fn build(&self, overrides: &Overrides, assets: &mut build::Assets) -> Result<(SceneDesc, Scene), SceneError> {
+        let mut desc = self.desc.clone();
+        overrides.apply(&mut desc);
+        let scene = build::build_with(&desc, &self.base_dir, assets)
+            .map_err(|e| locate(&self.name, &self.text, self.format, overrides, e))?;
+        Ok((desc, scene))
+    }
+}
+
+/// Reads and parses the scene file at `path` (every format reflet reads), without building it.
+pub fn read_file(path: &Path) -> Result<Parsed, SceneError> {
     let name = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| SceneError {
         file: name.clone(),
@@ -79,7 +113,9 @@ pub fn load_file(path: &Path, overrides: &Overrides) -> Result<Scene, SceneError
         }),
     })?;
     let base_dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    load_str_in(&name, &text, SceneFormat::from_path(path), overrides, base_dir)
+    let format = SceneFormat::from_path(path);
+    let desc = parse(&name, &text, format)?;
+    Ok(Parsed { name, desc, text, format, base_dir: base_dir.to_owned() })
 }
 
 /// Parses and builds a scene from its text; `name` is used in error messages, and mesh files are looked
@@ -96,9 +132,14 @@ pub fn load_str_in(
     overrides: &Overrides,
     base_dir: &Path,
 ) -> Result<Scene, SceneError> {
-    let mut desc = parse(name, text, format)?;
-    overrides.apply(&mut desc);
-    build::build_in(&desc, base_dir).map_err(|e| locate(name, text, format, overrides, e))
+    let parsed = Parsed {
+        name: name.to_owned(),
+        desc: parse(name, text, format)?,
+        text: text.to_owned(),
+        format,
+        base_dir: base_dir.to_owned(),
+    };
+    Ok(parsed.build(overrides, &mut build::Assets::default())?.1)
 }
 
 /// Parses a scene description without building it.
@@ -263,7 +304,7 @@ fn unknown_key_offset(text: &str, span: std::ops::Range<usize>, message: &str) -
     None
 }
 
-fn help_for_parse(message: &str) -> Option<String> {
+pub(crate) fn help_for_parse(message: &str) -> Option<String> {
     if let Some(s) = did_you_mean(message) {
         return Some(format!("did you mean `{s}`?"));
     }

@@ -55,10 +55,14 @@ struct Source {
     embedded: Option<String>,
 }
 
-/// Reads, decodes and converts the images of a scene's textures, each once.
+/// Reads, decodes and converts the images of a scene's textures, each once; kept between builds
+/// ([`super::build::Assets`]), an image whose bytes have not changed is not decoded again.
 #[derive(Default)]
 pub(crate) struct TextureLoader {
-    decoded: HashMap<Source, Arc<Decoded>>,
+    /// Decoded images, with the hash of the bytes they were decoded from.
+    decoded: HashMap<Source, (u64, Arc<Decoded>)>,
+    /// The sources read by the build under way.
+    this_build: std::collections::HashSet<Source>,
     rgb: HashMap<(Source, Encoding), Arc<Image<Rgb>>>,
     channels: HashMap<(Source, Channel, Encoding), Arc<Image<f32>>>,
     /// The bytes of every image file read, in the order first read.
@@ -240,9 +244,19 @@ fn need_loader<'l>(loader: &'l mut Option<&mut TextureLoader>, path: &FieldPath)
 }
 
 impl TextureLoader {
-    /// The decoded image of `source`, read and decoded on first use.
+    /// Starts a build: its content hash and warnings start empty, and each image is read again (once).
+    pub fn start_build(&mut self) {
+        self.this_build.clear();
+        self.content = ContentHasher::default();
+        self.warnings.clear();
+    }
+
+    /// The decoded image of `source`, read on its first use in a build, decoded unless its bytes are
+    /// those decoded before.
     fn decode(&mut self, path: &FieldPath, origin: &Origin, source: &Source, name: &str) -> Result<Arc<Decoded>> {
-        if let Some(d) = self.decoded.get(source) {
+        if self.this_build.contains(source)
+            && let Some((_, d)) = self.decoded.get(source)
+        {
             return Ok(d.clone());
         }
         let bytes = match &source.embedded {
@@ -286,6 +300,18 @@ impl TextureLoader {
                 bytes
             }
         };
+        self.this_build.insert(source.clone());
+        let mut hasher = ContentHasher::default();
+        hasher.write(&bytes);
+        let hash = hasher.finish();
+        if let Some((h, d)) = self.decoded.get(source)
+            && *h == hash
+        {
+            return Ok(d.clone());
+        }
+        // New bytes: the conversions of the old ones are stale.
+        self.rgb.retain(|(s, _), _| s != source);
+        self.channels.retain(|(s, _, _), _| s != source);
         let decoded = Decoded::from_bytes(&bytes).map_err(|why| {
             BuildError::new(
                 path.clone(),
@@ -294,7 +320,7 @@ impl TextureLoader {
             )
         })?;
         let decoded = Arc::new(decoded);
-        self.decoded.insert(source.clone(), decoded.clone());
+        self.decoded.insert(source.clone(), (hash, decoded.clone()));
         Ok(decoded)
     }
 }
