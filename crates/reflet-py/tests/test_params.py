@@ -20,7 +20,7 @@ def test_keys_name_the_files_fields():
     for key in ["materials.gold.roughness", "lights[0].radiance", "camera.position", "render.spp"]:
         assert key in params, key
     assert params["render.spp"] == 64
-    assert params["camera.position"] == [0, 1, 3.9] or params["camera.position"][0] == 0
+    assert params["camera.position"] == [0, 1, 3.4]
     assert params.changed() == []
 
 
@@ -89,8 +89,10 @@ def test_values_are_validated_as_the_files_and_nothing_changes_on_an_error(fig4,
     assert scene.seed == 0 and np.array_equal(scene.render(), image)
     with pytest.raises(reflet.SceneError, match="did you mean `roughness`"):
         scene["materials.sphere.rougness"] = 0.2
-    with pytest.raises(reflet.SceneError, match="invalid type: string"):
+    with pytest.raises(reflet.SceneError, match="texture smooth: the file does not exist"):
         scene["materials.sphere.roughness"] = "smooth"
+    with pytest.raises(reflet.SceneError, match='render.spp: invalid type: string "many"'):
+        scene["render.spp"] = "many"
     with pytest.raises(reflet.SceneError, match="no such parameter"):
         scene["materials.spear.roughness"] = 0.2
     with pytest.raises(ValueError, match="not finite"):

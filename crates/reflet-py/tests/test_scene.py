@@ -40,7 +40,7 @@ def test_the_same_content_hash_as_the_library_gives_after_a_round_trip():
 
 
 def test_a_bad_file_raises_the_clis_located_error(tmp_path):
-    text = (SCENES / "cornell.toml").read_text().replace("roughness = 0.3", "roughness = 1.5", 1)
+    text = (SCENES / "cornell.toml").read_text().replace("roughness = 0.4", "roughness = 1.5", 1)
     bad = tmp_path / "bad.toml"
     bad.write_text(text)
     with pytest.raises(reflet.SceneError) as info:
@@ -101,7 +101,9 @@ def test_save_never_overwrites_the_file_read(tmp_path):
 
 
 def test_meshes_are_found_beside_the_file():
+    if not (REPO.parent / "shared" / "data" / "Bunny.obj").exists():
+        pytest.skip("the bunny lives in ../shared/data (beside the checkout, as in CI)")
     scene = reflet.load(SCENES / "bunny.toml")
-    assert "bunny" in scene.materials.keys() or len(scene.materials) >= 1
-    assert reflet.loads((SCENES / "bunny.toml").read_text(), base_dir=SCENES).to_dict() == scene.to_dict()
-    assert REPO.exists()
+    assert "bunny" in scene.materials
+    again = reflet.loads((SCENES / "bunny.toml").read_text(), base_dir=SCENES)
+    assert again.content_hash == scene.content_hash

@@ -30,6 +30,21 @@ fn fresh(desc: &SceneDesc, base_dir: &Path, like: &Scene) -> Scene {
     s
 }
 
+/// Whether two scenes are the same, field by field as `Debug` writes them (so that the NaN a BVH or a
+/// mesh may hold for an empty slot compares equal to itself); on a difference, where it is.
+fn assert_same(a: &Scene, b: &Scene, what: &str) {
+    let (a, b) = (format!("{a:?}"), format!("{b:?}"));
+    if a != b {
+        let at = a.bytes().zip(b.bytes()).position(|(x, y)| x != y).unwrap_or(a.len().min(b.len()));
+        let from = at.saturating_sub(200);
+        panic!(
+            "{what}: the scenes differ at byte {at}:\n{}\n---\n{}",
+            &a[from..(at + 200).min(a.len())],
+            &b[from..(at + 200).min(b.len())]
+        );
+    }
+}
+
 fn changes(pairs: &[(&str, Value)]) -> Vec<(String, Value)> {
     pairs.iter().map(|(k, v)| (k.to_string(), v.clone())).collect()
 }
@@ -56,7 +71,7 @@ fn keys_name_the_files_fields() {
         assert!(keys.iter().any(|k| k == key), "{key} not in {keys:?}");
     }
     assert_eq!(scene.get("materials.gold.metal").unwrap(), json!("gold"));
-    assert_eq!(scene.get("camera.fov_y").unwrap(), json!(39.3));
+    assert_eq!(scene.get("camera.fov_y").unwrap(), json!(40.0));
     // Values are the file's numbers as written, not their f32's longer f64 spelling.
     let radius = scene.get("objects[5].shape.radius").unwrap();
     assert_eq!(radius, json!(0.4), "{radius}");
@@ -96,7 +111,7 @@ fn in_place_edits_equal_a_fresh_build() {
         assert_eq!(rebuilt.parts(), parts, "{edit:?}");
         assert!(!rebuilt.scene, "{edit:?}");
         let expected = fresh(scene.desc(), &base, scene.scene());
-        assert!(*scene.scene() == expected, "{edit:?}: the edited scene differs from a fresh build");
+        assert_same(scene.scene(), &expected, &format!("{edit:?}"));
     }
 }
 
@@ -114,7 +129,7 @@ fn other_edits_rebuild_the_scene_as_a_fresh_build() {
         let mut scene = cornell();
         let rebuilt = scene.update(&changes(&edit)).unwrap_or_else(|e| panic!("{edit:?}: {e}"));
         assert_eq!(rebuilt, Rebuilt { scene: true, ..Rebuilt::default() }, "{edit:?}");
-        assert!(*scene.scene() == fresh(scene.desc(), &base, scene.scene()), "{edit:?}");
+        assert_same(scene.scene(), &fresh(scene.desc(), &base, scene.scene()), &format!("{edit:?}"));
     }
     let mut scene = cornell();
     let same = scene.get("materials.gold.roughness").unwrap();
@@ -130,13 +145,13 @@ fn refusals_are_the_files_and_change_nothing() {
         (
             "materials.gold.roughness",
             json!(1.5),
-            ("roughness = 0.3", "roughness = 1.5"),
+            ("roughness = 0.4", "roughness = 1.5"),
             "materials.gold.roughness: 1.5 is not in [0, 1]",
         ),
         (
             "camera.fov_y",
             json!(200),
-            ("fov_y = 39.3", "fov_y = 200"),
+            ("fov_y = 40", "fov_y = 200"),
             "camera.fov_y: fov_y = 200 degrees is not in (0, 180)",
         ),
         ("render.spp", json!(0), ("spp = 64", "spp = 0"), "render.spp: spp = 0 is out of range"),
@@ -164,7 +179,8 @@ fn refusals_are_the_files_and_change_nothing() {
     let mut scene = cornell();
     for (key, value, needle, help) in [
         ("materials.gold.rougness", json!(0.1), "unknown field `rougness`", Some("did you mean `roughness`?")),
-        ("materials.gold.roughness", json!("x"), "materials.gold.roughness: invalid type: string \"x\"", None),
+        ("materials.gold.roughness", json!("x"), "materials.gold.roughness: texture x: the file does not exist", None),
+        ("render.spp", json!("many"), "render.spp: invalid type: string \"many\", expected u32", None),
         (
             "materials.golden.roughness",
             json!(0.1),
@@ -215,19 +231,19 @@ fn rebuilds_reuse_loaded_files() {
     assert!(rebuilt.scene);
     assert!(Arc::ptr_eq(&mesh0, &mesh(&scene)), "the mesh was read again");
     assert_eq!(image0, image(&scene), "the texture was decoded again");
-    assert!(*scene.scene() == fresh(scene.desc(), &dir, scene.scene()));
+    assert_same(scene.scene(), &fresh(scene.desc(), &dir, scene.scene()), "rebuilt");
     // A textured material's edit goes through the builder, which reuses the image.
     let rebuilt = scene
         .update(&changes(&[("materials.m.reflectance", json!({"type": "image", "file": "albedo.png", "factor": 0.5}))]))
         .unwrap();
     assert!(rebuilt.scene);
-    assert!(*scene.scene() == fresh(scene.desc(), &dir, scene.scene()));
+    assert_same(scene.scene(), &fresh(scene.desc(), &dir, scene.scene()), "rebuilt");
     // Files edited on disk are read again, and the scene is the fresh load's.
     std::fs::write(dir.join("quad.obj"), obj.replace("v 1 1 0", "v 1 1.5 0")).unwrap();
     std::fs::write(dir.join("albedo.png"), png([10, 20, 30])).unwrap();
     scene.update(&changes(&[("lights[0].intensity", json!(3))])).unwrap();
     assert!(!Arc::ptr_eq(&mesh0, &mesh(&scene)), "an edited mesh file was not read again");
-    assert!(*scene.scene() == fresh(scene.desc(), &dir, scene.scene()));
+    assert_same(scene.scene(), &fresh(scene.desc(), &dir, scene.scene()), "rebuilt");
     let hash = load::load_file(&dir.join("scene.toml"), &Overrides::default()).unwrap().content_hash;
     assert_ne!(hash, scene.scene().content_hash, "the scene file still says intensity 1");
     std::fs::remove_dir_all(&dir).unwrap();

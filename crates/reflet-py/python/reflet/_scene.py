@@ -155,9 +155,13 @@ class Scene:
             image, aov_images, report = self._s.render(
                 spp, seed, threads, _seconds(time_limit), callback, list(aovs or [])
             )
-        except KeyboardInterrupt as e:
-            report = getattr(e, "report", None) or {}
-            self.last_report = report
+        except BaseException as e:
+            report = getattr(e, "report", None)
+            if report is not None:
+                self.last_report = report
+            if not isinstance(e, KeyboardInterrupt):
+                raise
+            report = report or {}
             done, total = report.get("samples_per_pixel", 0), report.get("spp", 0)
             message = (
                 f"render interrupted: the image holds {done} of {total} samples per pixel"

@@ -39,9 +39,10 @@ pub fn to_value(desc: &SceneDesc) -> Value {
 pub fn from_value(name: &str, value: &Value) -> Result<SceneDesc, SceneError> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let path = e.path().to_string();
-        let message = e.into_inner().to_string();
-        let message = if path.is_empty() || path == "." { message } else { format!("{path}: {message}") };
-        SceneError { file: name.to_owned(), location: None, help: load::help_for_parse(&message), message }
+        let inner = e.into_inner().to_string();
+        let help = load::help_for_parse(&inner);
+        let message = if path.is_empty() || path == "." { inner } else { format!("{path}: {inner}") };
+        SceneError { file: name.to_owned(), location: None, help, message }
     })
 }
 
