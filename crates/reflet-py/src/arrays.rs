@@ -56,9 +56,10 @@ impl Guard<'_> {
         match self {
             Guard::F32(a) => {
                 let lead = a.shape()[..a.shape().len() - 1].to_vec();
+                // A Fortran-ordered array is contiguous too, but its memory is column by column.
                 let data = match a.as_slice() {
-                    Ok(s) => Cow::Borrowed(s),
-                    Err(_) => Cow::Owned(a.as_array().iter().copied().collect()),
+                    Ok(s) if a.is_c_contiguous() => Cow::Borrowed(s),
+                    _ => Cow::Owned(a.as_array().iter().copied().collect()),
                 };
                 Vectors { lead, data }
             }

@@ -110,3 +110,11 @@ def test_numpy_values_are_accepted(fig4):
     scene["render.spp"] = np.int64(2)
     assert scene["camera.position"] == pytest.approx([0, 0.2, 0])
     assert scene["materials.sphere.roughness"] == 0.25 and scene.spp == 2
+
+
+def test_the_metalness_series_is_the_seeds_figure_4(tmp_path):
+    scene = reflet.load(small_copy(SCENES / "seed/fig4a-cook-torrance-metal0.toml", tmp_path, 60, 40, 2))
+    for metalness, name in [(0.5, "fig4b-cook-torrance-metal0.5.toml"), (1, "fig4c-cook-torrance-metal1.toml")]:
+        assert scene.update({"materials.sphere.metalness": metalness}) == ["materials.sphere"]
+        other = reflet.load(small_copy(SCENES / "seed" / name, tmp_path, 60, 40, 2))
+        assert np.array_equal(scene.render(), other.render()), name

@@ -202,7 +202,7 @@ class Scene:
         """
         return Parameters(self, json.loads(self._s.parameters()))
 
-    def update(self, changes: Union["Parameters", Mapping[str, Value], None] = None, **_: Any) -> list[str]:
+    def update(self, changes: Union["Parameters", Mapping[str, Value], None] = None) -> list[str]:
         """Applies changed parameters (a :class:`Parameters` or a dict ``{key: value}``).
 
         Every value is validated as the file's would be, with the same messages; on an error nothing
@@ -211,8 +211,6 @@ class Scene:
         reusing the meshes, textures and environment maps already read. Returns what was rebuilt, e.g.
         ``["materials.gold"]`` (empty when nothing changed).
         """
-        if _:
-            raise TypeError("update takes a Parameters or a dict of {key: value}")
         if changes is None:
             return []
         if isinstance(changes, Parameters):
