@@ -187,7 +187,7 @@ fn refusals_are_the_files_and_change_nothing() {
             "materials.golden.roughness: no such parameter",
             Some("did you mean `materials.gold`?"),
         ),
-        ("lights[3].radiance", json!(1), "no such parameter", Some("lights has 1 entries")),
+        ("lights[3].radiance", json!(1), "no such parameter", Some("lights has one entry, [0]")),
         ("camera..position", json!(1), "is not a parameter key", None),
     ] {
         let e = scene.update(&changes(&[(key, value)])).unwrap_err();

@@ -228,9 +228,11 @@ fn unknown_key(name: &str, key: &str, root: &Value, path: &FieldPath) -> SceneEr
                             map.keys().cloned().collect::<Vec<_>>().join(", ")
                         ),
                     },
-                    (PathSegment::Index(i), Value::Array(items)) => {
-                        format!("{} has {} entries, [0] to [{}]", key_of(&reached), items.len(), i.min(&items.len()))
-                    }
+                    (PathSegment::Index(_), Value::Array(items)) => match items.len() {
+                        0 => format!("{} is empty", key_of(&reached)),
+                        1 => format!("{} has one entry, [0]", key_of(&reached)),
+                        n => format!("{} has {n} entries, [0] to [{}]", key_of(&reached), n - 1),
+                    },
                     _ => "scene.parameters() lists every key".to_owned(),
                 };
                 return SceneError {
