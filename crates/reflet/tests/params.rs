@@ -224,7 +224,7 @@ fn rebuilds_reuse_loaded_files() {
         reflet::geometry::Shape::Mesh(m) => m.clone(),
         other => panic!("{other:?}"),
     };
-    let image = |s: &EditableScene| s.scene().materials[0].images()[0].clone();
+    let image = |s: &EditableScene| s.scene().materials[0].images()[0];
     let (mesh0, image0) = (mesh(&scene), image(&scene));
     // A light edit rebuilds the scene from files already read.
     let rebuilt = scene.update(&changes(&[("lights[0].intensity", json!(2))])).unwrap();
