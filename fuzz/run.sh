@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs one fuzz target for a given time: fuzz/run.sh TARGET SECONDS [extra libFuzzer flags]
-#   targets: scene_toml, scene_json, checkpoint, mesh_obj, mesh_ply, mesh_gltf (`cargo fuzz list` in fuzz/)
+#   targets: scene_toml, scene_json, checkpoint, mesh_obj, mesh_ply, mesh_gltf, gltf_nodes, ply_header
+#   (`cargo fuzz list` in fuzz/)
 # Needs cargo-fuzz (`cargo install cargo-fuzz`). cargo fuzz passes nightly-only flags to rustc; on a stable
 # toolchain RUSTC_BOOTSTRAP=1 lets it. The corpus grows in fuzz/corpus/TARGET (not committed); crashes land
 # in fuzz/artifacts/TARGET: copy each into crates/reflet/tests/fuzz_regressions/ and fix it.
@@ -31,6 +32,12 @@ case $target in
       > "corpus/$target/tetra.ply" ;;
   mesh_gltf) printf '%s' '{"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","max":[1,1,0],"min":[0,0,0]}],"bufferViews":[{"buffer":0,"byteLength":36}],"buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}]}' \
       > "corpus/$target/triangle.gltf" ;;
+  # A node graph: 3 nodes (0 → 1 → 2, 2 holds the mesh), root 0.
+  gltf_nodes) printf '\x02\x01\x01\x01\x02\x08\x01\x00' > "corpus/$target/chain" ;;
+  # A tetrahedron's header and body (binary little-endian), split at 0xFF.
+  ply_header) { printf 'format binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\xff'
+      z='\0\0\0\0' one='\0\0\x80\x3f'
+      printf "$z$z$z$one$z$z$z$one$z"'\x03\0\0\0\0\x01\0\0\0\x02\0\0\0'; } > "corpus/$target/triangle" ;;
 esac
 export RUSTC_BOOTSTRAP=1
 exec cargo fuzz run --sanitizer none "$target" "corpus/$target" -- \

@@ -57,9 +57,7 @@ pub fn run(args: FiguresArgs) -> Result<(), Failure> {
         });
     }
     let index = args.out.join("index.html");
-    let tmp = args.out.join(".index.html.tmp");
-    std::fs::write(&tmp, index_html(&rendered))
-        .and_then(|()| std::fs::rename(&tmp, &index))
+    reflet::io::write_bytes_atomically(&index, index_html(&rendered).as_bytes())
         .map_err(|e| Failure::Runtime(format!("{}: cannot write: {e}", index.display())))?;
     if !args.quiet {
         crate::say(&format!("{}: open it in a browser to see the figures", index.display()));

@@ -1,18 +1,26 @@
-//! SIGINT and SIGTERM: the first stops the render (the flag the render checks before every sample), so
-//! that the passes done are saved; a second exits at once, saving nothing and removing the half-written
-//! temporary files.
+//! SIGINT, SIGTERM and SIGHUP (the terminal closed). While the scene loads there is nothing to save,
+//! so the first signal exits at once (a load can take long, or hang on a slow disk). Once rendering,
+//! the first raises the flag the render checks before every sample, so that the passes done are
+//! saved; a second exits at once, saving nothing and removing the half-written temporary files.
 
-use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
+use std::sync::{Arc, LazyLock};
 
-static CANCEL: AtomicBool = AtomicBool::new(false);
+static CANCEL: LazyLock<Arc<AtomicBool>> = LazyLock::new(|| Arc::new(AtomicBool::new(false)));
 static SIGNAL: AtomicI32 = AtomicI32::new(0);
-static TEMPORARIES: OnceLock<Vec<PathBuf>> = OnceLock::new();
+/// Whether the render has started: before, a signal exits at once.
+static RENDERING: AtomicBool = AtomicBool::new(false);
+/// Whether to say why the process exits (not with `--quiet`).
+static QUIET: AtomicBool = AtomicBool::new(false);
 
 /// The flag a signal raises.
 pub fn flag() -> &'static AtomicBool {
-    &CANCEL
+    CANCEL.as_ref()
+}
+
+/// The same flag, shared, for the scene loader.
+pub fn shared_flag() -> Arc<AtomicBool> {
+    CANCEL.clone()
 }
 
 /// The signal received, if any.
@@ -28,41 +36,50 @@ pub fn exit_code(signal: i32) -> u8 {
     (128 + signal).clamp(0, 255) as u8
 }
 
-/// `SIGINT`, `SIGTERM`.
+/// `SIGINT`, `SIGTERM`, `SIGHUP`.
 pub fn name(signal: i32) -> String {
     match signal {
+        1 => "SIGHUP".into(),
         2 => "SIGINT".into(),
         15 => "SIGTERM".into(),
         s => format!("signal {s}"),
     }
 }
 
-/// Names the files that may be being written when a second signal comes: their temporary siblings
-/// are removed before exiting.
-pub fn clean_up_on_exit(outputs: &[&Path], checkpoint: Option<&Path>) {
-    let files = outputs.iter().copied().chain(checkpoint).map(reflet::film::temporary_sibling).collect();
-    let _ = TEMPORARIES.set(files);
+/// From now on the first signal stops the render (whose passes are then saved) rather than the
+/// process.
+pub fn rendering() {
+    RENDERING.store(true, Ordering::SeqCst);
 }
 
-/// Listens for SIGINT and SIGTERM for the rest of the process.
+/// Listens for SIGINT, SIGTERM and SIGHUP for the rest of the process; `quiet` silences the line said
+/// when a signal ends loading.
 #[cfg(unix)]
-pub fn listen() {
-    use signal_hook::consts::{SIGINT, SIGTERM};
-    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else { return };
+pub fn listen(quiet: bool) {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    QUIET.store(quiet, Ordering::SeqCst);
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else { return };
     std::thread::spawn(move || {
         for signal in signals.forever() {
-            if SIGNAL.compare_exchange(0, signal, Ordering::SeqCst, Ordering::SeqCst).is_ok() {
+            let first = SIGNAL.compare_exchange(0, signal, Ordering::SeqCst, Ordering::SeqCst).is_ok();
+            if first && RENDERING.load(Ordering::SeqCst) {
                 CANCEL.store(true, Ordering::SeqCst);
-            } else {
-                for tmp in TEMPORARIES.get().into_iter().flatten() {
-                    let _ = std::fs::remove_file(tmp);
-                }
-                std::process::exit(i32::from(exit_code(signal)));
+                continue;
             }
+            if first && !QUIET.load(Ordering::SeqCst) {
+                use std::io::Write;
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "interrupted by {} while loading the scene: nothing written",
+                    name(signal)
+                );
+            }
+            reflet::io::remove_temporaries();
+            std::process::exit(i32::from(exit_code(signal)));
         }
     });
 }
 
 /// Elsewhere signals keep their default action.
 #[cfg(not(unix))]
-pub fn listen() {}
+pub fn listen(_quiet: bool) {}

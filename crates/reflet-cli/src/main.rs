@@ -32,6 +32,9 @@ enum Command {
     Check {
         /// The scene file (.toml or .json).
         scene: PathBuf,
+        /// Let the scene read files outside its folder (see `reflet render --help`).
+        #[arg(long)]
+        allow_outside: bool,
     },
     /// Write a procedural daylight sky (Preetham et al. 1999, with the sun) as an equirectangular EXR.
     Sky(sky_cmd::SkyArgs),
@@ -42,9 +45,10 @@ enum Command {
     },
 }
 
-/// Refuses an output path whose folder does not exist, before any work.
+/// Refuses an output path whose folder does not exist, or that names a FIFO, a device, a link or a
+/// folder (reflet writes only regular files or new paths), before any work.
 pub fn check_folder(path: &std::path::Path) -> Result<(), Failure> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let dir = reflet::io::folder_of(path);
     if !dir.is_dir() {
         return Err(Failure::Input(format!(
             "{}: the folder {} does not exist; create it first",
@@ -52,7 +56,7 @@ pub fn check_folder(path: &std::path::Path) -> Result<(), Failure> {
             dir.display()
         )));
     }
-    Ok(())
+    reflet::io::check_output(path, "the output", &[]).map_err(|e| Failure::Input(e.to_string()))
 }
 
 /// A failure, with the exit code it maps to.
@@ -77,10 +81,12 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => render_cmd::run(args),
         Command::Figures(args) => figures::run(args),
-        Command::Check { scene } => check(&scene),
+        Command::Check { scene, allow_outside } => check(&scene, allow_outside),
         Command::Sky(args) => sky_cmd::run(args),
         Command::Brdf { command } => brdf::run(command),
     };
+    // Output lost (a full disk behind `> file`) is a failure, not a success.
+    let result = result.and_then(|()| stdout_status());
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(message)) => {
@@ -95,10 +101,39 @@ fn main() -> ExitCode {
     }
 }
 
-/// Prints to stdout; a closed pipe (`reflet … | head`) is not an error worth dying for.
+/// The first error writing to stdout, other than a closed pipe.
+static STDOUT_ERROR: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+
+/// Prints a line to stdout. A closed pipe (`reflet … | head`) is not an error worth dying for; any
+/// other failure (a full disk behind `> file`) is remembered, and makes the exit code 1.
 pub fn say(line: &str) {
+    let _ = write_stdout(format!("{line}\n").as_bytes());
+}
+
+/// Writes `bytes` to stdout and flushes; a failure other than a closed pipe is returned (and
+/// remembered for the exit code).
+pub fn write_stdout(bytes: &[u8]) -> Result<(), Failure> {
     use std::io::Write;
-    let _ = writeln!(std::io::stdout(), "{line}");
+    let mut out = std::io::stdout().lock();
+    match out.write_all(bytes).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            let message = format!("cannot write to the standard output: {e}");
+            STDOUT_ERROR.lock().unwrap_or_else(|p| p.into_inner()).get_or_insert_with(|| message.clone());
+            Err(Failure::Runtime(message))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Whether everything written to stdout reached it.
+fn stdout_status() -> Result<(), Failure> {
+    use std::io::Write;
+    let _ = write_stdout(b"");
+    let _ = std::io::stdout().flush();
+    match STDOUT_ERROR.lock().unwrap_or_else(|p| p.into_inner()).take() {
+        Some(message) => Err(Failure::Runtime(message)),
+        None => Ok(()),
+    }
 }
 
 /// Every error is one line (control characters from file names or scene text are escaped).
@@ -107,10 +142,11 @@ fn report_error(message: &str) {
     let _ = writeln!(std::io::stderr(), "error: {}", reflet::scene::error::one_line(message));
 }
 
-fn check(path: &std::path::Path) -> Result<(), Failure> {
-    let scene = reflet::scene::load_file(path, &Default::default())?;
+fn check(path: &std::path::Path, allow_outside: bool) -> Result<(), Failure> {
+    let options = reflet::scene::LoadOptions { allow_outside, ..Default::default() };
+    let scene = reflet::scene::load_file_with(path, &options)?;
     for w in &scene.warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", reflet::scene::error::one_line(w));
     }
     let s = scene.settings;
     say(&format!(

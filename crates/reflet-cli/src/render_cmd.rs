@@ -6,9 +6,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use reflet::checkpoint::{self, Header};
 use reflet::film::{AovFilm, ImageFormat, aov_path};
 use reflet::integrator::aov::Aov;
+use reflet::io::FileId;
 use reflet::render::{RenderReport, render, render_with_aovs};
-use reflet::resources::{MemoryEstimate, available_memory};
-use reflet::scene::{Overrides, SceneFormat, load_file, load_str};
+use reflet::resources::{MemoryBudget, MemoryEstimate};
+use reflet::scene::{LoadOptions, Overrides, SceneFormat, load_file_with, load_str};
 use reflet::{Film, Scene};
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
@@ -66,14 +67,18 @@ pub struct RenderArgs {
     /// Print geometry and ray statistics: triangles, BVH nodes, build time, memory, rays, Mrays/s.
     #[arg(long)]
     stats: bool,
+    /// Let the scene read files outside its folder (absolute paths, `..` beyond it, links leading out).
+    /// By default every file a scene names must lie inside the scene file's folder.
+    #[arg(long)]
+    allow_outside: bool,
 }
 
 /// How often checkpoints are saved when `--checkpoint-every` is not given.
 const DEFAULT_CHECKPOINT_EVERY: Duration = Duration::from_secs(60);
 
 pub fn run(args: RenderArgs) -> Result<(), Failure> {
-    // From the start, so that a signal while the scene loads stops the render before its first pixel.
-    interrupt::listen();
+    // From the start: a signal while the scene loads exits at once (there is nothing to save yet).
+    interrupt::listen(args.quiet);
     // Before loading: building a large mesh's BVH already uses the thread pool.
     set_threads(args.threads)?;
     let time_limit = args.time_limit.as_deref().map(|t| duration("--time-limit", t)).transpose()?;
@@ -96,37 +101,39 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         spp: args.spp.or(resume_header.map(|h| h.spp)),
         seed: args.seed.or(resume_header.map(|h| h.seed)),
     };
+    // One budget for everything: what loading reads and decodes, then the film and its buffers.
+    let budget = MemoryBudget::for_process(max_memory);
+    let options = LoadOptions {
+        overrides,
+        allow_outside: args.allow_outside,
+        memory_limit: budget.limit().map(|(m, s)| (m, s.to_owned())),
+        cancel: Some(interrupt::shared_flag()),
+    };
     let (scene, default_name, scene_name) = match &args.scene {
         Some(path) => (
-            load_file(path, &overrides)?,
-            path.file_stem().map_or("render".into(), |s| s.to_string_lossy().into_owned()),
+            load_file_with(path, &options)?,
+            path.file_stem().map_or_else(|| "render".into(), |s| s.to_os_string()),
             path.display().to_string(),
         ),
         None => {
             let (name, text) = seed::SEED_SCENES[0];
             let scene_name = format!("<built-in {name}>");
-            (load_str(&scene_name, text, SceneFormat::Toml, &overrides)?, name.to_owned(), scene_name)
+            (load_str(&scene_name, text, SceneFormat::Toml, &overrides)?, name.into(), scene_name)
         }
     };
     for w in &scene.warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", reflet::scene::error::one_line(w));
     }
-    let output = args.output.unwrap_or_else(|| PathBuf::from(format!("{default_name}.png")));
+    // The default image: the scene's name (as the system spells it, UTF-8 or not) with .png.
+    let output = args.output.unwrap_or_else(|| {
+        let mut name = default_name;
+        name.push(".png");
+        PathBuf::from(name)
+    });
     check_output(&output)?;
-    if let Some(ck) = &checkpoint_path {
-        check_checkpoint_path(ck, &output)?;
-    }
-    check_memory(&scene_name, &scene, aovs.len(), max_memory)?;
     let aov_outputs: Vec<(Aov, PathBuf)> = aovs.iter().map(|&a| (a, aov_path(&output, a))).collect();
-    if let (Some(ck), Some((_, clash))) =
-        (&checkpoint_path, aov_outputs.iter().find(|(_, p)| Some(p) == checkpoint_path.as_ref()))
-    {
-        return Err(Failure::Input(format!(
-            "{}: the checkpoint would be overwritten by the AOV {} (help: name the checkpoint e.g. render.ck)",
-            ck.display(),
-            clash.display()
-        )));
-    }
+    check_outputs(&scene, &output, &aov_outputs, checkpoint_path.as_deref(), args.resume.as_deref())?;
+    check_memory(&scene_name, &scene, aovs.len(), budget.limit())?;
 
     let mut previous_invalid = (0, None);
     let mut film = match &args.resume {
@@ -140,16 +147,17 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     };
     let resumed_from = film.samples_per_pixel();
 
-    let written: Vec<&Path> =
-        std::iter::once(output.as_path()).chain(aov_outputs.iter().map(|(_, p)| p.as_path())).collect();
-    interrupt::clean_up_on_exit(&written, checkpoint_path.as_deref());
+    let existed = output.exists();
+    interrupt::rendering();
     let mut aov_film = (!aovs.is_empty()).then(|| AovFilm::new(scene.settings.width, scene.settings.height, &aovs));
     let mut saver = checkpoint_path.as_deref().map(|path| Saver {
         path,
         every: checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
         last: Instant::now(),
         previous_invalid,
-        error: None,
+        failures: 0,
+        last_error: None,
+        quiet: args.quiet,
     });
     let bar = progress_bar(!args.quiet && std::io::stderr().is_terminal());
     let start = Instant::now();
@@ -163,10 +171,8 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             if let Some(saver) = saver.as_mut()
                 && saver.last.elapsed() >= saver.every
             {
+                // A checkpoint that cannot be written is a warning: the render goes on.
                 saver.save(&scene, film, report);
-                if saver.error.is_some() {
-                    return ControlFlow::Break(());
-                }
             }
             match time_limit {
                 Some(limit) if start.elapsed() >= limit => ControlFlow::Break(()),
@@ -188,12 +194,9 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         return Err(Failure::Signalled(interrupt::exit_code(signal)));
     }
     // The checkpoint first: it is what lets the work go on. If it cannot be saved, the image still is.
-    let save_error = saver.as_mut().and_then(|saver| {
-        if saver.error.is_none() {
-            saver.save(&scene, &film, &report);
-        }
-        saver.error.take()
-    });
+    if let Some(saver) = saver.as_mut() {
+        saver.save(&scene, &film, &report);
+    }
     report.invalid_samples += previous_invalid.0;
     report.first_invalid_pixel = previous_invalid.1.or(report.first_invalid_pixel);
     film.write(&output, scene.settings.display).map_err(|e| Failure::Runtime(e.to_string()))?;
@@ -204,13 +207,15 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             a.write(*aov, path).map_err(|e| Failure::Runtime(e.to_string()))?;
         }
     }
-    if let Some(e) = save_error {
-        return Err(Failure::Runtime(format!(
-            "{e}; the image {} holds {} of {} samples per pixel",
+    if let Some(saver) = saver.as_ref().filter(|s| s.last_error.is_some()) {
+        eprintln!(
+            "warning: {}: the last checkpoint could not be saved ({} of the saves failed); the image {} holds {} of {} samples per pixel",
+            saver.path.display(),
+            saver.failures,
             output.display(),
             report.samples_per_pixel,
             scene.settings.spp
-        )));
+        );
     }
     let signal = interrupt::received();
     if !args.quiet {
@@ -240,8 +245,10 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
                 Some(ck) => format!("resume with --resume {}", ck.display()),
                 None => "add --checkpoint FILE to be able to resume".to_owned(),
             };
+            let replaced =
+                if existed { format!(" (it replaced the previous {})", output.display()) } else { String::new() };
             crate::say(&format!(
-                "{why}: the image holds {} of {} samples per pixel; {how}",
+                "{why}: the image holds {} of {} samples per pixel{replaced}; {how}",
                 report.samples_per_pixel, scene.settings.spp
             ));
         }
@@ -255,14 +262,19 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     }
 }
 
-/// Saves checkpoints every `every`.
+/// Saves checkpoints every `every`; a save that fails is a warning (said once, and again when saving
+/// works again), never the end of the render.
 struct Saver<'a> {
     path: &'a Path,
     every: Duration,
     last: Instant,
     /// Invalid samples counted before this run (from the resumed checkpoint).
     previous_invalid: (u64, Option<(u32, u32)>),
-    error: Option<checkpoint::CheckpointError>,
+    /// Saves that failed.
+    failures: u32,
+    /// The error of the last save, if it failed.
+    last_error: Option<checkpoint::CheckpointError>,
+    quiet: bool,
 }
 
 impl Saver<'_> {
@@ -274,8 +286,19 @@ impl Saver<'_> {
             self.previous_invalid.0 + report.invalid_samples,
             self.previous_invalid.1.or(report.first_invalid_pixel),
         );
-        if let Err(e) = checkpoint::write(self.path, &header, film) {
-            self.error = Some(e);
+        match checkpoint::write(self.path, &header, film) {
+            Err(e) => {
+                if self.last_error.is_none() {
+                    eprintln!("warning: {e}; the render goes on without it");
+                }
+                self.failures += 1;
+                self.last_error = Some(e);
+            }
+            Ok(()) => {
+                if self.last_error.take().is_some() && !self.quiet {
+                    eprintln!("note: {}: the checkpoint is saved again", self.path.display());
+                }
+            }
         }
         self.last = Instant::now();
     }
@@ -298,23 +321,41 @@ fn size(flag: &str, text: &str) -> Result<u64, Failure> {
         .ok_or_else(|| Failure::Input(format!("{flag} {text}: not a size (help: write it like 512MiB, 2GiB or 800MB)")))
 }
 
-/// Refuses a checkpoint path in a missing folder, or the output's own path.
-fn check_checkpoint_path(path: &Path, output: &Path) -> Result<(), Failure> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    if !dir.is_dir() {
-        return Err(Failure::Input(format!(
-            "{}: the folder {} does not exist; create it first",
-            path.display(),
-            dir.display()
-        )));
+/// Refuses, before rendering, outputs that would replace a file the render reads (the scene, a mesh,
+/// a texture, compared by device and inode), a FIFO, a device or a link, or each other: the image, its
+/// AOVs and the checkpoint (which may be the resumed one, and only that may be read and written).
+fn check_outputs(
+    scene: &Scene,
+    output: &Path,
+    aovs: &[(Aov, PathBuf)],
+    checkpoint: Option<&Path>,
+    resume: Option<&Path>,
+) -> Result<(), Failure> {
+    let refuse = |e: reflet::io::OutputError| Failure::Input(e.to_string());
+    let mut inputs = scene.inputs.clone();
+    inputs.extend(resume.and_then(FileId::of_path));
+    reflet::io::check_output(output, "the image", &inputs).map_err(refuse)?;
+    for (aov, path) in aovs {
+        reflet::io::check_output(path, &format!("the {} AOV", aov.name()), &inputs).map_err(refuse)?;
     }
-    let folder =
-        |p: &Path| p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")).canonicalize().ok();
-    if path == output || (path.file_name() == output.file_name() && folder(path) == folder(output)) {
-        return Err(Failure::Input(format!(
-            "{}: the checkpoint and the image cannot be the same file (help: name the checkpoint e.g. render.ck)",
-            path.display()
-        )));
+    if let Some(ck) = checkpoint {
+        reflet::io::check_output(ck, "the checkpoint", &scene.inputs).map_err(refuse)?;
+    }
+    // Two outputs of one path: the same folder and name (neither need exist yet).
+    let place = |p: &Path| (reflet::io::folder_of(p).canonicalize().ok(), p.file_name().map(|n| n.to_owned()));
+    let named: Vec<(&Path, String)> = std::iter::once((output, "the image".to_owned()))
+        .chain(aovs.iter().map(|(a, p)| (p.as_path(), format!("the {} AOV", a.name()))))
+        .chain(checkpoint.map(|c| (c, "the checkpoint".to_owned())))
+        .collect();
+    for (i, (a, what_a)) in named.iter().enumerate() {
+        if let Some((_, what_b)) = named[..i].iter().find(|(b, _)| place(a) == place(b)) {
+            let help =
+                if what_a == "the checkpoint" { "name the checkpoint e.g. render.ck" } else { "name another output" };
+            return Err(Failure::Input(format!(
+                "{}: {what_a} and {what_b} cannot be the same file (help: {help})",
+                a.display()
+            )));
+        }
     }
     Ok(())
 }
@@ -323,8 +364,12 @@ fn check_checkpoint_path(path: &Path, output: &Path) -> Result<(), Failure> {
 pub fn stats(scene: &Scene, report: &RenderReport, elapsed: Duration) -> String {
     let g = scene.geometry_stats;
     let secs = elapsed.as_secs_f64().max(1e-9);
+    let left_out = match (g.duplicate_triangles, g.degenerate_triangles) {
+        (0, 0) => String::new(),
+        (d, z) => format!(" (left out: {d} duplicate and {z} degenerate triangles)"),
+    };
     format!(
-        "stats: {} objects, {} meshes, {} triangles ({} with instances), {} BVH nodes, {} shape blocks, \
+        "stats: {} objects, {} meshes, {} triangles ({} with instances){left_out}, {} BVH nodes, {} shape blocks, \
          built in {:.3} s, {:.1} MiB of geometry; {} rays traced in {:.3} s, {:.2} Mrays/s",
         scene.objects.len(),
         g.meshes,
@@ -360,20 +405,16 @@ fn parse_aovs(list: &str) -> Result<Vec<Aov>, Failure> {
     Ok(aovs)
 }
 
-/// Refuses a render whose estimated memory exceeds what the machine has available (or `--max-memory`).
-fn check_memory(scene_name: &str, scene: &Scene, aovs: usize, max_memory: Option<u64>) -> Result<(), Failure> {
+/// Refuses a render whose estimated memory (the scene already loaded, and the film and buffers to
+/// come) exceeds `limit`, the budget taken before loading: the machine's available memory, the
+/// process's limits, or `--max-memory`.
+fn check_memory(scene_name: &str, scene: &Scene, aovs: usize, limit: Option<(u64, &str)>) -> Result<(), Failure> {
     let mut estimate = MemoryEstimate::for_render(scene);
     if aovs > 0 {
         let pixels = u64::from(scene.settings.width) * u64::from(scene.settings.height);
         // Sums and pass buffer (three f64 each), and the f32 copy written out.
         estimate.add("AOVs", pixels * aovs as u64 * (24 + 24 + 12));
     }
-    let machine = available_memory().map(|m| (m, "MemAvailable in /proc/meminfo"));
-    let flag = max_memory.map(|m| (m, "--max-memory"));
-    let limit = match (machine, flag) {
-        (Some(a), Some(b)) => Some(if b.0 <= a.0 { b } else { a }),
-        (a, b) => a.or(b),
-    };
     match limit {
         Some((available, source)) => estimate.check(available, source).map_err(|e| {
             let (w, h) = (scene.settings.width, scene.settings.height);
@@ -395,7 +436,8 @@ fn progress_bar(show: bool) -> ProgressBar {
     }
 }
 
-/// Refuses an output path reflet cannot write, before any rendering.
+/// Refuses an output path reflet cannot write, before any rendering: an unknown format, a missing
+/// folder, a FIFO, a device or a link.
 pub fn check_output(path: &Path) -> Result<(), Failure> {
     ImageFormat::from_path(path).map_err(|e| Failure::Input(e.to_string()))?;
     crate::check_folder(path)

@@ -172,16 +172,22 @@ pub fn read_header(path: &Path) -> Result<Header, CheckpointError> {
     Ok(header)
 }
 
-fn open(path: &Path) -> Result<(Header, BufReader<File>), CheckpointError> {
-    let file = File::open(path).map_err(|e| {
+/// Opens the checkpoint through [`crate::io::open_regular`]: a FIFO or a device (`/dev/zero`) is
+/// refused rather than read forever, and no more than the file's size is read.
+fn open(path: &Path) -> Result<(Header, BufReader<std::io::Take<File>>), CheckpointError> {
+    let (file, len, _) = crate::io::open_regular(path, true).map_err(|e| {
+        let why = match &e {
+            crate::io::InputError::NotRegular { kind, .. } => format!("it is {kind}, not a regular file"),
+            crate::io::InputError::NotFound { .. } => "the file does not exist".to_owned(),
+            other => other.to_string(),
+        };
         CheckpointError::new(
             path,
-            format!("cannot read the checkpoint: {e}"),
+            format!("cannot read the checkpoint: {why}"),
             "give the file that `--checkpoint` wrote",
         )
     })?;
-    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
-    read_header_from(path, len, BufReader::with_capacity(1 << 20, file))
+    read_header_from(path, len, BufReader::with_capacity(1 << 20, file.take(len)))
 }
 
 /// Reads the header from `reader`, which holds a file of `len` bytes; `path` names it in errors.

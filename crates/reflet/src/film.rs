@@ -118,42 +118,30 @@ impl Film {
     /// atomically (see [`write_atomically`]), so that a failure never leaves a half-written image.
     pub fn write(&self, path: &Path, display: Display) -> Result<(), WriteError> {
         let format = ImageFormat::from_path(path)?;
-        let mut encode_error = None;
-        let result = write_atomically(path, |out| {
-            let encoded = match format {
-                ImageFormat::Png => image::write_buffer_with_format(
+        encode_atomically(path, |out| match format {
+            ImageFormat::Png => image::write_buffer_with_format(
+                out,
+                &self.to_rgb8(display),
+                self.width,
+                self.height,
+                image::ColorType::Rgb8,
+                image::ImageFormat::Png,
+            ),
+            ImageFormat::Exr => {
+                let mut data = Vec::with_capacity(self.sums.len() * 3);
+                for s in self.sums.iter() {
+                    data.extend_from_slice(&self.mean(s).to_array());
+                }
+                image::write_buffer_with_format(
                     out,
-                    &self.to_rgb8(display),
+                    bytes_of_f32(&data).as_slice(),
                     self.width,
                     self.height,
-                    image::ColorType::Rgb8,
-                    image::ImageFormat::Png,
-                ),
-                ImageFormat::Exr => {
-                    let mut data = Vec::with_capacity(self.sums.len() * 3);
-                    for s in self.sums.iter() {
-                        data.extend_from_slice(&self.mean(s).to_array());
-                    }
-                    image::write_buffer_with_format(
-                        out,
-                        bytes_of_f32(&data).as_slice(),
-                        self.width,
-                        self.height,
-                        image::ColorType::Rgb32F,
-                        image::ImageFormat::OpenExr,
-                    )
-                }
-            };
-            encoded.map_err(|e| {
-                encode_error = Some(e.to_string());
-                io::Error::other("encoding failed")
-            })
-        });
-        match (result, encode_error) {
-            (Ok(()), _) => Ok(()),
-            (Err(_), Some(message)) => Err(WriteError::Encode { path: path.to_owned(), message }),
-            (Err(source), None) => Err(WriteError::Io { path: path.to_owned(), source }),
-        }
+                    image::ColorType::Rgb32F,
+                    image::ImageFormat::OpenExr,
+                )
+            }
+        })
     }
 }
 
@@ -227,18 +215,19 @@ impl AovFilm {
 }
 
 /// The file an AOV of the image `output` is written to: beside it, `NAME.AOV.exr` (`out.png` →
-/// `out.albedo.exr`, `out.normal.exr`, `out.depth.exr`).
+/// `out.albedo.exr`, `out.normal.exr`, `out.depth.exr`); the name is kept as the system gives it,
+/// UTF-8 or not.
 pub fn aov_path(output: &Path, aov: Aov) -> PathBuf {
-    let stem = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "render".into());
-    output.with_file_name(format!("{stem}.{}.exr", aov.name()))
+    let mut name = output.file_stem().map_or_else(|| "render".into(), std::ffi::OsStr::to_os_string);
+    name.push(format!(".{}.exr", aov.name()));
+    output.with_file_name(name)
 }
 
 /// Writes `width × height` linear RGB pixels (row-major, three `f32` each) to `path` as a 32-bit float
 /// OpenEXR file, atomically (see [`write_atomically`]): the image itself, AOVs, procedural skies.
 pub fn write_exr(path: &Path, width: u32, height: u32, rgb: &[f32]) -> Result<(), WriteError> {
     assert_eq!(rgb.len(), 3 * width as usize * height as usize, "pixels and size differ");
-    let mut encode_error = None;
-    let result = write_atomically(path, |out| {
+    encode_atomically(path, |out| {
         image::write_buffer_with_format(
             out,
             bytes_of_f32(rgb).as_slice(),
@@ -247,10 +236,32 @@ pub fn write_exr(path: &Path, width: u32, height: u32, rgb: &[f32]) -> Result<()
             image::ColorType::Rgb32F,
             image::ImageFormat::OpenExr,
         )
-        .map_err(|e| {
-            encode_error = Some(e.to_string());
-            io::Error::other("encoding failed")
-        })
+    })
+}
+
+pub use crate::io::write_atomically;
+
+fn bytes_of_f32(data: &[f32]) -> Vec<u8> {
+    data.iter().flat_map(|v| v.to_ne_bytes()).collect()
+}
+
+/// Encodes an image into `path` atomically with `encode`, which writes into the writer it is given.
+/// An encoder reports a failing writer as its own error ("Format error decoding OpenExr" for a full
+/// disk), so the writer keeps the first I/O error, and that is the error reported.
+fn encode_atomically(
+    path: &Path,
+    encode: impl FnOnce(&mut Recording<'_>) -> image::ImageResult<()>,
+) -> Result<(), WriteError> {
+    let mut encode_error = None;
+    let result = write_atomically(path, |out| {
+        let mut recording = Recording { inner: out, error: None };
+        match encode(&mut recording) {
+            Ok(()) => Ok(()),
+            Err(e) => Err(recording.error.take().unwrap_or_else(|| {
+                encode_error = Some(e.to_string());
+                io::Error::other("encoding failed")
+            })),
+        }
     });
     match (result, encode_error) {
         (Ok(()), _) => Ok(()),
@@ -259,49 +270,39 @@ pub fn write_exr(path: &Path, width: u32, height: u32, rgb: &[f32]) -> Result<()
     }
 }
 
-/// Writes a file so that `path` holds either its previous content or the whole new one, even if the
-/// process is killed or the machine loses power: `fill` writes into a temporary file beside `path` (see
-/// [`temporary_sibling`]), which is flushed to disk (`fsync`), renamed over `path`, and the folder is
-/// flushed too so that the rename itself is durable. On failure the temporary file is removed.
-pub fn write_atomically(path: &Path, fill: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> io::Result<()> {
-    let tmp = temporary_sibling(path);
-    let result = (|| {
-        let mut out = BufWriter::with_capacity(1 << 20, File::create(&tmp)?);
-        fill(&mut out)?;
-        out.flush()?;
-        out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)?;
-        sync_folder(path);
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+/// A writer that keeps the first error of the writer under it.
+struct Recording<'a> {
+    inner: &'a mut BufWriter<File>,
+    error: Option<io::Error>,
 }
 
-/// Flushes the folder holding `path`, making a rename in it durable (best effort: not every system or
-/// file system lets a folder be opened or synced).
-fn sync_folder(path: &Path) {
-    #[cfg(unix)]
-    {
-        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        if let Ok(dir) = File::open(dir) {
-            let _ = dir.sync_all();
+impl Recording<'_> {
+    fn keep<T>(&mut self, r: io::Result<T>) -> io::Result<T> {
+        if let Err(e) = &r
+            && self.error.is_none()
+        {
+            self.error = Some(io::Error::new(e.kind(), e.to_string()));
         }
+        r
     }
-    #[cfg(not(unix))]
-    let _ = path;
 }
 
-fn bytes_of_f32(data: &[f32]) -> Vec<u8> {
-    data.iter().flat_map(|v| v.to_ne_bytes()).collect()
+impl Write for Recording<'_> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let r = self.inner.write(buf);
+        self.keep(r)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        let r = self.inner.flush();
+        self.keep(r)
+    }
 }
 
-/// `dir/.name.PID.tmp` beside `path`, on the same file system so that the rename is atomic.
-pub fn temporary_sibling(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+impl io::Seek for Recording<'_> {
+    fn seek(&mut self, pos: io::SeekFrom) -> io::Result<u64> {
+        let r = self.inner.seek(pos);
+        self.keep(r)
+    }
 }
 
 /// The image formats reflet writes.

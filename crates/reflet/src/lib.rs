@@ -10,7 +10,9 @@
 //! * [`scene::build`] validates it once and makes the runtime [`Scene`];
 //! * [`render::render`] takes samples in passes over the whole image into a [`Film`];
 //! * [`film`] develops the film into an image and writes it atomically;
-//! * [`checkpoint`] saves a film to resume it later; [`resources`] estimates a render's memory.
+//! * [`checkpoint`] saves a film to resume it later; [`resources`] estimates a render's memory;
+//! * [`io`] is how every input is opened (inside the scene's folder, regular files, bounded) and
+//!   every output written (atomically, never over an input or a special file).
 //!
 //! The library never prints: progress and cancellation come in as a callback and a flag.
 
@@ -26,6 +28,7 @@ pub mod distribution;
 pub mod film;
 pub mod geometry;
 pub mod integrator;
+pub mod io;
 pub mod light;
 pub mod material;
 pub mod math;

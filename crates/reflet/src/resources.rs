@@ -150,6 +150,142 @@ pub fn available_memory() -> Option<u64> {
     parse_meminfo(&text)
 }
 
+/// The memory this process can still allocate, and what limits it: the least of the machine's
+/// available memory ([`available_memory`]), the address-space and data limits of the process
+/// (`ulimit -v`, `ulimit -d`, less what it already maps) and its control group's `memory.max` (less
+/// `memory.current`), on Linux. `None` where none of them can be known.
+pub fn process_memory_limit() -> Option<(u64, &'static str)> {
+    let mut limits: Vec<(u64, &'static str)> = Vec::new();
+    if let Some(m) = available_memory() {
+        limits.push((m, "MemAvailable in /proc/meminfo"));
+    }
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let kib = |key: &str| -> Option<u64> {
+        let line = status.lines().find(|l| l.starts_with(key))?;
+        line.split_whitespace().nth(1)?.parse::<u64>().ok()?.checked_mul(1024)
+    };
+    if let Ok(text) = std::fs::read_to_string("/proc/self/limits") {
+        let soft = |name: &str| -> Option<u64> {
+            let line = text.lines().find(|l| l.starts_with(name))?;
+            line[name.len()..].split_whitespace().next()?.parse().ok()
+        };
+        if let (Some(limit), Some(used)) = (soft("Max address space"), kib("VmSize:")) {
+            limits.push((limit.saturating_sub(used), "the address-space limit (ulimit -v)"));
+        }
+        if let (Some(limit), Some(used)) = (soft("Max data size"), kib("VmData:")) {
+            limits.push((limit.saturating_sub(used), "the data-size limit (ulimit -d)"));
+        }
+    }
+    if let Some(left) = cgroup_memory_left() {
+        limits.push((left, "the control group's memory.max"));
+    }
+    limits.into_iter().min_by_key(|&(m, _)| m)
+}
+
+/// `memory.max − memory.current` of this process's cgroup (v2), where it has a limit.
+fn cgroup_memory_left() -> Option<u64> {
+    let cgroup = std::fs::read_to_string("/proc/self/cgroup").ok()?;
+    let path = cgroup.lines().find_map(|l| l.strip_prefix("0::"))?.trim();
+    let dir = std::path::Path::new("/sys/fs/cgroup").join(path.trim_start_matches('/'));
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).ok();
+    let max: u64 = read("memory.max")?.trim().parse().ok()?;
+    let current: u64 = read("memory.current")?.trim().parse().ok()?;
+    Some(max.saturating_sub(current))
+}
+
+/// Memory that loading may still take: reads of files and decoded images reserve their bytes here
+/// *before* allocating them, so that a file too large, or an image whose header announces more
+/// texels than fit (a decompression bomb), is refused with the figure rather than aborting the
+/// process. Shared between threads.
+#[derive(Debug, Default)]
+pub struct MemoryBudget {
+    /// The limit in bytes and where it comes from ("--max-memory"); `None`: unlimited.
+    limit: Option<(u64, String)>,
+    used: std::sync::atomic::AtomicU64,
+}
+
+impl MemoryBudget {
+    /// No limit (every reservation succeeds; the amounts are still counted).
+    pub fn unlimited() -> Self {
+        MemoryBudget::default()
+    }
+
+    /// At most `limit` bytes, `source` saying where the limit comes from.
+    pub fn new(limit: u64, source: impl Into<String>) -> Self {
+        MemoryBudget { limit: Some((limit, source.into())), used: Default::default() }
+    }
+
+    /// The budget of this process: the least of `max` (`--max-memory`, if given) and
+    /// [`process_memory_limit`].
+    pub fn for_process(max: Option<u64>) -> Self {
+        let flag = max.map(|m| (m, "--max-memory"));
+        match (process_memory_limit(), flag) {
+            (Some(a), Some(b)) => {
+                let (m, s) = if b.0 <= a.0 { b } else { a };
+                MemoryBudget::new(m, s)
+            }
+            (a, b) => a.or(b).map_or_else(MemoryBudget::unlimited, |(m, s)| MemoryBudget::new(m, s)),
+        }
+    }
+
+    /// Takes `bytes` for `what` ("texture a.png: 4096 × 4096 texels"), or refuses if they do not fit.
+    pub fn reserve(&self, what: &str, bytes: u64) -> Result<(), BudgetError> {
+        use std::sync::atomic::Ordering;
+        let Some((limit, source)) = &self.limit else {
+            self.used.fetch_add(bytes, Ordering::Relaxed);
+            return Ok(());
+        };
+        let mut used = self.used.load(Ordering::Relaxed);
+        loop {
+            let total = used.saturating_add(bytes);
+            if total > *limit {
+                return Err(BudgetError {
+                    what: what.to_owned(),
+                    bytes,
+                    used,
+                    limit: *limit,
+                    limited_by: source.clone(),
+                });
+            }
+            match self.used.compare_exchange_weak(used, total, Ordering::Relaxed, Ordering::Relaxed) {
+                Ok(_) => return Ok(()),
+                Err(now) => used = now,
+            }
+        }
+    }
+
+    /// Bytes reserved so far.
+    pub fn used(&self) -> u64 {
+        self.used.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// The limit and its source, if any.
+    pub fn limit(&self) -> Option<(u64, &str)> {
+        self.limit.as_ref().map(|(m, s)| (*m, s.as_str()))
+    }
+}
+
+/// A reservation that does not fit in a [`MemoryBudget`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "{what} needs about {}, but only {} of the {} allowed ({limited_by}) are left",
+    human_bytes(*bytes),
+    human_bytes(limit.saturating_sub(*used)),
+    human_bytes(*limit)
+)]
+pub struct BudgetError {
+    /// What asked.
+    pub what: String,
+    /// How much it asked for.
+    pub bytes: u64,
+    /// How much was taken before.
+    pub used: u64,
+    /// The limit.
+    pub limit: u64,
+    /// Where the limit comes from.
+    pub limited_by: String,
+}
+
 /// `MemAvailable` in bytes from the text of `/proc/meminfo`.
 pub fn parse_meminfo(text: &str) -> Option<u64> {
     let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;

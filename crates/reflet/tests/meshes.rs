@@ -389,7 +389,11 @@ fn the_bunny_scenes_parse_and_build_when_the_shared_data_is_there() {
             eprintln!("SKIPPED building {}: ../shared/data/Bunny.obj is absent", path.display());
             continue;
         }
-        let s = reflet::scene::load_file(&path, &Overrides::default()).unwrap();
+        // Outside the scene's folder: refused unless allowed.
+        let e = reflet::scene::load_file(&path, &Overrides::default()).unwrap_err();
+        assert!(e.to_string().contains("outside the scene's folder"), "{e}");
+        let options = reflet::scene::LoadOptions { allow_outside: true, ..Default::default() };
+        let s = reflet::scene::load_file_with(&path, &options).unwrap();
         assert_eq!(s.geometry_stats.triangles, 31_599);
         // The camera's centre ray meets the bunny, not the plane.
         let h = s.intersect(&s.camera.generate_ray(Vec2::new(300.0, 200.0)), f32::INFINITY).unwrap();

@@ -160,7 +160,9 @@ fn every_scene_in_scenes_renders_at_a_tiny_size() {
             sky.write_exr(&scratch.join("sky.exr")).unwrap();
             base = scratch.clone();
         }
-        let scene = match reflet::scene::load_str_in(&name, text, SceneFormat::Toml, &tiny, &base) {
+        // The bunny scenes read the shared data folder, outside theirs: allowed, as `--allow-outside` does.
+        let inputs = reflet::io::Inputs::new(&base).allow_outside(text.contains("shared/data"));
+        let scene = match reflet::scene::load::load_str_with(&name, text, SceneFormat::Toml, &tiny, &base, &inputs) {
             Ok(scene) => scene,
             Err(e) if text.contains("shared/data") && e.to_string().contains("does not exist") => continue,
             Err(e) => panic!("{e}"),

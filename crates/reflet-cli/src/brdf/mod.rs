@@ -295,9 +295,7 @@ impl DataArgs {
             DataFormat::Csv => csv().text(),
         };
         if path == Path::new("-") {
-            use std::io::Write;
-            let _ = std::io::stdout().write_all(text.as_bytes());
-            Ok(())
+            crate::write_stdout(text.as_bytes())
         } else {
             write_atomically(path, text.as_bytes())?;
             Ok(())
@@ -340,14 +338,11 @@ pub fn check_image_path(path: &Path, allowed: &[&str]) -> Result<(), Failure> {
     crate::check_folder(path)
 }
 
-/// Writes next to `path` and renames, so that a reader never sees half a file.
+/// Writes `bytes` to `path` atomically ([`reflet::io::write_atomically`]), so that a reader never sees
+/// half a file.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path)).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Failure::Runtime(format!("{}: cannot write: {e}", path.display()))
-    })
+    reflet::io::write_bytes_atomically(path, bytes)
+        .map_err(|e| Failure::Runtime(format!("{}: cannot write: {e}", path.display())))
 }
 
 /// The image to write: `-o`, or `default` when no numbers go to stdout and no data file replaces it.

@@ -69,6 +69,8 @@ pub struct Bvh {
     nodes: HugeVec<WideNode>,
     order: Vec<u32>,
     bounds: Aabb,
+    /// Primitives left out by [`Bvh::build_blocked_unique`]: duplicates, and empty boxes.
+    left_out: (usize, usize),
 }
 
 /// A ray prepared for traversal: its origin and reciprocal direction in SIMD lanes.
@@ -106,6 +108,10 @@ pub struct BvhStats {
     pub leaves: usize,
     /// Bytes of nodes and primitive order.
     pub bytes: usize,
+    /// Primitives left out as duplicates of another ([`Bvh::build_blocked_unique`]).
+    pub duplicates: usize,
+    /// Primitives left out for their empty box (degenerate ones, [`Bvh::build_blocked_unique`]).
+    pub degenerate: usize,
 }
 
 impl Bvh {
@@ -141,12 +147,48 @@ impl Bvh {
         Self::build_impl(bounds, max_leaf, block, if block == 1 { TRAVERSAL_COST } else { BLOCK_TRAVERSAL_COST })
     }
 
+    /// [`Bvh::build_blocked`] over the primitives that can be hit, each once: a primitive with an
+    /// empty box (the caller's mark for a degenerate one, which no ray hits) is left out, and so is
+    /// every primitive whose `key` equals an earlier one's (a duplicate, which can never be nearer
+    /// than the one kept). The kept primitives' positions make [`Bvh::primitive_order`], which is then
+    /// shorter than `bounds`; [`Bvh::stats`] counts those left out.
+    ///
+    /// Without this, a million copies of one triangle are a million primitives with the same box:
+    /// the build can only cut them in halves until the leaves are small, and every ray that meets the
+    /// box visits every leaf (about 2 ms a ray).
+    pub fn build_blocked_unique<K: Ord + Send>(
+        bounds: &[Aabb],
+        max_leaf: usize,
+        block: usize,
+        key: impl Fn(usize) -> K + Sync,
+    ) -> Bvh {
+        use rayon::prelude::*;
+        assert!(block >= 1, "block size out of range");
+        let mut keyed: Vec<(K, u32)> =
+            (0..bounds.len()).into_par_iter().filter(|&i| !bounds[i].is_empty()).map(|i| (key(i), i as u32)).collect();
+        let degenerate = bounds.len() - keyed.len();
+        // By key, then by position: the first of equal keys is the one kept.
+        keyed.par_sort_unstable();
+        keyed.dedup_by(|b, a| a.0 == b.0);
+        let duplicates = bounds.len() - degenerate - keyed.len();
+        let mut kept: Vec<u32> = keyed.into_iter().map(|(_, i)| i).collect();
+        kept.par_sort_unstable();
+        let cost = if block == 1 { TRAVERSAL_COST } else { BLOCK_TRAVERSAL_COST };
+        let mut bvh = Self::build_over(bounds, kept, max_leaf, block, cost);
+        bvh.left_out = (duplicates, degenerate);
+        bvh
+    }
+
     fn build_impl(bounds: &[Aabb], max_leaf: usize, block: usize, traversal_cost: f32) -> Bvh {
+        Self::build_over(bounds, (0..bounds.len() as u32).collect(), max_leaf, block, traversal_cost)
+    }
+
+    /// The hierarchy over the primitives `order` names (of boxes `bounds`).
+    fn build_over(bounds: &[Aabb], mut order: Vec<u32>, max_leaf: usize, block: usize, traversal_cost: f32) -> Bvh {
         assert!((1..=MAX_LEAF).contains(&max_leaf), "leaf size out of range");
         assert!(bounds.len() <= MAX_PRIMITIVES, "too many primitives for one BVH");
-        let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
-        if bounds.is_empty() {
-            return Bvh { nodes: HugeVec::default(), order, bounds: Aabb::EMPTY };
+        if order.is_empty() {
+            return Bvh { nodes: HugeVec::default(), order, bounds: Aabb::EMPTY, left_out: (0, 0) };
         }
         let centroids: Vec<Vec3> = bounds.iter().map(|b| if b.is_empty() { Vec3::ZERO } else { b.center() }).collect();
         let prims = Prims { bounds, centroids: &centroids, max_leaf, block: block as u32, traversal_cost };
@@ -155,7 +197,7 @@ impl Bvh {
         let root_bounds = tree[0].bounds;
         let mut nodes = Vec::with_capacity(tree.len() / 4 + 1);
         Collapse::plan(&tree, &prims).write(0, &mut nodes);
-        Bvh { nodes: HugeVec::new(nodes), order, bounds: root_bounds }
+        Bvh { nodes: HugeVec::new(nodes), order, bounds: root_bounds, left_out: (0, 0) }
     }
 
     /// The box of everything.
@@ -195,6 +237,8 @@ impl Bvh {
             nodes: self.nodes.len(),
             leaves: self.leaves().count(),
             bytes: self.nodes.len() * std::mem::size_of::<WideNode>() + self.order.len() * 4,
+            duplicates: self.left_out.0,
+            degenerate: self.left_out.1,
         }
     }
 
@@ -757,6 +801,37 @@ mod tests {
         assert!(nearest(&bvh, &same, Vec3::new(0.5, 0.5, -1.0), Vec3::Z).is_some());
         let empty = Bvh::build(&[]);
         assert_eq!(nearest(&empty, &[], Vec3::ZERO, Vec3::Z), None);
+    }
+
+    /// A million copies of one box (and empty boxes) build into one leaf, so a ray tests it once.
+    #[test]
+    fn duplicates_and_empty_boxes_are_left_out() {
+        let one = Aabb { min: Vec3::ZERO, max: Vec3::ONE };
+        let mut boxes = vec![one; 1_000_000];
+        boxes.extend(row(10));
+        boxes.extend([Aabb::EMPTY; 5]);
+        // Keys: every copy of the unit box is the same primitive, the row's boxes are distinct.
+        let key = |i: usize| if i < 1_000_000 { 0 } else { i };
+        let bvh = Bvh::build_blocked_unique(&boxes, 8, 4, key);
+        let stats = bvh.stats();
+        assert_eq!((stats.duplicates, stats.degenerate), (999_999, 5));
+        assert_eq!(bvh.primitive_order().len(), 11);
+        // The first copy is the one kept.
+        assert!(bvh.primitive_order().contains(&0));
+        let mut leaves = 0;
+        bvh.traverse::<false>(
+            &TraversalRay::new(Vec3::new(0.5, 0.5, -1.0), Vec3::Z),
+            &mut f32::INFINITY.clone(),
+            |_, _, _| {
+                leaves += 1;
+                false
+            },
+        );
+        assert_eq!(leaves, 1);
+        assert_eq!(nearest(&bvh, &boxes, Vec3::new(0.5, 0.5, -1.0), Vec3::Z), Some(0));
+        // Nothing left: an empty hierarchy.
+        let none = Bvh::build_blocked_unique(&[Aabb::EMPTY; 3], 8, 4, |i| i);
+        assert!(none.is_empty() && none.stats().degenerate == 3);
     }
 
     #[test]

@@ -95,8 +95,21 @@ impl Mesh {
         data.validate()?;
         let MeshData { positions, normals, uvs, indices } = data;
         let corners = |t: &[u32; 3]| [positions[t[0] as usize], positions[t[1] as usize], positions[t[2] as usize]];
-        let bounds: Vec<Aabb> = indices.iter().map(|t| Aabb::from_points(corners(t))).collect();
-        let mut bvh = Bvh::build_blocked(&bounds, LEAF_TRIANGLES, TrianglePacket::LANES);
+        // A triangle of no area is never hit: an empty box leaves it out of the BVH; so does a repeat
+        // of a triangle (the same corners in the same turn), which could never be the nearest hit.
+        let bounds: Vec<Aabb> = indices
+            .iter()
+            .map(|t| {
+                let [a, b, c] = corners(t);
+                if (b - a).cross(c - a) == Vec3::ZERO { Aabb::EMPTY } else { Aabb::from_points([a, b, c]) }
+            })
+            .collect();
+        let turn = |i: usize| {
+            let bits = corners(&indices[i]).map(|p| p.to_array().map(f32::to_bits));
+            let first = (0..3).min_by_key(|&k| bits[k]).unwrap_or(0);
+            [bits[first], bits[(first + 1) % 3], bits[(first + 2) % 3]]
+        };
+        let mut bvh = Bvh::build_blocked_unique(&bounds, LEAF_TRIANGLES, TrianglePacket::LANES, turn);
         let order = bvh.primitive_order();
         let indices: Vec<[u32; 3]> = order.iter().map(|&i| indices[i as usize]).collect();
         let triangles: Vec<[Vec3; 3]> = indices.iter().map(corners).collect();

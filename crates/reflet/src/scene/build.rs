@@ -12,6 +12,7 @@ use crate::color::Rgb;
 use crate::film::Display;
 use crate::geometry::{Disk, Plane, Quad, Shape, Sphere, Transform, Triangle};
 use crate::integrator::{Integrator, PathSettings, Strategy};
+use crate::io::{InputError, Inputs};
 use crate::light::{
     AreaLight, DirectionalLight, EnvironmentImage, EnvironmentLight, EnvironmentMap, Light, PointLight, SpotLight,
 };
@@ -42,8 +43,14 @@ pub fn build(desc: &SceneDesc) -> Result<Scene> {
 }
 
 /// Validates `desc` and builds the scene it describes; files it names are looked for relative to
-/// `base_dir` (the scene file's folder).
+/// `base_dir` (the scene file's folder), and must lie inside it.
 pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
+    build_with(desc, base_dir, &Inputs::new(base_dir))
+}
+
+/// As [`build_in`], every file read through `inputs` ([`crate::io`]: inside the scene's folder unless
+/// allowed outside, regular files only, counted in the memory budget, remembered).
+pub fn build_with(desc: &SceneDesc, base_dir: &Path, inputs: &Inputs) -> Result<Scene> {
     let settings = render_settings(&desc.render)?;
     let mut camera = camera(&desc.camera, &settings)?;
     let background = colour(&FieldPath::key("render").at("background"), desc.render.background, None)?;
@@ -56,7 +63,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     for (name, m) in &desc.materials {
         let path = FieldPath::key("materials").at(name);
         by_name.insert(name.as_str(), materials.len() as u32);
-        let mut context = TextureContext::new(&mut textures, Origin::scene(base_dir));
+        let mut context = TextureContext::new(&mut textures, Origin::scene(base_dir, inputs));
         materials.push(scene_material(name.clone(), &path, &m.model, &mut context)?);
         if m.emission.is_none() && m.two_sided.is_some() {
             return Err(not_emitting(path.at("two_sided"), &format!("material `{name}`")));
@@ -101,7 +108,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
             }
         };
         let file_path = path.at("shape").at("file");
-        let (imported, offset) = files.load(&file_path, base_dir, file, &mut materials, &mut textures)?;
+        let (imported, offset) = files.load(&file_path, base_dir, inputs, file, &mut materials, &mut textures)?;
         let object_matrix = placed.unwrap_or(Affine3A::IDENTITY);
         for m in &imported.meshes {
             let material = match (named, m.material) {
@@ -207,7 +214,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     let mut environment = None;
     for (i, l) in desc.lights.iter().enumerate() {
         let path = FieldPath::key("lights").index(i);
-        let light = light(&path, l, base_dir)?;
+        let light = light(&path, l, base_dir, inputs)?;
         match &light {
             Light::Area(a) => {
                 // The emitter is also a surface that camera rays can see; it reflects nothing.
@@ -234,7 +241,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
         lights.push(light);
     }
     for (path, l) in &extra_lights {
-        match light(path, l, base_dir) {
+        match light(path, l, base_dir, inputs) {
             Ok(light) => lights.push(light),
             Err(e) => warnings.push(format!("{path}: a light of the file is skipped: {}", e.message)),
         }
@@ -296,6 +303,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
         geometry_stats,
         needs_uv,
         content_hash: hash.finish(),
+        inputs: Vec::new(),
     };
     Ok(scene.with_light_selection())
 }
@@ -377,16 +385,22 @@ impl Files {
         &mut self,
         path: &FieldPath,
         base_dir: &Path,
+        inputs: &Inputs,
         file: &str,
         materials: &mut Vec<Material>,
         textures: &mut TextureLoader,
     ) -> Result<(Arc<Imported>, u32)> {
-        let full = base_dir.join(file);
+        let full = match inputs.resolve(base_dir, Path::new(file)) {
+            Ok(full) => full,
+            // Reported by the importer below, with the help for a missing file.
+            Err(InputError::NotFound { path }) => path,
+            Err(e) => return Err(BuildError::new(path.clone(), e.to_string(), e.help())),
+        };
         let key = full.canonicalize().unwrap_or_else(|_| full.clone());
         if let Some((imported, offset)) = self.loaded.get(&key) {
             return Ok((imported.clone(), *offset));
         }
-        let imported = import::import(&full).map_err(|e| {
+        let imported = import::import_in(&full, inputs).map_err(|e| {
             let help = if e.message.contains("does not exist") && e.place.is_none() {
                 format!(
                     "put the file at {}, or change `file` (a path relative to the scene file's folder, {})",
@@ -399,16 +413,19 @@ impl Files {
             BuildError::new(path.clone(), e.to_string(), help)
         })?;
         // The file's bytes are part of the scene: resuming a checkpoint against an edited mesh is refused.
-        if let Ok(bytes) = std::fs::read(&full) {
-            self.content.write(file.as_bytes());
-            self.content.write(&bytes);
-        }
+        self.content.write(file.as_bytes());
+        self.content.write(&imported.content_hash.to_le_bytes());
         let offset = materials.len() as u32;
         // The file's materials name their textures relative to the file's own folder.
         let file_dir = full.parent().unwrap_or(Path::new("."));
         let dir_name = format!("{file}'s folder");
-        let origin =
-            Origin { dir: file_dir, dir_name: &dir_name, embedded: Some((&key, &imported.images)), imported: true };
+        let origin = Origin {
+            dir: file_dir,
+            dir_name: &dir_name,
+            embedded: Some((&key, &imported.images)),
+            imported: true,
+            inputs,
+        };
         for (k, (name, m)) in imported.materials.iter().enumerate() {
             let mut context = TextureContext::new(textures, origin);
             let material = scene_material(format!("{file}#{name}"), &path.index(k), m, &mut context).map_err(|e| {
@@ -425,7 +442,10 @@ impl Files {
             if seen.insert(Arc::as_ptr(&m.mesh)) {
                 self.stats.meshes += 1;
                 self.stats.triangles += m.mesh.triangle_count();
-                self.stats.bvh_nodes += m.mesh.bvh_stats().nodes;
+                let bvh = m.mesh.bvh_stats();
+                self.stats.bvh_nodes += bvh.nodes;
+                self.stats.duplicate_triangles += bvh.duplicates;
+                self.stats.degenerate_triangles += bvh.degenerate;
                 self.stats.bytes += m.mesh.bytes();
             }
         }
@@ -913,7 +933,7 @@ fn parallelogram(path: &FieldPath, corner: Vec3Desc, edge_u: Vec3Desc, edge_v: V
     Ok(Quad::new(corner, u, v))
 }
 
-fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path) -> Result<Light> {
+fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path, inputs: &Inputs) -> Result<Light> {
     Ok(match *l {
         LightDesc::Point { position, intensity } => Light::Point(PointLight {
             position: point(&path.at("position"), position)?,
@@ -969,7 +989,7 @@ fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path) -> Result<Light> {
             let map = match (radiance, file) {
                 (Some(r), None) => EnvironmentMap::Constant(colour(&path.at("radiance"), r, None)?),
                 (None, Some(f)) => {
-                    EnvironmentMap::Image(Box::new(environment_image(&path.at("file"), &base_dir.join(f))?))
+                    EnvironmentMap::Image(Box::new(environment_image(&path.at("file"), base_dir, f, inputs)?))
                 }
                 _ => {
                     return Err(BuildError::new(
@@ -1021,25 +1041,29 @@ fn not_emitting(path: FieldPath, what: &str) -> BuildError {
     )
 }
 
-/// Reads an equirectangular radiance image (.exr or .hdr, linear).
-fn environment_image(path: &FieldPath, file: &Path) -> Result<EnvironmentImage> {
-    if !file.exists() {
-        return Err(BuildError::new(
+/// Reads an equirectangular radiance image (.exr or .hdr, linear), `name` relative to `base_dir`.
+fn environment_image(path: &FieldPath, base_dir: &Path, name: &str, inputs: &Inputs) -> Result<EnvironmentImage> {
+    let file = base_dir.join(name);
+    let missing = || {
+        BuildError::new(
             path.clone(),
             format!("the environment image {} does not exist", file.display()),
             format!(
                 "make a procedural sky there with `reflet sky --out {}` (`cargo run --release -- sky --out {0}` from the repository; the scene file's comments may give its settings), or give the path of an .exr or .hdr image, relative to the scene file",
                 file.display()
             ),
-        ));
-    }
-    let img = image::open(file).map_err(|e| {
-        BuildError::new(
-            path.clone(),
-            format!("cannot read the environment image {}: {e}", file.display()),
-            "give the path of an .exr or .hdr file, relative to the scene file",
         )
+    };
+    let cannot = |why: String, help: String| {
+        BuildError::new(path.clone(), format!("cannot read the environment image {}: {why}", file.display()), help)
+    };
+    let bytes = inputs.resolve(base_dir, Path::new(name)).and_then(|full| inputs.read(&full)).map_err(|e| match e {
+        InputError::NotFound { .. } => missing(),
+        e => cannot(e.to_string(), e.help()),
     })?;
+    // A float copy (three f32 a texel), the texels (three more) and their sampling distribution (two).
+    let img = crate::texture::decode::decode_within(&bytes, inputs.budget(), 12 + 12 + 8)
+        .map_err(|why| cannot(why, "give the path of an .exr or .hdr file, relative to the scene file".into()))?;
     let rgb = img.to_rgb32f();
     let (w, h) = (rgb.width() as usize, rgb.height() as usize);
     let texels: Vec<Rgb> = rgb.pixels().map(|p| Rgb::from(p.0)).collect();

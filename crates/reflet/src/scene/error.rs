@@ -96,14 +96,27 @@ impl fmt::Display for SceneError {
     }
 }
 
-/// `text` with its control characters (newlines, tabs, escapes…) written as Rust escapes (`\n`,
-/// `\u{1b}`), so that it prints on one line and cannot drive the terminal.
+/// `text` with its control characters (newlines, tabs, escapes…) and its invisible formatting ones
+/// (the bidirectional overrides and isolates such as U+202E, which would show the rest of a message
+/// reversed, and zero-width ones) written as Rust escapes (`\n`, `\u{1b}`, `\u{202e}`), so that it
+/// prints on one line, as it is, and cannot drive the terminal.
 pub fn one_line(text: &str) -> std::borrow::Cow<'_, str> {
-    if !text.chars().any(char::is_control) {
+    let hidden = |c: char| {
+        c.is_control()
+            || matches!(c, '\u{61c}' | '\u{200b}'..='\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2060}'..='\u{2069}' | '\u{feff}')
+    };
+    if !text.chars().any(hidden) {
         return text.into();
     }
     text.chars()
-        .map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() })
+        .map(|c| if hidden(c) { c.escape_unicode().to_string() } else { c.to_string() })
+        .map(|e| match e.as_str() {
+            // The usual short escapes for the usual characters.
+            "\\u{a}" => "\\n".to_owned(),
+            "\\u{9}" => "\\t".to_owned(),
+            "\\u{d}" => "\\r".to_owned(),
+            _ => e,
+        })
         .collect::<String>()
         .into()
 }
@@ -191,6 +204,10 @@ mod tests {
             help: Some("tab\there".into()),
         };
         assert_eq!(e.to_string(), "a\\nb.toml:1:2: material `x\\ny` \\u{1b}[31m (help: tab\\there)");
+        // A right-to-left override would print the rest of the line reversed.
+        assert_eq!(one_line("evil\u{202e}gnp.toml"), "evil\\u{202e}gnp.toml");
+        assert_eq!(one_line("zero\u{200b}width\u{2066}"), "zero\\u{200b}width\\u{2066}");
+        assert_eq!(one_line("café ü"), "café ü");
     }
 
     #[test]

@@ -4,7 +4,11 @@ use super::desc::{MaterialDesc, SceneDesc};
 use super::error::{BuildError, FieldPath, PathSegment, SceneError, did_you_mean, line_column};
 use super::{Scene, build};
 use crate::bsdf::Bsdf;
+use crate::io::{InputError, Inputs};
+use crate::resources::MemoryBudget;
 use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 use toml::de::DeTable;
 
 /// The syntaxes a scene file can be written in.
@@ -64,22 +68,89 @@ impl Overrides {
     }
 }
 
-/// Reads, parses and builds the scene file at `path`.
+/// How a scene file is loaded: the command line's overrides, whether its files may lie outside its
+/// folder, how much memory loading may take, and the flag that cancels it.
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    /// `--width`, `--height`, `--spp`, `--seed`.
+    pub overrides: Overrides,
+    /// Whether the files the scene names may lie outside its folder (`--allow-outside`).
+    pub allow_outside: bool,
+    /// The most memory loading may take, in bytes, and where the figure comes from ("--max-memory");
+    /// `None`: no limit.
+    pub memory_limit: Option<(u64, String)>,
+    /// Raised to stop loading (a signal); checked before every file is read.
+    pub cancel: Option<Arc<AtomicBool>>,
+}
+
+impl LoadOptions {
+    /// The default options with `overrides`.
+    pub fn with_overrides(overrides: Overrides) -> Self {
+        LoadOptions { overrides, ..Default::default() }
+    }
+
+    /// The [`Inputs`] of a scene in the folder `dir` under these options.
+    pub fn inputs(&self, dir: &Path) -> Inputs {
+        let budget = match &self.memory_limit {
+            Some((limit, source)) => MemoryBudget::new(*limit, source.clone()),
+            None => MemoryBudget::unlimited(),
+        };
+        let inputs = Inputs::new(dir).allow_outside(self.allow_outside).with_budget(budget);
+        match &self.cancel {
+            Some(flag) => inputs.with_cancel(flag.clone()),
+            None => inputs,
+        }
+    }
+}
+
+/// Bytes of memory parsing and building take per byte of scene text, at most (measured on scenes of
+/// many spheres, the worst case: see docs/reliability.md); reserved in the memory budget before
+/// parsing, so that a huge scene file is refused rather than exhausting memory.
+pub const PARSE_BYTES_PER_BYTE: u64 = 16;
+
+/// Reads, parses and builds the scene file at `path`; its files must lie in its folder.
 pub fn load_file(path: &Path, overrides: &Overrides) -> Result<Scene, SceneError> {
+    load_file_with(path, &LoadOptions::with_overrides(*overrides))
+}
+
+/// Reads, parses and builds the scene file at `path` under `options`. The scene file must be a
+/// regular file (not a FIFO or a device), and so must every file it names; these are looked for
+/// relative to the scene file's folder, and must lie inside it unless `options.allow_outside`. The
+/// scene's [`Scene::inputs`] lists every file read.
+pub fn load_file_with(path: &Path, options: &LoadOptions) -> Result<Scene, SceneError> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+    let base_dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let inputs = options.inputs(base_dir);
+    let cannot_read = |message: String, help: String| SceneError {
         file: name.clone(),
         location: None,
-        message: format!("cannot read the scene file: {e}"),
-        help: Some(match e.kind() {
-            std::io::ErrorKind::NotFound => {
-                "check the path; run `reflet render` without a scene for the built-in one".into()
-            }
-            _ => "check the file's permissions and that it is UTF-8 text".into(),
-        }),
+        message: format!("cannot read the scene file: {message}"),
+        help: Some(help),
+    };
+    let (bytes, id) = crate::io::read_regular(path, inputs.budget()).map_err(|e| match &e {
+        InputError::NotFound { .. } => cannot_read(
+            "the file does not exist".into(),
+            "check the path; run `reflet render` without a scene for the built-in one".into(),
+        ),
+        InputError::NotRegular { kind, .. } => {
+            cannot_read(format!("it is {kind}, not a regular file"), "give the path of a .toml or .json file".into())
+        }
+        other => cannot_read(other.to_string(), other.help()),
     })?;
-    let base_dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    load_str_in(&name, &text, SceneFormat::from_path(path), overrides, base_dir)
+    inputs.remember(id);
+    let text = scene_text(&bytes).map_err(|m| cannot_read(m, "save the file as UTF-8 text".into()))?;
+    let mut scene = load_str_with(&name, text, SceneFormat::from_path(path), &options.overrides, base_dir, &inputs)?;
+    scene.inputs = inputs.files_read();
+    Ok(scene)
+}
+
+/// The text of a scene file's bytes: UTF-8, a leading byte-order mark dropped (TOML and JSON alike).
+pub fn scene_text(bytes: &[u8]) -> Result<&str, String> {
+    let bytes = bytes.strip_prefix("\u{feff}".as_bytes()).unwrap_or(bytes);
+    std::str::from_utf8(bytes).map_err(|e| {
+        let (line, column) = line_column(&String::from_utf8_lossy(&bytes[..e.valid_up_to()]), e.valid_up_to());
+        format!("it is not UTF-8 text (an invalid byte at line {line}, column {column})")
+    })
 }
 
 /// Parses and builds a scene from its text; `name` is used in error messages, and mesh files are looked
@@ -88,7 +159,7 @@ pub fn load_str(name: &str, text: &str, format: SceneFormat, overrides: &Overrid
     load_str_in(name, text, format, overrides, Path::new("."))
 }
 
-/// As [`load_str`], with mesh files looked for relative to `base_dir`.
+/// As [`load_str`], with mesh files looked for relative to `base_dir` (and kept inside it).
 pub fn load_str_in(
     name: &str,
     text: &str,
@@ -96,9 +167,31 @@ pub fn load_str_in(
     overrides: &Overrides,
     base_dir: &Path,
 ) -> Result<Scene, SceneError> {
+    let inputs = Inputs::new(base_dir);
+    let mut scene = load_str_with(name, text, format, overrides, base_dir, &inputs)?;
+    scene.inputs = inputs.files_read();
+    Ok(scene)
+}
+
+/// As [`load_str_in`], the files it names read through `inputs`.
+pub fn load_str_with(
+    name: &str,
+    text: &str,
+    format: SceneFormat,
+    overrides: &Overrides,
+    base_dir: &Path,
+    inputs: &Inputs,
+) -> Result<Scene, SceneError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    inputs.budget().reserve("parsing the scene", text.len() as u64 * PARSE_BYTES_PER_BYTE).map_err(|e| SceneError {
+        file: name.to_owned(),
+        location: None,
+        message: format!("the scene file is too large: {e}"),
+        help: Some("split it, or raise --max-memory".into()),
+    })?;
     let mut desc = parse(name, text, format)?;
     overrides.apply(&mut desc);
-    build::build_in(&desc, base_dir).map_err(|e| locate(name, text, format, overrides, e))
+    build::build_with(&desc, base_dir, inputs).map_err(|e| locate(name, text, format, overrides, e))
 }
 
 /// Parses a scene description without building it.
@@ -114,6 +207,24 @@ pub fn parse(name: &str, text: &str, format: SceneFormat) -> Result<SceneDesc, S
                 message,
             }
         }),
+        SceneFormat::Json if !text.trim_start().starts_with('{') && !text.trim().is_empty() => {
+            let at = text.len() - text.trim_start().len();
+            let what = match text.trim_start().chars().next() {
+                Some('[') => "an array",
+                Some('"') => "a string",
+                Some('t' | 'f') => "a boolean",
+                Some('n') => "null",
+                _ => "a number or not JSON",
+            };
+            Err(SceneError {
+                file: name.to_owned(),
+                location: Some(line_column(text, at)),
+                message: format!("the scene is {what}; a scene file is one JSON object"),
+                help: Some(
+                    "write the scene as { \"render\": {…}, \"camera\": {…}, … }, see docs/scene-format.md".into(),
+                ),
+            })
+        }
         SceneFormat::Json => serde_json::from_str(text).map_err(|e| {
             let full = e.to_string();
             let message = full.rsplit_once(" at line ").map_or(full.as_str(), |(m, _)| m).to_owned();

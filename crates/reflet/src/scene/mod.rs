@@ -10,7 +10,7 @@ mod texture_desc;
 mod textures;
 
 pub use error::SceneError;
-pub use load::{Overrides, SceneFormat, load_file, load_str, load_str_in};
+pub use load::{LoadOptions, Overrides, SceneFormat, load_file, load_file_with, load_str, load_str_in};
 
 use crate::accel::{Aabb, Bvh, BvhStats, TraversalRay};
 use crate::camera::Camera;
@@ -310,6 +310,10 @@ pub struct GeometryStats {
     pub bytes: usize,
     /// Time spent loading mesh files and building BVHs, seconds.
     pub build_seconds: f64,
+    /// Triangles of the meshes left out of their BVHs as repeats of another (the same corners).
+    pub duplicate_triangles: usize,
+    /// Triangles left out of their BVHs for having no area.
+    pub degenerate_triangles: usize,
 }
 
 /// The runtime scene: validated, ready to render, read-only.
@@ -348,6 +352,9 @@ pub struct Scene {
     /// and the seed (see [`content_hash`]): a checkpoint stores it, and resuming against a scene with
     /// another hash is refused.
     pub content_hash: u64,
+    /// Every file read to build the scene (the scene file, meshes, textures, …): no output may replace
+    /// one of them ([`crate::io::check_output`]).
+    pub inputs: Vec<crate::io::FileId>,
 }
 
 /// The hash a [`Scene`] built from `desc` carries: 64-bit FNV-1a over the canonical JSON of the

@@ -14,6 +14,7 @@ use super::desc::{
 };
 use super::error::{BuildError, FieldPath};
 use crate::color::Rgb;
+use crate::io::{InputError, Inputs};
 use crate::texture::decode::{Channel, Decoded, Encoding};
 use crate::texture::{Checkerboard, Filter, Image, ImageTexture, NormalMap, Texel, Texture, UvTransform, Wrap};
 use glam::Vec2;
@@ -39,14 +40,19 @@ pub(crate) struct Origin<'a> {
     /// Whether the materials come from a mesh file rather than the scene file: a problem the user
     /// cannot fix in the scene (a height map where a normal map should be) is then a warning.
     pub imported: bool,
+    /// How files are found and read (inside the scene's folder, regular files, the memory budget).
+    pub inputs: &'a Inputs,
 }
 
-impl Origin<'_> {
+impl<'a> Origin<'a> {
     /// The scene file's own materials, whose files are relative to `dir`.
-    pub fn scene(dir: &Path) -> Origin<'_> {
-        Origin { dir, dir_name: "the scene file's folder", embedded: None, imported: false }
+    pub fn scene(dir: &'a Path, inputs: &'a Inputs) -> Origin<'a> {
+        Origin { dir, dir_name: "the scene file's folder", embedded: None, imported: false, inputs }
     }
 }
+
+/// The inputs of a context that takes no file.
+static NO_FILES: std::sync::LazyLock<Inputs> = std::sync::LazyLock::new(|| Inputs::new(Path::new(".")));
 
 /// An image source: a file, or an image embedded in a mesh file under a name.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
@@ -86,7 +92,7 @@ pub(crate) struct Bounds<'h> {
 impl<'a, 'b> TextureContext<'a, 'b> {
     /// A context that refuses textures.
     pub fn constants_only() -> TextureContext<'static, 'static> {
-        TextureContext { loader: None, origin: Origin::scene(Path::new(".")) }
+        TextureContext { loader: None, origin: Origin::scene(Path::new("."), &NO_FILES) }
     }
 
     /// Textures read by `loader`, their files resolved from `origin`.
@@ -124,8 +130,7 @@ impl<'a, 'b> TextureContext<'a, 'b> {
                     None if decoded.is_float() => Encoding::Linear,
                     None => Encoding::Srgb,
                 };
-                let image =
-                    loader.rgb.entry((source, encoding)).or_insert_with(|| Arc::new(decoded.rgb(encoding))).clone();
+                let image = loader.rgb_image(path, &origin, source, &name, &decoded, encoding)?;
                 check_texels(path, &name, &image, factor, max)?;
                 Ok(Texture::Image(ImageTexture {
                     image,
@@ -166,11 +171,16 @@ impl<'a, 'b> TextureContext<'a, 'b> {
                     ChannelDesc::A => Channel::A,
                     ChannelDesc::Luminance => Channel::Luminance,
                 };
-                let image = loader
-                    .channels
-                    .entry((source, channel, encoding))
-                    .or_insert_with(|| Arc::new(decoded.channel(channel, encoding)))
-                    .clone();
+                let key = (source, channel, encoding);
+                let image = match loader.channels.get(&key) {
+                    Some(image) => image.clone(),
+                    None => {
+                        reserve_texels(path, &origin, &name, &decoded, 4)?;
+                        let image = Arc::new(decoded.channel(channel, encoding));
+                        loader.channels.insert(key, image.clone());
+                        image
+                    }
+                };
                 check_texels(path, &name, &image, factor, bounds.max)?;
                 Ok(Texture::Image(ImageTexture {
                     image,
@@ -210,11 +220,7 @@ impl<'a, 'b> TextureContext<'a, 'b> {
                 "give an RGB tangent-space normal map (flat is the colour (128, 128, 255)), or remove normal_map",
             ));
         }
-        let image = loader
-            .rgb
-            .entry((source, Encoding::Linear))
-            .or_insert_with(|| Arc::new(decoded.rgb(Encoding::Linear)))
-            .clone();
+        let image = loader.rgb_image(path, &origin, source, &name, &decoded, Encoding::Linear)?;
         Ok(Some(NormalMap {
             texture: ImageTexture {
                 image,
@@ -239,7 +245,47 @@ fn need_loader<'l>(loader: &'l mut Option<&mut TextureLoader>, path: &FieldPath)
     })
 }
 
+/// Reserves, in the memory budget, `bytes_per_texel` for every texel of `decoded`: before the texels
+/// are converted.
+fn reserve_texels(
+    path: &FieldPath,
+    origin: &Origin,
+    name: &str,
+    decoded: &Decoded,
+    bytes_per_texel: u64,
+) -> Result<()> {
+    let (w, h) = decoded.size();
+    let what = format!("converting its {w} × {h} texels");
+    origin.inputs.budget().reserve(&what, u64::from(w) * u64::from(h) * bytes_per_texel).map_err(|e| {
+        BuildError::new(
+            path.clone(),
+            format!("texture {name}: {e}"),
+            "use a smaller image, free memory or raise --max-memory",
+        )
+    })
+}
+
 impl TextureLoader {
+    /// The colour texels of `source` in `encoding`, converted once (their memory reserved first).
+    fn rgb_image(
+        &mut self,
+        path: &FieldPath,
+        origin: &Origin,
+        source: Source,
+        name: &str,
+        decoded: &Decoded,
+        encoding: Encoding,
+    ) -> Result<Arc<Image<Rgb>>> {
+        let key = (source, encoding);
+        if let Some(image) = self.rgb.get(&key) {
+            return Ok(image.clone());
+        }
+        reserve_texels(path, origin, name, decoded, 12)?;
+        let image = Arc::new(decoded.rgb(encoding));
+        self.rgb.insert(key, image.clone());
+        Ok(image)
+    }
+
     /// The decoded image of `source`, read and decoded on first use.
     fn decode(&mut self, path: &FieldPath, origin: &Origin, source: &Source, name: &str) -> Result<Arc<Decoded>> {
         if let Some(d) = self.decoded.get(source) {
@@ -251,17 +297,13 @@ impl TextureLoader {
                 images.iter().find(|(k, _)| k == key).map(|(_, b)| b.clone()).expect("resolved to an embedded image")
             }
             None => {
-                // A device or a pipe could be read forever: only regular files are images.
-                if std::fs::metadata(&source.file).is_ok_and(|m| !m.is_file()) {
-                    return Err(BuildError::new(
-                        path.clone(),
-                        format!("texture {name}: it is not a regular file"),
-                        "give the path of an image file",
-                    ));
-                }
-                let bytes = std::fs::read(&source.file).map_err(|e| {
-                    let (why, help) = match e.kind() {
-                        std::io::ErrorKind::NotFound => (
+                // Only regular files inside the scene's folder (a device or a pipe could be read
+                // forever), within the memory budget.
+                // Read by the path as the scene names it (for messages), which leads to `source.file`.
+                let shown = origin.inputs.resolve(origin.dir, Path::new(name)).unwrap_or_else(|_| source.file.clone());
+                let bytes = origin.inputs.read(&shown).map_err(|e| {
+                    let (why, help) = match &e {
+                        InputError::NotFound { .. } => (
                             "the file does not exist".to_owned(),
                             format!(
                                 "{}put the image at {}, or change the path (relative to {}, {})",
@@ -271,12 +313,15 @@ impl TextureLoader {
                                 } else {
                                     ""
                                 },
-                                source.file.display(),
+                                origin.dir.join(name).display(),
                                 origin.dir_name,
                                 origin.dir.display()
                             ),
                         ),
-                        _ => (format!("cannot read it: {e}"), "check the file's permissions".to_owned()),
+                        InputError::NotRegular { kind, .. } => {
+                            (format!("it is {kind}, not a regular file"), "give the path of an image file".to_owned())
+                        }
+                        other => (other.to_string(), other.help()),
                     };
                     BuildError::new(path.clone(), format!("texture {name}: {why}"), help)
                 })?;
@@ -286,11 +331,15 @@ impl TextureLoader {
                 bytes
             }
         };
-        let decoded = Decoded::from_bytes(&bytes).map_err(|why| {
+        let decoded = Decoded::from_bytes_within(&bytes, origin.inputs.budget()).map_err(|why| {
             BuildError::new(
                 path.clone(),
                 format!("texture {name}: {why}"),
-                "give a PNG, JPEG, OpenEXR (.exr) or Radiance HDR (.hdr) image with at least one pixel",
+                if why.contains(" needs about ") {
+                    "use a smaller image, free memory or raise --max-memory"
+                } else {
+                    "give a PNG, JPEG, OpenEXR (.exr) or Radiance HDR (.hdr) image with at least one pixel"
+                },
             )
         })?;
         let decoded = Arc::new(decoded);
@@ -310,7 +359,12 @@ fn resolve(origin: &Origin, path: &FieldPath, file: &str) -> Result<(Source, Str
     {
         return Ok((Source { file: mesh_file.to_path_buf(), embedded: Some(file.to_owned()) }, file.to_owned()));
     }
-    let full = origin.dir.join(file);
+    let full = match origin.inputs.resolve(origin.dir, Path::new(file)) {
+        Ok(full) => full,
+        // Said when it is read, with the help for a missing file.
+        Err(InputError::NotFound { path }) => path,
+        Err(e) => return Err(BuildError::new(path.clone(), format!("texture {file}: {e}"), e.help())),
+    };
     let key = full.canonicalize().unwrap_or_else(|_| full.clone());
     Ok((Source { file: key, embedded: None }, file.to_owned()))
 }

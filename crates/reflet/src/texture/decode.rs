@@ -9,6 +9,7 @@
 
 use super::Image;
 use crate::color::{Rgb, luminance, srgb_decode};
+use crate::resources::MemoryBudget;
 
 /// How an image's values relate to linear light.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -41,23 +42,18 @@ pub struct Decoded {
 }
 
 impl Decoded {
-    /// Decodes an image file's bytes, its format guessed from their first bytes. The `image` crate's
-    /// default limits apply (no more than 512 MiB allocated while decoding), so a huge or hostile
-    /// header is an error rather than an allocation failure.
+    /// Decodes an image file's bytes, its format guessed from their first bytes, without a memory
+    /// budget (the `image` crate's default limit of 512 MiB allocated while decoding applies).
     pub fn from_bytes(bytes: &[u8]) -> Result<Decoded, String> {
-        let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
-            .with_guessed_format()
-            .map_err(|e| format!("cannot read it: {e}"))?;
-        if reader.format().is_none() {
-            return Err("it is not an image reflet reads (PNG, JPEG, OpenEXR or Radiance HDR)".into());
-        }
-        let image = reader.decode().map_err(|e| format!("cannot decode it: {e}"))?;
-        if image.width() == 0 || image.height() == 0 {
-            return Err(format!("it has no pixels ({} × {})", image.width(), image.height()));
-        }
-        Ok(Decoded { image })
+        Self::from_bytes_within(bytes, &MemoryBudget::unlimited())
     }
 
+    /// Decodes an image file's bytes, its format guessed from their first bytes, after reserving the
+    /// decoded texels in `budget` from the dimensions in the file's header: a small file announcing
+    /// a huge image (a decompression bomb) is refused before anything is decoded.
+    pub fn from_bytes_within(bytes: &[u8], budget: &MemoryBudget) -> Result<Decoded, String> {
+        Ok(Decoded { image: decode_within(bytes, budget, 0)? })
+    }
     /// Width and height in texels.
     pub fn size(&self) -> (u32, u32) {
         (self.image.width(), self.image.height())
@@ -118,6 +114,33 @@ impl Decoded {
             other => other.to_rgba32f().pixels().for_each(|p| f(decode_rgb(p.0, encoding), p.0[3])),
         }
     }
+}
+
+/// Decodes an image file's bytes (PNG, JPEG, OpenEXR, Radiance HDR, guessed from their first bytes),
+/// reserving in `budget`, before decoding, the decoded image's bytes plus `then_per_texel` bytes per
+/// texel for what the caller makes of it. The `image` crate is given the budget's remainder as its
+/// allocation limit (its default of 512 MiB without a budget).
+pub fn decode_within(bytes: &[u8], budget: &MemoryBudget, then_per_texel: u64) -> Result<image::DynamicImage, String> {
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| format!("cannot read it: {e}"))?;
+    if reader.format().is_none() {
+        return Err("it is not an image reflet reads (PNG, JPEG, OpenEXR or Radiance HDR)".into());
+    }
+    let mut limits = image::Limits::default();
+    if let Some((limit, _)) = budget.limit() {
+        limits.max_alloc = Some(limit.saturating_sub(budget.used()));
+    }
+    reader.limits(limits);
+    let decoder = reader.into_decoder().map_err(|e| format!("cannot decode it: {e}"))?;
+    let (w, h) = image::ImageDecoder::dimensions(&decoder);
+    if w == 0 || h == 0 {
+        return Err(format!("it has no pixels ({w} × {h})"));
+    }
+    let texels = u64::from(w) * u64::from(h);
+    let bytes = image::ImageDecoder::total_bytes(&decoder).saturating_add(texels.saturating_mul(then_per_texel));
+    budget.reserve(&format!("decoding its {w} × {h} texels"), bytes).map_err(|e| e.to_string())?;
+    image::DynamicImage::from_decoder(decoder).map_err(|e| format!("cannot decode it: {e}"))
 }
 
 /// Red, green and blue of an RGBA texel in [0, 1] (or any float), decoded from `encoding`.
@@ -225,5 +248,39 @@ mod tests {
         let e = Decoded::from_bytes(&bytes[..bytes.len() / 2]).unwrap_err();
         assert!(e.starts_with("cannot decode it"), "{e}");
         assert!(Decoded::from_bytes(&[]).is_err());
+    }
+
+    /// A header announcing 12000 × 12000 texels is refused from its dimensions, before decoding (the
+    /// image data here is garbage: decoding it would fail with another message).
+    #[test]
+    fn a_bomb_is_refused_from_its_header() {
+        let bomb = png_header(12000, 12000, 0);
+        let budget = MemoryBudget::new(100 << 20, "--max-memory");
+        let e = Decoded::from_bytes_within(&bomb, &budget).unwrap_err();
+        assert!(e.starts_with("decoding its 12000 × 12000 texels needs about 137 MiB, but only 100 MiB"), "{e}");
+        assert_eq!(budget.used(), 0);
+        // Within budget, the same header reaches the decoder, which finds no image data.
+        let e = Decoded::from_bytes_within(&bomb, &MemoryBudget::new(1 << 30, "t")).unwrap_err();
+        assert!(e.starts_with("cannot decode it"), "{e}");
+    }
+
+    /// The signature and IHDR chunk of a PNG of `w × h` texels (colour type `colour`: 0 grey, 2 RGB)
+    /// and an IDAT chunk of garbage: enough for a decoder to read the size.
+    pub(crate) fn png_header(w: u32, h: u32, colour: u8) -> Vec<u8> {
+        let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+        let chunk = |png: &mut Vec<u8>, kind: &[u8], data: &[u8]| {
+            png.extend((data.len() as u32).to_be_bytes());
+            let mut body = kind.to_vec();
+            body.extend(data);
+            png.extend(&body);
+            png.extend(crc32fast::hash(&body).to_be_bytes());
+        };
+        let mut ihdr = w.to_be_bytes().to_vec();
+        ihdr.extend(h.to_be_bytes());
+        ihdr.extend([8, colour, 0, 0, 0]);
+        chunk(&mut png, b"IHDR", &ihdr);
+        chunk(&mut png, b"IDAT", &[0x78, 0x9c, 1, 2, 3, 4]);
+        chunk(&mut png, b"IEND", &[]);
+        png
     }
 }

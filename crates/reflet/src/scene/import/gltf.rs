@@ -12,8 +12,10 @@
 //! Lights: glTF's photometric intensities (candela, lux) are taken as reflet's radiometric ones
 //! (W/sr, W/m²) times the light's colour, without a luminous-efficacy factor.
 
-use super::{ImportError, Imported, ImportedMesh, make_mesh, read};
+use super::{ImportError, Imported, ImportedMesh, input_error, make_mesh, read};
 use crate::geometry::{Mesh, MeshData};
+use crate::io::Inputs;
+use crate::scene::ContentHasher;
 use crate::scene::desc::{
     CameraDesc, ChannelDesc, ColourDesc, EncodingDesc, FilterDesc, LightDesc, MaterialDesc, NormalMapDesc, RgbDesc,
     ScalarDesc, TextureDesc, UvScaleDesc, WrapDesc, WrapModeDesc,
@@ -25,10 +27,28 @@ use std::sync::Arc;
 
 /// Reads `path` (`.gltf` or `.glb`) and the buffers it refers to.
 pub fn import(path: &Path) -> Result<Imported, ImportError> {
-    let bytes = read(path)?;
+    import_in(path, &Inputs::new(crate::io::folder_of(path)))
+}
+
+/// Reads `path` (`.gltf` or `.glb`) and the buffers it refers to through `inputs`: a buffer URI is
+/// percent-decoded, resolved from the file's folder and must lie inside the scene's folder.
+pub fn import_in(path: &Path, inputs: &Inputs) -> Result<Imported, ImportError> {
+    let mut hash = ContentHasher::default();
+    let bytes = read(path, inputs, &mut hash)?;
+    import_bytes(&bytes, path, inputs, hash)
+}
+
+/// Imports a glTF file's bytes, `path` naming it (its folder is where buffer files are looked for);
+/// `hash` holds what was read so far.
+pub fn import_bytes(
+    bytes: &[u8],
+    path: &Path,
+    inputs: &Inputs,
+    mut hash: ContentHasher,
+) -> Result<Imported, ImportError> {
     let err = |place: Option<String>, m: String| ImportError::new(path, place, m);
     let invalid = |e: gltf::Error| err(None, format!("not a valid glTF 2.0 file: {e}"));
-    let unchecked = gltf::Gltf::from_slice_without_validation(&bytes).map_err(invalid)?;
+    let unchecked = gltf::Gltf::from_slice_without_validation(bytes).map_err(invalid)?;
     // gltf-json 1.4's validation indexes a primitive's POSITION accessor without a bounds check (found by
     // fuzzing): check the indices first, then let it validate the rest.
     let root = unchecked.document.into_json();
@@ -51,20 +71,17 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
                     base64_decode(payload)
                         .ok_or_else(|| err(place.clone(), "the data URI's base64 is malformed".into()))?
                 } else {
-                    let file = dir.join(percent_decode(uri));
-                    std::fs::read(&file).map_err(|e| {
-                        err(
-                            place.clone(),
-                            format!(
-                                "cannot read its data file {}: {}",
-                                file.display(),
-                                match e.kind() {
-                                    std::io::ErrorKind::NotFound => "the file does not exist".to_owned(),
-                                    _ => e.to_string(),
-                                }
-                            ),
-                        )
-                    })?
+                    let reference = percent_decode(uri);
+                    let file = dir.join(&reference);
+                    let data =
+                        inputs.resolve(dir, Path::new(&reference)).and_then(|f| inputs.read(&f)).map_err(|e| {
+                            err(
+                                place.clone(),
+                                format!("cannot read its data file {}: {}", file.display(), input_error(&e)),
+                            )
+                        })?;
+                    hash.write(&data);
+                    data
                 }
             }
         };
@@ -126,6 +143,7 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
     let Some(scene) = gltf.default_scene().or_else(|| gltf.scenes().next()) else {
         return Err(err(None, "the file has no scene".into()));
     };
+    check_node_trees(&gltf, &scene).map_err(|(place, m)| err(Some(place), m))?;
     let mut cache: HashMap<(usize, usize), Arc<Mesh>> = HashMap::new();
     let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
     while let Some((node, parent)) = stack.pop() {
@@ -219,7 +237,51 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
     if out.meshes.is_empty() {
         return Err(err(None, "the default scene holds no triangle mesh".into()));
     }
+    out.content_hash = hash.finish();
     Ok(out)
+}
+
+/// glTF's nodes form disjoint trees (specification 2.0, §3.5.3 "Transformations" and "Scenes"): a
+/// node has at most one parent, a scene's nodes are roots, and no node is its own ancestor. A file
+/// that breaks this (a node its own child, a node listed twice, a shared subtree) is refused, so the
+/// walk down a scene visits each node once: a 40-level chain of nodes each listing the next twice
+/// would otherwise be 2⁴⁰ visits, and a cycle endless.
+fn check_node_trees(gltf: &gltf::Gltf, scene: &gltf::Scene) -> Result<(), (String, String)> {
+    let mut parent: Vec<Option<usize>> = vec![None; gltf.nodes().len()];
+    for node in gltf.nodes() {
+        for child in node.children() {
+            let (p, c) = (node.index(), child.index());
+            match parent[c] {
+                Some(q) if q == p => {
+                    return Err((format!("node {p}"), format!("it lists node {c} twice among its children")));
+                }
+                Some(q) => {
+                    return Err((
+                        format!("node {c}"),
+                        format!(
+                            "it is a child of both node {q} and node {p}; glTF nodes form trees, a node has one parent"
+                        ),
+                    ));
+                }
+                None => parent[c] = Some(p),
+            }
+        }
+    }
+    let mut is_root = vec![false; parent.len()];
+    for root in scene.nodes() {
+        let r = root.index();
+        if let Some(p) = parent[r] {
+            let what = if p == r { "its own child".to_owned() } else { format!("a child of node {p}") };
+            return Err((
+                format!("scene {}", scene.index()),
+                format!("it lists node {r} as a root, but node {r} is {what}"),
+            ));
+        }
+        if std::mem::replace(&mut is_root[r], true) {
+            return Err((format!("scene {}", scene.index()), format!("it lists node {r} twice")));
+        }
+    }
+    Ok(())
 }
 
 /// Every accessor a mesh primitive names (attributes, indices, morph targets) exists.

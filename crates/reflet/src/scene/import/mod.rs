@@ -9,8 +9,10 @@ pub mod gltf;
 pub mod obj;
 pub mod ply;
 
+use super::ContentHasher;
 use super::desc::{CameraDesc, LightDesc, MaterialDesc};
 use crate::geometry::{Mesh, MeshData};
+use crate::io::{InputError, Inputs};
 use glam::Affine3A;
 use std::fmt;
 use std::path::Path;
@@ -33,6 +35,9 @@ pub struct Imported {
     pub images: Vec<(String, Vec<u8>)>,
     /// Problems that did not stop the import.
     pub warnings: Vec<String>,
+    /// A hash of the bytes of every file read (the file itself, its MTL files, its buffers), for the
+    /// scene's content hash.
+    pub content_hash: u64,
 }
 
 /// One mesh of an imported file.
@@ -77,6 +82,11 @@ impl ImportError {
     }
 }
 
+/// The most corners of one polygon: faces are triangulated as fans, and a fan of n corners is n − 2
+/// slivers whose boxes all overlap at its first corner, which no BVH can separate (a ray near it
+/// would test about n / 2 of them). Larger faces are refused, with the advice to triangulate.
+pub const MAX_FACE_CORNERS: usize = 4096;
+
 /// The formats reflet reads, by extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AssetFormat {
@@ -101,12 +111,18 @@ impl AssetFormat {
     }
 }
 
-/// Reads the mesh file at `path`, whatever its format.
+/// Reads the mesh file at `path`, whatever its format; the files it names must lie in its folder.
 pub fn import(path: &Path) -> Result<Imported, ImportError> {
+    import_in(path, &Inputs::new(crate::io::folder_of(path)))
+}
+
+/// Reads the mesh file at `path`, whatever its format, and the files it names, through `inputs`
+/// (inside the scene's folder unless allowed outside, regular files, within the memory budget).
+pub fn import_in(path: &Path, inputs: &Inputs) -> Result<Imported, ImportError> {
     match AssetFormat::from_path(path) {
-        Some(AssetFormat::Obj) => obj::import(path),
-        Some(AssetFormat::Ply) => ply::import(path),
-        Some(AssetFormat::Gltf) => gltf::import(path),
+        Some(AssetFormat::Obj) => obj::import_in(path, inputs),
+        Some(AssetFormat::Ply) => ply::import_in(path, inputs),
+        Some(AssetFormat::Gltf) => gltf::import_in(path, inputs),
         None => Err(ImportError::new(path, None, "unknown mesh format: reflet reads .obj, .ply, .gltf and .glb")),
     }
 }
@@ -116,15 +132,21 @@ pub(crate) fn make_mesh(path: &Path, place: Option<String>, data: MeshData) -> R
     Mesh::new(data).map(Arc::new).map_err(|e| ImportError::new(path, place, e.message))
 }
 
-/// Reads a whole file, with an error that says why it could not be.
-pub(crate) fn read(path: &Path) -> Result<Vec<u8>, ImportError> {
-    std::fs::read(path).map_err(|e| {
-        let why = match e.kind() {
-            std::io::ErrorKind::NotFound => "the file does not exist".to_owned(),
-            _ => format!("cannot read it: {e}"),
-        };
-        ImportError::new(path, None, why)
-    })
+/// Reads a whole file through `inputs`, with an error that says why it could not be, and folds its
+/// bytes into `hash`.
+pub(crate) fn read(path: &Path, inputs: &Inputs, hash: &mut ContentHasher) -> Result<Vec<u8>, ImportError> {
+    let bytes = inputs.read(path).map_err(|e| ImportError::new(path, None, input_error(&e)))?;
+    hash.write(&bytes);
+    Ok(bytes)
+}
+
+/// What an [`InputError`] says, for an import error naming the file already.
+pub(crate) fn input_error(e: &InputError) -> String {
+    match e {
+        InputError::NotFound { .. } => "the file does not exist".to_owned(),
+        InputError::NotRegular { kind, .. } => format!("it is {kind}, not a regular file"),
+        other => format!("{other} (help: {})", other.help()),
+    }
 }
 
 /// A file of the project's shared data folder (`../shared/data/` beside the repository, or the folder

@@ -20,8 +20,10 @@
 //! names a path. An MTL file that cannot be found is a warning, not an error: the meshes get the
 //! default material.
 
-use super::{ImportError, Imported, ImportedMesh, make_mesh, read};
+use super::{ImportError, Imported, ImportedMesh, MAX_FACE_CORNERS, input_error, make_mesh, read};
 use crate::geometry::MeshData;
+use crate::io::{InputError, Inputs};
+use crate::scene::ContentHasher;
 use crate::scene::desc::{
     ColourDesc, MaterialDesc, NormalMapDesc, RgbDesc, SpecularFormDesc, TextureDesc, UvScaleDesc, WrapDesc,
     WrapModeDesc,
@@ -32,7 +34,14 @@ use std::path::Path;
 
 /// Reads `path` and the MTL files it names.
 pub fn import(path: &Path) -> Result<Imported, ImportError> {
-    let bytes = read(path)?;
+    import_in(path, &Inputs::new(crate::io::folder_of(path)))
+}
+
+/// Reads `path` and the MTL files it names through `inputs`: an MTL file outside the scene's folder
+/// (or not a regular file) is an error, an absent one a warning.
+pub fn import_in(path: &Path, inputs: &Inputs) -> Result<Imported, ImportError> {
+    let mut hash = ContentHasher::default();
+    let bytes = read(path, inputs, &mut hash)?;
     // Out-of-range face indices are refused here, with their line, before tobj sees them: tobj 4 resolves
     // a relative index past the start with an overflowing multiplication (found by fuzzing).
     if let Some((place, message)) = locate_error(&bytes) {
@@ -45,10 +54,13 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
     // The folder (relative to the OBJ's) of each MTL file read, with its number of materials: tobj
     // appends each file's materials in order, and their textures are relative to their own file.
     let mtl_dirs = std::cell::RefCell::new(Vec::new());
+    let refused = std::cell::RefCell::new(None);
+    let hash = std::cell::RefCell::new(hash);
     let result = tobj::load_obj_buf(&mut BufReader::new(bytes.as_slice()), &options, |mtl| {
         let full = dir.join(mtl);
-        match std::fs::read(&full) {
+        match inputs.resolve(&dir, mtl).and_then(|full| inputs.read(&full)) {
             Ok(b) => {
+                hash.borrow_mut().write(&b);
                 let loaded = tobj::load_mtl_buf(&mut BufReader::new(b.as_slice()));
                 if let Ok((materials, _)) = &loaded {
                     let folder = mtl.parent().map(|p| p.to_string_lossy().replace('\\', "/")).unwrap_or_default();
@@ -56,12 +68,21 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
                 }
                 loaded
             }
-            Err(_) => {
+            Err(InputError::NotFound { .. }) => {
                 missing_mtl.borrow_mut().push(full.display().to_string());
+                Err(tobj::LoadError::OpenFileFailed)
+            }
+            Err(e) => {
+                refused
+                    .borrow_mut()
+                    .get_or_insert_with(|| format!("its material file {}: {}", full.display(), input_error(&e)));
                 Err(tobj::LoadError::OpenFileFailed)
             }
         }
     });
+    if let Some(message) = refused.into_inner() {
+        return Err(ImportError::new(path, None, message));
+    }
     let (models, materials) = match result {
         Ok(r) => r,
         Err(e) => {
@@ -89,7 +110,7 @@ pub fn import(path: &Path) -> Result<Imported, ImportError> {
             Vec::new()
         }
     };
-    let mut out = Imported { warnings, ..Default::default() };
+    let mut out = Imported { warnings, content_hash: hash.into_inner().finish(), ..Default::default() };
     let folders: Vec<String> = mtl_dirs.into_inner().into_iter().flat_map(|(d, n)| std::iter::repeat_n(d, n)).collect();
     for (k, m) in materials.iter().enumerate() {
         let folder = folders.get(k).map_or("", String::as_str);
@@ -328,6 +349,15 @@ fn locate_error(bytes: &[u8]) -> Option<(Option<String>, String)> {
             Some("vn") => nn += 1,
             Some("f") => {
                 let limits = [(nv, "vertex"), (nt, "texture coordinate"), (nn, "normal")];
+                let corners = words.clone().count();
+                if corners > MAX_FACE_CORNERS {
+                    return Some((
+                        at,
+                        format!(
+                            "a face of {corners} corners, more than the {MAX_FACE_CORNERS} reflet reads: triangulate the mesh first (Blender: Triangulate Faces)"
+                        ),
+                    ));
+                }
                 for corner in words {
                     for (s, &(n, what)) in corner.split('/').zip(limits.iter()) {
                         if s.is_empty() {

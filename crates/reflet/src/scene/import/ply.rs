@@ -8,8 +8,10 @@
 //! byte offset of a binary one, the element and its index), a truncated file included; the `ply-rs`
 //! crate also asks for a newer Rust than the project's minimum (1.87 against 1.85).
 
-use super::{ImportError, Imported, ImportedMesh, make_mesh, read};
+use super::{ImportError, Imported, ImportedMesh, MAX_FACE_CORNERS, make_mesh, read};
 use crate::geometry::MeshData;
+use crate::io::Inputs;
+use crate::scene::ContentHasher;
 use glam::{Affine3A, Vec2, Vec3};
 use std::path::Path;
 
@@ -76,21 +78,30 @@ struct Element {
 
 /// Reads `path`.
 pub fn import(path: &Path) -> Result<Imported, ImportError> {
-    let bytes = read(path)?;
+    import_in(path, &Inputs::new(crate::io::folder_of(path)))
+}
+
+/// Reads `path` through `inputs`.
+pub fn import_in(path: &Path, inputs: &Inputs) -> Result<Imported, ImportError> {
+    let mut hash = ContentHasher::default();
+    let bytes = read(path, inputs, &mut hash)?;
     let data = parse(&bytes).map_err(|(place, message)| ImportError::new(path, Some(place), message))?;
     let mesh = make_mesh(path, None, data)?;
     let name = path.file_stem().map_or("ply".into(), |s| s.to_string_lossy().into_owned());
     Ok(Imported {
         meshes: vec![ImportedMesh { name, mesh, transform: Affine3A::IDENTITY, material: None }],
+        content_hash: hash.finish(),
         ..Default::default()
     })
 }
 
 type Failure = (String, String);
 
-/// Parses a whole PLY file into mesh data; errors are `(place, message)`.
-fn parse(bytes: &[u8]) -> Result<MeshData, Failure> {
+/// Parses a whole PLY file's bytes into mesh data; errors are `(place, message)` (for the fuzz
+/// targets, which parse in memory).
+pub fn parse(bytes: &[u8]) -> Result<MeshData, Failure> {
     let (encoding, elements, body_start, header_lines) = header(bytes)?;
+    check_counts(&elements, encoding, bytes.len() - body_start)?;
     let mut reader = match encoding {
         Encoding::Ascii => Reader::Ascii { text: &bytes[body_start..], pos: 0, line: header_lines + 1 },
         _ => Reader::Binary { bytes, pos: body_start, big_endian: encoding == Encoding::BigEndian },
@@ -119,7 +130,9 @@ fn parse(bytes: &[u8]) -> Result<MeshData, Failure> {
         let has_uvs = uv.iter().all(Option::is_some);
         let mut values = vec![0.0f64; e.properties.len()];
         let mut corners: Vec<i64> = Vec::new();
-        for index in 0..e.count {
+        // Records of no property are empty: nothing to read, however many the header declares.
+        let count = if e.properties.is_empty() { 0 } else { e.count };
+        for index in 0..count {
             reader.start_record();
             let what = |reader: &Reader| (reader.place(), format!("in {} {index} of {}", e.name, e.count));
             for (k, p) in e.properties.iter().enumerate() {
@@ -132,8 +145,15 @@ fn parse(bytes: &[u8]) -> Result<MeshData, Failure> {
                         let n = reader
                             .value(*count_ty)
                             .map_err(|m| (what(&reader).0, format!("{} {m}", what(&reader).1)))?;
-                        if !(0.0..=1e6).contains(&n) || n.fract() != 0.0 {
-                            return Err((what(&reader).0, format!("{}: a list length of {n}", what(&reader).1)));
+                        if !(0.0..=MAX_FACE_CORNERS as f64).contains(&n) || n.fract() != 0.0 {
+                            let why = if n > MAX_FACE_CORNERS as f64 && n.fract() == 0.0 {
+                                format!(
+                                    " (reflet reads faces of at most {MAX_FACE_CORNERS} corners: triangulate the mesh first)"
+                                )
+                            } else {
+                                String::new()
+                            };
+                            return Err((what(&reader).0, format!("{}: a list length of {n}{why}", what(&reader).1)));
                         }
                         let keep = is_face && Some(k) == list;
                         if keep {
@@ -188,6 +208,36 @@ fn parse(bytes: &[u8]) -> Result<MeshData, Failure> {
         return Err(("body".into(), "the file holds no faces".into()));
     }
     Ok(data)
+}
+
+/// Refuses element counts the body cannot hold: every record of an element with properties takes at
+/// least one byte per value in binary (the list lengths counted, not their items) and two per value
+/// in ASCII (a digit and a separator, the last line's end aside), so a header that declares more
+/// records than fit in the `body` bytes after it is refused before anything is read or allocated.
+fn check_counts(elements: &[Element], encoding: Encoding, body: usize) -> Result<(), Failure> {
+    let mut needed: u128 = 0;
+    for e in elements {
+        let per_record: u128 = e
+            .properties
+            .iter()
+            .map(|p| match (encoding, p) {
+                (Encoding::Ascii, _) => 2,
+                (_, Property::Scalar(_, ty)) => ty.size() as u128,
+                (_, Property::List(_, count_ty, _)) => count_ty.size() as u128,
+            })
+            .sum();
+        needed += per_record * e.count as u128;
+        if needed > body as u128 + 1 {
+            return Err((
+                "header".into(),
+                format!(
+                    "element `{}` declares {} records of at least {per_record} bytes each, more than the {body} bytes after the header hold (truncated file?)",
+                    e.name, e.count
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Parses the header: the encoding, the elements, where the body starts and how many lines the header
@@ -456,5 +506,40 @@ mod tests {
         assert!(e.to_string().starts_with(&path.display().to_string()) && e.to_string().contains("truncated"), "{e}");
         std::fs::write(&path, &full).unwrap();
         assert_eq!(import(&path).unwrap().meshes[0].mesh.triangle_count(), 80);
+    }
+
+    /// A header that declares more records than its file can hold is refused at once; records of no
+    /// property are not looped over, however many.
+    #[test]
+    fn counts_are_bounded_by_the_file_size() {
+        let tetra = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\n";
+        let mut body = Vec::new();
+        for v in [[0f32, 0., 0.], [1., 0., 0.], [0., 1., 0.]] {
+            v.iter().for_each(|x| body.extend(x.to_le_bytes()));
+        }
+        body.push(3);
+        [0i32, 1, 2].iter().for_each(|i| body.extend(i.to_le_bytes()));
+        let file = |extra: &str| [format!("{tetra}{extra}end_header\n").into_bytes(), body.clone()].concat();
+        let start = std::time::Instant::now();
+        let m = parse(&file("element junk 4611686018427387904\n")).unwrap();
+        assert_eq!(m.indices.len(), 1);
+        assert!(start.elapsed().as_secs_f64() < 1.0);
+        let e = parse(&file("element junk 4611686018427387904\nproperty uchar a\n")).unwrap_err();
+        assert_eq!(e.0, "header");
+        assert!(e.1.contains("element `junk` declares 4611686018427387904 records of at least 1 bytes"), "{e:?}");
+        // The vertex count itself, beyond the body.
+        let e = parse(
+            &[tetra.replace("vertex 3", "vertex 3000000").into_bytes(), b"end_header\n".to_vec(), body.clone()]
+                .concat(),
+        )
+        .unwrap_err();
+        assert!(e.1.contains("element `vertex` declares 3000000 records of at least 12 bytes"), "{e:?}");
+        // A face of more corners than reflet triangulates.
+        let text = format!(
+            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uint int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n{} 0 1 2\n",
+            MAX_FACE_CORNERS + 1
+        );
+        let e = parse(text.as_bytes()).unwrap_err();
+        assert!(e.1.contains("triangulate the mesh first"), "{e:?}");
     }
 }
