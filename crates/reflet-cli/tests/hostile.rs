@@ -918,12 +918,12 @@ fn a_scene_too_large_for_the_memory_is_refused_before_parsing() {
     }
     f.write_all(text.as_bytes()).unwrap();
     drop(f);
-    // About 1.6 MB of text: 16 bytes a byte are more than 8 MiB.
+    // About 1.9 MB of text: 64 bytes a byte (117 MiB) are more than 64 MiB.
     expect(
         &dir,
-        &["render", "h.toml", "-o", "o.png", "--max-memory", "8MiB"],
+        &["render", "h.toml", "-o", "o.png", "--max-memory", "64MiB"],
         2,
-        "the scene file is too large: parsing the scene needs about",
+        "the scene file is too large: parsing the scene needs about 117 MiB",
         &[],
     );
     std::fs::remove_dir_all(&dir).unwrap();

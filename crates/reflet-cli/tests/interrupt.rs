@@ -114,27 +114,39 @@ fn big_empty_render(dir: &Path) -> Vec<&'static str> {
     ]
 }
 
-/// Spins until `path` exists, for at most `limit`; whether it appeared.
-fn spin_for(path: &Path, limit: Duration) -> bool {
+/// The temporary file of a save of `name` in `dir` under way (`.NAME.XXXXXXXX.tmp`, its middle
+/// random), if there is one.
+fn temporary(dir: &Path, name: &str) -> Option<PathBuf> {
+    let prefix = format!(".{name}.");
+    std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .find(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with(&prefix) && n.ends_with(".tmp")))
+}
+
+/// Spins until a temporary file of `name` appears in `dir`, for at most `limit`; the file, if it did.
+fn spin_for(dir: &Path, name: &str, limit: Duration) -> Option<PathBuf> {
     let start = Instant::now();
-    while !path.exists() {
+    loop {
+        if let Some(tmp) = temporary(dir, name) {
+            return Some(tmp);
+        }
         if start.elapsed() > limit {
-            return false;
+            return None;
         }
         std::hint::spin_loop();
     }
-    true
 }
 
 #[test]
 fn a_second_sigint_exits_at_once_without_writing() {
     let dir = temp_dir("twice");
     let child = start(&big_empty_render(&dir), &dir);
-    let tmp = dir.join(format!(".render.ck.{}.tmp", child.id()));
     wait_for(&dir.join("render.ck"), Duration::from_secs(60));
     signal(&child, "INT");
     // The first signal makes it save; the second, sent while it saves, ends it at once.
-    assert!(spin_for(&tmp, Duration::from_secs(10)), "no save after the first signal");
+    assert!(spin_for(&dir, "render.ck", Duration::from_secs(10)).is_some(), "no save after the first signal");
     signal(&child, "INT");
     let (status, stdout, _, seconds) = finish(child);
     assert_eq!(status, Some(130));
@@ -156,15 +168,15 @@ fn kill_9_while_a_checkpoint_is_written_leaves_the_previous_one_valid() {
     for _attempt in 0..10 {
         let _ = std::fs::remove_file(dir.join("render.ck"));
         let mut child = start(&args, &dir);
-        let tmp = dir.join(format!(".render.ck.{}.tmp", child.id()));
         wait_for(&dir.join("render.ck"), Duration::from_secs(60));
         // The next save: kill as soon as its temporary file appears.
-        spin_for(&tmp, Duration::from_secs(30));
+        let tmp = spin_for(&dir, "render.ck", Duration::from_secs(30));
         child.kill().unwrap(); // SIGKILL
         child.wait().unwrap();
         let saved = checkpoint::read(&dir.join("render.ck")).expect("the previous checkpoint is valid");
         assert!(saved.film.samples_per_pixel() >= 1);
-        if tmp.exists() {
+        // A kill -9 leaves the temporary file behind (documented): nothing can remove it.
+        if let Some(tmp) = tmp.filter(|t| t.exists()) {
             caught_mid_write = true;
             std::fs::remove_file(&tmp).unwrap();
             break;

@@ -36,6 +36,7 @@ impl MemoryEstimate {
         e.add("scene", scene_bytes(scene));
         e.add("environment maps", environment_bytes(scene));
         e.add("textures", texture_bytes(scene));
+        e.add("meshes and BVHs", scene.geometry_stats.bytes as u64);
         e
     }
 

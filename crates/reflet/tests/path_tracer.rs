@@ -4,11 +4,16 @@
 
 use reflet::Film;
 use reflet::render::render;
-use reflet::scene::{Overrides, SceneFormat, load_str};
+use reflet::scene::{Overrides, SceneFormat};
 use std::sync::atomic::AtomicBool;
 
 fn render_scene(text: &str, overrides: Overrides) -> Film {
-    let scene = load_str("test.toml", text, SceneFormat::Toml, &overrides).unwrap_or_else(|e| panic!("{e}"));
+    // The tests' own scenes: the files they name may be anywhere (an environment image in a temporary
+    // folder, by its absolute path).
+    let here = std::path::Path::new(".");
+    let inputs = reflet::io::Inputs::new(here).allow_outside(true);
+    let scene = reflet::scene::load::load_str_with("test.toml", text, SceneFormat::Toml, &overrides, here, &inputs)
+        .unwrap_or_else(|e| panic!("{e}"));
     let mut film = Film::new(scene.settings.width, scene.settings.height);
     render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
     film

@@ -520,7 +520,7 @@ fn bad_textures_are_located_refusals() {
         ("reflectance = { type = \"checkerboard\", even = 2, odd = 0 }", 6, "reflects more light than it receives"),
         ("normal_map = \"grey.png\"", 6, "is a grey image"),
         ("normal_map = { file = \"ok.png\", strength = nan }", 6, "strength = NaN is not finite"),
-        ("reflectance = \".\"", 6, "texture .: it is not a regular file"),
+        ("reflectance = \".\"", 6, "texture .: it is a folder, not a regular file"),
     ] {
         let text = format!("{head}{body}\n");
         let e = load_str_in("t.toml", &text, SceneFormat::Toml, &Overrides::default(), &dir).expect_err(body);

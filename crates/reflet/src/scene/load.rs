@@ -103,10 +103,18 @@ impl LoadOptions {
     }
 }
 
-/// Bytes of memory parsing and building take per byte of scene text, at most (measured on scenes of
-/// many spheres, the worst case: see docs/reliability.md); reserved in the memory budget before
-/// parsing, so that a huge scene file is refused rather than exhausting memory.
-pub const PARSE_BYTES_PER_BYTE: u64 = 16;
+/// Bytes of memory that parsing and building a scene take per byte of its text, at most, by format:
+/// reserved in the memory budget before parsing, so that a huge scene file is refused with the figure
+/// rather than exhausting memory. Measured on scenes of 20 000 and 100 000 spheres (docs/reliability.md):
+/// the `toml` crate tokenises the whole text and builds a document tree before deserialising it, a
+/// peak of about 51 bytes a byte; JSON is read as it is parsed, about 12 bytes a byte (the scene
+/// built).
+pub fn parse_bytes_per_byte(format: SceneFormat) -> u64 {
+    match format {
+        SceneFormat::Toml => 64,
+        SceneFormat::Json => 16,
+    }
+}
 
 /// Reads, parses and builds the scene file at `path`; its files must lie in its folder.
 pub fn load_file(path: &Path, overrides: &Overrides) -> Result<Scene, SceneError> {
@@ -183,7 +191,8 @@ pub fn load_str_with(
     inputs: &Inputs,
 ) -> Result<Scene, SceneError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    inputs.budget().reserve("parsing the scene", text.len() as u64 * PARSE_BYTES_PER_BYTE).map_err(|e| SceneError {
+    let parsing = text.len() as u64 * parse_bytes_per_byte(format);
+    inputs.budget().reserve("parsing the scene", parsing).map_err(|e| SceneError {
         file: name.to_owned(),
         location: None,
         message: format!("the scene file is too large: {e}"),

@@ -169,7 +169,7 @@ pub fn import_bytes(
                     None => {
                         let place = Some(format!("mesh {} primitive {}", mesh.index(), prim.index()));
                         let data = primitive_data(&prim, &buffers).map_err(|m| err(place.clone(), m))?;
-                        let m = make_mesh(path, place, data)?;
+                        let m = make_mesh(path, place, data, inputs)?;
                         cache.insert(key, m.clone());
                         m
                     }

@@ -127,8 +127,25 @@ pub fn import_in(path: &Path, inputs: &Inputs) -> Result<Imported, ImportError> 
     }
 }
 
-/// A mesh from validated data, or the error naming the file.
-pub(crate) fn make_mesh(path: &Path, place: Option<String>, data: MeshData) -> Result<Arc<Mesh>, ImportError> {
+/// Memory that building a mesh takes, at most, per triangle and per vertex: its triangles, packets,
+/// indices and BVH, and the build's own arrays (boxes, centroids, keys, the binary tree and its
+/// collapse plan), about 240 bytes a triangle; normals and texture coordinates per vertex.
+const MESH_BYTES_PER_TRIANGLE: u64 = 256;
+const MESH_BYTES_PER_VERTEX: u64 = 32;
+
+/// A mesh from validated data, or the error naming the file; its memory is reserved in the budget of
+/// `inputs` before it is built.
+pub(crate) fn make_mesh(
+    path: &Path,
+    place: Option<String>,
+    data: MeshData,
+    inputs: &Inputs,
+) -> Result<Arc<Mesh>, ImportError> {
+    let (triangles, vertices) = (data.indices.len() as u64, data.positions.len() as u64);
+    let what = format!("building a mesh of {triangles} triangles");
+    let bytes = triangles * MESH_BYTES_PER_TRIANGLE + vertices * MESH_BYTES_PER_VERTEX;
+    inputs.budget().reserve(&what, bytes).map_err(|e| ImportError::new(path, place.clone(), e.to_string()))?;
+    inputs.check_cancelled().map_err(|e| ImportError::new(path, place.clone(), e.to_string()))?;
     Mesh::new(data).map(Arc::new).map_err(|e| ImportError::new(path, place, e.message))
 }
 

@@ -134,7 +134,7 @@ pub fn import_in(path: &Path, inputs: &Inputs) -> Result<Imported, ImportError> 
         let material = mesh.material_id.filter(|&i| i < out.materials.len());
         out.meshes.push(ImportedMesh {
             name: model.name,
-            mesh: make_mesh(path, place, data)?,
+            mesh: make_mesh(path, place, data, inputs)?,
             transform: Affine3A::IDENTITY,
             material,
         });

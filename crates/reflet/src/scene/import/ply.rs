@@ -86,7 +86,7 @@ pub fn import_in(path: &Path, inputs: &Inputs) -> Result<Imported, ImportError> 
     let mut hash = ContentHasher::default();
     let bytes = read(path, inputs, &mut hash)?;
     let data = parse(&bytes).map_err(|(place, message)| ImportError::new(path, Some(place), message))?;
-    let mesh = make_mesh(path, None, data)?;
+    let mesh = make_mesh(path, None, data, inputs)?;
     let name = path.file_stem().map_or("ply".into(), |s| s.to_string_lossy().into_owned());
     Ok(Imported {
         meshes: vec![ImportedMesh { name, mesh, transform: Affine3A::IDENTITY, material: None }],
