@@ -233,11 +233,22 @@ fn the_scene_is_never_its_own_output() {
     let dir = folder("scene-as-output");
     std::fs::copy(dir.join("s.toml"), dir.join("x.png")).unwrap();
     // The default output of x.png is x.png itself.
-    expect(&dir, &["render", "x.png"], 2, "the image would replace x.png, which this render reads", &[]);
+    expect(&dir, &["render", "x.png"], 2, "the image would replace x.png, one of the files this run reads", &[]);
     expect(&dir, &["render", "s.toml", "--checkpoint", "s.toml"], 2, "the checkpoint would replace s.toml", &[]);
     // A hard link is the same file under another name.
     std::fs::hard_link(dir.join("s.toml"), dir.join("same.png")).unwrap();
-    expect(&dir, &["render", "s.toml", "-o", "same.png"], 2, "which this render reads", &[]);
+    expect(&dir, &["render", "s.toml", "-o", "same.png"], 2, "one of the files this run reads", &[]);
+    // The laboratory's data file over the scene it reads materials from.
+    let lab =
+        r#"{"camera": {"position": [0, 0, 0], "look_at": [0, 0, 1]}, "materials": {"grey": {"type": "lambert"}}}"#;
+    std::fs::write(dir.join("lab.json"), lab).unwrap();
+    expect(
+        &dir,
+        &["brdf", "plot", "--scene", "lab.json", "--json", "lab.json"],
+        2,
+        "the output would replace lab.json, one of the files this run reads",
+        &[],
+    );
     // A scene named like the AOV the render would write.
     std::fs::copy(dir.join("s.toml"), dir.join("o.albedo.exr")).unwrap();
     expect(&dir, &["render", "o.albedo.exr", "-o", "o.png", "--aov", "albedo"], 2, "the albedo AOV would replace", &[]);
@@ -257,7 +268,7 @@ fn files_the_scene_reads_are_never_outputs() {
         &dir,
         &["render", "t.toml", "-o", "tex.png"],
         2,
-        "the image would replace tex.png, which this render reads",
+        "the image would replace tex.png, one of the files this run reads",
         &[],
     );
     expect(

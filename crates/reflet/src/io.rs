@@ -421,7 +421,7 @@ pub fn check_output(path: &Path, what: &str, inputs: &[FileId]) -> Result<(), Ou
     let id = FileId::from_metadata(&meta, path);
     if let Some(input) = inputs.iter().find(|i| i.same_file(&id)) {
         return Err(refuse(
-            format!("{what} would replace {}, which this render reads", input.path.display()),
+            format!("{what} would replace {}, one of the files this run reads", input.path.display()),
             "name another output file",
         ));
     }
@@ -618,7 +618,7 @@ mod tests {
         assert_eq!(inputs.files_read().len(), 1);
         let id = FileId::of_path(&dir.join("a.bin")).unwrap();
         let e = check_output(&dir.join("a.bin"), "the image", &inputs.files_read()).unwrap_err();
-        assert!(e.message.contains("which this render reads"), "{e}");
+        assert!(e.message.contains("one of the files this run reads"), "{e}");
         assert!(inputs.files_read()[0].same_file(&id));
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -122,6 +122,7 @@ fn lab_material(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<LabMate
 /// first so that its errors are the scene loader's.
 fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Failure> {
     let scene = load::load_file(path, &Default::default())?;
+    SCENE_FILES.lock().unwrap_or_else(|p| p.into_inner()).extend(scene.inputs.iter().cloned());
     let shown = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| Failure::Input(format!("{shown}: cannot read: {e}")))?;
     let desc = load::parse(&shown, &text, SceneFormat::from_path(path))?;
@@ -338,9 +339,19 @@ pub fn check_image_path(path: &Path, allowed: &[&str]) -> Result<(), Failure> {
     crate::check_folder(path)
 }
 
+/// The files read for `--scene` (the scene and what it names), which no output may replace.
+static SCENE_FILES: std::sync::Mutex<Vec<reflet::io::FileId>> = std::sync::Mutex::new(Vec::new());
+
+/// Refuses to write over a file the laboratory read (`--scene m.json --json m.json`).
+pub fn refuse_inputs(path: &Path) -> Result<(), Failure> {
+    let read = SCENE_FILES.lock().unwrap_or_else(|p| p.into_inner());
+    reflet::io::check_output(path, "the output", &read).map_err(|e| Failure::Input(e.to_string()))
+}
+
 /// Writes `bytes` to `path` atomically ([`reflet::io::write_atomically`]), so that a reader never sees
-/// half a file.
+/// half a file, and never over a file read.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
+    refuse_inputs(path)?;
     reflet::io::write_bytes_atomically(path, bytes)
         .map_err(|e| Failure::Runtime(format!("{}: cannot write: {e}", path.display())))
 }

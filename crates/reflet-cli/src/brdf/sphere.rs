@@ -145,6 +145,7 @@ pub fn run(args: SphereArgs) -> Result<(), Failure> {
         };
         let composite = side_by_side(&films, size);
         if o.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
+            super::refuse_inputs(o)?;
             composite.write(o, display).map_err(|e| Failure::Runtime(e.to_string()))?;
         } else {
             let caption = format!("light θ = {theta}°, φ = {phi}°, E = {:.3} W/m²", args.irradiance);
