@@ -21,6 +21,7 @@ use super::build::{self, Assets};
 use super::desc::{SceneDesc, SceneMaterialDesc, ShapeDesc};
 use super::error::{BuildError, FieldPath, PathSegment, SceneError, closest};
 use super::load::{self, Overrides, SceneFormat};
+use crate::io::Inputs;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -375,6 +376,7 @@ impl EditableScene {
             text: text.to_owned(),
             format,
             base_dir: base_dir.to_owned(),
+            file: None,
         };
         let mut assets = Assets::default();
         let (desc, scene) = parsed.build(overrides, &mut assets)?;
@@ -384,7 +386,8 @@ impl EditableScene {
     /// Builds a scene from its description; `name` stands for the file in errors.
     pub fn from_desc(name: &str, desc: SceneDesc, base_dir: &Path) -> Result<Self, SceneError> {
         let mut assets = Assets::default();
-        let scene = build::build_with(&desc, base_dir, &mut assets).map_err(|e| located(name, e))?;
+        let scene =
+            build::build_with(&desc, base_dir, &Inputs::new(base_dir), &mut assets).map_err(|e| located(name, e))?;
         Ok(EditableScene { name: name.to_owned(), base_dir: base_dir.to_owned(), desc, scene, assets })
     }
 
@@ -443,8 +446,8 @@ impl EditableScene {
         let rebuilt = match self.in_place(&desc) {
             Some(result) => result?,
             None => {
-                self.scene =
-                    build::build_with(&desc, &self.base_dir, &mut self.assets).map_err(|e| located(&self.name, e))?;
+                self.scene = build::build_with(&desc, &self.base_dir, &Inputs::new(&self.base_dir), &mut self.assets)
+                    .map_err(|e| located(&self.name, e))?;
                 Rebuilt { scene: true, ..Rebuilt::default() }
             }
         };
