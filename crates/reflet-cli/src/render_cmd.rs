@@ -319,11 +319,12 @@ fn check_checkpoint_path(path: &Path, output: &Path) -> Result<(), Failure> {
     Ok(())
 }
 
-/// `--stats`: the scene's geometry and the render's ray throughput.
+/// `--stats`: the scene's geometry, its measured materials and the render's ray throughput.
 pub fn stats(scene: &Scene, report: &RenderReport, elapsed: Duration) -> String {
     let g = scene.geometry_stats;
     let secs = elapsed.as_secs_f64().max(1e-9);
-    format!(
+    measured_stats(scene)
+        + &format!(
         "stats: {} objects, {} meshes, {} triangles ({} with instances), {} BVH nodes, {} shape blocks, \
          built in {:.3} s, {:.1} MiB of geometry; {} rays traced in {:.3} s, {:.2} Mrays/s",
         scene.objects.len(),
@@ -338,6 +339,29 @@ pub fn stats(scene: &Scene, report: &RenderReport, elapsed: Duration) -> String 
         secs,
         report.rays as f64 / 1e6 / secs
     )
+}
+
+/// One line per measured material (its table and sampling tables' memory, the tables' build time),
+/// each table counted once.
+fn measured_stats(scene: &Scene) -> String {
+    let mut seen = std::collections::HashSet::new();
+    let mut out = String::new();
+    for m in &scene.materials {
+        if let reflet::bsdf::Bsdf::Measured(b) = &m.bsdf
+            && seen.insert(b.id())
+        {
+            let s = b.stats();
+            out += &format!(
+                "stats: measured material `{}` ({}): {:.1} MiB (table and sampling tables), {} entries with data, sampling tables built in {:.3} s\n",
+                m.name,
+                b.name(),
+                s.bytes as f64 / (1024.0 * 1024.0),
+                s.entries_with_data,
+                s.build_seconds
+            );
+        }
+    }
+    out
 }
 
 /// `--aov albedo,normal`: the AOVs named, each once, in the order given.

@@ -52,7 +52,15 @@ fn models() -> Vec<(&'static str, Bsdf)> {
         ),
         ("metal-rough", Bsdf::MetalRough(MetalRough::new(colour, 0.5, 0.4, true))),
         ("rough-plastic", Bsdf::RoughPlastic(RoughPlastic::new(colour, 0.3, 1.5))),
+        // Tables of analytic models, as a MERL file would give them: the cost of the lookup and of the
+        // tabulated sampling, beside the models they came from.
+        ("measured (table of conductor gold)", measured(&Bsdf::Conductor(Conductor::new(Ggx::from_roughness(0.3), au, true)))),
+        ("measured (table of rough-plastic)", measured(&Bsdf::RoughPlastic(RoughPlastic::new(colour, 0.3, 1.5)))),
     ]
+}
+
+fn measured(b: &Bsdf) -> Bsdf {
+    Bsdf::Measured(Measured::new("table", measured::HalfDiffTable::from_bsdf(b)))
 }
 
 fn inputs() -> Vec<(Vec3, Vec3, f32, Vec2)> {

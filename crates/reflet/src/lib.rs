@@ -24,6 +24,7 @@ pub mod checkpoint;
 pub mod color;
 pub mod distribution;
 pub mod film;
+pub mod fit;
 pub mod geometry;
 pub mod integrator;
 pub mod light;

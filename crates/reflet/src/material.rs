@@ -8,8 +8,8 @@
 
 use crate::bsdf::microfacet::Ggx;
 use crate::bsdf::{
-    Bsdf, Conductor, CookTorrance, Dielectric, Eon, Fresnel, Fujii, Geometry, Lambert, MetalRough, Mirror, OrenNayar,
-    Plastic, RoughPlastic, SpecularForm,
+    Bsdf, Conductor, CookTorrance, Dielectric, Eon, Fresnel, Fujii, Geometry, Lambert, Measured, MetalRough, Mirror,
+    OrenNayar, Plastic, RoughPlastic, SpecularForm,
 };
 use crate::color::Rgb;
 use crate::geometry::Tangents;
@@ -39,7 +39,7 @@ pub struct Textured {
 }
 
 /// What a material gives the integrator at a hit.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Shading {
     /// The BSDF there.
     pub bsdf: Bsdf,
@@ -73,7 +73,7 @@ impl Material {
     #[inline]
     pub fn shading(&self, hit: &Hit, tangents: impl FnOnce() -> Tangents) -> Shading {
         match &self.textures {
-            None => Shading { bsdf: self.bsdf, normal: hit.shading_normal },
+            None => Shading { bsdf: self.bsdf.clone(), normal: hit.shading_normal },
             Some(t) => t.shading(hit, tangents),
         }
     }
@@ -243,6 +243,8 @@ pub enum Template {
         /// Colour of the refracted light.
         transmittance: Texture<Rgb>,
     },
+    /// [`Measured`]: a table, no parameter to texture.
+    Measured(Measured),
 }
 
 /// A conductor's Fresnel term: fixed (a named metal, η and κ), or F82-tint with textured colours.
@@ -335,6 +337,7 @@ impl Template {
             Template::Glass { ior, transmittance } => {
                 Bsdf::Dielectric(Dielectric { ior: *ior, transmittance: colour(transmittance) })
             }
+            Template::Measured(m) => Bsdf::Measured(m.clone()),
         }
     }
 
@@ -343,6 +346,7 @@ impl Template {
         match self {
             Template::Lambert { reflectance } | Template::Mirror { reflectance } => colour(reflectance),
             Template::Glass { transmittance, .. } => colour(transmittance),
+            Template::Measured(_) => {}
             Template::OrenNayar { reflectance, sigma: n }
             | Template::Fujii { reflectance, roughness: n }
             | Template::Eon { reflectance, roughness: n }

@@ -36,6 +36,7 @@ impl MemoryEstimate {
         e.add("scene", scene_bytes(scene));
         e.add("environment maps", environment_bytes(scene));
         e.add("textures", texture_bytes(scene));
+        e.add("measured materials", measured_bytes(scene));
         e
     }
 
@@ -92,6 +93,19 @@ fn texture_bytes(scene: &Scene) -> u64 {
         .flat_map(|m| m.images())
         .filter(|image| seen.insert(image.address))
         .map(|image| image.bytes as u64)
+        .sum()
+}
+
+/// The tables of the measured materials (already allocated when the scene was built), each once.
+fn measured_bytes(scene: &Scene) -> u64 {
+    let mut seen = std::collections::HashSet::new();
+    scene
+        .materials
+        .iter()
+        .filter_map(|m| match &m.bsdf {
+            crate::bsdf::Bsdf::Measured(b) if seen.insert(b.id()) => Some(b.stats().bytes as u64),
+            _ => None,
+        })
         .sum()
 }
 

@@ -112,9 +112,9 @@ pub fn run(args: CheckArgs) -> Result<(), Failure> {
             notes.push(format!("{}: {why}", m.label));
         }
         let mark = |c: Case| if edge.is_some() { c.edge() } else { c };
-        cases.push(mark(Case::new(m.label.clone(), m.bsdf)));
+        cases.push(mark(Case::new(m.label.clone(), m.bsdf.clone())));
         if m.white != m.bsdf {
-            cases.push(mark(Case::new(format!("{} [white]", m.label), m.white).white()));
+            cases.push(mark(Case::new(format!("{} [white]", m.label), m.white.clone()).white()));
         } else if let Some(last) = cases.last_mut() {
             last.white = true;
         }

@@ -82,7 +82,7 @@ struct Curve {
     f: Vec<Vec3>,
 }
 
-struct Lobe {
+pub struct Lobe {
     theta_i: f32,
     phi: f32,
     theta_o: Vec<f32>,
@@ -133,7 +133,7 @@ pub fn names(materials: &[LabMaterial]) -> String {
     materials.iter().map(|m| m.label.as_str()).collect::<Vec<_>>().join(", ")
 }
 
-fn compute(
+pub fn compute(
     materials: &[LabMaterial],
     theta_i: f32,
     phi: f32,

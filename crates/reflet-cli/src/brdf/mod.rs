@@ -5,12 +5,16 @@
 //! * `plot`: the lobe in the plane of incidence, a polar plot ([`lobe`]);
 //! * `albedo`: directional albedo against θo, with the furnace result ([`albedo`]);
 //! * `sphere`: the lit sphere under a directional light, rendered by the library ([`sphere`]);
-//! * `check`: the validation battery and its verdicts ([`check`]).
+//! * `check`: the validation battery and its verdicts ([`check`]);
+//! * `slice`: the θh × θd image at one φd ([`slice`]);
+//! * `fit`: a model's parameters fitted to a target ([`fit`]).
 
 mod albedo;
 mod chart;
 mod check;
+mod fit;
 mod lobe;
+mod slice;
 mod sphere;
 
 use crate::Failure;
@@ -32,6 +36,10 @@ pub enum BrdfCommand {
     Sphere(sphere::SphereArgs),
     /// The validation battery (χ², sampling, reciprocity, albedo, finiteness) and a verdict table.
     Check(check::CheckArgs),
+    /// The θh × θd image at one φd (BRDF Explorer's slice), of models or measured data.
+    Slice(slice::SliceArgs),
+    /// Fit a model's parameters to a target (measured data or another model), with metrics and overlays.
+    Fit(fit::FitArgs),
 }
 
 pub fn run(command: BrdfCommand) -> Result<(), Failure> {
@@ -40,6 +48,8 @@ pub fn run(command: BrdfCommand) -> Result<(), Failure> {
         BrdfCommand::Albedo(args) => albedo::run(args),
         BrdfCommand::Sphere(args) => sphere::run(args),
         BrdfCommand::Check(args) => check::run(args),
+        BrdfCommand::Slice(args) => slice::run(args),
+        BrdfCommand::Fit(args) => fit::run(args),
     }
 }
 
@@ -112,9 +122,14 @@ impl MaterialArgs {
     }
 }
 
-fn lab_material(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<LabMaterial, Failure> {
-    let white = build::material(&FieldPath::key("material"), &white_parameters(&desc))
-        .map_err(|e| Failure::Runtime(format!("{label}: the white-parameter model does not build: {}", e.message)))?;
+pub fn lab_material(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<LabMaterial, Failure> {
+    // A measured table has no parameters to whiten: its furnace twin is itself (not read again).
+    let white = match desc {
+        MaterialDesc::Measured { .. } => bsdf.clone(),
+        _ => build::material(&FieldPath::key("material"), &white_parameters(&desc)).map_err(|e| {
+            Failure::Runtime(format!("{label}: the white-parameter model does not build: {}", e.message))
+        })?,
+    };
     Ok(LabMaterial { legend: label.clone(), label, bsdf, white, desc })
 }
 
@@ -152,7 +167,7 @@ fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Fa
                 "{shown}: material `{name}` has textures or a normal map (help: the laboratory evaluates one BSDF with constant parameters; give --material with the constants to study)"
             )));
         }
-        let bsdf = built.bsdf;
+        let bsdf = built.bsdf.clone();
         out.push(lab_material(name.to_owned(), m.model.clone(), bsdf)?);
     }
     Ok(out)
@@ -161,7 +176,7 @@ fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Fa
 /// The furnace's version of a material: every reflectance and F0 set to 1, conductors given F = 1;
 /// Phong plastic keeps its diffuse-to-specular ratio with kd + ks = 1 (its white is not kd = ks = 1,
 /// which reflects up to twice what it receives by construction). Roughness and the other parameters
-/// stay.
+/// stay; a measured material stays as it is.
 pub fn white_parameters(desc: &MaterialDesc) -> MaterialDesc {
     let one = ColourDesc::constant([1.0; 3]);
     let mut w = desc.clone();
@@ -190,6 +205,8 @@ pub fn white_parameters(desc: &MaterialDesc) -> MaterialDesc {
         MaterialDesc::RoughPlastic { diffuse, .. } => *diffuse = one,
         MaterialDesc::Mirror { reflectance, .. } => *reflectance = one,
         MaterialDesc::Glass { transmittance, .. } => *transmittance = one,
+        // Data, not parameters: the same table.
+        MaterialDesc::Measured { .. } => {}
     }
     w
 }

@@ -165,6 +165,15 @@ pub fn run(args: SphereArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// The labelled PNG of `materials` side by side under the light `to_light` (for `reflet brdf fit`'s
+/// overlay).
+pub fn spheres_png(materials: &[LabMaterial], to_light: Vec3, size: u32, spp: u32) -> Result<Vec<u8>, Failure> {
+    let irradiance = std::f32::consts::PI;
+    let films: Vec<Film> = materials.iter().map(|m| render_one(m, to_light, irradiance, size, spp)).collect();
+    let caption = format!("light {:.0}° from the view axis, E = π W/m²", to_light.z.acos().to_degrees());
+    labelled_png(&side_by_side(&films, size), Display::Srgb, materials, size, &caption)
+}
+
 /// The scene of one material: a unit sphere at the origin, the light, the far camera. Built through the
 /// scene builder like any scene file, then given the material's BSDF.
 fn scene(m: &LabMaterial, to_light: Vec3, irradiance: f32, size: u32, spp: u32) -> Scene {
@@ -181,7 +190,7 @@ fn scene(m: &LabMaterial, to_light: Vec3, irradiance: f32, size: u32, spp: u32) 
     let mut scene =
         reflet::scene::load_str("<brdf sphere>", &text, reflet::scene::SceneFormat::Toml, &Default::default())
             .expect("the lab's sphere scene is valid");
-    scene.materials[0] = Material::new(m.label.clone(), m.bsdf);
+    scene.materials[0] = Material::new(m.label.clone(), m.bsdf.clone());
     scene
 }
 

@@ -22,6 +22,7 @@ pub mod kulla_conty;
 mod kulla_conty_table;
 pub mod lambert;
 pub mod lanes;
+pub mod measured;
 pub mod metal_rough;
 pub mod microfacet;
 pub mod oren_nayar;
@@ -35,6 +36,7 @@ pub use cook_torrance::{CookTorrance, Geometry};
 pub use eon::Eon;
 pub use fresnel::Fresnel;
 pub use lambert::Lambert;
+pub use measured::Measured;
 pub use metal_rough::MetalRough;
 pub use oren_nayar::{Fujii, OrenNayar};
 pub use phong::{Plastic, SpecularForm};
@@ -116,7 +118,9 @@ pub enum Energy {
 }
 
 /// The closed set of reflectance models.
-#[derive(Clone, Copy, Debug, PartialEq)]
+///
+/// `Clone`, not `Copy`: a measured BRDF holds its table by reference count.
+#[derive(Clone, Debug, PartialEq)]
 pub enum Bsdf {
     /// Ideal diffuse reflection.
     Lambert(Lambert),
@@ -140,6 +144,8 @@ pub enum Bsdf {
     Mirror(Mirror),
     /// Smooth glass: delta reflection and refraction.
     Dielectric(Dielectric),
+    /// A measured, tabulated isotropic BRDF (a MERL file).
+    Measured(Measured),
 }
 
 impl Bsdf {
@@ -159,6 +165,7 @@ impl Bsdf {
             Bsdf::Conductor(b) => b.eval(wo, wi),
             Bsdf::MetalRough(b) => b.eval(wo, wi),
             Bsdf::RoughPlastic(b) => b.eval(wo, wi),
+            Bsdf::Measured(b) => b.eval(wo, wi),
             Bsdf::Mirror(_) | Bsdf::Dielectric(_) => Rgb::ZERO,
         }
     }
@@ -177,6 +184,7 @@ impl Bsdf {
             Bsdf::Conductor(b) => b.pdf(wo, wi),
             Bsdf::MetalRough(b) => b.pdf(wo, wi),
             Bsdf::RoughPlastic(b) => b.pdf(wo, wi),
+            Bsdf::Measured(b) => b.pdf(wo, wi),
             Bsdf::Mirror(_) | Bsdf::Dielectric(_) => 0.0,
         }
     }
@@ -209,6 +217,7 @@ impl Bsdf {
             Bsdf::Conductor(b) => b.sample_wi(wo, uc, u)?,
             Bsdf::MetalRough(b) => b.sample_wi(wo, uc, u)?,
             Bsdf::RoughPlastic(b) => b.sample_wi(wo, uc, u)?,
+            Bsdf::Measured(b) => b.sample_wi(wo, uc, u)?,
             Bsdf::Mirror(_) | Bsdf::Dielectric(_) => unreachable!("delta lobes are sampled above"),
         };
         if wi.z <= 0.0 || !wi.is_finite() {
@@ -245,7 +254,8 @@ impl Bsdf {
     }
 
     /// The model's base colour, in [0, 1] per channel: what the albedo AOV shows (the "albedo" a denoiser
-    /// such as Open Image Denoise takes). The diffuse reflectance of the diffuse models (Lambert,
+    /// such as Open Image Denoise takes). A measured BRDF's directional albedo at normal incidence; the
+    /// diffuse reflectance of the diffuse models (Lambert,
     /// Oren-Nayar, EON; plastic's and rough-plastic's `diffuse`), the base colour of the metalness models
     /// ((1 − m) ρ + m F0 for Cook-Torrance, glTF's `base_color`), a conductor's reflectance at normal
     /// incidence F(1), a mirror's reflectance and glass's transmittance (the integrator follows delta
@@ -263,6 +273,7 @@ impl Bsdf {
             Bsdf::RoughPlastic(b) => b.diffuse,
             Bsdf::Mirror(b) => b.reflectance,
             Bsdf::Dielectric(b) => b.transmittance,
+            Bsdf::Measured(b) => b.base_colour(),
         }
         .clamp(Rgb::ZERO, Rgb::ONE)
     }
@@ -284,6 +295,7 @@ impl Bsdf {
             Bsdf::RoughPlastic(_) => "rough-plastic",
             Bsdf::Mirror(_) => "mirror",
             Bsdf::Dielectric(_) => "glass",
+            Bsdf::Measured(_) => "measured",
         }
     }
 
@@ -311,6 +323,8 @@ impl Bsdf {
         match self {
             Bsdf::Lambert(_) | Bsdf::Eon(_) | Bsdf::RoughPlastic(_) | Bsdf::Dielectric(_) => Energy::Preserving,
             Bsdf::OrenNayar(_) => Energy::NotConserving,
+            // Measurements can exceed 1 at grazing angles (noise, extrapolated entries): reported only.
+            Bsdf::Measured(_) => Energy::NotConserving,
             Bsdf::Plastic(p) if p.form == SpecularForm::Classic => Energy::NotConserving,
             // The seed's mix inherits the qualitative Oren-Nayar's excess at grazing angles.
             Bsdf::CookTorrance(c) if c.metalness() < 1.0 => Energy::NotConserving,

@@ -28,7 +28,7 @@ use glam::{Vec2, Vec3};
 const SHADOW_EPSILON: f32 = 1e-4;
 
 /// What the lights' samples at a hit need: its frame, BSDF and ray origin.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 struct Shading {
     /// Light the surface emits toward the camera.
     emitted: Rgb,

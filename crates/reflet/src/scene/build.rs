@@ -585,7 +585,8 @@ fn camera(c: &CameraDesc, s: &RenderSettings) -> Result<Camera> {
 
 /// Validates one material description with constant parameters and builds its reflectance model;
 /// errors name fields under `path` (a scene's `materials.NAME`, or `material` for one given inline).
-/// Textures and normal maps are refused: they need a scene to be read from (see [`build_in`]).
+/// Textures and normal maps are refused: they need a scene to be read from (see [`build_in`]); a
+/// measured material's file is read relative to the current folder.
 pub fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
     let mut constants = TextureContext::constants_only();
     if m.normal_map().is_some() {
@@ -750,6 +751,7 @@ fn template(path: &FieldPath, m: &MaterialDesc, tex: &mut TextureContext) -> Res
         MaterialDesc::Mirror { reflectance, .. } => {
             Template::Mirror { reflectance: albedo(tex, "reflectance", reflectance)? }
         }
+        MaterialDesc::Measured { file, .. } => Template::Measured(tex.measured(path, file)?),
         MaterialDesc::Glass { ior, transmittance, .. } => {
             if !(ior.is_finite() && *ior > 0.0 && *ior <= 10.0) {
                 return Err(BuildError::new(
@@ -1151,7 +1153,7 @@ mod tests {
 
     fn build(material: &str) -> Result<Bsdf, SceneError> {
         let scene = load_str("test.toml", &scene_with(material), SceneFormat::Toml, &Overrides::default())?;
-        Ok(scene.materials[0].bsdf)
+        Ok(scene.materials[0].bsdf.clone())
     }
 
     #[test]

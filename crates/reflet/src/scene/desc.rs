@@ -432,6 +432,14 @@ pub enum MaterialDesc {
         #[serde(default, deserialize_with = "normal_map_from_file_or_table", skip_serializing_if = "Option::is_none")]
         normal_map: Option<NormalMapDesc>,
     },
+    /// `type = "measured"`: a measured isotropic BRDF, a MERL `.binary` file.
+    Measured {
+        /// The file, relative to the scene file's folder.
+        file: String,
+        /// A tangent-space normal map.
+        #[serde(default, deserialize_with = "normal_map_from_file_or_table", skip_serializing_if = "Option::is_none")]
+        normal_map: Option<NormalMapDesc>,
+    },
     /// `type = "glass"`: a smooth dielectric, reflecting and refracting.
     Glass {
         /// Index of refraction (default 1.5).
@@ -458,6 +466,7 @@ impl MaterialDesc {
             | MaterialDesc::MetalRough { normal_map, .. }
             | MaterialDesc::RoughPlastic { normal_map, .. }
             | MaterialDesc::Mirror { normal_map, .. }
+            | MaterialDesc::Measured { normal_map, .. }
             | MaterialDesc::Glass { normal_map, .. } => normal_map.as_ref(),
         }
     }

@@ -6,6 +6,7 @@ pub mod desc;
 pub mod error;
 pub mod import;
 pub mod load;
+mod measured_file;
 mod texture_desc;
 mod textures;
 

@@ -65,6 +65,8 @@ pub(crate) struct TextureLoader {
     pub content: ContentHasher,
     /// Problems that did not stop the build.
     pub warnings: Vec<String>,
+    /// Measured materials' tables by their file.
+    measured: HashMap<PathBuf, crate::bsdf::Measured>,
 }
 
 /// The textures of the material being built: the loader with the origin of its file names, or
@@ -84,9 +86,10 @@ pub(crate) struct Bounds<'h> {
 }
 
 impl<'a, 'b> TextureContext<'a, 'b> {
-    /// A context that refuses textures.
+    /// A context that refuses textures (a measured material's file is read from the current folder).
     pub fn constants_only() -> TextureContext<'static, 'static> {
-        TextureContext { loader: None, origin: Origin::scene(Path::new(".")) }
+        let origin = Origin { dir: Path::new("."), dir_name: "the current folder", embedded: None, imported: false };
+        TextureContext { loader: None, origin }
     }
 
     /// Textures read by `loader`, their files resolved from `origin`.
@@ -181,6 +184,26 @@ impl<'a, 'b> TextureContext<'a, 'b> {
                 }))
             }
         }
+    }
+
+    /// A measured material's table, `file` relative to the origin's folder; a file named twice is read
+    /// once.
+    pub fn measured(&mut self, path: &FieldPath, file: &str) -> Result<crate::bsdf::Measured> {
+        if file.is_empty() {
+            return Err(BuildError::new(path.at("file"), "the file name is empty", "give a MERL .binary file's path"));
+        }
+        let origin = self.origin;
+        let full = origin.dir.join(file);
+        let Some(loader) = &mut self.loader else {
+            return super::measured_file::read(path, &full, file, origin.dir_name);
+        };
+        let key = full.canonicalize().unwrap_or_else(|_| full.clone());
+        if let Some(m) = loader.measured.get(&key) {
+            return Ok(m.clone());
+        }
+        let m = super::measured_file::read(path, &full, file, origin.dir_name)?;
+        loader.measured.insert(key, m.clone());
+        Ok(m)
     }
 
     /// A normal map; `None` when a mesh file's map has to be skipped (with a warning).

@@ -1,0 +1,41 @@
+//! Measured materials' files: a MERL `.binary` file named by `type = "measured"`, read once per scene
+//! with its size bounded before any byte is read.
+
+use super::error::{BuildError, FieldPath};
+use crate::bsdf::Measured;
+use crate::bsdf::measured::merl::FILE_BYTES;
+use std::io::Read;
+use std::path::Path;
+
+/// Reads and checks the MERL file `full` (named `file` in the scene, under the folder `dir_name`) and
+/// builds its sampling tables.
+pub(crate) fn read(path: &FieldPath, full: &Path, file: &str, dir_name: &str) -> Result<Measured, BuildError> {
+    let at = path.at("file");
+    let fail = |message: String, help: String| BuildError::new(at.clone(), format!("{file}: {message}"), help);
+    let meta = std::fs::metadata(full).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => fail(
+            "the file does not exist".into(),
+            format!("put the MERL .binary file at {}, or change the path (relative to {dir_name})", full.display()),
+        ),
+        _ => fail(format!("cannot read it: {e}"), "check the file's permissions".into()),
+    })?;
+    // A device or a pipe could be read forever; a file of the wrong size is not a MERL table.
+    if !meta.is_file() {
+        return Err(fail("it is not a regular file".into(), "give the path of a MERL .binary file".into()));
+    }
+    if meta.len() != FILE_BYTES as u64 {
+        return Err(fail(
+            format!(
+                "{} bytes, where a MERL file has exactly {FILE_BYTES} (3 int32 dimensions 90 × 90 × 180, then 3 × 1 458 000 doubles){}",
+                meta.len(),
+                if meta.len() < FILE_BYTES as u64 { ": it is truncated" } else { "" }
+            ),
+            "give a file of the MERL BRDF database, whole (a download or copy cut short is refused)".into(),
+        ));
+    }
+    let mut bytes = Vec::with_capacity(FILE_BYTES);
+    std::fs::File::open(full)
+        .and_then(|f| f.take(FILE_BYTES as u64 + 1).read_to_end(&mut bytes))
+        .map_err(|e| fail(format!("cannot read it: {e}"), "check the file's permissions".into()))?;
+    Measured::from_merl(file, &bytes).map_err(|e| fail(e.to_string_without_help(), e.help))
+}
