@@ -325,20 +325,20 @@ pub fn stats(scene: &Scene, report: &RenderReport, elapsed: Duration) -> String 
     let secs = elapsed.as_secs_f64().max(1e-9);
     measured_stats(scene)
         + &format!(
-        "stats: {} objects, {} meshes, {} triangles ({} with instances), {} BVH nodes, {} shape blocks, \
+            "stats: {} objects, {} meshes, {} triangles ({} with instances), {} BVH nodes, {} shape blocks, \
          built in {:.3} s, {:.1} MiB of geometry; {} rays traced in {:.3} s, {:.2} Mrays/s",
-        scene.objects.len(),
-        g.meshes,
-        g.triangles,
-        g.instanced_triangles,
-        g.bvh_nodes,
-        g.shape_blocks,
-        g.build_seconds,
-        g.bytes as f64 / (1024.0 * 1024.0),
-        report.rays,
-        secs,
-        report.rays as f64 / 1e6 / secs
-    )
+            scene.objects.len(),
+            g.meshes,
+            g.triangles,
+            g.instanced_triangles,
+            g.bvh_nodes,
+            g.shape_blocks,
+            g.build_seconds,
+            g.bytes as f64 / (1024.0 * 1024.0),
+            report.rays,
+            secs,
+            report.rays as f64 / 1e6 / secs
+        )
 }
 
 /// One line per measured material (its table and sampling tables' memory, the tables' build time),

@@ -69,7 +69,8 @@ fn slices_of_a_model_and_of_its_table_agree() {
     let dir = temp_dir("slice");
     let m = lambert_file(&dir);
     let lambert = r#"type = "lambert", reflectance = [0.8, 0.5, 0.2]"#;
-    let v = json(&reflet(&["brdf", "slice", "-m", lambert, "-m", m, "--resolution", "12", "--phi-d", "0", "--json"], &dir));
+    let v =
+        json(&reflet(&["brdf", "slice", "-m", lambert, "-m", m, "--resolution", "12", "--phi-d", "0", "--json"], &dir));
     let (a, b) = (v["materials"][0]["f"].as_array().unwrap(), v["materials"][1]["f"].as_array().unwrap());
     assert_eq!((a.len(), v["theta_h_deg"].as_array().unwrap().len()), (144, 12));
     for (x, y) in a.iter().zip(b) {
@@ -91,7 +92,20 @@ fn fit_prints_a_material_that_reads_back_and_writes_its_plots() {
     let dir = temp_dir("fit");
     let target = r#"type = "conductor", base_color = [0.9, 0.6, 0.4], roughness = 0.4"#;
     let v = json(&reflet(
-        &["brdf", "fit", "--target", target, "--model", "conductor", "--fix", "specular_color=[1, 1, 1]", "--grid", "16,12,12", "--json", "--no-plots"],
+        &[
+            "brdf",
+            "fit",
+            "--target",
+            target,
+            "--model",
+            "conductor",
+            "--fix",
+            "specular_color=[1, 1, 1]",
+            "--grid",
+            "16,12,12",
+            "--json",
+            "--no-plots",
+        ],
         &dir,
     ));
     assert_eq!(v["converged"], true, "{v}");
@@ -101,7 +115,10 @@ fn fit_prints_a_material_that_reads_back_and_writes_its_plots() {
     // The TOML line is a material the laboratory reads.
     ok(&reflet(&["brdf", "plot", "-m", line, "--json"], &dir));
     // The text report and the three overlays.
-    let text = ok(&reflet(&["brdf", "fit", "--target", target, "--model", "conductor", "--grid", "12,8,8", "-o", "gold"], &dir));
+    let text = ok(&reflet(
+        &["brdf", "fit", "--target", target, "--model", "conductor", "--grid", "12,8,8", "-o", "gold"],
+        &dir,
+    ));
     assert!(text.starts_with("fitted conductor to conductor"), "{text}");
     assert!(text.contains("albedo at θo = 75°"), "{text}");
     for k in ["lobes", "spheres", "slices"] {
@@ -114,7 +131,19 @@ fn fit_prints_a_material_that_reads_back_and_writes_its_plots() {
 fn a_fit_that_does_not_converge_says_so_and_fails() {
     let dir = temp_dir("fit-fail");
     let out = reflet(
-        &["brdf", "fit", "--target", r#"type = "plastic", shininess = 200"#, "--model", "rough-plastic", "--max-evaluations", "3", "--grid", "8,8,8", "--no-plots"],
+        &[
+            "brdf",
+            "fit",
+            "--target",
+            r#"type = "plastic", shininess = 200"#,
+            "--model",
+            "rough-plastic",
+            "--max-evaluations",
+            "3",
+            "--grid",
+            "8,8,8",
+            "--no-plots",
+        ],
         &dir,
     );
     assert_eq!(out.status.code(), Some(1));
@@ -140,7 +169,10 @@ fn render_stats_report_measured_materials() {
                  [[lights]]\ntype = \"point\"\nposition = [0, 3, -3]\nintensity = 10\n";
     std::fs::write(dir.join("s.toml"), scene).unwrap();
     let out = ok(&reflet(&["render", "s.toml", "-o", "s.png", "--stats", "--quiet"], &dir));
-    let line = out.lines().find(|l| l.starts_with("stats: measured material `m` (lambert.binary)")).unwrap_or_else(|| panic!("{out}"));
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("stats: measured material `m` (lambert.binary)"))
+        .unwrap_or_else(|| panic!("{out}"));
     assert!(line.contains("MiB") && line.contains("built in"), "{line}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

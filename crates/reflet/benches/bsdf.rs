@@ -54,7 +54,10 @@ fn models() -> Vec<(&'static str, Bsdf)> {
         ("rough-plastic", Bsdf::RoughPlastic(RoughPlastic::new(colour, 0.3, 1.5))),
         // Tables of analytic models, as a MERL file would give them: the cost of the lookup and of the
         // tabulated sampling, beside the models they came from.
-        ("measured (table of conductor gold)", measured(&Bsdf::Conductor(Conductor::new(Ggx::from_roughness(0.3), au, true)))),
+        (
+            "measured (table of conductor gold)",
+            measured(&Bsdf::Conductor(Conductor::new(Ggx::from_roughness(0.3), au, true))),
+        ),
         ("measured (table of rough-plastic)", measured(&Bsdf::RoughPlastic(RoughPlastic::new(colour, 0.3, 1.5)))),
     ]
 }

@@ -16,9 +16,11 @@ use reflet::scene::load::inline_material;
 use std::sync::atomic::AtomicBool;
 
 fn target() -> Bsdf {
-    let (_, model) =
-        inline_material("m", r#"type = "metal-rough", base_color = [0.95, 0.7, 0.35], metallic = 0.9, roughness = 0.45"#)
-            .unwrap();
+    let (_, model) = inline_material(
+        "m",
+        r#"type = "metal-rough", base_color = [0.95, 0.7, 0.35], metallic = 0.9, roughness = 0.45"#,
+    )
+    .unwrap();
     let bytes = merl::merl_bytes(|wo, wi| {
         let v = |a: [f64; 3]| Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32).normalize();
         let c = model.eval(v(wo), v(wi));

@@ -54,12 +54,24 @@ fn a_merl_file_in_a_scene_reproduces_its_model() {
         let model = analytic(body);
         write_merl(&dir.join(format!("{name}.binary")), &model);
         let text = scene_with(&format!("type = \"measured\"\nfile = \"{name}.binary\""));
-        let scene = load_str_in("t.toml", &text, SceneFormat::Toml, &dir, &Overrides::default()).unwrap();
+        let scene = load_str_in("t.toml", &text, SceneFormat::Toml, &Overrides::default(), &dir).unwrap();
         let Bsdf::Measured(m) = &scene.materials[0].bsdf else { panic!("not measured: {:?}", scene.materials[0].bsdf) };
         assert_eq!(m.name(), format!("{name}.binary"));
         let mut worst = 0.0f32;
-        for (to, po, ti, pi) in [(10.0f32, 0.0f32, 20.0f32, 180.0f32), (45.0, 30.0, 45.0, 210.0), (60.0, 0.0, 30.0, 90.0), (5.0, 0.0, 70.0, 300.0), (75.0, 10.0, 70.0, 185.0)] {
-            let d = |t: f32, p: f32| Vec3::new(t.to_radians().sin() * p.to_radians().cos(), t.to_radians().sin() * p.to_radians().sin(), t.to_radians().cos());
+        for (to, po, ti, pi) in [
+            (10.0f32, 0.0f32, 20.0f32, 180.0f32),
+            (45.0, 30.0, 45.0, 210.0),
+            (60.0, 0.0, 30.0, 90.0),
+            (5.0, 0.0, 70.0, 300.0),
+            (75.0, 10.0, 70.0, 185.0),
+        ] {
+            let d = |t: f32, p: f32| {
+                Vec3::new(
+                    t.to_radians().sin() * p.to_radians().cos(),
+                    t.to_radians().sin() * p.to_radians().sin(),
+                    t.to_radians().cos(),
+                )
+            };
             let (wo, wi) = (d(to, po), d(ti, pi));
             let peak = model.eval(wo, Vec3::new(-wo.x, -wo.y, wo.z)).max_element();
             worst = worst.max((m.eval(wo, wi) - model.eval(wo, wi)).abs().max_element() / peak);
@@ -75,8 +87,25 @@ fn damaged_files_are_refused_with_the_reason() {
     let good = merl_bytes(|_, _| [0.1, 0.1, 0.1]);
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
         ("truncated", good[..good.len() - 1000].to_vec(), "34991012 bytes, where a MERL file has exactly 34992012"),
-        ("dims", { let mut b = good.clone(); b[4..8].copy_from_slice(&45i32.to_le_bytes()); b }, "dimensions [90, 45, 180]"),
-        ("nan", { let mut b = good.clone(); let at = 12 + 8 * 777; b[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes()); b }, "byte 6228: the red value of entry (θh 0, θd 4, φd 57)"),
+        (
+            "dims",
+            {
+                let mut b = good.clone();
+                b[4..8].copy_from_slice(&45i32.to_le_bytes());
+                b
+            },
+            "dimensions [90, 45, 180]",
+        ),
+        (
+            "nan",
+            {
+                let mut b = good.clone();
+                let at = 12 + 8 * 777;
+                b[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes());
+                b
+            },
+            "byte 6228: the red value of entry (θh 0, θd 4, φd 57)",
+        ),
     ];
     for (name, bytes, expect) in cases {
         std::fs::write(dir.join(format!("{name}.binary")), bytes).unwrap();
@@ -84,11 +113,19 @@ fn damaged_files_are_refused_with_the_reason() {
         std::fs::write(&scene, scene_with(&format!("type = \"measured\"\nfile = \"{name}.binary\""))).unwrap();
         let e = load_file(&scene, &Overrides::default()).unwrap_err().to_string();
         assert!(e.contains(expect) && e.contains(&format!("{name}.binary")), "{name}: {e}");
-        assert!(e.contains(":7:"), "{name}: the error names the `file` line: {e}");
+        assert!(e.contains(".toml:6:8: materials.m.file: "), "{name}: the error points at the `file` value: {e}");
     }
-    let e = load_str_in("t.toml", &scene_with("type = \"measured\"\nfile = \"absent.binary\""), SceneFormat::Toml, &dir, &Overrides::default()).unwrap_err();
+    let e = load_str_in(
+        "t.toml",
+        &scene_with("type = \"measured\"\nfile = \"absent.binary\""),
+        SceneFormat::Toml,
+        &Overrides::default(),
+        &dir,
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("absent.binary: the file does not exist"), "{e}");
-    let e = load_str("t.toml", &scene_with("type = \"measured\""), SceneFormat::Toml, &Overrides::default()).unwrap_err();
+    let e =
+        load_str("t.toml", &scene_with("type = \"measured\""), SceneFormat::Toml, &Overrides::default()).unwrap_err();
     assert!(e.to_string().contains("missing field `file`"), "{e}");
 }
 
@@ -98,7 +135,10 @@ fn damaged_files_are_refused_with_the_reason() {
 #[test]
 fn a_measured_white_material_nearly_vanishes_in_the_furnace() {
     let dir = temp_dir("furnace");
-    write_merl(&dir.join("eon.binary"), &analytic(r#"type = "oren-nayar", model = "eon", reflectance = 1, roughness = 1"#));
+    write_merl(
+        &dir.join("eon.binary"),
+        &analytic(r#"type = "oren-nayar", model = "eon", reflectance = 1, roughness = 1"#),
+    );
     let text = r#"
 [render]
 width = 10
@@ -119,7 +159,7 @@ material = "m"
 type = "environment"
 radiance = 1
 "#;
-    let scene = load_str_in("f.toml", text, SceneFormat::Toml, &dir, &Overrides::default()).unwrap();
+    let scene = load_str_in("f.toml", text, SceneFormat::Toml, &Overrides::default(), &dir).unwrap();
     let mut film = Film::new(scene.settings.width, scene.settings.height);
     render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
     let pixels = film.linear_pixels();

@@ -165,6 +165,17 @@ fn model_body(model: &str, fixes: &[String]) -> Result<(String, Vec<String>), Fa
     } else {
         format!("type = {}", toml_string(trimmed))
     };
+    // A conductor needs a Fresnel description; without one the fit takes F82-tint's colours.
+    let keys: Vec<String> = super::split_top_level(&body)
+        .into_iter()
+        .filter_map(|p| p.split('=').next().map(|k| k.trim().to_owned()))
+        .collect();
+    let is_conductor = super::split_top_level(&body).iter().any(|p| {
+        p.split_once('=').is_some_and(|(k, v)| k.trim() == "type" && v.trim().trim_matches(['"', '\'']) == "conductor")
+    });
+    if is_conductor && !["metal", "eta", "k", "base_color"].iter().any(|k| keys.iter().any(|x| x == k)) {
+        body += ", base_color = 0.5";
+    }
     let mut names = Vec::new();
     for f in fixes {
         let Some((name, value)) = f.split_once('=') else {
@@ -172,8 +183,10 @@ fn model_body(model: &str, fixes: &[String]) -> Result<(String, Vec<String>), Fa
         };
         let name = name.trim();
         // A fixed value replaces the model's own.
-        let kept: Vec<&str> =
-            super::split_top_level(&body).into_iter().filter(|p| p.split('=').next().map(str::trim) != Some(name)).collect();
+        let kept: Vec<&str> = super::split_top_level(&body)
+            .into_iter()
+            .filter(|p| p.split('=').next().map(str::trim) != Some(name))
+            .collect();
         body = kept.join(",");
         body = format!("{body}, {name} = {}", value.trim());
         names.push(name.to_owned());
@@ -200,14 +213,14 @@ fn report(target: &LabMaterial, o: &FitOutcome, line: &str, s: &FitSettings) {
     let cell = |v: &[f64]| {
         if v.len() == 1 { format!("{:.4}", v[0]) } else { format!("[{:.4}, {:.4}, {:.4}]", v[0], v[1], v[2]) }
     };
-    say(&format!("  {:<16} {:<28} {:<28}", "parameter", "start", "fitted"));
+    say(format!("  {:<16} {:<28} {}", "parameter", "start", "fitted").trim_end());
     for p in &o.params {
         say(&format!(
-            "  {:<16} {:<28} {:<28}{}",
+            "  {:<16} {:<28} {}{}",
             p.name,
             cell(&p.start),
             cell(&p.value),
-            if p.at_bound { " (at its bound)" } else { "" }
+            if p.at_bound { "  (at its bound)" } else { "" }
         ));
     }
     say(&format!(
@@ -287,11 +300,11 @@ mod tests {
 
     #[test]
     fn fixes_replace_the_models_values() {
-        let (body, names) = model_body("conductor", &["roughness=0.3".into()]).unwrap();
-        assert_eq!(body, "type = \"conductor\", roughness = 0.3");
+        let (body, names) = model_body("conductor", &["roughness=0.3".into()]).ok().unwrap();
+        assert_eq!(body, "type = \"conductor\", base_color = 0.5, roughness = 0.3");
         assert_eq!(names, ["roughness"]);
         let (body, _) =
-            model_body(r#"type = "cook-torrance", metalness = 0.2"#, &["metalness = 1".into()]).unwrap();
+            model_body(r#"type = "cook-torrance", metalness = 0.2"#, &["metalness = 1".into()]).ok().unwrap();
         assert_eq!(body, r#"type = "cook-torrance", metalness = 1"#);
         assert!(model_body("lambert", &["roughness".into()]).is_err());
         assert_eq!(parse_grid("8, 9,10").ok(), Some([8, 9, 10]));

@@ -102,7 +102,14 @@ pub fn slice_of(bsdf: &Bsdf, n: usize, axis: Axis, phi_d: f32) -> Vec<Option<Vec
 }
 
 /// The slices of `materials`.
-pub fn compute(materials: &[LabMaterial], n: usize, axis: Axis, phi_d_deg: f32, decades: u32, channel: Channel) -> Slices {
+pub fn compute(
+    materials: &[LabMaterial],
+    n: usize,
+    axis: Axis,
+    phi_d_deg: f32,
+    decades: u32,
+    channel: Channel,
+) -> Slices {
     let slices = materials
         .iter()
         .map(|m| Slice {
@@ -129,11 +136,7 @@ pub fn run(args: SliceArgs) -> Result<(), Failure> {
         let (w, h) = slices.size();
         chart::write_figure(&slices, o, (w, h))?;
         if !args.data.to_stdout() {
-            say(&format!(
-                "{}: θh × θd slices of {} at φd = {phi_d}°",
-                o.display(),
-                super::lobe::names(&materials)
-            ));
+            say(&format!("{}: θh × θd slices of {} at φd = {phi_d}°", o.display(), super::lobe::names(&materials)));
         }
     }
     Ok(())
@@ -159,7 +162,8 @@ fn to_csv(s: &Slices) -> Csv {
     let a = angles(s.n, s.axis);
     for m in &s.slices {
         for (f, (th, td)) in m.f.iter().zip(&a) {
-            let mut row = vec![m.label.clone(), th.to_degrees().to_string(), td.to_degrees().to_string(), s.phi_d.to_string()];
+            let mut row =
+                vec![m.label.clone(), th.to_degrees().to_string(), td.to_degrees().to_string(), s.phi_d.to_string()];
             match f {
                 Some(f) => row.extend(rgb_fields(*f)),
                 None => row.extend(["".to_owned(), "".to_owned(), "".to_owned()]),
@@ -206,16 +210,20 @@ impl Slices {
         (LEFT + k * PANEL + (k - 1) * GAP + BAR, TOP + PANEL + BOTTOM)
     }
 
-    /// The largest value shown, and the scale's bottom.
+    /// The top of the colour scale — the decade above the 99.5th percentile of the values shown, so that
+    /// the few cells where f grows without bound at grazing angles do not wash the picture out — and its
+    /// bottom.
     fn range(&self) -> (f32, f32) {
-        let max = self
+        let mut v: Vec<f32> = self
             .slices
             .iter()
             .flat_map(|s| s.f.iter().flatten())
             .map(|&f| self.channel.of(f))
-            .filter(|v| v.is_finite())
-            .fold(0.0f32, f32::max);
-        let top = if max > 0.0 { 10f32.powf(max.log10().ceil()) } else { 1.0 };
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .collect();
+        v.sort_by(f32::total_cmp);
+        let high = v.get((v.len() as f32 * 0.995) as usize).or(v.last()).copied().unwrap_or(0.0);
+        let top = if high > 0.0 { 10f32.powf(high.log10().ceil()) } else { 1.0 };
         (top, top / 10f32.powi(self.decades as i32))
     }
 }
@@ -245,12 +253,8 @@ impl Figure for Slices {
                 let b = ((x0 + (i + 1) as f32 * cell).ceil() as i32, (y0 - j as f32 * cell).ceil() as i32);
                 root.draw(&Rectangle::new([a, b], colour.filled())).map_err(err)?;
             }
-            root.draw(&Text::new(
-                chart_label(&s.label, 40),
-                (x0 as i32, (TOP - 20) as i32),
-                text(14.0),
-            ))
-            .map_err(err)?;
+            root.draw(&Text::new(chart_label(&s.label, 40), (x0 as i32, (TOP - 20) as i32), text(14.0)))
+                .map_err(err)?;
             // Ticks every 30° (positions of the √ axis where it is one).
             for deg in [0.0f32, 30.0, 60.0, 90.0] {
                 let along = match self.axis {

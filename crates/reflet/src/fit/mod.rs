@@ -517,7 +517,13 @@ mod tests {
                 other => panic!("{what}: {} is {other}", p.name),
             };
             for (got, want) in p.value.iter().zip(&want) {
-                assert!((got - want).abs() <= 0.02 * want.abs(), "{what}: {} = {:?}, truth {want:?} ({})", p.name, p.value, o.stopped);
+                assert!(
+                    (got - want).abs() <= 0.02 * want.abs(),
+                    "{what}: {} = {:?}, truth {want:?} ({})",
+                    p.name,
+                    p.value,
+                    o.stopped
+                );
             }
         }
     }
@@ -589,7 +595,8 @@ mod tests {
     /// A measured table of a model, fitted back: the table's interpolation error moves the answer little.
     #[test]
     fn a_measured_table_is_fitted_back_to_its_model() {
-        let truth = r#"type = "conductor", base_color = [0.9, 0.6, 0.4], specular_color = [0.95, 0.85, 0.7], roughness = 0.35"#;
+        let truth =
+            r#"type = "conductor", base_color = [0.9, 0.6, 0.4], specular_color = [0.95, 0.85, 0.7], roughness = 0.35"#;
         let (truth_desc, model) = inline_material("truth", truth).unwrap();
         let target = Bsdf::Measured(Measured::new("table", HalfDiffTable::from_bsdf(&model)));
         let o = run(&target, r#"type = "conductor", base_color = 0.5"#, &[], &quick());
@@ -599,7 +606,9 @@ mod tests {
 
     #[test]
     fn the_toml_line_reads_back() {
-        let (desc, _) = inline_material("m", r#"type = "conductor", base_color = [0.912345, 0.5, 0.25], roughness = 0.333333"#).unwrap();
+        let (desc, _) =
+            inline_material("m", r#"type = "conductor", base_color = [0.912345, 0.5, 0.25], roughness = 0.333333"#)
+                .unwrap();
         let line = toml_line(&desc);
         assert!(line.starts_with("type = \"conductor\", ") && line.contains("roughness = 0.3333"), "{line}");
         let (back, _) = inline_material("line", &line).unwrap();

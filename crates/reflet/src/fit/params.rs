@@ -50,7 +50,8 @@ impl Param {
 
     /// An unbounded y whose value is `x` (clamped 2 % of the range inside the bounds).
     pub fn unbounded(&self, x: f64) -> f64 {
-        let (lo, hi, x) = if self.log { (self.lo.ln(), self.hi.ln(), x.max(1e-30).ln()) } else { (self.lo, self.hi, x) };
+        let (lo, hi, x) =
+            if self.log { (self.lo.ln(), self.hi.ln(), x.max(1e-30).ln()) } else { (self.lo, self.hi, x) };
         let s = ((x - lo) / (hi - lo)).clamp(0.02, 0.98);
         (2.0 * s - 1.0).asin()
     }
@@ -219,7 +220,10 @@ mod tests {
             let fixed: Vec<String> = fixed.iter().map(|s| s.to_string()).collect();
             free_params(&desc(b), &fixed).unwrap().into_iter().map(|p| p.name).collect()
         };
-        assert_eq!(names(r#"type = "conductor", base_color = 0.5"#, &[]), ["base_color", "specular_color", "roughness"]);
+        assert_eq!(
+            names(r#"type = "conductor", base_color = 0.5"#, &[]),
+            ["base_color", "specular_color", "roughness"]
+        );
         assert_eq!(names(r#"type = "conductor", metal = "gold""#, &[]), ["roughness"]);
         assert_eq!(
             names(r#"type = "conductor", metal = "gold", roughness_u = 0.2, roughness_v = 0.4"#, &[]),

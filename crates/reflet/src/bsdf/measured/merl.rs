@@ -70,7 +70,8 @@ pub fn parse(bytes: &[u8]) -> Result<HalfDiffTable, MerlError> {
             NOT_MERL,
         ));
     }
-    let dims: Vec<i32> = bytes[..HEADER_BYTES].chunks_exact(4).map(|c| i32::from_le_bytes(c.try_into().unwrap())).collect();
+    let dims: Vec<i32> =
+        bytes[..HEADER_BYTES].chunks_exact(4).map(|c| i32::from_le_bytes(c.try_into().unwrap())).collect();
     if dims != DIMENSIONS {
         return Err(error(
             Some(0),

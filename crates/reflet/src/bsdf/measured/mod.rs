@@ -72,7 +72,14 @@ impl Measured {
         let content = u64::from(hash.finalize()) | ((table.entries_with_data() as u64) << 32);
         let albedo_at_normal = albedo_at_normal(&table);
         Measured {
-            data: Arc::new(MeasuredData { name: name.into(), table, sampler, content, build_seconds, albedo_at_normal }),
+            data: Arc::new(MeasuredData {
+                name: name.into(),
+                table,
+                sampler,
+                content,
+                build_seconds,
+                albedo_at_normal,
+            }),
         }
     }
 
@@ -174,8 +181,14 @@ mod tests {
         vec![
             ("lambert", Bsdf::Lambert(Lambert { reflectance: colour })),
             ("eon r=1", Bsdf::Eon(Eon { reflectance: Rgb::ONE, roughness: 1.0 })),
-            ("conductor r=0.5", Bsdf::Conductor(Conductor::new(Ggx::from_roughness(0.5), Fresnel::Schlick(colour), true))),
-            ("conductor r=0.15", Bsdf::Conductor(Conductor::new(Ggx::from_roughness(0.15), Fresnel::Schlick(Rgb::ONE), false))),
+            (
+                "conductor r=0.5",
+                Bsdf::Conductor(Conductor::new(Ggx::from_roughness(0.5), Fresnel::Schlick(colour), true)),
+            ),
+            (
+                "conductor r=0.15",
+                Bsdf::Conductor(Conductor::new(Ggx::from_roughness(0.15), Fresnel::Schlick(Rgb::ONE), false)),
+            ),
             (
                 "plastic s=64",
                 Bsdf::Plastic(Plastic {
@@ -196,7 +209,8 @@ mod tests {
             .iter()
             .map(|(name, b)| Case::new(format!("measured({name})"), Bsdf::Measured(measured_of(name, b))))
             .collect();
-        let report = validate::run(&cases, &Config { chi2_samples: 60_000, albedo_samples: 20_000, ..Config::default() });
+        let report =
+            validate::run(&cases, &Config { chi2_samples: 60_000, albedo_samples: 20_000, ..Config::default() });
         let failures: Vec<String> =
             report.failures().map(|r| format!("{} {:?} θo={:?}: {}", r.case, r.check, r.theta_o, r.detail)).collect();
         assert!(failures.is_empty(), "{}", failures.join("\n"));
@@ -230,7 +244,8 @@ mod tests {
             for i in 0..2000u64 {
                 let (_, u) = super::super::random_triple(3, 2 * i);
                 let (_, v) = super::super::random_triple(3, 2 * i + 1);
-                let (wo, wi) = (crate::math::square_to_cosine_hemisphere(u), crate::math::square_to_cosine_hemisphere(v));
+                let (wo, wi) =
+                    (crate::math::square_to_cosine_hemisphere(u), crate::math::square_to_cosine_hemisphere(v));
                 if wo.z < 0.17 || wi.z < 0.17 {
                     continue;
                 }

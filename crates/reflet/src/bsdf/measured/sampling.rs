@@ -128,7 +128,7 @@ impl HalfVectorSampler {
         let defensive = DEFENSIVE * cosine_hemisphere_pdf(wi.z);
         let sum = wo + wi;
         let len = sum.length();
-        if !(len > 1e-6) {
+        if len.is_nan() || len <= 1e-6 {
             return defensive;
         }
         let h = sum / len;
@@ -138,7 +138,7 @@ impl HalfVectorSampler {
         let theta_h = sin_h.atan2(h.z);
         let u = (theta_h / FRAC_PI_2).sqrt();
         let jacobian = 2.0 * PI * PI * u * sin_h * 4.0 * wo.dot(h);
-        if !(jacobian > 0.0) {
+        if jacobian.is_nan() || jacobian <= 0.0 {
             return defensive;
         }
         let at = Vec2::new((hy.atan2(hx) / PI).clamp(0.0, 1.0), u.min(1.0));

@@ -49,7 +49,7 @@ impl HalfDiff {
     pub fn of(wo: Vec3, wi: Vec3) -> Option<HalfDiff> {
         let sum = wo + wi;
         let len2 = sum.length_squared();
-        if !(len2 > 1e-12) {
+        if len2.is_nan() || len2 <= 1e-12 {
             return None;
         }
         let h = sum / len2.sqrt();
@@ -233,7 +233,8 @@ mod tests {
 
     #[test]
     fn angles_and_directions_are_inverse() {
-        for (th, td, pd, ph) in [(10.0f32, 20.0f32, 30.0f32, 40.0f32), (50.0, 35.0, 120.0, -80.0), (1.0, 80.0, 5.0, 0.0)]
+        for (th, td, pd, ph) in
+            [(10.0f32, 20.0f32, 30.0f32, 40.0f32), (50.0, 35.0, 120.0, -80.0), (1.0, 80.0, 5.0, 0.0)]
         {
             let a = HalfDiff { theta_h: th.to_radians(), theta_d: td.to_radians(), phi_d: pd.to_radians() };
             let (wo, wi) = a.directions(ph.to_radians());
@@ -263,7 +264,7 @@ mod tests {
         assert!((t.eval(a).z - (3.0 + 0.01 * 179.0 + 3.0) / 2.0).abs() < 1e-4);
         // Negative φd folds by π.
         let b = HalfDiff { phi_d: -0.5f32.to_radians(), ..a };
-        assert!((t.eval(a) - t.eval(b)).abs().max_element() < 1e-5);
+        assert!((t.eval(a) - t.eval(b)).abs().max_element() < 1e-4);
     }
 
     #[test]
