@@ -149,7 +149,7 @@ impl Material {
         {
             let mut rw = out.readwrite();
             let slice = rw.as_slice_mut().expect("a new array is contiguous");
-            let bsdf = self.lab.bsdf;
+            let bsdf = self.lab.bsdf.clone();
             py.detach(|| eval_into(&bsdf, &vo.data, &vi.data, slice));
         }
         Ok(out.into_any())
@@ -166,7 +166,7 @@ impl Material {
         {
             let mut rw = out.readwrite();
             let slice = rw.as_slice_mut().expect("a new array is contiguous");
-            let bsdf = self.lab.bsdf;
+            let bsdf = self.lab.bsdf.clone();
             let (wo, wi) = (&vo.data, &vi.data);
             py.detach(|| {
                 slice.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
@@ -212,7 +212,7 @@ impl Material {
                 b.as_slice_mut().expect("contiguous"),
                 c.as_slice_mut().expect("contiguous"),
             );
-            let bsdf = self.lab.bsdf;
+            let bsdf = self.lab.bsdf.clone();
             let (wo, u) = (&vo.data, &vu.data);
             py.detach(|| {
                 wi_s.par_chunks_mut(3 * CHUNK)
@@ -245,7 +245,7 @@ impl Material {
         if samples < 2 {
             return Err(PyValueError::new_err("samples: give at least 2 samples per angle"));
         }
-        let bsdf = self.lab.bsdf;
+        let bsdf = self.lab.bsdf.clone();
         let estimates = py.detach(|| {
             theta_o.par_iter().map(|&t| bsdf.albedo(reflet_direction(t as f32), samples, seed)).collect::<Vec<_>>()
         });

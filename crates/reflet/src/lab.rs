@@ -67,7 +67,7 @@ impl LabMaterial {
 /// The furnace's version of a material: every reflectance and F0 set to 1, conductors given F = 1;
 /// Phong plastic keeps its diffuse-to-specular ratio with kd + ks = 1 (its white is not kd = ks = 1,
 /// which reflects up to twice what it receives by construction). Roughness and the other parameters
-/// stay.
+/// stay; a measured material stays as it is.
 pub fn white_parameters(desc: &MaterialDesc) -> MaterialDesc {
     let one = ColourDesc::constant([1.0; 3]);
     let mut w = desc.clone();
@@ -96,6 +96,8 @@ pub fn white_parameters(desc: &MaterialDesc) -> MaterialDesc {
         MaterialDesc::RoughPlastic { diffuse, .. } => *diffuse = one,
         MaterialDesc::Mirror { reflectance, .. } => *reflectance = one,
         MaterialDesc::Glass { transmittance, .. } => *transmittance = one,
+        // Data, not parameters: the same table.
+        MaterialDesc::Measured { .. } => {}
     }
     w
 }
@@ -143,7 +145,7 @@ pub fn inline_label(body: &str) -> String {
 }
 
 /// `a = 1, b = [1, 2], c = "x, y"` → the three pairs: commas outside brackets and quotes.
-fn split_top_level(s: &str) -> Vec<&str> {
+pub fn split_top_level(s: &str) -> Vec<&str> {
     let (mut depth, mut quote, mut start, mut out) = (0i32, None, 0, Vec::new());
     for (i, c) in s.char_indices() {
         match (quote, c) {
@@ -175,9 +177,9 @@ pub fn check_cases(materials: &[LabMaterial]) -> (Vec<Case>, Vec<String>) {
             notes.push(format!("{}: {why}", m.label));
         }
         let mark = |c: Case| if edge.is_some() { c.edge() } else { c };
-        cases.push(mark(Case::new(m.label.clone(), m.bsdf)));
+        cases.push(mark(Case::new(m.label.clone(), m.bsdf.clone())));
         if m.white != m.bsdf {
-            cases.push(mark(Case::new(format!("{} [white]", m.label), m.white).white()));
+            cases.push(mark(Case::new(format!("{} [white]", m.label), m.white.clone()).white()));
         } else if let Some(last) = cases.last_mut() {
             last.white = true;
         }

@@ -26,6 +26,7 @@ pub mod checkpoint;
 pub mod color;
 pub mod distribution;
 pub mod film;
+pub mod fit;
 pub mod geometry;
 pub mod integrator;
 pub mod io;

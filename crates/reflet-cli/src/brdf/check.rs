@@ -84,7 +84,12 @@ pub fn run(args: CheckArgs) -> Result<(), Failure> {
     let materials = args.materials.load()?;
     let lab: Vec<lab::LabMaterial> = materials
         .iter()
-        .map(|m| lab::LabMaterial { label: m.label.clone(), desc: m.desc.clone(), bsdf: m.bsdf, white: m.white })
+        .map(|m| lab::LabMaterial {
+            label: m.label.clone(),
+            desc: m.desc.clone(),
+            bsdf: m.bsdf.clone(),
+            white: m.white.clone(),
+        })
         .collect();
     let (cases, notes) = lab::check_cases(&lab);
     let config = Config { dump_dir: args.dump.clone(), ..lab::check_config(args.samples, args.seed) };
