@@ -9,7 +9,7 @@ use reflet::integrator::aov::Aov;
 use reflet::io::FileId;
 use reflet::render::{RenderReport, render, render_with_aovs};
 use reflet::resources::{MemoryBudget, MemoryEstimate};
-use reflet::scene::{LoadOptions, Overrides, SceneFormat, load_file_with, load_str};
+use reflet::scene::{LoadOptions, Overrides, SceneFormat, load_str};
 use reflet::{Film, Scene};
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
@@ -20,8 +20,10 @@ use std::time::{Duration, Instant};
 /// Arguments of `reflet render`.
 #[derive(Args)]
 pub struct RenderArgs {
-    /// The scene file (.toml or .json); without one, the seed's Figure 1.
+    /// The scene file (.toml, .json, or Mitsuba 3 .xml); without one, the seed's Figure 1.
     scene: Option<PathBuf>,
+    #[command(flatten)]
+    mitsuba: crate::scene_args::MitsubaArgs,
     /// Output image: .png (8-bit) or .exr (linear float). Default: the scene's name with .png.
     #[arg(short, long)]
     output: Option<PathBuf>,
@@ -67,10 +69,6 @@ pub struct RenderArgs {
     /// Print geometry and ray statistics: triangles, BVH nodes, build time, memory, rays, Mrays/s.
     #[arg(long)]
     stats: bool,
-    /// Let the scene read files outside its folder (absolute paths, `..` beyond it, links leading out).
-    /// By default every file a scene names must lie inside the scene file's folder.
-    #[arg(long)]
-    allow_outside: bool,
 }
 
 /// How often checkpoints are saved when `--checkpoint-every` is not given.
@@ -84,7 +82,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let time_limit = args.time_limit.as_deref().map(|t| duration("--time-limit", t)).transpose()?;
     let checkpoint_every = args.checkpoint_every.as_deref().map(|t| duration("--checkpoint-every", t)).transpose()?;
     let max_memory = args.max_memory.as_deref().map(|m| size("--max-memory", m)).transpose()?;
-    let aovs = args.aov.as_deref().map(parse_aovs).transpose()?.unwrap_or_default();
+    let mut aovs = args.aov.as_deref().map(parse_aovs).transpose()?.unwrap_or_default();
     let checkpoint_path = args.checkpoint.clone().or_else(|| args.resume.clone());
     if checkpoint_every.is_some() && checkpoint_path.is_none() {
         return Err(Failure::Input(
@@ -105,16 +103,19 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let budget = MemoryBudget::for_process(max_memory);
     let options = LoadOptions {
         overrides,
-        allow_outside: args.allow_outside,
+        allow_outside: args.mitsuba.allow_outside,
         memory_limit: budget.limit().map(|(m, s)| (m, s.to_owned())),
         cancel: Some(interrupt::shared_flag()),
     };
     let (scene, default_name, scene_name) = match &args.scene {
-        Some(path) => (
-            load_file_with(path, &options)?,
-            path.file_stem().map_or_else(|| "render".into(), |s| s.to_os_string()),
-            path.display().to_string(),
-        ),
+        Some(path) => {
+            let (scene, scene_aovs) = crate::scene_args::load(path, &options, &args.mitsuba)?;
+            // The AOVs a Mitsuba scene's `aov` integrator names, unless --aov says which.
+            if args.aov.is_none() && !scene_aovs.is_empty() {
+                aovs = parse_aovs(&scene_aovs.join(","))?;
+            }
+            (scene, path.file_stem().map_or_else(|| "render".into(), |s| s.to_os_string()), path.display().to_string())
+        }
         None => {
             let (name, text) = seed::SEED_SCENES[0];
             let scene_name = format!("<built-in {name}>");
