@@ -1,9 +1,11 @@
-//! `reflet`: render scenes, reproduce the seed report's figures, validate scene files, and study BRDFs.
+//! `reflet`: render scenes, reproduce the seed report's figures, validate scene files, study BRDFs, and
+//! edit materials live in the browser.
 
 mod brdf;
 mod figures;
 mod interrupt;
 mod render_cmd;
+mod serve_cmd;
 mod sky_cmd;
 
 use clap::{Parser, Subcommand};
@@ -40,6 +42,8 @@ enum Command {
         #[command(subcommand)]
         command: brdf::BrdfCommand,
     },
+    /// A live material editor and BRDF explorer in the browser (no scene: the seed's Figure 4).
+    Serve(serve_cmd::ServeArgs),
 }
 
 /// Refuses an output path whose folder does not exist, before any work.
@@ -80,6 +84,7 @@ fn main() -> ExitCode {
         Command::Check { scene } => check(&scene),
         Command::Sky(args) => sky_cmd::run(args),
         Command::Brdf { command } => brdf::run(command),
+        Command::Serve(args) => serve_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

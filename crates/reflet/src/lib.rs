@@ -26,6 +26,7 @@ pub mod distribution;
 pub mod film;
 pub mod geometry;
 pub mod integrator;
+pub mod lab;
 pub mod light;
 pub mod material;
 pub mod math;

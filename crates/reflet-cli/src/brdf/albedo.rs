@@ -4,13 +4,13 @@
 //! model and at most 1 for an energy-conserving one.
 
 use super::chart::{self, Figure, err, text};
-use super::{Channel, Csv, DataArgs, LabMaterial, MaterialArgs, check_image_path, direction, rgb_fields, rgb_json};
+use super::{Channel, Csv, DataArgs, LabMaterial, MaterialArgs, check_image_path, rgb_fields, rgb_json};
 use crate::{Failure, say};
 use clap::Args;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use rayon::prelude::*;
 use reflet::bsdf::{AlbedoEstimate, Bsdf, Energy};
+use reflet::lab::{self, energy_name};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -60,21 +60,6 @@ struct AlbedoPlot {
     samples: u32,
 }
 
-pub fn energy_name(e: Energy) -> &'static str {
-    match e {
-        Energy::Preserving => "preserving",
-        Energy::Conserving => "conserving",
-        Energy::NotConserving => "not conserving",
-    }
-}
-
-/// The θo grid: multiples of `step` below 90°, then 89.5°.
-fn grid(step: f32) -> Vec<f32> {
-    let mut t: Vec<f32> = (0..).map(|k| k as f32 * step).take_while(|&t| t < 89.5 - 1e-3).collect();
-    t.push(89.5);
-    t
-}
-
 pub fn run(args: AlbedoArgs) -> Result<(), Failure> {
     if !(args.step.is_finite() && args.step >= 0.1 && args.step <= 45.0) {
         return Err(Failure::Input(format!("--step {}: give a spacing in [0.1, 45] degrees", args.step)));
@@ -86,7 +71,7 @@ pub fn run(args: AlbedoArgs) -> Result<(), Failure> {
     }
     args.data.check()?;
     let materials = args.materials.load()?;
-    let theta_o = grid(args.step);
+    let theta_o = lab::albedo_grid(args.step);
     let series = measure(&materials, &theta_o, args.samples, args.seed);
     let plot = AlbedoPlot { theta_o, series, channel: args.channel, samples: args.samples };
     args.data.write(|| to_json(&plot, args.seed), || to_csv(&plot))?;
@@ -105,9 +90,7 @@ pub fn run(args: AlbedoArgs) -> Result<(), Failure> {
 }
 
 fn measure(materials: &[LabMaterial], theta_o: &[f32], samples: u32, seed: u64) -> Vec<Series> {
-    let estimate = |b: &Bsdf| -> Vec<AlbedoEstimate> {
-        theta_o.par_iter().map(|&t| b.albedo(direction(t, 0.0), samples, seed)).collect()
-    };
+    let estimate = |b: &Bsdf| lab::albedo_curve(b, theta_o, samples, seed);
     materials
         .iter()
         .map(|m| Series {
@@ -268,16 +251,5 @@ impl Figure for AlbedoPlot {
         root.draw(&Text::new(note, (root.dim_in_pixel().0 as i32 - 330, 40), text(12.0).color(&RGBColor(90, 90, 90))))
             .map_err(err)?;
         Ok(())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn grid_ends_at_grazing() {
-        let g = super::grid(5.0);
-        assert_eq!(g.len(), 19);
-        assert_eq!((g[0], g[17], g[18]), (0.0, 85.0, 89.5));
-        assert_eq!(*super::grid(30.0).last().unwrap(), 89.5);
     }
 }

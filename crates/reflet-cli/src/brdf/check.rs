@@ -4,8 +4,7 @@
 use super::{Csv, DataArgs, MaterialArgs};
 use crate::{Failure, say};
 use clap::Args;
-use reflet::bsdf::validate::{self, Case, Config, Verdict};
-use reflet::scene::desc::{MaterialDesc, ScalarDesc};
+use reflet::bsdf::validate::{self, Config, Verdict};
 use std::path::PathBuf;
 
 /// Arguments of `reflet brdf check`.
@@ -27,28 +26,6 @@ pub struct CheckArgs {
     verbose: bool,
     #[command(flatten)]
     data: DataArgs,
-}
-
-/// Whether a material's lobe is too narrow for the statistical checks (the battery's own edge cases):
-/// GGX roughness below 0.05, a Phong exponent above 256.
-fn degenerate(desc: &MaterialDesc) -> Option<&'static str> {
-    // The laboratory takes constant parameters only (textured materials are refused before this).
-    let value = |x: &ScalarDesc| x.as_constant().unwrap_or(1.0);
-    let rough = |r: &[&Option<ScalarDesc>]| r.iter().filter_map(|r| r.as_ref()).any(|r| value(r) < 0.05);
-    let narrow = match desc {
-        MaterialDesc::CookTorrance { roughness, metalness, .. } => value(metalness) > 0.0 && value(roughness) < 0.05,
-        MaterialDesc::Conductor { roughness, roughness_u, roughness_v, .. } => {
-            rough(&[roughness, roughness_u, roughness_v])
-        }
-        MaterialDesc::MetalRough { roughness, .. } | MaterialDesc::RoughPlastic { roughness, .. } => {
-            value(roughness) < 0.05
-        }
-        MaterialDesc::Plastic { shininess, .. } => *shininess > 256.0,
-        _ => false,
-    };
-    narrow.then_some(
-        "a near-mirror lobe: χ² and the albedo estimate are skipped (as for the battery's edge cases), the deterministic checks run",
-    )
 }
 
 /// One line per case and check: the worst verdict over the outgoing directions, and the result that
@@ -107,17 +84,10 @@ pub fn run(args: CheckArgs) -> Result<(), Failure> {
     let mut cases = Vec::new();
     let mut notes = Vec::new();
     for m in &materials {
-        let edge = degenerate(&m.desc);
-        if let Some(why) = edge {
+        if let Some(why) = reflet::lab::near_mirror(&m.desc) {
             notes.push(format!("{}: {why}", m.label));
         }
-        let mark = |c: Case| if edge.is_some() { c.edge() } else { c };
-        cases.push(mark(Case::new(m.label.clone(), m.bsdf)));
-        if m.white != m.bsdf {
-            cases.push(mark(Case::new(format!("{} [white]", m.label), m.white).white()));
-        } else if let Some(last) = cases.last_mut() {
-            last.white = true;
-        }
+        cases.extend(m.battery_cases());
     }
     let config = Config {
         chi2_samples: args.samples,

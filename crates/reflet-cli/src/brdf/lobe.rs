@@ -7,7 +7,7 @@
 //! over the hemisphere is the directional albedo for reciprocal models — or f with `--quantity f`.
 
 use super::chart::{self, Figure, err, text};
-use super::{Channel, Csv, DataArgs, LabMaterial, MaterialArgs, angle_in, check_image_path, direction, rgb_fields};
+use super::{Channel, Csv, DataArgs, LabMaterial, MaterialArgs, angle_in, check_image_path, rgb_fields};
 use crate::{Failure, say};
 use clap::Args;
 use glam::Vec3;
@@ -142,15 +142,13 @@ fn compute(
     channel: Channel,
     log: Option<u32>,
 ) -> Lobe {
-    let theta_o: Vec<f32> = (0..=steps).map(|k| -90.0 + 180.0 * k as f32 / steps as f32).collect();
-    let wi = direction(-theta_i, phi);
+    let mut theta_o = Vec::new();
     let curves = materials
         .iter()
-        .map(|m| Curve {
-            label: m.label.clone(),
-            legend: m.legend.clone(),
-            model: m.bsdf.name(),
-            f: theta_o.iter().map(|&t| m.bsdf.eval(direction(t, phi), wi)).collect(),
+        .map(|m| {
+            let lobe = reflet::lab::plane_lobe(&m.bsdf, theta_i, phi, steps);
+            theta_o = lobe.theta_o;
+            Curve { label: m.label.clone(), legend: m.legend.clone(), model: m.bsdf.name(), f: lobe.f }
         })
         .collect();
     Lobe { theta_i, phi, theta_o, curves, quantity, channel, log }

@@ -16,9 +16,10 @@ mod sphere;
 use crate::Failure;
 use clap::{Args, Subcommand};
 use reflet::bsdf::Bsdf;
-use reflet::scene::desc::{ColourDesc, MaterialDesc};
-use reflet::scene::error::{FieldPath, closest};
-use reflet::scene::{SceneFormat, build, load};
+use reflet::lab::Specimen;
+use reflet::scene::desc::MaterialDesc;
+use reflet::scene::error::closest;
+use reflet::scene::{SceneFormat, load};
 use std::path::{Path, PathBuf};
 
 /// The subcommands of `reflet brdf`.
@@ -113,9 +114,16 @@ impl MaterialArgs {
 }
 
 fn lab_material(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<LabMaterial, Failure> {
-    let white = build::material(&FieldPath::key("material"), &white_parameters(&desc))
-        .map_err(|e| Failure::Runtime(format!("{label}: the white-parameter model does not build: {}", e.message)))?;
+    let Specimen { desc, bsdf, white } =
+        Specimen::with_bsdf(desc, bsdf).map_err(|e| Failure::Runtime(format!("{label}: {}", e.message)))?;
     Ok(LabMaterial { legend: label.clone(), label, bsdf, white, desc })
+}
+
+impl LabMaterial {
+    /// The validation battery's cases for this material ([`Specimen::battery_cases`]).
+    pub fn battery_cases(&self) -> Vec<reflet::bsdf::validate::Case> {
+        Specimen { desc: self.desc.clone(), bsdf: self.bsdf, white: self.white }.battery_cases(&self.label)
+    }
 }
 
 /// The named materials of a scene file (all of them when `names` is empty), the whole scene validated
@@ -156,42 +164,6 @@ fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Fa
         out.push(lab_material(name.to_owned(), m.model.clone(), bsdf)?);
     }
     Ok(out)
-}
-
-/// The furnace's version of a material: every reflectance and F0 set to 1, conductors given F = 1;
-/// Phong plastic keeps its diffuse-to-specular ratio with kd + ks = 1 (its white is not kd = ks = 1,
-/// which reflects up to twice what it receives by construction). Roughness and the other parameters
-/// stay.
-pub fn white_parameters(desc: &MaterialDesc) -> MaterialDesc {
-    let one = ColourDesc::constant([1.0; 3]);
-    let mut w = desc.clone();
-    match &mut w {
-        MaterialDesc::Lambert { reflectance, .. } | MaterialDesc::OrenNayar { reflectance, .. } => *reflectance = one,
-        MaterialDesc::Plastic { diffuse, specular, .. } => {
-            // Constant parameters only here (the laboratory refuses textured materials).
-            let mean = |c: &ColourDesc| c.as_constant().map_or(0.5, |c| c.0.iter().sum::<f32>() / 3.0);
-            let (kd, ks) = (mean(diffuse), mean(specular));
-            let (kd, ks) = if kd + ks > 0.0 { (kd / (kd + ks), ks / (kd + ks)) } else { (1.0, 0.0) };
-            *diffuse = ColourDesc::constant([kd; 3]);
-            *specular = ColourDesc::constant([ks; 3]);
-        }
-        MaterialDesc::CookTorrance { diffuse, specular, .. } => {
-            *diffuse = one.clone();
-            *specular = one;
-        }
-        MaterialDesc::Conductor { metal, eta, k, base_color, specular_color, .. } => {
-            *metal = None;
-            *eta = None;
-            *k = None;
-            *base_color = Some(one);
-            *specular_color = None;
-        }
-        MaterialDesc::MetalRough { base_color, .. } => *base_color = one,
-        MaterialDesc::RoughPlastic { diffuse, .. } => *diffuse = one,
-        MaterialDesc::Mirror { reflectance, .. } => *reflectance = one,
-        MaterialDesc::Glass { transmittance, .. } => *transmittance = one,
-    }
-    w
 }
 
 /// A legend entry: the label, and the model when the label does not name it.
@@ -405,11 +377,7 @@ pub fn rgb_fields(c: glam::Vec3) -> [String; 3] {
     [c.x.to_string(), c.y.to_string(), c.z.to_string()]
 }
 
-/// A unit direction from θ (from the normal) and φ (azimuth), in degrees.
-pub fn direction(theta_deg: f32, phi_deg: f32) -> glam::Vec3 {
-    let (t, p) = (theta_deg.to_radians(), phi_deg.to_radians());
-    glam::Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
-}
+pub use reflet::lab::direction;
 
 /// Refuses an angle outside [lo, hi] degrees.
 pub fn angle_in(flag: &str, value: f32, lo: f32, hi: f32) -> Result<f32, Failure> {
@@ -434,23 +402,6 @@ mod tests {
             inline_label(r#"{ type = "conductor", metal = "gold", base_color = [1, 0.8,  0.5] }"#),
             "conductor (metal=gold, base_color=[1, 0.8, 0.5])"
         );
-    }
-
-    #[test]
-    fn white_parameters_build_and_are_white() {
-        for body in [
-            r#"type = "conductor", metal = "gold", roughness = 0.4"#,
-            r#"type = "plastic", diffuse = 0.3, specular = 0.1"#,
-            r#"type = "cook-torrance", diffuse = [1, 0.8, 0.5], metalness = 0.5"#,
-            r#"type = "oren-nayar", model = "eon", roughness = 0.5, reflectance = 0.2"#,
-        ] {
-            let (desc, _) = load::inline_material("m", body).unwrap();
-            build::material(&FieldPath::key("m"), &white_parameters(&desc)).unwrap();
-        }
-        let (desc, _) = load::inline_material("m", r#"type = "plastic", diffuse = 0.3, specular = 0.1"#).unwrap();
-        let MaterialDesc::Plastic { diffuse, specular, .. } = white_parameters(&desc) else { unreachable!() };
-        let (diffuse, specular) = (diffuse.as_constant().unwrap(), specular.as_constant().unwrap());
-        assert!((diffuse.0[0] - 0.75).abs() < 1e-6 && (specular.0[0] - 0.25).abs() < 1e-6);
     }
 
     #[test]

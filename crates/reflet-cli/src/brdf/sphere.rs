@@ -15,20 +15,14 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use reflet::color::Rgb;
 use reflet::film::{Display, Film};
-use reflet::material::Material;
-use reflet::scene::Scene;
 use serde_json::json;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-/// Distance of the camera, in sphere radii.
-const DISTANCE: f32 = 1000.0;
-/// Half the height of the view at the sphere, in radii.
-const HALF_VIEW: f32 = 1.05;
+use reflet::lab::{self, SPHERE_HALF_VIEW as HALF_VIEW};
+
 /// Height of the label strip under the spheres, in pixels (PNG only).
 const STRIP: u32 = 44;
-/// Radiance of the background (lights nothing).
-const BACKGROUND: f32 = 0.03;
 
 /// Arguments of `reflet brdf sphere`.
 #[derive(Args)]
@@ -92,7 +86,8 @@ pub fn run(args: SphereArgs) -> Result<(), Failure> {
     let materials = args.materials.load()?;
     let to_light = direction(theta, phi);
     let size = args.size;
-    let films: Vec<Film> = materials.iter().map(|m| render_one(m, to_light, args.irradiance, size, args.spp)).collect();
+    let films: Vec<Film> =
+        materials.iter().map(|m| render_one(m, to_light, args.irradiance, size, args.spp)).collect::<Result<_, _>>()?;
     let profiles: Vec<Vec<ProfilePoint>> = films.iter().map(|f| profile(f, size)).collect();
 
     args.data.write(
@@ -165,37 +160,11 @@ pub fn run(args: SphereArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The scene of one material: a unit sphere at the origin, the light, the far camera. Built through the
-/// scene builder like any scene file, then given the material's BSDF.
-fn scene(m: &LabMaterial, to_light: Vec3, irradiance: f32, size: u32, spp: u32) -> Scene {
-    let fov_y = 2.0 * (HALF_VIEW / DISTANCE).atan().to_degrees();
-    let d = -to_light;
-    let text = format!(
-        "[render]\nwidth = {size}\nheight = {size}\nspp = {spp}\nbackground = {BACKGROUND}\n\
-         [camera]\nposition = [0, 0, {DISTANCE}]\nlook_at = [0, 0, 0]\nfov_y = {fov_y}\n\
-         [materials.m]\ntype = \"lambert\"\n\
-         [[objects]]\nshape = {{ type = \"sphere\", center = [0, 0, 0], radius = 1 }}\nmaterial = \"m\"\n\
-         [[lights]]\ntype = \"directional\"\ndirection = [{}, {}, {}]\nirradiance = {irradiance}\n",
-        d.x, d.y, d.z
-    );
-    let mut scene =
-        reflet::scene::load_str("<brdf sphere>", &text, reflet::scene::SceneFormat::Toml, &Default::default())
-            .expect("the lab's sphere scene is valid");
-    scene.materials[0] = Material::new(m.label.clone(), m.bsdf);
-    scene
-}
-
-fn render_one(m: &LabMaterial, to_light: Vec3, irradiance: f32, size: u32, spp: u32) -> Film {
-    let scene = scene(m, to_light, irradiance, size, spp);
+fn render_one(m: &LabMaterial, to_light: Vec3, irradiance: f32, size: u32, spp: u32) -> Result<Film, Failure> {
+    let scene = lab::sphere_scene(m.bsdf, &m.label, to_light, irradiance, size, spp)?;
     let mut film = Film::new(size, size);
     reflet::render::render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
-    film
-}
-
-/// The centre of pixel (px, py) in the sphere's units.
-fn pixel_centre(px: u32, py: u32, size: u32) -> (f32, f32) {
-    let s = size as f32;
-    ((2.0 * (px as f32 + 0.5) / s - 1.0) * HALF_VIEW, (1.0 - 2.0 * (py as f32 + 0.5) / s) * HALF_VIEW)
+    Ok(film)
 }
 
 /// The row through the centre, pixels whose whole footprint lies on the sphere.
@@ -204,7 +173,7 @@ fn profile(film: &Film, size: u32) -> Vec<ProfilePoint> {
     let half_diagonal = std::f32::consts::SQRT_2 * HALF_VIEW / size as f32;
     (0..size)
         .filter_map(|px| {
-            let (x, y) = pixel_centre(px, py, size);
+            let (x, y) = lab::sphere_pixel_centre(px, py, size);
             let r = (x * x + y * y).sqrt();
             (r + half_diagonal < 1.0).then(|| ProfilePoint {
                 x,

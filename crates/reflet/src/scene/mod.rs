@@ -6,6 +6,7 @@ pub mod desc;
 pub mod error;
 pub mod import;
 pub mod load;
+pub mod schema;
 mod texture_desc;
 mod textures;
 

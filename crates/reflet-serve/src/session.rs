@@ -1,0 +1,479 @@
+//! The editing session: the scene file as a [`Document`], the scene built from it, undo and redo, saving,
+//! and the pinned material of compare mode. Every change goes through [`rebuild`]: a change the scene
+//! file's parser or builder refuses is refused with its message and changes nothing.
+
+use crate::document::{Document, Key, Segment};
+use crate::files;
+use reflet::scene::desc::{SceneDesc, SceneMaterialDesc};
+use reflet::scene::schema::{self, Kind, Table};
+use reflet::scene::{Overrides, Scene, SceneError, SceneFormat, build, load};
+use serde_json::{Value as Json, json};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Undo steps kept.
+const MAX_UNDO: usize = 500;
+
+/// The one place where a scene file's text becomes a scene: parsed and built by the library exactly as
+/// `reflet render` reads a file, so an edit meets the same checks and the same located messages.
+///
+/// The whole scene is rebuilt; the meshes and textures it names are read again. When the library's
+/// parameter API (validated updates that keep what did not change) is there, this is the function that
+/// switches to it.
+pub fn rebuild(name: &str, text: &str, format: SceneFormat, folder: &Path) -> Result<(SceneDesc, Scene), SceneError> {
+    let desc = load::parse(name, text, format)?;
+    let scene = load::load_str_in(name, text, format, &Overrides::default(), folder)?;
+    Ok((desc, scene))
+}
+
+/// A material held for comparison: its description when it was pinned, and the scene with it in place
+/// of the current one.
+#[derive(Clone, Debug)]
+pub struct Pinned {
+    /// The material's name in the scene.
+    pub material: String,
+    /// Its description when pinned.
+    pub desc: SceneMaterialDesc,
+    /// The current scene with this material in place of the current one (`None` when it does not build,
+    /// e.g. the material was removed from the file).
+    pub scene: Option<Arc<Scene>>,
+    /// The description `scene` was built from.
+    built_from: Option<SceneDesc>,
+}
+
+/// The editing session.
+pub struct Session {
+    /// The name in messages: the file's name, or the built-in scene's.
+    name: String,
+    /// Where Save writes (`None` for a built-in scene: Save as only).
+    file: Option<PathBuf>,
+    /// The scene's folder: files are read and written only in it.
+    folder: PathBuf,
+    doc: Document,
+    desc: SceneDesc,
+    scene: Arc<Scene>,
+    /// The file's text as last read or written.
+    on_disk: Option<String>,
+    undo: Vec<Document>,
+    redo: Vec<Document>,
+    /// The gesture (a slider's drag) and key of the last edit: edits of one gesture are one undo step.
+    gesture: Option<(u64, Key)>,
+    pinned: Option<Pinned>,
+    /// Bumped by every change of the scene.
+    version: u64,
+}
+
+impl Session {
+    /// Opens the scene file at `path`.
+    pub fn open(path: &Path) -> Result<Session, String> {
+        let text = files::read_scene(path)?;
+        let folder = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_owned();
+        let name = path.display().to_string();
+        let mut s = Session::from_text(name, &text, SceneFormat::from_path(path), folder)?;
+        s.file = Some(path.to_owned());
+        s.on_disk = Some(text);
+        Ok(s)
+    }
+
+    /// A session on a scene given as text (a built-in one), saved only with Save as into `folder`.
+    pub fn from_text(name: String, text: &str, format: SceneFormat, folder: PathBuf) -> Result<Session, String> {
+        let doc = Document::parse(text, format == SceneFormat::Json)
+            .map_err(|e| rebuild(&name, text, format, &folder).err().map_or(e, |e| e.to_string()))?;
+        let (desc, scene) = rebuild(&name, text, format, &folder).map_err(|e| e.to_string())?;
+        Ok(Session {
+            name,
+            file: None,
+            folder,
+            doc,
+            desc,
+            scene: Arc::new(scene),
+            on_disk: None,
+            undo: Vec::new(),
+            redo: Vec::new(),
+            gesture: None,
+            pinned: None,
+            version: 1,
+        })
+    }
+
+    /// The scene as built now.
+    pub fn scene(&self) -> Arc<Scene> {
+        self.scene.clone()
+    }
+
+    /// The description as parsed now.
+    pub fn desc(&self) -> &SceneDesc {
+        &self.desc
+    }
+
+    /// The pinned material, if any.
+    pub fn pinned(&self) -> Option<&Pinned> {
+        self.pinned.as_ref()
+    }
+
+    /// The scene's folder.
+    pub fn folder(&self) -> &Path {
+        &self.folder
+    }
+
+    /// The version, bumped by every change.
+    pub fn version(&self) -> u64 {
+        self.version
+    }
+
+    fn format(&self) -> SceneFormat {
+        if self.doc.is_json() { SceneFormat::Json } else { SceneFormat::Toml }
+    }
+
+    /// Sets the value at `key` (`null` removes it). Edits sharing `gesture` with the previous edit of
+    /// the same key make one undo step. Changing a material's `type` keeps the fields the new model also
+    /// has; a choice that no longer applies a field (Oren-Nayar's `model` and `sigma`) removes it.
+    pub fn edit(&mut self, key: &Key, value: &Json, gesture: Option<u64>) -> Result<(), String> {
+        self.check_value(key, value)?;
+        let mut doc = self.doc.clone();
+        let table = key.parent();
+        if key.last_name() == Some("type") && is_material(&table) {
+            let new = value.as_str().and_then(schema::material).ok_or("unknown material type")?;
+            let kept: Vec<String> = doc.keys(&table);
+            for k in &kept {
+                if k != "type" && field(new, schema::schema().material_common, k).is_none() {
+                    doc.set(&child(&table, k), &Json::Null)?;
+                }
+            }
+            // A conductor needs its Fresnel: gold, unless one of its descriptions is kept.
+            let fresnel = ["metal", "eta", "k", "base_color"];
+            if new.name == "conductor" && !kept.iter().any(|k| fresnel.contains(&k.as_str())) {
+                doc.set(&child(&table, "metal"), &json!("gold"))?;
+            }
+        }
+        doc.set(key, value)?;
+        prune(&mut doc, &table);
+        let same_gesture = gesture.is_some() && self.gesture.as_ref() == gesture.map(|g| (g, key.clone())).as_ref();
+        self.commit(doc, !same_gesture)?;
+        self.gesture = gesture.map(|g| (g, key.clone()));
+        Ok(())
+    }
+
+    /// The editor changes numbers, colours, switches and the names of choices: a string must be one of
+    /// its field's options (so an edit never makes the scene read a file the file did not name).
+    fn check_value(&mut self, key: &Key, value: &Json) -> Result<(), String> {
+        let numbers = |a: &[Json]| a.len() <= 4 && a.iter().all(Json::is_number);
+        match value {
+            Json::Null | Json::Bool(_) | Json::Number(_) => Ok(()),
+            Json::Array(a) if numbers(a) => Ok(()),
+            Json::String(s) => {
+                let options = self.options(key);
+                if options.iter().any(|o| o == s) {
+                    Ok(())
+                } else if options.is_empty() {
+                    Err(format!("{key}: this editor sets numbers, colours and choices; edit names and files in the file itself"))
+                } else {
+                    Err(format!("{key}: `{s}` is not one of {}", options.join(", ")))
+                }
+            }
+            _ => Err(format!("{key}: give a number, a colour [r, g, b], true or false, or one of the field's choices")),
+        }
+    }
+
+    /// The names a string at `key` may take: a material's types, or a choice field's options.
+    fn options(&mut self, key: &Key) -> Vec<&'static str> {
+        let table = key.parent();
+        let Some(name) = key.last_name() else { return Vec::new() };
+        let s = schema::schema();
+        if name == "type" && is_material(&table) {
+            return s.materials.iter().map(|t| t.name).collect();
+        }
+        let kind = match table.0.as_slice() {
+            [Segment::Key(t)] if t == "camera" => field(&s.camera, &[], name),
+            [Segment::Key(t)] if t == "render" => field(&s.render, &[], name),
+            _ if is_material(&table) => self.type_of(&table).and_then(schema::material).and_then(|t| field(t, s.material_common, name)),
+            [Segment::Key(t), Segment::Index(_)] if t == "lights" => {
+                self.type_of(&table).and_then(schema::light).and_then(|t| field(t, &[], name))
+            }
+            _ => None,
+        };
+        match kind.map(|f| f.kind) {
+            Some(Kind::Choice { options }) => options.to_vec(),
+            _ => Vec::new(),
+        }
+    }
+
+    fn type_of(&mut self, table: &Key) -> Option<&'static str> {
+        let t = self.doc.get_scalar(&child(table, "type"))?;
+        let t = t.as_str()?;
+        schema::material(t).or_else(|| schema::light(t)).map(|t| t.name)
+    }
+
+    /// Rebuilds from `doc` and, if it builds, makes it the session's (an undo step if `step`).
+    fn commit(&mut self, doc: Document, step: bool) -> Result<(), String> {
+        let (desc, scene) = rebuild(&self.name, &doc.text(), self.format(), &self.folder).map_err(|e| e.to_string())?;
+        let old = std::mem::replace(&mut self.doc, doc);
+        if step {
+            self.undo.push(old);
+            if self.undo.len() > MAX_UNDO {
+                self.undo.remove(0);
+            }
+        }
+        self.redo.clear();
+        self.install(desc, scene);
+        Ok(())
+    }
+
+    fn install(&mut self, desc: SceneDesc, scene: Scene) {
+        self.desc = desc;
+        self.scene = Arc::new(scene);
+        self.version += 1;
+        self.refresh_pinned();
+    }
+
+    /// Goes back one step; `false` when there is none.
+    pub fn undo(&mut self) -> Result<bool, String> {
+        self.step_history(true)
+    }
+
+    /// Goes forward one step; `false` when there is none.
+    pub fn redo(&mut self) -> Result<bool, String> {
+        self.step_history(false)
+    }
+
+    fn step_history(&mut self, back: bool) -> Result<bool, String> {
+        let format = self.format();
+        let (from, to) = if back { (&mut self.undo, &mut self.redo) } else { (&mut self.redo, &mut self.undo) };
+        let Some(doc) = from.pop() else { return Ok(false) };
+        match rebuild(&self.name, &doc.text(), format, &self.folder) {
+            Ok((desc, scene)) => {
+                to.push(std::mem::replace(&mut self.doc, doc));
+                self.gesture = None;
+                self.install(desc, scene);
+                Ok(true)
+            }
+            Err(e) => {
+                from.push(doc);
+                Err(e.to_string())
+            }
+        }
+    }
+
+    /// Writes the document to its file, atomically, unless the file changed on disk since it was read
+    /// or written here (then Save as, or reload, is the way).
+    pub fn save(&mut self) -> Result<PathBuf, String> {
+        let Some(path) = self.file.clone() else {
+            return Err("the built-in scene has no file: use Save as to write it into the current folder".into());
+        };
+        let disk = files::read_scene(&path).ok();
+        if disk != self.on_disk {
+            return Err(format!(
+                "{}: the file changed on disk since it was opened; Save as another name to keep both",
+                path.display()
+            ));
+        }
+        let text = self.doc.text();
+        files::write_scene(&path, &text)?;
+        self.on_disk = Some(text);
+        Ok(path)
+    }
+
+    /// Writes the document as `name` inside the scene's folder (TOML or JSON by its extension) and makes
+    /// it the session's file. An existing file is replaced only with `overwrite`.
+    pub fn save_as(&mut self, name: &str, overwrite: bool) -> Result<PathBuf, String> {
+        let path = files::scene_path_in(&self.folder, name)?;
+        if path.exists() && !overwrite {
+            return Err(format!("`{name}` exists; confirm to replace it, or choose another name"));
+        }
+        let format = SceneFormat::from_path(&path);
+        let doc = if (format == SceneFormat::Json) == self.doc.is_json() {
+            self.doc.clone()
+        } else {
+            // Another syntax: written from the description (a TOML file's comments do not survive).
+            let value = serde_json::to_value(&self.desc).map_err(|e| e.to_string())?;
+            let text = match format {
+                SceneFormat::Json => serde_json::to_string_pretty(&value).map_err(|e| e.to_string())?,
+                SceneFormat::Toml => toml::to_string(&self.desc).map_err(|e| e.to_string())?,
+            };
+            Document::parse(&text, format == SceneFormat::Json)?
+        };
+        let text = doc.text();
+        files::write_scene(&path, &text)?;
+        self.doc = doc;
+        self.name = path.display().to_string();
+        self.file = Some(path.clone());
+        self.on_disk = Some(text);
+        self.version += 1;
+        Ok(path)
+    }
+
+    /// Pins material `name` as it is now, for compare mode.
+    pub fn pin(&mut self, name: &str) -> Result<(), String> {
+        let desc = self.desc.materials.get(name).ok_or_else(|| format!("no material `{name}`"))?.clone();
+        self.pinned = Some(Pinned { material: name.to_owned(), desc, scene: None, built_from: None });
+        self.version += 1;
+        self.refresh_pinned();
+        Ok(())
+    }
+
+    /// Ends compare mode.
+    pub fn unpin(&mut self) {
+        if self.pinned.take().is_some() {
+            self.version += 1;
+        }
+    }
+
+    /// Rebuilds the pinned scene for the current description, keeping the old one when nothing it shows
+    /// changed (so that its render goes on).
+    fn refresh_pinned(&mut self) {
+        let Some(p) = &mut self.pinned else { return };
+        let mut desc = self.desc.clone();
+        if !desc.materials.contains_key(&p.material) {
+            (p.scene, p.built_from) = (None, None);
+            return;
+        }
+        desc.materials.insert(p.material.clone(), p.desc.clone());
+        if p.scene.is_some() && p.built_from.as_ref() == Some(&desc) {
+            return;
+        }
+        p.scene = build::build_in(&desc, &self.folder).ok().map(Arc::new);
+        p.built_from = Some(desc);
+    }
+
+    /// What the page shows of the session.
+    pub fn state(&self) -> Json {
+        json!({
+            "type": "state",
+            "version": self.version,
+            "name": self.name,
+            "file": self.file.as_ref().and_then(|f| f.file_name()).map(|f| f.to_string_lossy()),
+            "format": if self.doc.is_json() { "json" } else { "toml" },
+            "dirty": self.on_disk.as_deref() != Some(self.doc.text().as_str()),
+            "can_undo": !self.undo.is_empty(),
+            "can_redo": !self.redo.is_empty(),
+            "desc": serde_json::to_value(&self.desc).unwrap_or(Json::Null),
+            "text": self.doc.text(),
+            "pinned": self.pinned.as_ref().map(|p| json!({
+                "material": p.material,
+                "desc": serde_json::to_value(&p.desc).unwrap_or(Json::Null),
+                "renders": p.scene.is_some(),
+            })),
+            "warnings": self.scene.warnings,
+        })
+    }
+}
+
+fn is_material(table: &Key) -> bool {
+    matches!(table.0.as_slice(), [Segment::Key(m), Segment::Key(_)] if m == "materials")
+}
+
+fn child(table: &Key, name: &str) -> Key {
+    let mut k = table.0.clone();
+    k.push(Segment::Key(name.to_owned()));
+    Key(k)
+}
+
+/// The field `key` of `table`, or of the fields every such table takes.
+fn field(table: &Table, common: &'static [schema::Field], key: &str) -> Option<&'static schema::Field> {
+    let fields: &'static [schema::Field] = table.fields;
+    fields.iter().chain(common).find(|f| f.key == key)
+}
+
+/// Removes from the material or light table `table` the fields whose condition no longer holds
+/// (`sigma` once `model` is `"eon"`, `specular_color` without `base_color`).
+fn prune(doc: &mut Document, table: &Key) {
+    let Some(Json::String(kind)) = doc.get_scalar(&child(table, "type")) else { return };
+    let Some(t) = schema::material(&kind).or_else(|| schema::light(&kind)) else { return };
+    for f in t.fields.iter().chain(schema::schema().material_common) {
+        let Some((on, values)) = f.when else { continue };
+        let given = doc.get_scalar(&child(table, on)).or_else(|| {
+            let default = t.fields.iter().find(|g| g.key == on)?.default?;
+            serde_json::to_value(default).ok()
+        });
+        let applies = match values {
+            [] => doc.keys(table).iter().any(|k| k == on),
+            values => given.as_ref().and_then(Json::as_str).is_some_and(|v| values.contains(&v)),
+        };
+        if !applies {
+            let _ = doc.set(&child(table, f.key), &Json::Null);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SCENE: &str = include_str!("../../../scenes/seed/fig4c-cook-torrance-metal1.toml");
+
+    fn session() -> Session {
+        Session::from_text("fig4c.toml".into(), SCENE, SceneFormat::Toml, PathBuf::from(".")).unwrap()
+    }
+
+    fn key(k: &str) -> Key {
+        Key::parse(k).unwrap()
+    }
+
+    #[test]
+    fn edits_rebuild_and_undo() {
+        let mut s = session();
+        let v0 = s.version();
+        s.edit(&key("materials.sphere.roughness"), &json!(0.6), None).unwrap();
+        assert!(s.version() > v0);
+        assert!(s.state()["text"].as_str().unwrap().contains("roughness = 0.6               # sigma"));
+        let e = s.edit(&key("materials.sphere.roughness"), &json!(1.5), None).unwrap_err();
+        assert!(e.starts_with("fig4c.toml:"), "{e}");
+        assert!(e.contains("materials.sphere.roughness") && e.contains("help:"), "{e}");
+        assert!(s.undo().unwrap());
+        assert!(s.state()["text"].as_str().unwrap().contains("roughness = 0.3"));
+        assert!(!s.undo().unwrap());
+        assert!(s.redo().unwrap());
+        assert!(s.state()["text"].as_str().unwrap().contains("roughness = 0.6"));
+    }
+
+    /// The edits of one drag are one undo step.
+    #[test]
+    fn gestures_are_one_step() {
+        let mut s = session();
+        for r in [0.4, 0.5, 0.6] {
+            s.edit(&key("materials.sphere.roughness"), &json!(r), Some(7)).unwrap();
+        }
+        s.undo().unwrap();
+        assert!(s.state()["text"].as_str().unwrap().contains("roughness = 0.3"));
+        assert!(!s.state()["can_undo"].as_bool().unwrap());
+    }
+
+    #[test]
+    fn types_and_models_keep_what_applies() {
+        let mut s = session();
+        s.edit(&key("materials.sphere.type"), &json!("conductor"), None).unwrap();
+        assert!(s.state()["text"].as_str().unwrap().contains("metal = \"gold\""));
+        s.undo().unwrap();
+        s.edit(&key("materials.red.type"), &json!("oren-nayar"), None).unwrap();
+        s.edit(&key("materials.red.sigma"), &json!(0.4), None).unwrap();
+        s.edit(&key("materials.red.model"), &json!("eon"), None).unwrap();
+        let text = s.state()["text"].as_str().unwrap().to_owned();
+        assert!(text.contains("model = \"eon\"") && !text.contains("sigma ="), "{text}");
+        assert!(text.contains("reflectance = [1, 0, 0]"), "{text}");
+        s.edit(&key("materials.sphere.type"), &json!("metal-rough"), None).unwrap();
+        let d = &s.desc().materials["sphere"].model;
+        assert!(matches!(d, reflet::scene::desc::MaterialDesc::MetalRough { .. }), "{d:?}");
+    }
+
+    #[test]
+    fn strings_are_choices_only() {
+        let mut s = session();
+        assert!(s.edit(&key("materials.sphere.geometry"), &json!("schlick-ggx"), None).is_ok());
+        assert!(s.edit(&key("materials.sphere.geometry"), &json!("beckmann"), None).unwrap_err().contains("not one of"));
+        assert!(s.edit(&key("materials.sphere.diffuse"), &json!("/etc/passwd"), None).unwrap_err().contains("numbers"));
+        assert!(s.edit(&key("objects[0].shape"), &json!({"type": "mesh", "file": "x.obj"}), None).is_err());
+        assert!(s.edit(&key("render.display"), &json!("srgb"), None).is_ok());
+    }
+
+    #[test]
+    fn pinned_scenes_follow_the_rest() {
+        let mut s = session();
+        s.pin("sphere").unwrap();
+        let first = s.pinned().unwrap().scene.clone().unwrap();
+        s.edit(&key("materials.sphere.roughness"), &json!(0.8), None).unwrap();
+        assert!(Arc::ptr_eq(&first, s.pinned().unwrap().scene.as_ref().unwrap()), "the pinned scene did not change");
+        s.edit(&key("lights[0].intensity"), &json!([30, 30, 30]), None).unwrap();
+        assert!(!Arc::ptr_eq(&first, s.pinned().unwrap().scene.as_ref().unwrap()));
+        assert!(s.pin("nothing").is_err());
+    }
+}
