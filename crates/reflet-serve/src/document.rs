@@ -40,7 +40,8 @@ impl Key {
             }
             while !rest.is_empty() {
                 let close = rest.find(']').ok_or_else(|| format!("`{text}`: a `[` without its `]`"))?;
-                let index = rest[1..close].parse().map_err(|_| format!("`{text}`: `{}` is not an index", &rest[1..close]))?;
+                let index =
+                    rest[1..close].parse().map_err(|_| format!("`{text}`: `{}` is not an index", &rest[1..close]))?;
                 segments.push(Segment::Index(index));
                 rest = &rest[close + 1..];
                 if !rest.is_empty() && !rest.starts_with('[') {
@@ -62,7 +63,9 @@ impl Key {
                 .iter()
                 .map(|p| match p {
                     Json::String(s) => Ok(Segment::Key(s.clone())),
-                    Json::Number(n) => n.as_u64().map(|i| Segment::Index(i as usize)).ok_or_else(|| format!("{n} is not an index")),
+                    Json::Number(n) => {
+                        n.as_u64().map(|i| Segment::Index(i as usize)).ok_or_else(|| format!("{n} is not an index"))
+                    }
                     other => Err(format!("{other} is not a key segment")),
                 })
                 .collect::<Result<_, _>>()
@@ -385,7 +388,9 @@ mod tests {
 
     #[test]
     fn json_edits() {
-        let mut d = Document::parse(r#"{"materials": {"m": {"type": "lambert"}}, "lights": [{"type": "point"}]}"#, true).unwrap();
+        let mut d =
+            Document::parse(r#"{"materials": {"m": {"type": "lambert"}}, "lights": [{"type": "point"}]}"#, true)
+                .unwrap();
         d.set(&Key::parse("materials.m.reflectance").unwrap(), &json!(0.2)).unwrap();
         d.set(&Key::parse("lights[0].intensity").unwrap(), &json!(5)).unwrap();
         let v: Json = serde_json::from_str(&d.text()).unwrap();

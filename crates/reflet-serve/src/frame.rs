@@ -71,7 +71,8 @@ impl Frame {
 
     /// The image as a PNG: exposure `scale`, then the library's development for `display`.
     pub fn png(&self, scale: f32, display: Display) -> Result<Vec<u8>, String> {
-        let sums = self.pixels(scale).chunks_exact(3).map(|c| [f64::from(c[0]), f64::from(c[1]), f64::from(c[2])]).collect();
+        let sums =
+            self.pixels(scale).chunks_exact(3).map(|c| [f64::from(c[0]), f64::from(c[1]), f64::from(c[2])]).collect();
         let rgb = Film::from_sums(self.width, self.height, sums, 1).to_rgb8(display);
         let mut out = std::io::Cursor::new(Vec::new());
         image::RgbImage::from_raw(self.width, self.height, rgb)

@@ -4,9 +4,10 @@
 
 use crate::frame::{Frame, View};
 use reflet::bsdf::AlbedoEstimate;
-use reflet::bsdf::validate::{self, Config, Verdict};
-use reflet::lab::{self, Specimen};
+use reflet::lab::{self, LabMaterial};
+use reflet::scene::build;
 use reflet::scene::desc::MaterialDesc;
+use reflet::scene::error::FieldPath;
 use serde::Deserialize;
 use serde_json::{Value as Json, json};
 use std::sync::atomic::AtomicBool;
@@ -63,7 +64,11 @@ impl LabRequest {
     /// Refuses values out of range, with what to give instead.
     pub fn check(&self) -> Result<(), String> {
         let angle = |name: &str, v: f32, lo: f32, hi: f32| {
-            if v.is_finite() && (lo..=hi).contains(&v) { Ok(()) } else { Err(format!("{name} = {v}: give an angle in [{lo}, {hi}] degrees")) }
+            if v.is_finite() && (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err(format!("{name} = {v}: give an angle in [{lo}, {hi}] degrees"))
+            }
         };
         angle("theta_i", self.theta_i, 0.0, 89.9)?;
         angle("phi", self.phi, -360.0, 360.0)?;
@@ -79,17 +84,16 @@ impl LabRequest {
     }
 }
 
-/// The specimen of `name`'s description: the laboratory studies one BSDF with constant parameters.
-pub fn specimen(name: &str, desc: &MaterialDesc) -> Result<Specimen, String> {
-    Specimen::new(desc.clone()).map_err(|e| {
-        let path = e.path.to_string();
-        let field = path.strip_prefix("material").unwrap_or(&path);
-        format!("materials.{name}{field}: {} (help: {})", e.message, e.help)
-    })
+/// The laboratory's material `name` of the scene: one BSDF with constant parameters (a textured
+/// material is refused, with the builder's words and the field's path in the scene).
+pub fn lab_material(name: &str, desc: &MaterialDesc) -> Result<LabMaterial, String> {
+    let bsdf = build::material(&FieldPath::key("materials").at(name), desc)
+        .map_err(|e| format!("{}: {} (help: {})", e.path, e.message, e.help))?;
+    LabMaterial::new(name.to_owned(), desc.clone(), bsdf)
 }
 
-/// The panel's numbers for one specimen, as JSON.
-pub fn numbers(s: &Specimen, r: &LabRequest) -> Json {
+/// The panel's numbers for one material, as JSON.
+pub fn numbers(s: &LabMaterial, r: &LabRequest) -> Json {
     let plane = lab::plane_lobe(&s.bsdf, r.theta_i, r.phi, PLANE_STEPS);
     let hemi = lab::hemisphere_lobe(&s.bsdf, r.theta_i, HEMISPHERE.0, HEMISPHERE.1);
     let grid = lab::albedo_grid(ALBEDO_STEP);
@@ -119,8 +123,8 @@ pub fn numbers(s: &Specimen, r: &LabRequest) -> Json {
     })
 }
 
-/// The lit sphere of a specimen, rendered by the library, as a frame of `view`.
-pub fn sphere(s: &Specimen, r: &LabRequest, view: View, id: u64) -> Result<Option<Frame>, String> {
+/// The lit sphere of a material, rendered by the library, as a frame of `view`.
+pub fn sphere(s: &LabMaterial, r: &LabRequest, view: View, id: u64) -> Result<Option<Frame>, String> {
     if r.sphere_size == 0 {
         return Ok(None);
     }
@@ -132,21 +136,14 @@ pub fn sphere(s: &Specimen, r: &LabRequest, view: View, id: u64) -> Result<Optio
     Ok(Some(Frame::of(&film, view, id, SPHERE_SPP)))
 }
 
-/// The validation battery on a specimen and its furnace twin: the verdicts as JSON.
-pub fn battery(name: &str, s: &Specimen, samples: u32) -> Json {
-    let cases = s.battery_cases(name);
-    let config = Config { chi2_samples: samples, albedo_samples: samples, ..Config::default() };
-    let report = validate::run(&cases, &config);
-    let count = |v: Verdict| report.results.iter().filter(|r| r.verdict == v).count();
-    json!({
-        "passed": report.passed(),
-        "pass": count(Verdict::Pass),
-        "fail": count(Verdict::Fail),
-        "reported": count(Verdict::Reported),
-        "samples": samples,
-        "note": lab::near_mirror(&s.desc),
-        "results": report.results,
-    })
+/// The validation battery on a material and its furnace twin, as `reflet brdf check` runs it (seed 7):
+/// the verdicts as JSON.
+pub fn battery(m: &LabMaterial, samples: u32) -> Json {
+    let report = lab::check(std::slice::from_ref(m), samples, 7);
+    let mut out = lab::report_json(&report);
+    out["samples"] = Json::from(samples);
+    out["note"] = m.near_mirror().map_or(Json::Null, Json::from);
+    out
 }
 
 #[cfg(test)]
@@ -160,13 +157,23 @@ mod tests {
 
     #[test]
     fn numbers_have_every_curve() {
-        let s = Specimen::new(inline_material("m", r#"type = "lambert", reflectance = 0.5"#).unwrap().0).unwrap();
+        let s = lab_material("m", &inline_material("m", r#"type = "lambert", reflectance = 0.5"#).unwrap().0).unwrap();
         let n = numbers(&s, &request());
         assert_eq!(n["lobe"]["theta_o"].as_array().unwrap().len(), 361);
         assert_eq!(n["hemisphere"]["f_cos"].as_array().unwrap().len(), 25 * 48);
         assert_eq!(n["albedo"]["furnace"][0]["mean"][0].as_f64().unwrap(), 1.0);
         let frame = sphere(&s, &request(), View::Sphere, 3).unwrap().unwrap();
         assert_eq!((frame.width, frame.height, frame.version), (24, 24, 3));
+    }
+
+    #[test]
+    fn textured_materials_are_refused_by_name() {
+        let textured: MaterialDesc = toml::from_str::<toml::Table>("type = \"lambert\"\nreflectance = \"wood.png\"")
+            .unwrap()
+            .try_into()
+            .unwrap();
+        let e = lab_material("floor", &textured).unwrap_err();
+        assert!(e.starts_with("materials.floor.reflectance: "), "{e}");
     }
 
     #[test]
@@ -182,8 +189,8 @@ mod tests {
 
     #[test]
     fn the_battery_passes_lambert() {
-        let s = Specimen::new(inline_material("m", r#"type = "lambert", reflectance = 0.5"#).unwrap().0).unwrap();
-        let b = battery("m", &s, 2000);
+        let s = lab_material("m", &inline_material("m", r#"type = "lambert", reflectance = 0.5"#).unwrap().0).unwrap();
+        let b = battery(&s, 2000);
         assert_eq!(b["passed"], true, "{b}");
         assert!(b["pass"].as_u64().unwrap() > 0);
     }

@@ -75,10 +75,16 @@ impl Server {
     pub async fn bind(options: Options) -> Result<Server, String> {
         let session = match &options.source {
             Source::File(path) => Session::open(path)?,
-            Source::Text { name, text } => Session::from_text(name.clone(), text, SceneFormat::Toml, PathBuf::from("."))?,
+            Source::Text { name, text } => {
+                Session::from_text(name.clone(), text, SceneFormat::Toml, PathBuf::from("."))?
+            }
         };
         let listener = tokio::net::TcpListener::bind((options.host, options.port)).await.map_err(|e| {
-            let hint = if e.kind() == std::io::ErrorKind::AddrInUse { "; give another --port, or --port 0 for any free one" } else { "" };
+            let hint = if e.kind() == std::io::ErrorKind::AddrInUse {
+                "; give another --port, or --port 0 for any free one"
+            } else {
+                ""
+            };
             format!("cannot listen on {}:{}: {e}{hint}", options.host, options.port)
         })?;
         let addr = listener.local_addr().map_err(|e| e.to_string())?;

@@ -121,7 +121,8 @@ fn run(shared: &Shared) {
             }
         }
         // The layer furthest behind renders next; the main one first on a tie.
-        let Some(i) = (0..layers.len()).filter(|&i| !layers[i].done).min_by_key(|&i| layers[i].film.samples_per_pixel())
+        let Some(i) =
+            (0..layers.len()).filter(|&i| !layers[i].done).min_by_key(|&i| layers[i].film.samples_per_pixel())
         else {
             continue;
         };

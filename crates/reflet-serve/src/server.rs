@@ -14,8 +14,8 @@ use crate::renderer::{Frames, Job, Renderer};
 use crate::session::Session;
 use axum::Router;
 use axum::body::{Body, Bytes};
-use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::rejection::QueryRejection;
+use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{DefaultBodyLimit, Query, Request, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::middleware::{self, Next};
@@ -86,19 +86,18 @@ impl App {
 
 /// The router: the page, its API and the WebSocket under `/TOKEN/`, behind the safety rules.
 pub fn router(app: Arc<App>) -> Router {
-    let scoped = Router::new()
-        .route("/", get(index))
-        .route("/static/{file}", get(asset))
-        .route("/api/state", get(state))
-        .route("/api/schema", get(schema))
-        .route("/api/op", post(op))
-        .route("/api/image.png", get(image_png))
-        .route("/api/image.exr", get(image_exr))
-        .route("/ws", get(ws));
-    let token = app.token.clone();
+    let t = app.token.clone();
+    let page = format!("/{t}/");
     Router::new()
-        .route(&format!("/{token}"), get(move || async move { Redirect::permanent(&format!("/{token}/")) }))
-        .nest(&format!("/{}", app.token), scoped)
+        .route(&format!("/{t}"), get(move || async move { Redirect::permanent(&page) }))
+        .route(&format!("/{t}/"), get(index))
+        .route(&format!("/{t}/static/{{file}}"), get(asset))
+        .route(&format!("/{t}/api/state"), get(state))
+        .route(&format!("/{t}/api/schema"), get(schema))
+        .route(&format!("/{t}/api/op"), post(op))
+        .route(&format!("/{t}/api/image.png"), get(image_png))
+        .route(&format!("/{t}/api/image.exr"), get(image_exr))
+        .route(&format!("/{t}/ws"), get(ws))
         .fallback(|| async { refuse(StatusCode::NOT_FOUND, "no such page") })
         .layer(DefaultBodyLimit::max(MAX_MESSAGE))
         .layer(middleware::from_fn_with_state(app.clone(), guard))
@@ -218,7 +217,10 @@ fn current_frame(app: &App, q: &ImageQuery) -> Result<(Arc<Frame>, f32), Respons
 fn download(bytes: Result<Vec<u8>, String>, mime: &'static str, name: &str) -> Response {
     match bytes {
         Ok(b) => (
-            [(header::CONTENT_TYPE, mime.to_owned()), (header::CONTENT_DISPOSITION, format!("attachment; filename=\"{name}\""))],
+            [
+                (header::CONTENT_TYPE, mime.to_owned()),
+                (header::CONTENT_DISPOSITION, format!("attachment; filename=\"{name}\"")),
+            ],
             Body::from(b),
         )
             .into_response(),
@@ -242,7 +244,9 @@ async fn image_png(State(app): State<Arc<App>>, q: Result<Query<ImageQuery>, Que
     };
     match current_frame(&app, &q) {
         Ok((frame, scale)) => {
-            let bytes = tokio::task::spawn_blocking(move || frame.png(scale, display)).await.unwrap_or_else(|e| Err(e.to_string()));
+            let bytes = tokio::task::spawn_blocking(move || frame.png(scale, display))
+                .await
+                .unwrap_or_else(|e| Err(e.to_string()));
             download(bytes, "image/png", &format!("{}.png", stem(&app)))
         }
         Err(r) => r,
@@ -253,7 +257,8 @@ async fn image_exr(State(app): State<Arc<App>>, q: Result<Query<ImageQuery>, Que
     let Ok(Query(q)) = q else { return refuse(StatusCode::BAD_REQUEST, "give view and exposure") };
     match current_frame(&app, &q) {
         Ok((frame, scale)) => {
-            let bytes = tokio::task::spawn_blocking(move || frame.exr(scale)).await.unwrap_or_else(|e| Err(e.to_string()));
+            let bytes =
+                tokio::task::spawn_blocking(move || frame.exr(scale)).await.unwrap_or_else(|e| Err(e.to_string()));
             download(bytes, "image/x-exr", &format!("{}.exr", stem(&app)))
         }
         Err(r) => r,
@@ -343,8 +348,8 @@ fn run_op(app: &App, op: Op, id: &Json, sphere: Option<&mpsc::Sender<Message>>) 
             }
             let desc = app.lock().desc().materials.get(&material).map(|m| m.model.clone());
             let desc = desc.ok_or_else(|| format!("no material `{material}`"))?;
-            let specimen = lab_panel::specimen(&material, &desc)?;
-            let mut reply = lab_panel::battery(&material, &specimen, samples);
+            let m = lab_panel::lab_material(&material, &desc)?;
+            let mut reply = lab_panel::battery(&m, samples);
             reply["type"] = Json::from("check");
             reply["material"] = Json::from(material);
             return Ok(reply);
@@ -362,7 +367,9 @@ fn run_op(app: &App, op: Op, id: &Json, sphere: Option<&mpsc::Sender<Message>>) 
         Op::Undo => reply["changed"] = Json::from(s.undo()?),
         Op::Redo => reply["changed"] = Json::from(s.redo()?),
         Op::Save => reply["file"] = Json::from(s.save()?.display().to_string()),
-        Op::SaveAs { file, overwrite } => reply["file"] = Json::from(s.save_as(&file, overwrite)?.display().to_string()),
+        Op::SaveAs { file, overwrite } => {
+            reply["file"] = Json::from(s.save_as(&file, overwrite)?.display().to_string())
+        }
         Op::Pin { material } => s.pin(&material)?,
         Op::Unpin => s.unpin(),
         Op::State => return Ok(s.state()),
@@ -389,11 +396,11 @@ fn lab(app: &App, r: &LabRequest, id: &Json, sphere: Option<&mpsc::Sender<Messag
     };
     let frame_id = id.as_u64().unwrap_or(0);
     let mut reply = json!({ "type": "lab", "material": r.material, "theta_i": r.theta_i });
-    let specimen = lab_panel::specimen(&r.material, &current)?;
-    reply["current"] = lab_panel::numbers(&specimen, r);
-    let mut spheres = vec![(specimen, View::Sphere)];
+    let m = lab_panel::lab_material(&r.material, &current)?;
+    reply["current"] = lab_panel::numbers(&m, r);
+    let mut spheres = vec![(m, View::Sphere)];
     if let Some(p) = pinned {
-        let p = lab_panel::specimen(&r.material, &p)?;
+        let p = lab_panel::lab_material(&r.material, &p)?;
         reply["pinned"] = lab_panel::numbers(&p, r);
         spheres.push((p, View::PinnedSphere));
     }
@@ -411,10 +418,7 @@ async fn ws(State(app): State<Arc<App>>, upgrade: WebSocketUpgrade) -> Response 
     if app.connections.load(Ordering::Relaxed) >= MAX_CONNECTIONS {
         return refuse(StatusCode::SERVICE_UNAVAILABLE, "too many connections");
     }
-    upgrade
-        .max_message_size(MAX_MESSAGE)
-        .max_frame_size(MAX_MESSAGE)
-        .on_upgrade(move |socket| connection(app, socket))
+    upgrade.max_message_size(MAX_MESSAGE).max_frame_size(MAX_MESSAGE).on_upgrade(move |socket| connection(app, socket))
 }
 
 /// One page's connection: its messages are handled in order (edits never overtake each other; lab
@@ -434,7 +438,8 @@ async fn connection(app: Arc<App>, mut socket: WebSocket) {
         let (app, out, latest_lab) = (app.clone(), out.clone(), latest_lab.clone());
         tokio::spawn(async move {
             while let Some(body) = incoming.recv().await {
-                let is_lab = serde_json::from_slice::<Json>(&body).ok().is_some_and(|v| v["op"] == "lab" || v["op"] == "check");
+                let is_lab =
+                    serde_json::from_slice::<Json>(&body).ok().is_some_and(|v| v["op"] == "lab" || v["op"] == "check");
                 if is_lab {
                     // The panel asks again on every change: only the latest request is worth its time.
                     let n = latest_lab.fetch_add(1, Ordering::Relaxed) + 1;

@@ -166,7 +166,9 @@ impl Session {
                 if options.iter().any(|o| o == s) {
                     Ok(())
                 } else if options.is_empty() {
-                    Err(format!("{key}: this editor sets numbers, colours and choices; edit names and files in the file itself"))
+                    Err(format!(
+                        "{key}: this editor sets numbers, colours and choices; edit names and files in the file itself"
+                    ))
                 } else {
                     Err(format!("{key}: `{s}` is not one of {}", options.join(", ")))
                 }
@@ -186,7 +188,9 @@ impl Session {
         let kind = match table.0.as_slice() {
             [Segment::Key(t)] if t == "camera" => field(&s.camera, &[], name),
             [Segment::Key(t)] if t == "render" => field(&s.render, &[], name),
-            _ if is_material(&table) => self.type_of(&table).and_then(schema::material).and_then(|t| field(t, s.material_common, name)),
+            _ if is_material(&table) => {
+                self.type_of(&table).and_then(schema::material).and_then(|t| field(t, s.material_common, name))
+            }
             [Segment::Key(t), Segment::Index(_)] if t == "lights" => {
                 self.type_of(&table).and_then(schema::light).and_then(|t| field(t, &[], name))
             }
@@ -459,7 +463,9 @@ mod tests {
     fn strings_are_choices_only() {
         let mut s = session();
         assert!(s.edit(&key("materials.sphere.geometry"), &json!("schlick-ggx"), None).is_ok());
-        assert!(s.edit(&key("materials.sphere.geometry"), &json!("beckmann"), None).unwrap_err().contains("not one of"));
+        assert!(
+            s.edit(&key("materials.sphere.geometry"), &json!("beckmann"), None).unwrap_err().contains("not one of")
+        );
         assert!(s.edit(&key("materials.sphere.diffuse"), &json!("/etc/passwd"), None).unwrap_err().contains("numbers"));
         assert!(s.edit(&key("objects[0].shape"), &json!({"type": "mesh", "file": "x.obj"}), None).is_err());
         assert!(s.edit(&key("render.display"), &json!("srgb"), None).is_ok());

@@ -24,7 +24,10 @@ fn scene_folder(test: &str, text: &str) -> PathBuf {
 }
 
 fn small(spp: u32) -> String {
-    FIG4C.replace("width = 600", "width = 60").replace("height = 400", "height = 40").replace("spp = 32", &format!("spp = {spp}"))
+    FIG4C
+        .replace("width = 600", "width = 60")
+        .replace("height = 400", "height = 40")
+        .replace("spp = 32", &format!("spp = {spp}"))
 }
 
 struct Running {
@@ -83,7 +86,9 @@ impl Running {
 
     async fn op(&self, op: &Json) -> (u16, Json) {
         let path = format!("/{}/api/op", self.token);
-        let (status, body) = self.request("POST", &path, &[("Content-Type", "application/json".into())], op.to_string().as_bytes()).await;
+        let (status, body) = self
+            .request("POST", &path, &[("Content-Type", "application/json".into())], op.to_string().as_bytes())
+            .await;
         (status, serde_json::from_slice(&body).unwrap_or(Json::Null))
     }
 
@@ -143,7 +148,10 @@ impl Socket {
     async fn next(&mut self) -> Received {
         use futures_like::next;
         loop {
-            match tokio::time::timeout(Duration::from_secs(60), next(&mut self.ws)).await.expect("a message within a minute") {
+            match tokio::time::timeout(Duration::from_secs(60), next(&mut self.ws))
+                .await
+                .expect("a message within a minute")
+            {
                 Some(Ok(Message::Text(t))) => return Received::Text(serde_json::from_str(&t).unwrap()),
                 Some(Ok(Message::Binary(b))) => return Received::Frame(frame(&b)),
                 Some(Ok(_)) => continue,
@@ -301,7 +309,8 @@ async fn edits_restart_the_render() {
     assert!(peak(&after) < 0.8 * peak(&before), "highlight {} → {}", peak(&before), peak(&after));
     // The key may be given as its segments.
     let mut seen = Vec::new();
-    let reply = ws.call(json!({"op": "edit", "key": ["lights", 0, "intensity"], "value": [30, 30, 30]}), &mut seen).await;
+    let reply =
+        ws.call(json!({"op": "edit", "key": ["lights", 0, "intensity"], "value": [30, 30, 30]}), &mut seen).await;
     assert_eq!(reply["type"], "ok", "{reply}");
     let dimmer = ws.main_frame(reply["version"].as_u64().unwrap(), 8, seen).await;
     let ratio = mean(&dimmer.pixels) / mean(&after.pixels);
@@ -394,7 +403,7 @@ async fn saves_keep_the_file_and_render_the_same() {
     let saved = std::fs::read_to_string(&path).unwrap();
     let want = small(4)
         .replace("roughness = 0.3               # sigma", "roughness = 0.55               # sigma")
-        .replace("metalness = 1\n", "metalness = 0.7\n");
+        .replace("metalness = 1\nmultiscatter", "metalness = 0.7\nmultiscatter");
     assert_eq!(saved, want, "only the two values changed");
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "no temporary file left");
     let shown = ws.main_frame(version, 4, seen).await;
@@ -416,7 +425,8 @@ async fn saves_keep_the_file_and_render_the_same() {
     std::fs::create_dir_all(dir.join("sub")).unwrap();
     #[cfg(unix)]
     std::os::unix::fs::symlink(std::env::temp_dir(), dir.join("out")).unwrap();
-    for bad in ["../escape.toml", "/tmp/escape.toml", "sub/../../escape.toml", "out/escape.toml", "x.png", "fig4.toml"] {
+    for bad in ["../escape.toml", "/tmp/escape.toml", "sub/../../escape.toml", "out/escape.toml", "x.png", "fig4.toml"]
+    {
         let r = ws.call(json!({"op": "save_as", "file": bad}), &mut Vec::new()).await;
         assert_eq!(r["type"], "error", "{bad}: {r}");
     }
@@ -470,11 +480,18 @@ async fn the_laboratory_answers() {
     let mut ws = s.socket().await;
     ws.greeting().await;
     let mut seen = Vec::new();
-    let r = ws.call(json!({"op": "lab", "material": "red", "theta_i": 30, "samples": 512, "sphere_size": 32}), &mut seen).await;
+    let r = ws
+        .call(json!({"op": "lab", "material": "red", "theta_i": 30, "samples": 512, "sphere_size": 32}), &mut seen)
+        .await;
     assert_eq!(r["type"], "lab", "{r}");
     let f = &r["current"]["lobe"]["f"];
-    // A red Lambert: f = (1, 0, 0)/π at every θo.
-    assert!(f.as_array().unwrap().iter().all(|v| (v[0].as_f64().unwrap() - std::f64::consts::FRAC_1_PI).abs() < 1e-6 && v[1] == 0.0));
+    // A red Lambert: f = (1, 0, 0)/π at every θo above the horizon.
+    let f = f.as_array().unwrap();
+    assert!(
+        f[1..f.len() - 1]
+            .iter()
+            .all(|v| (v[0].as_f64().unwrap() - std::f64::consts::FRAC_1_PI).abs() < 1e-6 && v[1] == 0.0)
+    );
     assert_eq!(r["current"]["albedo"]["furnace"][0]["mean"][1].as_f64(), Some(1.0));
     let sphere = seen.iter().find_map(|m| match m {
         Received::Frame(f) if f.view == 2 => Some(f),
@@ -536,7 +553,8 @@ async fn compare_mode_renders_both() {
     assert_ne!(main.pixels, pinned.pixels, "the pinned material differs from the edited one");
     let peak = |f: &Frame| f.pixels.iter().copied().fold(0.0f32, f32::max);
     assert!(peak(&pinned) > peak(&main), "the pinned sphere (roughness 0.3) has the brighter highlight");
-    let r = ws.call(json!({"op": "lab", "material": "sphere", "samples": 256, "sphere_size": 0}), &mut Vec::new()).await;
+    let r =
+        ws.call(json!({"op": "lab", "material": "sphere", "samples": 256, "sphere_size": 0}), &mut Vec::new()).await;
     assert!(r["pinned"]["lobe"]["f"].is_array(), "{r}");
     let r = ws.call(json!({"op": "unpin"}), &mut Vec::new()).await;
     assert_eq!(r["type"], "ok");
@@ -573,7 +591,16 @@ async fn bad_messages_never_stop_the_server() {
     let s = Running::start(&dir.join("fig4.toml")).await;
     let mut ws = s.socket().await;
     ws.greeting().await;
-    for bad in ["not json", "[1, 2]", "{\"op\": \"fly\"}", "{\"op\": \"edit\"}", "{\"op\": \"edit\", \"key\": 5, \"value\": 1}", "{\"op\": \"save_as\", \"file\": 3}", "null", "{\"op\": \"lab\", \"material\": \"sphere\", \"samples\": 1e12}"] {
+    for bad in [
+        "not json",
+        "[1, 2]",
+        "{\"op\": \"fly\"}",
+        "{\"op\": \"edit\"}",
+        "{\"op\": \"edit\", \"key\": 5, \"value\": 1}",
+        "{\"op\": \"save_as\", \"file\": 3}",
+        "null",
+        "{\"op\": \"lab\", \"material\": \"sphere\", \"samples\": 1e12}",
+    ] {
         ws.send_text(bad).await;
         let reply = loop {
             if let Received::Text(t) = ws.next().await

@@ -1,64 +1,76 @@
-//! The BRDF laboratory's measurements, shared by `reflet brdf` (plots and tables) and `reflet serve` (the
-//! browser's BRDF panel): a material's lobe in the plane of incidence and over the hemisphere, its
-//! directional albedo beside its furnace twin, the lit sphere's scene, and the validation battery's
-//! cases. Only numbers here; drawing them is the caller's business.
+//! The BRDF laboratory, shared by `reflet brdf`, `reflet serve` and the Python bindings: one material
+//! with constant parameters, its furnace twin (white parameters), and the validation battery run on both,
+//! so that every front end gives the same numbers for the same material; and its measurements — the
+//! lobe in the plane of incidence and over the hemisphere, the directional albedo, the lit sphere's
+//! scene. Only numbers here; drawing them is the caller's business.
 //!
 //! Angles are in degrees. The light is at θi on the left of the normal, wi = (−sin θi, 0, cos θi) turned
 //! by φ about the normal; the viewer sweeps the plane, wo = (sin θo, 0, cos θo) turned by φ, θo from −90°
 //! (the light's side) to 90° (the mirror direction is θo = θi).
 
-use crate::bsdf::validate::Case;
+use crate::bsdf::validate::{self, Case, Config, Report, Verdict};
 use crate::bsdf::{AlbedoEstimate, Bsdf, Energy};
 use crate::color::Rgb;
 use crate::material::Material;
 use crate::scene::desc::{ColourDesc, MaterialDesc, ScalarDesc};
-use crate::scene::error::{BuildError, FieldPath};
-use crate::scene::{Scene, SceneError, SceneFormat, build, load_str};
+use crate::scene::error::FieldPath;
+use crate::scene::{Scene, SceneError, SceneFormat, build, load};
 use glam::Vec3;
 use rayon::prelude::*;
 
-/// A unit direction from θ (from the normal) and φ (azimuth), in degrees.
-pub fn direction(theta_deg: f32, phi_deg: f32) -> Vec3 {
-    let (t, p) = (theta_deg.to_radians(), phi_deg.to_radians());
-    Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
-}
-
-/// A material under study: its description, its model, and the model's furnace twin.
+/// A material ready for the laboratory.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Specimen {
+pub struct LabMaterial {
+    /// Its name in tables and numbers (and in the battery's random numbers, which depend on it).
+    pub label: String,
     /// The description it was built from.
     pub desc: MaterialDesc,
     /// The model, as given.
     pub bsdf: Bsdf,
-    /// The same model with white parameters ([`white_parameters`]), for the furnace test.
+    /// The same model with white parameters (reflectances and F = 1), for the furnace test.
     pub white: Bsdf,
 }
 
-impl Specimen {
-    /// Builds the model and its twin from `desc`, refusing what the scene builder refuses (textured
-    /// parameters included: the laboratory evaluates one BSDF with constant parameters).
-    pub fn new(desc: MaterialDesc) -> Result<Self, BuildError> {
-        let bsdf = build::material(&FieldPath::key("material"), &desc)?;
-        Self::with_bsdf(desc, bsdf)
+impl LabMaterial {
+    /// The material `desc` (already built as `bsdf`), with its furnace twin.
+    pub fn new(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<Self, String> {
+        let white = build::material(&FieldPath::key("material"), &white_parameters(&desc))
+            .map_err(|e| format!("{label}: the white-parameter model does not build: {}", e.message))?;
+        Ok(LabMaterial { label, desc, bsdf, white })
     }
 
-    /// A specimen of a model already built from `desc`.
-    pub fn with_bsdf(desc: MaterialDesc, bsdf: Bsdf) -> Result<Self, BuildError> {
-        let white = build::material(&FieldPath::key("material"), &white_parameters(&desc)).map_err(|e| {
-            BuildError::new(e.path, format!("the white-parameter model does not build: {}", e.message), e.help)
+    /// A material given as the body of a TOML inline table ([`load::inline_material`]), labelled by
+    /// [`inline_label`]; `name` stands for the file in errors.
+    pub fn inline(name: &str, body: &str) -> Result<Self, SceneError> {
+        let (desc, bsdf) = load::inline_material(name, body)?;
+        Self::new(inline_label(body), desc, bsdf).map_err(|message| SceneError {
+            file: name.to_owned(),
+            location: None,
+            message,
+            help: None,
+        })
+    }
+
+    /// A material from its description, validated as a scene file's `[materials.NAME]` with constant
+    /// parameters; errors name `material.KEY`.
+    pub fn from_desc(name: &str, label: String, desc: MaterialDesc) -> Result<Self, SceneError> {
+        let bsdf = build::material(&FieldPath::key("material"), &desc).map_err(|e| SceneError {
+            file: name.to_owned(),
+            location: None,
+            message: format!("{}: {}", e.path, e.message),
+            help: Some(e.help),
         })?;
-        Ok(Specimen { desc, bsdf, white })
+        Self::new(label, desc, bsdf).map_err(|message| SceneError {
+            file: name.to_owned(),
+            location: None,
+            message,
+            help: None,
+        })
     }
 
-    /// The battery's cases for this specimen under `label`: the model, and its white twin unless the
-    /// model is white already; both marked as edge cases when [`near_mirror`] says so.
-    pub fn battery_cases(&self, label: &str) -> Vec<Case> {
-        let edge = near_mirror(&self.desc).is_some();
-        let mark = |c: Case| if edge { c.edge() } else { c };
-        if self.white == self.bsdf {
-            return vec![mark(Case::new(label, self.bsdf).white())];
-        }
-        vec![mark(Case::new(label, self.bsdf)), mark(Case::new(format!("{label} [white]"), self.white).white())]
+    /// Why the statistical checks are skipped for this material, if they are ([`near_mirror`]).
+    pub fn near_mirror(&self) -> Option<&'static str> {
+        near_mirror(&self.desc)
     }
 }
 
@@ -98,8 +110,8 @@ pub fn white_parameters(desc: &MaterialDesc) -> MaterialDesc {
     w
 }
 
-/// Whether a material's lobe is too narrow for the battery's statistical checks (its own edge cases):
-/// GGX roughness below 0.05, a Phong exponent above 256. The reason, when it is.
+/// Whether a material's lobe is too narrow for the statistical checks (the battery's own edge cases):
+/// GGX roughness below 0.05, a Phong exponent above 256; the reason, if so.
 pub fn near_mirror(desc: &MaterialDesc) -> Option<&'static str> {
     // The laboratory takes constant parameters only (textured materials are refused before this).
     let value = |x: &ScalarDesc| x.as_constant().unwrap_or(1.0);
@@ -118,6 +130,98 @@ pub fn near_mirror(desc: &MaterialDesc) -> Option<&'static str> {
     narrow.then_some(
         "a near-mirror lobe: χ² and the albedo estimate are skipped (as for the battery's edge cases), the deterministic checks run",
     )
+}
+
+/// A label for an inline material: its type, then its other `key=value` pairs in the order given, e.g.
+/// `cook-torrance (roughness=0.3, metalness=1)`.
+pub fn inline_label(body: &str) -> String {
+    let body = body.trim();
+    let body = body.strip_prefix('{').and_then(|b| b.strip_suffix('}')).unwrap_or(body);
+    let mut kind = None;
+    let mut rest = Vec::new();
+    for pair in split_top_level(body) {
+        let Some((key, value)) = pair.split_once('=') else { continue };
+        let (key, value) = (key.trim(), value.split_whitespace().collect::<Vec<_>>().join(" "));
+        if key == "type" {
+            kind = Some(value.trim_matches(['"', '\'']).to_owned());
+        } else {
+            rest.push(format!("{key}={}", value.trim_matches(['"', '\''])));
+        }
+    }
+    let kind = kind.unwrap_or_default();
+    if rest.is_empty() { kind } else { format!("{kind} ({})", rest.join(", ")) }
+}
+
+/// `a = 1, b = [1, 2], c = "x, y"` → the three pairs: commas outside brackets and quotes.
+fn split_top_level(s: &str) -> Vec<&str> {
+    let (mut depth, mut quote, mut start, mut out) = (0i32, None, 0, Vec::new());
+    for (i, c) in s.char_indices() {
+        match (quote, c) {
+            (Some(q), c) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '"' | '\'') => quote = Some(c),
+            (None, '[' | '{') => depth += 1,
+            (None, ']' | '}') => depth -= 1,
+            (None, ',') if depth == 0 => {
+                out.push(&s[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    out.push(&s[start..]);
+    out
+}
+
+/// The battery's cases for `materials`: each material, and its furnace twin `LABEL [white]` unless it
+/// is its own; near-mirror materials get the deterministic checks only. Also the notes that say which
+/// were skipped.
+pub fn check_cases(materials: &[LabMaterial]) -> (Vec<Case>, Vec<String>) {
+    let mut cases = Vec::new();
+    let mut notes = Vec::new();
+    for m in materials {
+        let edge = m.near_mirror();
+        if let Some(why) = edge {
+            notes.push(format!("{}: {why}", m.label));
+        }
+        let mark = |c: Case| if edge.is_some() { c.edge() } else { c };
+        cases.push(mark(Case::new(m.label.clone(), m.bsdf)));
+        if m.white != m.bsdf {
+            cases.push(mark(Case::new(format!("{} [white]", m.label), m.white).white()));
+        } else if let Some(last) = cases.last_mut() {
+            last.white = true;
+        }
+    }
+    (cases, notes)
+}
+
+/// The battery's settings for `samples` per test and `seed`, as `reflet brdf check` runs it.
+pub fn check_config(samples: u32, seed: u64) -> Config {
+    Config { chi2_samples: samples, albedo_samples: samples, seed, ..Config::default() }
+}
+
+/// A report as `reflet brdf check --json` writes it: `passed`, the counts of each verdict, `results`.
+pub fn report_json(report: &Report) -> serde_json::Value {
+    let count = |v: Verdict| report.results.iter().filter(|r| r.verdict == v).count();
+    serde_json::json!({
+        "passed": report.passed(),
+        "pass": count(Verdict::Pass),
+        "fail": count(Verdict::Fail),
+        "reported": count(Verdict::Reported),
+        "results": report.results,
+    })
+}
+
+/// Runs the battery on `materials` ([`check_cases`], [`check_config`]).
+pub fn check(materials: &[LabMaterial], samples: u32, seed: u64) -> Report {
+    let (cases, _) = check_cases(materials);
+    validate::run(&cases, &check_config(samples, seed))
+}
+
+/// A unit direction from θ (from the normal) and φ (azimuth), in degrees.
+pub fn direction(theta_deg: f32, phi_deg: f32) -> Vec3 {
+    let (t, p) = (theta_deg.to_radians(), phi_deg.to_radians());
+    Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
 }
 
 /// The lowercase name of an [`Energy`] class, as tables and JSON write it.
@@ -214,7 +318,7 @@ pub fn sphere_scene(
          [[lights]]\ntype = \"directional\"\ndirection = [{}, {}, {}]\nirradiance = {irradiance}\n",
         d.x, d.y, d.z
     );
-    let mut scene = load_str("<lit sphere>", &text, SceneFormat::Toml, &Default::default())?;
+    let mut scene = load::load_str("<lit sphere>", &text, SceneFormat::Toml, &Default::default())?;
     scene.materials[0] = Material::new(label, bsdf);
     Ok(scene)
 }
@@ -228,10 +332,17 @@ pub fn sphere_pixel_centre(px: u32, py: u32, size: u32) -> (f32, f32) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::load::inline_material;
 
-    fn specimen(body: &str) -> Specimen {
-        Specimen::new(inline_material("m", body).unwrap().0).unwrap()
+    #[test]
+    fn labels_keep_the_given_order() {
+        assert_eq!(
+            inline_label(r#"type = "cook-torrance", roughness = 0.3, metalness = 1"#),
+            "cook-torrance (roughness=0.3, metalness=1)"
+        );
+        assert_eq!(
+            inline_label(r#"{ type = "conductor", metal = "gold", base_color = [1, 0.8,  0.5] }"#),
+            "conductor (metal=gold, base_color=[1, 0.8, 0.5])"
+        );
     }
 
     #[test]
@@ -242,23 +353,45 @@ mod tests {
             r#"type = "cook-torrance", diffuse = [1, 0.8, 0.5], metalness = 0.5"#,
             r#"type = "oren-nayar", model = "eon", roughness = 0.5, reflectance = 0.2"#,
         ] {
-            specimen(body);
+            let (desc, _) = load::inline_material("m", body).unwrap();
+            build::material(&FieldPath::key("m"), &white_parameters(&desc)).unwrap();
         }
-        let s = specimen(r#"type = "plastic", diffuse = 0.3, specular = 0.1"#);
-        let MaterialDesc::Plastic { diffuse, specular, .. } = white_parameters(&s.desc) else { unreachable!() };
+        let (desc, _) = load::inline_material("m", r#"type = "plastic", diffuse = 0.3, specular = 0.1"#).unwrap();
+        let MaterialDesc::Plastic { diffuse, specular, .. } = white_parameters(&desc) else { unreachable!() };
         let (diffuse, specular) = (diffuse.as_constant().unwrap(), specular.as_constant().unwrap());
         assert!((diffuse.0[0] - 0.75).abs() < 1e-6 && (specular.0[0] - 0.25).abs() < 1e-6);
+    }
+
+    /// A material given as a description and as inline text is the same laboratory material; a white
+    /// material is its own furnace twin (one case, marked white).
+    #[test]
+    fn descriptions_and_text_agree_and_white_materials_are_one_case() {
+        let text = LabMaterial::inline("m", r#"type = "lambert", reflectance = 1"#).unwrap();
+        let desc = LabMaterial::from_desc("m", text.label.clone(), text.desc.clone()).unwrap();
+        assert_eq!(text, desc);
+        let (cases, notes) = check_cases(&[text]);
+        assert_eq!(cases.len(), 1);
+        assert!(cases[0].white && notes.is_empty());
+        let mirror = LabMaterial::inline("m", r#"type = "conductor", metal = "gold", roughness = 0.01"#).unwrap();
+        let (cases, notes) = check_cases(&[mirror]);
+        assert_eq!(cases.len(), 2);
+        assert!(cases.iter().all(|c| !c.statistical) && notes.len() == 1);
+    }
+
+    fn lab(body: &str) -> LabMaterial {
+        LabMaterial::inline("m", body).unwrap()
     }
 
     /// A Lambert lobe is ρ/π everywhere in the plane, and ρ/π · cos θo over the hemisphere.
     #[test]
     fn lambert_lobes_are_constant() {
-        let s = specimen(r#"type = "lambert", reflectance = 0.6"#);
+        let s = lab(r#"type = "lambert", reflectance = 0.6"#);
         let lobe = plane_lobe(&s.bsdf, 30.0, 0.0, 18);
         assert_eq!(lobe.theta_o.len(), 19);
         assert_eq!((lobe.theta_o[0], lobe.theta_o[9], lobe.theta_o[18]), (-90.0, 0.0, 90.0));
         let rho_pi = 0.6 / std::f32::consts::PI;
-        assert!(lobe.f.iter().all(|f| (f.x - rho_pi).abs() < 1e-6));
+        // Above the horizon (at ±90° the viewer is on it: no reflection).
+        assert!(lobe.f[1..18].iter().all(|f| (f.x - rho_pi).abs() < 1e-6));
         let hemi = hemisphere_lobe(&s.bsdf, 30.0, 6, 8);
         assert_eq!(hemi.len(), 7 * 8);
         for (j, row) in hemi.chunks(8).enumerate() {
@@ -270,7 +403,7 @@ mod tests {
     /// The hemisphere lobe's φo = 0 and 180° columns are the plane lobe's θo > 0 and θo < 0 halves.
     #[test]
     fn hemisphere_lobe_contains_the_plane_lobe() {
-        let s = specimen(r#"type = "conductor", metal = "gold", roughness = 0.3"#);
+        let s = lab(r#"type = "conductor", metal = "gold", roughness = 0.3"#);
         let plane = plane_lobe(&s.bsdf, 40.0, 0.0, 12);
         let f_cos = plane.f_cos();
         let hemi = hemisphere_lobe(&s.bsdf, 40.0, 6, 4);
@@ -293,27 +426,17 @@ mod tests {
     /// A white Lambert's albedo is 1 at every angle, and the curve is its single estimates.
     #[test]
     fn albedo_curve_of_white_lambert_is_one() {
-        let s = specimen(r#"type = "lambert", reflectance = 0.5"#);
+        let s = lab(r#"type = "lambert", reflectance = 0.5"#);
         let curve = albedo_curve(&s.white, &albedo_grid(30.0), 1000, 3);
         assert_eq!(curve.len(), 4);
         assert!(curve.iter().all(|a| (a.mean.x - 1.0).abs() < 1e-5));
         assert_eq!(curve[1], s.white.albedo(direction(30.0, 0.0), 1000, 3));
     }
 
-    #[test]
-    fn battery_cases_mark_white_and_edges() {
-        let white = specimen(r#"type = "lambert", reflectance = 1"#).battery_cases("w");
-        assert_eq!(white.len(), 1);
-        assert!(white[0].white && white[0].statistical);
-        let mirror = specimen(r#"type = "conductor", metal = "gold", roughness = 0.01"#).battery_cases("g");
-        assert_eq!(mirror.len(), 2);
-        assert!(!mirror[0].white && mirror[1].white && mirror.iter().all(|c| !c.statistical));
-    }
-
     /// The lit sphere's centre pixel of a white Lambert sphere lit head-on is E/π (f · E · cos 0).
     #[test]
     fn lit_sphere_centre_is_e_over_pi() {
-        let s = specimen(r#"type = "lambert", reflectance = 1"#);
+        let s = lab(r#"type = "lambert", reflectance = 1"#);
         let scene = sphere_scene(s.bsdf, "w", Vec3::Z, 2.0, 33, 4).unwrap();
         let mut film = crate::Film::new(33, 33);
         crate::render::render(&scene, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));

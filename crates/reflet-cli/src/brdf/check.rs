@@ -5,6 +5,7 @@ use super::{Csv, DataArgs, MaterialArgs};
 use crate::{Failure, say};
 use clap::Args;
 use reflet::bsdf::validate::{self, Config, Verdict};
+use reflet::lab;
 use std::path::PathBuf;
 
 /// Arguments of `reflet brdf check`.
@@ -81,26 +82,17 @@ pub fn run(args: CheckArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::Input(format!("{}: cannot create the folder: {e}", dir.display())))?;
     }
     let materials = args.materials.load()?;
-    let mut cases = Vec::new();
-    let mut notes = Vec::new();
-    for m in &materials {
-        if let Some(why) = reflet::lab::near_mirror(&m.desc) {
-            notes.push(format!("{}: {why}", m.label));
-        }
-        cases.extend(m.battery_cases());
-    }
-    let config = Config {
-        chi2_samples: args.samples,
-        albedo_samples: args.samples,
-        seed: args.seed,
-        dump_dir: args.dump.clone(),
-        ..Config::default()
-    };
+    let lab: Vec<lab::LabMaterial> = materials
+        .iter()
+        .map(|m| lab::LabMaterial { label: m.label.clone(), desc: m.desc.clone(), bsdf: m.bsdf, white: m.white })
+        .collect();
+    let (cases, notes) = lab::check_cases(&lab);
+    let config = Config { dump_dir: args.dump.clone(), ..lab::check_config(args.samples, args.seed) };
     let report = validate::run(&cases, &config);
     let count = |v: Verdict| report.results.iter().filter(|r| r.verdict == v).count();
     let (pass, fail, reported) = (count(Verdict::Pass), count(Verdict::Fail), count(Verdict::Reported));
     args.data.write(
-        || serde_json::json!({ "passed": report.passed(), "pass": pass, "fail": fail, "reported": reported, "results": report.results }),
+        || lab::report_json(&report),
         || {
             let mut csv = Csv::new(&["case", "check", "theta_o_deg", "verdict", "value", "threshold", "detail"]);
             for r in &report.results {

@@ -16,10 +16,10 @@ mod sphere;
 use crate::Failure;
 use clap::{Args, Subcommand};
 use reflet::bsdf::Bsdf;
-use reflet::lab::Specimen;
+use reflet::lab::{inline_label, white_parameters};
 use reflet::scene::desc::MaterialDesc;
-use reflet::scene::error::closest;
-use reflet::scene::{SceneFormat, load};
+use reflet::scene::error::{FieldPath, closest};
+use reflet::scene::{SceneFormat, build, load};
 use std::path::{Path, PathBuf};
 
 /// The subcommands of `reflet brdf`.
@@ -114,16 +114,9 @@ impl MaterialArgs {
 }
 
 fn lab_material(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<LabMaterial, Failure> {
-    let Specimen { desc, bsdf, white } =
-        Specimen::with_bsdf(desc, bsdf).map_err(|e| Failure::Runtime(format!("{label}: {}", e.message)))?;
+    let white = build::material(&FieldPath::key("material"), &white_parameters(&desc))
+        .map_err(|e| Failure::Runtime(format!("{label}: the white-parameter model does not build: {}", e.message)))?;
     Ok(LabMaterial { legend: label.clone(), label, bsdf, white, desc })
-}
-
-impl LabMaterial {
-    /// The validation battery's cases for this material ([`Specimen::battery_cases`]).
-    pub fn battery_cases(&self) -> Vec<reflet::bsdf::validate::Case> {
-        Specimen { desc: self.desc.clone(), bsdf: self.bsdf, white: self.white }.battery_cases(&self.label)
-    }
 }
 
 /// The named materials of a scene file (all of them when `names` is empty), the whole scene validated
@@ -170,47 +163,6 @@ fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Fa
 pub fn legend_label(label: &str, model: &str) -> String {
     let kind = model.split(' ').next().unwrap_or(model);
     if label.contains(kind) { label.to_owned() } else { format!("{label} ({model})") }
-}
-
-/// A label for an inline material: its type, then its other `key=value` pairs in the order given, e.g.
-/// `cook-torrance (roughness=0.3, metalness=1)`.
-fn inline_label(body: &str) -> String {
-    let body = body.trim();
-    let body = body.strip_prefix('{').and_then(|b| b.strip_suffix('}')).unwrap_or(body);
-    let mut kind = None;
-    let mut rest = Vec::new();
-    for pair in split_top_level(body) {
-        let Some((key, value)) = pair.split_once('=') else { continue };
-        let (key, value) = (key.trim(), value.split_whitespace().collect::<Vec<_>>().join(" "));
-        if key == "type" {
-            kind = Some(value.trim_matches(['"', '\'']).to_owned());
-        } else {
-            rest.push(format!("{key}={}", value.trim_matches(['"', '\''])));
-        }
-    }
-    let kind = kind.unwrap_or_default();
-    if rest.is_empty() { kind } else { format!("{kind} ({})", rest.join(", ")) }
-}
-
-/// `a = 1, b = [1, 2], c = "x, y"` → the three pairs: commas outside brackets and quotes.
-fn split_top_level(s: &str) -> Vec<&str> {
-    let (mut depth, mut quote, mut start, mut out) = (0i32, None, 0, Vec::new());
-    for (i, c) in s.char_indices() {
-        match (quote, c) {
-            (Some(q), c) if c == q => quote = None,
-            (Some(_), _) => {}
-            (None, '"' | '\'') => quote = Some(c),
-            (None, '[' | '{') => depth += 1,
-            (None, ']' | '}') => depth -= 1,
-            (None, ',') if depth == 0 => {
-                out.push(&s[start..i]);
-                start = i + 1;
-            }
-            _ => {}
-        }
-    }
-    out.push(&s[start..]);
-    out
 }
 
 /// `--json [FILE]` and `--csv [FILE]`: the numbers, to stdout or to a file.
@@ -377,7 +329,11 @@ pub fn rgb_fields(c: glam::Vec3) -> [String; 3] {
     [c.x.to_string(), c.y.to_string(), c.z.to_string()]
 }
 
-pub use reflet::lab::direction;
+/// A unit direction from θ (from the normal) and φ (azimuth), in degrees.
+pub fn direction(theta_deg: f32, phi_deg: f32) -> glam::Vec3 {
+    let (t, p) = (theta_deg.to_radians(), phi_deg.to_radians());
+    glam::Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
+}
 
 /// Refuses an angle outside [lo, hi] degrees.
 pub fn angle_in(flag: &str, value: f32, lo: f32, hi: f32) -> Result<f32, Failure> {
@@ -391,18 +347,6 @@ pub fn angle_in(flag: &str, value: f32, lo: f32, hi: f32) -> Result<f32, Failure
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn labels_keep_the_given_order() {
-        assert_eq!(
-            inline_label(r#"type = "cook-torrance", roughness = 0.3, metalness = 1"#),
-            "cook-torrance (roughness=0.3, metalness=1)"
-        );
-        assert_eq!(
-            inline_label(r#"{ type = "conductor", metal = "gold", base_color = [1, 0.8,  0.5] }"#),
-            "conductor (metal=gold, base_color=[1, 0.8, 0.5])"
-        );
-    }
 
     #[test]
     fn csv_quotes_what_needs_quoting() {

@@ -31,6 +31,8 @@ pub enum Kind {
         min_exclusive: bool,
         /// The largest value, if any.
         max: Option<f32>,
+        /// Whether `max` itself is refused.
+        max_exclusive: bool,
         /// The bottom of a slider.
         slider_min: f32,
         /// The top of a slider.
@@ -115,7 +117,14 @@ pub struct Schema {
 
 /// The scene format's schema.
 pub fn schema() -> Schema {
-    Schema { materials: MATERIALS, material_common: MATERIAL_COMMON, lights: LIGHTS, camera: CAMERA, render: RENDER, metals: METAL_NAMES }
+    Schema {
+        materials: MATERIALS,
+        material_common: MATERIAL_COMMON,
+        lights: LIGHTS,
+        camera: CAMERA,
+        render: RENDER,
+        metals: METAL_NAMES,
+    }
 }
 
 /// The material model called `name`.
@@ -137,7 +146,15 @@ const fn required(key: &'static str, kind: Kind, doc: &'static str) -> Field {
 }
 
 const fn range(min: f32, max: f32) -> Kind {
-    Kind::Number { min: Some(min), min_exclusive: false, max: Some(max), slider_min: min, slider_max: max, integer: false }
+    Kind::Number {
+        min: Some(min),
+        min_exclusive: false,
+        max: Some(max),
+        max_exclusive: false,
+        slider_min: min,
+        slider_max: max,
+        integer: false,
+    }
 }
 
 const fn unit() -> Kind {
@@ -145,15 +162,39 @@ const fn unit() -> Kind {
 }
 
 const fn at_least(min: f32, slider_max: f32) -> Kind {
-    Kind::Number { min: Some(min), min_exclusive: false, max: None, slider_min: min, slider_max, integer: false }
+    Kind::Number {
+        min: Some(min),
+        min_exclusive: false,
+        max: None,
+        max_exclusive: false,
+        slider_min: min,
+        slider_max,
+        integer: false,
+    }
 }
 
 const fn positive(slider_max: f32) -> Kind {
-    Kind::Number { min: Some(0.0), min_exclusive: true, max: None, slider_min: 0.0, slider_max, integer: false }
+    Kind::Number {
+        min: Some(0.0),
+        min_exclusive: true,
+        max: None,
+        max_exclusive: false,
+        slider_min: 0.0,
+        slider_max,
+        integer: false,
+    }
 }
 
 const fn count(min: f32, max: f32, slider_max: f32) -> Kind {
-    Kind::Number { min: Some(min), min_exclusive: false, max: Some(max), slider_min: min, slider_max, integer: true }
+    Kind::Number {
+        min: Some(min),
+        min_exclusive: false,
+        max: Some(max),
+        max_exclusive: false,
+        slider_min: min,
+        slider_max,
+        integer: true,
+    }
 }
 
 const fn grey(v: f32) -> Option<Preset> {
@@ -175,8 +216,25 @@ const METAL_NAMES: &[&str] = &{
 };
 
 const ALBEDO: Kind = Kind::Albedo;
-const DEGREES_HALF: Kind =
-    Kind::Number { min: Some(0.0), min_exclusive: true, max: Some(180.0), slider_min: 0.0, slider_max: 180.0, integer: false };
+/// A half-angle in (0, 180] degrees; a field of view in (0, 180).
+const DEGREES_HALF: Kind = Kind::Number {
+    min: Some(0.0),
+    min_exclusive: true,
+    max: Some(180.0),
+    max_exclusive: false,
+    slider_min: 0.0,
+    slider_max: 180.0,
+    integer: false,
+};
+const FIELD_OF_VIEW: Kind = Kind::Number {
+    min: Some(0.0),
+    min_exclusive: true,
+    max: Some(180.0),
+    max_exclusive: true,
+    slider_min: 5.0,
+    slider_max: 150.0,
+    integer: false,
+};
 const SIDE: Kind = count(1.0, MAX_SIDE as f32, 1920.0);
 
 const MATERIALS: &[Table] = &[
@@ -190,9 +248,20 @@ const MATERIALS: &[Table] = &[
         doc: "rough diffuse reflection: the qualitative model (the seed's), Fujii's, or the energy-preserving EON",
         fields: &[
             field("reflectance", ALBEDO, grey(0.5), "facet albedo ρ"),
-            field("model", Kind::Choice { options: &["qualitative", "fujii", "eon"] }, Some(Preset::Name("qualitative")), "which Oren-Nayar model"),
-            Field { when: Some(("model", &["qualitative"])), ..field("sigma", at_least(0.0, 1.0), number(0.0), "slope deviation σ, radians") },
-            Field { when: Some(("model", &["fujii", "eon"])), ..field("roughness", unit(), number(0.0), "roughness in [0, 1]") },
+            field(
+                "model",
+                Kind::Choice { options: &["qualitative", "fujii", "eon"] },
+                Some(Preset::Name("qualitative")),
+                "which Oren-Nayar model",
+            ),
+            Field {
+                when: Some(("model", &["qualitative"])),
+                ..field("sigma", at_least(0.0, 1.0), number(0.0), "slope deviation σ, radians")
+            },
+            Field {
+                when: Some(("model", &["fujii", "eon"])),
+                ..field("roughness", unit(), number(0.0), "roughness in [0, 1]")
+            },
         ],
     },
     Table {
@@ -202,7 +271,12 @@ const MATERIALS: &[Table] = &[
             field("diffuse", ALBEDO, grey(0.5), "diffuse albedo kd"),
             field("specular", ALBEDO, grey(0.04), "specular colour ks"),
             field("shininess", at_least(0.0, 256.0), number(32.0), "Phong exponent s"),
-            field("specular_form", Kind::Choice { options: &["normalized", "classic"] }, Some(Preset::Name("normalized")), "classic: the report's ks cosˢα / cos θi; normalized: ks (s + 2)/(2π) cosˢα"),
+            field(
+                "specular_form",
+                Kind::Choice { options: &["normalized", "classic"] },
+                Some(Preset::Name("normalized")),
+                "classic: the report's ks cosˢα / cos θi; normalized: ks (s + 2)/(2π) cosˢα",
+            ),
         ],
     },
     Table {
@@ -213,22 +287,55 @@ const MATERIALS: &[Table] = &[
             field("specular", ALBEDO, grey(0.04), "specular colour F0"),
             field("roughness", unit(), number(0.5), "roughness σ, α = σ²"),
             field("metalness", unit(), number(0.0), "mix between diffuse (0) and specular (1)"),
-            field("geometry", Kind::Choice { options: &["smith", "schlick-ggx"] }, Some(Preset::Name("smith")), "the masking-shadowing term: height-correlated Smith, or the report's Schlick-GGX"),
-            field("diffuse_sigma", at_least(0.0, 1.0), None, "σ of the Oren-Nayar diffuse part, radians; absent: the roughness"),
-            field("multiscatter", Kind::Bool, None, "Kulla-Conty energy compensation; absent: on with smith, off with schlick-ggx"),
+            field(
+                "geometry",
+                Kind::Choice { options: &["smith", "schlick-ggx"] },
+                Some(Preset::Name("smith")),
+                "the masking-shadowing term: height-correlated Smith, or the report's Schlick-GGX",
+            ),
+            field(
+                "diffuse_sigma",
+                at_least(0.0, 1.0),
+                None,
+                "σ of the Oren-Nayar diffuse part, radians; absent: the roughness",
+            ),
+            field(
+                "multiscatter",
+                Kind::Bool,
+                None,
+                "Kulla-Conty energy compensation; absent: on with smith, off with schlick-ggx",
+            ),
         ],
     },
     Table {
         name: "conductor",
         doc: "a rough metal (GGX): a named metal, a complex index (eta, k), or F82-tint (base_color)",
         fields: &[
-            field("metal", Kind::Choice { options: METAL_NAMES }, None, "a named metal (exact Fresnel with its complex index)"),
-            field("eta", Kind::Rgb { slider_max: 4.0 }, None, "real part of the complex index of refraction, per channel (with k)"),
+            field(
+                "metal",
+                Kind::Choice { options: METAL_NAMES },
+                None,
+                "a named metal (exact Fresnel with its complex index)",
+            ),
+            field(
+                "eta",
+                Kind::Rgb { slider_max: 4.0 },
+                None,
+                "real part of the complex index of refraction, per channel (with k)",
+            ),
             field("k", Kind::Rgb { slider_max: 8.0 }, None, "extinction coefficient, per channel (with eta)"),
             field("base_color", ALBEDO, None, "F0 of the F82-tint model"),
-            Field { when: Some(("base_color", &[])), ..field("specular_color", ALBEDO, grey(1.0), "the F82-tint model's tint at 82°") },
+            Field {
+                when: Some(("base_color", &[])),
+                ..field("specular_color", ALBEDO, grey(1.0), "the F82-tint model's tint at 82°")
+            },
             field("roughness", unit(), number(0.3), "isotropic roughness r, α = r²"),
-            field("roughness_u", unit(), None, "roughness along the first tangent (with roughness_v, instead of roughness)"),
+            field(
+                "roughness_u",
+                unit(),
+                None,
+                "roughness along the first tangent (with roughness_v, instead of roughness)",
+            ),
             field("roughness_v", unit(), None, "roughness along the second tangent"),
             field("multiscatter", Kind::Bool, Some(Preset::Bool(true)), "Kulla-Conty energy compensation"),
         ],
@@ -261,15 +368,36 @@ const MATERIALS: &[Table] = &[
         name: "glass",
         doc: "a smooth dielectric, reflecting and refracting",
         fields: &[
-            field("ior", Kind::Number { min: Some(0.0), min_exclusive: true, max: Some(10.0), slider_min: 1.0, slider_max: 3.0, integer: false }, number(1.5), "index of refraction"),
+            field(
+                "ior",
+                Kind::Number {
+                    min: Some(0.0),
+                    min_exclusive: true,
+                    max: Some(10.0),
+                    max_exclusive: false,
+                    slider_min: 1.0,
+                    slider_max: 3.0,
+                    integer: false,
+                },
+                number(1.5),
+                "index of refraction",
+            ),
             field("transmittance", ALBEDO, grey(1.0), "colour of the transmitted light"),
         ],
     },
 ];
 
 const MATERIAL_COMMON: &[Field] = &[
-    field("emission", Kind::Rgb { slider_max: 50.0 }, None, "radiance emitted by every surface of this material, W/(m² sr): each becomes an area light"),
-    Field { when: Some(("emission", &[])), ..field("two_sided", Kind::Bool, Some(Preset::Bool(false)), "whether the emission leaves both sides") },
+    field(
+        "emission",
+        Kind::Rgb { slider_max: 50.0 },
+        None,
+        "radiance emitted by every surface of this material, W/(m² sr): each becomes an area light",
+    ),
+    Field {
+        when: Some(("emission", &[])),
+        ..field("two_sided", Kind::Bool, Some(Preset::Bool(false)), "whether the emission leaves both sides")
+    },
 ];
 
 const INTENSITY: Kind = Kind::Rgb { slider_max: 200.0 };
@@ -291,7 +419,12 @@ const LIGHTS: &[Table] = &[
             required("position", Kind::Point, "position"),
             required("direction", Kind::Direction, "the direction it shines"),
             required("intensity", INTENSITY, "intensity on the axis, W/sr"),
-            field("inner_angle", range(0.0, 180.0), number(25.0), "half-angle of full intensity, degrees (≤ outer_angle)"),
+            field(
+                "inner_angle",
+                range(0.0, 180.0),
+                number(25.0),
+                "half-angle of full intensity, degrees (≤ outer_angle)",
+            ),
             field("outer_angle", DEGREES_HALF, number(30.0), "half-angle of the cone's edge, degrees"),
         ],
     },
@@ -332,7 +465,20 @@ const LIGHTS: &[Table] = &[
         fields: &[
             field("radiance", RADIANCE, None, "constant radiance, W/(m² sr) (or file)"),
             field("scale", at_least(0.0, 4.0), number(1.0), "multiplies the radiance"),
-            field("rotation", Kind::Number { min: None, min_exclusive: false, max: None, slider_min: -180.0, slider_max: 180.0, integer: false }, number(0.0), "turn about +y, degrees"),
+            field(
+                "rotation",
+                Kind::Number {
+                    min: None,
+                    min_exclusive: false,
+                    max: None,
+                    max_exclusive: false,
+                    slider_min: -180.0,
+                    slider_max: 180.0,
+                    integer: false,
+                },
+                number(0.0),
+                "turn about +y, degrees",
+            ),
         ],
     },
 ];
@@ -344,7 +490,7 @@ const CAMERA: Table = Table {
         required("position", Kind::Point, "eye position"),
         required("look_at", Kind::Point, "a point the camera looks at"),
         field("up", Kind::Direction, Some(Preset::Triple([0.0, 1.0, 0.0])), "the world's up direction"),
-        field("fov_y", DEGREES_HALF, number(60.0), "vertical field of view, degrees, in (0, 180)"),
+        field("fov_y", FIELD_OF_VIEW, number(60.0), "vertical field of view, degrees, in (0, 180)"),
     ],
 };
 
@@ -355,10 +501,38 @@ const RENDER: Table = Table {
         field("width", SIDE, number(600.0), "image width, pixels (at most 2²⁶ pixels in all)"),
         field("height", SIDE, number(400.0), "image height, pixels"),
         field("spp", count(1.0, MAX_SPP as f32, 1024.0), number(32.0), "samples per pixel"),
-        field("seed", Kind::Number { min: Some(0.0), min_exclusive: false, max: None, slider_min: 0.0, slider_max: 1000.0, integer: true }, number(0.0), "seed of the random numbers"),
-        field("sampler", Kind::Choice { options: &["sobol", "stratified", "independent"] }, Some(Preset::Name("sobol")), "the sequence of random numbers"),
-        field("background", Kind::Rgb { slider_max: 1.0 }, grey(0.0), "radiance of rays that leave the scene (lights nothing)"),
-        field("display", Kind::Choice { options: &["srgb", "linear"] }, Some(Preset::Name("srgb")), "how the PNG encodes linear values"),
+        field(
+            "seed",
+            Kind::Number {
+                min: Some(0.0),
+                min_exclusive: false,
+                max: None,
+                max_exclusive: false,
+                slider_min: 0.0,
+                slider_max: 1000.0,
+                integer: true,
+            },
+            number(0.0),
+            "seed of the random numbers",
+        ),
+        field(
+            "sampler",
+            Kind::Choice { options: &["sobol", "stratified", "independent"] },
+            Some(Preset::Name("sobol")),
+            "the sequence of random numbers",
+        ),
+        field(
+            "background",
+            Kind::Rgb { slider_max: 1.0 },
+            grey(0.0),
+            "radiance of rays that leave the scene (lights nothing)",
+        ),
+        field(
+            "display",
+            Kind::Choice { options: &["srgb", "linear"] },
+            Some(Preset::Name("srgb")),
+            "how the PNG encodes linear values",
+        ),
     ],
 };
 
@@ -461,14 +635,18 @@ mod tests {
     fn ranges_are_the_builders() {
         for (table, place) in tables() {
             for f in table.fields {
-                let Kind::Number { min, min_exclusive, max, slider_max, integer, .. } = f.kind else { continue };
+                let Kind::Number { min, min_exclusive, max, max_exclusive, slider_max, integer, .. } = f.kind else {
+                    continue;
+                };
                 let ctx = format!("{}.{}", table.name, f.key);
                 let step = if integer { 1.0 } else { 1e-3 };
                 let ok = |x: f32| {
-                    build(table, place, f.key, Some(&number_text(x, integer))).unwrap_or_else(|e| panic!("{ctx} = {x}: {e}"));
+                    build(table, place, f.key, Some(&number_text(x, integer)))
+                        .unwrap_or_else(|e| panic!("{ctx} = {x}: {e}"));
                 };
                 let refused = |x: f32| {
-                    let e = build(table, place, f.key, Some(&number_text(x, integer))).expect_err(&format!("{ctx} = {x}"));
+                    let e =
+                        build(table, place, f.key, Some(&number_text(x, integer))).expect_err(&format!("{ctx} = {x}"));
                     assert!(e.message.contains(f.key), "{ctx} = {x}: {e}");
                 };
                 if let Some(min) = min {
@@ -482,10 +660,11 @@ mod tests {
                 // A spot's inner angle is bounded by the outer one (30° by default), an image's width by
                 // the pixel count, not only by their own ranges.
                 if !["inner_angle", "width", "height"].contains(&f.key) {
-                    ok(max.unwrap_or(slider_max));
+                    let top = max.unwrap_or(slider_max);
+                    ok(if max_exclusive { top - step } else { top });
                 }
                 if let Some(max) = max {
-                    refused(max + step.max(max * 1e-3));
+                    refused(if max_exclusive { max } else { max + step.max(max * 1e-3) });
                 }
             }
         }
@@ -552,7 +731,17 @@ mod tests {
     /// Every type of the file format has its table.
     #[test]
     fn every_type_is_described() {
-        for name in ["lambert", "oren-nayar", "plastic", "cook-torrance", "conductor", "metal-rough", "rough-plastic", "mirror", "glass"] {
+        for name in [
+            "lambert",
+            "oren-nayar",
+            "plastic",
+            "cook-torrance",
+            "conductor",
+            "metal-rough",
+            "rough-plastic",
+            "mirror",
+            "glass",
+        ] {
             assert!(material(name).is_some(), "{name}");
         }
         for name in ["point", "spot", "directional", "quad", "sphere", "environment"] {
