@@ -24,7 +24,7 @@ use axum::routing::{get, post};
 use reflet::film::Display;
 use serde::Deserialize;
 use serde_json::{Value as Json, json};
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 use tokio::sync::{broadcast, mpsc};
 
@@ -421,8 +421,9 @@ async fn ws(State(app): State<Arc<App>>, upgrade: WebSocketUpgrade) -> Response 
     upgrade.max_message_size(MAX_MESSAGE).max_frame_size(MAX_MESSAGE).on_upgrade(move |socket| connection(app, socket))
 }
 
-/// One page's connection: its messages are handled in order (edits never overtake each other; lab
-/// requests run beside, the latest only), the images and state changes pushed as they come.
+/// One page's connection: its messages are handled in order (edits never overtake each other; the
+/// laboratory's requests run beside them, the latest only), the images and state changes pushed as they
+/// come.
 async fn connection(app: Arc<App>, mut socket: WebSocket) {
     app.connections.fetch_add(1, Ordering::Relaxed);
     let mut main = app.frames.main.clone();
@@ -431,30 +432,46 @@ async fn connection(app: Arc<App>, mut socket: WebSocket) {
     let mut events = app.events.subscribe();
     let (out, mut outgoing) = mpsc::channel::<Message>(32);
     let (ops, mut incoming) = mpsc::channel::<Bytes>(64);
-    let latest_lab = Arc::new(AtomicU64::new(0));
+    // The panel asks again on every change: only its latest request is worth computing, one at a time.
+    let (lab_requests, mut lab_latest) = tokio::sync::watch::channel::<Option<Bytes>>(None);
 
     // Operations, one at a time, in order.
     let worker = {
-        let (app, out, latest_lab) = (app.clone(), out.clone(), latest_lab.clone());
+        let (app, out) = (app.clone(), out.clone());
         tokio::spawn(async move {
             while let Some(body) = incoming.recv().await {
-                let is_lab =
-                    serde_json::from_slice::<Json>(&body).ok().is_some_and(|v| v["op"] == "lab" || v["op"] == "check");
-                if is_lab {
-                    // The panel asks again on every change: only the latest request is worth its time.
-                    let n = latest_lab.fetch_add(1, Ordering::Relaxed) + 1;
-                    let (app, out, latest_lab) = (app.clone(), out.clone(), latest_lab.clone());
-                    tokio::spawn(async move {
-                        let reply = handle(&app, &body, Some(&out)).await;
-                        if latest_lab.load(Ordering::Relaxed) == n || reply["type"] == "check" {
-                            let _ = out.send(Message::Text(reply.to_string().into())).await;
-                        }
-                    });
-                } else {
-                    let reply = handle(&app, &body, None).await;
-                    if out.send(Message::Text(reply.to_string().into())).await.is_err() {
-                        break;
+                let kind = serde_json::from_slice::<Json>(&body).ok().map(|v| v["op"].clone());
+                match kind.as_ref().and_then(Json::as_str) {
+                    Some("lab") => {
+                        lab_requests.send_replace(Some(body));
+                        continue;
                     }
+                    Some("check") => {
+                        // The battery takes seconds: beside the edits, not in their way.
+                        let (app, out) = (app.clone(), out.clone());
+                        tokio::spawn(async move {
+                            let reply = handle(&app, &body, None).await;
+                            let _ = out.send(Message::Text(reply.to_string().into())).await;
+                        });
+                        continue;
+                    }
+                    _ => {}
+                }
+                let reply = handle(&app, &body, None).await;
+                if out.send(Message::Text(reply.to_string().into())).await.is_err() {
+                    break;
+                }
+            }
+        })
+    };
+    let lab_worker = {
+        let (app, out) = (app.clone(), out.clone());
+        tokio::spawn(async move {
+            while lab_latest.changed().await.is_ok() {
+                let Some(body) = lab_latest.borrow_and_update().clone() else { continue };
+                let reply = handle(&app, &body, Some(&out)).await;
+                if out.send(Message::Text(reply.to_string().into())).await.is_err() {
+                    break;
                 }
             }
         })
@@ -465,6 +482,7 @@ async fn connection(app: Arc<App>, mut socket: WebSocket) {
         if socket.send(Message::Text(g.into())).await.is_err() {
             app.connections.fetch_sub(1, Ordering::Relaxed);
             worker.abort();
+            lab_worker.abort();
             return;
         }
     }
@@ -504,5 +522,6 @@ async fn connection(app: Arc<App>, mut socket: WebSocket) {
         }
     }
     worker.abort();
+    lab_worker.abort();
     app.connections.fetch_sub(1, Ordering::Relaxed);
 }
