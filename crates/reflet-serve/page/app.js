@@ -88,6 +88,8 @@ class App {
   }
 
   setState(s) {
+    s.desc = shortest(s.desc);
+    if (s.pinned) s.pinned.desc = shortest(s.pinned.desc);
     const first = this.state == null;
     const previous = this.state;
     this.state = s;
@@ -210,6 +212,23 @@ class App {
     });
     redraw();
   }
+}
+
+/// The description's numbers are f32 widened to f64 (0.3 arrives as 0.30000001192092896): each becomes
+/// the shortest decimal that is the same f32.
+function shortest(v) {
+  if (typeof v === "number") {
+    if (Number.isInteger(v)) return v;
+    const f = Math.fround(v);
+    for (let p = 1; p <= 9; p++) {
+      const d = Number(v.toPrecision(p));
+      if (Math.fround(d) === f) return d;
+    }
+    return v;
+  }
+  if (Array.isArray(v)) return v.map(shortest);
+  if (v && typeof v === "object") return Object.fromEntries(Object.entries(v).map(([k, x]) => [k, shortest(x)]));
+  return v;
 }
 
 window.reflet = new App();

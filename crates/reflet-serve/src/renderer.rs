@@ -144,12 +144,24 @@ fn run(shared: &Shared) {
     }
 }
 
-/// The layers for `job`: a layer whose scene is the same keeps its film (and its frames their version).
+/// The layers for `job`: a layer whose scene is the same keeps its film, now of the job's version (its
+/// image is sent again under it, so that the page knows the image is current).
 fn take_job(old: Vec<Layer>, job: Job, shared: &Shared) -> Vec<Layer> {
     let mut old: Vec<Option<Layer>> = old.into_iter().map(Some).collect();
     let mut keep = |view: View, scene: Arc<Scene>| {
         let same = old.iter_mut().find(|l| l.as_ref().is_some_and(|l| l.view == view && Arc::ptr_eq(&l.scene, &scene)));
-        same.and_then(Option::take).unwrap_or_else(|| Layer::new(view, job.version, scene))
+        match same.and_then(Option::take) {
+            Some(mut l) => {
+                l.version = job.version;
+                if l.film.samples_per_pixel() > 0 {
+                    let frame = Frame::of(&l.film, view, l.version, l.scene.settings.spp);
+                    let sender = if view == View::Main { &shared.main } else { &shared.pinned };
+                    sender.send_replace(Some(Arc::new(frame)));
+                }
+                l
+            }
+            None => Layer::new(view, job.version, scene),
+        }
     };
     let mut layers = vec![keep(View::Main, job.main)];
     match job.pinned {
