@@ -150,7 +150,10 @@ test("the BRDF panel runs the battery; compare mode overlays the lobes and split
   assert.match(await page.locator("#check-summary").textContent(), /^passed: \d+ pass, 0 fail/);
   await page.click("#pin");
   await page.waitForFunction(() => window.reflet.state.pinned?.material === "sphere");
-  await dragSlider(page, roughnessSlider, 0.9, 4);
+  const box = page.locator('input[type=number][data-key="materials.sphere.roughness#box"]');
+  await box.fill("0.9");
+  await box.press("Enter");
+  await page.waitForFunction(() => window.reflet.state.desc.materials.sphere.roughness === 0.9);
   const v = await page.evaluate(() => window.reflet.state.version);
   await converged(page, v);
   await page.waitForFunction(() => window.reflet.view.pinnedFrame?.done && window.reflet.lab.data?.pinned != null, null, { timeout: 60000 });
@@ -167,7 +170,7 @@ test("the BRDF panel runs the battery; compare mode overlays the lobes and split
       }
     return { left, right };
   });
-  assert.ok(halves.left >= halves.right, `A (pinned, roughness 0.5) is at least as bright as B: ${JSON.stringify(halves)}`);
+  assert.ok(halves.left > halves.right, `A (pinned, roughness 0.5) has the brighter highlight: ${JSON.stringify(halves)}`);
   await page.screenshot({ path: join(SHOTS, "serve-compare.png"), fullPage: true });
   await page.click("#pin");
   await page.waitForFunction(() => window.reflet.state.pinned == null);
