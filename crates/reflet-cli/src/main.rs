@@ -1,4 +1,5 @@
-//! `reflet`: render scenes, reproduce the seed report's figures, validate scene files, and study BRDFs.
+//! `reflet`: render scenes, reproduce the seed report's figures, validate scene files, study BRDFs, and
+//! edit materials live in the browser.
 
 mod brdf;
 mod convert_cmd;
@@ -6,6 +7,7 @@ mod figures;
 mod interrupt;
 mod render_cmd;
 mod scene_args;
+mod serve_cmd;
 mod sky_cmd;
 
 use clap::{Parser, Subcommand};
@@ -46,6 +48,8 @@ enum Command {
         #[command(subcommand)]
         command: brdf::BrdfCommand,
     },
+    /// A live material editor and BRDF explorer in the browser (no scene: the seed's Figure 4).
+    Serve(serve_cmd::ServeArgs),
 }
 
 /// Refuses an output path whose folder does not exist, or that names a FIFO, a device, a link or a
@@ -88,6 +92,7 @@ fn main() -> ExitCode {
         Command::Convert(args) => convert_cmd::run(args),
         Command::Sky(args) => sky_cmd::run(args),
         Command::Brdf { command } => brdf::run(command),
+        Command::Serve(args) => serve_cmd::run(args),
     };
     // Output lost (a full disk behind `> file`) is a failure, not a success.
     let result = result.and_then(|()| stdout_status());

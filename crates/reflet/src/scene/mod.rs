@@ -9,6 +9,7 @@ pub mod import;
 pub mod load;
 mod measured_file;
 pub mod params;
+pub mod schema;
 mod texture_desc;
 mod textures;
 
