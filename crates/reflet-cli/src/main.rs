@@ -1,4 +1,5 @@
-//! `reflet`: render scenes, reproduce the seed report's figures, validate scene files, and study BRDFs.
+//! `reflet`: render scenes, reproduce the seed report's figures, validate scene files, study BRDFs, and
+//! edit materials live in the browser.
 
 mod brdf;
 mod convert_cmd;
@@ -6,6 +7,7 @@ mod figures;
 mod interrupt;
 mod render_cmd;
 mod scene_args;
+mod serve_cmd;
 mod sky_cmd;
 
 use clap::{Parser, Subcommand};
@@ -46,11 +48,14 @@ enum Command {
         #[command(subcommand)]
         command: brdf::BrdfCommand,
     },
+    /// A live material editor and BRDF explorer in the browser (no scene: the seed's Figure 4).
+    Serve(serve_cmd::ServeArgs),
 }
 
-/// Refuses an output path whose folder does not exist, before any work.
+/// Refuses an output path whose folder does not exist, or that names a FIFO, a device, a link or a
+/// folder (reflet writes only regular files or new paths), before any work.
 pub fn check_folder(path: &std::path::Path) -> Result<(), Failure> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let dir = reflet::io::folder_of(path);
     if !dir.is_dir() {
         return Err(Failure::Input(format!(
             "{}: the folder {} does not exist; create it first",
@@ -58,7 +63,7 @@ pub fn check_folder(path: &std::path::Path) -> Result<(), Failure> {
             dir.display()
         )));
     }
-    Ok(())
+    reflet::io::check_output(path, "the output", &[]).map_err(|e| Failure::Input(e.to_string()))
 }
 
 /// A failure, with the exit code it maps to.
@@ -87,7 +92,10 @@ fn main() -> ExitCode {
         Command::Convert(args) => convert_cmd::run(args),
         Command::Sky(args) => sky_cmd::run(args),
         Command::Brdf { command } => brdf::run(command),
+        Command::Serve(args) => serve_cmd::run(args),
     };
+    // Output lost (a full disk behind `> file`) is a failure, not a success.
+    let result = result.and_then(|()| stdout_status());
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(message)) => {
@@ -102,10 +110,39 @@ fn main() -> ExitCode {
     }
 }
 
-/// Prints to stdout; a closed pipe (`reflet … | head`) is not an error worth dying for.
+/// The first error writing to stdout, other than a closed pipe.
+static STDOUT_ERROR: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+
+/// Prints a line to stdout. A closed pipe (`reflet … | head`) is not an error worth dying for; any
+/// other failure (a full disk behind `> file`) is remembered, and makes the exit code 1.
 pub fn say(line: &str) {
+    let _ = write_stdout(format!("{line}\n").as_bytes());
+}
+
+/// Writes `bytes` to stdout and flushes; a failure other than a closed pipe is returned (and
+/// remembered for the exit code).
+pub fn write_stdout(bytes: &[u8]) -> Result<(), Failure> {
     use std::io::Write;
-    let _ = writeln!(std::io::stdout(), "{line}");
+    let mut out = std::io::stdout().lock();
+    match out.write_all(bytes).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            let message = format!("cannot write to the standard output: {e}");
+            STDOUT_ERROR.lock().unwrap_or_else(|p| p.into_inner()).get_or_insert_with(|| message.clone());
+            Err(Failure::Runtime(message))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Whether everything written to stdout reached it.
+fn stdout_status() -> Result<(), Failure> {
+    use std::io::Write;
+    let _ = write_stdout(b"");
+    let _ = std::io::stdout().flush();
+    match STDOUT_ERROR.lock().unwrap_or_else(|p| p.into_inner()).take() {
+        Some(message) => Err(Failure::Runtime(message)),
+        None => Ok(()),
+    }
 }
 
 /// Every error is one line (control characters from file names or scene text are escaped).
@@ -117,7 +154,7 @@ fn report_error(message: &str) {
 fn check(path: &std::path::Path, mitsuba: &scene_args::MitsubaArgs) -> Result<(), Failure> {
     let (scene, _) = scene_args::load(path, &Default::default(), mitsuba)?;
     for w in &scene.warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", reflet::scene::error::one_line(w));
     }
     let s = scene.settings;
     say(&format!(

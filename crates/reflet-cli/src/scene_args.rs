@@ -2,10 +2,10 @@
 
 use clap::Args;
 use reflet::scene::import::mitsuba::{self, Options};
-use reflet::scene::{Overrides, Scene, SceneError};
+use reflet::scene::{LoadOptions, Scene, SceneError};
 use std::path::Path;
 
-/// Options of Mitsuba scene files (`.xml`).
+/// How scene files are read: where their files may lie, and the options of Mitsuba scene files (`.xml`).
 #[derive(Args, Clone, Debug, Default)]
 pub struct MitsubaArgs {
     /// Mitsuba scenes: give the scene's `$NAME` this value (before its <default>s); repeatable.
@@ -15,7 +15,9 @@ pub struct MitsubaArgs {
     /// image lacks), instead of refusing the scene.
     #[arg(long)]
     pub lenient: bool,
-    /// Read files (meshes, images, includes) outside the scene's folder.
+    /// Let the scene read files outside its folder (absolute paths, `..` beyond it, links leading out;
+    /// a Mitsuba scene's includes too). By default every file a scene names must lie inside the scene
+    /// file's folder.
     #[arg(long)]
     pub allow_outside: bool,
 }
@@ -37,10 +39,13 @@ fn parse_define(s: &str) -> Result<(String, String), String> {
 }
 
 /// Reads and builds the scene at `path`, whatever its format; with the AOVs a Mitsuba scene asks for.
-pub fn load(path: &Path, overrides: &Overrides, args: &MitsubaArgs) -> Result<(Scene, Vec<String>), SceneError> {
+/// (A Mitsuba scene is read with `options`' overrides and `args`; the memory limit and cancellation
+/// apply to TOML and JSON scenes.)
+pub fn load(path: &Path, options: &LoadOptions, args: &MitsubaArgs) -> Result<(Scene, Vec<String>), SceneError> {
     if mitsuba::is_mitsuba(path) {
-        mitsuba::load_file(path, overrides, &args.options())
+        mitsuba::load_file(path, &options.overrides, &args.options())
     } else {
-        Ok((reflet::scene::load_file(path, overrides)?, Vec::new()))
+        let options = LoadOptions { allow_outside: options.allow_outside || args.allow_outside, ..options.clone() };
+        Ok((reflet::scene::load_file_with(path, &options)?, Vec::new()))
     }
 }

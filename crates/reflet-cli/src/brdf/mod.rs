@@ -5,18 +5,23 @@
 //! * `plot`: the lobe in the plane of incidence, a polar plot ([`lobe`]);
 //! * `albedo`: directional albedo against θo, with the furnace result ([`albedo`]);
 //! * `sphere`: the lit sphere under a directional light, rendered by the library ([`sphere`]);
-//! * `check`: the validation battery and its verdicts ([`check`]).
+//! * `check`: the validation battery and its verdicts ([`check`]);
+//! * `slice`: the θh × θd image at one φd ([`slice`]);
+//! * `fit`: a model's parameters fitted to a target ([`fit`]).
 
 mod albedo;
 mod chart;
 mod check;
+mod fit;
 mod lobe;
+mod slice;
 mod sphere;
 
 use crate::Failure;
 use clap::{Args, Subcommand};
 use reflet::bsdf::Bsdf;
-use reflet::scene::desc::{ColourDesc, MaterialDesc};
+use reflet::lab::{inline_label, white_parameters};
+use reflet::scene::desc::MaterialDesc;
 use reflet::scene::error::{FieldPath, closest};
 use reflet::scene::{SceneFormat, build, load};
 use std::path::{Path, PathBuf};
@@ -32,6 +37,10 @@ pub enum BrdfCommand {
     Sphere(sphere::SphereArgs),
     /// The validation battery (χ², sampling, reciprocity, albedo, finiteness) and a verdict table.
     Check(check::CheckArgs),
+    /// The θh × θd image at one φd (BRDF Explorer's slice), of models or measured data.
+    Slice(slice::SliceArgs),
+    /// Fit a model's parameters to a target (measured data or another model), with metrics and overlays.
+    Fit(fit::FitArgs),
 }
 
 pub fn run(command: BrdfCommand) -> Result<(), Failure> {
@@ -40,6 +49,8 @@ pub fn run(command: BrdfCommand) -> Result<(), Failure> {
         BrdfCommand::Albedo(args) => albedo::run(args),
         BrdfCommand::Sphere(args) => sphere::run(args),
         BrdfCommand::Check(args) => check::run(args),
+        BrdfCommand::Slice(args) => slice::run(args),
+        BrdfCommand::Fit(args) => fit::run(args),
     }
 }
 
@@ -112,9 +123,14 @@ impl MaterialArgs {
     }
 }
 
-fn lab_material(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<LabMaterial, Failure> {
-    let white = build::material(&FieldPath::key("material"), &white_parameters(&desc))
-        .map_err(|e| Failure::Runtime(format!("{label}: the white-parameter model does not build: {}", e.message)))?;
+pub fn lab_material(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<LabMaterial, Failure> {
+    // A measured table has no parameters to whiten: its furnace twin is itself (not read again).
+    let white = match desc {
+        MaterialDesc::Measured { .. } => bsdf.clone(),
+        _ => build::material(&FieldPath::key("material"), &white_parameters(&desc)).map_err(|e| {
+            Failure::Runtime(format!("{label}: the white-parameter model does not build: {}", e.message))
+        })?,
+    };
     Ok(LabMaterial { legend: label.clone(), label, bsdf, white, desc })
 }
 
@@ -122,6 +138,7 @@ fn lab_material(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<LabMate
 /// first so that its errors are the scene loader's.
 fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Failure> {
     let scene = load::load_file(path, &Default::default())?;
+    SCENE_FILES.lock().unwrap_or_else(|p| p.into_inner()).extend(scene.inputs.iter().cloned());
     let shown = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| Failure::Input(format!("{shown}: cannot read: {e}")))?;
     let desc = load::parse(&shown, &text, SceneFormat::from_path(path))?;
@@ -152,93 +169,16 @@ fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Fa
                 "{shown}: material `{name}` has textures or a normal map (help: the laboratory evaluates one BSDF with constant parameters; give --material with the constants to study)"
             )));
         }
-        let bsdf = built.bsdf;
+        let bsdf = built.bsdf.clone();
         out.push(lab_material(name.to_owned(), m.model.clone(), bsdf)?);
     }
     Ok(out)
-}
-
-/// The furnace's version of a material: every reflectance and F0 set to 1, conductors given F = 1;
-/// Phong plastic keeps its diffuse-to-specular ratio with kd + ks = 1 (its white is not kd = ks = 1,
-/// which reflects up to twice what it receives by construction). Roughness and the other parameters
-/// stay.
-pub fn white_parameters(desc: &MaterialDesc) -> MaterialDesc {
-    let one = ColourDesc::constant([1.0; 3]);
-    let mut w = desc.clone();
-    match &mut w {
-        MaterialDesc::Lambert { reflectance, .. } | MaterialDesc::OrenNayar { reflectance, .. } => *reflectance = one,
-        MaterialDesc::Plastic { diffuse, specular, .. } => {
-            // Constant parameters only here (the laboratory refuses textured materials).
-            let mean = |c: &ColourDesc| c.as_constant().map_or(0.5, |c| c.0.iter().sum::<f32>() / 3.0);
-            let (kd, ks) = (mean(diffuse), mean(specular));
-            let (kd, ks) = if kd + ks > 0.0 { (kd / (kd + ks), ks / (kd + ks)) } else { (1.0, 0.0) };
-            *diffuse = ColourDesc::constant([kd; 3]);
-            *specular = ColourDesc::constant([ks; 3]);
-        }
-        MaterialDesc::CookTorrance { diffuse, specular, .. } => {
-            *diffuse = one.clone();
-            *specular = one;
-        }
-        MaterialDesc::Conductor { metal, eta, k, base_color, specular_color, .. } => {
-            *metal = None;
-            *eta = None;
-            *k = None;
-            *base_color = Some(one);
-            *specular_color = None;
-        }
-        MaterialDesc::MetalRough { base_color, .. } => *base_color = one,
-        MaterialDesc::RoughPlastic { diffuse, .. } => *diffuse = one,
-        MaterialDesc::Mirror { reflectance, .. } => *reflectance = one,
-        MaterialDesc::Glass { transmittance, .. } => *transmittance = one,
-    }
-    w
 }
 
 /// A legend entry: the label, and the model when the label does not name it.
 pub fn legend_label(label: &str, model: &str) -> String {
     let kind = model.split(' ').next().unwrap_or(model);
     if label.contains(kind) { label.to_owned() } else { format!("{label} ({model})") }
-}
-
-/// A label for an inline material: its type, then its other `key=value` pairs in the order given, e.g.
-/// `cook-torrance (roughness=0.3, metalness=1)`.
-fn inline_label(body: &str) -> String {
-    let body = body.trim();
-    let body = body.strip_prefix('{').and_then(|b| b.strip_suffix('}')).unwrap_or(body);
-    let mut kind = None;
-    let mut rest = Vec::new();
-    for pair in split_top_level(body) {
-        let Some((key, value)) = pair.split_once('=') else { continue };
-        let (key, value) = (key.trim(), value.split_whitespace().collect::<Vec<_>>().join(" "));
-        if key == "type" {
-            kind = Some(value.trim_matches(['"', '\'']).to_owned());
-        } else {
-            rest.push(format!("{key}={}", value.trim_matches(['"', '\''])));
-        }
-    }
-    let kind = kind.unwrap_or_default();
-    if rest.is_empty() { kind } else { format!("{kind} ({})", rest.join(", ")) }
-}
-
-/// `a = 1, b = [1, 2], c = "x, y"` → the three pairs: commas outside brackets and quotes.
-fn split_top_level(s: &str) -> Vec<&str> {
-    let (mut depth, mut quote, mut start, mut out) = (0i32, None, 0, Vec::new());
-    for (i, c) in s.char_indices() {
-        match (quote, c) {
-            (Some(q), c) if c == q => quote = None,
-            (Some(_), _) => {}
-            (None, '"' | '\'') => quote = Some(c),
-            (None, '[' | '{') => depth += 1,
-            (None, ']' | '}') => depth -= 1,
-            (None, ',') if depth == 0 => {
-                out.push(&s[start..i]);
-                start = i + 1;
-            }
-            _ => {}
-        }
-    }
-    out.push(&s[start..]);
-    out
 }
 
 /// `--json [FILE]` and `--csv [FILE]`: the numbers, to stdout or to a file.
@@ -295,9 +235,7 @@ impl DataArgs {
             DataFormat::Csv => csv().text(),
         };
         if path == Path::new("-") {
-            use std::io::Write;
-            let _ = std::io::stdout().write_all(text.as_bytes());
-            Ok(())
+            crate::write_stdout(text.as_bytes())
         } else {
             write_atomically(path, text.as_bytes())?;
             Ok(())
@@ -340,14 +278,21 @@ pub fn check_image_path(path: &Path, allowed: &[&str]) -> Result<(), Failure> {
     crate::check_folder(path)
 }
 
-/// Writes next to `path` and renames, so that a reader never sees half a file.
+/// The files read for `--scene` (the scene and what it names), which no output may replace.
+static SCENE_FILES: std::sync::Mutex<Vec<reflet::io::FileId>> = std::sync::Mutex::new(Vec::new());
+
+/// Refuses to write over a file the laboratory read (`--scene m.json --json m.json`).
+pub fn refuse_inputs(path: &Path) -> Result<(), Failure> {
+    let read = SCENE_FILES.lock().unwrap_or_else(|p| p.into_inner());
+    reflet::io::check_output(path, "the output", &read).map_err(|e| Failure::Input(e.to_string()))
+}
+
+/// Writes `bytes` to `path` atomically ([`reflet::io::write_atomically`]), so that a reader never sees
+/// half a file, and never over a file read.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path)).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Failure::Runtime(format!("{}: cannot write: {e}", path.display()))
-    })
+    refuse_inputs(path)?;
+    reflet::io::write_bytes_atomically(path, bytes)
+        .map_err(|e| Failure::Runtime(format!("{}: cannot write: {e}", path.display())))
 }
 
 /// The image to write: `-o`, or `default` when no numbers go to stdout and no data file replaces it.
@@ -423,35 +368,6 @@ pub fn angle_in(flag: &str, value: f32, lo: f32, hi: f32) -> Result<f32, Failure
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn labels_keep_the_given_order() {
-        assert_eq!(
-            inline_label(r#"type = "cook-torrance", roughness = 0.3, metalness = 1"#),
-            "cook-torrance (roughness=0.3, metalness=1)"
-        );
-        assert_eq!(
-            inline_label(r#"{ type = "conductor", metal = "gold", base_color = [1, 0.8,  0.5] }"#),
-            "conductor (metal=gold, base_color=[1, 0.8, 0.5])"
-        );
-    }
-
-    #[test]
-    fn white_parameters_build_and_are_white() {
-        for body in [
-            r#"type = "conductor", metal = "gold", roughness = 0.4"#,
-            r#"type = "plastic", diffuse = 0.3, specular = 0.1"#,
-            r#"type = "cook-torrance", diffuse = [1, 0.8, 0.5], metalness = 0.5"#,
-            r#"type = "oren-nayar", model = "eon", roughness = 0.5, reflectance = 0.2"#,
-        ] {
-            let (desc, _) = load::inline_material("m", body).unwrap();
-            build::material(&FieldPath::key("m"), &white_parameters(&desc)).unwrap();
-        }
-        let (desc, _) = load::inline_material("m", r#"type = "plastic", diffuse = 0.3, specular = 0.1"#).unwrap();
-        let MaterialDesc::Plastic { diffuse, specular, .. } = white_parameters(&desc) else { unreachable!() };
-        let (diffuse, specular) = (diffuse.as_constant().unwrap(), specular.as_constant().unwrap());
-        assert!((diffuse.0[0] - 0.75).abs() < 1e-6 && (specular.0[0] - 0.25).abs() < 1e-6);
-    }
 
     #[test]
     fn csv_quotes_what_needs_quoting() {

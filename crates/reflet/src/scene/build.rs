@@ -12,6 +12,7 @@ use crate::color::Rgb;
 use crate::film::Display;
 use crate::geometry::{Disk, Plane, Quad, Shape, Sphere, Transform, Triangle};
 use crate::integrator::{Integrator, PathSettings, Strategy};
+use crate::io::{InputError, Inputs};
 use crate::light::{
     AreaLight, DirectionalLight, EnvironmentImage, EnvironmentLight, EnvironmentMap, Light, PointLight, SpotLight,
 };
@@ -43,13 +44,55 @@ pub fn build(desc: &SceneDesc) -> Result<Scene> {
 }
 
 /// Validates `desc` and builds the scene it describes; files it names are looked for relative to
-/// `base_dir` (the scene file's folder).
+/// `base_dir` (the scene file's folder), and must lie inside it.
 pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
+    build_with(desc, base_dir, &Inputs::new(base_dir), &mut Assets::default())
+}
+
+/// What builds read from files, kept from one build to the next so that rebuilding an edited
+/// description ([`super::params`]) reuses every mesh, texture and environment image whose bytes have not
+/// changed: each file is still read (its bytes are part of the scene's content hash, and a file edited on
+/// disk is noticed), but not parsed, decoded or given a BVH again.
+#[derive(Default)]
+pub struct Assets {
+    /// Imported mesh files by canonical path, with the hash of their bytes.
+    meshes: HashMap<PathBuf, (u64, Arc<Imported>)>,
+    /// Decoded texture images.
+    textures: TextureLoader,
+    /// Environment images by path, with the hash of their bytes.
+    environments: HashMap<PathBuf, (u64, EnvironmentImage)>,
+    /// What the last build folded into the content hash from files, for [`super::params`]'s in-place
+    /// updates (which read no file): the mesh files' and the textures' hashes.
+    pub(super) last_file_hashes: Option<(u64, u64)>,
+}
+
+impl std::fmt::Debug for Assets {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.debug_struct("Assets")
+            .field("meshes", &self.meshes.len())
+            .field("environments", &self.environments.len())
+            .finish_non_exhaustive()
+    }
+}
+
+/// The 64-bit FNV-1a hash of `bytes`.
+fn bytes_hash(bytes: &[u8]) -> u64 {
+    let mut h = super::ContentHasher::default();
+    h.write(bytes);
+    h.finish()
+}
+
+/// As [`build_in`], every file read through `inputs` ([`crate::io`]: inside the scene's folder unless
+/// allowed outside, regular files only, counted in the memory budget, remembered), reusing (and adding
+/// to) the files already read into `assets`.
+pub fn build_with(desc: &SceneDesc, base_dir: &Path, inputs: &Inputs, assets: &mut Assets) -> Result<Scene> {
     let settings = render_settings(&desc.render)?;
     let mut camera = camera(&desc.camera, &settings)?;
     let background = colour(&FieldPath::key("render").at("background"), desc.render.background, None)?;
 
-    let mut textures = TextureLoader::default();
+    assets.last_file_hashes = None;
+    let textures = &mut assets.textures;
+    textures.start_build();
     let mut materials = Vec::with_capacity(desc.materials.len());
     let mut by_name = HashMap::new();
     // The emission of each of the scene's materials, by index (the materials of mesh files emit nothing).
@@ -57,7 +100,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     for (name, m) in &desc.materials {
         let path = FieldPath::key("materials").at(name);
         by_name.insert(name.as_str(), materials.len() as u32);
-        let mut context = TextureContext::new(&mut textures, Origin::scene(base_dir));
+        let mut context = TextureContext::new(textures, Origin::scene(base_dir, inputs));
         materials.push(scene_material(name.clone(), &path, &m.model, &mut context)?);
         if m.emission.is_none() && m.two_sided.is_some() {
             return Err(not_emitting(path.at("two_sided"), &format!("material `{name}`")));
@@ -66,7 +109,14 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     }
 
     let started = Instant::now();
-    let mut files = Files::default();
+    let mut files = Files {
+        loaded: &mut assets.meshes,
+        this_build: HashMap::new(),
+        derived: HashMap::new(),
+        warnings: Vec::new(),
+        stats: GeometryStats::default(),
+        content: super::ContentHasher::default(),
+    };
     let mut objects = Vec::with_capacity(desc.objects.len());
     let mut extra_lights = Vec::new();
     let mut default_material = None;
@@ -104,7 +154,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
             }
         };
         let file_path = path.at("shape").at("file");
-        let (mut imported, offset) = files.load(&file_path, base_dir, file, &mut materials, &mut textures)?;
+        let (mut imported, offset) = files.load(&file_path, base_dir, inputs, file, &mut materials, textures)?;
         if let Some(options) = options.filter(|o| *o != MeshOptions::default()) {
             imported = files.with_options(&path.at("shape"), &imported, file, options)?;
         }
@@ -162,7 +212,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
                 self::camera(&moved, &settings).map_err(|e| BuildError::new(file_path.clone(), e.message, e.help))?;
         }
     }
-    let mut warnings = files.warnings;
+    let mut warnings = std::mem::take(&mut files.warnings);
     warnings.append(&mut textures.warnings);
 
     let mut lights = Vec::with_capacity(desc.lights.len());
@@ -213,7 +263,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     let mut environment = None;
     for (i, l) in desc.lights.iter().enumerate() {
         let path = FieldPath::key("lights").index(i);
-        let light = light(&path, l, base_dir)?;
+        let light = light(&path, l, base_dir, inputs, &mut assets.environments)?;
         match &light {
             Light::Area(a) => {
                 // The emitter is also a surface that camera rays can see; it reflects nothing.
@@ -240,14 +290,14 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
         lights.push(light);
     }
     for (path, l) in &extra_lights {
-        match light(path, l, base_dir) {
+        match light(path, l, base_dir, inputs, &mut assets.environments) {
             Ok(light) => lights.push(light),
             Err(e) => warnings.push(format!("{path}: a light of the file is skipped: {}", e.message)),
         }
     }
 
     let top_level = TopLevel::build(&objects);
-    let files_content = files.content;
+    let files_content = files.content.finish();
     let mut geometry_stats = files.stats;
     geometry_stats.instanced_triangles =
         objects.iter().map(|o| if let Shape::Mesh(m) = &o.shape { m.triangle_count() } else { 0 }).sum();
@@ -257,33 +307,9 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     geometry_stats.bytes += top.bytes;
     geometry_stats.build_seconds = started.elapsed().as_secs_f64();
 
-    // The description names files; their content is part of the scene too: mesh files' bytes, the
-    // materials they brought (an MTL file's, say), environment images' texels.
-    let mut hash = super::content_hasher(desc);
-    hash.write(&files_content.finish().to_le_bytes());
-    for m in &materials {
-        hash.write(format!("{:?}", m.bsdf).as_bytes());
-        // A textured material's parameters (images by their size; their bytes come next).
-        if let Some(t) = &m.textures {
-            hash.write(format!("{t:?}").as_bytes());
-        }
-    }
-    // (Only when images were read, so that an untextured scene keeps the hash it had before textures.)
-    if textures.content.finish() != super::ContentHasher::default().finish() {
-        hash.write(&textures.content.finish().to_le_bytes());
-    }
-    for light in &lights {
-        if let Light::Environment(EnvironmentLight { map: EnvironmentMap::Image(image), .. }) = light {
-            let (w, h) = image.size();
-            hash.write(&(w as u64).to_le_bytes());
-            hash.write(&(h as u64).to_le_bytes());
-            for t in image.texels() {
-                hash.write(&t.x.to_le_bytes());
-                hash.write(&t.y.to_le_bytes());
-                hash.write(&t.z.to_le_bytes());
-            }
-        }
-    }
+    let textures_content = assets.textures.content.finish();
+    assets.last_file_hashes = Some((files_content, textures_content));
+    let content_hash = scene_hash(desc, (files_content, textures_content), &materials, &lights);
 
     let needs_uv = materials.iter().any(Material::is_textured);
     let scene = Scene {
@@ -301,9 +327,69 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
         warnings,
         geometry_stats,
         needs_uv,
-        content_hash: hash.finish(),
+        content_hash,
+        inputs: Vec::new(),
     };
     Ok(scene.with_light_selection())
+}
+
+/// The content hash of a scene built from `desc` ([`super::content_hash`]'s, with what the files named
+/// hold): the mesh files' and texture images' bytes (`file_hashes`, hashed as they were read), the
+/// materials the files brought, the environment images' texels.
+pub(super) fn scene_hash(desc: &SceneDesc, file_hashes: (u64, u64), materials: &[Material], lights: &[Light]) -> u64 {
+    let (files_content, textures_content) = file_hashes;
+    let mut hash = super::content_hasher(desc);
+    hash.write(&files_content.to_le_bytes());
+    for m in materials {
+        hash.write(format!("{:?}", m.bsdf).as_bytes());
+        // A textured material's parameters (images by their size; their bytes come next).
+        if let Some(t) = &m.textures {
+            hash.write(format!("{t:?}").as_bytes());
+        }
+    }
+    // (Only when images were read, so that an untextured scene keeps the hash it had before textures.)
+    if textures_content != super::ContentHasher::default().finish() {
+        hash.write(&textures_content.to_le_bytes());
+    }
+    for light in lights {
+        if let Light::Environment(EnvironmentLight { map: EnvironmentMap::Image(image), .. }) = light {
+            let (w, h) = image.size();
+            hash.write(&(w as u64).to_le_bytes());
+            hash.write(&(h as u64).to_le_bytes());
+            for t in image.texels() {
+                hash.write(&t.x.to_le_bytes());
+                hash.write(&t.y.to_le_bytes());
+                hash.write(&t.z.to_le_bytes());
+            }
+        }
+    }
+    hash.finish()
+}
+
+/// What `[render]` builds: the settings, the integrator, the background.
+pub(super) struct RenderParts {
+    pub settings: RenderSettings,
+    pub integrator: Integrator,
+    pub background: Rgb,
+}
+
+/// Validates `[render]` as [`build_in`] does.
+pub(super) fn render_parts(r: &RenderDesc) -> Result<RenderParts> {
+    Ok(RenderParts {
+        settings: render_settings(r)?,
+        integrator: integrator(&r.integrator)?,
+        background: colour(&FieldPath::key("render").at("background"), r.background, None)?,
+    })
+}
+
+/// Validates `[camera]` as [`build_in`] does.
+pub(super) fn camera_of(c: &CameraDesc, s: &RenderSettings) -> Result<Camera> {
+    camera(c, s)
+}
+
+/// A scene's material without textures or normal map, as [`build_in`] builds it.
+pub(super) fn constant_material(name: &str, path: &FieldPath, m: &MaterialDesc) -> Result<Material> {
+    scene_material(name.to_owned(), path, m, &mut TextureContext::constants_only())
 }
 
 fn integrator(i: &IntegratorDesc) -> Result<Integrator> {
@@ -375,10 +461,12 @@ struct MeshOptions {
     flip: bool,
 }
 
-/// Mesh files read so far, each once: the same file named twice is instanced, not copied.
-#[derive(Default)]
-struct Files {
-    loaded: HashMap<PathBuf, (Arc<Imported>, u32)>,
+/// Mesh files read by one build, each once: the same file named twice is instanced, not copied.
+struct Files<'a> {
+    /// Every file imported by this build or an earlier one, with the hash of its bytes.
+    loaded: &'a mut HashMap<PathBuf, (u64, Arc<Imported>)>,
+    /// The files of this build, with the index of their first material.
+    this_build: HashMap<PathBuf, (Arc<Imported>, u32)>,
     /// Meshes derived from a file's by [`MeshOptions`], by the file's imported meshes and the options.
     derived: HashMap<(usize, MeshOptions), Arc<Imported>>,
     warnings: Vec<String>,
@@ -387,7 +475,7 @@ struct Files {
     content: super::ContentHasher,
 }
 
-impl Files {
+impl Files<'_> {
     /// The file's meshes as `options` ask: one of them, with other normals or turned around.
     fn with_options(
         &mut self,
@@ -438,38 +526,59 @@ impl Files {
         &mut self,
         path: &FieldPath,
         base_dir: &Path,
+        inputs: &Inputs,
         file: &str,
         materials: &mut Vec<Material>,
         textures: &mut TextureLoader,
     ) -> Result<(Arc<Imported>, u32)> {
-        let full = base_dir.join(file);
+        let full = match inputs.resolve(base_dir, Path::new(file)) {
+            Ok(full) => full,
+            // Reported by the importer below, with the help for a missing file.
+            Err(InputError::NotFound { path }) => path,
+            Err(e) => return Err(BuildError::new(path.clone(), e.to_string(), e.help())),
+        };
         let key = full.canonicalize().unwrap_or_else(|_| full.clone());
-        if let Some((imported, offset)) = self.loaded.get(&key) {
+        if let Some((imported, offset)) = self.this_build.get(&key) {
             return Ok((imported.clone(), *offset));
         }
-        let imported = import::import(&full).map_err(|e| {
-            let help = if e.message.contains("does not exist") && e.place.is_none() {
-                format!(
-                    "put the file at {}, or change `file` (a path relative to the scene file's folder, {})",
-                    full.display(),
-                    base_dir.display()
-                )
-            } else {
-                "fix or re-export the file".to_owned()
-            };
-            BuildError::new(path.clone(), e.to_string(), help)
-        })?;
+        // A file imported by an earlier build is reused if its bytes have not changed (the files it
+        // names, an OBJ's MTL say, are not compared: edit the mesh file, or load the scene again).
+        let bytes_now = inputs.read(&full).ok().map(|b| bytes_hash(&b));
+        let imported = match self.loaded.get(&key) {
+            Some((h, imported)) if Some(*h) == bytes_now => imported.clone(),
+            _ => {
+                let imported = Arc::new(import::import_in(&full, inputs).map_err(|e| {
+                    let help = if e.message.contains("does not exist") && e.place.is_none() {
+                        format!(
+                            "put the file at {}, or change `file` (a path relative to the scene file's folder, {})",
+                            full.display(),
+                            base_dir.display()
+                        )
+                    } else {
+                        "fix or re-export the file".to_owned()
+                    };
+                    BuildError::new(path.clone(), e.to_string(), help)
+                })?);
+                if let Some(h) = bytes_now {
+                    self.loaded.insert(key.clone(), (h, imported.clone()));
+                }
+                imported
+            }
+        };
         // The file's bytes are part of the scene: resuming a checkpoint against an edited mesh is refused.
-        if let Ok(bytes) = std::fs::read(&full) {
-            self.content.write(file.as_bytes());
-            self.content.write(&bytes);
-        }
+        self.content.write(file.as_bytes());
+        self.content.write(&imported.content_hash.to_le_bytes());
         let offset = materials.len() as u32;
         // The file's materials name their textures relative to the file's own folder.
         let file_dir = full.parent().unwrap_or(Path::new("."));
         let dir_name = format!("{file}'s folder");
-        let origin =
-            Origin { dir: file_dir, dir_name: &dir_name, embedded: Some((&key, &imported.images)), imported: true };
+        let origin = Origin {
+            dir: file_dir,
+            dir_name: &dir_name,
+            embedded: Some((&key, &imported.images)),
+            imported: true,
+            inputs,
+        };
         for (k, (name, m)) in imported.materials.iter().enumerate() {
             let mut context = TextureContext::new(textures, origin);
             let material = scene_material(format!("{file}#{name}"), &path.index(k), m, &mut context).map_err(|e| {
@@ -486,12 +595,14 @@ impl Files {
             if seen.insert(Arc::as_ptr(&m.mesh)) {
                 self.stats.meshes += 1;
                 self.stats.triangles += m.mesh.triangle_count();
-                self.stats.bvh_nodes += m.mesh.bvh_stats().nodes;
+                let bvh = m.mesh.bvh_stats();
+                self.stats.bvh_nodes += bvh.nodes;
+                self.stats.duplicate_triangles += bvh.duplicates;
+                self.stats.degenerate_triangles += bvh.degenerate;
                 self.stats.bytes += m.mesh.bytes();
             }
         }
-        let imported = Arc::new(imported);
-        self.loaded.insert(key, (imported.clone(), offset));
+        self.this_build.insert(key, (imported.clone(), offset));
         Ok((imported, offset))
     }
 }
@@ -667,7 +778,8 @@ fn camera(c: &CameraDesc, s: &RenderSettings) -> Result<Camera> {
 
 /// Validates one material description with constant parameters and builds its reflectance model;
 /// errors name fields under `path` (a scene's `materials.NAME`, or `material` for one given inline).
-/// Textures and normal maps are refused: they need a scene to be read from (see [`build_in`]).
+/// Textures and normal maps are refused: they need a scene to be read from (see [`build_in`]); a
+/// measured material's file is read relative to the current folder.
 pub fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
     let mut constants = TextureContext::constants_only();
     if m.normal_map().is_some() {
@@ -832,6 +944,7 @@ fn template(path: &FieldPath, m: &MaterialDesc, tex: &mut TextureContext) -> Res
         MaterialDesc::Mirror { reflectance, .. } => {
             Template::Mirror { reflectance: albedo(tex, "reflectance", reflectance)? }
         }
+        MaterialDesc::Measured { file, .. } => Template::Measured(tex.measured(path, file)?),
         MaterialDesc::Glass { ior, transmittance, .. } => {
             if !(ior.is_finite() && *ior > 0.0 && *ior <= 10.0) {
                 return Err(BuildError::new(
@@ -995,7 +1108,16 @@ fn parallelogram(path: &FieldPath, corner: Vec3Desc, edge_u: Vec3Desc, edge_v: V
     Ok(Quad::new(corner, u, v))
 }
 
-fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path) -> Result<Light> {
+/// Environment images read so far, by path, with the hash of their file's bytes.
+type EnvironmentCache = HashMap<PathBuf, (u64, EnvironmentImage)>;
+
+fn light(
+    path: &FieldPath,
+    l: &LightDesc,
+    base_dir: &Path,
+    inputs: &Inputs,
+    environments: &mut EnvironmentCache,
+) -> Result<Light> {
     Ok(match *l {
         LightDesc::Point { position, intensity } => Light::Point(PointLight {
             position: point(&path.at("position"), position)?,
@@ -1050,9 +1172,13 @@ fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path) -> Result<Light> {
             }
             let map = match (radiance, file) {
                 (Some(r), None) => EnvironmentMap::Constant(colour(&path.at("radiance"), r, None)?),
-                (None, Some(f)) => {
-                    EnvironmentMap::Image(Box::new(environment_image(&path.at("file"), &base_dir.join(f))?))
-                }
+                (None, Some(f)) => EnvironmentMap::Image(Box::new(environment_image(
+                    &path.at("file"),
+                    base_dir,
+                    f,
+                    inputs,
+                    environments,
+                )?)),
                 _ => {
                     return Err(BuildError::new(
                         path.clone(),
@@ -1121,25 +1247,44 @@ fn not_emitting(path: FieldPath, what: &str) -> BuildError {
     )
 }
 
-/// Reads an equirectangular radiance image (.exr or .hdr, linear).
-fn environment_image(path: &FieldPath, file: &Path) -> Result<EnvironmentImage> {
-    if !file.exists() {
-        return Err(BuildError::new(
+/// Reads an equirectangular radiance image (.exr or .hdr, linear), `name` relative to `base_dir`, or
+/// the image decoded before from the same bytes.
+fn environment_image(
+    path: &FieldPath,
+    base_dir: &Path,
+    name: &str,
+    inputs: &Inputs,
+    cache: &mut EnvironmentCache,
+) -> Result<EnvironmentImage> {
+    let file = base_dir.join(name);
+    let missing = || {
+        BuildError::new(
             path.clone(),
             format!("the environment image {} does not exist", file.display()),
             format!(
                 "make a procedural sky there with `reflet sky --out {}` (`cargo run --release -- sky --out {0}` from the repository; the scene file's comments may give its settings), or give the path of an .exr or .hdr image, relative to the scene file",
                 file.display()
             ),
-        ));
-    }
-    let img = image::open(file).map_err(|e| {
-        BuildError::new(
-            path.clone(),
-            format!("cannot read the environment image {}: {e}", file.display()),
-            "give the path of an .exr or .hdr file, relative to the scene file",
         )
+    };
+    let cannot = |why: String, help: String| {
+        BuildError::new(path.clone(), format!("cannot read the environment image {}: {why}", file.display()), help)
+    };
+    let full = inputs.resolve(base_dir, Path::new(name));
+    let bytes = full.clone().and_then(|full| inputs.read(&full)).map_err(|e| match e {
+        InputError::NotFound { .. } => missing(),
+        e => cannot(e.to_string(), e.help()),
     })?;
+    let key = full.unwrap_or_else(|_| file.clone());
+    let hash = bytes_hash(&bytes);
+    if let Some((cached, image)) = cache.get(&key)
+        && *cached == hash
+    {
+        return Ok(image.clone());
+    }
+    // A float copy (three f32 a texel), the texels (three more) and their sampling distribution (two).
+    let img = crate::texture::decode::decode_within(&bytes, inputs.budget(), 12 + 12 + 8)
+        .map_err(|why| cannot(why, "give the path of an .exr or .hdr file, relative to the scene file".into()))?;
     let rgb = img.to_rgb32f();
     let (w, h) = (rgb.width() as usize, rgb.height() as usize);
     let texels: Vec<Rgb> = rgb.pixels().map(|p| Rgb::from(p.0)).collect();
@@ -1150,7 +1295,9 @@ fn environment_image(path: &FieldPath, file: &Path) -> Result<EnvironmentImage> 
             "fix the image; radiance is finite and ≥ 0",
         ));
     }
-    Ok(EnvironmentImage::new(w, h, texels))
+    let image = EnvironmentImage::new(w, h, texels);
+    cache.insert(key, (hash, image.clone()));
+    Ok(image)
 }
 
 fn point(path: &FieldPath, v: Vec3Desc) -> Result<Vec3> {
@@ -1251,7 +1398,7 @@ mod tests {
 
     fn build(material: &str) -> Result<Bsdf, SceneError> {
         let scene = load_str("test.toml", &scene_with(material), SceneFormat::Toml, &Overrides::default())?;
-        Ok(scene.materials[0].bsdf)
+        Ok(scene.materials[0].bsdf.clone())
     }
 
     #[test]

@@ -436,6 +436,12 @@ impl Writer {
                 self.colour("specular_reflectance", reflectance, what);
                 self.close("bsdf");
             }
+            MaterialDesc::Measured { file, .. } => {
+                self.note(format!(
+                    "{what}: Mitsuba 3 reads no MERL tables ({file}): written as a grey diffuse BSDF (fit a model with `reflet brdf fit` and convert that instead)"
+                ));
+                self.diffuse(id, &ColourDesc::constant([0.5; 3]), what)
+            }
             MaterialDesc::Glass { ior, transmittance, .. } => {
                 self.open(&format!("<bsdf type=\"dielectric\"{id}>"));
                 self.float("int_ior", f64::from(*ior));

@@ -16,6 +16,8 @@
 
 use super::{ImportError, Imported, ImportedMesh, make_mesh, read};
 use crate::geometry::MeshData;
+use crate::io::Inputs;
+use crate::scene::ContentHasher;
 use glam::{Affine3A, Vec2, Vec3};
 use miniz_oxide::inflate::{TINFLStatus, decompress_to_vec_zlib_with_limit};
 use std::path::Path;
@@ -34,15 +36,21 @@ const DOUBLE_PRECISION: u32 = 0x2000;
 
 /// Reads every shape of `path`, in file order (a scene's `shape_index` picks one).
 pub fn import(path: &Path) -> Result<Imported, ImportError> {
-    let bytes = read(path)?;
+    import_in(path, &Inputs::new(crate::io::folder_of(path)))
+}
+
+/// As [`import`], the file read through `inputs`.
+pub fn import_in(path: &Path, inputs: &Inputs) -> Result<Imported, ImportError> {
+    let mut hash = ContentHasher::default();
+    let bytes = read(path, inputs, &mut hash)?;
     let shapes = parse(&bytes).map_err(|(place, message)| ImportError::new(path, Some(place), message))?;
     let mut meshes = Vec::with_capacity(shapes.len());
     for (i, (name, data)) in shapes.into_iter().enumerate() {
-        let mesh = make_mesh(path, Some(format!("shape {i}")), data)?;
+        let mesh = make_mesh(path, Some(format!("shape {i}")), data, inputs)?;
         let name = if name.is_empty() { format!("shape {i}") } else { name };
         meshes.push(ImportedMesh { name, mesh, transform: Affine3A::IDENTITY, material: None });
     }
-    Ok(Imported { meshes, ..Default::default() })
+    Ok(Imported { meshes, content_hash: hash.finish(), ..Default::default() })
 }
 
 type Failure = (String, String);

@@ -52,7 +52,7 @@ pub fn is_mitsuba(path: &Path) -> bool {
 /// Reads the Mitsuba scene file at `path` (through the same bounded opener as mesh files).
 pub fn read_file(path: &Path, options: &Options) -> Result<Imported, SceneError> {
     let name = path.display().to_string();
-    let bytes = super::read(path).map_err(|e| SceneError {
+    let bytes = super::read_checked(path).map_err(|e| SceneError {
         file: name.clone(),
         location: None,
         message: format!("cannot read the scene file: {}", e.message),
@@ -95,12 +95,20 @@ pub fn load_file(
     let mut imported = read_file(path, options)?;
     overrides.apply(&mut imported.desc);
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let mut scene = crate::scene::build::build_in(&imported.desc, dir).map_err(|e| SceneError {
-        file: path.display().to_string(),
-        location: None,
-        message: format!("{}: {} (in the scene as converted; `reflet convert` shows it)", e.path, e.message),
-        help: Some(e.help),
-    })?;
+    let inputs = crate::io::Inputs::new(dir).allow_outside(options.allow_outside);
+    // The scene file is an input too: no output may replace it.
+    if let Some(id) = crate::io::FileId::of_path(path) {
+        inputs.remember(id);
+    }
+    let mut assets = crate::scene::build::Assets::default();
+    let mut scene =
+        crate::scene::build::build_with(&imported.desc, dir, &inputs, &mut assets).map_err(|e| SceneError {
+            file: path.display().to_string(),
+            location: None,
+            message: format!("{}: {} (in the scene as converted; `reflet convert` shows it)", e.path, e.message),
+            help: Some(e.help),
+        })?;
+    scene.inputs = inputs.files_read();
     imported.warnings.append(&mut scene.warnings);
     scene.warnings = imported.warnings;
     Ok((scene, imported.aovs))

@@ -1639,6 +1639,7 @@ fn set_normal_map(m: &mut MaterialDesc, map: NormalMapDesc) {
         | MaterialDesc::MetalRough { normal_map, .. }
         | MaterialDesc::RoughPlastic { normal_map, .. }
         | MaterialDesc::Mirror { normal_map, .. }
+        | MaterialDesc::Measured { normal_map, .. }
         | MaterialDesc::Glass { normal_map, .. } => *normal_map = Some(map),
     }
 }

@@ -9,7 +9,7 @@
 //! property names become snake_case; `uoffset`/`uscale` become `to_uv`). What the plugins mean is
 //! [`super::plugins`]' business.
 
-use super::super::read;
+use super::super::read_checked as read;
 use crate::scene::SceneError;
 use crate::scene::error::line_column;
 use glam::{DMat4, DVec3};
