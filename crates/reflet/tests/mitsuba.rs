@@ -825,6 +825,26 @@ fn pixel_filters_blur_an_edge_by_their_profile() {
     }
 }
 
+/// The library's loaders (`load::read_file`, `load_file`, `EditableScene::load_file`, what Python's
+/// `reflet.load` calls) read Mitsuba scenes as the CLI does, strictly, with the reader's warnings first.
+#[test]
+fn the_library_loaders_read_mitsuba_scenes() {
+    let dir = folder("loaders");
+    let body = r#"<sensor type="perspective"><film type="hdrfilm"><integer name="width" value="16"/><integer name="height" value="8"/></film></sensor>
+                  <shape type="sphere"><point name="center" x="0" y="0" z="5"/><bsdf type="plastic"/></shape><emitter type="constant"/>"#;
+    let path = write(&dir, "s.xml", &scene("3.0.0", body));
+    let parsed = reflet::scene::load::read_file(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(parsed.desc, mitsuba::read_file(&path, &Options::default()).unwrap().desc);
+    let editable = reflet::scene::params::EditableScene::load_file(&path, &Default::default()).unwrap();
+    assert_eq!((editable.desc().render.width, editable.desc().render.height), (16, 8));
+    let scene = reflet::scene::load_file(&path, &Default::default()).unwrap();
+    assert!(scene.warnings.iter().any(|w| w.contains("plastic becomes")), "{:?}", scene.warnings);
+    // Strict: what reflet cannot render is refused, located in the XML.
+    let refused = write(&dir, "r.xml", &scene("3.0.0", r#"<shape type="cylinder"/>"#));
+    let e = reflet::scene::load::read_file(&refused).expect_err("a cylinder is refused");
+    assert!(e.to_string().contains("r.xml:2:1") && e.message.contains("cylinder"), "{e}");
+}
+
 // ----------------------------------------------------------------------------------------------
 // Writing Mitsuba XML, and reading it back
 

@@ -2,6 +2,7 @@
 
 use super::desc::{MaterialDesc, SceneDesc};
 use super::error::{BuildError, FieldPath, PathSegment, SceneError, did_you_mean, line_column};
+use super::import::mitsuba;
 use super::{Scene, build};
 use crate::bsdf::Bsdf;
 use crate::io::{FileId, InputError, Inputs};
@@ -153,6 +154,9 @@ pub struct Parsed {
     pub base_dir: std::path::PathBuf,
     /// The scene file itself, when it was read from one (so that no output replaces it).
     pub file: Option<FileId>,
+    /// For a Mitsuba 3 scene (`.xml`, then `text` is empty): its reader's warnings, put first among the
+    /// built scene's; the builder's errors then name fields of the converted description.
+    pub mitsuba_warnings: Option<Vec<String>>,
 }
 
 impl Parsed {
@@ -176,9 +180,23 @@ impl Parsed {
         }
         let mut desc = self.desc.clone();
         overrides.apply(&mut desc);
-        let mut scene = build::build_with(&desc, &self.base_dir, inputs, assets)
-            .map_err(|e| locate(&self.name, &self.text, self.format, overrides, e))?;
+        let mut scene =
+            build::build_with(&desc, &self.base_dir, inputs, assets).map_err(|e| match self.mitsuba_warnings {
+                Some(_) => SceneError {
+                    file: self.name.clone(),
+                    location: None,
+                    message: format!(
+                        "{}: {} (in the scene as converted; `reflet convert` shows it)",
+                        e.path, e.message
+                    ),
+                    help: Some(e.help),
+                },
+                None => locate(&self.name, &self.text, self.format, overrides, e),
+            })?;
         scene.inputs = inputs.files_read();
+        if let Some(warnings) = &self.mitsuba_warnings {
+            scene.warnings.splice(0..0, warnings.iter().cloned());
+        }
         Ok((desc, scene))
     }
 }
@@ -191,6 +209,9 @@ pub fn read_file(path: &Path) -> Result<Parsed, SceneError> {
 /// As [`read_file`], the file's memory counted in `inputs`' budget: it must be a regular file of UTF-8
 /// text.
 pub fn read_file_with(path: &Path, inputs: &Inputs) -> Result<Parsed, SceneError> {
+    if mitsuba::is_mitsuba(path) {
+        return read_mitsuba(path, inputs);
+    }
     let name = path.display().to_string();
     let cannot_read = |message: String, help: String| SceneError {
         file: name.clone(),
@@ -211,7 +232,32 @@ pub fn read_file_with(path: &Path, inputs: &Inputs) -> Result<Parsed, SceneError
     let text = scene_text(&bytes).map_err(|m| cannot_read(m, "save the file as UTF-8 text".into()))?;
     let format = SceneFormat::from_path(path);
     let desc = parse_within(&name, text, format, inputs)?;
-    Ok(Parsed { name, desc, text: text.to_owned(), format, base_dir: folder_of(path).to_owned(), file: Some(id) })
+    Ok(Parsed {
+        name,
+        desc,
+        text: text.to_owned(),
+        format,
+        base_dir: folder_of(path).to_owned(),
+        file: Some(id),
+        mitsuba_warnings: None,
+    })
+}
+
+/// A Mitsuba 3 scene file read as the library reads it by default: strictly (what reflet cannot render
+/// is an error; the CLI's `--lenient` and `--define` go through [`mitsuba::read_file`]), files outside
+/// the scene's folder only where `inputs` allow them.
+fn read_mitsuba(path: &Path, inputs: &Inputs) -> Result<Parsed, SceneError> {
+    let options = mitsuba::Options { allow_outside: inputs.outside_allowed(), ..mitsuba::Options::default() };
+    let imported = mitsuba::read_file(path, &options)?;
+    Ok(Parsed {
+        name: path.display().to_string(),
+        desc: imported.desc,
+        text: String::new(),
+        format: SceneFormat::Toml,
+        base_dir: folder_of(path).to_owned(),
+        file: FileId::of_path(path),
+        mitsuba_warnings: Some(imported.warnings),
+    })
 }
 
 /// The text of a scene file's bytes: UTF-8, a leading byte-order mark dropped (TOML and JSON alike).
@@ -257,6 +303,7 @@ pub fn load_str_with(
         format,
         base_dir: base_dir.to_owned(),
         file: None,
+        mitsuba_warnings: None,
     };
     Ok(parsed.build_with(overrides, inputs, &mut build::Assets::default())?.1)
 }

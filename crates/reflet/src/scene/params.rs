@@ -371,6 +371,7 @@ impl EditableScene {
         base_dir: &Path,
     ) -> Result<Self, SceneError> {
         let parsed = load::Parsed {
+            mitsuba_warnings: None,
             name: name.to_owned(),
             desc: load::parse(name, text, format)?,
             text: text.to_owned(),
