@@ -13,9 +13,9 @@ fuzz_target!(|data: &[u8]| {
         Err(e) => assert!(!e.to_string().contains('\n')),
         Ok(_) => {
             let tiny = Overrides { width: Some(4), height: Some(3), spp: Some(1), seed: None };
-            let Ok(scene) = load_str("fuzz.toml", text, SceneFormat::Toml, &tiny) else { return };
+            let Ok((scene, settings)) = load_str("fuzz.toml", text, SceneFormat::Toml, &tiny) else { return };
             let mut film = reflet::Film::new(4, 3);
-            reflet::render::render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+            reflet::render::render(&scene, &settings, &mut film, &|_| {}, &AtomicBool::new(false));
             assert!(film.sums().iter().flatten().all(|v| v.is_finite()));
         }
     }

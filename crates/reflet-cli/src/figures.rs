@@ -40,13 +40,14 @@ pub fn run(args: FiguresArgs) -> Result<(), Failure> {
     let overrides = Overrides { spp: args.spp, ..Default::default() };
     let mut rendered = Vec::new();
     for (name, text) in seed::SEED_SCENES {
-        let scene = load_str(&format!("scenes/seed/{name}.toml"), text, SceneFormat::Toml, &overrides)?;
+        let (scene, settings) = load_str(&format!("scenes/seed/{name}.toml"), text, SceneFormat::Toml, &overrides)?;
         let file = format!("{name}.png");
         let output = args.out.join(&file);
-        let (film, report, elapsed) = render_with_progress(&scene, !args.quiet && std::io::stderr().is_terminal());
-        film.write(&output, scene.settings.display).map_err(|e| Failure::Runtime(e.to_string()))?;
+        let show_progress = !args.quiet && std::io::stderr().is_terminal();
+        let (film, report, elapsed) = render_with_progress(&scene, &settings, show_progress);
+        film.write(&output, settings.display).map_err(|e| Failure::Runtime(e.to_string()))?;
         if !args.quiet {
-            crate::say(&summary(&output, &scene, &report, elapsed));
+            crate::say(&summary(&output, &settings, &report, elapsed));
         }
         let info = &scene.info;
         rendered.push(Rendered {

@@ -108,11 +108,10 @@ fn report_error(message: &str) {
 }
 
 fn check(path: &std::path::Path) -> Result<(), Failure> {
-    let scene = reflet::scene::load_file(path, &Default::default())?;
+    let (scene, s) = reflet::scene::load_file(path, &Default::default())?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }
-    let s = scene.settings;
     say(&format!(
         "ok: {} — {}×{}, {} spp, {} objects, {} lights, {} materials",
         path.display(),

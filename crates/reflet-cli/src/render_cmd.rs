@@ -9,7 +9,7 @@ use reflet::integrator::aov::Aov;
 use reflet::render::{RenderReport, render, render_with_aovs};
 use reflet::resources::{MemoryEstimate, available_memory};
 use reflet::scene::{Overrides, SceneFormat, load_file, load_str};
-use reflet::{Film, Scene};
+use reflet::{Film, RenderSettings, Scene};
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -96,7 +96,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         spp: args.spp.or(resume_header.map(|h| h.spp)),
         seed: args.seed.or(resume_header.map(|h| h.seed)),
     };
-    let (scene, default_name, scene_name) = match &args.scene {
+    let ((scene, settings), default_name, scene_name) = match &args.scene {
         Some(path) => (
             load_file(path, &overrides)?,
             path.file_stem().map_or("render".into(), |s| s.to_string_lossy().into_owned()),
@@ -116,7 +116,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     if let Some(ck) = &checkpoint_path {
         check_checkpoint_path(ck, &output)?;
     }
-    check_memory(&scene_name, &scene, aovs.len(), max_memory)?;
+    check_memory(&scene_name, &scene, &settings, aovs.len(), max_memory)?;
     let aov_outputs: Vec<(Aov, PathBuf)> = aovs.iter().map(|&a| (a, aov_path(&output, a))).collect();
     if let (Some(ck), Some((_, clash))) =
         (&checkpoint_path, aov_outputs.iter().find(|(_, p)| Some(p) == checkpoint_path.as_ref()))
@@ -132,18 +132,18 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let mut film = match &args.resume {
         Some(path) => {
             let saved = checkpoint::read(path).map_err(input)?;
-            saved.check_scene(path, &scene).map_err(input)?;
+            saved.check_scene(path, &scene, &settings).map_err(input)?;
             previous_invalid = (saved.header.invalid_samples, saved.header.first_invalid_pixel);
             saved.film
         }
-        None => Film::new(scene.settings.width, scene.settings.height),
+        None => Film::new(settings.width, settings.height),
     };
     let resumed_from = film.samples_per_pixel();
 
     let written: Vec<&Path> =
         std::iter::once(output.as_path()).chain(aov_outputs.iter().map(|(_, p)| p.as_path())).collect();
     interrupt::clean_up_on_exit(&written, checkpoint_path.as_deref());
-    let mut aov_film = (!aovs.is_empty()).then(|| AovFilm::new(scene.settings.width, scene.settings.height, &aovs));
+    let mut aov_film = (!aovs.is_empty()).then(|| AovFilm::new(settings.width, settings.height, &aovs));
     let mut saver = checkpoint_path.as_deref().map(|path| Saver {
         path,
         every: checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
@@ -155,6 +155,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let start = Instant::now();
     let mut report = render_with_aovs(
         &scene,
+        &settings,
         &mut film,
         aov_film.as_mut(),
         &|p| bar.set_position((p.fraction * 1000.0) as u64),
@@ -163,7 +164,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             if let Some(saver) = saver.as_mut()
                 && saver.last.elapsed() >= saver.every
             {
-                saver.save(&scene, film, report);
+                saver.save(&scene, &settings, film, report);
                 if saver.error.is_some() {
                     return ControlFlow::Break(());
                 }
@@ -190,13 +191,13 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     // The checkpoint first: it is what lets the work go on. If it cannot be saved, the image still is.
     let save_error = saver.as_mut().and_then(|saver| {
         if saver.error.is_none() {
-            saver.save(&scene, &film, &report);
+            saver.save(&scene, &settings, &film, &report);
         }
         saver.error.take()
     });
     report.invalid_samples += previous_invalid.0;
     report.first_invalid_pixel = previous_invalid.1.or(report.first_invalid_pixel);
-    film.write(&output, scene.settings.display).map_err(|e| Failure::Runtime(e.to_string()))?;
+    film.write(&output, settings.display).map_err(|e| Failure::Runtime(e.to_string()))?;
     // The AOVs hold the image's passes, unless a signal stopped them catching up with a resumed film.
     let aovs_complete = aov_film.as_ref().is_some_and(|a| a.samples_per_pixel() == film.samples_per_pixel());
     if let Some(a) = aov_film.as_ref().filter(|_| aovs_complete) {
@@ -209,12 +210,12 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             "{e}; the image {} holds {} of {} samples per pixel",
             output.display(),
             report.samples_per_pixel,
-            scene.settings.spp
+            settings.spp
         )));
     }
     let signal = interrupt::received();
     if !args.quiet {
-        let mut line = summary(&output, &scene, &report, elapsed);
+        let mut line = summary(&output, &settings, &report, elapsed);
         if resumed_from > 0 {
             line.push_str(&format!("; resumed from {resumed_from} spp"));
         }
@@ -230,7 +231,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
                 )
             });
         }
-        if report.samples_per_pixel < scene.settings.spp {
+        if report.samples_per_pixel < settings.spp {
             let why = match signal {
                 Some(name) => format!("interrupted by {}", interrupt::name(name)),
                 None if report.stopped => "stopped at the time limit".to_owned(),
@@ -242,7 +243,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             };
             crate::say(&format!(
                 "{why}: the image holds {} of {} samples per pixel; {how}",
-                report.samples_per_pixel, scene.settings.spp
+                report.samples_per_pixel, settings.spp
             ));
         }
     }
@@ -267,9 +268,10 @@ struct Saver<'a> {
 
 impl Saver<'_> {
     /// Saves `film`; `report` is this run's so far.
-    fn save(&mut self, scene: &Scene, film: &Film, report: &RenderReport) {
+    fn save(&mut self, scene: &Scene, settings: &RenderSettings, film: &Film, report: &RenderReport) {
         let header = Header::new(
             scene,
+            settings,
             film,
             self.previous_invalid.0 + report.invalid_samples,
             self.previous_invalid.1.or(report.first_invalid_pixel),
@@ -361,10 +363,16 @@ fn parse_aovs(list: &str) -> Result<Vec<Aov>, Failure> {
 }
 
 /// Refuses a render whose estimated memory exceeds what the machine has available (or `--max-memory`).
-fn check_memory(scene_name: &str, scene: &Scene, aovs: usize, max_memory: Option<u64>) -> Result<(), Failure> {
-    let mut estimate = MemoryEstimate::for_render(scene);
+fn check_memory(
+    scene_name: &str,
+    scene: &Scene,
+    settings: &RenderSettings,
+    aovs: usize,
+    max_memory: Option<u64>,
+) -> Result<(), Failure> {
+    let mut estimate = MemoryEstimate::for_render(scene, settings);
     if aovs > 0 {
-        let pixels = u64::from(scene.settings.width) * u64::from(scene.settings.height);
+        let pixels = u64::from(settings.width) * u64::from(settings.height);
         // Sums and pass buffer (three f64 each), and the f32 copy written out.
         estimate.add("AOVs", pixels * aovs as u64 * (24 + 24 + 12));
     }
@@ -376,7 +384,7 @@ fn check_memory(scene_name: &str, scene: &Scene, aovs: usize, max_memory: Option
     };
     match limit {
         Some((available, source)) => estimate.check(available, source).map_err(|e| {
-            let (w, h) = (scene.settings.width, scene.settings.height);
+            let (w, h) = (settings.width, settings.height);
             Failure::Input(format!("{scene_name}: {w}×{h} pixels: {e} (help: render a smaller image)"))
         }),
         None => Ok(()),
@@ -411,20 +419,23 @@ pub fn set_threads(threads: Option<u32>) -> Result<(), Failure> {
 }
 
 /// Renders the whole scene, with a progress bar on stderr when `show_progress`.
-pub fn render_with_progress(scene: &Scene, show_progress: bool) -> (Film, RenderReport, Duration) {
-    let mut film = Film::new(scene.settings.width, scene.settings.height);
+pub fn render_with_progress(
+    scene: &Scene,
+    settings: &RenderSettings,
+    show_progress: bool,
+) -> (Film, RenderReport, Duration) {
+    let mut film = Film::new(settings.width, settings.height);
     let bar = progress_bar(show_progress);
     let cancel = AtomicBool::new(false);
     let start = Instant::now();
-    let report = render(scene, &mut film, &|p| bar.set_position((p.fraction * 1000.0) as u64), &cancel);
+    let report = render(scene, settings, &mut film, &|p| bar.set_position((p.fraction * 1000.0) as u64), &cancel);
     let elapsed = start.elapsed();
     bar.finish_and_clear();
     (film, report, elapsed)
 }
 
 /// The closing line: what was written, how long it took, how fast.
-pub fn summary(output: &Path, scene: &Scene, report: &RenderReport, elapsed: Duration) -> String {
-    let s = scene.settings;
+pub fn summary(output: &Path, s: &RenderSettings, report: &RenderReport, elapsed: Duration) -> String {
     let secs = elapsed.as_secs_f64();
     let samples = match report.samples_per_pixel {
         n if n == s.spp => format!("{n} spp"),

@@ -176,7 +176,7 @@ fn spoil(path: &Path, how: &str) {
     match how {
         "truncate" => bytes.truncate(bytes.len() - 100),
         "flip" => bytes[HEADER_LEN as usize + 50] ^= 0x04,
-        "version" => bytes[8..12].copy_from_slice(&2u32.to_le_bytes()),
+        "version" => bytes[8..12].copy_from_slice(&(checkpoint::VERSION + 1).to_le_bytes()),
         "magic" => bytes[0..8].copy_from_slice(b"NOTACKPT"),
         "trailing" => bytes.extend_from_slice(b"and more"),
         "nan" => {

@@ -70,9 +70,9 @@ fn render_image(desc: &SceneDesc, base: &Path, sampler: SamplerDesc, spp: u32, s
     d.render.sampler = sampler;
     d.render.spp = spp;
     d.render.seed = seed;
-    let scene = build::build_in(&d, base).unwrap_or_else(|e| panic!("{}", e.message));
-    let mut film = Film::new(scene.settings.width, scene.settings.height);
-    render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+    let (scene, settings) = build::build_in(&d, base).unwrap_or_else(|e| panic!("{}", e.message));
+    let mut film = Film::new(settings.width, settings.height);
+    render(&scene, &settings, &mut film, &|_| {}, &AtomicBool::new(false));
     film.linear_pixels().iter().map(|p| [f64::from(p.x), f64::from(p.y), f64::from(p.z)]).collect()
 }
 

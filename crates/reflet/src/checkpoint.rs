@@ -1,18 +1,18 @@
 //! Checkpoints: a film's sums saved to disk, so that a render can stop and later resume exactly where
 //! it was.
 //!
-//! The format (version 1), every number little-endian:
+//! The format (version 2), every number little-endian:
 //!
 //! | offset | bytes | what |
 //! | --- | --- | --- |
 //! | 0 | 8 | magic `REFLETCK` |
-//! | 8 | 4 | format version, `u32` (1) |
+//! | 8 | 4 | format version, `u32` (2) |
 //! | 12 | 4 | width, `u32` |
 //! | 16 | 4 | height, `u32` |
 //! | 20 | 4 | samples per pixel held, `u32` |
 //! | 24 | 4 | samples per pixel of the whole render, `u32` |
 //! | 28 | 8 | seed, `u64` |
-//! | 36 | 8 | scene hash, `u64` ([`crate::scene::content_hash`]) |
+//! | 36 | 8 | scene hash, `u64` ([`crate::scene::content_hash`], its encoding's version 2) |
 //! | 44 | 8 | NaN/infinite samples dropped so far, `u64` |
 //! | 52 | 8 | first pixel where one was dropped, `u32` x then y; `u32::MAX` twice for none |
 //! | 60 | 24·w·h | per-pixel sums, row-major, r g b as `f64` |
@@ -22,20 +22,22 @@
 //! the folder), so a checkpoint on disk is always a whole one, the previous or the new. Reading checks,
 //! in this order, the magic, the version, the length, the checksum, and then that the content is
 //! consistent (samples held ≤ total, on a pass boundary, finite sums); [`Checkpoint::check_scene`]
-//! compares it with the scene being resumed.
+//! compares it with the render being resumed.
 
 use crate::film::{Film, write_atomically};
 use crate::render::pass_size;
 use crate::scene::Scene;
 use crate::scene::build::{MAX_PIXELS, MAX_SIDE, MAX_SPP};
+use crate::settings::RenderSettings;
 use std::fs::File;
 use std::io::{self, BufReader, Read, Write};
 use std::path::{Path, PathBuf};
 
 /// The first eight bytes of every checkpoint.
 pub const MAGIC: [u8; 8] = *b"REFLETCK";
-/// The format version this code writes and reads.
-pub const VERSION: u32 = 1;
+/// The format version this code writes and reads. Version 1 had the same layout, with the scene hash
+/// of an earlier encoding.
+pub const VERSION: u32 = 2;
 /// Bytes before the sums.
 pub const HEADER_LEN: u64 = 60;
 /// Bytes after the sums (the CRC-32).
@@ -63,14 +65,20 @@ pub struct Header {
 }
 
 impl Header {
-    /// The header of a checkpoint of `film`, a render of `scene`.
-    pub fn new(scene: &Scene, film: &Film, invalid_samples: u64, first_invalid_pixel: Option<(u32, u32)>) -> Self {
+    /// The header of a checkpoint of `film`, a render of `scene` with `settings`.
+    pub fn new(
+        scene: &Scene,
+        settings: &RenderSettings,
+        film: &Film,
+        invalid_samples: u64,
+        first_invalid_pixel: Option<(u32, u32)>,
+    ) -> Self {
         Header {
             width: film.width(),
             height: film.height(),
             samples: film.samples_per_pixel(),
-            spp: scene.settings.spp,
-            seed: scene.settings.seed,
+            spp: settings.spp,
+            seed: settings.seed,
             scene_hash: scene.content_hash,
             invalid_samples,
             first_invalid_pixel,
@@ -272,11 +280,11 @@ fn read_body(path: &Path, header: Header, mut reader: impl Read) -> Result<Check
 }
 
 impl Checkpoint {
-    /// Refuses to resume `scene` from this checkpoint unless it is the same render: the same size,
-    /// sample count, seed and scene hash.
-    pub fn check_scene(&self, path: &Path, scene: &Scene) -> Result<(), CheckpointError> {
+    /// Refuses to resume rendering `scene` with `settings` from this checkpoint unless it is the same
+    /// render: the same size, sample count, seed and scene hash.
+    pub fn check_scene(&self, path: &Path, scene: &Scene, settings: &RenderSettings) -> Result<(), CheckpointError> {
         let h = &self.header;
-        let s = &scene.settings;
+        let s = settings;
         if (h.width, h.height) != (s.width, s.height) {
             return Err(CheckpointError::new(
                 path,
@@ -359,24 +367,24 @@ mod tests {
         std::env::temp_dir().join(format!("reflet-checkpoint-{name}-{}", std::process::id()))
     }
 
-    fn saved(name: &str) -> (PathBuf, Scene, Film) {
-        let scene = load_str("t.toml", SCENE, SceneFormat::Toml, &Overrides::default()).unwrap();
+    fn saved(name: &str) -> (PathBuf, (Scene, RenderSettings), Film) {
+        let (scene, settings) = load_str("t.toml", SCENE, SceneFormat::Toml, &Overrides::default()).unwrap();
         let mut film = Film::new(5, 3);
         let sums: Vec<[f64; 3]> = (0..15).map(|i| [i as f64 * 0.25, -1.5, 1e300]).collect();
         film.add_pass(&sums, 2);
         let path = temp(name);
-        write(&path, &Header::new(&scene, &film, 3, Some((4, 2))), &film).unwrap();
-        (path, scene, film)
+        write(&path, &Header::new(&scene, &settings, &film, 3, Some((4, 2))), &film).unwrap();
+        (path, (scene, settings), film)
     }
 
     #[test]
     fn round_trip_is_exact() {
-        let (path, scene, film) = saved("round-trip");
+        let (path, (scene, settings), film) = saved("round-trip");
         assert_eq!(std::fs::metadata(&path).unwrap().len(), HEADER_LEN + 24 * 15 + TRAILER_LEN);
         let back = read(&path).unwrap();
         assert_eq!(back.film, film);
-        assert_eq!(back.header, Header::new(&scene, &film, 3, Some((4, 2))));
-        back.check_scene(&path, &scene).unwrap();
+        assert_eq!(back.header, Header::new(&scene, &settings, &film, 3, Some((4, 2))));
+        back.check_scene(&path, &scene, &settings).unwrap();
         std::fs::remove_file(&path).unwrap();
     }
 
@@ -429,20 +437,20 @@ mod tests {
             (Overrides { spp: Some(32), ..Default::default() }, "spp"),
             (Overrides { width: Some(6), ..Default::default() }, "5×3 image"),
         ] {
-            let other = load_str("t.toml", SCENE, SceneFormat::Toml, &overrides).unwrap();
-            let e = back.check_scene(&path, &other).unwrap_err().to_string();
+            let (other, settings) = load_str("t.toml", SCENE, SceneFormat::Toml, &overrides).unwrap();
+            let e = back.check_scene(&path, &other, &settings).unwrap_err().to_string();
             assert!(e.contains(expect), "{e}");
         }
         let moved = SCENE.replace("look_at = [0, 0, 1]", "look_at = [0, 0, 2]");
-        let other = load_str("t.toml", &moved, SceneFormat::Toml, &Overrides::default()).unwrap();
-        assert!(back.check_scene(&path, &other).unwrap_err().to_string().contains("another scene"));
+        let (other, settings) = load_str("t.toml", &moved, SceneFormat::Toml, &Overrides::default()).unwrap();
+        assert!(back.check_scene(&path, &other, &settings).unwrap_err().to_string().contains("another scene"));
         // Comments, a written-out default, the display and the metadata do not change the scene.
         let same = format!(
             "# a comment\n[info]\ntitle = \"x\"\n{}\nfov_y = 60\n",
             SCENE.replace("spp = 16", "spp = 16\ndisplay = \"linear\"")
         );
-        let same = load_str("t.toml", &same, SceneFormat::Toml, &Overrides::default()).unwrap();
-        back.check_scene(&path, &same).unwrap();
+        let (same, settings) = load_str("t.toml", &same, SceneFormat::Toml, &Overrides::default()).unwrap();
+        back.check_scene(&path, &same, &settings).unwrap();
         std::fs::remove_file(&path).unwrap();
     }
 }

@@ -5,7 +5,6 @@
 
 use crate::accel::HugeVec;
 use crate::color::{Rgb, srgb_encode};
-use crate::integrator::aov::Aov;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -19,19 +18,56 @@ pub enum Display {
     Linear,
 }
 
-/// Accumulated samples of a `width × height` image.
+/// One auxiliary output (AOV), an image taken beside the rendered one (see [`crate::integrator::aov`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Aov {
+    /// Base colour of the first non-delta surface.
+    Albedo,
+    /// Shading normal of the first surface.
+    Normal,
+    /// Distance to the first surface along the camera ray.
+    Depth,
+}
+
+impl Aov {
+    /// Every AOV, in the order they are documented.
+    pub const ALL: [Aov; 3] = [Aov::Albedo, Aov::Normal, Aov::Depth];
+
+    /// The AOV's name, as `--aov` takes it and as its file is named (`out.albedo.exr`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Aov::Albedo => "albedo",
+            Aov::Normal => "normal",
+            Aov::Depth => "depth",
+        }
+    }
+
+    /// The AOV of that name.
+    pub fn from_name(name: &str) -> Option<Aov> {
+        Aov::ALL.into_iter().find(|a| a.name() == name)
+    }
+}
+
+/// Accumulated samples of a `width × height` image: the per-pixel sums of samples
+/// `first_sample .. first_sample + samples_per_pixel` of every pixel.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {
     width: u32,
     height: u32,
     sums: HugeVec<[f64; 3]>,
+    first_sample: u32,
     samples: u32,
 }
+
+/// Why two films cannot be added.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct AddError(String);
 
 impl Film {
     /// An empty film.
     pub fn new(width: u32, height: u32) -> Self {
-        Film { width, height, sums: HugeVec::zeroed(width as usize * height as usize), samples: 0 }
+        Film { width, height, sums: HugeVec::zeroed(width as usize * height as usize), first_sample: 0, samples: 0 }
     }
 
     /// Width in pixels.
@@ -47,11 +83,52 @@ impl Film {
         self.samples
     }
 
+    /// The sample indices the film holds, the same for every pixel: `0..samples_per_pixel()` for a
+    /// render from the start, a later range for the film of a later range of passes
+    /// ([`crate::render::render_passes`]).
+    pub fn samples(&self) -> std::ops::Range<u32> {
+        self.first_sample..self.first_sample + self.samples
+    }
+
+    /// An empty film starts at sample `first` (a film of a later range of passes).
+    pub(crate) fn start_at(&mut self, first: u32) {
+        assert_eq!(self.samples, 0, "only an empty film can start elsewhere");
+        self.first_sample = first;
+    }
+
+    /// Adds `other`, the film of the samples that follow this film's (`other.samples().start ==
+    /// self.samples().end`): its sums to these, pixel by pixel.
+    ///
+    /// A render adds each pass to its film this way, so the films of single passes added one by one in
+    /// pass order make the render's film bit for bit. The film of several passes holds their sum, which
+    /// added to another film rounds otherwise than adding them one by one: within an `f64` rounding per
+    /// pixel of the render, not bit for bit (see [`crate::render::render_passes`]).
+    pub fn add(&mut self, other: &Film) -> Result<(), AddError> {
+        if (other.width, other.height) != (self.width, self.height) {
+            return Err(AddError(format!(
+                "a {}×{} film cannot be added to a {}×{} one",
+                other.width, other.height, self.width, self.height
+            )));
+        }
+        if self.samples > 0 && other.samples().start != self.samples().end {
+            return Err(AddError(format!(
+                "the film of samples {:?} does not follow the film of samples {:?}: add films in sample order",
+                other.samples(),
+                self.samples()
+            )));
+        }
+        if self.samples == 0 {
+            self.first_sample = other.first_sample;
+        }
+        self.add_pass(&other.sums, other.samples);
+        Ok(())
+    }
+
     /// A film holding `samples` samples per pixel whose per-pixel sums (row-major) are `sums`, as a
     /// checkpoint stores them.
     pub fn from_sums(width: u32, height: u32, sums: Vec<[f64; 3]>, samples: u32) -> Self {
         assert_eq!(sums.len(), width as usize * height as usize, "sums and film sizes differ");
-        Film { width, height, sums: HugeVec::new(sums), samples }
+        Film { width, height, sums: HugeVec::new(sums), first_sample: 0, samples }
     }
 
     /// The per-pixel sums of samples, row-major.

@@ -3,12 +3,14 @@
 //! The flow of data is one way (see `docs/architecture.md`):
 //!
 //! ```text
-//! scene.toml ──parse──▶ SceneDesc ──build──▶ Scene ──render──▶ Film ──develop──▶ PNG / EXR
+//! scene.toml ──parse──▶ SceneDesc ──build──▶ Scene + RenderSettings ──render──▶ Film ──develop──▶ PNG / EXR
 //! ```
 //!
 //! * [`scene::desc`] holds the plain-data description read from a file;
-//! * [`scene::build`] validates it once and makes the runtime [`Scene`];
-//! * [`render::render`] takes samples in passes over the whole image into a [`Film`];
+//! * [`scene::build`] validates it once and makes the runtime [`Scene`] and the [`RenderSettings`]
+//!   beside it;
+//! * [`render::render`] takes samples in passes over the whole image into a [`Film`], the integrator
+//!   ([`integrator::Renderer`]) rendering each band of each pass;
 //! * [`film`] develops the film into an image and writes it atomically;
 //! * [`checkpoint`] saves a film to resume it later; [`resources`] estimates a render's memory.
 //!
@@ -33,9 +35,12 @@ pub mod render;
 pub mod resources;
 pub mod sampling;
 pub mod scene;
+pub mod settings;
 pub mod simd;
 pub mod sky;
 pub mod texture;
+pub mod trace;
 
 pub use film::Film;
 pub use scene::{Scene, SceneError};
+pub use settings::RenderSettings;

@@ -257,8 +257,8 @@ fn small_float_to_int(x: f32) -> i32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::packet::LANES;
     use crate::sampling::SampleStream;
+    use crate::simd::LANES;
 
     #[test]
     fn quarter_cosines_and_sines_are_within_an_ulp_of_double_precision() {

@@ -8,6 +8,7 @@
 //! allocating it.
 
 use crate::scene::Scene;
+use crate::settings::RenderSettings;
 use std::fmt;
 
 /// Bytes per pixel of the film (three `f64` sums).
@@ -26,9 +27,10 @@ pub struct MemoryEstimate {
 }
 
 impl MemoryEstimate {
-    /// The estimate for rendering `scene`: its film, pass buffer, image development and scene data.
-    pub fn for_render(scene: &Scene) -> Self {
-        let pixels = u64::from(scene.settings.width) * u64::from(scene.settings.height);
+    /// The estimate for rendering `scene` with `settings`: its film, pass buffer, image development and
+    /// scene data.
+    pub fn for_render(scene: &Scene, settings: &RenderSettings) -> Self {
+        let pixels = u64::from(settings.width) * u64::from(settings.height);
         let mut e = MemoryEstimate::default();
         e.add("film", pixels * FILM_BYTES_PER_PIXEL);
         e.add("pass buffer", pixels * PASS_BYTES_PER_PIXEL);
@@ -210,8 +212,8 @@ mod tests {
     #[test]
     fn the_estimate_counts_the_film_and_refuses_beyond_the_limit() {
         let text = "[render]\nwidth = 1000\nheight = 1000\n[camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, 1]\n";
-        let scene = load_str("t.toml", text, SceneFormat::Toml, &Overrides::default()).unwrap();
-        let e = MemoryEstimate::for_render(&scene);
+        let (scene, settings) = load_str("t.toml", text, SceneFormat::Toml, &Overrides::default()).unwrap();
+        let e = MemoryEstimate::for_render(&scene, &settings);
         assert_eq!(e.items[0], ("film".to_owned(), 24_000_000));
         assert!(e.total() >= 96_000_000);
         e.check(1 << 30, "test").unwrap();

@@ -6,7 +6,7 @@
 //! crate), whose every power-of-two prefix is stratified in each pair of dimensions, so that estimates
 //! converge faster than with independent numbers.
 
-use crate::geometry::packet::{LANES, Lanes};
+use crate::simd::{LANES, Lanes};
 use glam::Vec2;
 use wide::{f32x8, u32x8};
 

@@ -12,13 +12,19 @@
 //! register waits; Figure 1 renders 9 % faster so (docs/benchmarks.md). Machines without AVX-512 run
 //! the same code.
 
-use crate::geometry::packet::{LANES, Lanes};
 use glam::Vec3;
 use std::ops::{Add, AddAssign, BitAnd, BitOr, BitOrAssign, Div, Mul, Neg, Not, Sub};
 use wide::bytemuck;
 use wide::{f32x8, u32x8};
 
-const _: () = assert!(LANES == 16, "F32s and U32s hold sixteen lanes");
+/// Lanes per packet: sixteen `f32`s fill an AVX-512 register, or two AVX ones. A lane's work is a chain
+/// of divisions and square roots (the camera ray, the hit, the normal, the light, the shadow ray) whose
+/// latency eight lanes cannot hide: sixteen do twice the work per instruction and, without AVX-512, give
+/// the processor two independent halves to overlap. Figure 1 renders 1.5 times faster than with eight.
+pub const LANES: usize = 16;
+
+/// A lane-wise `f32`, as an array.
+pub type Lanes = [f32; LANES];
 
 /// Sixteen `f32` lanes, as two AVX registers.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -3,6 +3,7 @@
 //! uninterrupted one's.
 
 use glam::{Vec2, Vec3};
+use reflet::RenderSettings;
 use reflet::film::{AovFilm, Film};
 use reflet::integrator::aov::Aov;
 use reflet::render::render_with_aovs;
@@ -10,16 +11,16 @@ use reflet::scene::{Overrides, SceneFormat, load_str};
 use std::ops::ControlFlow;
 use std::sync::atomic::AtomicBool;
 
-fn scene(text: &str) -> reflet::Scene {
+fn scene(text: &str) -> (reflet::Scene, RenderSettings) {
     load_str("aov.toml", text, SceneFormat::Toml, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Renders `scene` with every AOV.
-fn render(scene: &reflet::Scene) -> (Film, AovFilm) {
-    let (w, h) = (scene.settings.width, scene.settings.height);
+fn render((scene, settings): &(reflet::Scene, RenderSettings)) -> (Film, AovFilm) {
+    let (w, h) = (settings.width, settings.height);
     let mut film = Film::new(w, h);
     let mut aovs = AovFilm::new(w, h, &Aov::ALL);
-    render_with_aovs(scene, &mut film, Some(&mut aovs), &|_| {}, &AtomicBool::new(false), &mut |_, _| {
+    render_with_aovs(scene, settings, &mut film, Some(&mut aovs), &|_| {}, &AtomicBool::new(false), &mut |_, _| {
         ControlFlow::Continue(())
     });
     (film, aovs)
@@ -51,9 +52,9 @@ intensity = 5
 
 /// Where the camera ray through the centre of pixel (x, y) meets the sphere of SPHERE, if it does, and
 /// whether the whole pixel sees the sphere (its four corners do).
-fn sphere_hit(scene: &reflet::Scene, x: u32, y: u32) -> Option<(Vec3, f32, bool)> {
+fn sphere_hit(scene: &(reflet::Scene, RenderSettings), x: u32, y: u32) -> Option<(Vec3, f32, bool)> {
     let hit = |p: Vec2| {
-        let ray = scene.camera.generate_ray(p);
+        let ray = scene.0.camera.generate_ray(p);
         // |o + t d|² = 1.
         let b = ray.origin.dot(ray.dir);
         let disc = b * b - (ray.origin.length_squared() - 1.0);
@@ -110,9 +111,9 @@ fn albedo_normal_and_depth_of_a_sphere_match_the_closed_forms() {
 }
 
 /// Whether any corner of pixel (x, y) sees the sphere.
-fn sphere_hit_any_corner(scene: &reflet::Scene, x: u32, y: u32) -> bool {
+fn sphere_hit_any_corner(scene: &(reflet::Scene, RenderSettings), x: u32, y: u32) -> bool {
     [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)].iter().any(|&(dx, dy)| {
-        let ray = scene.camera.generate_ray(Vec2::new(x as f32 + dx, y as f32 + dy));
+        let ray = scene.0.camera.generate_ray(Vec2::new(x as f32 + dx, y as f32 + dy));
         let b = ray.origin.dot(ray.dir);
         b * b - (ray.origin.length_squared() - 1.0) >= 0.0
     })
@@ -149,7 +150,7 @@ material = "wall"
     for y in 0..20 {
         for x in 0..40 {
             let i = (y * 40 + x) as usize;
-            let ray = s.camera.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+            let ray = s.0.camera.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
             let expected = 5.0 / ray.dir.z;
             assert!((depth[i][0] - expected).abs() < 1e-3 * expected, "({x}, {y}): {} vs {expected}", depth[i][0]);
             assert!((Vec3::from(normal[i]) + Vec3::Z).length() < 1e-6, "{:?}", normal[i]);
@@ -163,7 +164,7 @@ material = "wall"
     let s = scene(&mirrored);
     let (_, aovs) = render(&s);
     let (depth, albedo) = (aovs.pixels(Aov::Depth).unwrap(), aovs.pixels(Aov::Albedo).unwrap());
-    let ray = s.camera.generate_ray(Vec2::new(20.5, 10.5));
+    let ray = s.0.camera.generate_ray(Vec2::new(20.5, 10.5));
     assert!((depth[10 * 40 + 20][0] - 2.0 / ray.dir.z).abs() < 1e-3);
     for a in &albedo {
         assert!((Vec3::from(*a) - Vec3::new(0.45, 0.2, 0.07)).length() < 1e-5, "{a:?}");
@@ -188,24 +189,19 @@ fn aovs_are_deterministic_leave_the_image_alone_and_survive_resume() {
     assert_eq!(aovs1, aovs3);
     assert_eq!(film1, film3);
     let mut plain = Film::new(32, 24);
-    reflet::render::render(&s, &mut plain, &|_| {}, &AtomicBool::new(false));
+    reflet::render::render(&s.0, &s.1, &mut plain, &|_| {}, &AtomicBool::new(false));
     assert_eq!(plain, film1, "taking AOVs changed the image");
     // Through the glass, some samples see the floor's colour, some the quad's: not all the same.
     let albedo = aovs1.pixels(Aov::Albedo).unwrap();
     assert!(albedo.iter().any(|a| a[1] > 0.0 && a[1] < 0.6 - 1e-3));
 
     let mut film = Film::new(32, 24);
-    let report =
-        reflet::render::render_with(
-            &s,
-            &mut film,
-            &|_| {},
-            &AtomicBool::new(false),
-            &mut |_, _| ControlFlow::Break(()),
-        );
+    let report = reflet::render::render_with(&s.0, &s.1, &mut film, &|_| {}, &AtomicBool::new(false), &mut |_, _| {
+        ControlFlow::Break(())
+    });
     assert!(report.stopped && film.samples_per_pixel() < 32);
     let mut fresh = AovFilm::new(32, 24, &Aov::ALL);
-    render_with_aovs(&s, &mut film, Some(&mut fresh), &|_| {}, &AtomicBool::new(false), &mut |_, _| {
+    render_with_aovs(&s.0, &s.1, &mut film, Some(&mut fresh), &|_| {}, &AtomicBool::new(false), &mut |_, _| {
         ControlFlow::Continue(())
     });
     assert_eq!(film, film1);

@@ -37,9 +37,9 @@ fn scene(data: &[u8], name: &str, format: SceneFormat) {
         Err(e) => assert!(!e.to_string().contains('\n'), "a multi-line message: {e}"),
         Ok(_) => {
             let tiny = Overrides { width: Some(4), height: Some(3), spp: Some(1), seed: None };
-            let Ok(scene) = load_str(name, text, format, &tiny) else { return };
+            let Ok((scene, settings)) = load_str(name, text, format, &tiny) else { return };
             let mut film = reflet::Film::new(4, 3);
-            reflet::render::render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+            reflet::render::render(&scene, &settings, &mut film, &|_| {}, &AtomicBool::new(false));
             assert!(film.sums().iter().flatten().all(|v| v.is_finite()));
         }
     }

@@ -13,7 +13,7 @@ use std::sync::atomic::AtomicBool;
 const FIGURE_1: &str = include_str!("../../../scenes/seed/fig1-lambert.toml");
 const FIGURE_3A: &str = include_str!("../../../scenes/seed/fig3a-plastic-s8.toml");
 
-fn scene(text: &str, overrides: Overrides) -> reflet::Scene {
+fn scene(text: &str, overrides: Overrides) -> (reflet::Scene, reflet::RenderSettings) {
     load_str("test.toml", text, SceneFormat::Toml, &overrides).unwrap()
 }
 
@@ -23,10 +23,10 @@ fn plane_in_the_spheres_shadow_receives_nothing_and_outside_it_the_closed_form()
     let mut sampler = SampleStream::new(0, 0, 0);
     // (0, −2, 14): the segment to the light at (0, 0, −2) passes 0.625 from the sphere's centre at z = 3.
     let down = Ray::new(Vec3::new(0.0, 5.0, 14.0), -Vec3::Y);
-    assert_eq!(direct::li(&s, &down, &mut sampler).value, Vec3::ZERO);
+    assert_eq!(direct::li(&s.0, &down, &mut sampler).value, Vec3::ZERO);
     // (0, −2, 5) is lit: 1/π · 60 · cos θ / d² with d² = 53, cos θ = 2/√53, red plane.
     let down = Ray::new(Vec3::new(0.0, 5.0, 5.0), -Vec3::Y);
-    let l = direct::li(&s, &down, &mut sampler).value;
+    let l = direct::li(&s.0, &down, &mut sampler).value;
     let expected = 60.0 / std::f32::consts::PI * (2.0 / 53f32.sqrt()) / 53.0;
     assert!((l.x - expected).abs() < 1e-5 * expected, "{l} vs {expected}");
     assert_eq!((l.y, l.z), (0.0, 0.0));
@@ -67,7 +67,7 @@ fn no_shadow_acne_on_lit_surfaces() {
         {
             let to = light - p;
             let ray = Ray::new(offset_ray_origin(p, n), to);
-            if s.occluded(&ray, to.length() * (1.0 - 1e-4)) {
+            if s.0.occluded(&ray, to.length() * (1.0 - 1e-4)) {
                 acne += 1;
             }
         }
@@ -86,7 +86,7 @@ fn no_light_leaks_at_the_contact_point() {
             let p = Vec3::new(r * a.cos(), 0.0, r * a.sin());
             let to = light - p;
             let ray = Ray::new(offset_ray_origin(p, Vec3::Y), to);
-            assert!(s.occluded(&ray, to.length() * (1.0 - 1e-4)), "light leaks at {p}");
+            assert!(s.0.occluded(&ray, to.length() * (1.0 - 1e-4)), "light leaks at {p}");
         }
     }
 }
@@ -95,7 +95,7 @@ fn render_with_threads(text: &str, threads: usize) -> Film {
     let s = scene(text, Overrides { width: Some(96), height: Some(64), spp: Some(12), seed: Some(7) });
     let mut film = Film::new(96, 64);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    pool.install(|| render(&s, &mut film, &|_| {}, &AtomicBool::new(false)));
+    pool.install(|| render(&s.0, &s.1, &mut film, &|_| {}, &AtomicBool::new(false)));
     film
 }
 
@@ -109,7 +109,7 @@ fn images_do_not_depend_on_the_thread_count() {
     // And the seed matters: another seed gives another (noisy) image.
     let s = scene(FIGURE_3A, Overrides { width: Some(96), height: Some(64), spp: Some(12), seed: Some(8) });
     let mut other = Film::new(96, 64);
-    render(&s, &mut other, &|_| {}, &AtomicBool::new(false));
+    render(&s.0, &s.1, &mut other, &|_| {}, &AtomicBool::new(false));
     assert_ne!(one, other);
 }
 
@@ -121,7 +121,8 @@ fn a_cancelled_render_keeps_whole_passes_only() {
     let passes = std::sync::atomic::AtomicU32::new(0);
     // Raise the flag from the progress callback once the first pass is under way.
     let report = render(
-        &s,
+        &s.0,
+        &s.1,
         &mut film,
         &|p| {
             if p.samples_done > 0 && passes.fetch_add(1, std::sync::atomic::Ordering::Relaxed) == 0 {
@@ -135,9 +136,9 @@ fn a_cancelled_render_keeps_whole_passes_only() {
     assert_eq!(film.samples_per_pixel() % step, 0);
     assert!(film.samples_per_pixel() >= step && film.samples_per_pixel() < 64);
     // Continuing from the partial film gives the image of an uninterrupted render, bit for bit.
-    render(&s, &mut film, &|_| {}, &AtomicBool::new(false));
+    render(&s.0, &s.1, &mut film, &|_| {}, &AtomicBool::new(false));
     let mut whole = Film::new(64, 32);
-    render(&s, &mut whole, &|_| {}, &AtomicBool::new(false));
+    render(&s.0, &s.1, &mut whole, &|_| {}, &AtomicBool::new(false));
     assert_eq!(film, whole);
 }
 
@@ -150,7 +151,7 @@ fn plane_under(light: &str, spp: u32) -> Film {
     );
     let s = scene(&text, Overrides::default());
     let mut film = Film::new(9, 9);
-    render(&s, &mut film, &|_| {}, &AtomicBool::new(false));
+    render(&s.0, &s.1, &mut film, &|_| {}, &AtomicBool::new(false));
     film
 }
 
@@ -203,12 +204,12 @@ fn an_area_light_is_visible_to_the_camera_from_the_front_only() {
         [[lights]]\ntype = \"quad\"\ncorner = [-1, -1, 3]\nedge_u = [0, 2, 0]\nedge_v = [2, 0, 0]\nradiance = [4, 2, 1]\n";
     let s = scene(text, Overrides::default());
     let mut film = Film::new(4, 4);
-    render(&s, &mut film, &|_| {}, &AtomicBool::new(false));
+    render(&s.0, &s.1, &mut film, &|_| {}, &AtomicBool::new(false));
     // edge_u × edge_v = (0, 2, 0) × (2, 0, 0) = (0, 0, −4): it faces the camera.
     assert_eq!(film.pixel(1, 2), glam::Vec3::new(4.0, 2.0, 1.0));
     let flipped = text.replace("edge_u = [0, 2, 0]\nedge_v = [2, 0, 0]", "edge_u = [2, 0, 0]\nedge_v = [0, 2, 0]");
     let s = scene(&flipped, Overrides::default());
     let mut film = Film::new(4, 4);
-    render(&s, &mut film, &|_| {}, &AtomicBool::new(false));
+    render(&s.0, &s.1, &mut film, &|_| {}, &AtomicBool::new(false));
     assert_eq!(film.pixel(1, 2), glam::Vec3::ZERO);
 }

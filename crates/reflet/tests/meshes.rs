@@ -174,7 +174,7 @@ fn rays_from_inside_a_closed_mesh_always_hit() {
 
 /// Builds a scene from TOML text with mesh files under `dir`.
 fn scene(toml: &str, dir: &std::path::Path) -> Result<reflet::Scene, reflet::SceneError> {
-    load_str_in("test.toml", toml, SceneFormat::Toml, &Overrides::default(), dir)
+    load_str_in("test.toml", toml, SceneFormat::Toml, &Overrides::default(), dir).map(|(scene, _)| scene)
 }
 
 /// The nearest object along `ray` and its distance, by testing every object in turn (ties to the first).
@@ -389,7 +389,7 @@ fn the_bunny_scenes_parse_and_build_when_the_shared_data_is_there() {
             eprintln!("SKIPPED building {}: ../shared/data/Bunny.obj is absent", path.display());
             continue;
         }
-        let s = reflet::scene::load_file(&path, &Overrides::default()).unwrap();
+        let (s, _) = reflet::scene::load_file(&path, &Overrides::default()).unwrap();
         assert_eq!(s.geometry_stats.triangles, 31_599);
         // The camera's centre ray meets the bunny, not the plane.
         let h = s.intersect(&s.camera.generate_ray(Vec2::new(300.0, 200.0)), f32::INFINITY).unwrap();
@@ -411,6 +411,7 @@ fn the_content_hash_covers_mesh_files() {
         let opts = reflet::scene::Overrides::default();
         reflet::scene::load::load_str_in("s.toml", scene_text, reflet::scene::SceneFormat::Toml, &opts, &dir)
             .unwrap()
+            .0
             .content_hash
     };
     let a = hash_with("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");

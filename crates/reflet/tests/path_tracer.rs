@@ -8,9 +8,10 @@ use reflet::scene::{Overrides, SceneFormat, load_str};
 use std::sync::atomic::AtomicBool;
 
 fn render_scene(text: &str, overrides: Overrides) -> Film {
-    let scene = load_str("test.toml", text, SceneFormat::Toml, &overrides).unwrap_or_else(|e| panic!("{e}"));
-    let mut film = Film::new(scene.settings.width, scene.settings.height);
-    render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+    let (scene, settings) =
+        load_str("test.toml", text, SceneFormat::Toml, &overrides).unwrap_or_else(|e| panic!("{e}"));
+    let mut film = Film::new(settings.width, settings.height);
+    render(&scene, &settings, &mut film, &|_| {}, &AtomicBool::new(false));
     film
 }
 
@@ -397,10 +398,10 @@ fn mean_and_error_in(text: &str, dir: &std::path::Path, runs: u64) -> (Vec<[f64;
     let films: Vec<Vec<glam::Vec3>> = (0..runs)
         .map(|seed| {
             let overrides = Overrides { seed: Some(2000 + seed), ..Default::default() };
-            let scene = reflet::scene::load_str_in("test.toml", text, SceneFormat::Toml, &overrides, dir)
+            let (scene, settings) = reflet::scene::load_str_in("test.toml", text, SceneFormat::Toml, &overrides, dir)
                 .unwrap_or_else(|e| panic!("{e}"));
-            let mut film = Film::new(scene.settings.width, scene.settings.height);
-            render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+            let mut film = Film::new(settings.width, settings.height);
+            render(&scene, &settings, &mut film, &|_| {}, &AtomicBool::new(false));
             film.linear_pixels()
         })
         .collect();
@@ -591,7 +592,7 @@ fn emitter_descriptions_build_or_are_refused_with_a_location() {
     assert!(e.to_string().contains("did you mean `emission`?"), "{e}");
 
     // A cube of side 2 stretched to 4 × 2 × 2: area 40, power π L 40 (luminance of grey L is L).
-    let scene = build("[[objects]]\nshape = { type = \"mesh\", file = \"cube.obj\" }\nmaterial = \"lamp\"\ntransform = { scale = [2, 1, 1], translate = [0, 3, 0] }\n")
+    let (scene, _) = build("[[objects]]\nshape = { type = \"mesh\", file = \"cube.obj\" }\nmaterial = \"lamp\"\ntransform = { scale = [2, 1, 1], translate = [0, 3, 0] }\n")
         .unwrap();
     let reflet::light::Light::Area(light) = &scene.lights[0] else { panic!("{:?}", scene.lights[0]) };
     assert!((light.area() - 40.0).abs() < 1e-4, "{}", light.area());

@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
 const FIGURE_1: &str = include_str!("../../../scenes/seed/fig1-lambert.toml");
 
-fn scene(text: &str, overrides: Overrides) -> reflet::Scene {
+fn scene(text: &str, overrides: Overrides) -> (reflet::Scene, reflet::RenderSettings) {
     load_str("test.toml", text, SceneFormat::Toml, &overrides).unwrap()
 }
 
@@ -40,7 +40,7 @@ intensity = 3e38
 fn infinite_samples_are_dropped_counted_and_located() {
     let s = scene(OVERFLOW, Overrides::default());
     let mut film = Film::new(32, 24);
-    let report = render(&s, &mut film, &|_| {}, &AtomicBool::new(false));
+    let report = render(&s.0, &s.1, &mut film, &|_| {}, &AtomicBool::new(false));
     assert!(report.invalid_samples > 0, "{report:?}");
     let (x, y) = report.first_invalid_pixel.unwrap();
     // The first in raster order of the pixels that see the sphere within 0.94 of the light.
@@ -52,7 +52,7 @@ fn infinite_samples_are_dropped_counted_and_located() {
     // And the count does not depend on the threads.
     let mut again = Film::new(32, 24);
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let report1 = one.install(|| render(&s, &mut again, &|_| {}, &AtomicBool::new(false)));
+    let report1 = one.install(|| render(&s.0, &s.1, &mut again, &|_| {}, &AtomicBool::new(false)));
     assert_eq!((report1.invalid_samples, report1.first_invalid_pixel), (report.invalid_samples, Some((x, y))));
     assert_eq!(again, film);
 }
@@ -62,7 +62,7 @@ fn after_pass_stops_at_a_pass_boundary() {
     let s = scene(FIGURE_1, Overrides { width: Some(40), height: Some(20), spp: Some(64), seed: None });
     let mut film = Film::new(40, 20);
     let calls = AtomicU32::new(0);
-    let report = render_with(&s, &mut film, &|_| {}, &AtomicBool::new(false), &mut |film, report| {
+    let report = render_with(&s.0, &s.1, &mut film, &|_| {}, &AtomicBool::new(false), &mut |film, report| {
         calls.fetch_add(1, Ordering::Relaxed);
         assert_eq!(film.samples_per_pixel(), report.samples_per_pixel);
         if report.passes == 3 { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
@@ -74,7 +74,7 @@ fn after_pass_stops_at_a_pass_boundary() {
     // The hook is not called after the last pass.
     let mut whole = Film::new(40, 20);
     let mut calls = 0;
-    render_with(&s, &mut whole, &|_| {}, &AtomicBool::new(false), &mut |_, _| {
+    render_with(&s.0, &s.1, &mut whole, &|_| {}, &AtomicBool::new(false), &mut |_, _| {
         calls += 1;
         ControlFlow::Continue(())
     });
@@ -86,7 +86,7 @@ fn a_raised_flag_stops_inside_a_band() {
     // One band of 8 rows: the flag, raised before the render, stops it before its first pixel.
     let s = scene(FIGURE_1, Overrides { width: Some(16), height: Some(8), spp: Some(4), seed: None });
     let mut film = Film::new(16, 8);
-    let report = render(&s, &mut film, &|_| {}, &AtomicBool::new(true));
+    let report = render(&s.0, &s.1, &mut film, &|_| {}, &AtomicBool::new(true));
     assert!(report.cancelled);
     assert_eq!((report.passes, report.rays, film.samples_per_pixel()), (0, 0, 0));
 }
@@ -96,16 +96,16 @@ fn a_checkpointed_film_resumes_to_the_uninterrupted_image() {
     let s = scene(FIGURE_1, Overrides { width: Some(48), height: Some(32), spp: Some(40), seed: Some(3) });
     let path = std::env::temp_dir().join(format!("reflet-robust-resume-{}.ck", std::process::id()));
     let mut film = Film::new(48, 32);
-    render_with(&s, &mut film, &|_| {}, &AtomicBool::new(false), &mut |film, report| {
-        checkpoint::write(&path, &Header::new(&s, film, 0, None), film).unwrap();
+    render_with(&s.0, &s.1, &mut film, &|_| {}, &AtomicBool::new(false), &mut |film, report| {
+        checkpoint::write(&path, &Header::new(&s.0, &s.1, film, 0, None), film).unwrap();
         if report.passes == 2 { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
     });
     let mut resumed = checkpoint::read(&path).unwrap();
-    resumed.check_scene(&path, &s).unwrap();
+    resumed.check_scene(&path, &s.0, &s.1).unwrap();
     assert_eq!(resumed.film.samples_per_pixel(), 2 * pass_size(40));
-    render(&s, &mut resumed.film, &|_| {}, &AtomicBool::new(false));
+    render(&s.0, &s.1, &mut resumed.film, &|_| {}, &AtomicBool::new(false));
     let mut whole = Film::new(48, 32);
-    render(&s, &mut whole, &|_| {}, &AtomicBool::new(false));
+    render(&s.0, &s.1, &mut whole, &|_| {}, &AtomicBool::new(false));
     assert_eq!(resumed.film, whole);
     std::fs::remove_file(&path).unwrap();
 }
@@ -126,7 +126,7 @@ fn the_scene_hash_covers_environment_images() {
         let texels = [value, 0.5, 0.25, 1.0, 1.0, 1.0];
         let bytes: Vec<u8> = texels.iter().flat_map(|v| v.to_ne_bytes()).collect();
         image::save_buffer(dir.join("sky.exr"), &bytes, 2, 1, image::ColorType::Rgb32F).unwrap();
-        reflet::scene::load_file(&scene_path, &Overrides::default()).unwrap().content_hash
+        reflet::scene::load_file(&scene_path, &Overrides::default()).unwrap().0.content_hash
     };
     let (a, b, a_again) = (hash_with(1.0), hash_with(2.0), hash_with(1.0));
     assert_ne!(a, b);

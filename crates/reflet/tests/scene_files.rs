@@ -22,8 +22,8 @@ fn the_twelve_seed_scenes_build() {
     let scenes = seed_scenes();
     assert_eq!(scenes.len(), 12);
     for (name, text) in &scenes {
-        let s = load_str(name, text, SceneFormat::Toml, &Overrides::default()).unwrap();
-        assert_eq!((s.settings.width, s.settings.height, s.settings.spp), (600, 400, 32), "{name}");
+        let (s, settings) = load_str(name, text, SceneFormat::Toml, &Overrides::default()).unwrap();
+        assert_eq!((settings.width, settings.height, settings.spp), (600, 400, 32), "{name}");
         assert_eq!(s.objects.len(), 2);
         assert_eq!(s.lights.len(), 1);
     }
@@ -41,7 +41,7 @@ fn descriptions_round_trip_through_toml_and_json() {
         let a = load_str(&name, &text, SceneFormat::Toml, &Overrides::default()).unwrap();
         let mut b = load_str(&name, &json, SceneFormat::Json, &Overrides::default()).unwrap();
         // Build times differ from run to run; everything else must not.
-        b.geometry_stats.build_seconds = a.geometry_stats.build_seconds;
+        b.0.geometry_stats.build_seconds = a.0.geometry_stats.build_seconds;
         assert_eq!(a, b);
     }
 }
@@ -49,9 +49,10 @@ fn descriptions_round_trip_through_toml_and_json() {
 #[test]
 fn defaults_fill_what_a_file_leaves_out() {
     let minimal = "[camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, 1]\n";
-    let s = load_str("m.toml", minimal, SceneFormat::Toml, &Overrides::default()).unwrap();
-    assert_eq!((s.settings.width, s.settings.height, s.settings.spp, s.settings.seed), (600, 400, 32, 0));
-    assert_eq!(s.settings.display, reflet::film::Display::Srgb);
+    let (s, settings) = load_str("m.toml", minimal, SceneFormat::Toml, &Overrides::default()).unwrap();
+    assert_eq!((settings.width, settings.height, settings.spp, settings.seed), (600, 400, 32, 0));
+    assert_eq!(settings.display, reflet::film::Display::Srgb);
+    assert_eq!(settings.integrator, reflet::integrator::Integrator::Direct);
     assert_eq!(s.background, glam::Vec3::ZERO);
 }
 
@@ -160,13 +161,13 @@ fn every_scene_in_scenes_renders_at_a_tiny_size() {
             sky.write_exr(&scratch.join("sky.exr")).unwrap();
             base = scratch.clone();
         }
-        let scene = match reflet::scene::load_str_in(&name, text, SceneFormat::Toml, &tiny, &base) {
-            Ok(scene) => scene,
+        let (scene, settings) = match reflet::scene::load_str_in(&name, text, SceneFormat::Toml, &tiny, &base) {
+            Ok(loaded) => loaded,
             Err(e) if text.contains("shared/data") && e.to_string().contains("does not exist") => continue,
             Err(e) => panic!("{e}"),
         };
         let mut film = reflet::Film::new(8, 6);
-        let report = render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+        let report = render(&scene, &settings, &mut film, &|_| {}, &AtomicBool::new(false));
         assert_eq!(report.samples_per_pixel, 4, "{name}");
         let pixels = film.linear_pixels();
         assert!(pixels.iter().all(|p| p.is_finite() && p.min_element() >= 0.0), "{name}");

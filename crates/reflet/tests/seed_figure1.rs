@@ -12,9 +12,9 @@ const FIGURE_1: &str = include_str!("../../../scenes/seed/fig1-lambert.toml");
 
 fn render_figure_1(width: u32, height: u32, spp: u32) -> Film {
     let overrides = Overrides { width: Some(width), height: Some(height), spp: Some(spp), seed: None };
-    let scene = load_str("fig1-lambert.toml", FIGURE_1, SceneFormat::Toml, &overrides).unwrap();
+    let (scene, settings) = load_str("fig1-lambert.toml", FIGURE_1, SceneFormat::Toml, &overrides).unwrap();
     let mut film = Film::new(width, height);
-    let report = render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+    let report = render(&scene, &settings, &mut film, &|_| {}, &AtomicBool::new(false));
     assert_eq!(report.samples_per_pixel, spp);
     film
 }

@@ -66,14 +66,18 @@ fn quad_scene(materials_and_objects: &str, light: [f32; 3]) -> String {
 
 const QUAD: &str = "shape = { type = \"quad\", corner = [1, -1, 0], edge_u = [-2, 0, 0], edge_v = [0, 2, 0] }";
 
-fn build(text: &str, dir: &Path) -> reflet::Scene {
+fn load(text: &str, dir: &Path) -> (reflet::Scene, reflet::RenderSettings) {
     load_str_in("test.toml", text, SceneFormat::Toml, &Overrides::default(), dir).unwrap_or_else(|e| panic!("{e}"))
 }
 
+fn build(text: &str, dir: &Path) -> reflet::Scene {
+    load(text, dir).0
+}
+
 fn render_scene(text: &str, dir: &Path) -> Film {
-    let scene = build(text, dir);
+    let (scene, settings) = load(text, dir);
     let mut film = Film::new(8, 8);
-    render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+    render(&scene, &settings, &mut film, &|_| {}, &AtomicBool::new(false));
     film
 }
 
@@ -457,7 +461,8 @@ fn texture_files_are_part_of_the_scene_hash_and_its_memory() {
     assert_ne!(a, hash_with(texel_png([1, 2, 3])), "an edited texture left the scene's hash unchanged");
     // One colour image shared by both materials (12 bytes a texel) and one channel (4 bytes a texel).
     std::fs::write(dir.join("t.png"), blocks(4)).unwrap();
-    let estimate = MemoryEstimate::for_render(&build(&text, &dir));
+    let (scene, settings) = load(&text, &dir);
+    let estimate = MemoryEstimate::for_render(&scene, &settings);
     let textures = estimate.items.iter().find(|(what, _)| what == "textures").unwrap().1;
     assert_eq!(textures, 8 * 8 * (12 + 4));
     std::fs::remove_dir_all(&dir).unwrap();

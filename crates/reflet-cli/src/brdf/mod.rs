@@ -121,7 +121,7 @@ fn lab_material(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<LabMate
 /// The named materials of a scene file (all of them when `names` is empty), the whole scene validated
 /// first so that its errors are the scene loader's.
 fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Failure> {
-    let scene = load::load_file(path, &Default::default())?;
+    let (scene, _) = load::load_file(path, &Default::default())?;
     let shown = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| Failure::Input(format!("{shown}: cannot read: {e}")))?;
     let desc = load::parse(&shown, &text, SceneFormat::from_path(path))?;

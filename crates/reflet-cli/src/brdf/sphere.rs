@@ -13,6 +13,7 @@ use clap::Args;
 use glam::Vec3;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
+use reflet::RenderSettings;
 use reflet::color::Rgb;
 use reflet::film::{Display, Film};
 use reflet::material::Material;
@@ -167,7 +168,7 @@ pub fn run(args: SphereArgs) -> Result<(), Failure> {
 
 /// The scene of one material: a unit sphere at the origin, the light, the far camera. Built through the
 /// scene builder like any scene file, then given the material's BSDF.
-fn scene(m: &LabMaterial, to_light: Vec3, irradiance: f32, size: u32, spp: u32) -> Scene {
+fn scene(m: &LabMaterial, to_light: Vec3, irradiance: f32, size: u32, spp: u32) -> (Scene, RenderSettings) {
     let fov_y = 2.0 * (HALF_VIEW / DISTANCE).atan().to_degrees();
     let d = -to_light;
     let text = format!(
@@ -178,17 +179,17 @@ fn scene(m: &LabMaterial, to_light: Vec3, irradiance: f32, size: u32, spp: u32) 
          [[lights]]\ntype = \"directional\"\ndirection = [{}, {}, {}]\nirradiance = {irradiance}\n",
         d.x, d.y, d.z
     );
-    let mut scene =
+    let (mut scene, settings) =
         reflet::scene::load_str("<brdf sphere>", &text, reflet::scene::SceneFormat::Toml, &Default::default())
             .expect("the lab's sphere scene is valid");
     scene.materials[0] = Material::new(m.label.clone(), m.bsdf);
-    scene
+    (scene, settings)
 }
 
 fn render_one(m: &LabMaterial, to_light: Vec3, irradiance: f32, size: u32, spp: u32) -> Film {
-    let scene = scene(m, to_light, irradiance, size, spp);
+    let (scene, settings) = scene(m, to_light, irradiance, size, spp);
     let mut film = Film::new(size, size);
-    reflet::render::render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+    reflet::render::render(&scene, &settings, &mut film, &|_| {}, &AtomicBool::new(false));
     film
 }
 

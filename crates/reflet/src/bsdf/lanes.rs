@@ -5,8 +5,8 @@
 use super::Bsdf;
 use super::fresnel::Fresnel;
 use crate::color::Rgb;
-use crate::geometry::packet::LANES;
 use crate::math::cos_sin_turns;
+use crate::simd::LANES;
 use crate::simd::{F32s, Mask, Vec3s, select};
 use std::f32::consts::PI;
 

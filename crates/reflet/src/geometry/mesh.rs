@@ -132,6 +132,16 @@ impl Mesh {
         })
     }
 
+    /// The mesh's values as little-endian bytes, appended to `out`, for the scene's content hash: each
+    /// triangle's vertices and vertex indices (in the mesh's order, which the input alone decides), the
+    /// normals and the texture coordinates.
+    pub fn write_content(&self, out: &mut Vec<u8>) {
+        let floats = self.triangles.iter().flatten().flat_map(|v| v.to_array());
+        let floats = floats.chain(self.normals.iter().flat_map(|n| n.to_array()));
+        out.extend(floats.chain(self.uvs.iter().flat_map(|uv| uv.to_array())).flat_map(f32::to_le_bytes));
+        out.extend(self.indices.iter().flatten().flat_map(|i| i.to_le_bytes()));
+    }
+
     /// Number of triangles.
     pub fn triangle_count(&self) -> usize {
         self.triangles.len()

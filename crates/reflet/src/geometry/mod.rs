@@ -8,6 +8,7 @@
 
 mod disk;
 pub mod mesh;
+mod object;
 pub mod packet;
 mod plane;
 mod quad;
@@ -18,6 +19,7 @@ pub mod triangle;
 
 pub use disk::Disk;
 pub use mesh::{Mesh, MeshData, MeshError};
+pub use object::{Hit, Object};
 pub use plane::Plane;
 pub use quad::Quad;
 pub use sphere::Sphere;

@@ -10,16 +10,8 @@
 
 use super::{Disk, Plane, Quad, Ray, Sphere};
 use crate::simd::{F32s, Mask, Vec3s, select};
+pub use crate::simd::{LANES, Lanes};
 use glam::Vec3;
-
-/// Rays per packet: sixteen `f32`s fill an AVX-512 register, or two AVX ones. A lane's work is a chain
-/// of divisions and square roots (the camera ray, the hit, the normal, the light, the shadow ray) whose
-/// latency eight lanes cannot hide: sixteen do twice the work per instruction and, without AVX-512, give
-/// the processor two independent halves to overlap. Figure 1 renders 1.5 times faster than with eight.
-pub const LANES: usize = 16;
-
-/// A lane-wise `f32`.
-pub type Lanes = [f32; LANES];
 
 /// [`LANES`] rays, component by component, in registers.
 #[derive(Clone, Copy, Debug, Default)]

@@ -1,7 +1,7 @@
 //! Auxiliary outputs (AOVs): per-pixel images beside the rendered one, for denoisers and for debugging.
 //!
 //! Each is taken with the camera rays of the image's own samples (the same pixel positions, so the same
-//! box filter) and averaged like it:
+//! box filter), at the first hit the integrator finds, and averaged like the image:
 //!
 //! * **albedo**: the base colour ([`crate::bsdf::Bsdf::base_colour`]) of the first surface that is not a
 //!   delta one; through mirrors and glass the path is followed (up to [`MAX_DELTA_BOUNCES`]), each
@@ -14,46 +14,28 @@
 //! * **depth**: the distance along the camera ray to the first surface (not the z coordinate), in scene
 //!   units; 0 where the ray leaves the scene, so a pixel partly covered holds its coverage times the mean
 //!   distance.
+//!
+//! The integrators take them in their own loops, from the hits they find ([`at_hit`], and lane-wise
+//! [`packet`]); [`render_band`] takes them alone, one ray at a time, for a resumed render whose AOVs are
+//! behind its image. Every form gives [`sample`]'s values bit for bit.
 
+use super::band::{AovAccumulator, BandReport, BandTask, Context};
+use super::lanes::LaneObjects;
 use crate::bsdf::random_triple;
 use crate::color::Rgb;
-use crate::geometry::Ray;
+use crate::geometry::packet::Rays;
+use crate::geometry::{Hit, Ray};
+use crate::material::Shading;
 use crate::math::{Frame, offset_ray_origin};
-use crate::scene::Scene;
+use crate::scene::{PacketHits, Scene};
+use crate::simd::{F32s, LANES, Mask, Vec3s, to_bools};
 use glam::{Vec2, Vec3};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+pub use crate::film::Aov;
 
 /// The longest chain of mirrors and glass the albedo follows before giving up (and giving 0).
 pub const MAX_DELTA_BOUNCES: u32 = 16;
-
-/// One auxiliary output.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Aov {
-    /// Base colour of the first non-delta surface.
-    Albedo,
-    /// Shading normal of the first surface.
-    Normal,
-    /// Distance to the first surface along the camera ray.
-    Depth,
-}
-
-impl Aov {
-    /// Every AOV, in the order they are documented.
-    pub const ALL: [Aov; 3] = [Aov::Albedo, Aov::Normal, Aov::Depth];
-
-    /// The AOV's name, as `--aov` takes it and as its file is named (`out.albedo.exr`).
-    pub fn name(self) -> &'static str {
-        match self {
-            Aov::Albedo => "albedo",
-            Aov::Normal => "normal",
-            Aov::Depth => "depth",
-        }
-    }
-
-    /// The AOV of that name.
-    pub fn from_name(name: &str) -> Option<Aov> {
-        Aov::ALL.into_iter().find(|a| a.name() == name)
-    }
-}
 
 /// The AOV values of one camera sample.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -82,15 +64,18 @@ impl AovSample {
 /// seeds glass's choices).
 pub fn sample(scene: &Scene, ray: &Ray, key: u64, sample: u32) -> AovSample {
     let Some(first) = scene.intersect(ray, f32::INFINITY) else { return AovSample::default() };
+    at_hit(scene, ray, &first, &scene.shading(&first), key, sample)
+}
+
+/// [`sample`] where the camera ray `ray` first meets `first`, whose material gives `shading`.
+pub fn at_hit(scene: &Scene, ray: &Ray, first: &Hit, shading: &Shading, key: u64, sample: u32) -> AovSample {
     let toward_camera = -ray.dir;
     // The shading normal as the BSDF sees it (a normal map's, where there is one).
-    let first_normal = scene.shading(&first).normal;
-    let normal = if first_normal.dot(toward_camera) < 0.0 { -first_normal } else { first_normal };
+    let normal = if shading.normal.dot(toward_camera) < 0.0 { -shading.normal } else { shading.normal };
     let mut albedo = Rgb::ZERO;
     let mut through = Rgb::ONE;
-    let (mut hit, mut ray) = (first, *ray);
+    let (mut hit, mut ray, mut shading) = (*first, *ray, *shading);
     for bounce in 0..MAX_DELTA_BOUNCES {
-        let shading = scene.shading(&hit);
         let bsdf = shading.bsdf;
         if !bsdf.is_delta() {
             albedo = through * bsdf.base_colour();
@@ -110,6 +95,73 @@ pub fn sample(scene: &Scene, ray: &Ray, key: u64, sample: u32) -> AovSample {
             Some(next) => hit = next,
             None => break,
         }
+        shading = scene.shading(&hit);
     }
     AovSample { albedo, normal, depth: first.t }
+}
+
+/// [`sample`] for the lanes `wanted` of a packet of camera rays whose nearest hits are `hits`, on
+/// `objects` (gathered from them), of the pixel samples `seeds` names: lane-wise on the surfaces whose
+/// base colour `objects` holds (untextured, untransformed spheres and flat shapes that are not mirrors or
+/// glass), by [`at_hit`] on the others. The other lanes are left at zero.
+#[inline]
+pub(crate) fn packet(
+    scene: &Scene,
+    objects: &LaneObjects,
+    rays: &Rays,
+    hits: &PacketHits,
+    wanted: Mask,
+    seeds: &Seeds,
+) -> [AovSample; LANES] {
+    let n = objects.surfaces(rays, hits.t).normal;
+    // These shapes' shading normal is their geometric one.
+    let normal = Vec3s::select(n.dot(-rays.dir).simd_lt(F32s::ZERO), -n, n);
+    let lane_wise = to_bools(objects.albedo_known);
+    let wanted = to_bools(wanted & hits.hit());
+    std::array::from_fn(|i| match hits.get(i) {
+        Some(_) if wanted[i] && lane_wise[i] => AovSample {
+            // Rgb::ONE times the base colour, as the albedo's first bounce computes it.
+            albedo: Rgb::ONE * objects.albedo.lane(i),
+            normal: normal.lane(i),
+            depth: hits.t.as_array()[i],
+        },
+        Some((object, h)) if wanted[i] => {
+            let ray = rays.get(i);
+            let first = scene.hit_record(&ray, object, &h);
+            at_hit(scene, &ray, &first, &scene.shading(&first), seeds.keys[i], seeds.samples[i])
+        }
+        _ => AovSample::default(),
+    })
+}
+
+/// What seeds a packet's AOVs: the keys of its lanes' pixels and their sample indices.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Seeds {
+    /// The pixels' keys.
+    pub keys: [u64; LANES],
+    /// The samples' indices.
+    pub samples: [u32; LANES],
+}
+
+/// The AOVs alone of `task` (its `image` is `None`), one camera ray at a time: for a resumed render
+/// whose AOVs are behind its image.
+pub fn render_band(cx: &Context, task: BandTask, cancel: &AtomicBool) -> BandReport {
+    let mut report = BandReport::default();
+    let Some(mut aovs) = task.aovs else { return report };
+    let width = cx.settings.width;
+    for i in 0..aovs.sums.len() / aovs.kinds.len() {
+        let (x, y) = (i as u32 % width, task.y0 + i as u32 / width);
+        let key = cx.key(x, y);
+        let mut acc = AovAccumulator::default();
+        for s in task.samples.clone() {
+            if cancel.load(Ordering::Relaxed) {
+                report.cancelled = true;
+                return report;
+            }
+            let c = cx.camera_sample(key, x, y, s);
+            acc.add(aovs.kinds, &sample(cx.scene, &c.ray, key, s));
+        }
+        aovs.set(i, &acc);
+    }
+    report
 }

@@ -8,24 +8,24 @@
 //! the camera rays of [`LANES`] neighbouring pixels together and then their shadow rays together
 //! ([`Scene::intersect_packet`], [`Scene::occluded_packet`]), the shading between the two one lane at a
 //! time; and, for scenes lit by delta lights only, [`lanes::li`], which shades the packet lane-wise
-//! too. The render driver uses the packet forms.
+//! too. [`Renderer::render_band`] renders with the packet forms.
 
 pub mod lanes;
 
-use super::Radiance;
+use super::aov::{self, AovSample, Seeds};
+use super::band::{AovAccumulator, BandReport, BandTask, Context, ImageSums, LaneSums, total};
+use super::{Radiance, SHADOW_EPSILON};
 use crate::bsdf::Bsdf;
 use crate::color::Rgb;
 use crate::geometry::Ray;
-use crate::geometry::packet::{LANES, Lanes, Rays};
+use crate::geometry::packet::Rays;
 use crate::light::Light;
 use crate::math::{Frame, offset_ray_origin};
 use crate::sampling::SampleStream;
 use crate::scene::{Hit, Scene};
-use crate::simd::{F32s, to_bools};
+use crate::simd::{F32s, LANES, Lanes, to_bools};
 use glam::{Vec2, Vec3};
-
-/// Shadow rays stop this fraction short of the light, so that they never hit the light's own surface.
-const SHADOW_EPSILON: f32 = 1e-4;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What the lights' samples at a hit need: its frame, BSDF and ray origin.
 #[derive(Clone, Copy, Debug)]
@@ -157,6 +157,101 @@ impl Default for PacketScratch {
     }
 }
 
+/// The direct integrator, ready to render a scene: its lane-wise form when the scene is lit by delta
+/// lights only.
+#[derive(Clone, Debug)]
+pub struct Renderer {
+    delta: Option<lanes::DeltaLanes>,
+}
+
+impl Renderer {
+    /// The integrator for `scene`.
+    pub fn new(scene: &Scene) -> Self {
+        Renderer { delta: lanes::DeltaLanes::new(scene) }
+    }
+
+    /// Renders `task` ([`BandTask`]) for [`LANES`] pixels of a row at once: [`lanes::li`] when the scene
+    /// is lit by delta lights only, else [`li_packet`], each lane's samples added in sample order, so the
+    /// sums are those of [`li`] one sample at a time. The AOVs are taken at the same first hits. Stops
+    /// when `cancel` is raised (checked before every packet).
+    pub fn render_band(&self, cx: &Context, task: BandTask, cancel: &AtomicBool) -> BandReport {
+        let scene = cx.scene;
+        let width = cx.settings.width as usize;
+        let mut report = BandReport::default();
+        let mut scratch = PacketScratch::default();
+        let BandTask { y0, samples, image, mut aovs } = task;
+        let ImageSums { base, totals } = image.expect("the direct integrator renders the image");
+        for (row, (row_totals, row_base)) in totals.chunks_mut(width).zip(base.chunks(width)).enumerate() {
+            let y = y0 + row as u32;
+            for (chunk, (totals, base)) in row_totals.chunks_mut(LANES).zip(row_base.chunks(LANES)).enumerate() {
+                let x0 = (chunk * LANES) as u32;
+                let lanes = totals.len();
+                let keys: [u64; LANES] = std::array::from_fn(|i| cx.key(x0 + i as u32, y));
+                let mut sums = LaneSums::default();
+                let mut aov_sums = [AovAccumulator::default(); LANES];
+                let mut radiance = [Radiance::default(); LANES];
+                for s in samples.clone() {
+                    if cancel.load(Ordering::Relaxed) {
+                        report.cancelled = true;
+                        return report;
+                    }
+                    let seeds = aovs.as_ref().map(|_| Seeds { keys, samples: [s; LANES] });
+                    let samples_aovs = match &self.delta {
+                        Some(delta) => {
+                            let rays = cx.camera_rays(&keys, s, x0, y);
+                            let (r, a) = lanes::li_and_aovs(scene, delta, &rays, lanes, seeds.as_ref());
+                            sums.add_lanes(r.value, r.rays, lanes, &mut report, x0, y);
+                            a
+                        }
+                        None => {
+                            let mut rays = Rays::default();
+                            let mut streams: [SampleStream; LANES] = std::array::from_fn(|i| {
+                                if i >= lanes {
+                                    // Past the row's end: an unused lane, never read.
+                                    return SampleStream::for_pixel(0, 0);
+                                }
+                                let c = cx.camera_sample(keys[i], x0 + i as u32, y, s);
+                                rays.set(i, &c.ray);
+                                c.stream
+                            });
+                            li_packet(scene, &rays, lanes, &mut streams, &mut scratch, &mut radiance);
+                            sums.add(&radiance, lanes, &mut report, x0, y);
+                            seeds.map(|seeds| scratch.aovs(scene, &rays, lanes, &seeds))
+                        }
+                    };
+                    if let (Some(aovs), Some(a)) = (&aovs, samples_aovs) {
+                        for (acc, a) in aov_sums.iter_mut().zip(&a).take(lanes) {
+                            acc.add(aovs.kinds, a);
+                        }
+                    }
+                }
+                sums.count_rays(&mut report);
+                for (i, (total_i, base)) in totals.iter_mut().zip(base).enumerate() {
+                    *total_i = total(base, &sums.lane(i));
+                }
+                if let Some(aovs) = &mut aovs {
+                    for (i, acc) in aov_sums.iter().enumerate().take(lanes) {
+                        aovs.set(row * width + x0 as usize + i, acc);
+                    }
+                }
+            }
+        }
+        report
+    }
+}
+
+impl PacketScratch {
+    /// The AOVs of the first `lanes` camera rays `rays` whose hits [`li_packet`] found last.
+    fn aovs(&self, scene: &Scene, rays: &Rays, lanes: usize, seeds: &Seeds) -> [AovSample; LANES] {
+        std::array::from_fn(|i| match &self.hits[i] {
+            Some(hit) if i < lanes => {
+                aov::at_hit(scene, &rays.get(i), hit, &scene.shading(hit), seeds.keys[i], seeds.samples[i])
+            }
+            _ => AovSample::default(),
+        })
+    }
+}
+
 /// [`li`] for the first `lanes` rays of `rays`, each with its own sampler: the same values bit for bit,
 /// with camera rays and shadow rays traced [`LANES`] at a time.
 ///
@@ -237,14 +332,15 @@ pub(crate) mod tests {
     use crate::scene::{Overrides, SceneFormat, load_str};
 
     /// Every lane of `li_packet`, and of `lanes::li` when the scene is lit by delta lights only, equals
-    /// `li` on the same ray and sampler, bit for bit, over a band of pixels with several samples each,
-    /// including packets with unused lanes. Returns how many lanes `lanes::li` shaded lane-wise.
+    /// `li` on the same ray and sampler, bit for bit, and the AOVs taken at their hits equal
+    /// `aov::sample`'s, over a band of pixels with several samples each, including packets with unused
+    /// lanes. Returns how many lanes `lanes::li` shaded lane-wise.
     fn packet_equals_scalar(toml: &str) -> usize {
-        let scene =
+        let (scene, settings) =
             load_str("test.toml", toml, SceneFormat::Toml, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
         let delta = lanes::DeltaLanes::new(&scene);
         let mut scratch = PacketScratch::default();
-        let (w, h) = (scene.settings.width, scene.settings.height);
+        let (w, h) = (settings.width, settings.height);
         let mut compared = 0;
         let mut shaded_lane_wise = 0;
         for y in 0..h {
@@ -255,22 +351,38 @@ pub(crate) mod tests {
                     let mut samplers: [SampleStream; LANES] =
                         std::array::from_fn(|i| SampleStream::new(1, u64::from(y * w + x0) + i as u64, s));
                     let mut scalar = Vec::new();
+                    let keys: [u64; LANES] = std::array::from_fn(|i| u64::from(y * w + x0) + i as u64);
                     for (i, sampler) in samplers.iter_mut().enumerate().take(lanes) {
                         let offset = sampler.next_2d();
                         let ray = scene.camera.generate_ray(Vec2::new((x0 + i as u32) as f32, y as f32) + offset);
                         packet.set(i, &ray);
-                        scalar.push(li(&scene, &ray, &mut sampler.clone()));
+                        let aovs = aov::sample(&scene, &ray, keys[i], s);
+                        scalar.push((li(&scene, &ray, &mut sampler.clone()), aovs));
                     }
+                    let seeds = Seeds { keys, samples: [s; LANES] };
                     let mut got = [Radiance::default(); LANES];
                     li_packet(&scene, &packet, lanes, &mut samplers, &mut scratch, &mut got);
-                    let mut forms = vec![("li_packet", got)];
+                    let mut forms = vec![("li_packet", got, scratch.aovs(&scene, &packet, lanes, &seeds))];
                     if let Some(delta) = &delta {
-                        let lane_radiance = lanes::li(&scene, delta, &packet, lanes);
-                        forms.push(("lanes::li", std::array::from_fn(|i| lane_radiance.get(i))));
+                        let (lane_radiance, aovs) = lanes::li_and_aovs(&scene, delta, &packet, lanes, Some(&seeds));
+                        forms.push(("lanes::li", std::array::from_fn(|i| lane_radiance.get(i)), aovs.unwrap()));
                         shaded_lane_wise += delta.lane_wise(&scene, &packet, lanes);
                     }
-                    for (form, got) in forms {
-                        for (i, want) in scalar.iter().enumerate() {
+                    for (form, got, got_aovs) in forms {
+                        for (i, (want, want_aovs)) in scalar.iter().enumerate() {
+                            let bits = |a: &AovSample| {
+                                (
+                                    a.albedo.to_array().map(f32::to_bits),
+                                    a.normal.to_array().map(f32::to_bits),
+                                    a.depth.to_bits(),
+                                )
+                            };
+                            assert_eq!(
+                                bits(&got_aovs[i]),
+                                bits(want_aovs),
+                                "{form}: AOVs of ({}, {y}) {s}",
+                                x0 + i as u32
+                            );
                             assert_eq!(got[i].rays, want.rays, "{form}: pixel ({}, {y}) sample {s}", x0 + i as u32);
                             assert_eq!(
                                 got[i].value.to_array().map(f32::to_bits),

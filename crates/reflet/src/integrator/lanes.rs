@@ -5,15 +5,16 @@
 //! An object is shaded lane-wise when it is an untransformed sphere or flat shape (plane, quad, disk)
 //! that emits nothing, with a constant Lambert BSDF ("fast") or, for the path tracer, a constant
 //! single-scattering conductor with the exact Fresnel equations ("metal"); the integrators take the
-//! other hits one lane at a time through their scalar code.
+//! other hits one lane at a time through their scalar code. The AOVs are taken lane-wise on every
+//! untransformed sphere and flat shape of a constant BSDF that is not a mirror or glass.
 
 use crate::bsdf::Bsdf;
 use crate::bsdf::lanes::{ConductorLanes, ConductorParams};
 use crate::color::Rgb;
 use crate::geometry::Shape;
-use crate::geometry::packet::{LANES, Rays};
+use crate::geometry::packet::Rays;
 use crate::scene::{Object, Scene};
-use crate::simd::{F32s, Mask, U32s, Vec3s, from_bools, select, splat_mask, to_bools};
+use crate::simd::{F32s, LANES, Mask, U32s, Vec3s, from_bools, select, splat_mask, to_bools};
 use glam::Vec3;
 
 /// What the lane-wise shading needs of an object.
@@ -24,14 +25,18 @@ struct LaneObject {
     /// Whether they are shaded lane-wise as conductors ([`ObjectLanes::conductors`]; the path tracer
     /// only).
     metal: bool,
+    /// Whether its AOVs are taken lane-wise, the albedo being `albedo`.
+    albedo_known: bool,
     /// A sphere (else a flat shape).
     sphere: bool,
     /// The sphere's centre, or the flat shape's normal.
-    a: Vec3,
+    center_or_normal: Vec3,
     /// The sphere's radius.
     radius: f32,
     /// The Lambert BSDF's constant value.
     f: Rgb,
+    /// The BSDF's base colour, the albedo AOV's value.
+    albedo: Rgb,
     /// The conductor's parameters.
     conductor: ConductorParams,
 }
@@ -39,24 +44,36 @@ struct LaneObject {
 impl LaneObject {
     fn new(scene: &Scene, object: &Object) -> Self {
         let material = &scene.materials[object.material as usize];
-        if object.transform.is_some() || object.light.is_some() || material.is_textured() {
+        if object.transform.is_some() || material.is_textured() {
             return LaneObject::default();
         }
-        let (sphere, a, radius) = match &object.shape {
+        let (sphere, center_or_normal, radius) = match &object.shape {
             Shape::Sphere(s) => (true, s.center, s.radius),
             Shape::Plane(s) => (false, s.normal, 0.0),
             Shape::Quad(s) => (false, s.normal(), 0.0),
             Shape::Disk(s) => (false, s.normal, 0.0),
             Shape::Triangle(_) | Shape::Mesh(_) => return LaneObject::default(),
         };
-        let shape = LaneObject { sphere, a, radius, ..LaneObject::default() };
-        match material.bsdf {
+        let bsdf = material.bsdf;
+        let albedo = bsdf.base_colour();
+        let shape = LaneObject {
+            albedo_known: !bsdf.is_delta(),
+            sphere,
+            center_or_normal,
+            radius,
+            albedo,
+            ..Default::default()
+        };
+        if object.light.is_some() {
+            return shape;
+        }
+        match bsdf {
             // Lambert's value does not depend on the directions (its callers check that both are above
             // the surface).
             Bsdf::Lambert(l) => LaneObject { fast: true, f: l.eval(Vec3::Z, Vec3::Z), ..shape },
             ref bsdf => match ConductorParams::of(bsdf) {
                 Some(conductor) => LaneObject { metal: true, conductor, ..shape },
-                None => LaneObject::default(),
+                None => shape,
             },
         }
     }
@@ -112,11 +129,15 @@ pub struct LaneObjects {
     pub fast: Mask,
     /// The lanes shaded lane-wise as conductors.
     pub metal: Mask,
+    /// The lanes whose AOVs are taken lane-wise.
+    pub albedo_known: Mask,
     sphere: Mask,
-    a: Vec3s,
+    center_or_normal: Vec3s,
     radius: F32s,
     /// The Lambert BSDF's constant value (meaningful on the fast lanes).
     pub f: Vec3s,
+    /// The albedo AOV's value (meaningful on the lanes `albedo_known`).
+    pub albedo: Vec3s,
 }
 
 impl LaneObjects {
@@ -124,18 +145,21 @@ impl LaneObjects {
     #[inline(always)]
     fn from_lanes<'a>(object: impl Fn(usize) -> &'a LaneObject) -> Self {
         let objects: [&LaneObject; LANES] = std::array::from_fn(object);
-        let (mut a, mut f) = (Vec3s::default(), Vec3s::default());
+        let (mut center_or_normal, mut f, mut albedo) = (Vec3s::default(), Vec3s::default(), Vec3s::default());
         for (i, o) in objects.iter().enumerate() {
-            a.set_lane(i, o.a);
+            center_or_normal.set_lane(i, o.center_or_normal);
             f.set_lane(i, o.f);
+            albedo.set_lane(i, o.albedo);
         }
         LaneObjects {
             fast: from_bools(&objects.map(|o| o.fast)),
             metal: from_bools(&objects.map(|o| o.metal)),
+            albedo_known: from_bools(&objects.map(|o| o.albedo_known)),
             sphere: from_bools(&objects.map(|o| o.sphere)),
-            a,
+            center_or_normal,
             radius: F32s::new(objects.map(|o| o.radius)),
             f,
+            albedo,
         }
     }
 
@@ -145,10 +169,12 @@ impl LaneObjects {
         LaneObjects {
             fast: splat_mask(o.fast),
             metal: splat_mask(o.metal),
+            albedo_known: splat_mask(o.albedo_known),
             sphere: splat_mask(o.sphere),
-            a: Vec3s::splat(o.a),
+            center_or_normal: Vec3s::splat(o.center_or_normal),
             radius: F32s::splat(o.radius),
             f: Vec3s::splat(o.f),
+            albedo: Vec3s::splat(o.albedo),
         }
     }
 
@@ -158,24 +184,27 @@ impl LaneObjects {
         let o = LaneObjects::splat(o);
         self.fast = select(this, o.fast, self.fast);
         self.metal = select(this, o.metal, self.metal);
+        self.albedo_known = select(this, o.albedo_known, self.albedo_known);
         self.sphere = select(this, o.sphere, self.sphere);
-        self.a = Vec3s::select(this, o.a, self.a);
+        self.center_or_normal = Vec3s::select(this, o.center_or_normal, self.center_or_normal);
         self.radius = select(this, o.radius, self.radius);
         self.f = Vec3s::select(this, o.f, self.f);
+        self.albedo = Vec3s::select(this, o.albedo, self.albedo);
     }
 
     /// The points at distance `t` along `rays` on these objects and their geometric normals, as
-    /// [`Shape::surface`] computes them (meaningful on the fast lanes).
+    /// [`Shape::surface`] computes them (meaningful on the lanes shaded lane-wise).
     #[inline(always)]
     pub fn surfaces(&self, rays: &Rays, t: F32s) -> LaneSurfaces {
         let at = rays.origin + rays.dir * t;
         // Sphere::project, then Sphere::normal_at.
-        let from_center = at - self.a;
-        let on_sphere = self.a + from_center * (self.radius / from_center.length());
-        let sphere_normal = (on_sphere - self.a).normalize();
+        let center = self.center_or_normal;
+        let from_center = at - center;
+        let on_sphere = center + from_center * (self.radius / from_center.length());
+        let sphere_normal = (on_sphere - center).normalize();
         LaneSurfaces {
             point: Vec3s::select(self.sphere, on_sphere, at),
-            normal: Vec3s::select(self.sphere, sphere_normal, self.a),
+            normal: Vec3s::select(self.sphere, sphere_normal, self.center_or_normal),
         }
     }
 }

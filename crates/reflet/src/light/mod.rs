@@ -18,7 +18,7 @@ pub use point::PointLight;
 pub use spot::SpotLight;
 
 use crate::color::Rgb;
-use crate::geometry::packet::LANES;
+use crate::simd::LANES;
 use crate::simd::{F32s, Mask, Vec3s, from_bools, splat_mask};
 use glam::{Vec2, Vec3};
 

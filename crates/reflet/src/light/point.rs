@@ -71,7 +71,7 @@ mod tests {
     fn lanes_equal_the_single_sample_bit_for_bit() {
         let l = PointLight { position: Vec3::new(0.5, 1.0, -2.0), intensity: Rgb::new(60.0, 30.0, 7.0) };
         let mut stream = crate::sampling::SampleStream::new(5, 0, 0);
-        let points: [Vec3; crate::geometry::packet::LANES] = std::array::from_fn(|i| {
+        let points: [Vec3; crate::simd::LANES] = std::array::from_fn(|i| {
             if i == 3 {
                 l.position
             } else {

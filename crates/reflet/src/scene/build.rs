@@ -4,19 +4,19 @@ use super::desc::*;
 use super::error::{BuildError, FieldPath, closest};
 use super::import::{self, Imported};
 use super::textures::{Bounds, Origin, TextureContext, TextureLoader};
-use super::{GeometryStats, Object, RenderSettings, Scene, TopLevel};
+use super::{GeometryStats, Object, Scene, TopLevel};
 use crate::bsdf::fresnel::{METALS, metal};
 use crate::bsdf::{Bsdf, Fresnel, Geometry, Lambert, SpecularForm};
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::film::Display;
 use crate::geometry::{Disk, Plane, Quad, Shape, Sphere, Transform, Triangle};
-use crate::integrator::{Integrator, PathSettings, Strategy};
 use crate::light::{
     AreaLight, DirectionalLight, EnvironmentImage, EnvironmentLight, EnvironmentMap, Light, PointLight, SpotLight,
 };
 use crate::material::{FresnelTemplate, Material, Template};
 use crate::sampling::SamplerKind;
+use crate::settings::{Integrator, PathSettings, RenderSettings, Strategy};
 use crate::texture::Texture;
 use glam::{Affine3A, Mat4, Vec3};
 use std::collections::HashMap;
@@ -35,90 +35,162 @@ pub const MAX_LIGHT_SAMPLES: u32 = 4096;
 
 type Result<T> = std::result::Result<T, BuildError>;
 
-/// Validates `desc` and builds the scene it describes; files it names (meshes, environment maps) are
-/// looked for relative to the current directory.
-pub fn build(desc: &SceneDesc) -> Result<Scene> {
+/// Validates `desc` and builds the scene it describes and its render settings; files it names
+/// (meshes, environment maps) are looked for relative to the current directory.
+pub fn build(desc: &SceneDesc) -> Result<(Scene, RenderSettings)> {
     build_in(desc, Path::new("."))
 }
 
-/// Validates `desc` and builds the scene it describes; files it names are looked for relative to
-/// `base_dir` (the scene file's folder).
-pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
+/// Validates `desc` and builds the scene it describes and its render settings; files it names are
+/// looked for relative to `base_dir` (the scene file's folder). One stage after the other: the render
+/// settings and the camera, the materials, the objects (and the files they name), the lights (emitting
+/// objects, then the light list), and last the top level, the statistics and the content hash.
+pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<(Scene, RenderSettings)> {
     let settings = render_settings(&desc.render)?;
-    let mut camera = camera(&desc.camera, &settings)?;
+    let camera = camera(&desc.camera, &settings)?;
     let background = colour(&FieldPath::key("render").at("background"), desc.render.background, None)?;
+    let mut b = Builder::new(desc, base_dir, camera);
+    b.materials()?;
+    b.objects(&settings)?;
+    b.emitting_objects()?;
+    b.lights()?;
+    Ok((b.finish(background), settings))
+}
 
-    let mut textures = TextureLoader::default();
-    let mut materials = Vec::with_capacity(desc.materials.len());
-    let mut by_name = HashMap::new();
-    // The emission of each of the scene's materials, by index (the materials of mesh files emit nothing).
-    let mut material_emission = Vec::with_capacity(desc.materials.len());
-    for (name, m) in &desc.materials {
-        let path = FieldPath::key("materials").at(name);
-        by_name.insert(name.as_str(), materials.len() as u32);
-        let mut context = TextureContext::new(&mut textures, Origin::scene(base_dir));
-        materials.push(scene_material(name.clone(), &path, &m.model, &mut context)?);
-        if m.emission.is_none() && m.two_sided.is_some() {
-            return Err(not_emitting(path.at("two_sided"), &format!("material `{name}`")));
+/// The state a scene is built in, stage by stage ([`build_in`]).
+struct Builder<'a> {
+    desc: &'a SceneDesc,
+    base_dir: &'a Path,
+    camera: Camera,
+    textures: TextureLoader,
+    materials: Vec<Material>,
+    /// The scene's materials by name.
+    by_name: HashMap<&'a str, u32>,
+    /// The emission (and two-sidedness) of each of the scene's materials, by index (the materials of mesh
+    /// files emit nothing).
+    material_emission: Vec<(Option<Rgb>, Option<bool>)>,
+    /// The material of meshes that name none, added when first needed.
+    default_material: Option<u32>,
+    files: Files,
+    objects: Vec<Object>,
+    /// The runtime objects each description object became (one shape, or the meshes of a file).
+    made: Vec<std::ops::Range<usize>>,
+    /// The lights of mesh files that asked for theirs, each with the place that asked.
+    file_lights: Vec<(FieldPath, LightDesc)>,
+    lights: Vec<Light>,
+    environment: Option<u32>,
+    warnings: Vec<String>,
+    started: Instant,
+}
+
+impl<'a> Builder<'a> {
+    fn new(desc: &'a SceneDesc, base_dir: &'a Path, camera: Camera) -> Self {
+        Builder {
+            desc,
+            base_dir,
+            camera,
+            textures: TextureLoader::default(),
+            materials: Vec::with_capacity(desc.materials.len()),
+            by_name: HashMap::new(),
+            material_emission: Vec::with_capacity(desc.materials.len()),
+            default_material: None,
+            files: Files::default(),
+            objects: Vec::with_capacity(desc.objects.len()),
+            made: Vec::with_capacity(desc.objects.len()),
+            file_lights: Vec::new(),
+            lights: Vec::with_capacity(desc.lights.len()),
+            environment: None,
+            warnings: Vec::new(),
+            started: Instant::now(),
         }
-        material_emission.push((m.emission.map(|e| colour(&path.at("emission"), e, None)).transpose()?, m.two_sided));
     }
 
-    let started = Instant::now();
-    let mut files = Files::default();
-    let mut objects = Vec::with_capacity(desc.objects.len());
-    let mut extra_lights = Vec::new();
-    let mut default_material = None;
-    // The runtime objects each description object became (one shape, or the meshes of a file).
-    let mut made = Vec::with_capacity(desc.objects.len());
-    for (i, o) in desc.objects.iter().enumerate() {
-        made.push(objects.len()..objects.len());
-        let path = FieldPath::key("objects").index(i);
-        let placed = match &o.transform {
-            Some(t) => Some(transform(&path.at("transform"), t)?),
-            None => None,
-        };
-        let named = match &o.material {
-            Some(name) => Some(material_by_name(desc, &by_name, &path, i, name)?),
-            None => None,
-        };
-        let (file, scene_lights, use_camera) = match &o.shape {
-            ShapeDesc::Mesh { file } => (file, false, false),
-            ShapeDesc::GltfScene { file, lights, camera } => (file, *lights, *camera),
-            other => {
-                let shape = shape(&path.at("shape"), other)?;
-                let Some(material) = named else {
-                    return Err(BuildError::new(
-                        path.clone(),
-                        format!("object {i} has no material"),
-                        "add material = \"NAME\" naming a [materials.NAME] table",
-                    ));
-                };
-                let transform = placed.map(|m| checked_transform(&path.at("transform"), m)).transpose()?.flatten();
-                objects.push(Object { shape, transform, material, light: None });
-                made[i].end = objects.len();
-                continue;
+    /// The scene's `[materials]`, with their textures read.
+    fn materials(&mut self) -> Result<()> {
+        for (name, m) in &self.desc.materials {
+            let path = FieldPath::key("materials").at(name);
+            self.by_name.insert(name.as_str(), self.materials.len() as u32);
+            let mut context = TextureContext::new(&mut self.textures, Origin::scene(self.base_dir));
+            self.materials.push(scene_material(name.clone(), &path, &m.model, &mut context)?);
+            if m.emission.is_none() && m.two_sided.is_some() {
+                return Err(not_emitting(path.at("two_sided"), &format!("material `{name}`")));
             }
-        };
+            let emission = m.emission.map(|e| colour(&path.at("emission"), e, None)).transpose()?;
+            self.material_emission.push((emission, m.two_sided));
+        }
+        Ok(())
+    }
+
+    /// The `[[objects]]`: shapes, and the meshes (and cameras and lights, if asked) of the files named.
+    fn objects(&mut self, settings: &RenderSettings) -> Result<()> {
+        self.started = Instant::now();
+        for (i, o) in self.desc.objects.iter().enumerate() {
+            self.made.push(self.objects.len()..self.objects.len());
+            let path = FieldPath::key("objects").index(i);
+            let placed = match &o.transform {
+                Some(t) => Some(transform(&path.at("transform"), t)?),
+                None => None,
+            };
+            let named = match &o.material {
+                Some(name) => Some(material_by_name(self.desc, &self.by_name, &path, i, name)?),
+                None => None,
+            };
+            match &o.shape {
+                ShapeDesc::Mesh { file } => self.file(&path, file, placed, named, false, None)?,
+                ShapeDesc::GltfScene { file, lights, camera } => {
+                    self.file(&path, file, placed, named, *lights, camera.then_some(settings))?
+                }
+                other => {
+                    let shape = shape(&path.at("shape"), other)?;
+                    let Some(material) = named else {
+                        return Err(BuildError::new(
+                            path.clone(),
+                            format!("object {i} has no material"),
+                            "add material = \"NAME\" naming a [materials.NAME] table",
+                        ));
+                    };
+                    let transform = placed.map(|m| checked_transform(&path.at("transform"), m)).transpose()?.flatten();
+                    self.objects.push(Object { shape, transform, material, light: None });
+                }
+            }
+            self.made[i].end = self.objects.len();
+        }
+        Ok(())
+    }
+
+    /// The meshes of the mesh file `file` of the object at `path`, placed by `placed`, of material
+    /// `named` (else the file's own); its lights when `lights`, its camera when `camera` gives the
+    /// settings to frame it for.
+    fn file(
+        &mut self,
+        path: &FieldPath,
+        file: &str,
+        placed: Option<Affine3A>,
+        named: Option<u32>,
+        lights: bool,
+        camera: Option<&RenderSettings>,
+    ) -> Result<()> {
         let file_path = path.at("shape").at("file");
-        let (imported, offset) = files.load(&file_path, base_dir, file, &mut materials, &mut textures)?;
+        let (imported, offset) =
+            self.files.load(&file_path, self.base_dir, file, &mut self.materials, &mut self.textures)?;
         let object_matrix = placed.unwrap_or(Affine3A::IDENTITY);
         for m in &imported.meshes {
             let material = match (named, m.material) {
                 (Some(n), _) => n,
                 (None, Some(k)) => offset + k as u32,
-                (None, None) => *default_material.get_or_insert_with(|| {
-                    materials
+                (None, None) => *self.default_material.get_or_insert_with(|| {
+                    self.materials
                         .push(Material::new("<default grey>", Bsdf::Lambert(Lambert { reflectance: Rgb::splat(0.5) })));
-                    materials.len() as u32 - 1
+                    self.materials.len() as u32 - 1
                 }),
             };
             // Without texture coordinates, a texture would be spread over each triangle by its
             // barycentrics: certainly not what the file or the scene meant.
-            if materials[material as usize].textures.is_some() && !m.mesh.has_uvs() {
+            let m_name = &self.materials[material as usize].name;
+            if self.materials[material as usize].textures.is_some() && !m.mesh.has_uvs() {
                 let (at, whose) = match named {
-                    Some(_) => (path.at("material"), format!("material `{}`", materials[material as usize].name)),
-                    None => (file_path.clone(), format!("its material `{}`", materials[material as usize].name)),
+                    Some(_) => (path.at("material"), format!("material `{m_name}`")),
+                    None => (file_path.clone(), format!("its material `{m_name}`")),
                 };
                 return Err(BuildError::new(
                     at,
@@ -130,15 +202,14 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
                 ));
             }
             let transform = checked_transform(&path.at("transform"), object_matrix * m.transform)?;
-            objects.push(Object { shape: Shape::Mesh(m.mesh.clone()), transform, material, light: None });
+            self.objects.push(Object { shape: Shape::Mesh(m.mesh.clone()), transform, material, light: None });
         }
-        made[i].end = objects.len();
-        if scene_lights {
+        if lights {
             for l in &imported.lights {
-                extra_lights.push((file_path.clone(), moved_light(l, &object_matrix)));
+                self.file_lights.push((file_path.clone(), moved_light(l, &object_matrix)));
             }
         }
-        if use_camera {
+        if let Some(settings) = camera {
             let Some(c) = imported.cameras.first() else {
                 return Err(BuildError::new(
                     path.at("shape").at("camera"),
@@ -152,152 +223,146 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
                 up: object_matrix.transform_vector3(Vec3::from(c.up)).to_array(),
                 fov_y: c.fov_y,
             };
-            camera =
-                self::camera(&moved, &settings).map_err(|e| BuildError::new(file_path.clone(), e.message, e.help))?;
+            self.camera =
+                self::camera(&moved, settings).map_err(|e| BuildError::new(file_path.clone(), e.message, e.help))?;
         }
+        Ok(())
     }
-    let mut warnings = files.warnings;
-    warnings.append(&mut textures.warnings);
 
-    let mut lights = Vec::with_capacity(desc.lights.len());
-    // Emissive objects are area lights whose surface is the object itself: the object's own emission, or
-    // else its material's.
-    for (i, o) in desc.objects.iter().enumerate() {
-        let path = FieldPath::key("objects").index(i);
-        let named = o.material.as_deref().and_then(|n| by_name.get(n).copied());
-        let from_material = named.and_then(|m| {
-            let (emission, two_sided) = material_emission[m as usize];
-            emission.map(|e| (e, two_sided))
-        });
-        let (radiance, material_two_sided, key) = match (o.emission, from_material) {
-            (Some(e), m) => (colour(&path.at("emission"), e, None)?, m.and_then(|m| m.1), "emission"),
-            (None, Some((radiance, two_sided))) => (radiance, two_sided, "material"),
-            (None, None) => {
-                if o.two_sided.is_some() {
-                    return Err(not_emitting(path.at("two_sided"), &format!("object {i}")));
+    /// Emitting objects become area lights whose surface is the object itself: the object's own
+    /// emission, or else its material's.
+    fn emitting_objects(&mut self) -> Result<()> {
+        for (i, o) in self.desc.objects.iter().enumerate() {
+            let path = FieldPath::key("objects").index(i);
+            let named = o.material.as_deref().and_then(|n| self.by_name.get(n).copied());
+            let from_material = named.and_then(|m| {
+                let (emission, two_sided) = self.material_emission[m as usize];
+                emission.map(|e| (e, two_sided))
+            });
+            let (radiance, material_two_sided, key) = match (o.emission, from_material) {
+                (Some(e), m) => (colour(&path.at("emission"), e, None)?, m.and_then(|m| m.1), "emission"),
+                (None, Some((radiance, two_sided))) => (radiance, two_sided, "material"),
+                (None, None) => {
+                    if o.two_sided.is_some() {
+                        return Err(not_emitting(path.at("two_sided"), &format!("object {i}")));
+                    }
+                    continue;
                 }
+            };
+            let two_sided = o.two_sided.or(material_two_sided).unwrap_or(false);
+            if radiance == Rgb::ZERO {
                 continue;
             }
-        };
-        let two_sided = o.two_sided.or(material_two_sided).unwrap_or(false);
-        if radiance == Rgb::ZERO {
-            continue;
-        }
-        for k in made[i].clone() {
-            let object = &objects[k];
-            let Some(area) = AreaLight::new(object.shape.clone(), object.transform, radiance, 1, two_sided) else {
-                let why = if key == "material" {
-                    format!(
-                        "object {i} is an infinite plane, and its material `{}` emits",
-                        o.material.as_deref().unwrap_or("")
-                    )
-                } else {
-                    format!("object {i} is an infinite plane, which cannot emit")
+            for k in self.made[i].clone() {
+                let object = &self.objects[k];
+                let Some(area) = AreaLight::new(object.shape.clone(), object.transform, radiance, 1, two_sided) else {
+                    let why = if key == "material" {
+                        format!(
+                            "object {i} is an infinite plane, and its material `{}` emits",
+                            o.material.as_deref().unwrap_or("")
+                        )
+                    } else {
+                        format!("object {i} is an infinite plane, which cannot emit")
+                    };
+                    return Err(BuildError::new(
+                        path.at(key),
+                        why,
+                        "an infinite plane cannot be sampled as a light: use a quad or disk of the size needed (or a material without emission)",
+                    ));
                 };
-                return Err(BuildError::new(
-                    path.at(key),
-                    why,
-                    "an infinite plane cannot be sampled as a light: use a quad or disk of the size needed (or a material without emission)",
-                ));
-            };
-            objects[k].light = Some(lights.len() as u32);
-            lights.push(Light::Area(area));
-        }
-    }
-    let mut environment = None;
-    for (i, l) in desc.lights.iter().enumerate() {
-        let path = FieldPath::key("lights").index(i);
-        let light = light(&path, l, base_dir)?;
-        match &light {
-            Light::Area(a) => {
-                // The emitter is also a surface that camera rays can see; it reflects nothing.
-                let black = materials.len() as u32;
-                materials
-                    .push(Material::new(format!("<light {i}>"), Bsdf::Lambert(Lambert { reflectance: Rgb::ZERO })));
-                objects.push(Object {
-                    shape: a.shape.clone(),
-                    transform: None,
-                    material: black,
-                    light: Some(lights.len() as u32),
-                });
-            }
-            Light::Environment(_) if environment.is_some() => {
-                return Err(BuildError::new(
-                    path.at("type"),
-                    "a scene has at most one environment light",
-                    "merge the environments into one map",
-                ));
-            }
-            Light::Environment(_) => environment = Some(lights.len() as u32),
-            _ => {}
-        }
-        lights.push(light);
-    }
-    for (path, l) in &extra_lights {
-        match light(path, l, base_dir) {
-            Ok(light) => lights.push(light),
-            Err(e) => warnings.push(format!("{path}: a light of the file is skipped: {}", e.message)),
-        }
-    }
-
-    let top_level = TopLevel::build(&objects);
-    let files_content = files.content;
-    let mut geometry_stats = files.stats;
-    geometry_stats.instanced_triangles =
-        objects.iter().map(|o| if let Shape::Mesh(m) = &o.shape { m.triangle_count() } else { 0 }).sum();
-    let top = top_level.bvh_stats();
-    geometry_stats.bvh_nodes += top.nodes;
-    geometry_stats.shape_blocks = top_level.block_count();
-    geometry_stats.bytes += top.bytes;
-    geometry_stats.build_seconds = started.elapsed().as_secs_f64();
-
-    // The description names files; their content is part of the scene too: mesh files' bytes, the
-    // materials they brought (an MTL file's, say), environment images' texels.
-    let mut hash = super::content_hasher(desc);
-    hash.write(&files_content.finish().to_le_bytes());
-    for m in &materials {
-        hash.write(format!("{:?}", m.bsdf).as_bytes());
-        // A textured material's parameters (images by their size; their bytes come next).
-        if let Some(t) = &m.textures {
-            hash.write(format!("{t:?}").as_bytes());
-        }
-    }
-    // (Only when images were read, so that an untextured scene keeps the hash it had before textures.)
-    if textures.content.finish() != super::ContentHasher::default().finish() {
-        hash.write(&textures.content.finish().to_le_bytes());
-    }
-    for light in &lights {
-        if let Light::Environment(EnvironmentLight { map: EnvironmentMap::Image(image), .. }) = light {
-            let (w, h) = image.size();
-            hash.write(&(w as u64).to_le_bytes());
-            hash.write(&(h as u64).to_le_bytes());
-            for t in image.texels() {
-                hash.write(&t.x.to_le_bytes());
-                hash.write(&t.y.to_le_bytes());
-                hash.write(&t.z.to_le_bytes());
+                self.objects[k].light = Some(self.lights.len() as u32);
+                self.lights.push(Light::Area(area));
             }
         }
+        Ok(())
     }
 
-    let needs_uv = materials.iter().any(Material::is_textured);
-    let scene = Scene {
-        settings,
-        camera,
-        integrator: integrator(&desc.render.integrator)?,
-        background,
-        objects,
-        materials,
-        lights,
-        environment,
-        light_selection: None,
-        info: desc.info.clone(),
-        top_level,
-        warnings,
-        geometry_stats,
-        needs_uv,
-        content_hash: hash.finish(),
-    };
-    Ok(scene.with_light_selection())
+    /// The `[[lights]]` (an area light is also a surface camera rays see), then the mesh files' lights.
+    fn lights(&mut self) -> Result<()> {
+        for (i, l) in self.desc.lights.iter().enumerate() {
+            let path = FieldPath::key("lights").index(i);
+            let light = light(&path, l, self.base_dir)?;
+            match &light {
+                Light::Area(a) => {
+                    // The emitter is also a surface that camera rays can see; it reflects nothing.
+                    let black = self.materials.len() as u32;
+                    self.materials
+                        .push(Material::new(format!("<light {i}>"), Bsdf::Lambert(Lambert { reflectance: Rgb::ZERO })));
+                    self.objects.push(Object {
+                        shape: a.shape.clone(),
+                        transform: None,
+                        material: black,
+                        light: Some(self.lights.len() as u32),
+                    });
+                }
+                Light::Environment(_) if self.environment.is_some() => {
+                    return Err(BuildError::new(
+                        path.at("type"),
+                        "a scene has at most one environment light",
+                        "merge the environments into one map",
+                    ));
+                }
+                Light::Environment(_) => self.environment = Some(self.lights.len() as u32),
+                _ => {}
+            }
+            self.lights.push(light);
+        }
+        for (path, l) in &self.file_lights {
+            match light(path, l, self.base_dir) {
+                Ok(light) => self.lights.push(light),
+                Err(e) => self.warnings.push(format!("{path}: a light of the file is skipped: {}", e.message)),
+            }
+        }
+        Ok(())
+    }
+
+    /// The scene, with `background` for the rays that leave it: its top level, geometry statistics,
+    /// content hash and light selection.
+    fn finish(self, background: Rgb) -> Scene {
+        let top_level = TopLevel::build(&self.objects);
+        let mut geometry_stats = self.files.stats;
+        geometry_stats.instanced_triangles =
+            self.objects.iter().map(|o| if let Shape::Mesh(m) = &o.shape { m.triangle_count() } else { 0 }).sum();
+        let top = top_level.bvh_stats();
+        geometry_stats.bvh_nodes += top.nodes;
+        geometry_stats.shape_blocks = top_level.block_count();
+        geometry_stats.bytes += top.bytes;
+        geometry_stats.build_seconds = self.started.elapsed().as_secs_f64();
+
+        // The description names files; their content is part of the scene too (see `content_hash`).
+        let mut hash = super::content_hasher(self.desc);
+        hash.record("files", &[&self.files.content.finish().to_le_bytes()]);
+        hash.record("images", &[&self.textures.content.finish().to_le_bytes()]);
+        for light in &self.lights {
+            if let Light::Environment(EnvironmentLight { map: EnvironmentMap::Image(image), .. }) = light {
+                let (w, h) = image.size();
+                let texels: Vec<u8> =
+                    image.texels().iter().flat_map(|t| t.to_array()).flat_map(f32::to_le_bytes).collect();
+                hash.record("environment", &[&(w as u64).to_le_bytes(), &(h as u64).to_le_bytes(), &texels]);
+            }
+        }
+
+        let mut warnings = self.files.warnings;
+        warnings.extend(self.textures.warnings);
+        warnings.extend(self.warnings);
+        let needs_uv = self.materials.iter().any(Material::is_textured);
+        let scene = Scene {
+            camera: self.camera,
+            background,
+            objects: self.objects,
+            materials: self.materials,
+            lights: self.lights,
+            environment: self.environment,
+            light_selection: None,
+            info: self.desc.info.clone(),
+            top_level,
+            warnings,
+            geometry_stats,
+            needs_uv,
+            content_hash: hash.finish(),
+        };
+        scene.with_light_selection()
+    }
 }
 
 fn integrator(i: &IntegratorDesc) -> Result<Integrator> {
@@ -398,10 +463,22 @@ impl Files {
             };
             BuildError::new(path.clone(), e.to_string(), help)
         })?;
-        // The file's bytes are part of the scene: resuming a checkpoint against an edited mesh is refused.
+        // The file is part of the scene: resuming a checkpoint against an edited mesh is refused. Its bytes,
+        // and the values read from it, which cover what it names (an MTL file, glTF buffers).
         if let Ok(bytes) = std::fs::read(&full) {
-            self.content.write(file.as_bytes());
-            self.content.write(&bytes);
+            self.content.record("file", &[&(file.len() as u64).to_le_bytes(), file.as_bytes(), &bytes]);
+        }
+        for m in &imported.meshes {
+            let mut values = Vec::new();
+            m.mesh.write_content(&mut values);
+            self.content.record("mesh", &[&values]);
+        }
+        for (name, bytes) in &imported.images {
+            self.content.record("embedded image", &[&(name.len() as u64).to_le_bytes(), name.as_bytes(), bytes]);
+        }
+        for (name, m) in &imported.materials {
+            let json = serde_json::to_vec(m).expect("a description always serialises");
+            self.content.record("material", &[&(name.len() as u64).to_le_bytes(), name.as_bytes(), &json]);
         }
         let offset = materials.len() as u32;
         // The file's materials name their textures relative to the file's own folder.
@@ -550,7 +627,8 @@ fn render_settings(r: &RenderDesc) -> Result<RenderSettings> {
         SamplerDesc::Stratified => SamplerKind::Stratified,
         SamplerDesc::Independent => SamplerKind::Independent,
     };
-    Ok(RenderSettings { width: r.width, height: r.height, spp: r.spp, seed: r.seed, sampler, display })
+    let integrator = integrator(&r.integrator)?;
+    Ok(RenderSettings { width: r.width, height: r.height, spp: r.spp, seed: r.seed, sampler, display, integrator })
 }
 
 fn camera(c: &CameraDesc, s: &RenderSettings) -> Result<Camera> {
@@ -1150,7 +1228,7 @@ mod tests {
     }
 
     fn build(material: &str) -> Result<Bsdf, SceneError> {
-        let scene = load_str("test.toml", &scene_with(material), SceneFormat::Toml, &Overrides::default())?;
+        let (scene, _) = load_str("test.toml", &scene_with(material), SceneFormat::Toml, &Overrides::default())?;
         Ok(scene.materials[0].bsdf)
     }
 

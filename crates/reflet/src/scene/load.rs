@@ -4,6 +4,7 @@ use super::desc::{MaterialDesc, SceneDesc};
 use super::error::{BuildError, FieldPath, PathSegment, SceneError, did_you_mean, line_column};
 use super::{Scene, build};
 use crate::bsdf::Bsdf;
+use crate::settings::RenderSettings;
 use std::path::Path;
 use toml::de::DeTable;
 
@@ -64,8 +65,8 @@ impl Overrides {
     }
 }
 
-/// Reads, parses and builds the scene file at `path`.
-pub fn load_file(path: &Path, overrides: &Overrides) -> Result<Scene, SceneError> {
+/// Reads, parses and builds the scene file at `path`: the scene, and how the file asks to render it.
+pub fn load_file(path: &Path, overrides: &Overrides) -> Result<(Scene, RenderSettings), SceneError> {
     let name = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| SceneError {
         file: name.clone(),
@@ -84,7 +85,12 @@ pub fn load_file(path: &Path, overrides: &Overrides) -> Result<Scene, SceneError
 
 /// Parses and builds a scene from its text; `name` is used in error messages, and mesh files are looked
 /// for relative to the current directory.
-pub fn load_str(name: &str, text: &str, format: SceneFormat, overrides: &Overrides) -> Result<Scene, SceneError> {
+pub fn load_str(
+    name: &str,
+    text: &str,
+    format: SceneFormat,
+    overrides: &Overrides,
+) -> Result<(Scene, RenderSettings), SceneError> {
     load_str_in(name, text, format, overrides, Path::new("."))
 }
 
@@ -95,7 +101,7 @@ pub fn load_str_in(
     format: SceneFormat,
     overrides: &Overrides,
     base_dir: &Path,
-) -> Result<Scene, SceneError> {
+) -> Result<(Scene, RenderSettings), SceneError> {
     let mut desc = parse(name, text, format)?;
     overrides.apply(&mut desc);
     build::build_in(&desc, base_dir).map_err(|e| locate(name, text, format, overrides, e))

@@ -281,8 +281,7 @@ impl TextureLoader {
                     BuildError::new(path.clone(), format!("texture {name}: {why}"), help)
                 })?;
                 // The image is part of the scene: a checkpoint is refused against an edited texture.
-                self.content.write(name.as_bytes());
-                self.content.write(&bytes);
+                self.content.record("image", &[&(name.len() as u64).to_le_bytes(), name.as_bytes(), &bytes]);
                 bytes
             }
         };

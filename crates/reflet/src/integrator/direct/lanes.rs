@@ -9,14 +9,15 @@
 //! shadow rays and the lane-wise sums. Each lane computes exactly the operations of the scalar
 //! [`super::li`], in the same order, so the values are equal bit for bit (the tests check it).
 
-use super::{SHADOW_EPSILON, Shading};
-use crate::geometry::packet::{LANES, Rays};
-use crate::integrator::Radiance;
+use super::Shading;
+use crate::geometry::packet::Rays;
+use crate::integrator::aov::{self, AovSample, Seeds};
 use crate::integrator::lanes::{LaneObjects, LaneSurfaces, ObjectLanes};
+use crate::integrator::{Radiance, SHADOW_EPSILON};
 use crate::light::{DeltaSamples, Light};
 use crate::math::offset_ray_origins;
 use crate::scene::Scene;
-use crate::simd::{F32s, Mask, U32s, Vec3s, first_lanes, from_bools, select, select_u32, to_bools};
+use crate::simd::{F32s, LANES, Mask, U32s, Vec3s, first_lanes, from_bools, select, select_u32, to_bools};
 use glam::Vec2;
 
 /// A scene's objects as the lane-wise shading sees them, for a scene lit by delta lights only; built
@@ -82,10 +83,23 @@ impl LaneRadiance {
 /// for bit (the other lanes see the background).
 #[inline(always)]
 pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &Rays, lanes: usize) -> LaneRadiance {
+    li_and_aovs(scene, delta, rays, lanes, None).0
+}
+
+/// [`li`], and the AOVs of the camera samples `aovs` names if it names them ([`aov::packet`]).
+#[inline(always)]
+pub(crate) fn li_and_aovs(
+    scene: &Scene,
+    delta: &DeltaLanes,
+    rays: &Rays,
+    lanes: usize,
+    aovs: Option<&Seeds>,
+) -> (LaneRadiance, Option<[AovSample; LANES]>) {
     let t_max = select(first_lanes(lanes), F32s::splat(f32::INFINITY), F32s::ZERO);
     let hits = scene.nearest_packet(rays, t_max);
     let hit = hits.hit();
     let objects = delta.objects.gather(hits.object);
+    let aovs = aovs.map(|seeds| aov::packet(scene, &objects, rays, &hits, first_lanes(lanes), seeds));
     let surfaces = surfaces(rays, hits.t, &objects);
     let mut value = Vec3s::default();
     let mut count = U32s::splat(1);
@@ -124,10 +138,11 @@ pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &Rays, lanes: usize) -> LaneR
         count += terms.traced.to_bits() & U32s::splat(1);
     }
     // A miss sees what `Scene::escaped` returns without an environment, for one ray.
-    LaneRadiance {
+    let radiance = LaneRadiance {
         value: Vec3s::select(hit, value, Vec3s::splat(scene.background)),
         rays: select_u32(hit, count, U32s::splat(1)),
-    }
+    };
+    (radiance, aovs)
 }
 
 /// The hit points, viewer-facing normals, shadow-ray origins and cos θo of every lane at distance `t`,

@@ -14,18 +14,20 @@
 //! Each lane performs exactly the operations of the scalar [`super::li`], in the same order and with
 //! the same random numbers, so each path's estimate is the same bit for bit (the tests check it).
 
-use super::{BsdfVertex, PathSettings, PathState, SHADOW_EPSILON, Strategy};
+use super::{BsdfVertex, PathSettings, PathState, Renderer, Strategy};
 use crate::bsdf::lanes::ConductorLanes;
 use crate::geometry::Ray;
-use crate::geometry::packet::{LANES, Rays};
-use crate::integrator::Radiance;
+use crate::geometry::packet::Rays;
+use crate::integrator::aov::{self, AovSample, Seeds};
+use crate::integrator::band::CameraSample;
 use crate::integrator::lanes::{LaneSurfaces, ObjectLanes};
+use crate::integrator::{Radiance, SHADOW_EPSILON};
 use crate::light::Light;
 use crate::light::{LaneLightSamples, QuadEmitter};
 use crate::math::{Frames, offset_ray_origins, square_to_cosine_hemispheres};
 use crate::sampling::SampleStream;
 use crate::scene::{PacketHits, Scene};
-use crate::simd::{F32s, Mask, U32s, Vec3s, select, select_u32, splat_mask, to_bools};
+use crate::simd::{F32s, LANES, Mask, U32s, Vec3s, select, select_u32, splat_mask, to_bools};
 use glam::Vec2;
 use std::f32::consts::PI;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -125,54 +127,81 @@ struct Segment {
     next: Rays,
 }
 
-/// Traces the paths of `count` camera samples, [`LANES`] at a time: `start(k)` gives sample `k`'s random
-/// numbers and camera ray, `finish(k, radiance)` takes its estimate. A lane whose path ends starts the
-/// next sample not yet started, so the lanes stay busy until the last paths. Each estimate is
-/// [`super::li`]'s, bit for bit; samples finish out of order. Returns `false` if `cancel` was raised
+/// Traces the paths of `count` camera samples with the path tracer `tracer`, [`LANES`] at a time:
+/// `start(k)` gives sample `k`'s random numbers and camera ray, `finish(k, radiance, aovs)` takes its
+/// estimate and, when `with_aovs`, its AOVs (else zeros). A lane whose path ends starts the next sample not
+/// yet started, so the lanes stay busy until the last paths. Each estimate is [`super::li`]'s, bit for
+/// bit, the AOVs [`aov::sample`]'s; samples finish out of order. Returns `false` if `cancel` was raised
 /// (checked before every segment), leaving some samples unfinished.
 pub fn render(
     scene: &Scene,
-    (table, settings): (&PathLanes, &PathSettings),
+    tracer: &Renderer,
+    with_aovs: bool,
     count: usize,
-    mut start: impl FnMut(usize) -> (SampleStream, Ray),
-    mut finish: impl FnMut(usize, Radiance),
+    mut start: impl FnMut(usize) -> CameraSample,
+    mut finish: impl FnMut(usize, Radiance, AovSample),
     cancel: &AtomicBool,
 ) -> bool {
+    let (table, settings) = (&tracer.lanes, &tracer.settings);
     let mut paths = Paths::default();
     let mut samplers: [SampleStream; LANES] = std::array::from_fn(|_| SampleStream::for_pixel(0, 0));
     // The sample each lane traces, and the next one to start.
     let mut sample_of = [0usize; LANES];
+    let mut first_hits = with_aovs.then(FirstHits::default);
     let mut next = 0;
-    let mut begin = |paths: &mut Paths, samplers: &mut [SampleStream; LANES], sample_of: &mut [usize], i: usize| {
+    // Lane `i` starts the next sample, if any is left.
+    let mut begin = |paths: &mut Paths,
+                     samplers: &mut [SampleStream; LANES],
+                     sample_of: &mut [usize],
+                     first: Option<&mut FirstHits>,
+                     i| {
         if next < count {
-            let (sampler, ray) = start(next);
-            samplers[i] = sampler;
-            paths.start(i, &ray);
+            let c = start(next);
+            samplers[i] = c.stream;
+            paths.start(i, &c.ray);
             sample_of[i] = next;
+            if let Some(f) = first {
+                (f.seeds.keys[i], f.seeds.samples[i]) = (c.key, c.index);
+            }
             next += 1;
         }
     };
     for i in 0..LANES {
-        begin(&mut paths, &mut samplers, &mut sample_of, i);
+        begin(&mut paths, &mut samplers, &mut sample_of, first_hits.as_mut(), i);
     }
     while paths.active.any() {
         if cancel.load(Ordering::Relaxed) {
             return false;
         }
-        let ended = segment(scene, table, settings, &mut paths, &mut samplers);
+        let ended = segment(scene, table, settings, &mut paths, &mut samplers, first_hits.as_mut());
         if ended.any() {
             for (i, _) in to_bools(ended).iter().enumerate().filter(|(_, e)| **e) {
-                finish(sample_of[i], paths.state(i).finish(settings));
+                let aovs = first_hits.as_ref().map_or_else(AovSample::default, |f| f.aovs[i]);
+                finish(sample_of[i], paths.state(i).finish(settings), aovs);
                 set_bit(&mut paths.active, i, false);
-                begin(&mut paths, &mut samplers, &mut sample_of, i);
+                begin(&mut paths, &mut samplers, &mut sample_of, first_hits.as_mut(), i);
             }
         }
     }
     true
 }
 
+/// The AOVs of the lanes' camera samples, taken at their first hits, and what seeds them.
+#[derive(Clone, Copy, Debug)]
+struct FirstHits {
+    seeds: Seeds,
+    aovs: [AovSample; LANES],
+}
+
+impl Default for FirstHits {
+    fn default() -> Self {
+        FirstHits { seeds: Seeds { keys: [0; LANES], samples: [0; LANES] }, aovs: [AovSample::default(); LANES] }
+    }
+}
+
 /// Takes every active path one segment further: intersects its ray, gathers what the vertex or the
-/// escape gives, traces the light samples' shadow rays; returns the lanes whose path ended.
+/// escape gives, traces the light samples' shadow rays; returns the lanes whose path ended. The camera
+/// rays' AOVs go into `first_hits` when it is given.
 #[inline(always)]
 fn segment(
     scene: &Scene,
@@ -180,6 +209,7 @@ fn segment(
     settings: &PathSettings,
     paths: &mut Paths,
     samplers: &mut [SampleStream; LANES],
+    first_hits: Option<&mut FirstHits>,
 ) -> Mask {
     let active = paths.active;
     let t_max = select(active, F32s::splat(f32::INFINITY), F32s::ZERO);
@@ -187,6 +217,15 @@ fn segment(
     paths.rays += select_u32(active, U32s::splat(1), U32s::splat(0));
     let hit = hits.hit() & active;
     let objects = table.objects.gather(hits.object);
+    if let Some(f) = first_hits {
+        let camera = active & paths.depth.simd_eq(F32s::ZERO);
+        if camera.any() {
+            let aovs = aov::packet(scene, &objects, &paths.ray, &hits, camera, &f.seeds);
+            for (i, _) in to_bools(camera).iter().enumerate().filter(|(_, c)| **c) {
+                f.aovs[i] = aovs[i];
+            }
+        }
+    }
     let last = paths.depth.simd_eq(F32s::splat(settings.max_depth as f32));
     let lane_wise = objects.fast | objects.metal;
     let fast = hit & lane_wise & !last;
@@ -447,13 +486,13 @@ mod tests {
     use crate::scene::{Overrides, SceneFormat, load_str};
 
     /// Every path [`render`] traces equals [`path::li`] on the same camera ray and random numbers, bit for
-    /// bit: three samples of every pixel, with the Sobol and the independent streams. Returns how many
-    /// vertices [`scatter_fast`] shaded (the tests' coverage).
+    /// bit, and its AOVs [`aov::sample`]'s: three samples of every pixel, with the Sobol and the
+    /// independent streams. Returns how many vertices [`scatter_fast`] shaded (the tests' coverage).
     fn lanes_equal_scalar(toml: &str, overrides: &Overrides) -> usize {
-        let scene = load_str("test.toml", toml, SceneFormat::Toml, overrides).unwrap_or_else(|e| panic!("{e}"));
-        let Integrator::Path(settings) = scene.integrator else { panic!("not a path-traced scene") };
-        let table = PathLanes::new(&scene);
-        let (w, h) = (scene.settings.width, scene.settings.height);
+        let (scene, s) = load_str("test.toml", toml, SceneFormat::Toml, overrides).unwrap_or_else(|e| panic!("{e}"));
+        let Integrator::Path(settings) = s.integrator else { panic!("not a path-traced scene") };
+        let tracer = Renderer::new(&scene, settings);
+        let (w, h) = (s.width, s.height);
         let spp = 3;
         for sobol in [true, false] {
             // Sample k is sample k % spp of pixel k / spp.
@@ -463,17 +502,16 @@ mod tests {
                 let mut sampler = if sobol { SampleStream::sobol(key, s) } else { SampleStream::for_pixel(key, s) };
                 let offset = sampler.next_2d();
                 let film = Vec2::new((pixel % w) as f32, (pixel / w) as f32) + offset;
-                (sampler, scene.camera.generate_ray(film))
+                CameraSample { stream: sampler, ray: scene.camera.generate_ray(film), key, index: s }
             };
             let count = (w * h) as usize * spp;
-            let mut got: Vec<Option<Radiance>> = vec![None; count];
-            let finished =
-                render(&scene, (&table, &settings), count, stream, |k, r| got[k] = Some(r), &AtomicBool::new(false));
-            assert!(finished);
+            let mut got: Vec<Option<(Radiance, AovSample)>> = vec![None; count];
+            let finish = |k, r, a| got[k] = Some((r, a));
+            assert!(render(&scene, &tracer, true, count, stream, finish, &AtomicBool::new(false)));
             for (k, got) in got.iter().enumerate() {
-                let got = got.unwrap_or_else(|| panic!("sample {k} not finished"));
-                let (mut sampler, ray) = stream(k);
-                let want = path::li(&scene, &ray, &mut sampler, &settings);
+                let (got, got_aovs) = got.unwrap_or_else(|| panic!("sample {k} not finished"));
+                let mut c = stream(k);
+                let want = path::li(&scene, &c.ray, &mut c.stream, &settings);
                 let at = format!("pixel {} sample {} (sobol {sobol})", k / spp, k % spp);
                 assert_eq!(got.rays, want.rays, "{at}");
                 assert_eq!(
@@ -483,6 +521,11 @@ mod tests {
                     got.value,
                     want.value
                 );
+                let want_aovs = aov::sample(&scene, &c.ray, c.key, c.index);
+                let bits = |a: AovSample| {
+                    (a.albedo.to_array().map(f32::to_bits), a.normal.to_array().map(f32::to_bits), a.depth.to_bits())
+                };
+                assert_eq!(bits(got_aovs), bits(want_aovs), "{at}: AOVs {got_aovs:?} vs {want_aovs:?}");
             }
             assert!(count > 100);
         }
@@ -492,18 +535,17 @@ mod tests {
     /// Cancelled before it starts, a render finishes nothing.
     #[test]
     fn a_raised_flag_stops_the_paths() {
-        let scene = load_str("c.toml", &cornell("{ type = \"path\" }"), SceneFormat::Toml, &SMALL).unwrap();
-        let Integrator::Path(settings) = scene.integrator else { panic!() };
-        let start = |_| (SampleStream::for_pixel(0, 0), scene.camera.generate_ray(Vec2::splat(5.0)));
+        let (scene, s) = load_str("c.toml", &cornell("{ type = \"path\" }"), SceneFormat::Toml, &SMALL).unwrap();
+        let Integrator::Path(settings) = s.integrator else { panic!() };
+        let start = |_| CameraSample {
+            stream: SampleStream::for_pixel(0, 0),
+            ray: scene.camera.generate_ray(Vec2::splat(5.0)),
+            key: 0,
+            index: 0,
+        };
         let mut finished = 0;
-        let done = render(
-            &scene,
-            (&PathLanes::new(&scene), &settings),
-            40,
-            start,
-            |_, _| finished += 1,
-            &AtomicBool::new(true),
-        );
+        let tracer = Renderer::new(&scene, settings);
+        let done = render(&scene, &tracer, false, 40, start, |_, _, _| finished += 1, &AtomicBool::new(true));
         assert!(!done);
         assert_eq!(finished, 0);
     }

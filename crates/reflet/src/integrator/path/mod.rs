@@ -12,7 +12,11 @@
 
 pub mod lanes;
 
-use super::Radiance;
+pub use crate::settings::{PathSettings, Strategy};
+
+use super::aov::AovSample;
+use super::band::{AovAccumulator, BandReport, BandTask, CameraSample, Context, ImageSums, total};
+use super::{Radiance, SHADOW_EPSILON};
 use crate::bsdf::Lobe;
 use crate::color::Rgb;
 use crate::geometry::Ray;
@@ -20,32 +24,62 @@ use crate::math::{Frame, offset_ray_origin};
 use crate::sampling::SampleStream;
 use crate::scene::{Hit, Scene};
 use glam::Vec3;
+use std::sync::atomic::AtomicBool;
 
-/// Shadow rays stop this fraction short of the light, so that they never hit the light's own surface.
-const SHADOW_EPSILON: f32 = 1e-4;
-
-/// How emitters are reached.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Strategy {
-    /// NEE and BSDF sampling with the power heuristic.
-    Mis,
-    /// NEE only (emitters hit by BSDF sampling count only after delta lobes and from the camera).
-    LightOnly,
-    /// BSDF sampling only (delta lights are then never reached).
-    BsdfOnly,
+/// The path tracer, ready to render a scene: its settings and its lane-wise view of the scene.
+#[derive(Clone, Debug)]
+pub struct Renderer {
+    settings: PathSettings,
+    lanes: lanes::PathLanes,
 }
 
-/// The path tracer's settings.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PathSettings {
-    /// The longest path, in segments: 1 is direct lighting.
-    pub max_depth: u32,
-    /// Segments before Russian roulette starts.
-    pub rr_depth: u32,
-    /// How emitters are reached.
-    pub strategy: Strategy,
-    /// Biased: the largest value one sample may contribute.
-    pub clamp: Option<f32>,
+impl Renderer {
+    /// The path tracer of `settings` for `scene`.
+    pub fn new(scene: &Scene, settings: PathSettings) -> Self {
+        Renderer { settings, lanes: lanes::PathLanes::new(scene) }
+    }
+
+    /// Renders `task` ([`BandTask`]) a row at a time: [`lanes::render`] over the row's samples (every
+    /// pixel's samples of the task), each pixel's estimates added in the order of its samples, so the sums
+    /// are those of [`li`] one sample at a time. The AOVs are taken at the camera rays' first hits. Stops
+    /// when `cancel` is raised (checked before every segment).
+    pub fn render_band(&self, cx: &Context, task: BandTask, cancel: &AtomicBool) -> BandReport {
+        let width = cx.settings.width as usize;
+        let BandTask { y0, samples, image, mut aovs } = task;
+        let ImageSums { base, totals } = image.expect("the path tracer renders the image");
+        let per_pixel = samples.len();
+        let mut report = BandReport::default();
+        let mut estimates = vec![(Radiance::default(), AovSample::default()); width * per_pixel];
+        for (row, (row_totals, row_base)) in totals.chunks_mut(width).zip(base.chunks(width)).enumerate() {
+            let y = y0 + row as u32;
+            // Sample k of the row is sample samples.start + k / width of pixel k % width.
+            let start = |k: usize| -> CameraSample {
+                let x = (k % width) as u32;
+                cx.camera_sample(cx.key(x, y), x, y, samples.start + (k / width) as u32)
+            };
+            let finish = |k: usize, r: Radiance, a: AovSample| estimates[k] = (r, a);
+            if !lanes::render(cx.scene, self, aovs.is_some(), width * per_pixel, start, finish, cancel) {
+                report.cancelled = true;
+                return report;
+            }
+            for (x, (total_x, base)) in row_totals.iter_mut().zip(row_base).enumerate() {
+                let mut acc = [0.0f64; 3];
+                let mut aov_acc = AovAccumulator::default();
+                for s in 0..per_pixel {
+                    let (radiance, aov) = &estimates[s * width + x];
+                    report.add(&mut acc, *radiance, x as u32, y);
+                    if let Some(aovs) = &aovs {
+                        aov_acc.add(aovs.kinds, aov);
+                    }
+                }
+                *total_x = total(base, &acc);
+                if let Some(aovs) = &mut aovs {
+                    aovs.set(row * width + x, &aov_acc);
+                }
+            }
+        }
+        report
+    }
 }
 
 /// The power heuristic (β = 2) weight of a sample drawn with density `a` against a technique of
