@@ -174,19 +174,21 @@ impl Film {
         self.sums.iter().map(|s| self.mean(s)).collect()
     }
 
+    /// The developed linear image written into `out`, row-major, three `f32` per pixel (the values an
+    /// EXR of the film holds): for a caller that owns the buffer, such as a numpy array.
+    pub fn develop_linear(&self, out: &mut [f32]) {
+        assert_eq!(out.len(), 3 * self.sums.len(), "buffer and film sizes differ");
+        for (o, s) in out.chunks_exact_mut(3).zip(self.sums.iter()) {
+            o.copy_from_slice(&self.mean(s).to_array());
+        }
+    }
+
     /// The 8-bit RGB bytes of the image for `display`.
     pub fn to_rgb8(&self, display: Display) -> Vec<u8> {
-        let encode = |v: f32| -> u8 {
-            let v = match display {
-                Display::Srgb => srgb_encode(v),
-                Display::Linear => v.clamp(0.0, 1.0),
-            };
-            unit_to_byte(v)
-        };
         let mut bytes = Vec::with_capacity(self.sums.len() * 3);
         for s in self.sums.iter() {
             let c = self.mean(s);
-            bytes.extend_from_slice(&[encode(c.x), encode(c.y), encode(c.z)]);
+            bytes.extend_from_slice(&[encode_byte(c.x, display), encode_byte(c.y, display), encode_byte(c.z, display)]);
         }
         bytes
     }
@@ -195,41 +197,71 @@ impl Film {
     /// atomically (see [`write_atomically`]), so that a failure never leaves a half-written image.
     pub fn write(&self, path: &Path, display: Display) -> Result<(), WriteError> {
         let format = ImageFormat::from_path(path)?;
-        let mut encode_error = None;
-        let result = write_atomically(path, |out| {
-            let encoded = match format {
-                ImageFormat::Png => image::write_buffer_with_format(
+        encode_atomically(path, |out| match format {
+            ImageFormat::Png => image::write_buffer_with_format(
+                out,
+                &self.to_rgb8(display),
+                self.width,
+                self.height,
+                image::ColorType::Rgb8,
+                image::ImageFormat::Png,
+            ),
+            ImageFormat::Exr => {
+                let mut data = Vec::with_capacity(self.sums.len() * 3);
+                for s in self.sums.iter() {
+                    data.extend_from_slice(&self.mean(s).to_array());
+                }
+                image::write_buffer_with_format(
                     out,
-                    &self.to_rgb8(display),
+                    bytes_of_f32(&data).as_slice(),
                     self.width,
                     self.height,
+                    image::ColorType::Rgb32F,
+                    image::ImageFormat::OpenExr,
+                )
+            }
+        })
+    }
+}
+
+/// One linear value as the 8-bit value a PNG of `display` stores.
+#[inline]
+fn encode_byte(v: f32, display: Display) -> u8 {
+    unit_to_byte(match display {
+        Display::Srgb => srgb_encode(v),
+        Display::Linear => v.clamp(0.0, 1.0),
+    })
+}
+
+/// Writes `width × height` linear RGB pixels (row-major, three `f32` each) to `path`, atomically: PNG
+/// (8-bit, encoded for `display`) or OpenEXR (linear 32-bit float) by extension, the bytes a film of
+/// these values gives ([`Film::write`]).
+pub fn write_pixels(path: &Path, width: u32, height: u32, rgb: &[f32], display: Display) -> Result<(), WriteError> {
+    assert_eq!(rgb.len(), 3 * width as usize * height as usize, "pixels and size differ");
+    match ImageFormat::from_path(path)? {
+        ImageFormat::Exr => write_exr(path, width, height, rgb),
+        ImageFormat::Png => {
+            let bytes: Vec<u8> = rgb.iter().map(|&v| encode_byte(v, display)).collect();
+            let mut encode_error = None;
+            let result = write_atomically(path, |out| {
+                image::write_buffer_with_format(
+                    out,
+                    &bytes,
+                    width,
+                    height,
                     image::ColorType::Rgb8,
                     image::ImageFormat::Png,
-                ),
-                ImageFormat::Exr => {
-                    let mut data = Vec::with_capacity(self.sums.len() * 3);
-                    for s in self.sums.iter() {
-                        data.extend_from_slice(&self.mean(s).to_array());
-                    }
-                    image::write_buffer_with_format(
-                        out,
-                        bytes_of_f32(&data).as_slice(),
-                        self.width,
-                        self.height,
-                        image::ColorType::Rgb32F,
-                        image::ImageFormat::OpenExr,
-                    )
-                }
-            };
-            encoded.map_err(|e| {
-                encode_error = Some(e.to_string());
-                io::Error::other("encoding failed")
-            })
-        });
-        match (result, encode_error) {
-            (Ok(()), _) => Ok(()),
-            (Err(_), Some(message)) => Err(WriteError::Encode { path: path.to_owned(), message }),
-            (Err(source), None) => Err(WriteError::Io { path: path.to_owned(), source }),
+                )
+                .map_err(|e| {
+                    encode_error = Some(e.to_string());
+                    io::Error::other("encoding failed")
+                })
+            });
+            match (result, encode_error) {
+                (Ok(()), _) => Ok(()),
+                (Err(_), Some(message)) => Err(WriteError::Encode { path: path.to_owned(), message }),
+                (Err(source), None) => Err(WriteError::Io { path: path.to_owned(), source }),
+            }
         }
     }
 }
@@ -304,18 +336,19 @@ impl AovFilm {
 }
 
 /// The file an AOV of the image `output` is written to: beside it, `NAME.AOV.exr` (`out.png` →
-/// `out.albedo.exr`, `out.normal.exr`, `out.depth.exr`).
+/// `out.albedo.exr`, `out.normal.exr`, `out.depth.exr`); the name is kept as the system gives it,
+/// UTF-8 or not.
 pub fn aov_path(output: &Path, aov: Aov) -> PathBuf {
-    let stem = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "render".into());
-    output.with_file_name(format!("{stem}.{}.exr", aov.name()))
+    let mut name = output.file_stem().map_or_else(|| "render".into(), std::ffi::OsStr::to_os_string);
+    name.push(format!(".{}.exr", aov.name()));
+    output.with_file_name(name)
 }
 
 /// Writes `width × height` linear RGB pixels (row-major, three `f32` each) to `path` as a 32-bit float
 /// OpenEXR file, atomically (see [`write_atomically`]): the image itself, AOVs, procedural skies.
 pub fn write_exr(path: &Path, width: u32, height: u32, rgb: &[f32]) -> Result<(), WriteError> {
     assert_eq!(rgb.len(), 3 * width as usize * height as usize, "pixels and size differ");
-    let mut encode_error = None;
-    let result = write_atomically(path, |out| {
+    encode_atomically(path, |out| {
         image::write_buffer_with_format(
             out,
             bytes_of_f32(rgb).as_slice(),
@@ -324,10 +357,32 @@ pub fn write_exr(path: &Path, width: u32, height: u32, rgb: &[f32]) -> Result<()
             image::ColorType::Rgb32F,
             image::ImageFormat::OpenExr,
         )
-        .map_err(|e| {
-            encode_error = Some(e.to_string());
-            io::Error::other("encoding failed")
-        })
+    })
+}
+
+pub use crate::io::write_atomically;
+
+fn bytes_of_f32(data: &[f32]) -> Vec<u8> {
+    data.iter().flat_map(|v| v.to_ne_bytes()).collect()
+}
+
+/// Encodes an image into `path` atomically with `encode`, which writes into the writer it is given.
+/// An encoder reports a failing writer as its own error ("Format error decoding OpenExr" for a full
+/// disk), so the writer keeps the first I/O error, and that is the error reported.
+fn encode_atomically(
+    path: &Path,
+    encode: impl FnOnce(&mut Recording<'_>) -> image::ImageResult<()>,
+) -> Result<(), WriteError> {
+    let mut encode_error = None;
+    let result = write_atomically(path, |out| {
+        let mut recording = Recording { inner: out, error: None };
+        match encode(&mut recording) {
+            Ok(()) => Ok(()),
+            Err(e) => Err(recording.error.take().unwrap_or_else(|| {
+                encode_error = Some(e.to_string());
+                io::Error::other("encoding failed")
+            })),
+        }
     });
     match (result, encode_error) {
         (Ok(()), _) => Ok(()),
@@ -336,49 +391,39 @@ pub fn write_exr(path: &Path, width: u32, height: u32, rgb: &[f32]) -> Result<()
     }
 }
 
-/// Writes a file so that `path` holds either its previous content or the whole new one, even if the
-/// process is killed or the machine loses power: `fill` writes into a temporary file beside `path` (see
-/// [`temporary_sibling`]), which is flushed to disk (`fsync`), renamed over `path`, and the folder is
-/// flushed too so that the rename itself is durable. On failure the temporary file is removed.
-pub fn write_atomically(path: &Path, fill: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> io::Result<()> {
-    let tmp = temporary_sibling(path);
-    let result = (|| {
-        let mut out = BufWriter::with_capacity(1 << 20, File::create(&tmp)?);
-        fill(&mut out)?;
-        out.flush()?;
-        out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)?;
-        sync_folder(path);
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+/// A writer that keeps the first error of the writer under it.
+struct Recording<'a> {
+    inner: &'a mut BufWriter<File>,
+    error: Option<io::Error>,
 }
 
-/// Flushes the folder holding `path`, making a rename in it durable (best effort: not every system or
-/// file system lets a folder be opened or synced).
-fn sync_folder(path: &Path) {
-    #[cfg(unix)]
-    {
-        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        if let Ok(dir) = File::open(dir) {
-            let _ = dir.sync_all();
+impl Recording<'_> {
+    fn keep<T>(&mut self, r: io::Result<T>) -> io::Result<T> {
+        if let Err(e) = &r
+            && self.error.is_none()
+        {
+            self.error = Some(io::Error::new(e.kind(), e.to_string()));
         }
+        r
     }
-    #[cfg(not(unix))]
-    let _ = path;
 }
 
-fn bytes_of_f32(data: &[f32]) -> Vec<u8> {
-    data.iter().flat_map(|v| v.to_ne_bytes()).collect()
+impl Write for Recording<'_> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let r = self.inner.write(buf);
+        self.keep(r)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        let r = self.inner.flush();
+        self.keep(r)
+    }
 }
 
-/// `dir/.name.PID.tmp` beside `path`, on the same file system so that the rename is atomic.
-pub fn temporary_sibling(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+impl io::Seek for Recording<'_> {
+    fn seek(&mut self, pos: io::SeekFrom) -> io::Result<u64> {
+        let r = self.inner.seek(pos);
+        self.keep(r)
+    }
 }
 
 /// The image formats reflet writes.
@@ -460,6 +505,29 @@ mod tests {
         assert_eq!(film.samples_per_pixel(), 4);
         assert_eq!(film.pixel(0, 0), Rgb::new(1.0, 1.0, 1.0));
         assert_eq!(film.pixel(1, 0), Rgb::splat(1.0));
+    }
+
+    /// Pixels developed into a caller's buffer and written by [`write_pixels`] are the film's own: the
+    /// same values, the same PNG and EXR bytes as [`Film::write`].
+    #[test]
+    fn pixels_written_from_a_buffer_are_the_films_bytes() {
+        let dir = std::env::temp_dir().join(format!("reflet-pixels-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut film = Film::new(4, 3);
+        let sums: Vec<[f64; 3]> = (0..12).map(|i| [i as f64 * 0.37, 0.1 + i as f64, 2.0 - i as f64 * 0.3]).collect();
+        film.add_pass(&sums, 3);
+        let mut rgb = vec![0.0f32; 36];
+        film.develop_linear(&mut rgb);
+        assert_eq!(rgb, film.linear_pixels().iter().flat_map(|c| c.to_array()).collect::<Vec<_>>());
+        for (name, display) in [("a.png", Display::Srgb), ("b.png", Display::Linear), ("c.exr", Display::Srgb)] {
+            film.write(&dir.join(name), display).unwrap();
+            write_pixels(&dir.join(format!("copy-{name}")), 4, 3, &rgb, display).unwrap();
+            assert_eq!(
+                std::fs::read(dir.join(name)).unwrap(),
+                std::fs::read(dir.join(format!("copy-{name}"))).unwrap()
+            );
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

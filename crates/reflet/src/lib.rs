@@ -12,7 +12,9 @@
 //! * [`render::render`] takes samples in passes over the whole image into a [`Film`], the integrator
 //!   ([`integrator::Renderer`]) rendering each band of each pass;
 //! * [`film`] develops the film into an image and writes it atomically;
-//! * [`checkpoint`] saves a film to resume it later; [`resources`] estimates a render's memory.
+//! * [`checkpoint`] saves a film to resume it later; [`resources`] estimates a render's memory;
+//! * [`io`] is how every input is opened (inside the scene's folder, regular files, bounded) and
+//!   every output written (atomically, never over an input or a special file).
 //!
 //! The library never prints: progress and cancellation come in as a callback and a flag.
 
@@ -26,8 +28,11 @@ pub mod checkpoint;
 pub mod color;
 pub mod distribution;
 pub mod film;
+pub mod fit;
 pub mod geometry;
 pub mod integrator;
+pub mod io;
+pub mod lab;
 pub mod light;
 pub mod material;
 pub mod math;

@@ -74,9 +74,9 @@ pub fn at_hit(scene: &Scene, ray: &Ray, first: &Hit, shading: &Shading, key: u64
     let normal = if shading.normal.dot(toward_camera) < 0.0 { -shading.normal } else { shading.normal };
     let mut albedo = Rgb::ZERO;
     let mut through = Rgb::ONE;
-    let (mut hit, mut ray, mut shading) = (*first, *ray, *shading);
+    let (mut hit, mut ray, mut shading) = (*first, *ray, shading.clone());
     for bounce in 0..MAX_DELTA_BOUNCES {
-        let bsdf = shading.bsdf;
+        let bsdf = &shading.bsdf;
         if !bsdf.is_delta() {
             albedo = through * bsdf.base_colour();
             break;

@@ -28,7 +28,7 @@ use glam::{Vec2, Vec3};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What the lights' samples at a hit need: its frame, BSDF and ray origin.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 struct Shading {
     /// Light the surface emits toward the camera.
     emitted: Rgb,

@@ -54,7 +54,7 @@ impl LaneObject {
             Shape::Disk(s) => (false, s.normal, 0.0),
             Shape::Triangle(_) | Shape::Mesh(_) => return LaneObject::default(),
         };
-        let bsdf = material.bsdf;
+        let bsdf = &material.bsdf;
         let albedo = bsdf.base_colour();
         let shape = LaneObject {
             albedo_known: !bsdf.is_delta(),
@@ -71,7 +71,7 @@ impl LaneObject {
             // Lambert's value does not depend on the directions (its callers check that both are above
             // the surface).
             Bsdf::Lambert(l) => LaneObject { fast: true, f: l.eval(Vec3::Z, Vec3::Z), ..shape },
-            ref bsdf => match ConductorParams::of(bsdf) {
+            bsdf => match ConductorParams::of(bsdf) {
                 Some(conductor) => LaneObject { metal: true, conductor, ..shape },
                 None => shape,
             },

@@ -11,6 +11,7 @@ use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::film::Display;
 use crate::geometry::{Disk, Plane, Quad, Shape, Sphere, Transform, Triangle};
+use crate::io::{InputError, Inputs};
 use crate::light::{
     AreaLight, DirectionalLight, EnvironmentImage, EnvironmentLight, EnvironmentMap, Light, PointLight, SpotLight,
 };
@@ -42,27 +43,79 @@ pub fn build(desc: &SceneDesc) -> Result<(Scene, RenderSettings)> {
 }
 
 /// Validates `desc` and builds the scene it describes and its render settings; files it names are
-/// looked for relative to `base_dir` (the scene file's folder). One stage after the other: the render
-/// settings and the camera, the materials, the objects (and the files they name), the lights (emitting
-/// objects, then the light list), and last the top level, the statistics and the content hash.
+/// looked for relative to `base_dir` (the scene file's folder), and must lie inside it.
 pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<(Scene, RenderSettings)> {
+    build_with(desc, base_dir, &Inputs::new(base_dir), &mut Assets::default())
+}
+
+/// What builds read from files, kept from one build to the next so that rebuilding an edited
+/// description ([`super::params`]) reuses every mesh, texture and environment image whose bytes have not
+/// changed: each file is still read (its bytes are part of the scene's content hash, and a file edited on
+/// disk is noticed), but not parsed, decoded or given a BVH again.
+#[derive(Default)]
+pub struct Assets {
+    /// Imported mesh files by canonical path, with the hash of their bytes.
+    meshes: HashMap<PathBuf, (u64, Arc<Imported>)>,
+    /// Decoded texture images.
+    textures: TextureLoader,
+    /// Environment images by path, with the hash of their bytes.
+    environments: EnvironmentCache,
+    /// What the last build folded into the content hash from files, for [`super::params`]'s in-place
+    /// updates (which read no file): the mesh files' and the textures' hashes.
+    pub(super) last_file_hashes: Option<(u64, u64)>,
+}
+
+impl std::fmt::Debug for Assets {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.debug_struct("Assets")
+            .field("meshes", &self.meshes.len())
+            .field("environments", &self.environments.len())
+            .finish_non_exhaustive()
+    }
+}
+
+/// The 64-bit FNV-1a hash of `bytes`.
+fn bytes_hash(bytes: &[u8]) -> u64 {
+    let mut h = super::ContentHasher::default();
+    h.write(bytes);
+    h.finish()
+}
+
+/// As [`build_in`], every file read through `inputs` ([`crate::io`]: inside the scene's folder unless
+/// allowed outside, regular files only, counted in the memory budget, remembered), reusing (and adding
+/// to) the files already read into `assets`. One stage after the other: the render settings and the
+/// camera, the materials, the objects (and the files they name), the lights (emitting objects, then the
+/// light list), and last the top level, the statistics and the content hash.
+pub fn build_with(
+    desc: &SceneDesc,
+    base_dir: &Path,
+    inputs: &Inputs,
+    assets: &mut Assets,
+) -> Result<(Scene, RenderSettings)> {
     let settings = render_settings(&desc.render)?;
     let camera = camera(&desc.camera, &settings)?;
     let background = colour(&FieldPath::key("render").at("background"), desc.render.background, None)?;
-    let mut b = Builder::new(desc, base_dir, camera);
+    assets.last_file_hashes = None;
+    let Assets { meshes, textures, environments, last_file_hashes } = assets;
+    textures.start_build();
+    let mut b = Builder::new(desc, base_dir, inputs, camera, textures, meshes, environments);
     b.materials()?;
     b.objects(&settings)?;
     b.emitting_objects()?;
     b.lights()?;
-    Ok((b.finish(background), settings))
+    let (scene, file_hashes) = b.finish(background);
+    *last_file_hashes = Some(file_hashes);
+    Ok((scene, settings))
 }
 
-/// The state a scene is built in, stage by stage ([`build_in`]).
+/// The state a scene is built in, stage by stage ([`build_with`]).
 struct Builder<'a> {
     desc: &'a SceneDesc,
     base_dir: &'a Path,
+    inputs: &'a Inputs,
     camera: Camera,
-    textures: TextureLoader,
+    textures: &'a mut TextureLoader,
+    environments: &'a mut EnvironmentCache,
     materials: Vec<Material>,
     /// The scene's materials by name.
     by_name: HashMap<&'a str, u32>,
@@ -71,7 +124,7 @@ struct Builder<'a> {
     material_emission: Vec<(Option<Rgb>, Option<bool>)>,
     /// The material of meshes that name none, added when first needed.
     default_material: Option<u32>,
-    files: Files,
+    files: Files<'a>,
     objects: Vec<Object>,
     /// The runtime objects each description object became (one shape, or the meshes of a file).
     made: Vec<std::ops::Range<usize>>,
@@ -84,17 +137,34 @@ struct Builder<'a> {
 }
 
 impl<'a> Builder<'a> {
-    fn new(desc: &'a SceneDesc, base_dir: &'a Path, camera: Camera) -> Self {
+    fn new(
+        desc: &'a SceneDesc,
+        base_dir: &'a Path,
+        inputs: &'a Inputs,
+        camera: Camera,
+        textures: &'a mut TextureLoader,
+        meshes: &'a mut HashMap<PathBuf, (u64, Arc<Imported>)>,
+        environments: &'a mut EnvironmentCache,
+    ) -> Self {
         Builder {
             desc,
             base_dir,
+            inputs,
             camera,
-            textures: TextureLoader::default(),
+            textures,
+            environments,
             materials: Vec::with_capacity(desc.materials.len()),
             by_name: HashMap::new(),
             material_emission: Vec::with_capacity(desc.materials.len()),
             default_material: None,
-            files: Files::default(),
+            files: Files {
+                loaded: meshes,
+                this_build: HashMap::new(),
+                derived: HashMap::new(),
+                warnings: Vec::new(),
+                stats: GeometryStats::default(),
+                content: super::ContentHasher::default(),
+            },
             objects: Vec::with_capacity(desc.objects.len()),
             made: Vec::with_capacity(desc.objects.len()),
             file_lights: Vec::new(),
@@ -110,7 +180,7 @@ impl<'a> Builder<'a> {
         for (name, m) in &self.desc.materials {
             let path = FieldPath::key("materials").at(name);
             self.by_name.insert(name.as_str(), self.materials.len() as u32);
-            let mut context = TextureContext::new(&mut self.textures, Origin::scene(self.base_dir));
+            let mut context = TextureContext::new(self.textures, Origin::scene(self.base_dir, self.inputs));
             self.materials.push(scene_material(name.clone(), &path, &m.model, &mut context)?);
             if m.emission.is_none() && m.two_sided.is_some() {
                 return Err(not_emitting(path.at("two_sided"), &format!("material `{name}`")));
@@ -136,9 +206,12 @@ impl<'a> Builder<'a> {
                 None => None,
             };
             match &o.shape {
-                ShapeDesc::Mesh { file } => self.file(&path, file, placed, named, false, None)?,
+                ShapeDesc::Mesh { file, index, normals, flip_normals } => {
+                    let options = MeshOptions { index: *index, normals: *normals, flip: *flip_normals };
+                    self.file(&path, file, placed, named, false, None, options)?
+                }
                 ShapeDesc::GltfScene { file, lights, camera } => {
-                    self.file(&path, file, placed, named, *lights, camera.then_some(settings))?
+                    self.file(&path, file, placed, named, *lights, camera.then_some(settings), MeshOptions::default())?
                 }
                 other => {
                     let shape = shape(&path.at("shape"), other)?;
@@ -159,8 +232,9 @@ impl<'a> Builder<'a> {
     }
 
     /// The meshes of the mesh file `file` of the object at `path`, placed by `placed`, of material
-    /// `named` (else the file's own); its lights when `lights`, its camera when `camera` gives the
-    /// settings to frame it for.
+    /// `named` (else the file's own), as `options` ask; its lights when `lights`, its camera when
+    /// `camera` gives the settings to frame it for.
+    #[allow(clippy::too_many_arguments)]
     fn file(
         &mut self,
         path: &FieldPath,
@@ -169,10 +243,14 @@ impl<'a> Builder<'a> {
         named: Option<u32>,
         lights: bool,
         camera: Option<&RenderSettings>,
+        options: MeshOptions,
     ) -> Result<()> {
         let file_path = path.at("shape").at("file");
-        let (imported, offset) =
-            self.files.load(&file_path, self.base_dir, file, &mut self.materials, &mut self.textures)?;
+        let (mut imported, offset) =
+            self.files.load(&file_path, self.base_dir, self.inputs, file, &mut self.materials, self.textures)?;
+        if options != MeshOptions::default() {
+            imported = self.files.with_options(&path.at("shape"), &imported, file, options)?;
+        }
         let object_matrix = placed.unwrap_or(Affine3A::IDENTITY);
         for m in &imported.meshes {
             let material = match (named, m.material) {
@@ -281,7 +359,7 @@ impl<'a> Builder<'a> {
     fn lights(&mut self) -> Result<()> {
         for (i, l) in self.desc.lights.iter().enumerate() {
             let path = FieldPath::key("lights").index(i);
-            let light = light(&path, l, self.base_dir)?;
+            let light = light(&path, l, self.base_dir, self.inputs, self.environments)?;
             match &light {
                 Light::Area(a) => {
                     // The emitter is also a surface that camera rays can see; it reflects nothing.
@@ -308,7 +386,7 @@ impl<'a> Builder<'a> {
             self.lights.push(light);
         }
         for (path, l) in &self.file_lights {
-            match light(path, l, self.base_dir) {
+            match light(path, l, self.base_dir, self.inputs, self.environments) {
                 Ok(light) => self.lights.push(light),
                 Err(e) => self.warnings.push(format!("{path}: a light of the file is skipped: {}", e.message)),
             }
@@ -317,8 +395,8 @@ impl<'a> Builder<'a> {
     }
 
     /// The scene, with `background` for the rays that leave it: its top level, geometry statistics,
-    /// content hash and light selection.
-    fn finish(self, background: Rgb) -> Scene {
+    /// content hash and light selection; and what the files read added to the hash ([`scene_hash`]).
+    fn finish(self, background: Rgb) -> (Scene, (u64, u64)) {
         let top_level = TopLevel::build(&self.objects);
         let mut geometry_stats = self.files.stats;
         geometry_stats.instanced_triangles =
@@ -329,21 +407,11 @@ impl<'a> Builder<'a> {
         geometry_stats.bytes += top.bytes;
         geometry_stats.build_seconds = self.started.elapsed().as_secs_f64();
 
-        // The description names files; their content is part of the scene too (see `content_hash`).
-        let mut hash = super::content_hasher(self.desc);
-        hash.record("files", &[&self.files.content.finish().to_le_bytes()]);
-        hash.record("images", &[&self.textures.content.finish().to_le_bytes()]);
-        for light in &self.lights {
-            if let Light::Environment(EnvironmentLight { map: EnvironmentMap::Image(image), .. }) = light {
-                let (w, h) = image.size();
-                let texels: Vec<u8> =
-                    image.texels().iter().flat_map(|t| t.to_array()).flat_map(f32::to_le_bytes).collect();
-                hash.record("environment", &[&(w as u64).to_le_bytes(), &(h as u64).to_le_bytes(), &texels]);
-            }
-        }
+        let file_hashes = (self.files.content.finish(), self.textures.content.finish());
+        let content_hash = scene_hash(self.desc, file_hashes, &self.lights);
 
         let mut warnings = self.files.warnings;
-        warnings.extend(self.textures.warnings);
+        warnings.append(&mut self.textures.warnings);
         warnings.extend(self.warnings);
         let needs_uv = self.materials.iter().any(Material::is_textured);
         let scene = Scene {
@@ -359,10 +427,53 @@ impl<'a> Builder<'a> {
             warnings,
             geometry_stats,
             needs_uv,
-            content_hash: hash.finish(),
+            content_hash,
+            inputs: Vec::new(),
         };
-        scene.with_light_selection()
+        (scene.with_light_selection(), file_hashes)
     }
+}
+
+/// The content hash of a scene built from `desc` ([`super::content_hash`]'s records): the description,
+/// then what the files it names hold — the mesh files' records and the texture images' bytes
+/// (`file_hashes`, as [`Builder::finish`] hashed them while reading), the environment images' texels.
+pub(super) fn scene_hash(desc: &SceneDesc, file_hashes: (u64, u64), lights: &[Light]) -> u64 {
+    let (files, images) = file_hashes;
+    let mut hash = super::content_hasher(desc);
+    hash.record("files", &[&files.to_le_bytes()]);
+    hash.record("images", &[&images.to_le_bytes()]);
+    for light in lights {
+        if let Light::Environment(EnvironmentLight { map: EnvironmentMap::Image(image), .. }) = light {
+            let (w, h) = image.size();
+            let texels: Vec<u8> = image.texels().iter().flat_map(|t| t.to_array()).flat_map(f32::to_le_bytes).collect();
+            hash.record("environment", &[&(w as u64).to_le_bytes(), &(h as u64).to_le_bytes(), &texels]);
+        }
+    }
+    hash.finish()
+}
+
+/// What `[render]` builds: the settings (with the integrator) and the background.
+pub(super) struct RenderParts {
+    pub settings: RenderSettings,
+    pub background: Rgb,
+}
+
+/// Validates `[render]` as [`build_in`] does.
+pub(super) fn render_parts(r: &RenderDesc) -> Result<RenderParts> {
+    Ok(RenderParts {
+        settings: render_settings(r)?,
+        background: colour(&FieldPath::key("render").at("background"), r.background, None)?,
+    })
+}
+
+/// Validates `[camera]` as [`build_in`] does.
+pub(super) fn camera_of(c: &CameraDesc, s: &RenderSettings) -> Result<Camera> {
+    camera(c, s)
+}
+
+/// A scene's material without textures or normal map, as [`build_in`] builds it.
+pub(super) fn constant_material(name: &str, path: &FieldPath, m: &MaterialDesc) -> Result<Material> {
+    scene_material(name.to_owned(), path, m, &mut TextureContext::constants_only())
 }
 
 fn integrator(i: &IntegratorDesc) -> Result<Integrator> {
@@ -426,47 +537,123 @@ fn material_by_name(
     ))
 }
 
-/// Mesh files read so far, each once: the same file named twice is instanced, not copied.
-#[derive(Default)]
-struct Files {
-    loaded: HashMap<PathBuf, (Arc<Imported>, u32)>,
+/// What a `type = "mesh"` object asks of its file's meshes beyond reading them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+struct MeshOptions {
+    index: Option<u32>,
+    normals: MeshNormalsDesc,
+    flip: bool,
+}
+
+/// Mesh files read by one build, each once: the same file named twice is instanced, not copied.
+struct Files<'a> {
+    /// Every file imported by this build or an earlier one, with the hash of its bytes.
+    loaded: &'a mut HashMap<PathBuf, (u64, Arc<Imported>)>,
+    /// The files of this build, with the index of their first material.
+    this_build: HashMap<PathBuf, (Arc<Imported>, u32)>,
+    /// Meshes derived from a file's by [`MeshOptions`], by the file's imported meshes and the options.
+    derived: HashMap<(usize, MeshOptions), Arc<Imported>>,
     warnings: Vec<String>,
     stats: GeometryStats,
     /// The bytes of every mesh file read, in the order first read, for the scene's content hash.
     content: super::ContentHasher,
 }
 
-impl Files {
+impl Files<'_> {
+    /// The file's meshes as `options` ask: one of them, with other normals or turned around.
+    fn with_options(
+        &mut self,
+        path: &FieldPath,
+        imported: &Arc<Imported>,
+        file: &str,
+        options: MeshOptions,
+    ) -> Result<Arc<Imported>> {
+        let key = (Arc::as_ptr(imported) as usize, options);
+        if let Some(d) = self.derived.get(&key) {
+            return Ok(d.clone());
+        }
+        let mut meshes = imported.meshes.clone();
+        if let Some(i) = options.index {
+            let count = meshes.len();
+            if i as usize >= count {
+                return Err(BuildError::new(
+                    path.at("index"),
+                    format!("{file} holds {count} mesh(es), so there is no mesh {i}"),
+                    format!("give an index from 0 to {}", count.saturating_sub(1)),
+                ));
+            }
+            meshes = vec![meshes.swap_remove(i as usize)];
+        }
+        if options.normals != MeshNormalsDesc::File || options.flip {
+            for m in &mut meshes {
+                let mut data = m.mesh.to_data();
+                match options.normals {
+                    MeshNormalsDesc::File => {}
+                    MeshNormalsDesc::Flat => crate::geometry::mesh_normals::flatten(&mut data),
+                    MeshNormalsDesc::Smooth => crate::geometry::mesh_normals::smooth(&mut data),
+                }
+                if options.flip {
+                    crate::geometry::mesh_normals::flip(&mut data);
+                }
+                let mesh = crate::geometry::Mesh::new(data)
+                    .map_err(|e| BuildError::new(path.at("file"), format!("{file}: {}", e.message), "fix the file"))?;
+                m.mesh = Arc::new(mesh);
+            }
+        }
+        let derived = Arc::new(Imported { meshes, ..(**imported).clone() });
+        self.derived.insert(key, derived.clone());
+        Ok(derived)
+    }
+
     /// The file's contents and the index of its first material in `materials` (added on first load).
     fn load(
         &mut self,
         path: &FieldPath,
         base_dir: &Path,
+        inputs: &Inputs,
         file: &str,
         materials: &mut Vec<Material>,
         textures: &mut TextureLoader,
     ) -> Result<(Arc<Imported>, u32)> {
-        let full = base_dir.join(file);
+        let full = match inputs.resolve(base_dir, Path::new(file)) {
+            Ok(full) => full,
+            // Reported by the importer below, with the help for a missing file.
+            Err(InputError::NotFound { path }) => path,
+            Err(e) => return Err(BuildError::new(path.clone(), e.to_string(), e.help())),
+        };
         let key = full.canonicalize().unwrap_or_else(|_| full.clone());
-        if let Some((imported, offset)) = self.loaded.get(&key) {
+        if let Some((imported, offset)) = self.this_build.get(&key) {
             return Ok((imported.clone(), *offset));
         }
-        let imported = import::import(&full).map_err(|e| {
-            let help = if e.message.contains("does not exist") && e.place.is_none() {
-                format!(
-                    "put the file at {}, or change `file` (a path relative to the scene file's folder, {})",
-                    full.display(),
-                    base_dir.display()
-                )
-            } else {
-                "fix or re-export the file".to_owned()
-            };
-            BuildError::new(path.clone(), e.to_string(), help)
-        })?;
+        // A file imported by an earlier build is reused if its bytes have not changed (the files it
+        // names, an OBJ's MTL say, are not compared: edit the mesh file, or load the scene again).
+        let bytes = inputs.read(&full).ok();
+        let bytes_now = bytes.as_deref().map(bytes_hash);
+        let imported = match self.loaded.get(&key) {
+            Some((h, imported)) if Some(*h) == bytes_now => imported.clone(),
+            _ => {
+                let imported = Arc::new(import::import_in(&full, inputs).map_err(|e| {
+                    let help = if e.message.contains("does not exist") && e.place.is_none() {
+                        format!(
+                            "put the file at {}, or change `file` (a path relative to the scene file's folder, {})",
+                            full.display(),
+                            base_dir.display()
+                        )
+                    } else {
+                        "fix or re-export the file".to_owned()
+                    };
+                    BuildError::new(path.clone(), e.to_string(), help)
+                })?);
+                if let Some(h) = bytes_now {
+                    self.loaded.insert(key.clone(), (h, imported.clone()));
+                }
+                imported
+            }
+        };
         // The file is part of the scene: resuming a checkpoint against an edited mesh is refused. Its bytes,
         // and the values read from it, which cover what it names (an MTL file, glTF buffers).
-        if let Ok(bytes) = std::fs::read(&full) {
-            self.content.record("file", &[&(file.len() as u64).to_le_bytes(), file.as_bytes(), &bytes]);
+        if let Some(bytes) = &bytes {
+            self.content.record("file", &[&(file.len() as u64).to_le_bytes(), file.as_bytes(), bytes]);
         }
         for m in &imported.meshes {
             let mut values = Vec::new();
@@ -484,8 +671,13 @@ impl Files {
         // The file's materials name their textures relative to the file's own folder.
         let file_dir = full.parent().unwrap_or(Path::new("."));
         let dir_name = format!("{file}'s folder");
-        let origin =
-            Origin { dir: file_dir, dir_name: &dir_name, embedded: Some((&key, &imported.images)), imported: true };
+        let origin = Origin {
+            dir: file_dir,
+            dir_name: &dir_name,
+            embedded: Some((&key, &imported.images)),
+            imported: true,
+            inputs,
+        };
         for (k, (name, m)) in imported.materials.iter().enumerate() {
             let mut context = TextureContext::new(textures, origin);
             let material = scene_material(format!("{file}#{name}"), &path.index(k), m, &mut context).map_err(|e| {
@@ -502,12 +694,14 @@ impl Files {
             if seen.insert(Arc::as_ptr(&m.mesh)) {
                 self.stats.meshes += 1;
                 self.stats.triangles += m.mesh.triangle_count();
-                self.stats.bvh_nodes += m.mesh.bvh_stats().nodes;
+                let bvh = m.mesh.bvh_stats();
+                self.stats.bvh_nodes += bvh.nodes;
+                self.stats.duplicate_triangles += bvh.duplicates;
+                self.stats.degenerate_triangles += bvh.degenerate;
                 self.stats.bytes += m.mesh.bytes();
             }
         }
-        let imported = Arc::new(imported);
-        self.loaded.insert(key, (imported.clone(), offset));
+        self.this_build.insert(key, (imported.clone(), offset));
         Ok((imported, offset))
     }
 }
@@ -663,7 +857,8 @@ fn camera(c: &CameraDesc, s: &RenderSettings) -> Result<Camera> {
 
 /// Validates one material description with constant parameters and builds its reflectance model;
 /// errors name fields under `path` (a scene's `materials.NAME`, or `material` for one given inline).
-/// Textures and normal maps are refused: they need a scene to be read from (see [`build_in`]).
+/// Textures and normal maps are refused: they need a scene to be read from (see [`build_in`]); a
+/// measured material's file is read relative to the current folder.
 pub fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
     let mut constants = TextureContext::constants_only();
     if m.normal_map().is_some() {
@@ -828,6 +1023,7 @@ fn template(path: &FieldPath, m: &MaterialDesc, tex: &mut TextureContext) -> Res
         MaterialDesc::Mirror { reflectance, .. } => {
             Template::Mirror { reflectance: albedo(tex, "reflectance", reflectance)? }
         }
+        MaterialDesc::Measured { file, .. } => Template::Measured(tex.measured(path, file)?),
         MaterialDesc::Glass { ior, transmittance, .. } => {
             if !(ior.is_finite() && *ior > 0.0 && *ior <= 10.0) {
                 return Err(BuildError::new(
@@ -991,7 +1187,16 @@ fn parallelogram(path: &FieldPath, corner: Vec3Desc, edge_u: Vec3Desc, edge_v: V
     Ok(Quad::new(corner, u, v))
 }
 
-fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path) -> Result<Light> {
+/// Environment images read so far, by path, with the hash of their file's bytes.
+type EnvironmentCache = HashMap<PathBuf, (u64, EnvironmentImage)>;
+
+fn light(
+    path: &FieldPath,
+    l: &LightDesc,
+    base_dir: &Path,
+    inputs: &Inputs,
+    environments: &mut EnvironmentCache,
+) -> Result<Light> {
     Ok(match *l {
         LightDesc::Point { position, intensity } => Light::Point(PointLight {
             position: point(&path.at("position"), position)?,
@@ -1035,7 +1240,7 @@ fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path) -> Result<Light> {
             });
             area_light(path, shape, radiance, power, samples)?
         }
-        LightDesc::Environment { radiance, ref file, scale, rotation } => {
+        LightDesc::Environment { radiance, ref file, scale, rotation, ref transform } => {
             let scale = non_negative(&path.at("scale"), scale, "scale multiplies the radiance; 1 leaves it as it is")?;
             if !rotation.is_finite() {
                 return Err(BuildError::new(
@@ -1046,9 +1251,13 @@ fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path) -> Result<Light> {
             }
             let map = match (radiance, file) {
                 (Some(r), None) => EnvironmentMap::Constant(colour(&path.at("radiance"), r, None)?),
-                (None, Some(f)) => {
-                    EnvironmentMap::Image(Box::new(environment_image(&path.at("file"), &base_dir.join(f))?))
-                }
+                (None, Some(f)) => EnvironmentMap::Image(Box::new(environment_image(
+                    &path.at("file"),
+                    base_dir,
+                    f,
+                    inputs,
+                    environments,
+                )?)),
                 _ => {
                     return Err(BuildError::new(
                         path.clone(),
@@ -1057,9 +1266,27 @@ fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path) -> Result<Light> {
                     ));
                 }
             };
-            Light::Environment(EnvironmentLight { map, scale, rotation: rotation.to_radians() })
+            let frame = match transform {
+                Some(t) => Some(environment_frame(&path.at("transform"), t)?),
+                None => None,
+            };
+            Light::Environment(EnvironmentLight { map, scale, rotation: rotation.to_radians(), frame })
         }
     })
+}
+
+/// The rotation of an environment's `transform`, refused unless its 3 × 3 part is a rotation.
+fn environment_frame(path: &FieldPath, t: &TransformDesc) -> Result<glam::Mat3> {
+    let m = glam::Mat3::from(transform(path, t)?.matrix3);
+    let orthonormal = (m.transpose() * m - glam::Mat3::IDENTITY).to_cols_array().iter().all(|x| x.abs() < 1e-3);
+    if !orthonormal || m.determinant() < 0.0 {
+        return Err(BuildError::new(
+            path.clone(),
+            "an environment's transform must be a rotation (no scale, shear or mirror)",
+            "keep only rotations (and translations, which do not matter) in the transform",
+        ));
+    }
+    Ok(m)
 }
 
 fn area_light(
@@ -1099,25 +1326,44 @@ fn not_emitting(path: FieldPath, what: &str) -> BuildError {
     )
 }
 
-/// Reads an equirectangular radiance image (.exr or .hdr, linear).
-fn environment_image(path: &FieldPath, file: &Path) -> Result<EnvironmentImage> {
-    if !file.exists() {
-        return Err(BuildError::new(
+/// Reads an equirectangular radiance image (.exr or .hdr, linear), `name` relative to `base_dir`, or
+/// the image decoded before from the same bytes.
+fn environment_image(
+    path: &FieldPath,
+    base_dir: &Path,
+    name: &str,
+    inputs: &Inputs,
+    cache: &mut EnvironmentCache,
+) -> Result<EnvironmentImage> {
+    let file = base_dir.join(name);
+    let missing = || {
+        BuildError::new(
             path.clone(),
             format!("the environment image {} does not exist", file.display()),
             format!(
                 "make a procedural sky there with `reflet sky --out {}` (`cargo run --release -- sky --out {0}` from the repository; the scene file's comments may give its settings), or give the path of an .exr or .hdr image, relative to the scene file",
                 file.display()
             ),
-        ));
-    }
-    let img = image::open(file).map_err(|e| {
-        BuildError::new(
-            path.clone(),
-            format!("cannot read the environment image {}: {e}", file.display()),
-            "give the path of an .exr or .hdr file, relative to the scene file",
         )
+    };
+    let cannot = |why: String, help: String| {
+        BuildError::new(path.clone(), format!("cannot read the environment image {}: {why}", file.display()), help)
+    };
+    let full = inputs.resolve(base_dir, Path::new(name));
+    let bytes = full.clone().and_then(|full| inputs.read(&full)).map_err(|e| match e {
+        InputError::NotFound { .. } => missing(),
+        e => cannot(e.to_string(), e.help()),
     })?;
+    let key = full.unwrap_or_else(|_| file.clone());
+    let hash = bytes_hash(&bytes);
+    if let Some((cached, image)) = cache.get(&key)
+        && *cached == hash
+    {
+        return Ok(image.clone());
+    }
+    // A float copy (three f32 a texel), the texels (three more) and their sampling distribution (two).
+    let img = crate::texture::decode::decode_within(&bytes, inputs.budget(), 12 + 12 + 8)
+        .map_err(|why| cannot(why, "give the path of an .exr or .hdr file, relative to the scene file".into()))?;
     let rgb = img.to_rgb32f();
     let (w, h) = (rgb.width() as usize, rgb.height() as usize);
     let texels: Vec<Rgb> = rgb.pixels().map(|p| Rgb::from(p.0)).collect();
@@ -1128,7 +1374,9 @@ fn environment_image(path: &FieldPath, file: &Path) -> Result<EnvironmentImage> 
             "fix the image; radiance is finite and ≥ 0",
         ));
     }
-    Ok(EnvironmentImage::new(w, h, texels))
+    let image = EnvironmentImage::new(w, h, texels);
+    cache.insert(key, (hash, image.clone()));
+    Ok(image)
 }
 
 fn point(path: &FieldPath, v: Vec3Desc) -> Result<Vec3> {
@@ -1229,7 +1477,7 @@ mod tests {
 
     fn build(material: &str) -> Result<Bsdf, SceneError> {
         let (scene, _) = load_str("test.toml", &scene_with(material), SceneFormat::Toml, &Overrides::default())?;
-        Ok(scene.materials[0].bsdf)
+        Ok(scene.materials[0].bsdf.clone())
     }
 
     #[test]
