@@ -80,16 +80,9 @@ pub fn render<'py>(py: Python<'py>, scene: &Scene, job: Job) -> PyResult<Bound<'
     }
     let kinds = aovs(&job.aovs)?;
     let pool = job.threads.map(pool).transpose().map_err(PyValueError::new_err)?;
-    // The scene's own settings, or a copy of the scene with the call's (the library reads them from it).
-    let own = scene.inner.scene();
-    let copy;
-    let target = if own.settings == job.settings {
-        own
-    } else {
-        copy = reflet::Scene { settings: job.settings, ..own.clone() };
-        &copy
-    };
-    let s = target.settings;
+    // The call's settings beside the scene (which is not copied).
+    let target = scene.inner.scene();
+    let s = job.settings;
     let mut film = Film::new(s.width, s.height);
     let mut aov_film = (!kinds.is_empty()).then(|| AovFilm::new(s.width, s.height, &kinds));
     let cancel = AtomicBool::new(false);
@@ -103,7 +96,7 @@ pub fn render<'py>(py: Python<'py>, scene: &Scene, job: Job) -> PyResult<Bound<'
         std::thread::scope(|threads| {
             let worker = threads.spawn(|| {
                 let mut run = || {
-                    render_with_aovs(target, &mut film, aov_film.as_mut(), &|_| {}, &cancel, &mut |_, report| {
+                    render_with_aovs(target, &s, &mut film, aov_film.as_mut(), &|_| {}, &cancel, &mut |_, report| {
                         passes_done.store(report.passes, Ordering::Relaxed);
                         match limit {
                             Some(l) if start.elapsed() >= l => ControlFlow::Break(()),

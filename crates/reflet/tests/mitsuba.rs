@@ -718,7 +718,7 @@ fn mesh_files_keep_their_options_and_serialized_meshes_load() {
         }
     );
     // It builds: the index picks the mesh (its triangle at z = 2).
-    let (built, _) = mitsuba::load_file(&dir.join("s.xml"), &Default::default(), &Options::default()).unwrap();
+    let (built, _, _) = mitsuba::load_file(&dir.join("s.xml"), &Default::default(), &Options::default()).unwrap();
     let bounds = built.objects[0].bounds().unwrap();
     assert_eq!(bounds.min.z, 2.0);
     // A shape index past the file's meshes is refused, with the count.
@@ -764,9 +764,10 @@ fn a_mitsuba_scene_renders_its_closed_form() {
                <emitter type="point"><point name="position" x="0" y="0" z="-1"/><rgb name="intensity" value="60"/></emitter>"#,
         ),
     );
-    let (scene, _) = mitsuba::load_file(&dir.join("s.xml"), &Default::default(), &Options::default()).unwrap();
-    let mut film = reflet::Film::new(scene.settings.width, scene.settings.height);
-    reflet::render::render(&scene, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));
+    let (scene, settings, _) =
+        mitsuba::load_file(&dir.join("s.xml"), &Default::default(), &Options::default()).unwrap();
+    let mut film = reflet::Film::new(settings.width, settings.height);
+    reflet::render::render(&scene, &settings, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));
     let centre = film.pixel(4, 4);
     let expected = 0.5 / std::f32::consts::PI * 60.0 / 9.0;
     assert!((centre.x - expected).abs() < 0.01 * expected, "{centre:?} against {expected}");
@@ -812,9 +813,10 @@ fn pixel_filters_blur_an_edge_by_their_profile() {
                 ),
             ),
         );
-        let (scene, _) = mitsuba::load_file(&dir.join("s.xml"), &Default::default(), &Options::default()).unwrap();
-        let mut film = reflet::Film::new(scene.settings.width, scene.settings.height);
-        reflet::render::render(&scene, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));
+        let (scene, settings, _) =
+            mitsuba::load_file(&dir.join("s.xml"), &Default::default(), &Options::default()).unwrap();
+        let mut film = reflet::Film::new(settings.width, settings.height);
+        reflet::render::render(&scene, &settings, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));
         let column = |x: u32| f64::from(film.pixel(x, 0).x + film.pixel(x, 1).x) / 2.0;
         // Which side the half-plane is on (Mitsuba's +x is the image's left).
         let lit = |x: u32| if column(0) > 0.5 { x } else { 7 - x };
@@ -837,8 +839,8 @@ fn the_library_loaders_read_mitsuba_scenes() {
     assert_eq!(parsed.desc, mitsuba::read_file(&path, &Options::default()).unwrap().desc);
     let editable = reflet::scene::params::EditableScene::load_file(&path, &Default::default()).unwrap();
     assert_eq!((editable.desc().render.width, editable.desc().render.height), (16, 8));
-    let scene = reflet::scene::load_file(&path, &Default::default()).unwrap();
-    assert!(scene.warnings.iter().any(|w| w.contains("plastic becomes")), "{:?}", scene.warnings);
+    let (built, _) = reflet::scene::load_file(&path, &Default::default()).unwrap();
+    assert!(built.warnings.iter().any(|w| w.contains("plastic becomes")), "{:?}", built.warnings);
     // Strict: what reflet cannot render is refused, located in the XML.
     let refused = write(&dir, "r.xml", &scene("3.0.0", r#"<shape type="cylinder"/>"#));
     let e = reflet::scene::load::read_file(&refused).expect_err("a cylinder is refused");

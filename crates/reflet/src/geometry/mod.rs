@@ -9,6 +9,7 @@
 mod disk;
 pub mod mesh;
 pub mod mesh_normals;
+mod object;
 pub mod packet;
 mod plane;
 mod quad;
@@ -19,6 +20,7 @@ pub mod triangle;
 
 pub use disk::Disk;
 pub use mesh::{Mesh, MeshData, MeshError};
+pub use object::{Hit, Object};
 pub use plane::Plane;
 pub use quad::Quad;
 pub use sphere::Sphere;

@@ -603,7 +603,12 @@ mod tests {
 
     /// Builds a scene whose table of `place` is `table`'s base for `key` with `key = value` (no value:
     /// without the key).
-    fn build(table: &Table, place: Place, key: &str, value: Option<&str>) -> Result<Scene, crate::SceneError> {
+    fn build(
+        table: &Table,
+        place: Place,
+        key: &str,
+        value: Option<&str>,
+    ) -> Result<(Scene, crate::RenderSettings), crate::SceneError> {
         let mut lines = base(table, place, Some(key));
         if let Some(value) = value {
             lines.push(format!("{key} = {value}"));
@@ -718,12 +723,14 @@ mod tests {
                     Preset::Name(n) => format!("\"{n}\""),
                     Preset::Bool(b) => b.to_string(),
                 };
-                let without = build(table, place, f.key, None).unwrap_or_else(|e| panic!("{ctx}: {e}"));
-                let with = build(table, place, f.key, Some(&value)).unwrap_or_else(|e| panic!("{ctx} = {value}: {e}"));
+                let (without, without_settings) =
+                    build(table, place, f.key, None).unwrap_or_else(|e| panic!("{ctx}: {e}"));
+                let (with, with_settings) =
+                    build(table, place, f.key, Some(&value)).unwrap_or_else(|e| panic!("{ctx} = {value}: {e}"));
                 assert_eq!(with.materials, without.materials, "{ctx}");
                 assert_eq!(with.lights, without.lights, "{ctx}");
                 assert_eq!(with.camera, without.camera, "{ctx}");
-                assert_eq!((with.settings, with.background), (without.settings, without.background), "{ctx}");
+                assert_eq!((with_settings, with.background), (without_settings, without.background), "{ctx}");
             }
         }
     }
