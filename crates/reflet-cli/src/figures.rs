@@ -15,8 +15,8 @@ pub struct FiguresArgs {
     /// Folder to write the images and index.html into (created if missing).
     #[arg(long, default_value = "figures")]
     out: PathBuf,
-    /// Samples per pixel (overrides the scenes').
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    /// Samples per pixel, 1 … 2²⁰ (overrides the scenes').
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(reflet::scene::build::MAX_SPP)))]
     spp: Option<u32>,
     /// Worker threads (default: one per core).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]

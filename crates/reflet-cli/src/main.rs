@@ -113,15 +113,16 @@ fn check(path: &std::path::Path) -> Result<(), Failure> {
         eprintln!("warning: {w}");
     }
     let s = scene.settings;
+    let count = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
     say(&format!(
-        "ok: {} — {}×{}, {} spp, {} objects, {} lights, {} materials",
+        "ok: {} — {}×{}, {} spp, {}, {}, {}",
         path.display(),
         s.width,
         s.height,
         s.spp,
-        scene.objects.len(),
-        scene.lights.len(),
-        scene.materials.len()
+        count(scene.objects.len(), "object"),
+        count(scene.lights.len(), "light"),
+        count(scene.materials.len(), "material")
     ));
     Ok(())
 }

@@ -8,6 +8,7 @@ use reflet::film::{AovFilm, ImageFormat, aov_path};
 use reflet::integrator::aov::Aov;
 use reflet::render::{RenderReport, render, render_with_aovs};
 use reflet::resources::{MemoryEstimate, available_memory};
+use reflet::scene::build::{MAX_SIDE, MAX_SPP};
 use reflet::scene::{Overrides, SceneFormat, load_file, load_str};
 use reflet::{Film, Scene};
 use std::io::IsTerminal;
@@ -24,14 +25,14 @@ pub struct RenderArgs {
     /// Output image: .png (8-bit) or .exr (linear float). Default: the scene's name with .png.
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// Samples per pixel (overrides the scene's).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    /// Samples per pixel, 1 … 2²⁰ (overrides the scene's).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SPP)))]
     spp: Option<u32>,
     /// Image width in pixels (overrides the scene's).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SIDE)))]
     width: Option<u32>,
     /// Image height in pixels (overrides the scene's).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SIDE)))]
     height: Option<u32>,
     /// Seed of the random numbers (overrides the scene's).
     #[arg(long)]
@@ -387,12 +388,31 @@ fn progress_bar(show: bool) -> ProgressBar {
     if show {
         let bar = ProgressBar::new(1000);
         bar.set_style(
-            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}% eta {eta}").unwrap(),
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}% eta {steady_eta}")
+                .unwrap()
+                .with_key("steady_eta", steady_eta),
         );
         bar
     } else {
         ProgressBar::hidden()
     }
+}
+
+/// The time left as elapsed × (1 − f)/f: passes cover the whole image, so progress is even and this
+/// linear estimate holds still, where indicatif's rate average swings while it fills. Shown once it
+/// rests on a second of work and 1 % of the render.
+fn steady_eta(state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write) {
+    let (f, elapsed) = (f64::from(state.fraction()), state.elapsed().as_secs_f64());
+    if f < 0.01 || elapsed < 1.0 {
+        let _ = w.write_str("…");
+        return;
+    }
+    let left = (elapsed * (1.0 - f) / f).round() as u64;
+    let _ = match left {
+        0..60 => write!(w, "{left}s"),
+        60..3600 => write!(w, "{}m{:02}s", left / 60, left % 60),
+        _ => write!(w, "{}h{:02}m", left / 3600, left % 3600 / 60),
+    };
 }
 
 /// Refuses an output path reflet cannot write, before any rendering.

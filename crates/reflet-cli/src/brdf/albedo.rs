@@ -10,6 +10,7 @@ use clap::Args;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rayon::prelude::*;
+use reflet::bsdf::validate::{EnergyClaim, Verdict, albedo_sigmas, energy_claim, estimate_albedo, judge_energy};
 use reflet::bsdf::{AlbedoEstimate, Bsdf, Energy};
 use serde_json::json;
 use std::path::PathBuf;
@@ -48,9 +49,11 @@ struct Series {
     label: String,
     legend: String,
     model: &'static str,
-    energy: Energy,
+    claim: EnergyClaim,
     albedo: Vec<AlbedoEstimate>,
     furnace: Vec<AlbedoEstimate>,
+    /// The radiance throughput, for a model that transmits (`albedo` is then the energy).
+    throughput: Option<Vec<AlbedoEstimate>>,
 }
 
 struct AlbedoPlot {
@@ -89,10 +92,11 @@ pub fn run(args: AlbedoArgs) -> Result<(), Failure> {
     let theta_o = grid(args.step);
     let series = measure(&materials, &theta_o, args.samples, args.seed);
     let plot = AlbedoPlot { theta_o, series, channel: args.channel, samples: args.samples };
-    args.data.write(|| to_json(&plot, args.seed), || to_csv(&plot))?;
+    let k = albedo_sigmas(plot.series.len() * plot.theta_o.len(), 0.01);
+    args.data.write(|| to_json(&plot, args.seed, k), || to_csv(&plot))?;
     if !args.data.to_stdout() {
         for s in &plot.series {
-            say(&summary(s, &plot.theta_o, args.channel));
+            say(&summary(s, &plot.theta_o, args.channel, k));
         }
     }
     if let Some(o) = &output {
@@ -105,54 +109,95 @@ pub fn run(args: AlbedoArgs) -> Result<(), Failure> {
 }
 
 fn measure(materials: &[LabMaterial], theta_o: &[f32], samples: u32, seed: u64) -> Vec<Series> {
-    let estimate = |b: &Bsdf| -> Vec<AlbedoEstimate> {
-        theta_o.par_iter().map(|&t| b.albedo(direction(t, 0.0), samples, seed)).collect()
+    // Energy (transmitted radiance × η²): what the claims are about, and what a plot of glass should
+    // show (its radiance throughput, F + (1 − F)/η², is kept in the numbers).
+    let estimate = |b: &Bsdf| -> Vec<(AlbedoEstimate, AlbedoEstimate)> {
+        theta_o
+            .par_iter()
+            .map(|&t| estimate_albedo(b, direction(t, 0.0), samples, seed))
+            .map(|a| (a.energy, a.throughput))
+            .collect()
     };
     materials
         .iter()
-        .map(|m| Series {
-            label: m.label.clone(),
-            legend: m.legend.clone(),
-            model: m.bsdf.name(),
-            energy: m.bsdf.energy(),
-            albedo: estimate(&m.bsdf),
-            furnace: estimate(&m.white),
+        .map(|m| {
+            let given = estimate(&m.bsdf);
+            Series {
+                label: m.label.clone(),
+                legend: m.legend.clone(),
+                model: m.bsdf.name(),
+                claim: energy_claim(&m.bsdf),
+                albedo: given.iter().map(|a| a.0).collect(),
+                furnace: estimate(&m.white).into_iter().map(|a| a.0).collect(),
+                throughput: m.bsdf.transmits().then(|| given.iter().map(|a| a.1).collect()),
+            }
         })
         .collect()
 }
 
-fn summary(s: &Series, theta_o: &[f32], channel: Channel) -> String {
+/// The furnace's verdict against the model's claim ([`judge_energy`], as `reflet brdf check` judges):
+/// the worst over θo, and where.
+fn furnace_verdict(s: &Series, theta_o: &[f32], k: f64) -> (Verdict, String) {
+    let rank = |v: Verdict| match v {
+        Verdict::Fail => 2,
+        Verdict::Reported => 1,
+        Verdict::Pass => 0,
+    };
+    let judged = theta_o.iter().zip(&s.furnace).map(|(&t, a)| (t, judge_energy(s.claim, true, a, k)));
+    let (t, (verdict, _, _)) = judged
+        .max_by(|a, b| rank(a.1.0).cmp(&rank(b.1.0)).then(b.0.total_cmp(&a.0)))
+        .expect("the θo grid is not empty");
+    let text = match verdict {
+        Verdict::Pass => "pass".to_owned(),
+        Verdict::Fail => format!("FAIL at θo = {t}°"),
+        Verdict::Reported => "reported".to_owned(),
+    };
+    (verdict, text)
+}
+
+fn summary(s: &Series, theta_o: &[f32], channel: Channel, k: f64) -> String {
     let range = |v: &[AlbedoEstimate]| {
         let vals: Vec<f32> = v.iter().map(|a| channel.of(a.mean)).collect();
         let (lo, hi) = vals.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
         let se = v.iter().map(|a| channel.of(a.std_error)).fold(0.0f32, f32::max);
         format!("{lo:.4} … {hi:.4} (standard error ≤ {se:.4})")
     };
+    let transmits = if s.throughput.is_some() { " (energy: transmitted radiance × η²)" } else { "" };
     format!(
-        "{}: albedo ({}) {} over θo = 0 … {}°; furnace {}; energy {}",
+        "{}: albedo ({}){transmits} {} over θo = 0 … {}°; furnace {}; {}: {}",
         s.label,
         channel.name(),
         range(&s.albedo),
         theta_o.last().copied().unwrap_or(0.0),
         range(&s.furnace),
-        energy_name(s.energy)
+        s.claim.describe(),
+        furnace_verdict(s, theta_o, k).1
     )
 }
 
-fn to_json(plot: &AlbedoPlot, seed: u64) -> serde_json::Value {
+fn to_json(plot: &AlbedoPlot, seed: u64, k: f64) -> serde_json::Value {
     let est = |a: &AlbedoEstimate| json!({"mean": rgb_json(a.mean), "std_error": rgb_json(a.std_error)});
     json!({
         "samples": plot.samples,
         "seed": seed,
         "theta_o_deg": plot.theta_o,
-        "definition": "directional albedo ∫ f(wo, wi) cos θi dωi at wo = (sin θo, 0, cos θo), Monte Carlo mean and standard error per channel; furnace: the same model with white parameters",
-        "materials": plot.series.iter().map(|s| json!({
-            "label": s.label,
-            "model": s.model,
-            "energy": energy_name(s.energy),
-            "albedo": s.albedo.iter().map(est).collect::<Vec<_>>(),
-            "furnace": s.furnace.iter().map(est).collect::<Vec<_>>(),
-        })).collect::<Vec<_>>(),
+        "definition": "directional albedo ∫ f(wo, wi) |cos θi| dωi at wo = (sin θo, 0, cos θo), as energy (transmitted radiance × η²), randomised quasi-Monte Carlo mean and standard error per channel; furnace: the same model with white parameters, judged against the model's claim as `reflet brdf check` judges it",
+        "materials": plot.series.iter().map(|s| {
+            let mut m = json!({
+                "label": s.label,
+                "model": s.model,
+                "energy": energy_name(s.claim.energy),
+                "claim": s.claim.describe(),
+                "claim_tolerance": s.claim.tolerance,
+                "furnace_verdict": furnace_verdict(s, &plot.theta_o, k).1,
+                "albedo": s.albedo.iter().map(est).collect::<Vec<_>>(),
+                "furnace": s.furnace.iter().map(est).collect::<Vec<_>>(),
+            });
+            if let Some(t) = &s.throughput {
+                m["radiance_throughput"] = t.iter().map(est).collect();
+            }
+            m
+        }).collect::<Vec<_>>(),
     })
 }
 
@@ -242,7 +287,7 @@ impl Figure for AlbedoPlot {
                     chart
                         .draw_series(DashedLineSeries::new(points, 7, 5, style))
                         .map_err(err)?
-                        .label(format!("{} — furnace ({})", s.legend, energy_name(s.energy)))
+                        .label(format!("{} — furnace ({})", s.legend, energy_name(s.claim.energy)))
                         .legend(move |(x, y)| {
                             plotters::element::DashedPathElement::new(vec![(x, y), (x + 22, y)], 5, 3, style)
                         });

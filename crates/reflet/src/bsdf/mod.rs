@@ -111,7 +111,7 @@ pub enum Energy {
     /// Albedo ≤ 1 for white parameters.
     Conserving,
     /// Can reflect more than it receives (the seed's classic Phong, the qualitative Oren-Nayar at grazing
-    /// angles); reported, never asserted.
+    /// angles, approximate anisotropic compensation): nothing is claimed; reported, never asserted.
     NotConserving,
 }
 
@@ -221,27 +221,11 @@ impl Bsdf {
         Some(BsdfSample { wi, f, pdf, weight: f * (wi.z / pdf), lobe })
     }
 
-    /// The directional albedo ∫ f cos θi dωi seen from `wo`, estimated with `samples` draws of
-    /// [`Bsdf::sample`] from random numbers fixed by `seed` (the same call always gives the same
-    /// estimate).
+    /// The directional albedo ∫ f |cos θi| dωi seen from `wo` (the radiance throughput), estimated
+    /// with `samples` draws of [`Bsdf::sample`] by [`validate::estimate_albedo`] (randomised
+    /// quasi-Monte Carlo, fixed by `seed`: the same call always gives the same estimate).
     pub fn albedo(&self, wo: Vec3, samples: u32, seed: u64) -> AlbedoEstimate {
-        let (mut sum, mut sum2) = (glam::DVec3::ZERO, glam::DVec3::ZERO);
-        for i in 0..samples {
-            let (uc, u) = random_triple(seed, u64::from(i));
-            if let Some(s) = self.sample(wo, uc, u) {
-                let w = s.weight.as_dvec3();
-                sum += w;
-                sum2 += w * w;
-            }
-        }
-        let n = f64::from(samples.max(1));
-        let mean = sum / n;
-        let var = (sum2 / n - mean * mean).max(glam::DVec3::ZERO) / (n - 1.0).max(1.0);
-        AlbedoEstimate {
-            mean: mean.as_vec3(),
-            std_error: glam::DVec3::new(var.x.sqrt(), var.y.sqrt(), var.z.sqrt()).as_vec3(),
-            samples,
-        }
+        validate::estimate_albedo(self, wo, samples, seed).throughput
     }
 
     /// The model's base colour, in [0, 1] per channel: what the albedo AOV shows (the "albedo" a denoiser
@@ -309,14 +293,18 @@ impl Bsdf {
     /// assumed: see `docs/materials.md` for the albedo tables behind each answer.
     pub fn energy(&self) -> Energy {
         match self {
-            Bsdf::Lambert(_) | Bsdf::Eon(_) | Bsdf::RoughPlastic(_) | Bsdf::Dielectric(_) => Energy::Preserving,
+            Bsdf::Lambert(_) | Bsdf::Eon(_) | Bsdf::RoughPlastic(_) | Bsdf::Dielectric(_) | Bsdf::Mirror(_) => {
+                Energy::Preserving
+            }
             Bsdf::OrenNayar(_) => Energy::NotConserving,
             Bsdf::Plastic(p) if p.form == SpecularForm::Classic => Energy::NotConserving,
             // The seed's mix inherits the qualitative Oren-Nayar's excess at grazing angles.
             Bsdf::CookTorrance(c) if c.metalness() < 1.0 => Energy::NotConserving,
             Bsdf::CookTorrance(c) if c.multiscatter() => Energy::Preserving,
-            // Anisotropic compensation reads the isotropic tables at √(αx αy): approximate, so only ≤ 1.
             Bsdf::Conductor(c) if c.multiscatter() && c.ggx.ax == c.ggx.ay => Energy::Preserving,
+            // Anisotropic compensation reads the isotropic tables at √(αx αy): from 0.64 to 1.05 at
+            // F = 1 (docs/materials.md), so nothing is claimed.
+            Bsdf::Conductor(c) if c.multiscatter() => Energy::NotConserving,
             // glTF's dielectric, (1 − F(v·h)) c/π + F S, exceeds 1 at grazing angles.
             Bsdf::MetalRough(m) if m.metallic < 1.0 => Energy::NotConserving,
             Bsdf::MetalRough(m) if m.multiscatter() => Energy::Preserving,

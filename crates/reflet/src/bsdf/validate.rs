@@ -1,6 +1,7 @@
 //! The validation battery: one generic set of checks that every reflectance model passes.
 //!
-//! For a [`Case`] (a named [`Bsdf`] with its parameters) and each of a few outgoing directions:
+//! For a [`Case`] (a named [`Bsdf`] with its parameters) and each of a few outgoing directions (and,
+//! for a model that transmits, two from inside):
 //!
 //! * **χ²** goodness of fit of [`Bsdf::sample`] against [`Bsdf::pdf`], in the manner of Mitsuba 3's
 //!   `chi2.py`: a histogram of samples over cells uniform in (cos θ, φ) (equal solid angle; an odd
@@ -9,25 +10,36 @@
 //!   concentrate), one extra cell for failed samples, pooling of cells expecting fewer than 5, the
 //!   p-value from the regularised upper incomplete gamma function Q(dof/2, χ²/2), and a Šidák-corrected
 //!   threshold 1 − (1 − α)^(1/m) over the m χ² tests of the run. On failure the observed and expected
-//!   tables are written to [`Config::dump_dir`].
-//! * **sample**: f, pdf and weight returned by `sample` equal `eval`, `pdf` and f·cos θi/pdf computed
-//!   apart, within 1e-4 relative; `eval_pdf` equals `eval` and `pdf`.
-//! * **pdf > 0 where f > 0**, on a grid of directions and at the sampled ones.
+//!   tables are written to [`Config::dump_dir`]. A model with delta lobes (a mirror, smooth glass) has
+//!   no density to integrate: its samples fall on a few directions, each drawn with the probability
+//!   `sample` reports (glass: F and 1 − F), and the χ² test compares those discrete counts.
+//! * **sample**: f, pdf and weight returned by `sample` equal `eval`, `pdf` and f·|cos θi|/pdf computed
+//!   apart, within 1e-4 relative; `eval_pdf` equals `eval` and `pdf`; a reflection stays on wo's side
+//!   and a transmission crosses. A delta sample instead has eval = pdf = 0 at its direction (a Dirac
+//!   lobe has no value there), its weight f·|cos θi|/pdf, and the mirror direction or Snell's
+//!   refraction.
+//! * **pdf > 0 where f > 0**, on a grid of directions and at the sampled ones (delta models: eval and
+//!   pdf are 0 everywhere).
 //! * **reciprocity**: f(a, b) = f(b, a) within 1e-5 relative, for the models that are reciprocal
-//!   ([`Bsdf::is_reciprocal`]); the others are reported with their largest difference.
-//! * **albedo**: the directional albedo by Monte Carlo ([`Bsdf::albedo`]): ≤ 1 + 3 standard errors for
-//!   energy-conserving models, = 1 within 3 standard errors and 0.5 % for energy-preserving models with
-//!   white parameters ([`Energy`]); models that are not energy-conserving are reported, not hidden.
-//!   With many tests in a run, "3" becomes the Šidák-corrected normal quantile ([`albedo_sigmas`]; 4.1
-//!   for the standard battery's 290 tests), so that a correct model does not fail one test in 300 by
-//!   chance.
+//!   ([`Bsdf::is_reciprocal`]); the others are reported with their largest difference. Delta lobes:
+//!   sampling back from wi returns wo, with the throughput T(wo → wi) η² equal both ways (Veach 1997,
+//!   §5.2: radiance through a refraction scales by 1/η²).
+//! * **albedo**: the energy leaving per unit arriving, ∫ f |cos θi| dωi with the 1/η² of radiance
+//!   undone for transmitted light ([`estimate_albedo`], randomised quasi-Monte Carlo), judged against
+//!   the model's [`EnergyClaim`] by [`judge_energy`] — the one definition shared with `reflet brdf
+//!   albedo`: ≤ 1 for energy-conserving models, = 1 within the claim's tolerance for energy-preserving
+//!   models with white parameters (checked from θo = 0° to 89.5°); models that claim neither are
+//!   reported, not hidden. The statistical allowance is k standard errors, k the Šidák-corrected normal
+//!   quantile ([`albedo_sigmas`]) so that a correct model does not fail one test in 300 by chance.
 //! * **finite**: no NaN, Inf or negative value at grazing angles, wi = wo, the mirror direction, the
 //!   normal, and random numbers at the edges of [0, 1).
 //!
-//! Every random number is fixed by [`Config::seed`] and the case's name: a run is reproducible and a
-//! test built on it never flakes.
+//! Every random number is fixed by [`Config::seed`] and the model's canonical parameters (the built
+//! model, defaults filled in), never by its name or how its parameters were spelt: a run is
+//! reproducible, a test built on it never flakes, and `ior = 1.5` written out or left to its default
+//! gets the same verdicts.
 
-use super::{Bsdf, Energy, random_triple};
+use super::{AlbedoEstimate, Bsdf, Energy, Lobe, random_triple};
 use crate::color::Rgb;
 use crate::math::Vec2;
 use crate::sampling::mix64;
@@ -201,10 +213,24 @@ impl Report {
 /// The outgoing directions of the battery: θo = 0°, 30°, 60°, 75°, 87° at azimuths that break the
 /// symmetries of anisotropic models.
 pub fn directions() -> [Vec3; 5] {
-    [(0.0, 0.0), (30.0, 17.0), (60.0, 101.0), (75.0, 223.0), (87.0, 310.0)].map(|(t, p): (f32, f32)| {
-        let (t, p) = (t.to_radians(), p.to_radians());
-        Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
-    })
+    [(0.0, 0.0), (30.0, 17.0), (60.0, 101.0), (75.0, 223.0), (87.0, 310.0)].map(|(t, p)| spherical(t, p))
+}
+
+/// The outgoing directions from inside a model that transmits: 30° from the inward normal (light
+/// refracts out) and 60° (beyond glass's critical angle of 41.8°: all of it reflects).
+pub fn inside_directions() -> [Vec3; 2] {
+    [(150.0, 47.0), (120.0, 199.0)].map(|(t, p)| spherical(t, p))
+}
+
+/// The furnace's grazing directions, where tabulated energy compensation is least accurate: the
+/// albedo check runs there too for white cases, up to θo = 89.5°.
+pub fn grazing_directions() -> [Vec3; 5] {
+    [(80.0, 41.0), (85.0, 157.0), (88.0, 263.0), (89.0, 13.0), (89.5, 199.0)].map(|(t, p)| spherical(t, p))
+}
+
+fn spherical(theta_deg: f32, phi_deg: f32) -> Vec3 {
+    let (t, p) = (theta_deg.to_radians(), phi_deg.to_radians());
+    Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
 }
 
 fn theta_deg(w: Vec3) -> f32 {
@@ -215,29 +241,59 @@ fn name_hash(name: &str) -> u64 {
     name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
 }
 
+/// The key of a model's random numbers: its canonical parameters (the built model, every default
+/// filled in), never its name or the spelling of its description.
+fn model_key(b: &Bsdf) -> u64 {
+    name_hash(&format!("{b:?}"))
+}
+
+/// What runs at one outgoing direction.
+#[derive(Clone, Copy, PartialEq)]
+enum Scope {
+    /// Every per-direction check.
+    All,
+    /// The albedo (furnace) check only.
+    Albedo,
+}
+
+/// The directions of a case, each with what runs there.
+fn case_directions(c: &Case) -> Vec<(Vec3, Scope)> {
+    let mut v: Vec<(Vec3, Scope)> = directions().into_iter().map(|d| (d, Scope::All)).collect();
+    if c.bsdf.transmits() {
+        v.extend(inside_directions().into_iter().map(|d| (d, Scope::All)));
+    }
+    if c.white && c.statistical {
+        v.extend(grazing_directions().into_iter().map(|d| (d, Scope::Albedo)));
+    }
+    v
+}
+
 /// Runs every check on every case.
 pub fn run(cases: &[Case], config: &Config) -> Report {
-    let dirs = directions();
-    let jobs: Vec<(usize, usize)> = (0..cases.len()).flat_map(|ci| (0..dirs.len()).map(move |di| (ci, di))).collect();
-    let chi2_count = cases.iter().filter(|c| c.statistical).count() * dirs.len();
+    let jobs: Vec<(usize, usize, Vec3, Scope)> = cases
+        .iter()
+        .enumerate()
+        .flat_map(|(ci, c)| case_directions(c).into_iter().enumerate().map(move |(di, (d, s))| (ci, di, d, s)))
+        .collect();
+    let statistical = |&&(ci, _, _, _): &&(usize, usize, Vec3, Scope)| cases[ci].statistical;
+    let chi2_count = jobs.iter().filter(statistical).filter(|j| j.3 == Scope::All).count();
+    let albedo_count = jobs.iter().filter(statistical).count();
     let per_test = 1.0 - (1.0 - config.significance).powf(1.0 / chi2_count.max(1) as f64);
     let mut config = config.clone();
     if config.albedo_sigmas <= 0.0 {
-        config.albedo_sigmas = albedo_sigmas(chi2_count, config.significance);
+        config.albedo_sigmas = albedo_sigmas(albedo_count, config.significance);
     }
     let config = &config;
-    let mut per_dir: Vec<(usize, usize, Vec<CheckResult>)> = jobs
+    // Rayon's collect keeps the jobs' order: case by case, direction by direction.
+    let per_dir: Vec<(usize, Vec<CheckResult>)> = jobs
         .par_iter()
-        .map(|&(ci, di)| {
-            let c = &cases[ci];
-            (ci, di, check_direction(c, dirs[di], di as u64, config, per_test))
-        })
+        .map(|&(ci, di, wo, scope)| (ci, check_direction(&cases[ci], wo, di as u64, scope, config, per_test)))
         .collect();
-    per_dir.sort_by_key(|(ci, di, _)| (*ci, *di));
     let mut report = Report::default();
+    let mut per_dir = per_dir.into_iter().peekable();
     for (ci, c) in cases.iter().enumerate() {
-        for (_, _, r) in per_dir.iter_mut().filter(|(i, _, _)| *i == ci) {
-            report.results.append(r);
+        while let Some((_, r)) = per_dir.next_if(|(i, _)| *i == ci) {
+            report.results.extend(r);
         }
         report.results.push(reciprocity(c, config));
     }
@@ -268,11 +324,16 @@ pub fn albedo_sigmas(m: usize, alpha: f64) -> f64 {
     (std::f64::consts::SQRT_2 * statrs::function::erf::erfc_inv(per_test)).max(3.0)
 }
 
-fn check_direction(c: &Case, wo: Vec3, di: u64, config: &Config, per_test: f64) -> Vec<CheckResult> {
-    let seed = mix64(config.seed ^ name_hash(&c.name)) ^ di.wrapping_mul(0x9e37_79b9);
-    let mut out = vec![sample_consistency(c, wo, seed), pdf_covers_f(c, wo, seed), finite(c, wo)];
+fn check_direction(c: &Case, wo: Vec3, di: u64, scope: Scope, config: &Config, per_test: f64) -> Vec<CheckResult> {
+    let seed = mix64(config.seed ^ model_key(&c.bsdf)) ^ di.wrapping_mul(0x9e37_79b9);
+    let mut out = Vec::new();
+    if scope == Scope::All {
+        out.extend([sample_consistency(c, wo, seed), pdf_covers_f(c, wo, seed), finite(c, wo)]);
+        if c.statistical {
+            out.push(chi2(c, wo, seed, config, per_test));
+        }
+    }
     if c.statistical {
-        out.push(chi2(c, wo, seed, config, per_test));
         out.push(albedo(c, wo, seed, config));
     }
     out
@@ -283,22 +344,86 @@ fn rel_diff(a: Rgb, b: Rgb) -> f32 {
     if scale == 0.0 { 0.0 } else { (a - b).abs().max_element() / scale }
 }
 
+/// The index of refraction of a transmitting model, inside relative to outside.
+fn ior(b: &Bsdf) -> Option<f32> {
+    match b {
+        Bsdf::Dielectric(d) => Some(d.ior),
+        _ => None,
+    }
+}
+
+/// η = η_t / η_i across the surface for light leaving toward wi from wo's side (1 when nothing
+/// transmits).
+fn eta_across(b: &Bsdf, wo: Vec3) -> f32 {
+    match ior(b) {
+        Some(ior) if wo.z > 0.0 => ior,
+        Some(ior) => 1.0 / ior,
+        None => 1.0,
+    }
+}
+
+/// How far a delta sample's direction is from the mirror image of wo (reflection) or from Snell's
+/// refraction sin θi = sin θo / η, in the plane of incidence on the other side (transmission).
+fn delta_direction_error(b: &Bsdf, wo: Vec3, wi: Vec3, lobe: Lobe) -> f32 {
+    if lobe.contains(Lobe::TRANSMISSION) {
+        let eta = eta_across(b, wo);
+        if ior(b).is_none() {
+            return f32::INFINITY;
+        }
+        let tangent = -Vec2::new(wo.x, wo.y) / eta;
+        let sin2 = tangent.length_squared();
+        if sin2 >= 1.0 {
+            return f32::INFINITY;
+        }
+        let expected = Vec3::new(tangent.x, tangent.y, -wo.z.signum() * (1.0 - sin2).sqrt());
+        (wi - expected).length()
+    } else {
+        (wi - Vec3::new(-wo.x, -wo.y, wo.z)).length()
+    }
+}
+
 fn sample_consistency(c: &Case, wo: Vec3, seed: u64) -> CheckResult {
     let mut worst = 0.0f32;
     let mut what = String::from("f, pdf and weight agree with eval and pdf");
+    let mut deltas = 0usize;
     for i in 0..4096u64 {
         let (uc, u) = random_triple(seed ^ 0x51, i);
         let Some(s) = c.bsdf.sample(wo, uc, u) else { continue };
         let (f, pdf) = (c.bsdf.eval(wo, s.wi), c.bsdf.pdf(wo, s.wi));
         let (f2, pdf2) = c.bsdf.eval_pdf(wo, s.wi);
-        let weight = f * (s.wi.z / pdf);
-        let errs = [
-            (rel_diff(s.f, f), "sample's f differs from eval"),
-            (rel_diff(Rgb::splat(s.pdf), Rgb::splat(pdf)), "sample's pdf differs from pdf"),
-            (rel_diff(s.weight, weight), "weight ≠ f·cos/pdf"),
-            (rel_diff(f2, f).max(rel_diff(Rgb::splat(pdf2), Rgb::splat(pdf))), "eval_pdf differs from eval, pdf"),
-            (if s.lobe.contains(super::Lobe::REFLECTION) { 0.0 } else { 1.0 }, "a lobe without the reflection flag"),
-        ];
+        let crosses = s.wi.z * wo.z < 0.0;
+        let side = if s.lobe.contains(Lobe::TRANSMISSION) {
+            if !c.bsdf.transmits() {
+                1.0
+            } else if crosses {
+                0.0
+            } else {
+                1.0
+            }
+        } else if s.lobe.contains(Lobe::REFLECTION) && !crosses {
+            0.0
+        } else {
+            1.0
+        };
+        let side_msg = "a lobe whose flag (reflection, transmission) is not the side wi is on";
+        let errs: Vec<(f32, &str)> = if s.lobe.contains(Lobe::SPECULAR) {
+            deltas += 1;
+            vec![
+                (f.max_element().abs() + pdf.abs(), "eval or pdf is not 0 at a delta sample's direction"),
+                (rel_diff(s.weight, s.f * (s.wi.z.abs() / s.pdf)), "weight ≠ f·|cos θi|/pdf"),
+                (delta_direction_error(&c.bsdf, wo, s.wi, s.lobe), "wi is not the mirror or refracted direction"),
+                (side, side_msg),
+            ]
+        } else {
+            let weight = f * (s.wi.z.abs() / pdf);
+            vec![
+                (rel_diff(s.f, f), "sample's f differs from eval"),
+                (rel_diff(Rgb::splat(s.pdf), Rgb::splat(pdf)), "sample's pdf differs from pdf"),
+                (rel_diff(s.weight, weight), "weight ≠ f·|cos θi|/pdf"),
+                (rel_diff(f2, f).max(rel_diff(Rgb::splat(pdf2), Rgb::splat(pdf))), "eval_pdf differs from eval, pdf"),
+                (side, side_msg),
+            ]
+        };
         for (e, msg) in errs {
             if e.is_nan() || e > worst {
                 worst = if e.is_nan() { f32::INFINITY } else { e };
@@ -306,15 +431,24 @@ fn sample_consistency(c: &Case, wo: Vec3, seed: u64) -> CheckResult {
             }
         }
     }
+    if worst <= 1e-4 && deltas > 0 {
+        what = "delta samples: eval = pdf = 0 there, weight f·|cos θi|/pdf, mirror or Snell direction".into();
+    }
     result(c, Check::Sample, Some(wo), pass_or_fail(worst <= 1e-4), worst as f64, 1e-4, what)
 }
 
 fn pdf_covers_f(c: &Case, wo: Vec3, seed: u64) -> CheckResult {
+    let delta = c.bsdf.is_delta();
     let mut bad = 0usize;
     let mut example = String::new();
     let mut test = |wi: Vec3| {
         let (f, pdf) = c.bsdf.eval_pdf(wo, wi);
-        if f.max_element() > 0.0 && (pdf.is_nan() || pdf <= 0.0) {
+        let wrong = if delta {
+            f.max_element() != 0.0 || pdf != 0.0
+        } else {
+            f.max_element() > 0.0 && (pdf.is_nan() || pdf <= 0.0)
+        };
+        if wrong {
             if bad == 0 {
                 example = format!("f = {f} but pdf = {pdf} at wi = {wi:?}");
             }
@@ -334,18 +468,23 @@ fn pdf_covers_f(c: &Case, wo: Vec3, seed: u64) -> CheckResult {
         let (_, u) = random_triple(seed ^ 0xc0, i);
         test(crate::math::square_to_cosine_hemisphere(u));
     }
-    let detail = if bad == 0 { "pdf > 0 wherever f > 0".into() } else { format!("{bad} directions; e.g. {example}") };
+    let detail = match (bad, delta) {
+        (0, false) => "pdf > 0 wherever f > 0".into(),
+        (0, true) => "delta lobes only: eval = pdf = 0 everywhere".into(),
+        (_, false) => format!("{bad} directions; e.g. {example}"),
+        (_, true) => format!("{bad} directions where a delta model has eval or pdf ≠ 0; e.g. {example}"),
+    };
     result(c, Check::PdfCoversF, Some(wo), pass_or_fail(bad == 0), bad as f64, 0.0, detail)
 }
 
 fn finite(c: &Case, wo: Vec3) -> CheckResult {
     let mirror = Vec3::new(-wo.x, -wo.y, wo.z);
-    let grazing = |t: f32, p: f32| {
-        let (t, p) = (t.to_radians(), p.to_radians());
-        Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos()).normalize()
-    };
+    let grazing = |t: f32, p: f32| spherical(t, p).normalize();
     let wis = [wo, mirror, Vec3::Z, grazing(89.9, 0.0), grazing(89.999, 180.0), grazing(89.999, 90.0)];
-    let wos = [wo, grazing(89.99, 45.0), grazing(89.9999, 0.0)];
+    let mut wos = vec![wo, grazing(89.99, 45.0), grazing(89.9999, 0.0)];
+    if c.bsdf.transmits() {
+        wos.extend([grazing(90.01, 45.0), grazing(90.0001, 0.0), -Vec3::Z]);
+    }
     let mut problem = None;
     for &o in &wos {
         for &i in &wis {
@@ -377,7 +516,10 @@ fn finite(c: &Case, wo: Vec3) -> CheckResult {
 }
 
 fn reciprocity(c: &Case, config: &Config) -> CheckResult {
-    let seed = mix64(config.seed ^ name_hash(&c.name) ^ 0x7ec1);
+    if c.bsdf.is_delta() {
+        return delta_reciprocity(c, config);
+    }
+    let seed = mix64(config.seed ^ model_key(&c.bsdf) ^ 0x7ec1);
     let mut worst = 0.0f32;
     let mut at = String::new();
     for i in 0..512u64 {
@@ -403,52 +545,175 @@ fn reciprocity(c: &Case, config: &Config) -> CheckResult {
     result(c, Check::Reciprocity, None, verdict, worst as f64, 1e-5, detail)
 }
 
-fn albedo(c: &Case, wo: Vec3, seed: u64, config: &Config) -> CheckResult {
-    let k = config.albedo_sigmas.max(3.0) as f32;
-    let est = c.bsdf.albedo(wo, config.albedo_samples, seed ^ 0xa1b);
-    let (mean, se) = (est.mean, est.std_error);
-    // Rounding of f32 sums: an estimator of zero variance (Lambert) is still only exact to ~1e-6.
-    const FLOOR: f32 = 1e-5;
-    let energy = c.bsdf.energy();
-    let summary =
-        format!("albedo = [{:.5}, {:.5}, {:.5}] ± [{:.5}, {:.5}, {:.5}]", mean.x, mean.y, mean.z, se.x, se.y, se.z);
-    let max = mean.max_element() as f64;
-    match energy {
-        Energy::NotConserving => result(
-            c,
-            Check::Albedo,
-            Some(wo),
-            Verdict::Reported,
-            max,
-            1.0,
-            format!("not energy-conserving by design: {summary}"),
-        ),
-        Energy::Preserving if c.white => {
-            let dev = (mean - Rgb::ONE).abs();
-            let ok = (0..3).all(|i| dev[i] <= k * se[i] + FLOOR && dev[i] <= 0.005);
-            result(
-                c,
-                Check::Albedo,
-                Some(wo),
-                pass_or_fail(ok),
-                max,
-                1.0,
-                format!("must be 1 ({k:.2} s.e., 0.5 %): {summary}"),
-            )
+/// Reciprocity of delta lobes: each lobe sampled from wo, then the same lobe sampled back from its wi,
+/// must return wo, with throughputs (weight × lobe probability = f |cos θi|) in the ratio of the
+/// squared indices: T(wo → wi) η(wo → wi)² = T(wi → wo) η(wi → wo)², 1 for a reflection.
+fn delta_reciprocity(c: &Case, config: &Config) -> CheckResult {
+    let seed = mix64(config.seed ^ model_key(&c.bsdf) ^ 0x7ec1);
+    let (mut worst, mut at) = (0.0f32, String::new());
+    let lobe_of = |wo: Vec3, want: Option<Lobe>| {
+        [0.0, 0.999_999].into_iter().filter_map(|uc| c.bsdf.sample(wo, uc, Vec2::splat(0.5))).find(|s| {
+            want.is_none_or(|w| s.lobe == w) && s.weight.max_element() > 0.0
+        })
+    };
+    for i in 0..256u64 {
+        let (_, u) = random_triple(seed, i);
+        let mut wo = crate::math::square_to_cosine_hemisphere(u);
+        if c.bsdf.transmits() && i % 2 == 1 {
+            wo = -wo;
         }
-        _ => {
-            let ok = (0..3).all(|i| mean[i] <= 1.0 + k * se[i] + FLOOR);
-            result(
-                c,
-                Check::Albedo,
-                Some(wo),
-                pass_or_fail(ok),
-                max,
-                1.0,
-                format!("must be ≤ 1 + {k:.2} s.e.: {summary}"),
-            )
+        if wo.z.abs() < 0.02 {
+            continue;
+        }
+        for uc in [0.0, 0.999_999] {
+            let Some(s) = c.bsdf.sample(wo, uc, u) else { continue };
+            if s.weight.max_element() <= 0.0 {
+                continue;
+            }
+            let eta2 = |from: Vec3, lobe: Lobe| {
+                if lobe.contains(Lobe::TRANSMISSION) { eta_across(&c.bsdf, from).powi(2) } else { 1.0 }
+            };
+            let error = match lobe_of(s.wi, Some(s.lobe)) {
+                Some(back) => {
+                    let forward = s.weight * s.pdf * eta2(wo, s.lobe);
+                    let backward = back.weight * back.pdf * eta2(s.wi, back.lobe);
+                    (back.wi - wo).length().max(rel_diff(forward, backward))
+                }
+                None => f32::INFINITY,
+            };
+            if error.is_nan() || error > worst {
+                worst = if error.is_nan() { f32::INFINITY } else { error };
+                at = format!("at wo = {wo:?}, wi = {:?}", s.wi);
+            }
         }
     }
+    let detail = format!("delta lobes sampled back: largest difference {worst:.2e} {at}");
+    result(c, Check::Reciprocity, None, pass_or_fail(worst <= 1e-5), worst as f64, 1e-5, detail)
+}
+
+/// A directional albedo both ways: the radiance throughput ∫ f |cos θi| dωi that [`Bsdf::albedo`]
+/// reports, and the energy, where transmitted samples count η² times more (radiance is squeezed by
+/// 1/η² into the denser medium's smaller solid angle, the flux is not; Veach 1997, §5.2). They differ
+/// only for transmitting models: glass from outside has throughput F + (1 − F)/η² (0.467 at normal
+/// incidence for η = 1.5) and energy F + (1 − F) = 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Albedo {
+    /// ∫ f |cos θi| dωi.
+    pub throughput: AlbedoEstimate,
+    /// The same with the 1/η² of transmitted radiance undone.
+    pub energy: AlbedoEstimate,
+}
+
+/// The number of independent randomisations of [`estimate_albedo`]: its standard error is the spread
+/// of their means.
+pub const ALBEDO_REPLICATES: u32 = 32;
+
+/// The albedo seen from `wo` by randomised quasi-Monte Carlo: `samples` draws of [`Bsdf::sample`]
+/// split into [`ALBEDO_REPLICATES`] independently Owen-scrambled Sobol sequences (Burley 2020,
+/// "Practical Hash-based Owen Scrambling", JCGT 9(4)) of (uc, u) each, the estimate their mean and
+/// its standard error their standard deviation / √replicates. Unbiased like plain Monte Carlo, with an
+/// error that falls faster than 1/√N for these piecewise smooth integrands. Fixed by `seed`.
+pub fn estimate_albedo(b: &Bsdf, wo: Vec3, samples: u32, seed: u64) -> Albedo {
+    let reps = ALBEDO_REPLICATES.min(samples.max(2));
+    let per = (samples / reps).max(1);
+    let eta2 = eta_across(b, wo).powi(2);
+    let means: Vec<(glam::DVec3, glam::DVec3)> = (0..reps)
+        .map(|r| {
+            let scramble = mix64(seed ^ mix64(u64::from(r) + 1)) as u32;
+            let (mut t, mut e) = (glam::DVec3::ZERO, glam::DVec3::ZERO);
+            for i in 0..per {
+                let [uc, u1, u2, _] = sobol_burley::sample_4d(i, 0, scramble);
+                if let Some(s) = b.sample(wo, uc, Vec2::new(u1, u2)) {
+                    let w = s.weight.as_dvec3();
+                    t += w;
+                    e += if s.lobe.contains(Lobe::TRANSMISSION) { w * f64::from(eta2) } else { w };
+                }
+            }
+            (t / f64::from(per), e / f64::from(per))
+        })
+        .collect();
+    let summarise = |pick: fn(&(glam::DVec3, glam::DVec3)) -> glam::DVec3| {
+        let n = f64::from(reps);
+        let mean = means.iter().map(pick).sum::<glam::DVec3>() / n;
+        let var = means.iter().map(|m| (pick(m) - mean) * (pick(m) - mean)).sum::<glam::DVec3>() / (n * (n - 1.0));
+        AlbedoEstimate {
+            mean: mean.as_vec3(),
+            std_error: glam::DVec3::new(var.x.sqrt(), var.y.sqrt(), var.z.sqrt()).as_vec3(),
+            samples: reps * per,
+        }
+    };
+    Albedo { throughput: summarise(|m| m.0), energy: summarise(|m| m.1) }
+}
+
+/// What a model claims about the energy it returns, and how closely: the one definition behind the
+/// battery's albedo verdicts and `reflet brdf albedo`'s furnace line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnergyClaim {
+    /// Preserving (albedo 1 for white parameters), conserving (≤ 1) or neither (reported only).
+    pub energy: Energy,
+    /// The largest |albedo − 1| a preserving model claims with white parameters: its tables' accuracy.
+    pub tolerance: f64,
+}
+
+/// The claim of a model ([`Bsdf::energy`], with the tolerance measured for it in `docs/materials.md`).
+pub fn energy_claim(b: &Bsdf) -> EnergyClaim {
+    let energy = b.energy();
+    let tolerance = match (energy, b) {
+        (Energy::Preserving, Bsdf::Lambert(_) | Bsdf::Mirror(_) | Bsdf::Dielectric(_)) => 1e-5,
+        // Kulla-Conty compensation, from its tables of E(μ, α); EON and the rough plastic's coupling
+        // from their own fits.
+        (Energy::Preserving, _) => 1e-3,
+        _ => 0.0,
+    };
+    EnergyClaim { energy, tolerance }
+}
+
+impl EnergyClaim {
+    /// The claim in words, e.g. "energy-preserving within ±0.1 % (claimed)".
+    pub fn describe(&self) -> String {
+        match self.energy {
+            Energy::Preserving if self.tolerance < 1e-4 => "energy-preserving (claimed, exactly)".into(),
+            Energy::Preserving => format!("energy-preserving within ±{} % (claimed)", self.tolerance * 100.0),
+            Energy::Conserving => "energy-conserving (claimed)".into(),
+            Energy::NotConserving => "not energy-conserving (nothing claimed)".into(),
+        }
+    }
+}
+
+/// Rounding of f32 sums: an estimator of zero variance (Lambert) is still only exact to ~1e-6.
+const ALBEDO_FLOOR: f64 = 1e-5;
+
+/// Judges an energy estimate (see [`Albedo::energy`]) against the claim: a preserving model with
+/// white parameters must be within tolerance + k standard errors of 1, any conserving or preserving
+/// model at most 1 + k standard errors; a model that claims neither is reported. Returns the verdict,
+/// the threshold and a sentence.
+pub fn judge_energy(claim: EnergyClaim, white: bool, est: &AlbedoEstimate, k: f64) -> (Verdict, f64, String) {
+    let (mean, se) = (est.mean.as_dvec3(), est.std_error.as_dvec3());
+    let summary =
+        format!("albedo = [{:.5}, {:.5}, {:.5}] ± [{:.5}, {:.5}, {:.5}]", mean.x, mean.y, mean.z, se.x, se.y, se.z);
+    match claim.energy {
+        Energy::NotConserving => (Verdict::Reported, 1.0, format!("no energy claim: {summary}")),
+        Energy::Preserving if white => {
+            let tol = claim.tolerance.max(ALBEDO_FLOOR);
+            let ok = (0..3).all(|i| (mean[i] - 1.0).abs() <= tol + k * se[i]);
+            (pass_or_fail(ok), tol, format!("must be 1 ± {tol:.0e} (+ {k:.2} s.e.): {summary}"))
+        }
+        _ => {
+            let ok = (0..3).all(|i| mean[i] <= 1.0 + ALBEDO_FLOOR + k * se[i]);
+            (pass_or_fail(ok), 1.0, format!("must be ≤ 1 + {k:.2} s.e.: {summary}"))
+        }
+    }
+}
+
+fn albedo(c: &Case, wo: Vec3, seed: u64, config: &Config) -> CheckResult {
+    let a = estimate_albedo(&c.bsdf, wo, config.albedo_samples, seed ^ 0xa1b);
+    let (verdict, threshold, mut detail) =
+        judge_energy(energy_claim(&c.bsdf), c.white, &a.energy, config.albedo_sigmas.max(3.0));
+    if c.bsdf.transmits() {
+        let t = a.throughput.mean;
+        detail += &format!(" (energy; radiance throughput [{:.5}, {:.5}, {:.5}])", t.x, t.y, t.z);
+    }
+    result(c, Check::Albedo, Some(wo), verdict, a.energy.mean.max_element() as f64, threshold, detail)
 }
 
 /// 4-point Gauss-Legendre nodes and weights on [0, 1].
@@ -667,7 +932,61 @@ pub fn chi2_statistic(t: &Chi2Tables) -> Result<(f64, usize, f64), String> {
     Ok((chi2, dof, p))
 }
 
+/// The χ² test of a model with delta lobes only: its samples fall on a few directions, each drawn with
+/// the probability that `sample` reports as its pdf (glass: F for the reflection, 1 − F for the
+/// refraction), the rest failing; observed counts against N × those probabilities.
+fn chi2_delta(c: &Case, wo: Vec3, seed: u64, config: &Config, per_test: f64) -> CheckResult {
+    let n = config.chi2_samples;
+    // (direction, probability, count)
+    let mut lobes: Vec<(Vec3, f64, f64)> = Vec::new();
+    let mut failed = 0.0;
+    let mut problem = None;
+    for i in 0..u64::from(n) {
+        let (uc, u) = random_triple(seed, i);
+        let Some(s) = c.bsdf.sample(wo, uc, u) else {
+            failed += 1.0;
+            continue;
+        };
+        let full = lobes.len() == 8;
+        match lobes.iter_mut().find(|l| (l.0 - s.wi).length() < 1e-5) {
+            Some(l) if (l.1 - f64::from(s.pdf)).abs() > 1e-6 => {
+                problem.get_or_insert(format!("the direction {:?} is drawn with pdfs {} and {}", s.wi, l.1, s.pdf));
+            }
+            Some(l) => l.2 += 1.0,
+            None if full => {
+                problem.get_or_insert(format!("more than 8 directions drawn for a delta model, e.g. {:?}", s.wi));
+            }
+            None => lobes.push((s.wi, f64::from(s.pdf), 1.0)),
+        }
+    }
+    let n = f64::from(n);
+    let total: f64 = lobes.iter().map(|l| l.1).sum();
+    if total > 1.0 + 1e-6 {
+        problem.get_or_insert(format!("the lobes' probabilities add up to {total} > 1"));
+    }
+    let mut cells: Vec<(f64, f64)> = lobes.iter().map(|l| (l.2, n * l.1)).collect();
+    cells.push((failed, n * (1.0 - total).max(0.0)));
+    if let Some(&(obs, _)) = cells.iter().find(|&&(obs, exp)| exp <= 0.0 && obs > 0.0) {
+        problem.get_or_insert(format!("{obs} samples where none are expected"));
+    }
+    let used: Vec<&(f64, f64)> = cells.iter().filter(|c| c.1 > 0.0).collect();
+    let stat: f64 = used.iter().map(|&&(o, e)| (o - e) * (o - e) / e).sum();
+    let dof = used.len().saturating_sub(1);
+    let p = if dof == 0 { 1.0 } else { statrs::function::gamma::gamma_ur(dof as f64 / 2.0, stat / 2.0) };
+    let (verdict, detail) = match problem {
+        Some(e) => (Verdict::Fail, e),
+        None => (
+            pass_or_fail(p >= per_test),
+            format!("{} delta directions, χ² = {stat:.2}, {dof} dof, p = {p:.3e}", lobes.len()),
+        ),
+    };
+    result(c, Check::Chi2, Some(wo), verdict, p, per_test, detail)
+}
+
 fn chi2(c: &Case, wo: Vec3, seed: u64, config: &Config, per_test: f64) -> CheckResult {
+    if c.bsdf.is_delta() {
+        return chi2_delta(c, wo, seed ^ 0xc412, config, per_test);
+    }
     let t = chi2_tables(&c.bsdf, wo, config.chi2_samples, config.chi2_cos_cells, config.chi2_phi_cells, seed ^ 0xc412);
     let (verdict, value, detail) = match chi2_statistic(&t) {
         Ok((stat, dof, p)) => (pass_or_fail(p >= per_test), p, format!("χ² = {stat:.1}, {dof} dof, p = {p:.3e}")),
@@ -804,6 +1123,16 @@ pub fn standard_cases() -> Vec<Case> {
         Case::new("rough-plastic white r=0.5 ior=2.5", Bsdf::RoughPlastic(RoughPlastic::new(Rgb::ONE, 0.5, 2.5)))
             .white(),
     );
+
+    // Delta lobes: the mirror, and glass from both sides (ior 1.5: critical angle 41.8°).
+    v.push(Case::new("mirror white", Bsdf::Mirror(Mirror { reflectance: Rgb::ONE })).white());
+    v.push(Case::new("mirror colour", Bsdf::Mirror(Mirror { reflectance: colour })));
+    for ior in [1.5, 1.33, 2.4] {
+        let glass = Dielectric { ior, transmittance: Rgb::ONE };
+        v.push(Case::new(format!("glass ior={ior}"), Bsdf::Dielectric(glass)).white());
+    }
+    let tinted = Dielectric { ior: 1.5, transmittance: Rgb::new(0.9, 0.6, 0.3) };
+    v.push(Case::new("glass ior=1.5 tinted", Bsdf::Dielectric(tinted)));
 
     // Degenerate parameters: only the deterministic checks.
     let edge = [

@@ -280,7 +280,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
     }
 
     let needs_uv = materials.iter().any(Material::is_textured);
-    let scene = Scene {
+    let mut scene = Scene {
         settings,
         camera,
         integrator: integrator(&desc.render.integrator)?,
@@ -297,6 +297,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
         needs_uv,
         content_hash: hash.finish(),
     };
+    scene.warnings.extend(super::advice::warnings(&scene));
     Ok(scene.with_light_selection())
 }
 

@@ -1,6 +1,7 @@
 //! Scenes: the file format ([`desc`]), reading it ([`load`]), building the runtime scene ([`build`]),
 //! and the runtime [`Scene`] the renderer reads.
 
+pub mod advice;
 pub mod build;
 pub mod desc;
 pub mod error;

@@ -1,6 +1,6 @@
 //! eval and sample per reflectance model, in ns per call.
 //!
-//! `cargo bench -p reflet --bench bsdf`; each iteration makes 256 calls over fixed, varied direction
+//! `cargo bench -p reflet-microbench --bench bsdf`; each iteration makes 256 calls over fixed, varied direction
 //! pairs, so the time per call is the iteration's time / 256 (`docs/benchmarks.md` shows it).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};

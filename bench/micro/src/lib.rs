@@ -1,0 +1,1 @@
+//! Criterion microbenchmarks of reflet: see `benches/` and `docs/benchmarks.md`.
