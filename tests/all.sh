@@ -15,7 +15,21 @@ for s in "${suites[@]}"; do
   start=$(date +%s)
   echo "== suite: $s"
   if [ "$s" = rust ]; then
-    cargo test --locked --workspace
+    # Open Image Denoise for the denoiser's tests (tests/oidn.sh; where it cannot be fetched they skip and
+    # say so, except in CI).
+    features=()
+    if oidn=$(bash tests/oidn.sh); then
+      export OIDN_DIR="$oidn"
+      features=(--features reflet-cli/denoise)
+    elif [ -n "${CI:-}" ]; then
+      echo "tests/all.sh: CI runs the denoiser's tests, and tests/oidn.sh could not fetch Open Image Denoise" >&2
+      exit 1
+    else
+      echo "note: Open Image Denoise could not be fetched (tests/oidn.sh): the denoiser's tests skip"
+    fi
+    # --release: the profile of the main job (`cargo run --release -- figures`), whose dependencies and
+    # library the tests then reuse (Cargo.toml says why the profile allows it).
+    cargo test --release --locked "${features[@]}"
   else
     bash "tests/suites/$s.sh"
   fi

@@ -26,4 +26,13 @@ fn main() {
     code.push_str("];\n");
     let out = Path::new(&std::env::var("OUT_DIR").unwrap()).join("seed_scenes.rs");
     std::fs::write(out, code).unwrap();
+
+    // With the `denoise` feature, the `oidn` crate links Open Image Denoise from OIDN_DIR/lib: record
+    // that folder in the binaries' search path so they find it at run time too.
+    println!("cargo:rerun-if-env-changed=OIDN_DIR");
+    if std::env::var_os("CARGO_FEATURE_DENOISE").is_some()
+        && let Some(dir) = std::env::var_os("OIDN_DIR")
+    {
+        println!("cargo:rustc-link-arg=-Wl,-rpath,{}", Path::new(&dir).join("lib").display());
+    }
 }

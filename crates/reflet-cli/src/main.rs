@@ -1,6 +1,7 @@
 //! `reflet`: render scenes, reproduce the seed report's figures, validate scene files, and study BRDFs.
 
 mod brdf;
+mod denoise;
 mod figures;
 mod interrupt;
 mod render_cmd;

@@ -1,6 +1,6 @@
 //! `reflet render`: one scene to one image.
 
-use crate::{Failure, interrupt, seed};
+use crate::{Failure, denoise, interrupt, seed};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use reflet::checkpoint::{self, Header};
@@ -61,6 +61,11 @@ pub struct RenderArgs {
     /// out.normal.exr). They are taken with the image's own samples and survive --resume.
     #[arg(long, value_name = "LIST")]
     aov: Option<String>,
+    /// Also write the image denoised by Intel Open Image Denoise, as OUT-STEM.denoised.EXT beside the raw
+    /// OUT, guided by albedo and normal AOVs (taken with the image's samples; written only if --aov asks).
+    /// Needs a build with OIDN: see docs/denoising.md.
+    #[arg(long)]
+    denoise: bool,
     /// Print nothing but errors.
     #[arg(short, long)]
     quiet: bool,
@@ -114,10 +119,23 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     }
     let output = args.output.unwrap_or_else(|| PathBuf::from(format!("{default_name}.png")));
     check_output(&output)?;
+    let denoised = (args.denoise || scene.settings.denoise).then(|| denoised_path(&output));
+    if denoised.is_some() && !denoise::AVAILABLE {
+        return Err(Failure::Input(denoise::HOW_TO_GET.to_owned()));
+    }
+    // The denoiser's guides are rendered whether or not their files are asked for.
+    let mut rendered_aovs = aovs.clone();
+    if denoised.is_some() {
+        for guide in [Aov::Albedo, Aov::Normal] {
+            if !rendered_aovs.contains(&guide) {
+                rendered_aovs.push(guide);
+            }
+        }
+    }
     if let Some(ck) = &checkpoint_path {
         check_checkpoint_path(ck, &output)?;
     }
-    check_memory(&scene_name, &scene, aovs.len(), max_memory)?;
+    check_memory(&scene_name, &scene, rendered_aovs.len(), max_memory)?;
     let aov_outputs: Vec<(Aov, PathBuf)> = aovs.iter().map(|&a| (a, aov_path(&output, a))).collect();
     if let (Some(ck), Some((_, clash))) =
         (&checkpoint_path, aov_outputs.iter().find(|(_, p)| Some(p) == checkpoint_path.as_ref()))
@@ -126,6 +144,14 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             "{}: the checkpoint would be overwritten by the AOV {} (help: name the checkpoint e.g. render.ck)",
             ck.display(),
             clash.display()
+        )));
+    }
+    if let (Some(ck), Some(d)) = (&checkpoint_path, &denoised)
+        && ck == d
+    {
+        return Err(Failure::Input(format!(
+            "{}: the checkpoint would be overwritten by the denoised image (help: name the checkpoint e.g. render.ck)",
+            ck.display()
         )));
     }
 
@@ -141,10 +167,13 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     };
     let resumed_from = film.samples_per_pixel();
 
-    let written: Vec<&Path> =
-        std::iter::once(output.as_path()).chain(aov_outputs.iter().map(|(_, p)| p.as_path())).collect();
+    let written: Vec<&Path> = std::iter::once(output.as_path())
+        .chain(aov_outputs.iter().map(|(_, p)| p.as_path()))
+        .chain(denoised.as_deref())
+        .collect();
     interrupt::clean_up_on_exit(&written, checkpoint_path.as_deref());
-    let mut aov_film = (!aovs.is_empty()).then(|| AovFilm::new(scene.settings.width, scene.settings.height, &aovs));
+    let mut aov_film = (!rendered_aovs.is_empty())
+        .then(|| AovFilm::new(scene.settings.width, scene.settings.height, &rendered_aovs));
     let mut saver = checkpoint_path.as_deref().map(|path| Saver {
         path,
         every: checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
@@ -205,6 +234,10 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             a.write(*aov, path).map_err(|e| Failure::Runtime(e.to_string()))?;
         }
     }
+    let denoise_seconds = match (&denoised, aov_film.as_ref().filter(|_| aovs_complete)) {
+        (Some(path), Some(a)) => Some(write_denoised(&film, a, path, scene.settings.display)?),
+        _ => None,
+    };
     if let Some(e) = save_error {
         return Err(Failure::Runtime(format!(
             "{e}; the image {} holds {} of {} samples per pixel",
@@ -220,6 +253,16 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             line.push_str(&format!("; resumed from {resumed_from} spp"));
         }
         crate::say(&line);
+        match (&denoised, denoise_seconds) {
+            (Some(path), Some(s)) => {
+                crate::say(&format!("denoised: {} (Open Image Denoise, {s:.3} s)", path.display()));
+            }
+            (Some(path), None) => crate::say(&format!(
+                "not denoised ({}): interrupted while the albedo and normal caught up with the resumed film",
+                path.display()
+            )),
+            _ => {}
+        }
         if !aov_outputs.is_empty() {
             let names: Vec<String> = aov_outputs.iter().map(|(_, p)| p.display().to_string()).collect();
             crate::say(&if aovs_complete {
@@ -318,6 +361,27 @@ fn check_checkpoint_path(path: &Path, output: &Path) -> Result<(), Failure> {
         )));
     }
     Ok(())
+}
+
+/// Where `--denoise` writes: `OUT-STEM.denoised.EXT` beside `OUT`.
+pub fn denoised_path(output: &Path) -> PathBuf {
+    let stem = output.file_stem().map_or("render".into(), |s| s.to_string_lossy().into_owned());
+    let ext = output.extension().map_or("png".into(), |e| e.to_string_lossy().into_owned());
+    output.with_file_name(format!("{stem}.denoised.{ext}"))
+}
+
+/// Denoises the film with its albedo and normal AOVs and writes the result like the film (same format
+/// and display); returns the denoiser's time in seconds.
+fn write_denoised(film: &Film, aovs: &AovFilm, path: &Path, display: reflet::film::Display) -> Result<f64, Failure> {
+    let (w, h) = (film.width(), film.height());
+    let colour: Vec<f32> = film.linear_pixels().iter().flat_map(|p| p.to_array()).collect();
+    let guide = |aov: Aov| -> Vec<f32> { aovs.pixels(aov).unwrap_or_default().into_iter().flatten().collect() };
+    let start = Instant::now();
+    let clean = denoise::denoise(w, h, &colour, &guide(Aov::Albedo), &guide(Aov::Normal)).map_err(Failure::Runtime)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let sums: Vec<[f64; 3]> = clean.chunks_exact(3).map(|p| [f64::from(p[0]), f64::from(p[1]), f64::from(p[2])]).collect();
+    Film::from_sums(w, h, sums, 1).write(path, display).map_err(|e| Failure::Runtime(e.to_string()))?;
+    Ok(seconds)
 }
 
 /// `--stats`: the scene's geometry and the render's ray throughput.

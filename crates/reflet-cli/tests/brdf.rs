@@ -266,3 +266,63 @@ fn bad_input_is_refused_with_a_located_line() {
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "something was written");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn check_passes_mirror_and_glass_with_delta_and_transmission_aware_verdicts() {
+    let dir = temp_dir("check-delta");
+    for material in [r#"type = "mirror""#, r#"type = "glass", ior = 1.5"#, r#"type = "glass", ior = 1.33"#] {
+        let v = json(&reflet(&["brdf", "check", "-m", material, "--samples", "5000", "--json"], &dir));
+        assert_eq!(v["passed"], true, "{material}: {v}");
+        let results = v["results"].as_array().unwrap();
+        // Every check ran and passed: χ² over the delta directions, the energy (transmitted radiance × η²).
+        for check in ["chi2", "sample", "pdf-covers-f", "reciprocity", "albedo", "finite"] {
+            assert!(results.iter().filter(|r| r["check"] == check).all(|r| r["verdict"] == "pass"), "{material} {check}");
+        }
+        if material.contains("glass") {
+            // From inside too, and the radiance throughput at normal incidence is F + (1 − F)/η²: for
+            // η = 1.5, F = 0.04, so 0.04 + 0.96/2.25 = 0.4667 (the energy, 1, is what is judged).
+            assert!(results.iter().any(|r| r["theta_o"].as_f64().is_some_and(|t| t > 90.0)), "{material}");
+            if material.contains("1.5") {
+                let normal = results.iter().find(|r| r["check"] == "albedo" && r["theta_o"] == 0.0).unwrap();
+                assert!(normal["detail"].as_str().unwrap().contains("radiance throughput [0.46667"), "{normal}");
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn check_verdicts_do_not_depend_on_how_the_material_is_spelt() {
+    // The default ior written out, a label, the keys reordered: the same model, the same random numbers.
+    let dir = temp_dir("check-spelling");
+    let numbers = |args: &[&str]| -> Vec<(String, f64)> {
+        let v = json(&reflet(&[&["brdf", "check", "--samples", "5000", "--json"], args].concat(), &dir));
+        v["results"].as_array().unwrap().iter().map(|r| (r["check"].as_str().unwrap().to_owned(), f(&r["value"]))).collect()
+    };
+    let plain = numbers(&["-m", r#"type = "glass""#]);
+    assert_eq!(plain, numbers(&["-m", r#"type = "glass", ior = 1.5"#, "--label", "my glass"]));
+    let gold = numbers(&["-m", r#"type = "conductor", metal = "gold", roughness = 0.3"#]);
+    assert_eq!(gold, numbers(&["-m", r#"roughness = 0.3, metal = "gold", type = "conductor""#, "--label", "au"]));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn check_and_albedo_make_the_same_energy_claim() {
+    // The anisotropic compensated conductor claims nothing (its compensation reads isotropic tables):
+    // both commands report it; an isotropic compensated one claims ±0.1 % and both pass it.
+    let dir = temp_dir("claims");
+    let aniso = r#"type = "conductor", metal = "gold", roughness_u = 0.2, roughness_v = 0.7"#;
+    let check = ok(&reflet(&["brdf", "check", "-m", aniso, "--samples", "5000"], &dir));
+    assert!(check.lines().any(|l| l.contains("[white]") && l.contains("albedo") && l.contains("reported")), "{check}");
+    let albedo = ok(&reflet(&["brdf", "albedo", "-m", aniso, "--samples", "5000", "--step", "30", "--json"], &dir));
+    let v: Value = serde_json::from_str(&albedo).unwrap();
+    assert_eq!(v["materials"][0]["furnace_verdict"], "reported");
+    let iso = r#"type = "conductor", metal = "gold", roughness = 0.5"#;
+    let check = ok(&reflet(&["brdf", "check", "-m", iso, "--samples", "20000"], &dir));
+    assert!(check.lines().any(|l| l.contains("[white]") && l.contains("albedo") && l.contains("pass")), "{check}");
+    let albedo = ok(&reflet(&["brdf", "albedo", "-m", iso, "--samples", "20000", "--step", "15", "--json"], &dir));
+    let v: Value = serde_json::from_str(&albedo).unwrap();
+    assert_eq!(v["materials"][0]["claim"], "energy-preserving within ±0.1 % (claimed)");
+    assert_eq!(v["materials"][0]["furnace_verdict"], "pass");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

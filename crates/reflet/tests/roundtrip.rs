@@ -52,8 +52,8 @@ fn render() -> impl Strategy<Value = RenderDesc> {
             }
         ),
     ];
-    (any::<u32>(), any::<u32>(), any::<u32>(), any::<u64>(), sampler, integrator, rgb(), display).prop_map(
-        |(width, height, spp, seed, sampler, integrator, background, display)| RenderDesc {
+    (any::<u32>(), any::<u32>(), any::<u32>(), any::<u64>(), sampler, integrator, rgb(), display, any::<bool>())
+        .prop_map(|(width, height, spp, seed, sampler, integrator, background, display, denoise)| RenderDesc {
             width,
             height,
             spp,
@@ -62,8 +62,8 @@ fn render() -> impl Strategy<Value = RenderDesc> {
             integrator,
             background,
             display,
-        },
-    )
+            denoise,
+        })
 }
 
 fn camera() -> impl Strategy<Value = CameraDesc> {

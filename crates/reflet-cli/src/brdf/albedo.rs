@@ -241,7 +241,12 @@ impl Figure for AlbedoPlot {
             .map(|a| ch.of(a.mean) + 3.0 * ch.of(a.std_error))
             .filter(|v| v.is_finite())
             .fold(1.0f32, f32::max);
-        let top = (top * 1.08 * 10.0).ceil() / 10.0;
+        // Room above the curves for the legend (two rows per material, about 20 px each), so that it
+        // never covers them: the axis goes up by the legend's share of the plot's height.
+        let plot_px = (root.dim_in_pixel().1 as f32 - 30.0 - 28.0 - 48.0).max(100.0);
+        let legend_px = 20.0 * (2 * self.series.len()) as f32 + 16.0;
+        let share = (legend_px / plot_px).min(0.6);
+        let top = ((top * 1.04 / (1.0 - share)) * 10.0).ceil() / 10.0;
         let caption = format!(
             "Directional albedo{} — solid: as given, dashed: furnace (white parameters)",
             if ch != Channel::Luminance { format!(" ({} channel)", ch.name()) } else { String::new() }
@@ -303,7 +308,7 @@ impl Figure for AlbedoPlot {
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
+            .position(SeriesLabelPosition::UpperLeft)
             .label_font(text(14.0))
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(160, 160, 160))

@@ -90,14 +90,21 @@ struct Lobe {
     quantity: Quantity,
     channel: Channel,
     log: Option<u32>,
+    /// What the picture cannot show, said on it and on stdout: delta lobes, flattened lobes.
+    notes: Vec<String>,
 }
 
 impl Lobe {
     fn value(&self, f: Vec3, theta_o: f32) -> Vec3 {
-        match self.quantity {
-            Quantity::FCos => f * theta_o.to_radians().cos().max(0.0),
-            Quantity::F => f,
-        }
+        quantity_value(self.quantity, f, theta_o)
+    }
+}
+
+/// The plotted quantity of f at θo.
+fn quantity_value(quantity: Quantity, f: Vec3, theta_o: f32) -> Vec3 {
+    match quantity {
+        Quantity::FCos => f * theta_o.to_radians().cos().max(0.0),
+        Quantity::F => f,
     }
 }
 
@@ -114,6 +121,11 @@ pub fn run(args: PlotArgs) -> Result<(), Failure> {
     let lobe =
         compute(&materials, theta_i, phi, args.steps, args.quantity, args.channel, args.log.then_some(args.decades));
     args.data.write(|| to_json(&lobe), || to_csv(&lobe))?;
+    if !args.data.to_stdout() {
+        for n in &lobe.notes {
+            say(&format!("note: {n}"));
+        }
+    }
     if let Some(o) = &output {
         chart::write_figure(&lobe, o, size)?;
         if !args.data.to_stdout() {
@@ -152,8 +164,32 @@ fn compute(
             model: m.bsdf.name(),
             f: theta_o.iter().map(|&t| m.bsdf.eval(direction(t, phi), wi)).collect(),
         })
-        .collect();
-    Lobe { theta_i, phi, theta_o, curves, quantity, channel, log }
+        .collect::<Vec<Curve>>();
+    let mut notes = Vec::new();
+    for m in materials.iter().filter(|m| m.bsdf.is_delta()) {
+        // The delta lobe's weight toward the viewer at the mirror angle (and through glass, the rest).
+        let wo = direction(theta_i, phi);
+        let r = m.bsdf.sample(wo, 0.0, glam::Vec2::ZERO).filter(|s| s.wi.z > 0.0).map_or(0.0, |s| channel.of(s.weight * s.pdf));
+        let what = if m.bsdf.transmits() { "reflects and refracts" } else { "reflects" };
+        notes.push(format!(
+            "{} {what} in one direction only (a delta lobe, which f cannot draw): toward the viewer at θo = {theta_i}°,              with reflectance {r:.3} there",
+            m.legend
+        ));
+    }
+    if log.is_none() {
+        let peak = |c: &Curve| {
+            c.f.iter().zip(&theta_o).map(|(&f, &t)| channel.of(quantity_value(quantity, f, t))).fold(0.0f32, f32::max)
+        };
+        let peaks: Vec<f32> = curves.iter().map(peak).filter(|p| *p > 0.0).collect();
+        let (lo, hi) = peaks.iter().fold((f32::INFINITY, 0.0f32), |(a, b), &p| (a.min(p), b.max(p)));
+        if peaks.len() > 1 && hi > 10.0 * lo {
+            notes.push(format!(
+                "the peaks differ {:.0}-fold: on this linear scale the weaker lobes look flat (--log shows them all)",
+                hi / lo
+            ));
+        }
+    }
+    Lobe { theta_i, phi, theta_o, curves, quantity, channel, log, notes }
 }
 
 fn to_json(lobe: &Lobe) -> serde_json::Value {
@@ -175,6 +211,7 @@ fn to_json(lobe: &Lobe) -> serde_json::Value {
         "convention": "wi = (-sin θi, 0, cos θi) and wo = (sin θo, 0, cos θo), both turned by φ about the normal; f in sr^-1 without the cosine, f_cos = f·cos θo",
         "theta_o_deg": lobe.theta_o,
         "materials": materials,
+        "notes": lobe.notes,
     })
 }
 
@@ -406,6 +443,16 @@ impl Figure for Lobe {
             root.draw(&Text::new(label, px((lx + 34.0, ly + 8.0)), text(14.0).pos(Pos::new(HPos::Left, VPos::Center))))
                 .map_err(err)?;
             ly += 20.0;
+        }
+        // What the picture cannot show, under the legend.
+        for n in &self.notes {
+            root.draw(&Text::new(
+                format!("note: {n}"),
+                px((lx, ly + 8.0)),
+                text(12.0).color(&RGBColor(150, 40, 40)).pos(Pos::new(HPos::Left, VPos::Center)),
+            ))
+            .map_err(err)?;
+            ly += 16.0;
         }
         Ok(())
     }

@@ -25,8 +25,10 @@ use std::sync::atomic::AtomicBool;
 const DISTANCE: f32 = 1000.0;
 /// Half the height of the view at the sphere, in radii.
 const HALF_VIEW: f32 = 1.05;
-/// Height of the label strip under the spheres, in pixels (PNG only).
+/// Height of the label strip under the spheres, in pixels (PNG only), and of each further line of the
+/// caption when it wraps.
 const STRIP: u32 = 44;
+const CAPTION_LINE: u32 = 15;
 /// Radiance of the background (lights nothing).
 const BACKGROUND: f32 = 0.03;
 
@@ -94,6 +96,18 @@ pub fn run(args: SphereArgs) -> Result<(), Failure> {
     let size = args.size;
     let films: Vec<Film> = materials.iter().map(|m| render_one(m, to_light, args.irradiance, size, args.spp)).collect();
     let profiles: Vec<Vec<ProfilePoint>> = films.iter().map(|f| profile(f, size)).collect();
+    // A delta surface under a lone directional light: nothing to see but the background it shows.
+    let notes: Vec<String> = materials
+        .iter()
+        .filter(|m| m.bsdf.is_delta())
+        .map(|m| {
+            format!(
+                "{} is black here: a {} reflects the directional light toward the viewer at a single point,                  smaller than a pixel, and the sphere has nothing else to show (`reflet brdf plot` gives its reflectance;                  a scene with `integrator = \"path\"` and surroundings shows it)",
+                m.legend,
+                if m.bsdf.transmits() { "smooth glass" } else { "perfect mirror" }
+            )
+        })
+        .collect();
 
     args.data.write(
         || {
@@ -108,6 +122,7 @@ pub fn run(args: SphereArgs) -> Result<(), Failure> {
                 "size": size,
                 "spp": args.spp,
                 "profile": "the pixel row through the centre, pixels wholly on the sphere; radiance in W/(m² sr), the pixel's mean",
+                "notes": notes,
                 "materials": materials.iter().zip(&profiles).map(|(m, p)| json!({
                     "label": m.label,
                     "model": m.bsdf.name(),
@@ -152,6 +167,9 @@ pub fn run(args: SphereArgs) -> Result<(), Failure> {
             super::write_atomically(o, &png)?;
         }
         if !args.data.to_stdout() {
+            for n in &notes {
+                say(&format!("note: {n}"));
+            }
             say(&format!(
                 "{}: {} lit from θ = {theta}°, φ = {phi}° ({}×{} per sphere, {} spp)",
                 o.display(),
@@ -233,6 +251,18 @@ fn side_by_side(films: &[Film], size: u32) -> Film {
     out
 }
 
+/// `s` in lines of about `max` characters, broken after ", " (a part longer than a line stays whole).
+fn wrap(s: &str, max: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for part in s.split_inclusive(", ") {
+        match lines.last_mut() {
+            Some(last) if last.chars().count() + part.trim_end().chars().count() <= max => last.push_str(part),
+            _ => lines.push(part.to_owned()),
+        }
+    }
+    lines.iter().map(|l| l.trim_end().trim_end_matches(',').to_owned()).collect()
+}
+
 /// Shortens `s` to about `max` characters with an ellipsis.
 fn fit(s: &str, max: usize) -> String {
     if s.chars().count() <= max {
@@ -251,11 +281,13 @@ fn labelled_png(
     caption: &str,
 ) -> Result<Vec<u8>, Failure> {
     chart::register_font()?;
-    let (width, height) = (film.width(), film.height() + STRIP);
-    let mut pixels = film.to_rgb8(display);
-    pixels.resize((width * height * 3) as usize, 255);
     let font = (size as f64 / 17.0).clamp(10.0, 16.0);
     let chars = (size as f64 / (0.56 * font)) as usize;
+    // The caption on as many lines as the width needs, broken after its commas (never cut).
+    let lines = wrap(caption, film.width() as usize * 10 / (6 * font as usize).max(1));
+    let (width, height) = (film.width(), film.height() + STRIP + CAPTION_LINE * (lines.len() as u32 - 1));
+    let mut pixels = film.to_rgb8(display);
+    pixels.resize((width * height * 3) as usize, 255);
     {
         let root = BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area();
         let failed = |e: String| Failure::Runtime(format!("cannot draw the labels: {e}"));
@@ -269,14 +301,27 @@ fn labelled_png(
             .map_err(chart::err)
             .map_err(failed)?;
         }
-        root.draw(&Text::new(
-            fit(caption, width as usize * 10 / (6 * font as usize).max(1)),
-            (width as i32 / 2, height as i32 - 4),
-            text(font * 0.85).color(&RGBColor(90, 90, 90)).pos(Pos::new(HPos::Center, VPos::Bottom)),
-        ))
-        .map_err(chart::err)
-        .map_err(failed)?;
+        for (k, line) in lines.iter().rev().enumerate() {
+            root.draw(&Text::new(
+                line.clone(),
+                (width as i32 / 2, height as i32 - 4 - (k as u32 * CAPTION_LINE) as i32),
+                text(font * 0.85).color(&RGBColor(90, 90, 90)).pos(Pos::new(HPos::Center, VPos::Bottom)),
+            ))
+            .map_err(chart::err)
+            .map_err(failed)?;
+        }
         root.present().map_err(chart::err).map_err(failed)?;
     }
     chart::encode_png(width, height, pixels)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn captions_wrap_after_commas_and_are_never_cut() {
+        let c = "light θ = 30°, φ = 0°, E = 3.142 W/m²";
+        assert_eq!(super::wrap(c, 80), [c]);
+        assert_eq!(super::wrap(c, 24), ["light θ = 30°, φ = 0°", "E = 3.142 W/m²"]);
+        assert_eq!(super::wrap(c, 5).concat(), "light θ = 30°φ = 0°E = 3.142 W/m²");
+    }
 }

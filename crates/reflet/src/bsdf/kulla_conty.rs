@@ -11,11 +11,22 @@
 //! light that leaves after k bounces has been tinted k times.
 //!
 //! E and the Schlick-weighted E₅(μ, α) = ∫ f_ss(F = (1 − h·wo)⁵) cos θi dωi are tabulated for the
-//! height-correlated Smith G2 on a 32 × 32 grid in (roughness r = √α, μ) by [`generate`], whose output
-//! is the committed `kulla_conty_table.rs`; a test checks it against an independent integral. E₅ makes
-//! the albedo of a Schlick lobe exact: E_F(μ) = F0 E(μ) + (1 − F0) E₅(μ).
+//! height-correlated Smith G2 by [`generate`], whose output is the committed `kulla_conty_table.rs`;
+//! a test checks it against an independent integral. E₅ makes the albedo of a Schlick lobe exact:
+//! E_F(μ) = F0 E(μ) + (1 − F0) E₅(μ).
 //!
-//! Regenerate with `cargo test -p reflet --lib kulla_conty::tests::generate_table -- --ignored`.
+//! The compensated lobe's furnace is E_true(μo) + 1 − E_table(μo), so the table's interpolation error is
+//! the furnace's error. E changes fastest at grazing angles, over a range of μ that shrinks with α (the
+//! masking of wo depends on a = cot θo / α), and a table uniform in μ misses it: 2.4 % off at 89.5°.
+//! The rows are uniform in roughness r = √α (NY of them), the columns (NX) uniform in
+//! x = (2/π) atan √a: near grazing x ∝ √a, so the range where masking bites (a ≲ 1) fills the first
+//! half of every row whatever the roughness, and E at a given x hardly changes from row to row; near
+//! normal incidence 1 − μ is proportional to (1 − x)⁴/α², so E, smooth in μ, is nearly flat in x there
+//! too. Bilinear interpolation in (x, r) then holds the furnace within ±0.1 % for every θo ≤ 89.5° and
+//! roughness 0.01 … 1 (`furnace_is_one_to_a_thousandth`), where the 32 × 32 table uniform in μ it
+//! replaces was off by 2.4 %.
+//!
+//! Regenerate with `cargo test --release -p reflet --lib kulla_conty::tests::generate_table -- --ignored`.
 
 use super::kulla_conty_table as table;
 use super::microfacet::{Ggx, MIN_ALPHA, reflect};
@@ -23,28 +34,51 @@ use crate::color::Rgb;
 use glam::{Vec2, Vec3};
 use std::f32::consts::FRAC_1_PI;
 
-/// Table resolution in μ and in roughness.
-pub const N: usize = 32;
+/// Table columns, uniform in x (see the module's documentation).
+pub const NX: usize = 48;
+/// Table rows, uniform in roughness.
+pub const NY: usize = 32;
 
-/// The μ of column j: cell centres (j + ½)/N, so no node sits on the singular μ = 0.
+/// The column coordinate x ∈ [0, 1] of μ at α: (2/π) atan √(cot θ / α).
 #[inline]
-pub fn mu_node(j: usize) -> f32 {
-    (j as f32 + 0.5) / N as f32
+pub fn column_of(mu: f32, alpha: f32) -> f32 {
+    let mu = mu.clamp(0.0, 1.0);
+    let sin = (1.0 - mu * mu).max(0.0).sqrt();
+    // atan √(μ / (α sin θ)), written to stay finite at μ = 1 (sin θ = 0).
+    std::f32::consts::FRAC_2_PI * mu.sqrt().atan2((alpha * sin).sqrt())
 }
 
-/// The roughness r = √α of row i: i/(N − 1), α clamped to [`MIN_ALPHA`].
+/// The μ of column j at α: the inverse of [`column_of`] at x = j/(NX − 1), cot θ = α tan²(π x / 2).
+#[inline]
+pub fn mu_node(j: usize, alpha: f32) -> f32 {
+    let x = j as f64 / (NX - 1) as f64;
+    if j + 1 == NX {
+        return 1.0;
+    }
+    let t = (x * std::f64::consts::FRAC_PI_2).tan();
+    let cot = f64::from(alpha) * t * t;
+    (cot / (1.0 + cot * cot).sqrt()) as f32
+}
+
+/// The roughness r = √α of row i: i/(NY − 1), α clamped to [`MIN_ALPHA`].
 #[inline]
 pub fn roughness_node(i: usize) -> f32 {
-    i as f32 / (N - 1) as f32
+    i as f32 / (NY - 1) as f32
 }
 
-/// Bilinear lookup of a table at (μ, α), clamped at the edges.
+/// The α of row i.
 #[inline]
-pub fn lookup(t: &[[f32; N]; N], mu: f32, alpha: f32) -> f32 {
+pub fn alpha_node(i: usize) -> f32 {
+    (roughness_node(i) * roughness_node(i)).max(MIN_ALPHA)
+}
+
+/// Bilinear lookup of a table at (μ, α), in (x, r), clamped at the edges.
+#[inline]
+pub fn lookup(t: &[[f32; NX]; NY], mu: f32, alpha: f32) -> f32 {
     let r = alpha.max(MIN_ALPHA).sqrt().min(1.0);
-    let x = (mu.clamp(0.0, 1.0) * N as f32 - 0.5).clamp(0.0, (N - 1) as f32);
-    let y = r * (N - 1) as f32;
-    let (x0, y0) = ((x as usize).min(N - 2), (y as usize).min(N - 2));
+    let x = column_of(mu, alpha) * (NX - 1) as f32;
+    let y = r * (NY - 1) as f32;
+    let (x0, y0) = ((x as usize).min(NX - 2), (y as usize).min(NY - 2));
     let (fx, fy) = (x - x0 as f32, y - y0 as f32);
     let row = |i: usize| t[i][x0] * (1.0 - fx) + t[i][x0 + 1] * fx;
     row(y0) * (1.0 - fy) + row(y0 + 1) * fy
@@ -52,10 +86,10 @@ pub fn lookup(t: &[[f32; N]; N], mu: f32, alpha: f32) -> f32 {
 
 /// Linear lookup of a per-roughness table at α.
 #[inline]
-pub fn lookup_avg(t: &[f32; N], alpha: f32) -> f32 {
+pub fn lookup_avg(t: &[f32; NY], alpha: f32) -> f32 {
     let r = alpha.max(MIN_ALPHA).sqrt().min(1.0);
-    let y = r * (N - 1) as f32;
-    let y0 = (y as usize).min(N - 2);
+    let y = r * (NY - 1) as f32;
+    let y0 = (y as usize).min(NY - 2);
     let fy = y - y0 as f32;
     t[y0] * (1.0 - fy) + t[y0 + 1] * fy
 }
@@ -119,9 +153,19 @@ pub fn ms_fresnel(f_avg: Rgb, alpha: f32) -> Rgb {
     f_avg * f_avg * ea / (Rgb::ONE - f_avg * (1.0 - ea))
 }
 
+/// A midpoint node t ∈ (0, 1) moved toward the ends, u = (1 − cos πt)/2, and its Jacobian du/dt: the
+/// grazing facets of GGX's long tail, which decide whether wi clears the horizon, sit at the end of the
+/// visible normals' height coordinate; a uniform grid there is off by 10⁻³ at n = 256, this one by
+/// 10⁻⁵.
+fn end_weighted(t: f64) -> (f32, f64) {
+    let pi = std::f64::consts::PI;
+    ((0.5 * (1.0 - (pi * t).cos())) as f32, 0.5 * pi * (pi * t).sin())
+}
+
 /// E(μ, α) and E₅(μ, α) by quadrature over the visible normals: with m drawn by
 /// [`Ggx::sample_visible_normal`] and wi = reflect(wo, m), f_ss cos θi / pdf = G2/G1(wo), so
-/// E = ∫∫ [wi.z > 0] G2(wo, wi)/G1(wo) du₁ du₂, on an n × n midpoint grid of the unit square.
+/// E = ∫∫ [wi.z > 0] G2(wo, wi)/G1(wo) du₁ du₂, on an n × n midpoint grid of the unit square (the cap's
+/// height coordinate through [`end_weighted`]).
 pub fn integrate_e(mu: f32, alpha: f32, n: usize) -> (f64, f64) {
     let g = Ggx { ax: alpha, ay: alpha };
     let wo = Vec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
@@ -129,13 +173,14 @@ pub fn integrate_e(mu: f32, alpha: f32, n: usize) -> (f64, f64) {
     let (mut e, mut e5) = (0.0f64, 0.0f64);
     for i in 0..n {
         for j in 0..n {
-            let u = Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+            let (height, jacobian) = end_weighted((j as f64 + 0.5) / n as f64);
+            let u = Vec2::new((i as f32 + 0.5) / n as f32, height);
             let m = g.sample_visible_normal(wo, u);
             let wi = reflect(wo, m);
             if wi.z <= 0.0 {
                 continue;
             }
-            let w = g.g2(wo, wi) as f64 / g1;
+            let w = g.g2(wo, wi) as f64 / g1 * jacobian;
             e += w;
             e5 += w * (1.0 - wo.dot(m).clamp(0.0, 1.0) as f64).powi(5);
         }
@@ -147,21 +192,28 @@ pub fn integrate_e(mu: f32, alpha: f32, n: usize) -> (f64, f64) {
 /// The tables, computed afresh: (E, E₅, Ē, Ē₅). Ē is integrated from the bilinear interpolant itself,
 /// so that the compensation lobe's albedo is exactly 1 − E(μo) for the interpolated E.
 #[allow(clippy::type_complexity)]
-pub fn generate(n: usize) -> (Box<[[f32; N]; N]>, Box<[[f32; N]; N]>, [f32; N], [f32; N]) {
-    let mut e = Box::new([[0.0f32; N]; N]);
-    let mut e5 = Box::new([[0.0f32; N]; N]);
-    for i in 0..N {
-        let alpha = (roughness_node(i) * roughness_node(i)).max(MIN_ALPHA);
-        for j in 0..N {
-            let (a, b) = integrate_e(mu_node(j), alpha, n);
+pub fn generate(n: usize) -> (Box<[[f32; NX]; NY]>, Box<[[f32; NX]; NY]>, [f32; NY], [f32; NY]) {
+    use rayon::prelude::*;
+    let mut e = Box::new([[0.0f32; NX]; NY]);
+    let mut e5 = Box::new([[0.0f32; NX]; NY]);
+    let rows: Vec<Vec<(f64, f64)>> = (0..NY)
+        .into_par_iter()
+        .map(|i| {
+            let alpha = alpha_node(i);
+            // μ = 0 itself sees nothing: its column holds the limit, taken a hair above.
+            (0..NX).map(|j| integrate_e(mu_node(j, alpha).max(1e-6), alpha, n)).collect()
+        })
+        .collect();
+    for (i, row) in rows.iter().enumerate() {
+        for (j, &(a, b)) in row.iter().enumerate() {
             e[i][j] = a as f32;
             e5[i][j] = b as f32;
         }
     }
-    let (mut ea, mut e5a) = ([0.0f32; N], [0.0f32; N]);
-    for i in 0..N {
-        let alpha = (roughness_node(i) * roughness_node(i)).max(MIN_ALPHA);
-        let steps = 4096;
+    let (mut ea, mut e5a) = ([0.0f32; NY], [0.0f32; NY]);
+    for i in 0..NY {
+        let alpha = alpha_node(i);
+        let steps = 16384;
         let (mut s, mut s5) = (0.0f64, 0.0f64);
         for k in 0..steps {
             let mu = (k as f32 + 0.5) / steps as f32;
@@ -180,7 +232,8 @@ mod tests {
 
     /// An independent E(μ, α): the same integral of G2/G1(wo) over the unit square, but through Heitz's
     /// 2018 map of the square to the visible normals ("Sampling the GGX Distribution of Visible
-    /// Normals", JCGT 7(4), listing 1) instead of the spherical caps, with f64 sums.
+    /// Normals", JCGT 7(4), listing 1) instead of the spherical caps, with f64 sums (its radial
+    /// coordinate, whose end holds the tail, through [`end_weighted`]).
     fn e_by_heitz_vndf(mu: f32, alpha: f32, n: usize) -> (f64, f64) {
         let g = Ggx { ax: alpha, ay: alpha };
         let wo = Vec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
@@ -192,7 +245,8 @@ mod tests {
         let (mut e, mut e5) = (0.0f64, 0.0f64);
         for i in 0..n {
             for j in 0..n {
-                let (u1, u2) = ((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+                let (u1, jacobian) = end_weighted((i as f64 + 0.5) / n as f64);
+                let u2 = (j as f32 + 0.5) / n as f32;
                 let r = u1.sqrt();
                 let phi = 2.0 * std::f32::consts::PI * u2;
                 let (p1, mut p2) = (r * phi.cos(), r * phi.sin());
@@ -204,7 +258,7 @@ mod tests {
                 if wi.z <= 0.0 {
                     continue;
                 }
-                let w = g.g2(wo, wi) as f64 / g1;
+                let w = g.g2(wo, wi) as f64 / g1 * jacobian;
                 e += w;
                 e5 += w * (1.0 - wo.dot(m).clamp(0.0, 1.0) as f64).powi(5);
             }
@@ -215,23 +269,34 @@ mod tests {
 
     #[test]
     fn committed_table_matches_a_fresh_integral() {
-        for i in (0..N).step_by(5) {
-            let alpha = (roughness_node(i) * roughness_node(i)).max(MIN_ALPHA);
-            for j in (0..N).step_by(5) {
-                let mu = mu_node(j);
-                let (e_ref, e5_ref) = e_by_heitz_vndf(mu, alpha, 1024);
+        for i in (0..NY).step_by(5) {
+            let alpha = alpha_node(i);
+            for j in (0..NX).step_by(5) {
+                let mu = mu_node(j, alpha).max(1e-6);
+                let (e_ref, e5_ref) = e_by_heitz_vndf(mu, alpha, 512);
                 let (e_t, e5_t) = (table::E[i][j] as f64, table::E5[i][j] as f64);
-                assert!((e_t - e_ref).abs() < 1e-3, "E(μ={mu}, α={alpha}) = {e_t}, integral {e_ref}");
-                assert!((e5_t - e5_ref).abs() < 1e-3, "E5(μ={mu}, α={alpha}) = {e5_t}, integral {e5_ref}");
+                assert!((e_t - e_ref).abs() < 2e-4, "E(μ={mu}, α={alpha}) = {e_t}, integral {e_ref}");
+                assert!((e5_t - e5_ref).abs() < 2e-4, "E5(μ={mu}, α={alpha}) = {e5_t}, integral {e5_ref}");
+            }
+        }
+    }
+
+    #[test]
+    fn columns_invert() {
+        assert_eq!((column_of(0.0, 0.3), column_of(1.0, 0.3)), (0.0, 1.0));
+        for alpha in [MIN_ALPHA, 0.01, 0.15, 0.5, 1.0] {
+            for j in 0..NX {
+                let x = column_of(mu_node(j, alpha), alpha) * (NX - 1) as f32;
+                assert!((x - j as f32).abs() < 2e-3, "α={alpha}, column {j}: {x}");
             }
         }
     }
 
     #[test]
     fn averages_are_the_integrals_of_the_table() {
-        for i in [0, 7, 15, 31] {
-            let alpha = (roughness_node(i) * roughness_node(i)).max(MIN_ALPHA);
-            let steps = 1000;
+        for i in [0, 7, 15, NY - 1] {
+            let alpha = alpha_node(i);
+            let steps = 4000;
             let s: f32 = (0..steps).map(|k| (k as f32 + 0.5) / steps as f32).map(|mu| 2.0 * e(mu, alpha) * mu).sum();
             assert!((s / steps as f32 - e_avg(alpha)).abs() < 1e-4);
         }
@@ -239,21 +304,59 @@ mod tests {
 
     #[test]
     fn known_limits() {
-        // A nearly smooth surface reflects everything (E → 1, E₅ → (1 − μ)⁵); at α = 1 E(1) ≈ 0.45.
-        for j in 3..N {
-            let mu = mu_node(j);
+        // A nearly smooth surface reflects everything (E → 1, E₅ → (1 − μ)⁵) but at grazing angles; at
+        // α = 1, E(1) = 1 + ln ½ = 0.3069 (by hand: the visible normals are cosine-distributed, wi = 2θm
+        // stays up for θm < 45°, and G2 = 2 cos θi / (1 + cos θi)).
+        for mu in [0.2f32, 0.5, 0.9] {
             assert!((e(mu, MIN_ALPHA) - 1.0).abs() < 2e-3, "μ={mu}: {}", e(mu, MIN_ALPHA));
             assert!((e5(mu, MIN_ALPHA) - (1.0 - mu).powi(5)).abs() < 5e-3, "μ={mu}");
         }
         let e1 = e(1.0, 1.0);
-        assert!(e1 > 0.3 && e1 < 0.6, "{e1}");
+        assert!((e1 - (1.0 + 0.5f32.ln())).abs() < 2e-4, "{e1}");
         // Monotone in roughness at normal incidence.
         let mut last = 2.0;
-        for i in 0..N {
-            let v = table::E[i][N - 1];
+        for i in 0..NY {
+            let v = table::E[i][NX - 1];
             assert!(v <= last + 1e-4);
             last = v;
         }
+    }
+
+    /// The compensated lobe at F = 1, E_ss(μo) + ∫ f_ms cos θi dωi with E_ss by an independent integral
+    /// and the compensation's albedo by a midpoint rule in μi, at θo up to 89.5° and roughness 0.01 … 1.
+    /// The table (docs/materials.md) is written to target/kulla-conty-furnace.md.
+    #[test]
+    fn furnace_is_one_to_a_thousandth() {
+        let thetas = [0.0f32, 20.0, 45.0, 60.0, 70.0, 80.0, 85.0, 87.0, 88.0, 89.0, 89.5];
+        let mut worst = (0.0f64, 0.0, 0.0);
+        let mut table = String::from("| r \\ θo |");
+        for t in thetas {
+            table += &format!(" {t}° |");
+        }
+        table += &format!("\n|---|{}\n", "---:|".repeat(thetas.len()));
+        for r in [0.01f32, 0.03, 0.05, 0.08, 0.12, 0.2, 0.3, 0.45, 0.6, 0.8, 1.0] {
+            let alpha = (r * r).max(MIN_ALPHA);
+            table += &format!("| {r} |");
+            for theta in thetas {
+                let mu_o = theta.to_radians().cos();
+                let (ss, _) = e_by_heitz_vndf(mu_o, alpha, 256);
+                let steps = 4000;
+                let ms: f64 = (0..steps)
+                    .map(|k| (k as f32 + 0.5) / steps as f32)
+                    .map(|mu_i| f64::from(ms_lobe(alpha, mu_o, mu_i) * mu_i) * 2.0 * std::f64::consts::PI)
+                    .sum::<f64>()
+                    / f64::from(steps);
+                let dev = (ss + ms - 1.0).abs();
+                table += &format!(" {:.5} |", ss + ms);
+                if dev > worst.0 {
+                    worst = (dev, r, theta);
+                }
+            }
+            table += "\n";
+        }
+        let _ = std::fs::write(concat!(env!("CARGO_MANIFEST_DIR"), "/../../target/kulla-conty-furnace.md"), &table);
+        println!("{table}");
+        assert!(worst.0 < 1e-3, "furnace off by {:.2e} at r = {}, θo = {}°", worst.0, worst.1, worst.2);
     }
 
     #[test]
@@ -277,11 +380,15 @@ mod tests {
     fn generate_table() {
         let (e, e5, ea, e5a) = generate(512);
         let mut s = String::new();
-        s.push_str("//! Generated by `cargo test -p reflet --lib kulla_conty::tests::generate_table -- --ignored`;\n");
-        s.push_str("//! do not edit. Rows: roughness r = i/31 (α = r², clamped); columns: μ = (j + ½)/32.\n\n");
+        s.push_str("//! Generated by `cargo test --release -p reflet --lib kulla_conty::tests::generate_table -- --ignored`;\n");
+        s.push_str(&format!(
+            "//! do not edit. Rows: roughness r = i/{} (α = r², clamped); columns: x = j/{} (kulla_conty::column_of).\n\n",
+            NY - 1,
+            NX - 1
+        ));
         s.push_str("#![allow(clippy::excessive_precision)]\n\n");
-        let write2 = |s: &mut String, name: &str, doc: &str, t: &[[f32; N]; N]| {
-            s.push_str(&format!("/// {doc}\npub const {name}: [[f32; 32]; 32] = [\n"));
+        let write2 = |s: &mut String, name: &str, doc: &str, t: &[[f32; NX]; NY]| {
+            s.push_str(&format!("/// {doc}\npub const {name}: [[f32; {NX}]; {NY}] = [\n"));
             for row in t.iter() {
                 s.push_str("    [");
                 s.push_str(&row.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", "));
@@ -289,8 +396,8 @@ mod tests {
             }
             s.push_str("];\n\n");
         };
-        let write1 = |s: &mut String, name: &str, doc: &str, t: &[f32; N]| {
-            s.push_str(&format!("/// {doc}\npub const {name}: [f32; 32] = [\n    "));
+        let write1 = |s: &mut String, name: &str, doc: &str, t: &[f32; NY]| {
+            s.push_str(&format!("/// {doc}\npub const {name}: [f32; {NY}] = [\n    "));
             s.push_str(&t.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", "));
             s.push_str(",\n];\n\n");
         };

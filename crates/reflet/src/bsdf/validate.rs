@@ -1264,11 +1264,27 @@ mod tests {
         PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../target/bsdf-chi2"))
     }
 
+    /// The battery's size in the test suite: a third of `reflet brdf check`'s default, which still fails
+    /// the wrong models of `battery_of_the_test_size_fails_wrong_models`.
+    fn test_config() -> Config {
+        Config { chi2_samples: 30_000, albedo_samples: 30_000, ..Config::default() }
+    }
+
+    /// The per-test χ² threshold of the standard battery (Šidák over its χ² tests).
+    fn standard_chi2_threshold() -> f64 {
+        let tests: usize = standard_cases()
+            .iter()
+            .filter(|c| c.statistical)
+            .map(|c| case_directions(c).iter().filter(|d| d.1 == Scope::All).count())
+            .sum();
+        1.0 - (1.0 - Config::default().significance).powf(1.0 / tests as f64)
+    }
+
     /// The whole battery over every model. On failure the report's failures are printed and the χ²
     /// tables are in target/bsdf-chi2/.
     #[test]
     fn battery_passes_for_every_model() {
-        let config = Config { dump_dir: Some(dump_dir()), ..Config::default() };
+        let config = Config { dump_dir: Some(dump_dir()), ..test_config() };
         let start = std::time::Instant::now();
         let report = run(&standard_cases(), &config);
         let table = report.table();
@@ -1280,6 +1296,48 @@ mod tests {
         // The report hides nothing: the seed's non-conserving and non-reciprocal models are reported.
         assert!(report.results.iter().any(|r| r.verdict == Verdict::Reported && r.check == Check::Reciprocity));
         assert!(report.results.iter().any(|r| r.verdict == Verdict::Reported && r.check == Check::Albedo));
+    }
+
+    /// At the test suite's size the battery still fails models with the bugs microfacet code has: a pdf
+    /// for the wrong roughness (0.33 where sampling used 0.3), a mixture pdf with the wrong lobe
+    /// probabilities (½, ½ instead of the lobes' albedos), and energy compensation 0.3 % too bright.
+    #[test]
+    fn battery_of_the_test_size_fails_wrong_models() {
+        use super::super::{CookTorrance, Fresnel, Geometry, microfacet::Ggx};
+        let config = test_config();
+        let threshold = standard_chi2_threshold();
+        let p_of = |sample: &dyn Fn(f32, Vec2) -> Option<Vec3>, pdf: &dyn Fn(Vec3) -> f32| {
+            let t = chi2_tables_of(sample, pdf, config.chi2_samples, config.chi2_cos_cells, config.chi2_phi_cells, 5);
+            chi2_statistic(&t).map_or(0.0, |(_, _, p)| p)
+        };
+        for wo in [directions()[1], directions()[3]] {
+            // Roughness: samples from r = 0.3, densities of r = 0.33.
+            let right = Bsdf::Conductor(super::super::Conductor::new(Ggx::from_roughness(0.3), Fresnel::Schlick(Rgb::ONE), false));
+            let wrong = Bsdf::Conductor(super::super::Conductor::new(Ggx::from_roughness(0.33), Fresnel::Schlick(Rgb::ONE), false));
+            let sample = |uc: f32, u: Vec2| right.sample(wo, uc, u).map(|s| s.wi);
+            assert!(p_of(&sample, &|wi: Vec3| right.pdf(wo, wi)) > threshold, "the right pdf fails at θo = {}", theta_deg(wo));
+            let p = p_of(&sample, &|wi: Vec3| wrong.pdf(wo, wi));
+            assert!(p < threshold, "a 10 % roughness error passes at θo = {}: p = {p:.2e}", theta_deg(wo));
+            // Lobe probabilities: Cook-Torrance at metalness 0.9 picks the GGX lobe 9 times in 10.
+            let gold = Rgb::new(1.0, 0.85, 0.57);
+            let ct = Bsdf::CookTorrance(CookTorrance::new(gold, 0.3, gold, 0.3, 0.9, Geometry::Smith));
+            let ggx = Ggx::from_roughness(0.3);
+            let half = |wi: Vec3| 0.5 * cosine_hemisphere_pdf(wi.z) + 0.5 * ggx.pdf_reflect(wo, wi);
+            let p = p_of(&|uc: f32, u: Vec2| ct.sample(wo, uc, u).map(|s| s.wi), &half);
+            assert!(p < threshold, "½-½ lobe probabilities pass at θo = {}: p = {p:.2e}", theta_deg(wo));
+        }
+        // Compensation 0.3 % too bright at F = 1 (F0 = 1.003 in Schlick's form), judged as white.
+        let bright = Bsdf::Conductor(super::super::Conductor::new(
+            Ggx::from_roughness(0.5),
+            Fresnel::Schlick(Rgb::splat(1.003)),
+            true,
+        ));
+        let report = run(&[Case::new("bright", bright).white()], &config);
+        assert!(
+            report.results.iter().any(|r| r.check == Check::Albedo && r.verdict == Verdict::Fail),
+            "{}",
+            report.table()
+        );
     }
 
     /// The χ² test must reject a sampler whose pdf is wrong: cosine samples against a uniform pdf, and

@@ -79,6 +79,14 @@ pub struct RenderDesc {
     pub background: RgbDesc,
     /// How the PNG encodes linear values.
     pub display: DisplayDesc,
+    /// Also write the image denoised by Intel Open Image Denoise (`reflet render --denoise`), from the
+    /// albedo and normal AOVs; the raw image is written too.
+    #[serde(skip_serializing_if = "is_false")]
+    pub denoise: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 impl Default for RenderDesc {
@@ -92,6 +100,7 @@ impl Default for RenderDesc {
             integrator: IntegratorDesc::Direct,
             background: RgbDesc([0.0; 3]),
             display: DisplayDesc::Srgb,
+            denoise: false,
         }
     }
 }

@@ -42,6 +42,8 @@ pub struct RenderSettings {
     pub sampler: crate::sampling::SamplerKind,
     /// PNG encoding.
     pub display: Display,
+    /// Whether the image is also to be denoised (`[render] denoise`; the command line does it).
+    pub denoise: bool,
 }
 
 /// A shape with its material, placed by an optional transform, and the light it is when it emits.
@@ -353,7 +355,8 @@ pub struct Scene {
 
 /// The hash a [`Scene`] built from `desc` carries: 64-bit FNV-1a over the canonical JSON of the
 /// description with the fields that do not change the samples of pixel `(x, y)`'s sample `i` cleared:
-/// `[info]` (metadata), `render.display` (how the film is developed, not what it holds), and
+/// `[info]` (metadata), `render.display` and `render.denoise` (how the film is developed, not what it
+/// holds), and
 /// `render.spp` and `render.seed` (a checkpoint stores those apart, so that a mismatch gets its own
 /// message). Being a hash of the parsed description, it does not change when a file is reformatted,
 /// commented, reordered, converted between TOML and JSON, or when a default is written out.
@@ -369,6 +372,7 @@ pub fn content_hasher(desc: &desc::SceneDesc) -> ContentHasher {
     let mut canonical = desc.clone();
     canonical.info = Default::default();
     canonical.render.display = desc::DisplayDesc::Srgb;
+    canonical.render.denoise = false;
     canonical.render.spp = 0;
     canonical.render.seed = 0;
     let mut hasher = ContentHasher::default();
