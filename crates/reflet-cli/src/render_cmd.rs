@@ -172,8 +172,8 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         .chain(denoised.as_deref())
         .collect();
     interrupt::clean_up_on_exit(&written, checkpoint_path.as_deref());
-    let mut aov_film = (!rendered_aovs.is_empty())
-        .then(|| AovFilm::new(scene.settings.width, scene.settings.height, &rendered_aovs));
+    let mut aov_film =
+        (!rendered_aovs.is_empty()).then(|| AovFilm::new(scene.settings.width, scene.settings.height, &rendered_aovs));
     let mut saver = checkpoint_path.as_deref().map(|path| Saver {
         path,
         every: checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
@@ -379,7 +379,8 @@ fn write_denoised(film: &Film, aovs: &AovFilm, path: &Path, display: reflet::fil
     let start = Instant::now();
     let clean = denoise::denoise(w, h, &colour, &guide(Aov::Albedo), &guide(Aov::Normal)).map_err(Failure::Runtime)?;
     let seconds = start.elapsed().as_secs_f64();
-    let sums: Vec<[f64; 3]> = clean.chunks_exact(3).map(|p| [f64::from(p[0]), f64::from(p[1]), f64::from(p[2])]).collect();
+    let sums: Vec<[f64; 3]> =
+        clean.chunks_exact(3).map(|p| [f64::from(p[0]), f64::from(p[1]), f64::from(p[2])]).collect();
     Film::from_sums(w, h, sums, 1).write(path, display).map_err(|e| Failure::Runtime(e.to_string()))?;
     Ok(seconds)
 }

@@ -276,7 +276,10 @@ fn check_passes_mirror_and_glass_with_delta_and_transmission_aware_verdicts() {
         let results = v["results"].as_array().unwrap();
         // Every check ran and passed: χ² over the delta directions, the energy (transmitted radiance × η²).
         for check in ["chi2", "sample", "pdf-covers-f", "reciprocity", "albedo", "finite"] {
-            assert!(results.iter().filter(|r| r["check"] == check).all(|r| r["verdict"] == "pass"), "{material} {check}");
+            assert!(
+                results.iter().filter(|r| r["check"] == check).all(|r| r["verdict"] == "pass"),
+                "{material} {check}"
+            );
         }
         if material.contains("glass") {
             // From inside too, and the radiance throughput at normal incidence is F + (1 − F)/η²: for
@@ -297,7 +300,12 @@ fn check_verdicts_do_not_depend_on_how_the_material_is_spelt() {
     let dir = temp_dir("check-spelling");
     let numbers = |args: &[&str]| -> Vec<(String, f64)> {
         let v = json(&reflet(&[&["brdf", "check", "--samples", "5000", "--json"], args].concat(), &dir));
-        v["results"].as_array().unwrap().iter().map(|r| (r["check"].as_str().unwrap().to_owned(), f(&r["value"]))).collect()
+        v["results"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| (r["check"].as_str().unwrap().to_owned(), f(&r["value"])))
+            .collect()
     };
     let plain = numbers(&["-m", r#"type = "glass""#]);
     assert_eq!(plain, numbers(&["-m", r#"type = "glass", ior = 1.5"#, "--label", "my glass"]));

@@ -48,7 +48,9 @@ fn rmse(a: &[f32], b: &[f32]) -> f64 {
 #[test]
 fn denoising_brings_a_noisy_glass_box_three_times_closer_to_the_reference() {
     if !cfg!(feature = "denoise") {
-        eprintln!("skipped: this build has no Open Image Denoise (the `denoise` feature); bash tests/all.sh fetches it");
+        eprintln!(
+            "skipped: this build has no Open Image Denoise (the `denoise` feature); bash tests/all.sh fetches it"
+        );
         return;
     }
     let dir = temp_dir("rmse");
@@ -63,7 +65,8 @@ fn denoising_brings_a_noisy_glass_box_three_times_closer_to_the_reference() {
     // The guides were rendered but not asked for: not written.
     assert!(!dir.join("noisy.albedo.exr").exists() && !dir.join("noisy.normal.exr").exists());
     let reference = exr(&dir.join("reference.exr"));
-    let (raw, clean) = (rmse(&exr(&dir.join("noisy.exr")), &reference), rmse(&exr(&dir.join("noisy.denoised.exr")), &reference));
+    let (raw, clean) =
+        (rmse(&exr(&dir.join("noisy.exr")), &reference), rmse(&exr(&dir.join("noisy.denoised.exr")), &reference));
     eprintln!("RMSE against 1024 spp: raw {raw:.4}, denoised {clean:.4}, ratio {:.2}", raw / clean);
     assert!(raw >= 3.0 * clean, "raw RMSE {raw} vs denoised {clean}: only {:.2}× better", raw / clean);
     std::fs::remove_dir_all(&dir).unwrap();
@@ -79,7 +82,10 @@ fn the_scene_file_can_ask_for_denoising_and_png_output_is_denoised_too() {
         // A build without OIDN refuses before rendering, says how to get it, and writes nothing.
         assert_eq!(out.status.code(), Some(2));
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(stderr.contains("built without Intel Open Image Denoise") && stderr.contains("tests/oidn.sh"), "{stderr}");
+        assert!(
+            stderr.contains("built without Intel Open Image Denoise") && stderr.contains("tests/oidn.sh"),
+            "{stderr}"
+        );
         assert!(!dir.join("asks.png").exists());
         eprintln!("skipped the denoised output: this build has no Open Image Denoise");
     } else {

@@ -169,7 +169,11 @@ fn compute(
     for m in materials.iter().filter(|m| m.bsdf.is_delta()) {
         // The delta lobe's weight toward the viewer at the mirror angle (and through glass, the rest).
         let wo = direction(theta_i, phi);
-        let r = m.bsdf.sample(wo, 0.0, glam::Vec2::ZERO).filter(|s| s.wi.z > 0.0).map_or(0.0, |s| channel.of(s.weight * s.pdf));
+        let r = m
+            .bsdf
+            .sample(wo, 0.0, glam::Vec2::ZERO)
+            .filter(|s| s.wi.z > 0.0)
+            .map_or(0.0, |s| channel.of(s.weight * s.pdf));
         let what = if m.bsdf.transmits() { "reflects and refracts" } else { "reflects" };
         notes.push(format!(
             "{} {what} in one direction only (a delta lobe, which f cannot draw): toward the viewer at θo = {theta_i}°,              with reflectance {r:.3} there",

@@ -552,9 +552,10 @@ fn delta_reciprocity(c: &Case, config: &Config) -> CheckResult {
     let seed = mix64(config.seed ^ model_key(&c.bsdf) ^ 0x7ec1);
     let (mut worst, mut at) = (0.0f32, String::new());
     let lobe_of = |wo: Vec3, want: Option<Lobe>| {
-        [0.0, 0.999_999].into_iter().filter_map(|uc| c.bsdf.sample(wo, uc, Vec2::splat(0.5))).find(|s| {
-            want.is_none_or(|w| s.lobe == w) && s.weight.max_element() > 0.0
-        })
+        [0.0, 0.999_999]
+            .into_iter()
+            .filter_map(|uc| c.bsdf.sample(wo, uc, Vec2::splat(0.5)))
+            .find(|s| want.is_none_or(|w| s.lobe == w) && s.weight.max_element() > 0.0)
     };
     for i in 0..256u64 {
         let (_, u) = random_triple(seed, i);
@@ -1312,10 +1313,22 @@ mod tests {
         };
         for wo in [directions()[1], directions()[3]] {
             // Roughness: samples from r = 0.3, densities of r = 0.33.
-            let right = Bsdf::Conductor(super::super::Conductor::new(Ggx::from_roughness(0.3), Fresnel::Schlick(Rgb::ONE), false));
-            let wrong = Bsdf::Conductor(super::super::Conductor::new(Ggx::from_roughness(0.33), Fresnel::Schlick(Rgb::ONE), false));
+            let right = Bsdf::Conductor(super::super::Conductor::new(
+                Ggx::from_roughness(0.3),
+                Fresnel::Schlick(Rgb::ONE),
+                false,
+            ));
+            let wrong = Bsdf::Conductor(super::super::Conductor::new(
+                Ggx::from_roughness(0.33),
+                Fresnel::Schlick(Rgb::ONE),
+                false,
+            ));
             let sample = |uc: f32, u: Vec2| right.sample(wo, uc, u).map(|s| s.wi);
-            assert!(p_of(&sample, &|wi: Vec3| right.pdf(wo, wi)) > threshold, "the right pdf fails at θo = {}", theta_deg(wo));
+            assert!(
+                p_of(&sample, &|wi: Vec3| right.pdf(wo, wi)) > threshold,
+                "the right pdf fails at θo = {}",
+                theta_deg(wo)
+            );
             let p = p_of(&sample, &|wi: Vec3| wrong.pdf(wo, wi));
             assert!(p < threshold, "a 10 % roughness error passes at θo = {}: p = {p:.2e}", theta_deg(wo));
             // Lobe probabilities: Cook-Torrance at metalness 0.9 picks the GGX lobe 9 times in 10.

@@ -53,7 +53,9 @@ mod tests {
     const LIGHT: &str = "[[lights]]\ntype = \"point\"\nposition = [0, 0, -2]\nintensity = 60\n";
 
     fn sphere(material: &str) -> String {
-        format!("[[objects]]\nshape = {{ type = \"sphere\", center = [0, 0, 3], radius = 1 }}\nmaterial = \"{material}\"\n")
+        format!(
+            "[[objects]]\nshape = {{ type = \"sphere\", center = [0, 0, 3], radius = 1 }}\nmaterial = \"{material}\"\n"
+        )
     }
 
     #[test]
@@ -81,7 +83,10 @@ mod tests {
         // The path tracer follows them: no warning; nor for a delta material that no object uses.
         let path = format!("[render]\nintegrator = \"path\"\n{scene}");
         assert!(warnings_of(&path).is_empty());
-        let unused = format!("{CAMERA}{LIGHT}[materials.glass]\ntype = \"glass\"\n[materials.grey]\ntype = \"lambert\"\n{}", sphere("grey"));
+        let unused = format!(
+            "{CAMERA}{LIGHT}[materials.glass]\ntype = \"glass\"\n[materials.grey]\ntype = \"lambert\"\n{}",
+            sphere("grey")
+        );
         assert!(warnings_of(&unused).is_empty());
     }
 

@@ -551,7 +551,15 @@ fn render_settings(r: &RenderDesc) -> Result<RenderSettings> {
         SamplerDesc::Stratified => SamplerKind::Stratified,
         SamplerDesc::Independent => SamplerKind::Independent,
     };
-    Ok(RenderSettings { width: r.width, height: r.height, spp: r.spp, seed: r.seed, sampler, display, denoise: r.denoise })
+    Ok(RenderSettings {
+        width: r.width,
+        height: r.height,
+        spp: r.spp,
+        seed: r.seed,
+        sampler,
+        display,
+        denoise: r.denoise,
+    })
 }
 
 fn camera(c: &CameraDesc, s: &RenderSettings) -> Result<Camera> {
