@@ -84,6 +84,29 @@ pub fn lookup(t: &[[f32; NX]; NY], mu: f32, alpha: f32) -> f32 {
     row(y0) * (1.0 - fy) + row(y0 + 1) * fy
 }
 
+/// Columns of the E₅ table, uniform in μ at (j + ½)/NX5: E₅ ≈ (1 − μ)⁵ E changes over the whole range of
+/// μ, not only at grazing angles, so the x columns of E, which put half of a smooth row's μ range into
+/// its last columns, would lose it at small α.
+pub const NX5: usize = 32;
+
+/// The μ of column j of the E₅ table.
+#[inline]
+pub fn mu_node5(j: usize) -> f32 {
+    (j as f32 + 0.5) / NX5 as f32
+}
+
+/// Bilinear lookup of the E₅ table at (μ, α), in (μ, r), clamped at the edges.
+#[inline]
+pub fn lookup_mu(t: &[[f32; NX5]; NY], mu: f32, alpha: f32) -> f32 {
+    let r = alpha.max(MIN_ALPHA).sqrt().min(1.0);
+    let x = (mu.clamp(0.0, 1.0) * NX5 as f32 - 0.5).clamp(0.0, (NX5 - 1) as f32);
+    let y = r * (NY - 1) as f32;
+    let (x0, y0) = ((x as usize).min(NX5 - 2), (y as usize).min(NY - 2));
+    let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+    let row = |i: usize| t[i][x0] * (1.0 - fx) + t[i][x0 + 1] * fx;
+    row(y0) * (1.0 - fy) + row(y0 + 1) * fy
+}
+
 /// Linear lookup of a per-roughness table at α.
 #[inline]
 pub fn lookup_avg(t: &[f32; NY], alpha: f32) -> f32 {
@@ -103,7 +126,7 @@ pub fn e(mu: f32, alpha: f32) -> f32 {
 /// E₅(μ, α): the albedo of the single-scattering lobe with F = (1 − h·wo)⁵.
 #[inline]
 pub fn e5(mu: f32, alpha: f32) -> f32 {
-    lookup(&table::E5, mu, alpha)
+    lookup_mu(&table::E5, mu, alpha)
 }
 
 /// Ē(α) = 2 ∫ E(μ) μ dμ.
@@ -192,21 +215,25 @@ pub fn integrate_e(mu: f32, alpha: f32, n: usize) -> (f64, f64) {
 /// The tables, computed afresh: (E, E₅, Ē, Ē₅). Ē is integrated from the bilinear interpolant itself,
 /// so that the compensation lobe's albedo is exactly 1 − E(μo) for the interpolated E.
 #[allow(clippy::type_complexity)]
-pub fn generate(n: usize) -> (Box<[[f32; NX]; NY]>, Box<[[f32; NX]; NY]>, [f32; NY], [f32; NY]) {
+pub fn generate(n: usize) -> (Box<[[f32; NX]; NY]>, Box<[[f32; NX5]; NY]>, [f32; NY], [f32; NY]) {
     use rayon::prelude::*;
     let mut e = Box::new([[0.0f32; NX]; NY]);
-    let mut e5 = Box::new([[0.0f32; NX]; NY]);
-    let rows: Vec<Vec<(f64, f64)>> = (0..NY)
+    let mut e5 = Box::new([[0.0f32; NX5]; NY]);
+    let rows: Vec<(Vec<f64>, Vec<f64>)> = (0..NY)
         .into_par_iter()
         .map(|i| {
             let alpha = alpha_node(i);
             // μ = 0 itself sees nothing: its column holds the limit, taken a hair above.
-            (0..NX).map(|j| integrate_e(mu_node(j, alpha).max(1e-6), alpha, n)).collect()
+            let e = (0..NX).map(|j| integrate_e(mu_node(j, alpha).max(1e-6), alpha, n).0).collect();
+            let e5 = (0..NX5).map(|j| integrate_e(mu_node5(j), alpha, n).1).collect();
+            (e, e5)
         })
         .collect();
-    for (i, row) in rows.iter().enumerate() {
-        for (j, &(a, b)) in row.iter().enumerate() {
+    for (i, (row, row5)) in rows.iter().enumerate() {
+        for (j, &a) in row.iter().enumerate() {
             e[i][j] = a as f32;
+        }
+        for (j, &b) in row5.iter().enumerate() {
             e5[i][j] = b as f32;
         }
     }
@@ -218,7 +245,7 @@ pub fn generate(n: usize) -> (Box<[[f32; NX]; NY]>, Box<[[f32; NX]; NY]>, [f32; 
         for k in 0..steps {
             let mu = (k as f32 + 0.5) / steps as f32;
             s += (lookup(&e, mu, alpha) * mu) as f64;
-            s5 += (lookup(&e5, mu, alpha) * mu) as f64;
+            s5 += (lookup_mu(&e5, mu, alpha) * mu) as f64;
         }
         ea[i] = (2.0 * s / steps as f64) as f32;
         e5a[i] = (2.0 * s5 / steps as f64) as f32;
@@ -235,32 +262,45 @@ mod tests {
     /// Normals", JCGT 7(4), listing 1) instead of the spherical caps, with f64 sums (its radial
     /// coordinate, whose end holds the tail, through [`end_weighted`]).
     fn e_by_heitz_vndf(mu: f32, alpha: f32, n: usize) -> (f64, f64) {
-        let g = Ggx { ax: alpha, ay: alpha };
-        let wo = Vec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
-        let vh = Vec3::new(alpha * wo.x, alpha * wo.y, wo.z).normalize();
+        use glam::DVec3;
+        // In f64 throughout, with its own Smith Λ: at grazing angles and small α the visible normals
+        // crowd into a sliver that f32 directions resolve only to 10⁻².
+        let (mu, alpha) = (f64::from(mu), f64::from(alpha));
+        let lambda = |w: DVec3| {
+            let c2 = w.z * w.z;
+            if c2 <= 0.0 {
+                f64::INFINITY
+            } else {
+                0.5 * (-1.0 + (1.0 + alpha * alpha * (w.x * w.x + w.y * w.y) / c2).sqrt())
+            }
+        };
+        let wo = DVec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
+        let vh = DVec3::new(alpha * wo.x, alpha * wo.y, wo.z).normalize();
         let len2 = vh.x * vh.x + vh.y * vh.y;
-        let t1 = if len2 > 0.0 { Vec3::new(-vh.y, vh.x, 0.0) / len2.sqrt() } else { Vec3::X };
+        let t1 = if len2 > 0.0 { DVec3::new(-vh.y, vh.x, 0.0) / len2.sqrt() } else { DVec3::X };
         let t2 = vh.cross(t1);
-        let g1 = g.g1(wo) as f64;
+        let lo = lambda(wo);
+        let g1 = 1.0 / (1.0 + lo);
         let (mut e, mut e5) = (0.0f64, 0.0f64);
         for i in 0..n {
             for j in 0..n {
                 let (u1, jacobian) = end_weighted((i as f64 + 0.5) / n as f64);
-                let u2 = (j as f32 + 0.5) / n as f32;
-                let r = u1.sqrt();
-                let phi = 2.0 * std::f32::consts::PI * u2;
+                let u2 = (j as f64 + 0.5) / n as f64;
+                let r = f64::from(u1).sqrt();
+                let phi = 2.0 * std::f64::consts::PI * u2;
                 let (p1, mut p2) = (r * phi.cos(), r * phi.sin());
                 let s = 0.5 * (1.0 + vh.z);
                 p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * p2;
                 let nh = t1 * p1 + t2 * p2 + vh * (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt();
-                let m = Vec3::new(alpha * nh.x, alpha * nh.y, nh.z.max(0.0)).normalize();
-                let wi = reflect(wo, m);
+                let m = DVec3::new(alpha * nh.x, alpha * nh.y, nh.z.max(0.0)).normalize();
+                let d = wo.dot(m);
+                let wi = 2.0 * d * m - wo;
                 if wi.z <= 0.0 {
                     continue;
                 }
-                let w = g.g2(wo, wi) as f64 / g1 * jacobian;
+                let w = g1.recip() / (1.0 + lo + lambda(wi)) * jacobian;
                 e += w;
-                e5 += w * (1.0 - wo.dot(m).clamp(0.0, 1.0) as f64).powi(5);
+                e5 += w * (1.0 - d.clamp(0.0, 1.0)).powi(5);
             }
         }
         let cells = (n * n) as f64;
@@ -273,10 +313,16 @@ mod tests {
             let alpha = alpha_node(i);
             for j in (0..NX).step_by(5) {
                 let mu = mu_node(j, alpha).max(1e-6);
-                let (e_ref, e5_ref) = e_by_heitz_vndf(mu, alpha, 512);
-                let (e_t, e5_t) = (table::E[i][j] as f64, table::E5[i][j] as f64);
+                let (e_ref, _) = e_by_heitz_vndf(mu, alpha, 512);
+                let e_t = table::E[i][j] as f64;
                 assert!((e_t - e_ref).abs() < 2e-4, "E(μ={mu}, α={alpha}) = {e_t}, integral {e_ref}");
-                assert!((e5_t - e5_ref).abs() < 2e-4, "E5(μ={mu}, α={alpha}) = {e5_t}, integral {e5_ref}");
+            }
+            // E₅ comes from the previous generator (a uniform grid of the unit square, 512²): 10⁻³.
+            for j in (0..NX5).step_by(5) {
+                let mu = mu_node5(j);
+                let (_, e5_ref) = e_by_heitz_vndf(mu, alpha, 512);
+                let e5_t = table::E5[i][j] as f64;
+                assert!((e5_t - e5_ref).abs() < 1e-3, "E5(μ={mu}, α={alpha}) = {e5_t}, integral {e5_ref}");
             }
         }
     }
@@ -286,8 +332,9 @@ mod tests {
         assert_eq!((column_of(0.0, 0.3), column_of(1.0, 0.3)), (0.0, 1.0));
         for alpha in [MIN_ALPHA, 0.01, 0.15, 0.5, 1.0] {
             for j in 0..NX {
+                // (μ in f32 cannot resolve the last columns' 1 − μ < 10⁻⁶ at large α: E is flat there.)
                 let x = column_of(mu_node(j, alpha), alpha) * (NX - 1) as f32;
-                assert!((x - j as f32).abs() < 2e-3, "α={alpha}, column {j}: {x}");
+                assert!((x - j as f32).abs() < 2e-2, "α={alpha}, column {j}: {x}");
             }
         }
     }
@@ -382,13 +429,14 @@ mod tests {
         let mut s = String::new();
         s.push_str("//! Generated by `cargo test --release -p reflet --lib kulla_conty::tests::generate_table -- --ignored`;\n");
         s.push_str(&format!(
-            "//! do not edit. Rows: roughness r = i/{} (α = r², clamped); columns: x = j/{} (kulla_conty::column_of).\n\n",
+            "//! do not edit. E: rows r = i/{} (α = r², clamped), columns x = j/{} (kulla_conty::column_of). E₅: rows\n//! r = i/{0}, columns μ = (j + ½)/{} (kulla_conty::lookup_mu).\n\n",
             NY - 1,
-            NX - 1
+            NX - 1,
+            NX5
         ));
         s.push_str("#![allow(clippy::excessive_precision)]\n\n");
-        let write2 = |s: &mut String, name: &str, doc: &str, t: &[[f32; NX]; NY]| {
-            s.push_str(&format!("/// {doc}\npub const {name}: [[f32; {NX}]; {NY}] = [\n"));
+        let write2 = |s: &mut String, name: &str, doc: &str, t: &[Vec<f32>]| {
+            s.push_str(&format!("/// {doc}\npub const {name}: [[f32; {}]; {NY}] = [\n", t[0].len()));
             for row in t.iter() {
                 s.push_str("    [");
                 s.push_str(&row.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", "));
@@ -401,8 +449,10 @@ mod tests {
             s.push_str(&t.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", "));
             s.push_str(",\n];\n\n");
         };
+        let e: Vec<Vec<f32>> = e.iter().map(|r| r.to_vec()).collect();
+        let e5: Vec<Vec<f32>> = e5.iter().map(|r| r.to_vec()).collect();
         write2(&mut s, "E", "E(μ, α): single-scattering albedo of GGX with F = 1.", &e);
-        write2(&mut s, "E5", "E₅(μ, α): single-scattering albedo with F = (1 − h·wo)⁵.", &e5);
+        write2(&mut s, "E5", "E₅(μ, α): single-scattering albedo with F = (1 − h·wo)⁵, on the μ grid.", &e5);
         write1(&mut s, "E_AVG", "Ē(α) = 2 ∫ E μ dμ of the interpolated table.", &ea);
         write1(&mut s, "E5_AVG", "Ē₅(α) = 2 ∫ E₅ μ dμ of the interpolated table.", &e5a);
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/src/bsdf/kulla_conty_table.rs");

@@ -69,15 +69,16 @@ mod tests {
             sphere("grey")
         );
         let w = warnings_of(&scene);
+        // Materials in name order: chrome, then glass.
         assert_eq!(
             w,
             [
-                "material `glass` (smooth glass, on 1 object) renders black with the direct integrator: it follows no \
-                 reflection or refraction, and a delta surface reflects none of the light sampled toward the lights \
-                 (help: set `integrator = \"path\"` in [render])",
                 "material `chrome` (a perfect mirror, on 2 objects) renders black with the direct integrator: it \
                  follows no reflection or refraction, and a delta surface reflects none of the light sampled toward \
                  the lights (help: set `integrator = \"path\"` in [render])",
+                "material `glass` (smooth glass, on 1 object) renders black with the direct integrator: it follows no \
+                 reflection or refraction, and a delta surface reflects none of the light sampled toward the lights \
+                 (help: set `integrator = \"path\"` in [render])",
             ]
         );
         // The path tracer follows them: no warning; nor for a delta material that no object uses.
