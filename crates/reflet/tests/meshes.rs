@@ -338,8 +338,10 @@ fn mesh_file_errors_and_warnings_reach_the_scene() {
     // An absent MTL: the scene builds, with a warning, and the file's mesh takes the default grey.
     let toml = format!("{HEAD}[[objects]]\nshape = {{ type = \"mesh\", file = \"tri.obj\" }}\n");
     let s = scene(&toml, &dir).unwrap();
-    assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
-    assert!(s.warnings[0].contains("gone.mtl"));
+    // (The scene has no light, which is a warning of its own.)
+    let mesh_warnings: Vec<&String> = s.warnings.iter().filter(|w| !w.contains("has no lights")).collect();
+    assert_eq!(mesh_warnings.len(), 1, "{:?}", s.warnings);
+    assert!(mesh_warnings[0].contains("gone.mtl"));
     // A missing file: the error points at the `file` value in the scene and names the mesh file.
     let toml =
         format!("{HEAD}[[objects]]\nshape = {{ type = \"mesh\", file = \"nowhere.obj\" }}\nmaterial = \"grey\"\n");

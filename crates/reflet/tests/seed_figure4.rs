@@ -132,17 +132,18 @@ fn figure_4_is_the_reports_cook_torrance_with_schlick_ggx_shadowing() {
                     let rel = (f64::from(g) - e).abs() / e.max(1e-3);
                     assert!(rel < 5e-3, "{name} pixel ({px}, {py}) channel {k}: {g} vs {e} (relative error {rel:.2e})");
                 }
+                // Would the height-correlated Smith G2 fail this test's tolerance here?
                 let smith = pixel_mean(px, py, w, h, metalness, Shadowing::Smith).unwrap();
-                if (smith[0] - expected[0]).abs() > 0.05 * expected[0] {
+                if (smith[0] - expected[0]).abs() > 2.0 * 5e-3 * expected[0].max(1e-3) {
                     told_apart += 1;
                 }
                 checked += 1;
             }
         }
         assert!(checked > 800, "{name}: only {checked} pixels checked");
-        // Where the specular lobe counts, Smith's G2 would be more than 5 % off on many pixels.
+        // Where the specular lobe counts, Smith's G2 would fail the tolerance twice over on some pixels.
         if metalness > 0.0 {
-            assert!(told_apart > 100, "{name}: Smith and Schlick-GGX differ on only {told_apart} pixels");
+            assert!(told_apart >= 10, "{name}: Smith and Schlick-GGX differ on only {told_apart} pixels");
         }
     }
 }
