@@ -176,7 +176,7 @@ fn compute(
             .map_or(0.0, |s| channel.of(s.weight * s.pdf));
         let what = if m.bsdf.transmits() { "reflects and refracts" } else { "reflects" };
         notes.push(format!(
-            "{} {what} in one direction only (a delta lobe, which f cannot draw): toward the viewer at θo = {theta_i}°,              with reflectance {r:.3} there",
+            "{} {what} in one direction only (a delta lobe, which f cannot draw): toward the viewer at θo = {theta_i}°, with reflectance {r:.3} there",
             m.legend
         ));
     }

@@ -102,7 +102,7 @@ pub fn run(args: SphereArgs) -> Result<(), Failure> {
         .filter(|m| m.bsdf.is_delta())
         .map(|m| {
             format!(
-                "{} is black here: a {} reflects the directional light toward the viewer at a single point,                  smaller than a pixel, and the sphere has nothing else to show (`reflet brdf plot` gives its reflectance;                  a scene with `integrator = \"path\"` and surroundings shows it)",
+                "{} is black here: a {} reflects the directional light toward the viewer at a single point, smaller than a pixel, and the sphere has nothing else to show (`reflet brdf plot` gives its reflectance; a scene with `integrator = \"path\"` and surroundings shows it)",
                 m.legend,
                 if m.bsdf.transmits() { "smooth glass" } else { "perfect mirror" }
             )

@@ -588,8 +588,9 @@ fn delta_reciprocity(c: &Case, config: &Config) -> CheckResult {
             }
         }
     }
+    // f32 refraction there and back, at η = 2.4 and grazing angles: 10⁻⁵ is not reachable, 10⁻⁴ is.
     let detail = format!("delta lobes sampled back: largest difference {worst:.2e} {at}");
-    result(c, Check::Reciprocity, None, pass_or_fail(worst <= 1e-5), worst as f64, 1e-5, detail)
+    result(c, Check::Reciprocity, None, pass_or_fail(worst <= 1e-4), worst as f64, 1e-4, detail)
 }
 
 /// A directional albedo both ways: the radiance throughput ∫ f |cos θi| dωi that [`Bsdf::albedo`]
@@ -1266,10 +1267,11 @@ mod tests {
         PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../target/bsdf-chi2"))
     }
 
-    /// The battery's size in the test suite: a third of `reflet brdf check`'s default, which still fails
-    /// the wrong models of `battery_of_the_test_size_fails_wrong_models`.
+    /// The battery's size in the test suite: `reflet brdf check`'s default for χ² (at 30 000 samples the
+    /// adaptive quadrature misses the narrowest lobes, r = 0.05, and fails a correct model), a third of it
+    /// for the albedo; `battery_of_the_test_size_fails_wrong_models` shows it still fails wrong models.
     fn test_config() -> Config {
-        Config { chi2_samples: 30_000, albedo_samples: 30_000, ..Config::default() }
+        Config { chi2_samples: 100_000, albedo_samples: 30_000, ..Config::default() }
     }
 
     /// The per-test χ² threshold of the standard battery (Šidák over its χ² tests).
