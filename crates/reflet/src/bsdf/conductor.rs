@@ -11,8 +11,8 @@
 //! albedo 0.64–0.77 at F = 1, r = (0.3, 1), see `docs/materials.md`). Reciprocal; energy-preserving at
 //! F = 1 with compensation when isotropic, energy-conserving otherwise.
 //!
-//! Sampling: the visible normals (Dupuy & Benyoub 2023), plus the cosine hemisphere for the
-//! compensation lobe, chosen by their albedo estimates.
+//! Sampling: the visible normals (Dupuy & Benyoub 2023), plus the compensation lobe's own sampler
+//! ([`kulla_conty::sample_ms`]), chosen by their albedo estimates.
 //!
 //! ```toml
 //! [materials.gold]
@@ -22,10 +22,9 @@
 //! ```
 
 use super::fresnel::Fresnel;
-use super::microfacet::{Ggx, reflect};
-use super::{Lobe, choose_lobe, kulla_conty, lobe_probabilities, weight_of};
+use super::microfacet::{self, Ggx};
+use super::{Lobe, kulla_conty, weight_of};
 use crate::color::Rgb;
-use crate::math::{cosine_hemisphere_pdf, square_to_cosine_hemisphere};
 use glam::{Vec2, Vec3};
 
 /// A rough conductor.
@@ -67,32 +66,26 @@ impl Conductor {
     }
 
     #[inline]
-    fn weights(&self, wo: Vec3) -> [f32; 2] {
+    fn weights(&self, wo: Vec3) -> [f32; 3] {
         // Without compensation there is one lobe, whatever its weight: skip the Fresnel and E(µ).
         if self.ms_colour == Rgb::ZERO {
-            return [0.0, 1.0];
+            return [0.0, 0.0, 1.0];
         }
         let a = self.ggx.alpha_mean();
         let spec = weight_of(self.fresnel.eval(wo.z)) * kulla_conty::e(wo.z, a);
-        [weight_of(self.ms_colour) * kulla_conty::ms_albedo(a, wo.z), spec.max(1e-4)]
+        [0.0, weight_of(self.ms_colour) * kulla_conty::ms_albedo(a, wo.z), spec.max(1e-4)]
     }
 
     /// The density of [`Conductor::sample_wi`].
     #[inline]
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        let [pc, ps] = lobe_probabilities(self.weights(wo));
-        pc * cosine_hemisphere_pdf(wi.z) + ps * self.ggx.pdf_reflect(wo, wi)
+        microfacet::mixture_pdf(self.weights(wo), &self.ggx, self.ggx.alpha_mean(), wo, wi)
     }
 
-    /// Draws wi from the visible normals or, for the compensation lobe, the cosine hemisphere.
+    /// Draws wi from the visible normals or the compensation lobe.
     #[inline]
     pub fn sample_wi(&self, wo: Vec3, uc: f32, u: Vec2) -> Option<(Vec3, Lobe)> {
-        let (k, _) = choose_lobe(uc, self.weights(wo))?;
-        Some(if k == 0 {
-            (square_to_cosine_hemisphere(u), Lobe::GLOSSY_REFLECTION)
-        } else {
-            (reflect(wo, self.ggx.sample_visible_normal(wo, u)), Lobe::GLOSSY_REFLECTION)
-        })
+        microfacet::sample_mixture(self.weights(wo), &self.ggx, self.ggx.alpha_mean(), wo, uc, u)
     }
 }
 

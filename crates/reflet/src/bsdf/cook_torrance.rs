@@ -102,25 +102,25 @@ impl CookTorrance {
         Ggx { ax: self.alpha, ay: self.alpha }
     }
 
-    /// Lobe-selection weights (cosine: diffuse and compensation; GGX visible normals).
+    /// Lobe-selection weights: diffuse (cosine), compensation, GGX visible normals.
     #[inline]
-    fn weights(&self, wo: Vec3) -> [f32; 2] {
+    fn weights(&self, wo: Vec3) -> [f32; 3] {
         let diffuse = (1.0 - self.metalness) * weight_of(self.diffuse.reflectance);
         let ms = self.metalness * weight_of(self.ms_colour) * kulla_conty::ms_albedo(self.alpha, wo.z);
         let spec = self.metalness * weight_of(kulla_conty::schlick_albedo(self.specular, wo.z, self.alpha)).max(1e-4);
-        [diffuse + ms, spec]
+        [diffuse, ms, spec]
     }
 
     /// The density of [`CookTorrance::sample_wi`].
     #[inline]
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        microfacet::diffuse_glossy_pdf(self.weights(wo), &self.ggx(), wo, wi)
+        microfacet::mixture_pdf(self.weights(wo), &self.ggx(), self.alpha, wo, wi)
     }
 
-    /// Draws wi from the cosine hemisphere or the visible normals.
+    /// Draws wi from the cosine hemisphere, the compensation lobe or the visible normals.
     #[inline]
     pub fn sample_wi(&self, wo: Vec3, uc: f32, u: Vec2) -> Option<(Vec3, Lobe)> {
-        microfacet::sample_diffuse_glossy(self.weights(wo), &self.ggx(), wo, uc, u)
+        microfacet::sample_mixture(self.weights(wo), &self.ggx(), self.alpha, wo, uc, u)
     }
 
     /// f(wo, wi), both above the surface.

@@ -9,8 +9,9 @@
 //! part, coloured by F_ms of f0; without it the metal loses energy at high roughness, with it a white
 //! metal (c = 1, m = 1) has albedo 1. Reciprocal (F depends on h·wo = h·wi).
 //!
-//! Sampling: cosine hemisphere (diffuse and compensation lobes) or GGX visible normals, chosen by the
-//! albedo estimates (1 − m) c (1 − F̄_d) and E_F(μo).
+//! Sampling: the cosine hemisphere (diffuse), the compensation lobe's own sampler
+//! ([`kulla_conty::sample_ms`]) or the GGX visible normals, chosen by the albedo estimates
+//! (1 − m) c (1 − F̄_d), F_ms (1 − E(μo)) and E_F(μo).
 //!
 //! ```toml
 //! [materials.painted]
@@ -80,24 +81,24 @@ impl MetalRough {
     }
 
     #[inline]
-    fn weights(&self, wo: Vec3) -> [f32; 2] {
+    fn weights(&self, wo: Vec3) -> [f32; 3] {
         let f_avg_d = DIELECTRIC_F0 + (1.0 - DIELECTRIC_F0) / 21.0;
         let diffuse = (1.0 - self.metallic) * (1.0 - f_avg_d) * weight_of(self.base_color);
         let ms = weight_of(self.ms_colour) * kulla_conty::ms_albedo(self.alpha, wo.z);
         let spec = weight_of(kulla_conty::schlick_albedo(self.f0, wo.z, self.alpha)).max(1e-4);
-        [diffuse + ms, spec]
+        [diffuse, ms, spec]
     }
 
     /// The density of [`MetalRough::sample_wi`].
     #[inline]
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        microfacet::diffuse_glossy_pdf(self.weights(wo), &self.ggx(), wo, wi)
+        microfacet::mixture_pdf(self.weights(wo), &self.ggx(), self.alpha, wo, wi)
     }
 
-    /// Draws wi from the cosine hemisphere or the visible normals.
+    /// Draws wi from the cosine hemisphere, the compensation lobe or the visible normals.
     #[inline]
     pub fn sample_wi(&self, wo: Vec3, uc: f32, u: Vec2) -> Option<(Vec3, Lobe)> {
-        microfacet::sample_diffuse_glossy(self.weights(wo), &self.ggx(), wo, uc, u)
+        microfacet::sample_mixture(self.weights(wo), &self.ggx(), self.alpha, wo, uc, u)
     }
 }
 

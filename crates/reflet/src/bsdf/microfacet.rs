@@ -165,29 +165,35 @@ pub fn reflect(w: Vec3, m: Vec3) -> Vec3 {
     2.0 * w.dot(m) * m - w
 }
 
-/// The density of a mixture of a cosine-weighted diffuse lobe and the GGX reflection lobe of `ggx`,
-/// chosen with probabilities proportional to `weights` = [diffuse, glossy].
+/// The density of a mixture of a cosine-weighted diffuse lobe, Kulla-Conty's compensation lobe at
+/// `alpha_ms` ([`super::kulla_conty::sample_ms`]) and the GGX reflection lobe of `ggx`, chosen with
+/// probabilities proportional to `weights` = [diffuse, compensation, glossy].
 #[inline]
-pub(crate) fn diffuse_glossy_pdf(weights: [f32; 2], ggx: &Ggx, wo: Vec3, wi: Vec3) -> f32 {
-    let [pd, pg] = super::lobe_probabilities(weights);
-    pd * crate::math::cosine_hemisphere_pdf(wi.z) + pg * ggx.pdf_reflect(wo, wi)
+pub(crate) fn mixture_pdf(weights: [f32; 3], ggx: &Ggx, alpha_ms: f32, wo: Vec3, wi: Vec3) -> f32 {
+    let [pd, pm, pg] = super::lobe_probabilities(weights);
+    let mut p = pd * crate::math::cosine_hemisphere_pdf(wi.z) + pg * ggx.pdf_reflect(wo, wi);
+    if pm > 0.0 {
+        p += pm * super::kulla_conty::ms_pdf(alpha_ms, wi);
+    }
+    p
 }
 
-/// Draws wi from that mixture: `uc` picks the lobe, `u` the direction (cosine hemisphere, or the
-/// mirror of a visible normal).
+/// Draws wi from that mixture: `uc` picks the lobe, `u` the direction (cosine hemisphere, the
+/// compensation lobe's sampler, or the mirror of a visible normal).
 #[inline]
-pub(crate) fn sample_diffuse_glossy(
-    weights: [f32; 2],
+pub(crate) fn sample_mixture(
+    weights: [f32; 3],
     ggx: &Ggx,
+    alpha_ms: f32,
     wo: Vec3,
     uc: f32,
     u: glam::Vec2,
 ) -> Option<(Vec3, super::Lobe)> {
     let (k, _) = super::choose_lobe(uc, weights)?;
-    Some(if k == 0 {
-        (crate::math::square_to_cosine_hemisphere(u), super::Lobe::DIFFUSE_REFLECTION)
-    } else {
-        (reflect(wo, ggx.sample_visible_normal(wo, u)), super::Lobe::GLOSSY_REFLECTION)
+    Some(match k {
+        0 => (crate::math::square_to_cosine_hemisphere(u), super::Lobe::DIFFUSE_REFLECTION),
+        1 => (super::kulla_conty::sample_ms(alpha_ms, u), super::Lobe::GLOSSY_REFLECTION),
+        _ => (reflect(wo, ggx.sample_visible_normal(wo, u)), super::Lobe::GLOSSY_REFLECTION),
     })
 }
 

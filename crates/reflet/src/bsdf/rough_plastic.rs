@@ -74,21 +74,21 @@ impl RoughPlastic {
     }
 
     #[inline]
-    fn weights(&self, wo: Vec3) -> [f32; 2] {
+    fn weights(&self, wo: Vec3) -> [f32; 3] {
         let e = self.coat_albedo(wo.z);
-        [weight_of(self.diffuse) * (1.0 - e).max(0.0), e.max(1e-4)]
+        [weight_of(self.diffuse) * (1.0 - e).max(0.0), 0.0, e.max(1e-4)]
     }
 
     /// The density of [`RoughPlastic::sample_wi`].
     #[inline]
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        microfacet::diffuse_glossy_pdf(self.weights(wo), &self.ggx(), wo, wi)
+        microfacet::mixture_pdf(self.weights(wo), &self.ggx(), self.alpha, wo, wi)
     }
 
     /// Draws wi from the base (cosine) or the coat (visible normals).
     #[inline]
     pub fn sample_wi(&self, wo: Vec3, uc: f32, u: Vec2) -> Option<(Vec3, Lobe)> {
-        microfacet::sample_diffuse_glossy(self.weights(wo), &self.ggx(), wo, uc, u)
+        microfacet::sample_mixture(self.weights(wo), &self.ggx(), self.alpha, wo, uc, u)
     }
 }
 

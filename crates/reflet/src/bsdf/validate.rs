@@ -662,9 +662,8 @@ pub fn energy_claim(b: &Bsdf) -> EnergyClaim {
     let energy = b.energy();
     let tolerance = match (energy, b) {
         (Energy::Preserving, Bsdf::Lambert(_) | Bsdf::Mirror(_) | Bsdf::Dielectric(_)) => 1e-5,
-        // The rough plastic's coupling reads the tables of E₅ too, tabulated in μ: 0.5 %.
-        (Energy::Preserving, Bsdf::RoughPlastic(_)) => 5e-3,
-        // Kulla-Conty compensation, from its table of E(μ, α); EON from its fit.
+        // Kulla-Conty compensation and the rough plastic's coupling, from the tables of E and E₅ (within
+        // 5 × 10⁻⁴ of 1 by quadrature: kulla_conty's furnace tests); EON from its fit.
         (Energy::Preserving, _) => 1e-3,
         _ => 0.0,
     };
