@@ -688,7 +688,7 @@ mod tests {
         ));
         s.push_str("#![allow(clippy::excessive_precision)]\n\n");
         let write = |s: &mut String, name: &str, doc: &str, t: &[[f32; NX]; NY]| {
-            s.push_str(&format!("/// {doc}\npub const {name}: [[f32; {NX}]; {NY}] = [\n"));
+            s.push_str(&format!("/// {doc}\npub static {name}: [[f32; {NX}]; {NY}] = [\n"));
             for row in t.iter() {
                 s.push_str("    [");
                 // Shortest round-trip form: 1 − E near normal incidence is 10⁻⁶ at small α.
