@@ -7,7 +7,7 @@
 //! over the hemisphere is the directional albedo for reciprocal models — or f with `--quantity f`.
 
 use super::chart::{self, Figure, err, text};
-use super::{Channel, Csv, DataArgs, LabMaterial, MaterialArgs, angle_in, check_image_path, direction, rgb_fields};
+use super::{Channel, Csv, DataArgs, LabMaterial, MaterialArgs, angle_in, check_image_path, rgb_fields};
 use crate::{Failure, say};
 use clap::Args;
 use glam::Vec3;
@@ -82,7 +82,7 @@ struct Curve {
     f: Vec<Vec3>,
 }
 
-struct Lobe {
+pub struct Lobe {
     theta_i: f32,
     phi: f32,
     theta_o: Vec<f32>,
@@ -145,7 +145,7 @@ pub fn names(materials: &[LabMaterial]) -> String {
     materials.iter().map(|m| m.label.as_str()).collect::<Vec<_>>().join(", ")
 }
 
-fn compute(
+pub fn compute(
     materials: &[LabMaterial],
     theta_i: f32,
     phi: f32,
@@ -154,15 +154,13 @@ fn compute(
     channel: Channel,
     log: Option<u32>,
 ) -> Lobe {
-    let theta_o: Vec<f32> = (0..=steps).map(|k| -90.0 + 180.0 * k as f32 / steps as f32).collect();
-    let wi = direction(-theta_i, phi);
+    let mut theta_o = Vec::new();
     let curves = materials
         .iter()
-        .map(|m| Curve {
-            label: m.label.clone(),
-            legend: m.legend.clone(),
-            model: m.bsdf.name(),
-            f: theta_o.iter().map(|&t| m.bsdf.eval(direction(t, phi), wi)).collect(),
+        .map(|m| {
+            let lobe = reflet::lab::plane_lobe(&m.bsdf, theta_i, phi, steps);
+            theta_o = lobe.theta_o;
+            Curve { label: m.label.clone(), legend: m.legend.clone(), model: m.bsdf.name(), f: lobe.f }
         })
         .collect::<Vec<Curve>>();
     let mut notes = Vec::new();
