@@ -176,7 +176,8 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
 
     let existed = output.exists();
     interrupt::rendering();
-    let mut aov_film = (!rendered_aovs.is_empty()).then(|| AovFilm::new(scene.settings.width, scene.settings.height, &rendered_aovs));
+    let mut aov_film =
+        (!rendered_aovs.is_empty()).then(|| AovFilm::new(scene.settings.width, scene.settings.height, &rendered_aovs));
     let mut saver = checkpoint_path.as_deref().map(|path| Saver {
         path,
         every: checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),

@@ -11,7 +11,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use rayon::prelude::*;
 use reflet::bsdf::validate::{EnergyClaim, Verdict, albedo_sigmas, energy_claim, estimate_albedo, judge_energy};
-use reflet::bsdf::{AlbedoEstimate, Bsdf, Energy};
+use reflet::bsdf::{AlbedoEstimate, Bsdf};
 use reflet::lab::{self, energy_name};
 use serde_json::json;
 use std::path::PathBuf;

@@ -166,7 +166,7 @@ pub fn compute(
     let mut notes = Vec::new();
     for m in materials.iter().filter(|m| m.bsdf.is_delta()) {
         // The delta lobe's weight toward the viewer at the mirror angle (and through glass, the rest).
-        let wo = direction(theta_i, phi);
+        let wo = reflet::lab::direction(theta_i, phi);
         let r = m
             .bsdf
             .sample(wo, 0.0, glam::Vec2::ZERO)
