@@ -1,12 +1,14 @@
 //! The editing session: the scene file as a [`Document`], the scene built from it, undo and redo, saving,
 //! and the pinned material of compare mode. Every change goes through [`rebuild`]: a change the scene
-//! file's parser or builder refuses is refused with its message and changes nothing.
+//! file's parser or builder refuses is refused with its message and changes nothing, and a change the
+//! library can make in place (a material, the camera, the render settings) rebuilds only that.
 
 use crate::document::{Document, Key, Segment};
 use crate::files;
 use reflet::scene::desc::{SceneDesc, SceneMaterialDesc};
+use reflet::scene::params::{EditableScene, Rebuilt};
 use reflet::scene::schema::{self, Kind, Table};
-use reflet::scene::{Overrides, Scene, SceneError, SceneFormat, build, load};
+use reflet::scene::{Overrides, Scene, SceneError, SceneFormat, load};
 use serde_json::{Value as Json, json};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -14,21 +16,24 @@ use std::sync::Arc;
 /// Undo steps kept.
 const MAX_UNDO: usize = 500;
 
-/// The one place where a scene file's text becomes a scene: parsed and built by the library exactly as
-/// `reflet render` reads a file, so an edit meets the same checks and the same located messages.
+/// The one place where an edited scene file's text becomes the scene: parsed by the scene file's own
+/// parser, then handed to the library's [`EditableScene`], which rebuilds only what differs (a material
+/// without textures, the camera, the render settings in place; anything else from the description,
+/// reusing the meshes, BVHs and textures already read). On an error nothing changes.
 ///
-/// The whole scene is rebuilt; the meshes and textures it names are read again. When the library's
-/// parameter API (validated updates that keep what did not change) is there, this is the function that
-/// switches to it.
-pub fn rebuild(name: &str, text: &str, format: SceneFormat, folder: &Path) -> Result<(SceneDesc, Scene), SceneError> {
-    let desc = load::parse(name, text, format)?;
-    let scene = load::load_str_in(name, text, format, &Overrides::default(), folder)?;
-    Ok((desc, scene))
+/// A refused change gets the message `reflet render` gives for the file as edited: the builder's
+/// message located at the line and column of the text (the in-place path names the key only, so the
+/// message of a refused change is taken from a build of the text, which refuses it the same way).
+pub fn rebuild(scene: &mut EditableScene, text: &str, format: SceneFormat) -> Result<Rebuilt, SceneError> {
+    let desc = load::parse(scene.name(), text, format)?;
+    scene.replace_desc(desc).map_err(|e| {
+        load::load_str_in(scene.name(), text, format, &Overrides::default(), scene.base_dir()).err().unwrap_or(e)
+    })
 }
 
 /// A material held for comparison: its description when it was pinned, and the scene with it in place
 /// of the current one.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Pinned {
     /// The material's name in the scene.
     pub material: String,
@@ -37,8 +42,8 @@ pub struct Pinned {
     /// The current scene with this material in place of the current one (`None` when it does not build,
     /// e.g. the material was removed from the file).
     pub scene: Option<Arc<Scene>>,
-    /// The description `scene` was built from.
-    built_from: Option<SceneDesc>,
+    /// The scene `scene` is a copy of, rebuilt by the library as the rest of the scene changes.
+    built: Option<EditableScene>,
 }
 
 /// The editing session.
@@ -50,7 +55,9 @@ pub struct Session {
     /// The scene's folder: files are read and written only in it.
     folder: PathBuf,
     doc: Document,
-    desc: SceneDesc,
+    /// The description and scene, rebuilt by the library from each edit.
+    editable: EditableScene,
+    /// A copy of `editable`'s scene for the render thread, made again only when an edit changed it.
     scene: Arc<Scene>,
     /// The file's text as last read or written.
     on_disk: Option<String>,
@@ -77,16 +84,16 @@ impl Session {
 
     /// A session on a scene given as text (a built-in one), saved only with Save as into `folder`.
     pub fn from_text(name: String, text: &str, format: SceneFormat, folder: PathBuf) -> Result<Session, String> {
-        let doc = Document::parse(text, format == SceneFormat::Json)
-            .map_err(|e| rebuild(&name, text, format, &folder).err().map_or(e, |e| e.to_string()))?;
-        let (desc, scene) = rebuild(&name, text, format, &folder).map_err(|e| e.to_string())?;
+        let editable =
+            EditableScene::from_text(&name, text, format, &Overrides::default(), &folder).map_err(|e| e.to_string())?;
+        let doc = Document::parse(text, format == SceneFormat::Json)?;
         Ok(Session {
             name,
             file: None,
             folder,
             doc,
-            desc,
-            scene: Arc::new(scene),
+            scene: Arc::new(editable.scene().clone()),
+            editable,
             on_disk: None,
             undo: Vec::new(),
             redo: Vec::new(),
@@ -103,7 +110,7 @@ impl Session {
 
     /// The description as parsed now.
     pub fn desc(&self) -> &SceneDesc {
-        &self.desc
+        self.editable.desc()
     }
 
     /// The pinned material, if any.
@@ -210,7 +217,8 @@ impl Session {
 
     /// Rebuilds from `doc` and, if it builds, makes it the session's (an undo step if `step`).
     fn commit(&mut self, doc: Document, step: bool) -> Result<(), String> {
-        let (desc, scene) = rebuild(&self.name, &doc.text(), self.format(), &self.folder).map_err(|e| e.to_string())?;
+        let format = self.format();
+        let rebuilt = rebuild(&mut self.editable, &doc.text(), format).map_err(|e| e.to_string())?;
         let old = std::mem::replace(&mut self.doc, doc);
         if step {
             self.undo.push(old);
@@ -219,13 +227,16 @@ impl Session {
             }
         }
         self.redo.clear();
-        self.install(desc, scene);
+        self.install(&rebuilt);
         Ok(())
     }
 
-    fn install(&mut self, desc: SceneDesc, scene: Scene) {
-        self.desc = desc;
-        self.scene = Arc::new(scene);
+    /// Takes the rebuilt scene: the render thread gets a new copy only if the scene changed (an edit
+    /// that changes nothing rendered, such as `[info]`, lets the render go on).
+    fn install(&mut self, rebuilt: &Rebuilt) {
+        if !rebuilt.parts().is_empty() {
+            self.scene = Arc::new(self.editable.scene().clone());
+        }
         self.version += 1;
         self.refresh_pinned();
     }
@@ -244,11 +255,11 @@ impl Session {
         let format = self.format();
         let (from, to) = if back { (&mut self.undo, &mut self.redo) } else { (&mut self.redo, &mut self.undo) };
         let Some(doc) = from.pop() else { return Ok(false) };
-        match rebuild(&self.name, &doc.text(), format, &self.folder) {
-            Ok((desc, scene)) => {
+        match rebuild(&mut self.editable, &doc.text(), format) {
+            Ok(rebuilt) => {
                 to.push(std::mem::replace(&mut self.doc, doc));
                 self.gesture = None;
-                self.install(desc, scene);
+                self.install(&rebuilt);
                 Ok(true)
             }
             Err(e) => {
@@ -289,17 +300,21 @@ impl Session {
             self.doc.clone()
         } else {
             // Another syntax: written from the description (a TOML file's comments do not survive).
-            let value = serde_json::to_value(&self.desc).map_err(|e| e.to_string())?;
+            let value = serde_json::to_value(self.desc()).map_err(|e| e.to_string())?;
             let text = match format {
                 SceneFormat::Json => serde_json::to_string_pretty(&value).map_err(|e| e.to_string())?,
-                SceneFormat::Toml => toml::to_string(&self.desc).map_err(|e| e.to_string())?,
+                SceneFormat::Toml => toml::to_string(self.desc()).map_err(|e| e.to_string())?,
             };
             Document::parse(&text, format == SceneFormat::Json)?
         };
         let text = doc.text();
+        let name = path.display().to_string();
+        // Messages name the new file from now on; the scene is the same, so the render goes on.
+        let editable = EditableScene::from_desc(&name, self.desc().clone(), &self.folder).map_err(|e| e.to_string())?;
         files::write_scene(&path, &text)?;
+        self.editable = editable;
         self.doc = doc;
-        self.name = path.display().to_string();
+        self.name = name;
         self.file = Some(path.clone());
         self.on_disk = Some(text);
         self.version += 1;
@@ -308,8 +323,8 @@ impl Session {
 
     /// Pins material `name` as it is now, for compare mode.
     pub fn pin(&mut self, name: &str) -> Result<(), String> {
-        let desc = self.desc.materials.get(name).ok_or_else(|| format!("no material `{name}`"))?.clone();
-        self.pinned = Some(Pinned { material: name.to_owned(), desc, scene: None, built_from: None });
+        let desc = self.desc().materials.get(name).ok_or_else(|| format!("no material `{name}`"))?.clone();
+        self.pinned = Some(Pinned { material: name.to_owned(), desc, scene: None, built: None });
         self.version += 1;
         self.refresh_pinned();
         Ok(())
@@ -322,21 +337,28 @@ impl Session {
         }
     }
 
-    /// Rebuilds the pinned scene for the current description, keeping the old one when nothing it shows
-    /// changed (so that its render goes on).
+    /// Rebuilds the pinned scene for the current description (the library rebuilds what differs),
+    /// keeping the old one when nothing it shows changed (so that its render goes on).
     fn refresh_pinned(&mut self) {
         let Some(p) = &mut self.pinned else { return };
-        let mut desc = self.desc.clone();
+        let mut desc = self.editable.desc().clone();
         if !desc.materials.contains_key(&p.material) {
-            (p.scene, p.built_from) = (None, None);
+            p.scene = None;
             return;
         }
         desc.materials.insert(p.material.clone(), p.desc.clone());
-        if p.scene.is_some() && p.built_from.as_ref() == Some(&desc) {
-            return;
+        let changed = match &mut p.built {
+            Some(built) => built.replace_desc(desc).map(|r| !r.parts().is_empty()),
+            None => EditableScene::from_desc(&self.name, desc, &self.folder).map(|built| {
+                p.built = Some(built);
+                true
+            }),
+        };
+        match changed {
+            Ok(false) if p.scene.is_some() => {}
+            Ok(_) => p.scene = p.built.as_ref().map(|b| Arc::new(b.scene().clone())),
+            Err(_) => p.scene = None,
         }
-        p.scene = build::build_in(&desc, &self.folder).ok().map(Arc::new);
-        p.built_from = Some(desc);
     }
 
     /// What the page shows of the session.
@@ -350,7 +372,7 @@ impl Session {
             "dirty": self.on_disk.as_deref() != Some(self.doc.text().as_str()),
             "can_undo": !self.undo.is_empty(),
             "can_redo": !self.redo.is_empty(),
-            "desc": serde_json::to_value(&self.desc).unwrap_or(Json::Null),
+            "desc": serde_json::to_value(self.desc()).unwrap_or(Json::Null),
             "text": self.doc.text(),
             "pinned": self.pinned.as_ref().map(|p| json!({
                 "material": p.material,
@@ -421,7 +443,7 @@ mod tests {
         assert!(s.version() > v0);
         assert!(s.state()["text"].as_str().unwrap().contains("roughness = 0.6               # sigma"));
         let e = s.edit(&key("materials.sphere.roughness"), &json!(1.5), None).unwrap_err();
-        assert!(e.starts_with("fig4c.toml:"), "{e}");
+        assert!(e.starts_with("fig4c.toml:30:"), "the builder's message, located in the edited text: {e}");
         assert!(e.contains("materials.sphere.roughness") && e.contains("help:"), "{e}");
         assert!(s.undo().unwrap());
         assert!(s.state()["text"].as_str().unwrap().contains("roughness = 0.3"));
@@ -469,6 +491,41 @@ mod tests {
         assert!(s.edit(&key("materials.sphere.diffuse"), &json!("/etc/passwd"), None).unwrap_err().contains("numbers"));
         assert!(s.edit(&key("objects[0].shape"), &json!({"type": "mesh", "file": "x.obj"}), None).is_err());
         assert!(s.edit(&key("render.display"), &json!("srgb"), None).is_ok());
+    }
+
+    /// A material or camera edit is made in place: the mesh is neither read again (its file may be gone)
+    /// nor copied, and the scene is the one a fresh load of the edited file gives.
+    #[test]
+    fn edits_rebuild_only_what_changed() {
+        let folder = std::env::temp_dir().join(format!("reflet-serve-session-{}", std::process::id()));
+        std::fs::create_dir_all(&folder).unwrap();
+        std::fs::write(folder.join("tri.obj"), "v -1 -1 3\nv 1 -1 3\nv 0 1 3\nf 1 2 3\n").unwrap();
+        let text = SCENE.replace(
+            "shape = { type = \"sphere\", center = [0, 0, 3], radius = 1 }",
+            "shape = { type = \"mesh\", file = \"tri.obj\" }",
+        );
+        let path = folder.join("scene.toml");
+        std::fs::write(&path, &text).unwrap();
+        let mut s = Session::open(&path).unwrap();
+        let mesh = |s: &Session| match &s.scene().objects[0].shape {
+            reflet::geometry::Shape::Mesh(m) => m.clone(),
+            other => panic!("{other:?}"),
+        };
+        let before = mesh(&s);
+        std::fs::remove_file(folder.join("tri.obj")).unwrap();
+        s.edit(&key("materials.sphere.roughness"), &json!(0.7), None).unwrap();
+        s.edit(&key("camera.fov_y"), &json!(45), None).unwrap();
+        assert!(Arc::ptr_eq(&before, &mesh(&s)), "the mesh was built again");
+        std::fs::write(folder.join("tri.obj"), "v -1 -1 3\nv 1 -1 3\nv 0 1 3\nf 1 2 3\n").unwrap();
+        let fresh = load::load_str_in("scene.toml", &s.doc.text(), SceneFormat::Toml, &Overrides::default(), &folder)
+            .unwrap();
+        assert_eq!(format!("{:?}", s.scene().materials), format!("{:?}", fresh.materials));
+        assert_eq!(format!("{:?}", s.scene().camera), format!("{:?}", fresh.camera));
+        // An edit that changes nothing (the value it already has) keeps the scene, and its render.
+        let scene = s.scene();
+        s.edit(&key("materials.sphere.roughness"), &json!(0.7), None).unwrap();
+        assert!(Arc::ptr_eq(&scene, &s.scene()));
+        std::fs::remove_dir_all(&folder).unwrap();
     }
 
     #[test]
