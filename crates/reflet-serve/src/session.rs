@@ -517,8 +517,8 @@ mod tests {
         s.edit(&key("camera.fov_y"), &json!(45), None).unwrap();
         assert!(Arc::ptr_eq(&before, &mesh(&s)), "the mesh was built again");
         std::fs::write(folder.join("tri.obj"), "v -1 -1 3\nv 1 -1 3\nv 0 1 3\nf 1 2 3\n").unwrap();
-        let fresh = load::load_str_in("scene.toml", &s.doc.text(), SceneFormat::Toml, &Overrides::default(), &folder)
-            .unwrap();
+        let fresh =
+            load::load_str_in("scene.toml", &s.doc.text(), SceneFormat::Toml, &Overrides::default(), &folder).unwrap();
         assert_eq!(format!("{:?}", s.scene().materials), format!("{:?}", fresh.materials));
         assert_eq!(format!("{:?}", s.scene().camera), format!("{:?}", fresh.camera));
         // An edit that changes nothing (the value it already has) keeps the scene, and its render.
