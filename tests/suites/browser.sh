@@ -4,12 +4,19 @@
 # release, runs the tests with node's test runner.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-if [ ! -x /usr/bin/chromium ]; then
-  echo "installing Debian's chromium"
-  if [ "$(id -u)" -eq 0 ]; then sudo=""; else sudo="sudo"; fi
+if [ "$(id -u)" -eq 0 ]; then sudo=""; else sudo="sudo"; fi
+apt_install() {
+  echo "installing from Debian's packages: $*"
   $sudo apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq chromium >/dev/null
-fi
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "$@" >/dev/null
+}
+[ -x /usr/bin/chromium ] || apt_install chromium
+command -v npm >/dev/null || apt_install nodejs npm
+# playwright-core 1.66 needs Node.js 20 or later (the machines' own Node.js; Debian 12's is 18).
+node -e 'process.exit(Number(process.versions.node.split(".")[0]) >= 20 ? 0 : 1)' || {
+  echo "browser tests: Node.js $(node --version) is too old; playwright-core needs Node.js 20 or later" >&2
+  exit 1
+}
 (cd tests/browser && npm ci --no-audit --no-fund --loglevel=error)
 cargo build --locked --release -p reflet-cli
 cd tests/browser
