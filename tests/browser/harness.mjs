@@ -2,9 +2,9 @@
 // temporary folder, and Debian's Chromium, headless, driven by playwright-core.
 
 import { spawn } from "node:child_process";
-import { mkdtempSync, copyFileSync, rmSync } from "node:fs";
+import { mkdtempSync, copyFileSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
-import { join, resolve, dirname } from "node:path";
+import { join, resolve, dirname, basename } from "node:path";
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
 
@@ -13,11 +13,14 @@ export const REFLET = process.env.REFLET ?? join(ROOT, "target/release/reflet");
 export const CHROMIUM = process.env.CHROMIUM ?? "/usr/bin/chromium";
 
 /// Starts `reflet serve` on a copy of `scene` (relative to the repository) on a free port; resolves
-/// with { url, file, folder, stop }.
-export async function serve(scene = "scenes/seed/fig4c-cook-torrance-metal1.toml") {
+/// with { url, file, folder, stop }. `text` replaces the scene's text; `files` (absolute paths) are
+/// copied beside it.
+export async function serve(scene = "scenes/seed/fig4c-cook-torrance-metal1.toml", { text, files = [] } = {}) {
   const folder = mkdtempSync(join(tmpdir(), "reflet-browser-"));
   const file = join(folder, "fig4.toml");
-  copyFileSync(join(ROOT, scene), file);
+  if (text === undefined) copyFileSync(join(ROOT, scene), file);
+  else writeFileSync(file, text);
+  for (const f of files) copyFileSync(f, join(folder, basename(f)));
   const child = spawn(REFLET, ["serve", file, "--port", "0"], { stdio: ["ignore", "pipe", "pipe"] });
   let err = "";
   child.stderr.on("data", (d) => (err += d));
