@@ -86,11 +86,13 @@ try {
   await converged(page, await version());
   const dragging = stats(await latencies());
 
-  // Progressive updates: images painted per second while a render converges.
+  // Progressive updates: images painted per second while a render of `spp` converges after a change.
   const rate = async (spp) => {
     await set(["render", "spp"], spp);
-    const v = await version();
+    await converged(page, await version());
     const t0 = await page.evaluate(() => performance.now());
+    await set(roughness, 0.25 + 0.01 * spp ** 0.5);
+    const v = await version();
     await converged(page, v);
     return page.evaluate(
       ([v, t0]) => {
