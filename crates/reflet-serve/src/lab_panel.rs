@@ -129,7 +129,7 @@ pub fn sphere(s: &LabMaterial, r: &LabRequest, view: View, id: u64) -> Result<Op
         return Ok(None);
     }
     let to_light = lab::direction(r.light_theta, r.light_phi);
-    let scene = lab::sphere_scene(s.bsdf, "m", to_light, std::f32::consts::PI, r.sphere_size, SPHERE_SPP)
+    let scene = lab::sphere_scene(s.bsdf.clone(), "m", to_light, std::f32::consts::PI, r.sphere_size, SPHERE_SPP)
         .map_err(|e| e.to_string())?;
     let mut film = reflet::Film::new(r.sphere_size, r.sphere_size);
     reflet::render::render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));

@@ -77,7 +77,7 @@ impl LabMaterial {
 /// The furnace's version of a material: every reflectance and F0 set to 1, conductors given F = 1;
 /// Phong plastic keeps its diffuse-to-specular ratio with kd + ks = 1 (its white is not kd = ks = 1,
 /// which reflects up to twice what it receives by construction). Roughness and the other parameters
-/// stay.
+/// stay; a measured material stays as it is.
 pub fn white_parameters(desc: &MaterialDesc) -> MaterialDesc {
     let one = ColourDesc::constant([1.0; 3]);
     let mut w = desc.clone();
@@ -106,6 +106,8 @@ pub fn white_parameters(desc: &MaterialDesc) -> MaterialDesc {
         MaterialDesc::RoughPlastic { diffuse, .. } => *diffuse = one,
         MaterialDesc::Mirror { reflectance, .. } => *reflectance = one,
         MaterialDesc::Glass { transmittance, .. } => *transmittance = one,
+        // Data, not parameters: the same table.
+        MaterialDesc::Measured { .. } => {}
     }
     w
 }
@@ -153,7 +155,7 @@ pub fn inline_label(body: &str) -> String {
 }
 
 /// `a = 1, b = [1, 2], c = "x, y"` → the three pairs: commas outside brackets and quotes.
-fn split_top_level(s: &str) -> Vec<&str> {
+pub fn split_top_level(s: &str) -> Vec<&str> {
     let (mut depth, mut quote, mut start, mut out) = (0i32, None, 0, Vec::new());
     for (i, c) in s.char_indices() {
         match (quote, c) {
@@ -185,9 +187,9 @@ pub fn check_cases(materials: &[LabMaterial]) -> (Vec<Case>, Vec<String>) {
             notes.push(format!("{}: {why}", m.label));
         }
         let mark = |c: Case| if edge.is_some() { c.edge() } else { c };
-        cases.push(mark(Case::new(m.label.clone(), m.bsdf)));
+        cases.push(mark(Case::new(m.label.clone(), m.bsdf.clone())));
         if m.white != m.bsdf {
-            cases.push(mark(Case::new(format!("{} [white]", m.label), m.white).white()));
+            cases.push(mark(Case::new(format!("{} [white]", m.label), m.white.clone()).white()));
         } else if let Some(last) = cases.last_mut() {
             last.white = true;
         }
@@ -437,13 +439,13 @@ mod tests {
     #[test]
     fn lit_sphere_centre_is_e_over_pi() {
         let s = lab(r#"type = "lambert", reflectance = 1"#);
-        let scene = sphere_scene(s.bsdf, "w", Vec3::Z, 2.0, 33, 4).unwrap();
+        let scene = sphere_scene(s.bsdf.clone(), "w", Vec3::Z, 2.0, 33, 4).unwrap();
         let mut film = crate::Film::new(33, 33);
         crate::render::render(&scene, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));
         let c = film.pixel(16, 16);
         assert!((c.x - 2.0 / std::f32::consts::PI).abs() < 1e-3, "{c}");
         let (x, y) = sphere_pixel_centre(16, 16, 33);
         assert!(x.abs() < 1e-6 && y.abs() < 1e-6);
-        assert!(sphere_scene(s.bsdf, "w", Vec3::Z, 2.0, 0, 4).is_err());
+        assert!(sphere_scene(s.bsdf.clone(), "w", Vec3::Z, 2.0, 0, 4).is_err());
     }
 }

@@ -140,6 +140,7 @@ pub fn run(args: SphereArgs) -> Result<(), Failure> {
         };
         let composite = side_by_side(&films, size);
         if o.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
+            super::refuse_inputs(o)?;
             composite.write(o, display).map_err(|e| Failure::Runtime(e.to_string()))?;
         } else {
             let caption = format!("light θ = {theta}°, φ = {phi}°, E = {:.3} W/m²", args.irradiance);
@@ -160,8 +161,18 @@ pub fn run(args: SphereArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// The labelled PNG of `materials` side by side under the light `to_light` (for `reflet brdf fit`'s
+/// overlay).
+pub fn spheres_png(materials: &[LabMaterial], to_light: Vec3, size: u32, spp: u32) -> Result<Vec<u8>, Failure> {
+    let irradiance = std::f32::consts::PI;
+    let films: Vec<Film> =
+        materials.iter().map(|m| render_one(m, to_light, irradiance, size, spp)).collect::<Result<_, _>>()?;
+    let caption = format!("light {:.0}° from the view axis, E = π W/m²", to_light.z.acos().to_degrees());
+    labelled_png(&side_by_side(&films, size), Display::Srgb, materials, size, &caption)
+}
+
 fn render_one(m: &LabMaterial, to_light: Vec3, irradiance: f32, size: u32, spp: u32) -> Result<Film, Failure> {
-    let scene = lab::sphere_scene(m.bsdf, &m.label, to_light, irradiance, size, spp)?;
+    let scene = lab::sphere_scene(m.bsdf.clone(), &m.label, to_light, irradiance, size, spp)?;
     let mut film = Film::new(size, size);
     reflet::render::render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
     Ok(film)
