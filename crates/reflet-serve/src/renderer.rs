@@ -4,9 +4,9 @@
 //! once; a layer whose scene did not change keeps its film and goes on converging.
 
 use crate::frame::{Frame, View};
+use crate::session::Built;
 use reflet::Film;
 use reflet::render::render_with;
-use reflet::scene::Scene;
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex, PoisonError};
@@ -19,9 +19,9 @@ pub struct Job {
     /// The session's version the scenes belong to (frames carry it).
     pub version: u64,
     /// The scene being edited.
-    pub main: Arc<Scene>,
+    pub main: Arc<Built>,
     /// The scene with the pinned material, in compare mode.
-    pub pinned: Option<Arc<Scene>>,
+    pub pinned: Option<Arc<Built>>,
 }
 
 /// The latest frame of each view, for every connection to watch.
@@ -52,13 +52,13 @@ pub struct Renderer {
 struct Layer {
     view: View,
     version: u64,
-    scene: Arc<Scene>,
+    scene: Arc<Built>,
     film: Film,
     done: bool,
 }
 
 impl Layer {
-    fn new(view: View, version: u64, scene: Arc<Scene>) -> Layer {
+    fn new(view: View, version: u64, scene: Arc<Built>) -> Layer {
         let film = Film::new(scene.settings.width, scene.settings.height);
         Layer { view, version, scene, film, done: false }
     }
@@ -130,10 +130,17 @@ fn run(shared: &Shared) {
         let layer = &mut layers[i];
         let sender = if layer.view == View::Main { &shared.main } else { &shared.pinned };
         let (view, version, total) = (layer.view, layer.version, layer.scene.settings.spp);
-        let report = render_with(&layer.scene, &mut layer.film, &|_| {}, &shared.cancel, &mut |film, _| {
-            sender.send_replace(Some(Arc::new(Frame::of(film, view, version, total))));
-            if others_waiting { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
-        });
+        let report = render_with(
+            &layer.scene.scene,
+            &layer.scene.settings,
+            &mut layer.film,
+            &|_| {},
+            &shared.cancel,
+            &mut |film, _| {
+                sender.send_replace(Some(Arc::new(Frame::of(film, view, version, total))));
+                if others_waiting { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+            },
+        );
         if report.cancelled {
             continue;
         }
@@ -148,7 +155,7 @@ fn run(shared: &Shared) {
 /// image is sent again under it, so that the page knows the image is current).
 fn take_job(old: Vec<Layer>, job: Job, shared: &Shared) -> Vec<Layer> {
     let mut old: Vec<Option<Layer>> = old.into_iter().map(Some).collect();
-    let mut keep = |view: View, scene: Arc<Scene>| {
+    let mut keep = |view: View, scene: Arc<Built>| {
         let same = old.iter_mut().find(|l| l.as_ref().is_some_and(|l| l.view == view && Arc::ptr_eq(&l.scene, &scene)));
         match same.and_then(Option::take) {
             Some(mut l) => {

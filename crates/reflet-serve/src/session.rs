@@ -5,6 +5,7 @@
 
 use crate::document::{Document, Key, Segment};
 use crate::files;
+use reflet::RenderSettings;
 use reflet::scene::desc::{SceneDesc, SceneMaterialDesc};
 use reflet::scene::params::{EditableScene, Rebuilt};
 use reflet::scene::schema::{self, Kind, Table};
@@ -31,6 +32,22 @@ pub fn rebuild(scene: &mut EditableScene, text: &str, format: SceneFormat) -> Re
     })
 }
 
+/// A scene built, with the settings it is rendered with: what the render thread gets.
+#[derive(Debug)]
+pub struct Built {
+    /// The scene.
+    pub scene: Scene,
+    /// How its file asks to render it.
+    pub settings: RenderSettings,
+}
+
+impl Built {
+    /// A copy of `editable`'s scene and settings (meshes and textures are shared, not copied).
+    fn of(editable: &EditableScene) -> Arc<Built> {
+        Arc::new(Built { scene: editable.scene().clone(), settings: *editable.settings() })
+    }
+}
+
 /// A material held for comparison: its description when it was pinned, and the scene with it in place
 /// of the current one.
 #[derive(Debug)]
@@ -41,7 +58,7 @@ pub struct Pinned {
     pub desc: SceneMaterialDesc,
     /// The current scene with this material in place of the current one (`None` when it does not build,
     /// e.g. the material was removed from the file).
-    pub scene: Option<Arc<Scene>>,
+    pub scene: Option<Arc<Built>>,
     /// The scene `scene` is a copy of, rebuilt by the library as the rest of the scene changes.
     built: Option<EditableScene>,
 }
@@ -58,7 +75,7 @@ pub struct Session {
     /// The description and scene, rebuilt by the library from each edit.
     editable: EditableScene,
     /// A copy of `editable`'s scene for the render thread, made again only when an edit changed it.
-    scene: Arc<Scene>,
+    scene: Arc<Built>,
     /// The file's text as last read or written.
     on_disk: Option<String>,
     undo: Vec<Document>,
@@ -92,7 +109,7 @@ impl Session {
             file: None,
             folder,
             doc,
-            scene: Arc::new(editable.scene().clone()),
+            scene: Built::of(&editable),
             editable,
             on_disk: None,
             undo: Vec::new(),
@@ -104,7 +121,7 @@ impl Session {
     }
 
     /// The scene as built now.
-    pub fn scene(&self) -> Arc<Scene> {
+    pub fn scene(&self) -> Arc<Built> {
         self.scene.clone()
     }
 
@@ -235,7 +252,7 @@ impl Session {
     /// that changes nothing rendered, such as `[info]`, lets the render go on).
     fn install(&mut self, rebuilt: &Rebuilt) {
         if !rebuilt.parts().is_empty() {
-            self.scene = Arc::new(self.editable.scene().clone());
+            self.scene = Built::of(&self.editable);
         }
         self.version += 1;
         self.refresh_pinned();
@@ -356,7 +373,7 @@ impl Session {
         };
         match changed {
             Ok(false) if p.scene.is_some() => {}
-            Ok(_) => p.scene = p.built.as_ref().map(|b| Arc::new(b.scene().clone())),
+            Ok(_) => p.scene = p.built.as_ref().map(Built::of),
             Err(_) => p.scene = None,
         }
     }
@@ -379,7 +396,7 @@ impl Session {
                 "desc": serde_json::to_value(&p.desc).unwrap_or(Json::Null),
                 "renders": p.scene.is_some(),
             })),
-            "warnings": self.scene.warnings,
+            "warnings": self.scene.scene.warnings,
         })
     }
 }
@@ -507,7 +524,7 @@ mod tests {
         let path = folder.join("scene.toml");
         std::fs::write(&path, &text).unwrap();
         let mut s = Session::open(&path).unwrap();
-        let mesh = |s: &Session| match &s.scene().objects[0].shape {
+        let mesh = |s: &Session| match &s.scene().scene.objects[0].shape {
             reflet::geometry::Shape::Mesh(m) => m.clone(),
             other => panic!("{other:?}"),
         };
@@ -517,10 +534,10 @@ mod tests {
         s.edit(&key("camera.fov_y"), &json!(45), None).unwrap();
         assert!(Arc::ptr_eq(&before, &mesh(&s)), "the mesh was built again");
         std::fs::write(folder.join("tri.obj"), "v -1 -1 3\nv 1 -1 3\nv 0 1 3\nf 1 2 3\n").unwrap();
-        let fresh =
+        let (fresh, _) =
             load::load_str_in("scene.toml", &s.doc.text(), SceneFormat::Toml, &Overrides::default(), &folder).unwrap();
-        assert_eq!(format!("{:?}", s.scene().materials), format!("{:?}", fresh.materials));
-        assert_eq!(format!("{:?}", s.scene().camera), format!("{:?}", fresh.camera));
+        assert_eq!(format!("{:?}", s.scene().scene.materials), format!("{:?}", fresh.materials));
+        assert_eq!(format!("{:?}", s.scene().scene.camera), format!("{:?}", fresh.camera));
         // An edit that changes nothing (the value it already has) keeps the scene, and its render.
         let scene = s.scene();
         s.edit(&key("materials.sphere.roughness"), &json!(0.7), None).unwrap();

@@ -137,7 +137,7 @@ pub fn lab_material(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<Lab
 /// The named materials of a scene file (all of them when `names` is empty), the whole scene validated
 /// first so that its errors are the scene loader's.
 fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Failure> {
-    let scene = load::load_file(path, &Default::default())?;
+    let (scene, _) = load::load_file(path, &Default::default())?;
     SCENE_FILES.lock().unwrap_or_else(|p| p.into_inner()).extend(scene.inputs.iter().cloned());
     let shown = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| Failure::Input(format!("{shown}: cannot read: {e}")))?;

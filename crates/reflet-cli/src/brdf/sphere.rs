@@ -172,9 +172,9 @@ pub fn spheres_png(materials: &[LabMaterial], to_light: Vec3, size: u32, spp: u3
 }
 
 fn render_one(m: &LabMaterial, to_light: Vec3, irradiance: f32, size: u32, spp: u32) -> Result<Film, Failure> {
-    let scene = lab::sphere_scene(m.bsdf.clone(), &m.label, to_light, irradiance, size, spp)?;
+    let (scene, settings) = lab::sphere_scene(m.bsdf.clone(), &m.label, to_light, irradiance, size, spp)?;
     let mut film = Film::new(size, size);
-    reflet::render::render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+    reflet::render::render(&scene, &settings, &mut film, &|_| {}, &AtomicBool::new(false));
     Ok(film)
 }
 

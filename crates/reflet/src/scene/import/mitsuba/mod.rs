@@ -86,12 +86,12 @@ pub fn read_str(name: &str, text: &str, dir: &Path, options: &Options) -> Result
 }
 
 /// Reads a Mitsuba scene file, applies `overrides` and builds it: the scene, with the import's warnings
-/// first among its own, and the AOVs its integrator asks for.
+/// first among its own, its render settings, and the AOVs its integrator asks for.
 pub fn load_file(
     path: &Path,
     overrides: &crate::scene::Overrides,
     options: &Options,
-) -> Result<(crate::scene::Scene, Vec<String>), SceneError> {
+) -> Result<(crate::scene::Scene, crate::settings::RenderSettings, Vec<String>), SceneError> {
     let mut imported = read_file(path, options)?;
     overrides.apply(&mut imported.desc);
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
@@ -101,7 +101,7 @@ pub fn load_file(
         inputs.remember(id);
     }
     let mut assets = crate::scene::build::Assets::default();
-    let mut scene =
+    let (mut scene, settings) =
         crate::scene::build::build_with(&imported.desc, dir, &inputs, &mut assets).map_err(|e| SceneError {
             file: path.display().to_string(),
             location: None,
@@ -111,5 +111,5 @@ pub fn load_file(
     scene.inputs = inputs.files_read();
     imported.warnings.append(&mut scene.warnings);
     scene.warnings = imported.warnings;
-    Ok((scene, imported.aovs))
+    Ok((scene, settings, imported.aovs))
 }
