@@ -11,7 +11,7 @@ use reflet::render::{RenderReport, render, render_with_aovs};
 use reflet::resources::{MemoryBudget, MemoryEstimate};
 use reflet::scene::build::{MAX_SIDE, MAX_SPP};
 use reflet::scene::{LoadOptions, Overrides, SceneFormat, load_str};
-use reflet::{Film, Scene};
+use reflet::{Film, RenderSettings, Scene};
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -113,14 +113,18 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         memory_limit: budget.limit().map(|(m, s)| (m, s.to_owned())),
         cancel: Some(interrupt::shared_flag()),
     };
-    let (scene, default_name, scene_name) = match &args.scene {
+    let ((scene, settings), default_name, scene_name) = match &args.scene {
         Some(path) => {
-            let (scene, scene_aovs) = crate::scene_args::load(path, &options, &args.mitsuba)?;
+            let (scene, settings, scene_aovs) = crate::scene_args::load(path, &options, &args.mitsuba)?;
             // The AOVs a Mitsuba scene's `aov` integrator names, unless --aov says which.
             if args.aov.is_none() && !scene_aovs.is_empty() {
                 aovs = parse_aovs(&scene_aovs.join(","))?;
             }
-            (scene, path.file_stem().map_or_else(|| "render".into(), |s| s.to_os_string()), path.display().to_string())
+            (
+                (scene, settings),
+                path.file_stem().map_or_else(|| "render".into(), |s| s.to_os_string()),
+                path.display().to_string(),
+            )
         }
         None => {
             let (name, text) = seed::SEED_SCENES[0];
@@ -138,7 +142,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         PathBuf::from(name)
     });
     check_output(&output)?;
-    let denoised = (args.denoise || scene.settings.denoise).then(|| denoised_path(&output));
+    let denoised = (args.denoise || settings.denoise).then(|| denoised_path(&output));
     if denoised.is_some() && !denoise::AVAILABLE {
         return Err(Failure::Input(denoise::HOW_TO_GET.to_owned()));
     }
@@ -160,24 +164,24 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         checkpoint_path.as_deref(),
         args.resume.as_deref(),
     )?;
-    check_memory(&scene_name, &scene, rendered_aovs.len(), budget.limit())?;
+    check_memory(&scene_name, &scene, &settings, rendered_aovs.len(), budget.limit())?;
 
     let mut previous_invalid = (0, None);
     let mut film = match &args.resume {
         Some(path) => {
             let saved = checkpoint::read(path).map_err(input)?;
-            saved.check_scene(path, &scene).map_err(input)?;
+            saved.check_scene(path, &scene, &settings).map_err(input)?;
             previous_invalid = (saved.header.invalid_samples, saved.header.first_invalid_pixel);
             saved.film
         }
-        None => Film::new(scene.settings.width, scene.settings.height),
+        None => Film::new(settings.width, settings.height),
     };
     let resumed_from = film.samples_per_pixel();
 
     let existed = output.exists();
     interrupt::rendering();
     let mut aov_film =
-        (!rendered_aovs.is_empty()).then(|| AovFilm::new(scene.settings.width, scene.settings.height, &rendered_aovs));
+        (!rendered_aovs.is_empty()).then(|| AovFilm::new(settings.width, settings.height, &rendered_aovs));
     let mut saver = checkpoint_path.as_deref().map(|path| Saver {
         path,
         every: checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
@@ -191,6 +195,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     let start = Instant::now();
     let mut report = render_with_aovs(
         &scene,
+        &settings,
         &mut film,
         aov_film.as_mut(),
         &|p| bar.set_position((p.fraction * 1000.0) as u64),
@@ -200,7 +205,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
                 && saver.last.elapsed() >= saver.every
             {
                 // A checkpoint that cannot be written is a warning: the render goes on.
-                saver.save(&scene, film, report);
+                saver.save(&scene, &settings, film, report);
             }
             match time_limit {
                 Some(limit) if start.elapsed() >= limit => ControlFlow::Break(()),
@@ -223,11 +228,11 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     }
     // The checkpoint first: it is what lets the work go on. If it cannot be saved, the image still is.
     if let Some(saver) = saver.as_mut() {
-        saver.save(&scene, &film, &report);
+        saver.save(&scene, &settings, &film, &report);
     }
     report.invalid_samples += previous_invalid.0;
     report.first_invalid_pixel = previous_invalid.1.or(report.first_invalid_pixel);
-    film.write(&output, scene.settings.display).map_err(|e| Failure::Runtime(e.to_string()))?;
+    film.write(&output, settings.display).map_err(|e| Failure::Runtime(e.to_string()))?;
     // The AOVs hold the image's passes, unless a signal stopped them catching up with a resumed film.
     let aovs_complete = aov_film.as_ref().is_some_and(|a| a.samples_per_pixel() == film.samples_per_pixel());
     if let Some(a) = aov_film.as_ref().filter(|_| aovs_complete) {
@@ -236,7 +241,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         }
     }
     let denoise_seconds = match (&denoised, aov_film.as_ref().filter(|_| aovs_complete)) {
-        (Some(path), Some(a)) => Some(write_denoised(&film, a, path, scene.settings.display)?),
+        (Some(path), Some(a)) => Some(write_denoised(&film, a, path, settings.display)?),
         _ => None,
     };
     if let Some(saver) = saver.as_ref().filter(|s| s.last_error.is_some()) {
@@ -246,12 +251,12 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             saver.failures,
             output.display(),
             report.samples_per_pixel,
-            scene.settings.spp
+            settings.spp
         );
     }
     let signal = interrupt::received();
     if !args.quiet {
-        let mut line = summary(&output, &scene, &report, elapsed);
+        let mut line = summary(&output, &settings, &report, elapsed);
         if resumed_from > 0 {
             line.push_str(&format!("; resumed from {resumed_from} spp"));
         }
@@ -277,7 +282,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
                 )
             });
         }
-        if report.samples_per_pixel < scene.settings.spp {
+        if report.samples_per_pixel < settings.spp {
             let why = match signal {
                 Some(name) => format!("interrupted by {}", interrupt::name(name)),
                 None if report.stopped => "stopped at the time limit".to_owned(),
@@ -291,7 +296,7 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
                 if existed { format!(" (it replaced the previous {})", output.display()) } else { String::new() };
             crate::say(&format!(
                 "{why}: the image holds {} of {} samples per pixel{replaced}; {how}",
-                report.samples_per_pixel, scene.settings.spp
+                report.samples_per_pixel, settings.spp
             ));
         }
     }
@@ -321,9 +326,10 @@ struct Saver<'a> {
 
 impl Saver<'_> {
     /// Saves `film`; `report` is this run's so far.
-    fn save(&mut self, scene: &Scene, film: &Film, report: &RenderReport) {
+    fn save(&mut self, scene: &Scene, settings: &RenderSettings, film: &Film, report: &RenderReport) {
         let header = Header::new(
             scene,
+            settings,
             film,
             self.previous_invalid.0 + report.invalid_samples,
             self.previous_invalid.1.or(report.first_invalid_pixel),
@@ -501,16 +507,22 @@ fn parse_aovs(list: &str) -> Result<Vec<Aov>, Failure> {
 /// Refuses a render whose estimated memory (the scene already loaded, and the film and buffers to
 /// come) exceeds `limit`, the budget taken before loading: the machine's available memory, the
 /// process's limits, or `--max-memory`.
-fn check_memory(scene_name: &str, scene: &Scene, aovs: usize, limit: Option<(u64, &str)>) -> Result<(), Failure> {
-    let mut estimate = MemoryEstimate::for_render(scene);
+fn check_memory(
+    scene_name: &str,
+    scene: &Scene,
+    settings: &RenderSettings,
+    aovs: usize,
+    limit: Option<(u64, &str)>,
+) -> Result<(), Failure> {
+    let mut estimate = MemoryEstimate::for_render(scene, settings);
     if aovs > 0 {
-        let pixels = u64::from(scene.settings.width) * u64::from(scene.settings.height);
+        let pixels = u64::from(settings.width) * u64::from(settings.height);
         // Sums and pass buffer (three f64 each), and the f32 copy written out.
         estimate.add("AOVs", pixels * aovs as u64 * (24 + 24 + 12));
     }
     match limit {
         Some((available, source)) => estimate.check(available, source).map_err(|e| {
-            let (w, h) = (scene.settings.width, scene.settings.height);
+            let (w, h) = (settings.width, settings.height);
             Failure::Input(format!("{scene_name}: {w}×{h} pixels: {e} (help: render a smaller image)"))
         }),
         None => Ok(()),
@@ -565,20 +577,23 @@ pub fn set_threads(threads: Option<u32>) -> Result<(), Failure> {
 }
 
 /// Renders the whole scene, with a progress bar on stderr when `show_progress`.
-pub fn render_with_progress(scene: &Scene, show_progress: bool) -> (Film, RenderReport, Duration) {
-    let mut film = Film::new(scene.settings.width, scene.settings.height);
+pub fn render_with_progress(
+    scene: &Scene,
+    settings: &RenderSettings,
+    show_progress: bool,
+) -> (Film, RenderReport, Duration) {
+    let mut film = Film::new(settings.width, settings.height);
     let bar = progress_bar(show_progress);
     let cancel = AtomicBool::new(false);
     let start = Instant::now();
-    let report = render(scene, &mut film, &|p| bar.set_position((p.fraction * 1000.0) as u64), &cancel);
+    let report = render(scene, settings, &mut film, &|p| bar.set_position((p.fraction * 1000.0) as u64), &cancel);
     let elapsed = start.elapsed();
     bar.finish_and_clear();
     (film, report, elapsed)
 }
 
 /// The closing line: what was written, how long it took, how fast.
-pub fn summary(output: &Path, scene: &Scene, report: &RenderReport, elapsed: Duration) -> String {
-    let s = scene.settings;
+pub fn summary(output: &Path, s: &RenderSettings, report: &RenderReport, elapsed: Duration) -> String {
     let secs = elapsed.as_secs_f64();
     let samples = match report.samples_per_pixel {
         n if n == s.spp => format!("{n} spp"),

@@ -168,26 +168,26 @@ impl Scene {
     /// (width, height) in pixels.
     #[getter]
     fn size(&self) -> (u32, u32) {
-        let s = self.inner.scene().settings;
+        let s = self.inner.settings();
         (s.width, s.height)
     }
 
     /// Samples per pixel.
     #[getter]
     fn spp(&self) -> u32 {
-        self.inner.scene().settings.spp
+        self.inner.settings().spp
     }
 
     /// The seed of the random numbers.
     #[getter]
     fn seed(&self) -> u64 {
-        self.inner.scene().settings.seed
+        self.inner.settings().seed
     }
 
     /// `"srgb"` or `"linear"`: how a PNG of the scene encodes its values.
     #[getter]
     fn display(&self) -> &'static str {
-        match self.inner.scene().settings.display {
+        match self.inner.settings().display {
             reflet::film::Display::Srgb => "srgb",
             reflet::film::Display::Linear => "linear",
         }

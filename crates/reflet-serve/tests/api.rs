@@ -407,9 +407,9 @@ async fn saves_keep_the_file_and_render_the_same() {
     assert_eq!(saved, want, "only the two values changed");
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "no temporary file left");
     let shown = ws.main_frame(version, 4, seen).await;
-    let scene = load_file(&path, &Overrides::default()).unwrap();
-    let mut film = reflet::Film::new(scene.settings.width, scene.settings.height);
-    reflet::render::render(&scene, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));
+    let (scene, settings) = load_file(&path, &Overrides::default()).unwrap();
+    let mut film = reflet::Film::new(settings.width, settings.height);
+    reflet::render::render(&scene, &settings, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));
     let rendered: Vec<f32> = film.linear_pixels().iter().flat_map(|p| p.to_array()).collect();
     assert_eq!(shown.pixels, rendered, "the saved file renders the image shown");
 
@@ -437,8 +437,8 @@ async fn saves_keep_the_file_and_render_the_same() {
     assert!(copy.contains("metalness = 0.2") && copy.contains("# gold"));
     let r = ws.call(json!({"op": "save_as", "file": "fig4.json"}), &mut Vec::new()).await;
     assert_eq!(r["type"], "ok", "{r}");
-    let json_scene = load_file(&dir.join("fig4.json"), &Overrides::default()).unwrap();
-    let toml_scene = load_file(&dir.join("sub/copy.toml"), &Overrides::default()).unwrap();
+    let (json_scene, _) = load_file(&dir.join("fig4.json"), &Overrides::default()).unwrap();
+    let (toml_scene, _) = load_file(&dir.join("sub/copy.toml"), &Overrides::default()).unwrap();
     assert_eq!(json_scene.materials, toml_scene.materials);
     s.stop().await;
 }

@@ -54,7 +54,7 @@ fn a_merl_file_in_a_scene_reproduces_its_model() {
         let model = analytic(body);
         write_merl(&dir.join(format!("{name}.binary")), &model);
         let text = scene_with(&format!("type = \"measured\"\nfile = \"{name}.binary\""));
-        let scene = load_str_in("t.toml", &text, SceneFormat::Toml, &Overrides::default(), &dir).unwrap();
+        let (scene, _) = load_str_in("t.toml", &text, SceneFormat::Toml, &Overrides::default(), &dir).unwrap();
         let Bsdf::Measured(m) = &scene.materials[0].bsdf else { panic!("not measured: {:?}", scene.materials[0].bsdf) };
         assert_eq!(m.name(), format!("{name}.binary"));
         let mut worst = 0.0f32;
@@ -159,9 +159,9 @@ material = "m"
 type = "environment"
 radiance = 1
 "#;
-    let scene = load_str_in("f.toml", text, SceneFormat::Toml, &Overrides::default(), &dir).unwrap();
-    let mut film = Film::new(scene.settings.width, scene.settings.height);
-    render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+    let (scene, settings) = load_str_in("f.toml", text, SceneFormat::Toml, &Overrides::default(), &dir).unwrap();
+    let mut film = Film::new(settings.width, settings.height);
+    render(&scene, &settings, &mut film, &|_| {}, &AtomicBool::new(false));
     let pixels = film.linear_pixels();
     let mean = pixels.iter().map(|p| f64::from(p.x + p.y + p.z) / 3.0).sum::<f64>() / pixels.len() as f64;
     assert!((mean - 1.0).abs() < 0.01, "the mean is {mean}");

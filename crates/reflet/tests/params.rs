@@ -4,7 +4,6 @@
 
 use reflet::Scene;
 use reflet::scene::build::build_in;
-use reflet::scene::desc::SceneDesc;
 use reflet::scene::params::{self, EditableScene, Rebuilt, Value};
 use reflet::scene::{Overrides, SceneFormat, load, load_str_in};
 use serde_json::json;
@@ -22,11 +21,13 @@ fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
-/// The scene a fresh build of `desc` gives, its build time set to `like`'s (the one field that differs
-/// between two builds of one description).
-fn fresh(desc: &SceneDesc, base_dir: &Path, like: &Scene) -> Scene {
-    let mut s = build_in(desc, base_dir).unwrap();
-    s.geometry_stats.build_seconds = like.geometry_stats.build_seconds;
+/// The scene a fresh build of `like`'s description gives, its build time set to `like`'s (the one field
+/// that differs between two builds of one description); the fresh build's render settings must be
+/// `like`'s.
+fn fresh(like: &EditableScene, base_dir: &Path) -> Scene {
+    let (mut s, settings) = build_in(like.desc(), base_dir).unwrap();
+    assert_eq!(&settings, like.settings(), "the render settings differ from a fresh build's");
+    s.geometry_stats.build_seconds = like.scene().geometry_stats.build_seconds;
     s
 }
 
@@ -110,7 +111,7 @@ fn in_place_edits_equal_a_fresh_build() {
         let rebuilt = scene.update(&changes(&edit)).unwrap_or_else(|e| panic!("{edit:?}: {e}"));
         assert_eq!(rebuilt.parts(), parts, "{edit:?}");
         assert!(!rebuilt.scene, "{edit:?}");
-        let expected = fresh(scene.desc(), &base, scene.scene());
+        let expected = fresh(&scene, &base);
         assert_same(scene.scene(), &expected, &format!("{edit:?}"));
     }
 }
@@ -129,7 +130,7 @@ fn other_edits_rebuild_the_scene_as_a_fresh_build() {
         let mut scene = cornell();
         let rebuilt = scene.update(&changes(&edit)).unwrap_or_else(|e| panic!("{edit:?}: {e}"));
         assert_eq!(rebuilt, Rebuilt { scene: true, ..Rebuilt::default() }, "{edit:?}");
-        assert_same(scene.scene(), &fresh(scene.desc(), &base, scene.scene()), &format!("{edit:?}"));
+        assert_same(scene.scene(), &fresh(&scene, &base), &format!("{edit:?}"));
     }
     let mut scene = cornell();
     let same = scene.get("materials.gold.roughness").unwrap();
@@ -231,20 +232,20 @@ fn rebuilds_reuse_loaded_files() {
     assert!(rebuilt.scene);
     assert!(Arc::ptr_eq(&mesh0, &mesh(&scene)), "the mesh was read again");
     assert_eq!(image0, image(&scene), "the texture was decoded again");
-    assert_same(scene.scene(), &fresh(scene.desc(), &dir, scene.scene()), "rebuilt");
+    assert_same(scene.scene(), &fresh(&scene, &dir), "rebuilt");
     // A textured material's edit goes through the builder, which reuses the image.
     let rebuilt = scene
         .update(&changes(&[("materials.m.reflectance", json!({"type": "image", "file": "albedo.png", "factor": 0.5}))]))
         .unwrap();
     assert!(rebuilt.scene);
-    assert_same(scene.scene(), &fresh(scene.desc(), &dir, scene.scene()), "rebuilt");
+    assert_same(scene.scene(), &fresh(&scene, &dir), "rebuilt");
     // Files edited on disk are read again, and the scene is the fresh load's.
     std::fs::write(dir.join("quad.obj"), obj.replace("v 1 1 0", "v 1 1.5 0")).unwrap();
     std::fs::write(dir.join("albedo.png"), png([10, 20, 30])).unwrap();
     scene.update(&changes(&[("lights[0].intensity", json!(3))])).unwrap();
     assert!(!Arc::ptr_eq(&mesh0, &mesh(&scene)), "an edited mesh file was not read again");
-    assert_same(scene.scene(), &fresh(scene.desc(), &dir, scene.scene()), "rebuilt");
-    let hash = load::load_file(&dir.join("scene.toml"), &Overrides::default()).unwrap().content_hash;
+    assert_same(scene.scene(), &fresh(&scene, &dir), "rebuilt");
+    let hash = load::load_file(&dir.join("scene.toml"), &Overrides::default()).unwrap().0.content_hash;
     assert_ne!(hash, scene.scene().content_hash, "the scene file still says intensity 1");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -119,9 +119,9 @@ fn figure_4_is_the_reports_cook_torrance_with_schlick_ggx_shadowing() {
     let (w, h, spp) = (90u32, 60u32, 256u32);
     for (name, text, metalness) in FIGURES {
         let overrides = Overrides { width: Some(w), height: Some(h), spp: Some(spp), seed: None };
-        let scene = load_str(name, text, SceneFormat::Toml, &overrides).unwrap();
+        let (scene, settings) = load_str(name, text, SceneFormat::Toml, &overrides).unwrap();
         let mut film = Film::new(w, h);
-        render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+        render(&scene, &settings, &mut film, &|_| {}, &AtomicBool::new(false));
         let (mut checked, mut told_apart) = (0, 0);
         for py in 0..h {
             for px in 0..w {
@@ -158,9 +158,9 @@ fn centre_pixels_are_the_hand_values() {
         // highlight's fall-off inside the pixel below 10⁻³.
         let (w, h) = (601, 401);
         let overrides = Overrides { width: Some(w), height: Some(h), spp: Some(8), seed: None };
-        let scene = load_str(name, text, SceneFormat::Toml, &overrides).unwrap();
+        let (scene, settings) = load_str(name, text, SceneFormat::Toml, &overrides).unwrap();
         let mut film = Film::new(w, h);
-        render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+        render(&scene, &settings, &mut film, &|_| {}, &AtomicBool::new(false));
         let a = 1.0 - 0.5 * 0.09 / (0.09 + 0.33);
         let alpha2 = 0.09f64 * 0.09;
         let expected = |rho: f64| ((1.0 - m) * rho * a / PI + m * rho / (4.0 * PI * alpha2)) * 60.0 / 16.0;

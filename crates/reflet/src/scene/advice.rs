@@ -6,11 +6,11 @@
 //! one line each — what, why, and the fix.
 
 use super::Scene;
-use crate::integrator::Integrator;
+use crate::settings::{Integrator, RenderSettings};
 
 /// The warnings for `scene`: objects whose material has only delta lobes (a mirror, smooth glass)
 /// under the direct integrator, which follows no reflection or refraction; a scene without lights.
-pub fn warnings(scene: &Scene) -> Vec<String> {
+pub fn warnings(scene: &Scene, settings: &RenderSettings) -> Vec<String> {
     let mut out = Vec::new();
     if scene.lights.is_empty() {
         out.push(
@@ -19,7 +19,7 @@ pub fn warnings(scene: &Scene) -> Vec<String> {
                 .to_owned(),
         );
     }
-    if scene.integrator == Integrator::Direct {
+    if settings.integrator == Integrator::Direct {
         for (m, material) in scene.materials.iter().enumerate() {
             if !material.bsdf.is_delta() {
                 continue;
@@ -46,7 +46,7 @@ mod tests {
     use crate::scene::{Overrides, SceneFormat, load_str};
 
     fn warnings_of(text: &str) -> Vec<String> {
-        load_str("test.toml", text, SceneFormat::Toml, &Overrides::default()).expect("the scene builds").warnings
+        load_str("test.toml", text, SceneFormat::Toml, &Overrides::default()).expect("the scene builds").0.warnings
     }
 
     const CAMERA: &str = "[camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, 1]\n";

@@ -6,6 +6,7 @@ use super::{Scene, build};
 use crate::bsdf::Bsdf;
 use crate::io::{FileId, InputError, Inputs};
 use crate::resources::MemoryBudget;
+use crate::settings::RenderSettings;
 use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -117,8 +118,9 @@ pub fn parse_bytes_per_byte(format: SceneFormat) -> u64 {
     }
 }
 
-/// Reads, parses and builds the scene file at `path`; its files must lie in its folder.
-pub fn load_file(path: &Path, overrides: &Overrides) -> Result<Scene, SceneError> {
+/// Reads, parses and builds the scene file at `path`: the scene, and how the file asks to render it. Its
+/// files must lie in its folder.
+pub fn load_file(path: &Path, overrides: &Overrides) -> Result<(Scene, RenderSettings), SceneError> {
     load_file_with(path, &LoadOptions::with_overrides(*overrides))
 }
 
@@ -126,16 +128,20 @@ pub fn load_file(path: &Path, overrides: &Overrides) -> Result<Scene, SceneError
 /// regular file (not a FIFO or a device), and so must every file it names; these are looked for
 /// relative to the scene file's folder, and must lie inside it unless `options.allow_outside`. The
 /// scene's [`Scene::inputs`] lists every file read.
-pub fn load_file_with(path: &Path, options: &LoadOptions) -> Result<Scene, SceneError> {
+pub fn load_file_with(path: &Path, options: &LoadOptions) -> Result<(Scene, RenderSettings), SceneError> {
     let inputs = options.inputs(folder_of(path));
     let parsed = read_file_with(path, &inputs)?;
-    Ok(parsed.build_with(&options.overrides, &inputs, &mut build::Assets::default())?.1)
+    let (_, scene, settings) = parsed.build_with(&options.overrides, &inputs, &mut build::Assets::default())?;
+    Ok((scene, settings))
 }
 
 /// The folder a scene file's files are looked for in.
 fn folder_of(path: &Path) -> &Path {
     path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."))
 }
+
+/// What [`Parsed::build`] gives: the description built (overrides applied), the scene, its settings.
+pub type Built = (SceneDesc, Scene, RenderSettings);
 
 /// A scene file read and parsed, not yet built: its description, and its text for locating the
 /// builder's errors.
@@ -157,9 +163,9 @@ pub struct Parsed {
 
 impl Parsed {
     /// Builds the description with `overrides` applied, files read through `assets` from inside the
-    /// scene's folder; returns the description built and the scene. Errors are located in the file's
-    /// text.
-    pub fn build(&self, overrides: &Overrides, assets: &mut build::Assets) -> Result<(SceneDesc, Scene), SceneError> {
+    /// scene's folder; returns the description built, the scene and its render settings. Errors are
+    /// located in the file's text.
+    pub fn build(&self, overrides: &Overrides, assets: &mut build::Assets) -> Result<Built, SceneError> {
         self.build_with(overrides, &Inputs::new(&self.base_dir), assets)
     }
 
@@ -170,16 +176,16 @@ impl Parsed {
         overrides: &Overrides,
         inputs: &Inputs,
         assets: &mut build::Assets,
-    ) -> Result<(SceneDesc, Scene), SceneError> {
+    ) -> Result<Built, SceneError> {
         if let Some(id) = &self.file {
             inputs.remember(id.clone());
         }
         let mut desc = self.desc.clone();
         overrides.apply(&mut desc);
-        let mut scene = build::build_with(&desc, &self.base_dir, inputs, assets)
+        let (mut scene, settings) = build::build_with(&desc, &self.base_dir, inputs, assets)
             .map_err(|e| locate(&self.name, &self.text, self.format, overrides, e))?;
         scene.inputs = inputs.files_read();
-        Ok((desc, scene))
+        Ok((desc, scene, settings))
     }
 }
 
@@ -225,7 +231,12 @@ pub fn scene_text(bytes: &[u8]) -> Result<&str, String> {
 
 /// Parses and builds a scene from its text; `name` is used in error messages, and mesh files are looked
 /// for relative to the current directory.
-pub fn load_str(name: &str, text: &str, format: SceneFormat, overrides: &Overrides) -> Result<Scene, SceneError> {
+pub fn load_str(
+    name: &str,
+    text: &str,
+    format: SceneFormat,
+    overrides: &Overrides,
+) -> Result<(Scene, RenderSettings), SceneError> {
     load_str_in(name, text, format, overrides, Path::new("."))
 }
 
@@ -236,7 +247,7 @@ pub fn load_str_in(
     format: SceneFormat,
     overrides: &Overrides,
     base_dir: &Path,
-) -> Result<Scene, SceneError> {
+) -> Result<(Scene, RenderSettings), SceneError> {
     load_str_with(name, text, format, overrides, base_dir, &Inputs::new(base_dir))
 }
 
@@ -248,7 +259,7 @@ pub fn load_str_with(
     overrides: &Overrides,
     base_dir: &Path,
     inputs: &Inputs,
-) -> Result<Scene, SceneError> {
+) -> Result<(Scene, RenderSettings), SceneError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let parsed = Parsed {
         name: name.to_owned(),
@@ -258,7 +269,8 @@ pub fn load_str_with(
         base_dir: base_dir.to_owned(),
         file: None,
     };
-    Ok(parsed.build_with(overrides, inputs, &mut build::Assets::default())?.1)
+    let (_, scene, settings) = parsed.build_with(overrides, inputs, &mut build::Assets::default())?;
+    Ok((scene, settings))
 }
 
 /// [`parse`], its memory reserved first in `inputs`' budget.
