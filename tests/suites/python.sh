@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The Python package's suite (crates/reflet-py): a virtual environment under target/ with maturin, numpy,
-# pytest and tqdm from PyPI, the release CLI (which the tests compare with), the wheel built from the
+# pytest, tqdm and dask[distributed] (reflet.distributed's tests run a LocalCluster) from PyPI, the release CLI (which the tests compare with), the wheel built from the
 # checkout and installed into the environment, then pytest.
 #   bash tests/suites/python.sh [PYTEST ARGS]      (tests/all.sh runs it; PYTHON=python3.12 picks the interpreter)
 # The wheel is built with the workspace's release profile in the workspace's target/, so it reuses the
@@ -9,7 +9,8 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 venv=target/python-venv
 python=${PYTHON:-python3}
-wanted="maturin==1.16.0 numpy pytest tqdm"
+wanted="maturin==1.16.0 numpy pytest tqdm dask[distributed]"
+set -f  # dask[distributed] is a requirement, not a glob
 if [ ! -x "$venv/bin/python" ]; then
   "$python" -m venv "$venv"
 fi

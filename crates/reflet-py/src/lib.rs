@@ -6,6 +6,7 @@
 //! The Python package wraps these classes with docstrings, keyword defaults and progress bars.
 
 mod arrays;
+mod distributed;
 mod material;
 mod render;
 mod scene;
@@ -40,6 +41,13 @@ fn _reflet(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(material::material_from_toml, m)?)?;
     m.add_function(wrap_pyfunction!(material::material_from_value, m)?)?;
     m.add_function(wrap_pyfunction!(arrays::write_image, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::pass_layout, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::pass_range, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::render_pass_films, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::develop, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::write_checkpoint, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::checkpoint_header, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::read_checkpoint, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -43,6 +43,14 @@ fn pool(n: usize) -> Result<Arc<rayon::ThreadPool>, String> {
     Ok(p)
 }
 
+/// The pool of `threads` worker threads (None: rayon's global pool, one thread per core).
+pub fn thread_pool(threads: Option<usize>) -> PyResult<Option<Arc<rayon::ThreadPool>>> {
+    if threads == Some(0) || threads.is_some_and(|n| n > 1024) {
+        return Err(PyValueError::new_err("threads: give between 1 and 1024 worker threads (None: one per core)"));
+    }
+    threads.map(pool).transpose().map_err(PyValueError::new_err)
+}
+
 /// The AOVs named, each once.
 fn aovs(names: &[String]) -> PyResult<Vec<Aov>> {
     let mut out = Vec::new();
@@ -75,11 +83,8 @@ pub fn render<'py>(py: Python<'py>, scene: &Scene, job: Job) -> PyResult<Bound<'
     {
         return Err(PyValueError::new_err(format!("time_limit={t}: give the limit in seconds, ≥ 0")));
     }
-    if job.threads == Some(0) || job.threads.is_some_and(|n| n > 1024) {
-        return Err(PyValueError::new_err("threads: give between 1 and 1024 worker threads (None: one per core)"));
-    }
+    let pool = thread_pool(job.threads)?;
     let kinds = aovs(&job.aovs)?;
-    let pool = job.threads.map(pool).transpose().map_err(PyValueError::new_err)?;
     // The scene's own settings, or a copy of the scene with the call's (the library reads them from it).
     let own = scene.inner.scene();
     let copy;

@@ -199,6 +199,12 @@ impl Scene {
         self.inner.scene().warnings.clone()
     }
 
+    /// The folder the scene's files (meshes, textures) are read from.
+    #[getter]
+    fn base_dir(&self) -> PathBuf {
+        self.inner.base_dir().to_owned()
+    }
+
     /// The hash a checkpoint of the scene stores.
     #[getter]
     fn content_hash(&self) -> u64 {

@@ -289,6 +289,11 @@ class Scene:
         return self._s.display
 
     @property
+    def base_dir(self) -> str:
+        """The folder the scene's meshes, textures and environment images are read from."""
+        return os.fspath(self._s.base_dir)
+
+    @property
     def content_hash(self) -> int:
         """The hash of everything that changes the image but the sample count and seed (what a
         checkpoint of the scene records)."""
