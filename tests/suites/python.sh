@@ -10,14 +10,15 @@ cd "$(dirname "$0")/../.."
 venv=target/python-venv
 python=${PYTHON:-python3}
 wanted="maturin==1.16.0 numpy pytest tqdm dask[distributed]"
-set -f  # dask[distributed] is a requirement, not a glob
 if [ ! -x "$venv/bin/python" ]; then
   "$python" -m venv "$venv"
 fi
 if [ "$(cat "$venv/.installed" 2>/dev/null)" != "$wanted" ]; then
   "$venv/bin/python" -m pip install --quiet --upgrade pip
   # shellcheck disable=SC2086
+  set -f  # dask[distributed] is a requirement, not a glob
   "$venv/bin/python" -m pip install --quiet $wanted
+  set +f
   echo "$wanted" > "$venv/.installed"
 fi
 cargo build --locked --release -p reflet-cli

@@ -131,9 +131,12 @@ def test_files_beside_the_scenes_folder_travel_too(tmp_path):
     d = scene.to_dict()
     (tmp_path / "b").mkdir()
     d["objects"][0]["shape"]["file"] = "../a/mesh/quad.obj"
+    d["materials"]["striped"]["reflectance"] = "../a/stripes.png"
     moved = reflet.load_dict(d, base_dir=tmp_path / "b")
     bundle = rd.bundle(moved)
-    assert "../a/mesh/quad.obj" in dict(bundle.files)
+    assert sorted(p for p, _ in bundle.files) == [
+        "../a/mesh/checker.png", "../a/mesh/quad.mtl", "../a/mesh/quad.obj", "../a/stripes.png"
+    ]
     _bundle.forget()
     opened = _bundle.open_scene(bundle, moved.content_hash)
     assert opened.content_hash == moved.content_hash and "reflet-" in opened.base_dir
@@ -245,9 +248,6 @@ def test_a_worker_killed_mid_task_loses_only_its_task(client, tmp_path):
     pids = client.run(os.getpid)
     killed = []
 
-    def kill_one_running(done, total):
-        pass
-
     import threading
 
     def killer():
@@ -263,7 +263,7 @@ def test_a_worker_killed_mid_task_loses_only_its_task(client, tmp_path):
 
     t = threading.Thread(target=killer)
     t.start()
-    film = rd.render_film(scene, client, spp=SPP, seed=5, tasks=4, progress=kill_one_running)
+    film = rd.render_film(scene, client, spp=SPP, seed=5, tasks=4)
     t.join()
     assert killed, "no task was seen running"
     assert film.image().tobytes() == local.tobytes()

@@ -10,7 +10,6 @@ each bundle once and keeps the built scene for the tasks that follow.
 
 from __future__ import annotations
 
-import atexit
 import hashlib
 import json
 import os
@@ -146,15 +145,8 @@ def make(scene) -> Bundle:
 
 # -- opening a bundle (on a worker) ----------------------------------------------------------------
 
-_opened: dict[int, Any] = {}
+_opened: dict[int, tuple[Any, Bundle]] = {}
 _lock = threading.Lock()
-_folders: list[str] = []
-
-
-@atexit.register
-def _remove_folders() -> None:
-    for folder in _folders:
-        shutil.rmtree(folder, ignore_errors=True)
 
 
 def _ups(relative: str) -> int:
@@ -167,41 +159,54 @@ def _ups(relative: str) -> int:
     return ups
 
 
-def open_scene(bundle: Bundle, content_hash: int):
-    """The scene of ``bundle``, built once per process and kept; refuses a bundle that is not the one
-    ``content_hash`` names, or whose content is not what its digest says."""
-    from ._scene import load_dict
-
+def _verify(bundle: Bundle, content_hash: int) -> None:
     if not isinstance(bundle, Bundle):
         raise BundleError(f"a task's scene must be a reflet bundle, not {type(bundle).__name__}")
+    if bundle.content_hash != content_hash:
+        raise BundleError(
+            f"{bundle.name}: the bundle is of scene {bundle.content_hash:016x}, the task of {content_hash:016x}"
+        )
+    if _digest(bundle.content_hash, bundle.name, bundle.description, bundle.files) != bundle.digest:
+        raise BundleError(f"{bundle.name}: the bundle's bytes do not match its digest: refused")
+
+
+def open_scene(bundle: Bundle, content_hash: int):
+    """The scene of ``bundle``, built once per process and kept; refuses a bundle that is not the one
+    ``content_hash`` names, or whose content is not what its digest says.
+
+    The tasks of a render share one bundle object on a worker, checked once; another object is checked
+    again (its SHA-256), and built again unless its digest is the one built before."""
+    from ._scene import load_dict
+
     with _lock:
-        scene = _opened.get(content_hash)
-        if scene is not None:
-            return scene
-        if bundle.content_hash != content_hash:
-            raise BundleError(
-                f"{bundle.name}: the bundle is of scene {bundle.content_hash:016x}, the task of {content_hash:016x}"
-            )
-        if _digest(bundle.content_hash, bundle.name, bundle.description, bundle.files) != bundle.digest:
-            raise BundleError(f"{bundle.name}: the bundle's bytes do not match its digest: refused")
+        opened = _opened.get(content_hash)
+        if opened is not None and opened[1] is bundle:
+            return opened[0]
+        _verify(bundle, content_hash)
+        if opened is not None and opened[1].digest == bundle.digest:
+            _opened[content_hash] = (opened[0], bundle)
+            return opened[0]
+        # The files are needed only while the scene is built (it keeps what it read in memory).
         root = tempfile.mkdtemp(prefix=f"reflet-{content_hash:016x}-")
-        _folders.append(root)
-        # The scene's folder lies deep enough in the private root for its `../` files to stay inside.
-        depth = max((_ups(relative) for relative, _ in bundle.files), default=0)
-        folder = Path(root, *(f"up{i}" for i in range(depth)), "scene")
-        folder.mkdir(parents=True)
-        for relative, data in bundle.files:
-            path = Path(os.path.normpath(folder / relative))
-            path.parent.mkdir(parents=True, exist_ok=True)
-            with open(path, "xb") as f:
-                f.write(data)
-        scene = load_dict(json.loads(bundle.description), base_dir=folder, name=bundle.name)
+        try:
+            # The scene's folder lies deep enough in the private root for its `../` files to stay inside.
+            depth = max((_ups(relative) for relative, _ in bundle.files), default=0)
+            folder = Path(root, *(f"up{i}" for i in range(depth)), "scene")
+            folder.mkdir(parents=True)
+            for relative, data in bundle.files:
+                path = Path(os.path.normpath(folder / relative))
+                path.parent.mkdir(parents=True, exist_ok=True)
+                with open(path, "xb") as f:
+                    f.write(data)
+            scene = load_dict(json.loads(bundle.description), base_dir=folder, name=bundle.name)
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
         if scene.content_hash != content_hash:
             raise BundleError(
                 f"{bundle.name}: the scene built from the bundle has content hash {scene.content_hash:016x}, "
                 f"not {content_hash:016x}: refused (its files differ from the client's)"
             )
-        _opened[content_hash] = scene
+        _opened[content_hash] = (scene, bundle)
         return scene
 
 
