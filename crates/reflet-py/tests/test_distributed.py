@@ -240,9 +240,27 @@ def test_python_m_reflet_render_starts_a_local_cluster(scenes, tmp_path):
     assert (tmp_path / "dist.exr").read_bytes() == (tmp_path / "cli.exr").read_bytes()
 
 
+def test_ctrl_c_writes_the_passes_merged_and_the_checkpoint_resumes(client, tmp_path):
+    path = small_copy(SCENES / "cornell.toml", tmp_path, 48, 48, 16)
+    ck, out = tmp_path / "render.ck", tmp_path / "out.exr"
+    command = [sys.executable, "-m", "reflet", "render", str(path), "-o", str(out), "--spp", "512", "--tasks", "32",
+               "--checkpoint", str(ck), "--checkpoint-every", "0s", "--scheduler", client.scheduler.address]
+    run = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not ck.exists() and time.monotonic() < deadline and run.poll() is None:
+        time.sleep(0.05)
+    run.send_signal(signal.SIGINT)
+    _, err = run.communicate(timeout=60)
+    assert run.returncode == 130, err
+    assert out.exists() and "of 512 spp: resume with --resume" in err
+    cli("render", str(path), "-o", str(tmp_path / "resumed.exr"), "--quiet", "--resume", str(ck))
+    cli("render", str(path), "-o", str(tmp_path / "whole.exr"), "--quiet", "--spp", "512")
+    assert (tmp_path / "resumed.exr").read_bytes() == (tmp_path / "whole.exr").read_bytes()
+
+
 def test_a_worker_killed_mid_task_loses_only_its_task(client, tmp_path):
     """Last: it leaves the cluster with a restarted worker."""
-    path = small_copy(SCENES / "cornell.toml", tmp_path, 96, 96, 16)
+    path = small_copy(SCENES / "cornell.toml", tmp_path, 80, 80, 16)
     scene = reflet.load(path)
     local = scene.render(spp=SPP, seed=5, threads=2)
     pids = client.run(os.getpid)
