@@ -89,9 +89,9 @@ def main() -> None:
         if workers == 1:
             tiny = reflet.load(REPO / "scenes" / "cornell.toml")
             tiny.update({"render.width": 4, "render.height": 4})
-            rd.render(tiny, client, spp=spp, tasks=1)
-            t1 = min(timed(lambda: rd.render(tiny, client, spp=spp, tasks=1)) for _ in range(5))
-            t64 = min(timed(lambda: rd.render(tiny, client, spp=spp, tasks=64)) for _ in range(5))
+            rd.render(tiny, client, spp=1024, tasks=1)
+            t1 = min(timed(lambda: rd.render(tiny, client, spp=1024, tasks=1)) for _ in range(5))
+            t64 = min(timed(lambda: rd.render(tiny, client, spp=1024, tasks=64)) for _ in range(5))
             overhead = (t64 - t1) / 63
         client.close()
         cluster.close()
@@ -100,14 +100,15 @@ def main() -> None:
 
     med = statistics.median
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=REPO).stdout.strip()
-    mb = 64 * args.size * args.size * 24 / 1e6
+    passes = reflet._reflet.pass_layout(spp)[0]
+    mb = passes * args.size * args.size * 24 / 1e6
     lines = [
         BEGIN,
         "## Distributed rendering: `reflet.distributed` on a Dask LocalCluster against the local render",
         "",
         f"Produced by `bash bench/distributed/run.sh --runs {args.runs}` on "
         f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, commit {commit}, `nproc` = {os.cpu_count()}. "
-        f"The Cornell box at {args.size} × {args.size}, {spp} spp ({spp // 16} passes; {mb:.0f} MB of pass sums "
+        f"The Cornell box at {args.size} × {args.size}, {spp} spp ({passes} passes; {mb:.0f} MB of pass sums "
         "moved to the client per render). Local and distributed runs alternate; minimum and [median] of "
         f"{args.runs}. Other work kept {busy_before:.0%} of the CPU busy just before the run and {busy_after:.0%} "
         "just after.",
@@ -123,7 +124,7 @@ def main() -> None:
     overhead = rows[0][5]
     lines += [
         "",
-        f"Per-task overhead (one worker, a 4 × 4 box of {spp} spp as 64 tasks of one pass against 1 task of 64; "
+        f"Per-task overhead (one worker, a 4 × 4 box of 1024 spp as 64 tasks of one pass against 1 task of 64; "
         f"minimum of 5): **{overhead * 1e3:.1f} ms per task**.",
         "",
         END,

@@ -201,6 +201,20 @@ def test_an_interrupted_client_resumes_from_its_checkpoint_and_the_cli_from_it(c
     assert (tmp_path / "resumed.exr").read_bytes() == cli_exr
 
 
+def test_a_time_limit_keeps_the_passes_merged(client, scenes):
+    _, scene, _, _ = scenes["cornell"]
+    film = rd.render_film(scene, client, spp=SPP, seed=5, tasks=17, time_limit=0)
+    assert film.report["stopped"] and film.samples < SPP and film.samples % 16 == 0
+    # The passes merged, added in order here from a one-process render of the same passes.
+    passes = film.samples // 16
+    if passes:
+        sums = reflet._reflet.render_pass_films(scene._s, 0, passes, SPP, 5, None)[0]
+        expected = np.zeros_like(film.sums)
+        for p in sums:
+            expected += p
+        assert film.sums.tobytes() == expected.tobytes()
+
+
 def test_a_cli_checkpoint_resumes_on_the_cluster(client, scenes, tmp_path):
     path, scene, local, _ = scenes["fig1"]
     ck = tmp_path / "cli.ck"
