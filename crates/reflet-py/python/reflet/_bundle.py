@@ -24,6 +24,8 @@ from urllib.parse import unquote
 
 __all__ = ["Bundle", "BundleError", "make", "open_scene"]
 
+#: Scenes a worker process keeps built (the most recent).
+KEEP = 2
 #: Largest bundle made (the sum of its files' sizes): a scene bigger than this wants a shared store.
 MAX_BYTES = 4 << 30
 
@@ -207,6 +209,9 @@ def open_scene(bundle: Bundle, content_hash: int):
                 f"not {content_hash:016x}: refused (its files differ from the client's)"
             )
         _opened[content_hash] = (scene, bundle)
+        # A long-lived worker renders scene after scene: it keeps the last few only.
+        while len(_opened) > KEEP:
+            del _opened[next(iter(_opened))]
         return scene
 
 
