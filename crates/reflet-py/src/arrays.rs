@@ -75,7 +75,7 @@ impl Guard<'_> {
 pub fn check_unit(name: &str, v: &Vectors) -> PyResult<()> {
     let bad = v.data.chunks_exact(3).position(|w| {
         let l2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
-        !((l2 - 1.0).abs() <= 2e-3)
+        l2.is_nan() || (l2 - 1.0).abs() > 2e-3
     });
     match bad {
         None => Ok(()),
