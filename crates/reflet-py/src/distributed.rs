@@ -1,10 +1,13 @@
-//! What `reflet.distributed` is made of: a task's work (the films of single passes, rendered by the
-//! library's [`render_passes`]), the development of merged sums into the image, and checkpoints in the
-//! CLI's format.
+//! What `reflet.distributed` is made of: a task's work (the films of single passes), the development of
+//! merged sums into the image, and checkpoints in the CLI's format.
 //!
 //! A task returns one film of sums per pass rather than the sum of its passes: the render adds each pass
 //! to its film (`film + pass`, pixel by pixel), so the client, adding the passes in pass order, makes the
 //! local render's film bit for bit; a film of several passes would round otherwise.
+//!
+//! A pass is rendered by the library's render driver continuing a film that holds the passes before it
+//! as zeros ([`pass_film`]): the driver adds the pass to the film's sums, `0 + pass`, which is the pass's
+//! sums exactly. (Once `reflet::render::render_passes` is on main, `pass_film` is that call.)
 
 use crate::scene::Scene;
 use crate::scene_error;
@@ -13,10 +16,42 @@ use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use reflet::Film;
 use reflet::checkpoint::{self, Header};
-use reflet::render::{pass_count, pass_samples, render_passes};
-use reflet::settings::RenderSettings;
+use reflet::render::{RenderReport, pass_size, render_with};
+use reflet::scene::RenderSettings;
+use std::ops::{ControlFlow, Range};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
+
+/// How many passes a render of `spp` samples per pixel takes (the last may be shorter).
+fn pass_count(spp: u32) -> u32 {
+    spp.div_ceil(pass_size(spp))
+}
+
+/// The sample indices of pass `pass` of a render of `spp` samples per pixel.
+fn pass_samples(spp: u32, pass: u32) -> Range<u32> {
+    let step = pass_size(spp);
+    (pass * step).min(spp)..((pass + 1) * step).min(spp)
+}
+
+/// The film of pass `pass` alone of the render of `scene` (whose settings are the render's).
+fn pass_film(scene: &reflet::Scene, pass: u32, cancel: &AtomicBool) -> (Film, RenderReport) {
+    let s = &scene.settings;
+    let before = pass_samples(s.spp, pass).start;
+    let zeros = vec![[0.0; 3]; s.width as usize * s.height as usize];
+    let mut film = Film::from_sums(s.width, s.height, zeros, before);
+    // `after_pass` is called after every pass but a render's last: stop after the first.
+    let report = render_with(scene, &mut film, &|_| {}, cancel, &mut |_, _| ControlFlow::Break(()));
+    (film, report)
+}
+
+/// `scene` with the settings `s` (a copy when they differ from its own).
+fn with_settings(scene: &reflet::Scene, s: RenderSettings) -> std::borrow::Cow<'_, reflet::Scene> {
+    if scene.settings == s {
+        std::borrow::Cow::Borrowed(scene)
+    } else {
+        std::borrow::Cow::Owned(reflet::Scene { settings: s, ..scene.clone() })
+    }
+}
 
 /// The settings of a render of `scene` with `spp` and `seed` (None: the scene's).
 fn settings(py: Python<'_>, scene: &Scene, spp: Option<u32>, seed: Option<u64>) -> PyResult<RenderSettings> {
@@ -65,14 +100,13 @@ pub fn render_pass_films<'py>(
     let out = PyArray::<f64, _>::zeros(py, [(end - first) as usize, h, w, 3], false);
     let mut rw = out.readwrite();
     let buffer = rw.as_slice_mut().expect("a new array is contiguous");
-    let target = scene.inner.scene();
+    let target = with_settings(scene.inner.scene(), s);
     let cancel = AtomicBool::new(false);
     let (invalid, first_invalid, rays) = py.detach(|| {
-        let mut run = || {
+        let run = || {
             let (mut invalid, mut first_invalid, mut rays) = (0u64, None, 0u64);
             for (pass, slot) in (first..end).zip(buffer.chunks_exact_mut(3 * w * h)) {
-                let mut film = Film::new(s.width, s.height);
-                let report = render_passes(target, &s, &mut film, pass..pass + 1, &|_| {}, &cancel);
+                let (film, report) = pass_film(&target, pass, &cancel);
                 invalid += report.invalid_samples;
                 first_invalid = first_invalid.or(report.first_invalid_pixel);
                 rays += report.rays;
@@ -141,7 +175,16 @@ pub fn write_checkpoint(
 ) -> PyResult<()> {
     let s = settings(py, scene, spp, seed)?;
     let film = film_of(sums, samples)?;
-    let header = Header::new(scene.inner.scene(), &s, &film, invalid_samples, first_invalid_pixel);
+    let header = Header {
+        width: film.width(),
+        height: film.height(),
+        samples: film.samples_per_pixel(),
+        spp: s.spp,
+        seed: s.seed,
+        scene_hash: scene.inner.scene().content_hash,
+        invalid_samples,
+        first_invalid_pixel,
+    };
     py.detach(|| checkpoint::write(&path, &header, &film)).map_err(|e| PyOSError::new_err(e.to_string()))
 }
 
@@ -166,7 +209,8 @@ pub fn read_checkpoint<'py>(
 ) -> PyResult<(Bound<'py, PyArray<f64, numpy::Ix3>>, u32, u64, Option<(u32, u32)>)> {
     let s = settings(py, scene, spp, seed)?;
     let saved = py.detach(|| checkpoint::read(&path)).map_err(|e| PyValueError::new_err(e.to_string()))?;
-    saved.check_scene(&path, scene.inner.scene(), &s).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let target = with_settings(scene.inner.scene(), s);
+    saved.check_scene(&path, &target).map_err(|e| PyValueError::new_err(e.to_string()))?;
     let film = &saved.film;
     let sums = PyArray::<f64, _>::zeros(py, [film.height() as usize, film.width() as usize, 3], false);
     {
