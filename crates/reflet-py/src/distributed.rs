@@ -103,7 +103,7 @@ pub fn render_pass_films<'py>(
     let target = with_settings(scene.inner.scene(), s);
     let cancel = AtomicBool::new(false);
     let (invalid, first_invalid, rays) = py.detach(|| {
-        let run = || {
+        let mut run = || {
             let (mut invalid, mut first_invalid, mut rays) = (0u64, None, 0u64);
             for (pass, slot) in (first..end).zip(buffer.chunks_exact_mut(3 * w * h)) {
                 let (film, report) = pass_film(&target, pass, &cancel);
