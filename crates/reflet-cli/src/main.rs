@@ -1,9 +1,13 @@
-//! `reflet`: render scenes, reproduce the seed report's figures, validate scene files, and study BRDFs.
+//! `reflet`: render scenes, reproduce the seed report's figures, validate scene files, study BRDFs, and
+//! edit materials live in the browser.
 
 mod brdf;
+mod convert_cmd;
 mod figures;
 mod interrupt;
 mod render_cmd;
+mod scene_args;
+mod serve_cmd;
 mod sky_cmd;
 
 use clap::{Parser, Subcommand};
@@ -30,9 +34,13 @@ enum Command {
     Figures(figures::FiguresArgs),
     /// Validate a scene file without rendering it.
     Check {
-        /// The scene file (.toml or .json).
+        /// The scene file (.toml, .json, or Mitsuba 3 .xml).
         scene: PathBuf,
+        #[command(flatten)]
+        mitsuba: scene_args::MitsubaArgs,
     },
+    /// Convert a scene between reflet's TOML or JSON and Mitsuba 3's XML, both ways.
+    Convert(convert_cmd::ConvertArgs),
     /// Write a procedural daylight sky (Preetham et al. 1999, with the sun) as an equirectangular EXR.
     Sky(sky_cmd::SkyArgs),
     /// The BRDF laboratory: plot a lobe, measure albedo, light a sphere, run the validation battery.
@@ -40,11 +48,14 @@ enum Command {
         #[command(subcommand)]
         command: brdf::BrdfCommand,
     },
+    /// A live material editor and BRDF explorer in the browser (no scene: the seed's Figure 4).
+    Serve(serve_cmd::ServeArgs),
 }
 
-/// Refuses an output path whose folder does not exist, before any work.
+/// Refuses an output path whose folder does not exist, or that names a FIFO, a device, a link or a
+/// folder (reflet writes only regular files or new paths), before any work.
 pub fn check_folder(path: &std::path::Path) -> Result<(), Failure> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let dir = reflet::io::folder_of(path);
     if !dir.is_dir() {
         return Err(Failure::Input(format!(
             "{}: the folder {} does not exist; create it first",
@@ -52,7 +63,7 @@ pub fn check_folder(path: &std::path::Path) -> Result<(), Failure> {
             dir.display()
         )));
     }
-    Ok(())
+    reflet::io::check_output(path, "the output", &[]).map_err(|e| Failure::Input(e.to_string()))
 }
 
 /// A failure, with the exit code it maps to.
@@ -77,10 +88,14 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => render_cmd::run(args),
         Command::Figures(args) => figures::run(args),
-        Command::Check { scene } => check(&scene),
+        Command::Check { scene, mitsuba } => check(&scene, &mitsuba),
+        Command::Convert(args) => convert_cmd::run(args),
         Command::Sky(args) => sky_cmd::run(args),
         Command::Brdf { command } => brdf::run(command),
+        Command::Serve(args) => serve_cmd::run(args),
     };
+    // Output lost (a full disk behind `> file`) is a failure, not a success.
+    let result = result.and_then(|()| stdout_status());
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(message)) => {
@@ -95,10 +110,39 @@ fn main() -> ExitCode {
     }
 }
 
-/// Prints to stdout; a closed pipe (`reflet … | head`) is not an error worth dying for.
+/// The first error writing to stdout, other than a closed pipe.
+static STDOUT_ERROR: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+
+/// Prints a line to stdout. A closed pipe (`reflet … | head`) is not an error worth dying for; any
+/// other failure (a full disk behind `> file`) is remembered, and makes the exit code 1.
 pub fn say(line: &str) {
+    let _ = write_stdout(format!("{line}\n").as_bytes());
+}
+
+/// Writes `bytes` to stdout and flushes; a failure other than a closed pipe is returned (and
+/// remembered for the exit code).
+pub fn write_stdout(bytes: &[u8]) -> Result<(), Failure> {
     use std::io::Write;
-    let _ = writeln!(std::io::stdout(), "{line}");
+    let mut out = std::io::stdout().lock();
+    match out.write_all(bytes).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            let message = format!("cannot write to the standard output: {e}");
+            STDOUT_ERROR.lock().unwrap_or_else(|p| p.into_inner()).get_or_insert_with(|| message.clone());
+            Err(Failure::Runtime(message))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Whether everything written to stdout reached it.
+fn stdout_status() -> Result<(), Failure> {
+    use std::io::Write;
+    let _ = write_stdout(b"");
+    let _ = std::io::stdout().flush();
+    match STDOUT_ERROR.lock().unwrap_or_else(|p| p.into_inner()).take() {
+        Some(message) => Err(Failure::Runtime(message)),
+        None => Ok(()),
+    }
 }
 
 /// Every error is one line (control characters from file names or scene text are escaped).
@@ -107,10 +151,10 @@ fn report_error(message: &str) {
     let _ = writeln!(std::io::stderr(), "error: {}", reflet::scene::error::one_line(message));
 }
 
-fn check(path: &std::path::Path) -> Result<(), Failure> {
-    let scene = reflet::scene::load_file(path, &Default::default())?;
+fn check(path: &std::path::Path, mitsuba: &scene_args::MitsubaArgs) -> Result<(), Failure> {
+    let (scene, _) = scene_args::load(path, &Default::default(), mitsuba)?;
     for w in &scene.warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", reflet::scene::error::one_line(w));
     }
     let s = scene.settings;
     say(&format!(

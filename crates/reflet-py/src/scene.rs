@@ -153,7 +153,7 @@ impl Scene {
                 "the laboratory evaluates one BSDF with constant parameters; make a reflet.Material with the constants to study".into(),
             ));
         }
-        let bsdf = built.expect("checked above").bsdf;
+        let bsdf = built.expect("checked above").bsdf.clone();
         let lab = LabMaterial::new(name.to_owned(), m.model.clone(), bsdf)
             .map_err(|message| fail(message, "report this as a bug".into()))?;
         Ok(Material::from_lab(lab))

@@ -5,12 +5,16 @@
 //! * `plot`: the lobe in the plane of incidence, a polar plot ([`lobe`]);
 //! * `albedo`: directional albedo against θo, with the furnace result ([`albedo`]);
 //! * `sphere`: the lit sphere under a directional light, rendered by the library ([`sphere`]);
-//! * `check`: the validation battery and its verdicts ([`check`]).
+//! * `check`: the validation battery and its verdicts ([`check`]);
+//! * `slice`: the θh × θd image at one φd ([`slice`]);
+//! * `fit`: a model's parameters fitted to a target ([`fit`]).
 
 mod albedo;
 mod chart;
 mod check;
+mod fit;
 mod lobe;
+mod slice;
 mod sphere;
 
 use crate::Failure;
@@ -33,6 +37,10 @@ pub enum BrdfCommand {
     Sphere(sphere::SphereArgs),
     /// The validation battery (χ², sampling, reciprocity, albedo, finiteness) and a verdict table.
     Check(check::CheckArgs),
+    /// The θh × θd image at one φd (BRDF Explorer's slice), of models or measured data.
+    Slice(slice::SliceArgs),
+    /// Fit a model's parameters to a target (measured data or another model), with metrics and overlays.
+    Fit(fit::FitArgs),
 }
 
 pub fn run(command: BrdfCommand) -> Result<(), Failure> {
@@ -41,6 +49,8 @@ pub fn run(command: BrdfCommand) -> Result<(), Failure> {
         BrdfCommand::Albedo(args) => albedo::run(args),
         BrdfCommand::Sphere(args) => sphere::run(args),
         BrdfCommand::Check(args) => check::run(args),
+        BrdfCommand::Slice(args) => slice::run(args),
+        BrdfCommand::Fit(args) => fit::run(args),
     }
 }
 
@@ -113,9 +123,14 @@ impl MaterialArgs {
     }
 }
 
-fn lab_material(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<LabMaterial, Failure> {
-    let white = build::material(&FieldPath::key("material"), &white_parameters(&desc))
-        .map_err(|e| Failure::Runtime(format!("{label}: the white-parameter model does not build: {}", e.message)))?;
+pub fn lab_material(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<LabMaterial, Failure> {
+    // A measured table has no parameters to whiten: its furnace twin is itself (not read again).
+    let white = match desc {
+        MaterialDesc::Measured { .. } => bsdf.clone(),
+        _ => build::material(&FieldPath::key("material"), &white_parameters(&desc)).map_err(|e| {
+            Failure::Runtime(format!("{label}: the white-parameter model does not build: {}", e.message))
+        })?,
+    };
     Ok(LabMaterial { legend: label.clone(), label, bsdf, white, desc })
 }
 
@@ -123,6 +138,7 @@ fn lab_material(label: String, desc: MaterialDesc, bsdf: Bsdf) -> Result<LabMate
 /// first so that its errors are the scene loader's.
 fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Failure> {
     let scene = load::load_file(path, &Default::default())?;
+    SCENE_FILES.lock().unwrap_or_else(|p| p.into_inner()).extend(scene.inputs.iter().cloned());
     let shown = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| Failure::Input(format!("{shown}: cannot read: {e}")))?;
     let desc = load::parse(&shown, &text, SceneFormat::from_path(path))?;
@@ -153,7 +169,7 @@ fn scene_materials(path: &Path, names: &[String]) -> Result<Vec<LabMaterial>, Fa
                 "{shown}: material `{name}` has textures or a normal map (help: the laboratory evaluates one BSDF with constant parameters; give --material with the constants to study)"
             )));
         }
-        let bsdf = built.bsdf;
+        let bsdf = built.bsdf.clone();
         out.push(lab_material(name.to_owned(), m.model.clone(), bsdf)?);
     }
     Ok(out)
@@ -219,9 +235,7 @@ impl DataArgs {
             DataFormat::Csv => csv().text(),
         };
         if path == Path::new("-") {
-            use std::io::Write;
-            let _ = std::io::stdout().write_all(text.as_bytes());
-            Ok(())
+            crate::write_stdout(text.as_bytes())
         } else {
             write_atomically(path, text.as_bytes())?;
             Ok(())
@@ -264,14 +278,21 @@ pub fn check_image_path(path: &Path, allowed: &[&str]) -> Result<(), Failure> {
     crate::check_folder(path)
 }
 
-/// Writes next to `path` and renames, so that a reader never sees half a file.
+/// The files read for `--scene` (the scene and what it names), which no output may replace.
+static SCENE_FILES: std::sync::Mutex<Vec<reflet::io::FileId>> = std::sync::Mutex::new(Vec::new());
+
+/// Refuses to write over a file the laboratory read (`--scene m.json --json m.json`).
+pub fn refuse_inputs(path: &Path) -> Result<(), Failure> {
+    let read = SCENE_FILES.lock().unwrap_or_else(|p| p.into_inner());
+    reflet::io::check_output(path, "the output", &read).map_err(|e| Failure::Input(e.to_string()))
+}
+
+/// Writes `bytes` to `path` atomically ([`reflet::io::write_atomically`]), so that a reader never sees
+/// half a file, and never over a file read.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path)).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Failure::Runtime(format!("{}: cannot write: {e}", path.display()))
-    })
+    refuse_inputs(path)?;
+    reflet::io::write_bytes_atomically(path, bytes)
+        .map_err(|e| Failure::Runtime(format!("{}: cannot write: {e}", path.display())))
 }
 
 /// The image to write: `-o`, or `default` when no numbers go to stdout and no data file replaces it.

@@ -12,6 +12,7 @@ use crate::color::Rgb;
 use crate::film::Display;
 use crate::geometry::{Disk, Plane, Quad, Shape, Sphere, Transform, Triangle};
 use crate::integrator::{Integrator, PathSettings, Strategy};
+use crate::io::{InputError, Inputs};
 use crate::light::{
     AreaLight, DirectionalLight, EnvironmentImage, EnvironmentLight, EnvironmentMap, Light, PointLight, SpotLight,
 };
@@ -42,9 +43,9 @@ pub fn build(desc: &SceneDesc) -> Result<Scene> {
 }
 
 /// Validates `desc` and builds the scene it describes; files it names are looked for relative to
-/// `base_dir` (the scene file's folder).
+/// `base_dir` (the scene file's folder), and must lie inside it.
 pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
-    build_with(desc, base_dir, &mut Assets::default())
+    build_with(desc, base_dir, &Inputs::new(base_dir), &mut Assets::default())
 }
 
 /// What builds read from files, kept from one build to the next so that rebuilding an edited
@@ -80,8 +81,10 @@ fn bytes_hash(bytes: &[u8]) -> u64 {
     h.finish()
 }
 
-/// [`build_in`], reusing (and adding to) the files already read into `assets`.
-pub fn build_with(desc: &SceneDesc, base_dir: &Path, assets: &mut Assets) -> Result<Scene> {
+/// As [`build_in`], every file read through `inputs` ([`crate::io`]: inside the scene's folder unless
+/// allowed outside, regular files only, counted in the memory budget, remembered), reusing (and adding
+/// to) the files already read into `assets`.
+pub fn build_with(desc: &SceneDesc, base_dir: &Path, inputs: &Inputs, assets: &mut Assets) -> Result<Scene> {
     let settings = render_settings(&desc.render)?;
     let mut camera = camera(&desc.camera, &settings)?;
     let background = colour(&FieldPath::key("render").at("background"), desc.render.background, None)?;
@@ -96,7 +99,7 @@ pub fn build_with(desc: &SceneDesc, base_dir: &Path, assets: &mut Assets) -> Res
     for (name, m) in &desc.materials {
         let path = FieldPath::key("materials").at(name);
         by_name.insert(name.as_str(), materials.len() as u32);
-        let mut context = TextureContext::new(textures, Origin::scene(base_dir));
+        let mut context = TextureContext::new(textures, Origin::scene(base_dir, inputs));
         materials.push(scene_material(name.clone(), &path, &m.model, &mut context)?);
         if m.emission.is_none() && m.two_sided.is_some() {
             return Err(not_emitting(path.at("two_sided"), &format!("material `{name}`")));
@@ -108,6 +111,7 @@ pub fn build_with(desc: &SceneDesc, base_dir: &Path, assets: &mut Assets) -> Res
     let mut files = Files {
         loaded: &mut assets.meshes,
         this_build: HashMap::new(),
+        derived: HashMap::new(),
         warnings: Vec::new(),
         stats: GeometryStats::default(),
         content: super::ContentHasher::default(),
@@ -128,9 +132,11 @@ pub fn build_with(desc: &SceneDesc, base_dir: &Path, assets: &mut Assets) -> Res
             Some(name) => Some(material_by_name(desc, &by_name, &path, i, name)?),
             None => None,
         };
-        let (file, scene_lights, use_camera) = match &o.shape {
-            ShapeDesc::Mesh { file } => (file, false, false),
-            ShapeDesc::GltfScene { file, lights, camera } => (file, *lights, *camera),
+        let (file, scene_lights, use_camera, options) = match &o.shape {
+            ShapeDesc::Mesh { file, index, normals, flip_normals } => {
+                (file, false, false, Some(MeshOptions { index: *index, normals: *normals, flip: *flip_normals }))
+            }
+            ShapeDesc::GltfScene { file, lights, camera } => (file, *lights, *camera, None),
             other => {
                 let shape = shape(&path.at("shape"), other)?;
                 let Some(material) = named else {
@@ -147,7 +153,10 @@ pub fn build_with(desc: &SceneDesc, base_dir: &Path, assets: &mut Assets) -> Res
             }
         };
         let file_path = path.at("shape").at("file");
-        let (imported, offset) = files.load(&file_path, base_dir, file, &mut materials, textures)?;
+        let (mut imported, offset) = files.load(&file_path, base_dir, inputs, file, &mut materials, textures)?;
+        if let Some(options) = options.filter(|o| *o != MeshOptions::default()) {
+            imported = files.with_options(&path.at("shape"), &imported, file, options)?;
+        }
         let object_matrix = placed.unwrap_or(Affine3A::IDENTITY);
         for m in &imported.meshes {
             let material = match (named, m.material) {
@@ -253,7 +262,7 @@ pub fn build_with(desc: &SceneDesc, base_dir: &Path, assets: &mut Assets) -> Res
     let mut environment = None;
     for (i, l) in desc.lights.iter().enumerate() {
         let path = FieldPath::key("lights").index(i);
-        let light = light(&path, l, base_dir, &mut assets.environments)?;
+        let light = light(&path, l, base_dir, inputs, &mut assets.environments)?;
         match &light {
             Light::Area(a) => {
                 // The emitter is also a surface that camera rays can see; it reflects nothing.
@@ -280,7 +289,7 @@ pub fn build_with(desc: &SceneDesc, base_dir: &Path, assets: &mut Assets) -> Res
         lights.push(light);
     }
     for (path, l) in &extra_lights {
-        match light(path, l, base_dir, &mut assets.environments) {
+        match light(path, l, base_dir, inputs, &mut assets.environments) {
             Ok(light) => lights.push(light),
             Err(e) => warnings.push(format!("{path}: a light of the file is skipped: {}", e.message)),
         }
@@ -318,6 +327,7 @@ pub fn build_with(desc: &SceneDesc, base_dir: &Path, assets: &mut Assets) -> Res
         geometry_stats,
         needs_uv,
         content_hash,
+        inputs: Vec::new(),
     };
     Ok(scene.with_light_selection())
 }
@@ -442,12 +452,22 @@ fn material_by_name(
     ))
 }
 
+/// What a `type = "mesh"` object asks of its file's meshes beyond reading them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+struct MeshOptions {
+    index: Option<u32>,
+    normals: MeshNormalsDesc,
+    flip: bool,
+}
+
 /// Mesh files read by one build, each once: the same file named twice is instanced, not copied.
 struct Files<'a> {
     /// Every file imported by this build or an earlier one, with the hash of its bytes.
     loaded: &'a mut HashMap<PathBuf, (u64, Arc<Imported>)>,
     /// The files of this build, with the index of their first material.
     this_build: HashMap<PathBuf, (Arc<Imported>, u32)>,
+    /// Meshes derived from a file's by [`MeshOptions`], by the file's imported meshes and the options.
+    derived: HashMap<(usize, MeshOptions), Arc<Imported>>,
     warnings: Vec<String>,
     stats: GeometryStats,
     /// The bytes of every mesh file read, in the order first read, for the scene's content hash.
@@ -455,31 +475,78 @@ struct Files<'a> {
 }
 
 impl Files<'_> {
+    /// The file's meshes as `options` ask: one of them, with other normals or turned around.
+    fn with_options(
+        &mut self,
+        path: &FieldPath,
+        imported: &Arc<Imported>,
+        file: &str,
+        options: MeshOptions,
+    ) -> Result<Arc<Imported>> {
+        let key = (Arc::as_ptr(imported) as usize, options);
+        if let Some(d) = self.derived.get(&key) {
+            return Ok(d.clone());
+        }
+        let mut meshes = imported.meshes.clone();
+        if let Some(i) = options.index {
+            let count = meshes.len();
+            if i as usize >= count {
+                return Err(BuildError::new(
+                    path.at("index"),
+                    format!("{file} holds {count} mesh(es), so there is no mesh {i}"),
+                    format!("give an index from 0 to {}", count.saturating_sub(1)),
+                ));
+            }
+            meshes = vec![meshes.swap_remove(i as usize)];
+        }
+        if options.normals != MeshNormalsDesc::File || options.flip {
+            for m in &mut meshes {
+                let mut data = m.mesh.to_data();
+                match options.normals {
+                    MeshNormalsDesc::File => {}
+                    MeshNormalsDesc::Flat => crate::geometry::mesh_normals::flatten(&mut data),
+                    MeshNormalsDesc::Smooth => crate::geometry::mesh_normals::smooth(&mut data),
+                }
+                if options.flip {
+                    crate::geometry::mesh_normals::flip(&mut data);
+                }
+                let mesh = crate::geometry::Mesh::new(data)
+                    .map_err(|e| BuildError::new(path.at("file"), format!("{file}: {}", e.message), "fix the file"))?;
+                m.mesh = Arc::new(mesh);
+            }
+        }
+        let derived = Arc::new(Imported { meshes, ..(**imported).clone() });
+        self.derived.insert(key, derived.clone());
+        Ok(derived)
+    }
+
     /// The file's contents and the index of its first material in `materials` (added on first load).
     fn load(
         &mut self,
         path: &FieldPath,
         base_dir: &Path,
+        inputs: &Inputs,
         file: &str,
         materials: &mut Vec<Material>,
         textures: &mut TextureLoader,
     ) -> Result<(Arc<Imported>, u32)> {
-        let full = base_dir.join(file);
+        let full = match inputs.resolve(base_dir, Path::new(file)) {
+            Ok(full) => full,
+            // Reported by the importer below, with the help for a missing file.
+            Err(InputError::NotFound { path }) => path,
+            Err(e) => return Err(BuildError::new(path.clone(), e.to_string(), e.help())),
+        };
         let key = full.canonicalize().unwrap_or_else(|_| full.clone());
         if let Some((imported, offset)) = self.this_build.get(&key) {
             return Ok((imported.clone(), *offset));
         }
-        // The file's bytes are part of the scene: resuming a checkpoint against an edited mesh is refused.
-        let bytes = std::fs::read(&full).ok();
-        if let Some(bytes) = &bytes {
-            self.content.write(file.as_bytes());
-            self.content.write(bytes);
-        }
-        let hash = bytes.as_deref().map(bytes_hash);
+        // A file imported by an earlier build is reused if its bytes have not changed (the files it
+        // names, an OBJ's MTL say, are not compared: edit the mesh file, or load the scene again).
+        let bytes_now = inputs.read(&full).ok().map(|b| bytes_hash(&b));
         let imported = match self.loaded.get(&key) {
-            Some((h, imported)) if Some(*h) == hash => imported.clone(),
+            Some((h, imported)) if Some(*h) == bytes_now => imported.clone(),
             _ => {
-                let imported = Arc::new(import::import(&full).map_err(|e| {
+                let imported = Arc::new(import::import_in(&full, inputs).map_err(|e| {
                     let help = if e.message.contains("does not exist") && e.place.is_none() {
                         format!(
                             "put the file at {}, or change `file` (a path relative to the scene file's folder, {})",
@@ -491,18 +558,26 @@ impl Files<'_> {
                     };
                     BuildError::new(path.clone(), e.to_string(), help)
                 })?);
-                if let Some(h) = hash {
+                if let Some(h) = bytes_now {
                     self.loaded.insert(key.clone(), (h, imported.clone()));
                 }
                 imported
             }
         };
+        // The file's bytes are part of the scene: resuming a checkpoint against an edited mesh is refused.
+        self.content.write(file.as_bytes());
+        self.content.write(&imported.content_hash.to_le_bytes());
         let offset = materials.len() as u32;
         // The file's materials name their textures relative to the file's own folder.
         let file_dir = full.parent().unwrap_or(Path::new("."));
         let dir_name = format!("{file}'s folder");
-        let origin =
-            Origin { dir: file_dir, dir_name: &dir_name, embedded: Some((&key, &imported.images)), imported: true };
+        let origin = Origin {
+            dir: file_dir,
+            dir_name: &dir_name,
+            embedded: Some((&key, &imported.images)),
+            imported: true,
+            inputs,
+        };
         for (k, (name, m)) in imported.materials.iter().enumerate() {
             let mut context = TextureContext::new(textures, origin);
             let material = scene_material(format!("{file}#{name}"), &path.index(k), m, &mut context).map_err(|e| {
@@ -519,7 +594,10 @@ impl Files<'_> {
             if seen.insert(Arc::as_ptr(&m.mesh)) {
                 self.stats.meshes += 1;
                 self.stats.triangles += m.mesh.triangle_count();
-                self.stats.bvh_nodes += m.mesh.bvh_stats().nodes;
+                let bvh = m.mesh.bvh_stats();
+                self.stats.bvh_nodes += bvh.nodes;
+                self.stats.duplicate_triangles += bvh.duplicates;
+                self.stats.degenerate_triangles += bvh.degenerate;
                 self.stats.bytes += m.mesh.bytes();
             }
         }
@@ -678,7 +756,8 @@ fn camera(c: &CameraDesc, s: &RenderSettings) -> Result<Camera> {
 
 /// Validates one material description with constant parameters and builds its reflectance model;
 /// errors name fields under `path` (a scene's `materials.NAME`, or `material` for one given inline).
-/// Textures and normal maps are refused: they need a scene to be read from (see [`build_in`]).
+/// Textures and normal maps are refused: they need a scene to be read from (see [`build_in`]); a
+/// measured material's file is read relative to the current folder.
 pub fn material(path: &FieldPath, m: &MaterialDesc) -> Result<Bsdf> {
     let mut constants = TextureContext::constants_only();
     if m.normal_map().is_some() {
@@ -843,6 +922,7 @@ fn template(path: &FieldPath, m: &MaterialDesc, tex: &mut TextureContext) -> Res
         MaterialDesc::Mirror { reflectance, .. } => {
             Template::Mirror { reflectance: albedo(tex, "reflectance", reflectance)? }
         }
+        MaterialDesc::Measured { file, .. } => Template::Measured(tex.measured(path, file)?),
         MaterialDesc::Glass { ior, transmittance, .. } => {
             if !(ior.is_finite() && *ior > 0.0 && *ior <= 10.0) {
                 return Err(BuildError::new(
@@ -1009,7 +1089,13 @@ fn parallelogram(path: &FieldPath, corner: Vec3Desc, edge_u: Vec3Desc, edge_v: V
 /// Environment images read so far, by path, with the hash of their file's bytes.
 type EnvironmentCache = HashMap<PathBuf, (u64, EnvironmentImage)>;
 
-fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path, environments: &mut EnvironmentCache) -> Result<Light> {
+fn light(
+    path: &FieldPath,
+    l: &LightDesc,
+    base_dir: &Path,
+    inputs: &Inputs,
+    environments: &mut EnvironmentCache,
+) -> Result<Light> {
     Ok(match *l {
         LightDesc::Point { position, intensity } => Light::Point(PointLight {
             position: point(&path.at("position"), position)?,
@@ -1053,7 +1139,7 @@ fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path, environments: &mut En
             });
             area_light(path, shape, radiance, power, samples)?
         }
-        LightDesc::Environment { radiance, ref file, scale, rotation } => {
+        LightDesc::Environment { radiance, ref file, scale, rotation, ref transform } => {
             let scale = non_negative(&path.at("scale"), scale, "scale multiplies the radiance; 1 leaves it as it is")?;
             if !rotation.is_finite() {
                 return Err(BuildError::new(
@@ -1064,9 +1150,11 @@ fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path, environments: &mut En
             }
             let map = match (radiance, file) {
                 (Some(r), None) => EnvironmentMap::Constant(colour(&path.at("radiance"), r, None)?),
-                (None, Some(f)) => EnvironmentMap::Image(Box::new(cached_environment_image(
+                (None, Some(f)) => EnvironmentMap::Image(Box::new(environment_image(
                     &path.at("file"),
-                    &base_dir.join(f),
+                    base_dir,
+                    f,
+                    inputs,
                     environments,
                 )?)),
                 _ => {
@@ -1077,9 +1165,27 @@ fn light(path: &FieldPath, l: &LightDesc, base_dir: &Path, environments: &mut En
                     ));
                 }
             };
-            Light::Environment(EnvironmentLight { map, scale, rotation: rotation.to_radians() })
+            let frame = match transform {
+                Some(t) => Some(environment_frame(&path.at("transform"), t)?),
+                None => None,
+            };
+            Light::Environment(EnvironmentLight { map, scale, rotation: rotation.to_radians(), frame })
         }
     })
+}
+
+/// The rotation of an environment's `transform`, refused unless its 3 × 3 part is a rotation.
+fn environment_frame(path: &FieldPath, t: &TransformDesc) -> Result<glam::Mat3> {
+    let m = glam::Mat3::from(transform(path, t)?.matrix3);
+    let orthonormal = (m.transpose() * m - glam::Mat3::IDENTITY).to_cols_array().iter().all(|x| x.abs() < 1e-3);
+    if !orthonormal || m.determinant() < 0.0 {
+        return Err(BuildError::new(
+            path.clone(),
+            "an environment's transform must be a rotation (no scale, shear or mirror)",
+            "keep only rotations (and translations, which do not matter) in the transform",
+        ));
+    }
+    Ok(m)
 }
 
 fn area_light(
@@ -1119,40 +1225,44 @@ fn not_emitting(path: FieldPath, what: &str) -> BuildError {
     )
 }
 
-/// [`environment_image`], or the image read before from the same bytes.
-fn cached_environment_image(path: &FieldPath, file: &Path, cache: &mut EnvironmentCache) -> Result<EnvironmentImage> {
-    let hash = std::fs::read(file).ok().map(|b| bytes_hash(&b));
-    if let (Some(h), Some((cached, image))) = (hash, cache.get(file))
-        && h == *cached
-    {
-        return Ok(image.clone());
-    }
-    let image = environment_image(path, file)?;
-    if let Some(h) = hash {
-        cache.insert(file.to_owned(), (h, image.clone()));
-    }
-    Ok(image)
-}
-
-/// Reads an equirectangular radiance image (.exr or .hdr, linear).
-fn environment_image(path: &FieldPath, file: &Path) -> Result<EnvironmentImage> {
-    if !file.exists() {
-        return Err(BuildError::new(
+/// Reads an equirectangular radiance image (.exr or .hdr, linear), `name` relative to `base_dir`, or
+/// the image decoded before from the same bytes.
+fn environment_image(
+    path: &FieldPath,
+    base_dir: &Path,
+    name: &str,
+    inputs: &Inputs,
+    cache: &mut EnvironmentCache,
+) -> Result<EnvironmentImage> {
+    let file = base_dir.join(name);
+    let missing = || {
+        BuildError::new(
             path.clone(),
             format!("the environment image {} does not exist", file.display()),
             format!(
                 "make a procedural sky there with `reflet sky --out {}` (`cargo run --release -- sky --out {0}` from the repository; the scene file's comments may give its settings), or give the path of an .exr or .hdr image, relative to the scene file",
                 file.display()
             ),
-        ));
-    }
-    let img = image::open(file).map_err(|e| {
-        BuildError::new(
-            path.clone(),
-            format!("cannot read the environment image {}: {e}", file.display()),
-            "give the path of an .exr or .hdr file, relative to the scene file",
         )
+    };
+    let cannot = |why: String, help: String| {
+        BuildError::new(path.clone(), format!("cannot read the environment image {}: {why}", file.display()), help)
+    };
+    let full = inputs.resolve(base_dir, Path::new(name));
+    let bytes = full.clone().and_then(|full| inputs.read(&full)).map_err(|e| match e {
+        InputError::NotFound { .. } => missing(),
+        e => cannot(e.to_string(), e.help()),
     })?;
+    let key = full.unwrap_or_else(|_| file.clone());
+    let hash = bytes_hash(&bytes);
+    if let Some((cached, image)) = cache.get(&key)
+        && *cached == hash
+    {
+        return Ok(image.clone());
+    }
+    // A float copy (three f32 a texel), the texels (three more) and their sampling distribution (two).
+    let img = crate::texture::decode::decode_within(&bytes, inputs.budget(), 12 + 12 + 8)
+        .map_err(|why| cannot(why, "give the path of an .exr or .hdr file, relative to the scene file".into()))?;
     let rgb = img.to_rgb32f();
     let (w, h) = (rgb.width() as usize, rgb.height() as usize);
     let texels: Vec<Rgb> = rgb.pixels().map(|p| Rgb::from(p.0)).collect();
@@ -1163,7 +1273,9 @@ fn environment_image(path: &FieldPath, file: &Path) -> Result<EnvironmentImage> 
             "fix the image; radiance is finite and ≥ 0",
         ));
     }
-    Ok(EnvironmentImage::new(w, h, texels))
+    let image = EnvironmentImage::new(w, h, texels);
+    cache.insert(key, (hash, image.clone()));
+    Ok(image)
 }
 
 fn point(path: &FieldPath, v: Vec3Desc) -> Result<Vec3> {
@@ -1264,7 +1376,7 @@ mod tests {
 
     fn build(material: &str) -> Result<Bsdf, SceneError> {
         let scene = load_str("test.toml", &scene_with(material), SceneFormat::Toml, &Overrides::default())?;
-        Ok(scene.materials[0].bsdf)
+        Ok(scene.materials[0].bsdf.clone())
     }
 
     #[test]
