@@ -126,20 +126,18 @@ def test_a_scene_whose_files_are_only_on_the_client(client, tmp_path):
     assert image.tobytes() == local.tobytes()
 
 
-def test_files_beside_the_scenes_folder_travel_too(tmp_path):
-    scene = reflet.load(textured_scene(tmp_path / "a"))
-    d = scene.to_dict()
-    (tmp_path / "b").mkdir()
-    d["objects"][0]["shape"]["file"] = "../a/mesh/quad.obj"
-    d["materials"]["striped"]["reflectance"] = "../a/stripes.png"
-    moved = reflet.load_dict(d, base_dir=tmp_path / "b")
-    bundle = rd.bundle(moved)
-    assert sorted(p for p, _ in bundle.files) == [
-        "../a/mesh/checker.png", "../a/mesh/quad.mtl", "../a/mesh/quad.obj", "../a/stripes.png"
-    ]
+def test_bundle_paths_stay_inside_the_workers_folder(scenes):
+    _, scene, _, _ = scenes["textured"]
+    good = rd.bundle(scene)
+    for bad in ["../escape.png", "/etc/passwd", "mesh/../../x.png", "./a.png", ""]:
+        files = good.files + ((bad, b"x"),)
+        forged = rd.Bundle(good.content_hash, good.name, good.description, files, _bundle._digest(
+            good.content_hash, good.name, good.description, files))
+        _bundle.forget()
+        with pytest.raises(rd.BundleError, match="not a relative path inside"):
+            _bundle.open_scene(forged, good.content_hash)
     _bundle.forget()
-    opened = _bundle.open_scene(bundle, moved.content_hash)
-    assert opened.content_hash == moved.content_hash and "reflet-" in opened.base_dir
+    assert _bundle.open_scene(good, good.content_hash).content_hash == good.content_hash
     _bundle.forget()
 
 

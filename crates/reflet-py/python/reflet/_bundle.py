@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import re
 import shutil
 import tempfile
@@ -121,11 +120,11 @@ def make(scene) -> Bundle:
         if candidate.is_absolute():
             return
         path = (folder / candidate).resolve()
-        if not path.is_file():
-            return
-        # Relative to the scene's folder; `../` where the scene reads beside it (the user allowed it).
-        relative = PurePosixPath(Path(os.path.relpath(path, base)).as_posix()).as_posix()
-        if relative in found:
+        try:
+            relative = path.relative_to(base).as_posix()
+        except ValueError:
+            return  # outside the scene's folder, which the loader does not read
+        if relative in found or not path.is_file():
             return
         data = path.read_bytes()
         total += len(data)
@@ -151,14 +150,12 @@ _opened: dict[int, tuple[Any, Bundle]] = {}
 _lock = threading.Lock()
 
 
-def _ups(relative: str) -> int:
-    """How many `..` a bundle path starts with; refuses any other form of escape."""
+def _safe(relative: str) -> PurePosixPath:
+    """A bundle path as a relative path inside the scene's folder; refuses any other."""
     p = PurePosixPath(relative)
-    parts = p.parts
-    ups = next((i for i, part in enumerate(parts) if part != ".."), len(parts))
-    if p.is_absolute() or ups == len(parts) or any(part in ("..", ".", "") for part in parts[ups:]):
-        raise BundleError(f"bundle file {relative!r}: not a relative path to a file")
-    return ups
+    if p.is_absolute() or not p.parts or any(part in ("..", ".", "") for part in p.parts):
+        raise BundleError(f"bundle file {relative!r}: not a relative path inside the scene's folder: refused")
+    return p
 
 
 def _verify(bundle: Bundle, content_hash: int) -> None:
@@ -191,12 +188,10 @@ def open_scene(bundle: Bundle, content_hash: int):
         # The files are needed only while the scene is built (it keeps what it read in memory).
         root = tempfile.mkdtemp(prefix=f"reflet-{content_hash:016x}-")
         try:
-            # The scene's folder lies deep enough in the private root for its `../` files to stay inside.
-            depth = max((_ups(relative) for relative, _ in bundle.files), default=0)
-            folder = Path(root, *(f"up{i}" for i in range(depth)), "scene")
-            folder.mkdir(parents=True)
+            folder = Path(root, "scene")
+            folder.mkdir()
             for relative, data in bundle.files:
-                path = Path(os.path.normpath(folder / relative))
+                path = folder.joinpath(*_safe(relative).parts)
                 path.parent.mkdir(parents=True, exist_ok=True)
                 with open(path, "xb") as f:
                     f.write(data)
