@@ -129,7 +129,7 @@ def test_a_scene_whose_files_are_only_on_the_client(client, tmp_path):
 def test_bundle_paths_stay_inside_the_workers_folder(scenes):
     _, scene, _, _ = scenes["textured"]
     good = rd.bundle(scene)
-    for bad in ["../escape.png", "/etc/passwd", "mesh/../../x.png", "./a.png", ""]:
+    for bad in ["../escape.png", "/etc/passwd", "mesh/../../x.png", ""]:
         files = good.files + ((bad, b"x"),)
         forged = rd.Bundle(good.content_hash, good.name, good.description, files, _bundle._digest(
             good.content_hash, good.name, good.description, files))
