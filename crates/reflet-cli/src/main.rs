@@ -152,11 +152,10 @@ fn report_error(message: &str) {
 }
 
 fn check(path: &std::path::Path, mitsuba: &scene_args::MitsubaArgs) -> Result<(), Failure> {
-    let (scene, _) = scene_args::load(path, &Default::default(), mitsuba)?;
+    let (scene, s, _) = scene_args::load(path, &Default::default(), mitsuba)?;
     for w in &scene.warnings {
         eprintln!("warning: {}", reflet::scene::error::one_line(w));
     }
-    let s = scene.settings;
     say(&format!(
         "ok: {} — {}×{}, {} spp, {} objects, {} lights, {} materials",
         path.display(),

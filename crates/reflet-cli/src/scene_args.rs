@@ -1,6 +1,7 @@
 //! How `render`, `check` and `convert` read a scene: TOML, JSON, or Mitsuba 3 XML with its options.
 
 use clap::Args;
+use reflet::RenderSettings;
 use reflet::scene::import::mitsuba::{self, Options};
 use reflet::scene::{LoadOptions, Scene, SceneError};
 use std::path::Path;
@@ -38,14 +39,20 @@ fn parse_define(s: &str) -> Result<(String, String), String> {
     }
 }
 
-/// Reads and builds the scene at `path`, whatever its format; with the AOVs a Mitsuba scene asks for.
+/// Reads and builds the scene at `path`, whatever its format: the scene, its render settings and the AOVs
+/// a Mitsuba scene asks for.
 /// (A Mitsuba scene is read with `options`' overrides and `args`; the memory limit and cancellation
 /// apply to TOML and JSON scenes.)
-pub fn load(path: &Path, options: &LoadOptions, args: &MitsubaArgs) -> Result<(Scene, Vec<String>), SceneError> {
+pub fn load(
+    path: &Path,
+    options: &LoadOptions,
+    args: &MitsubaArgs,
+) -> Result<(Scene, RenderSettings, Vec<String>), SceneError> {
     if mitsuba::is_mitsuba(path) {
         mitsuba::load_file(path, &options.overrides, &args.options())
     } else {
         let options = LoadOptions { allow_outside: options.allow_outside || args.allow_outside, ..options.clone() };
-        Ok((reflet::scene::load_file_with(path, &options)?, Vec::new()))
+        let (scene, settings) = reflet::scene::load_file_with(path, &options)?;
+        Ok((scene, settings, Vec::new()))
     }
 }

@@ -4,6 +4,7 @@
 
 use crate::document::{Document, Key, Segment};
 use crate::files;
+use reflet::RenderSettings;
 use reflet::scene::desc::{SceneDesc, SceneMaterialDesc};
 use reflet::scene::schema::{self, Kind, Table};
 use reflet::scene::{Overrides, Scene, SceneError, SceneFormat, build, load};
@@ -20,10 +21,19 @@ const MAX_UNDO: usize = 500;
 /// The whole scene is rebuilt; the meshes and textures it names are read again. When the library's
 /// parameter API (validated updates that keep what did not change) is there, this is the function that
 /// switches to it.
-pub fn rebuild(name: &str, text: &str, format: SceneFormat, folder: &Path) -> Result<(SceneDesc, Scene), SceneError> {
+pub fn rebuild(name: &str, text: &str, format: SceneFormat, folder: &Path) -> Result<(SceneDesc, Built), SceneError> {
     let desc = load::parse(name, text, format)?;
-    let scene = load::load_str_in(name, text, format, &Overrides::default(), folder)?;
-    Ok((desc, scene))
+    let (scene, settings) = load::load_str_in(name, text, format, &Overrides::default(), folder)?;
+    Ok((desc, Built { scene, settings }))
+}
+
+/// A scene built, with the settings it is rendered with.
+#[derive(Debug)]
+pub struct Built {
+    /// The scene.
+    pub scene: Scene,
+    /// How its file asks to render it.
+    pub settings: RenderSettings,
 }
 
 /// A material held for comparison: its description when it was pinned, and the scene with it in place
@@ -36,7 +46,7 @@ pub struct Pinned {
     pub desc: SceneMaterialDesc,
     /// The current scene with this material in place of the current one (`None` when it does not build,
     /// e.g. the material was removed from the file).
-    pub scene: Option<Arc<Scene>>,
+    pub scene: Option<Arc<Built>>,
     /// The description `scene` was built from.
     built_from: Option<SceneDesc>,
 }
@@ -51,7 +61,7 @@ pub struct Session {
     folder: PathBuf,
     doc: Document,
     desc: SceneDesc,
-    scene: Arc<Scene>,
+    scene: Arc<Built>,
     /// The file's text as last read or written.
     on_disk: Option<String>,
     undo: Vec<Document>,
@@ -97,7 +107,7 @@ impl Session {
     }
 
     /// The scene as built now.
-    pub fn scene(&self) -> Arc<Scene> {
+    pub fn scene(&self) -> Arc<Built> {
         self.scene.clone()
     }
 
@@ -223,7 +233,7 @@ impl Session {
         Ok(())
     }
 
-    fn install(&mut self, desc: SceneDesc, scene: Scene) {
+    fn install(&mut self, desc: SceneDesc, scene: Built) {
         self.desc = desc;
         self.scene = Arc::new(scene);
         self.version += 1;
@@ -335,7 +345,8 @@ impl Session {
         if p.scene.is_some() && p.built_from.as_ref() == Some(&desc) {
             return;
         }
-        p.scene = build::build_in(&desc, &self.folder).ok().map(Arc::new);
+        p.scene =
+            build::build_in(&desc, &self.folder).ok().map(|(scene, settings)| Arc::new(Built { scene, settings }));
         p.built_from = Some(desc);
     }
 
@@ -357,7 +368,7 @@ impl Session {
                 "desc": serde_json::to_value(&p.desc).unwrap_or(Json::Null),
                 "renders": p.scene.is_some(),
             })),
-            "warnings": self.scene.warnings,
+            "warnings": self.scene.scene.warnings,
         })
     }
 }

@@ -15,6 +15,7 @@ use crate::material::Material;
 use crate::scene::desc::{ColourDesc, MaterialDesc, ScalarDesc};
 use crate::scene::error::FieldPath;
 use crate::scene::{Scene, SceneError, SceneFormat, build, load};
+use crate::settings::RenderSettings;
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -295,7 +296,7 @@ pub const SPHERE_HALF_VIEW: f32 = 1.05;
 /// Radiance of the lit sphere's background (lights nothing).
 pub const SPHERE_BACKGROUND: f32 = 0.03;
 
-/// The lit sphere's scene: a unit sphere at the origin made of `bsdf`, one directional light coming from
+/// The lit sphere's scene and its settings: a unit sphere at the origin made of `bsdf`, one directional light coming from
 /// the direction `to_light` with irradiance `irradiance` (W/m²), a camera [`SPHERE_DISTANCE`] radii away
 /// on +z with a narrow field of view (orthographic to within 0.06°), `size`² pixels at `spp` samples.
 /// Built through the scene builder like any scene file, then given the BSDF; the direct integrator makes
@@ -309,7 +310,7 @@ pub fn sphere_scene(
     irradiance: f32,
     size: u32,
     spp: u32,
-) -> Result<Scene, SceneError> {
+) -> Result<(Scene, RenderSettings), SceneError> {
     let fov_y = 2.0 * (SPHERE_HALF_VIEW / SPHERE_DISTANCE).atan().to_degrees();
     let d = -to_light;
     let text = format!(
@@ -320,9 +321,9 @@ pub fn sphere_scene(
          [[lights]]\ntype = \"directional\"\ndirection = [{}, {}, {}]\nirradiance = {irradiance}\n",
         d.x, d.y, d.z
     );
-    let mut scene = load::load_str("<lit sphere>", &text, SceneFormat::Toml, &Default::default())?;
+    let (mut scene, settings) = load::load_str("<lit sphere>", &text, SceneFormat::Toml, &Default::default())?;
     scene.materials[0] = Material::new(label, bsdf);
-    Ok(scene)
+    Ok((scene, settings))
 }
 
 /// The centre of pixel (px, py) of a `size`² lit-sphere image, in the sphere's units.
@@ -439,9 +440,9 @@ mod tests {
     #[test]
     fn lit_sphere_centre_is_e_over_pi() {
         let s = lab(r#"type = "lambert", reflectance = 1"#);
-        let scene = sphere_scene(s.bsdf.clone(), "w", Vec3::Z, 2.0, 33, 4).unwrap();
+        let (scene, settings) = sphere_scene(s.bsdf.clone(), "w", Vec3::Z, 2.0, 33, 4).unwrap();
         let mut film = crate::Film::new(33, 33);
-        crate::render::render(&scene, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));
+        crate::render::render(&scene, &settings, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));
         let c = film.pixel(16, 16);
         assert!((c.x - 2.0 / std::f32::consts::PI).abs() < 1e-3, "{c}");
         let (x, y) = sphere_pixel_centre(16, 16, 33);

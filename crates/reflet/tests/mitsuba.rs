@@ -687,7 +687,7 @@ fn mesh_files_keep_their_options_and_serialized_meshes_load() {
         }
     );
     // It builds: the index picks the mesh (its triangle at z = 2).
-    let (built, _) = mitsuba::load_file(&dir.join("s.xml"), &Default::default(), &Options::default()).unwrap();
+    let (built, _, _) = mitsuba::load_file(&dir.join("s.xml"), &Default::default(), &Options::default()).unwrap();
     let bounds = built.objects[0].bounds().unwrap();
     assert_eq!(bounds.min.z, 2.0);
     // A shape index past the file's meshes is refused, with the count.
@@ -733,9 +733,10 @@ fn a_mitsuba_scene_renders_its_closed_form() {
                <emitter type="point"><point name="position" x="0" y="0" z="-1"/><rgb name="intensity" value="60"/></emitter>"#,
         ),
     );
-    let (scene, _) = mitsuba::load_file(&dir.join("s.xml"), &Default::default(), &Options::default()).unwrap();
-    let mut film = reflet::Film::new(scene.settings.width, scene.settings.height);
-    reflet::render::render(&scene, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));
+    let (scene, settings, _) =
+        mitsuba::load_file(&dir.join("s.xml"), &Default::default(), &Options::default()).unwrap();
+    let mut film = reflet::Film::new(settings.width, settings.height);
+    reflet::render::render(&scene, &settings, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));
     let centre = film.pixel(4, 4);
     let expected = 0.5 / std::f32::consts::PI * 60.0 / 9.0;
     assert!((centre.x - expected).abs() < 0.01 * expected, "{centre:?} against {expected}");

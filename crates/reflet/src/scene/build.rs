@@ -4,20 +4,20 @@ use super::desc::*;
 use super::error::{BuildError, FieldPath, closest};
 use super::import::{self, Imported};
 use super::textures::{Bounds, Origin, TextureContext, TextureLoader};
-use super::{GeometryStats, Object, RenderSettings, Scene, TopLevel};
+use super::{GeometryStats, Object, Scene, TopLevel};
 use crate::bsdf::fresnel::{METALS, metal};
 use crate::bsdf::{Bsdf, Fresnel, Geometry, Lambert, SpecularForm};
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::film::Display;
 use crate::geometry::{Disk, Plane, Quad, Shape, Sphere, Transform, Triangle};
-use crate::integrator::{Integrator, PathSettings, Strategy};
 use crate::io::{InputError, Inputs};
 use crate::light::{
     AreaLight, DirectionalLight, EnvironmentImage, EnvironmentLight, EnvironmentMap, Light, PointLight, SpotLight,
 };
 use crate::material::{FresnelTemplate, Material, Template};
 use crate::sampling::SamplerKind;
+use crate::settings::{Integrator, PathSettings, RenderSettings, Strategy};
 use crate::texture::Texture;
 use glam::{Affine3A, Mat4, Vec3};
 use std::collections::HashMap;
@@ -36,15 +36,15 @@ pub const MAX_LIGHT_SAMPLES: u32 = 4096;
 
 type Result<T> = std::result::Result<T, BuildError>;
 
-/// Validates `desc` and builds the scene it describes; files it names (meshes, environment maps) are
-/// looked for relative to the current directory.
-pub fn build(desc: &SceneDesc) -> Result<Scene> {
+/// Validates `desc` and builds the scene it describes and its render settings; files it names
+/// (meshes, environment maps) are looked for relative to the current directory.
+pub fn build(desc: &SceneDesc) -> Result<(Scene, RenderSettings)> {
     build_in(desc, Path::new("."))
 }
 
-/// Validates `desc` and builds the scene it describes; files it names are looked for relative to
-/// `base_dir` (the scene file's folder), and must lie inside it.
-pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<Scene> {
+/// Validates `desc` and builds the scene it describes and its render settings; files it names are
+/// looked for relative to `base_dir` (the scene file's folder), and must lie inside it.
+pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<(Scene, RenderSettings)> {
     build_with(desc, base_dir, &Inputs::new(base_dir), &mut Assets::default())
 }
 
@@ -59,7 +59,7 @@ pub struct Assets {
     /// Decoded texture images.
     textures: TextureLoader,
     /// Environment images by path, with the hash of their bytes.
-    environments: HashMap<PathBuf, (u64, EnvironmentImage)>,
+    environments: EnvironmentCache,
     /// What the last build folded into the content hash from files, for [`super::params`]'s in-place
     /// updates (which read no file): the mesh files' and the textures' hashes.
     pub(super) last_file_hashes: Option<(u64, u64)>,
@@ -83,97 +83,192 @@ fn bytes_hash(bytes: &[u8]) -> u64 {
 
 /// As [`build_in`], every file read through `inputs` ([`crate::io`]: inside the scene's folder unless
 /// allowed outside, regular files only, counted in the memory budget, remembered), reusing (and adding
-/// to) the files already read into `assets`.
-pub fn build_with(desc: &SceneDesc, base_dir: &Path, inputs: &Inputs, assets: &mut Assets) -> Result<Scene> {
+/// to) the files already read into `assets`. One stage after the other: the render settings and the
+/// camera, the materials, the objects (and the files they name), the lights (emitting objects, then the
+/// light list), and last the top level, the statistics and the content hash.
+pub fn build_with(
+    desc: &SceneDesc,
+    base_dir: &Path,
+    inputs: &Inputs,
+    assets: &mut Assets,
+) -> Result<(Scene, RenderSettings)> {
     let settings = render_settings(&desc.render)?;
-    let mut camera = camera(&desc.camera, &settings)?;
+    let camera = camera(&desc.camera, &settings)?;
     let background = colour(&FieldPath::key("render").at("background"), desc.render.background, None)?;
-
     assets.last_file_hashes = None;
-    let textures = &mut assets.textures;
+    let Assets { meshes, textures, environments, last_file_hashes } = assets;
     textures.start_build();
-    let mut materials = Vec::with_capacity(desc.materials.len());
-    let mut by_name = HashMap::new();
-    // The emission of each of the scene's materials, by index (the materials of mesh files emit nothing).
-    let mut material_emission = Vec::with_capacity(desc.materials.len());
-    for (name, m) in &desc.materials {
-        let path = FieldPath::key("materials").at(name);
-        by_name.insert(name.as_str(), materials.len() as u32);
-        let mut context = TextureContext::new(textures, Origin::scene(base_dir, inputs));
-        materials.push(scene_material(name.clone(), &path, &m.model, &mut context)?);
-        if m.emission.is_none() && m.two_sided.is_some() {
-            return Err(not_emitting(path.at("two_sided"), &format!("material `{name}`")));
+    let mut b = Builder::new(desc, base_dir, inputs, camera, textures, meshes, environments);
+    b.materials()?;
+    b.objects(&settings)?;
+    b.emitting_objects()?;
+    b.lights()?;
+    let (scene, file_hashes) = b.finish(background);
+    *last_file_hashes = Some(file_hashes);
+    Ok((scene, settings))
+}
+
+/// The state a scene is built in, stage by stage ([`build_with`]).
+struct Builder<'a> {
+    desc: &'a SceneDesc,
+    base_dir: &'a Path,
+    inputs: &'a Inputs,
+    camera: Camera,
+    textures: &'a mut TextureLoader,
+    environments: &'a mut EnvironmentCache,
+    materials: Vec<Material>,
+    /// The scene's materials by name.
+    by_name: HashMap<&'a str, u32>,
+    /// The emission (and two-sidedness) of each of the scene's materials, by index (the materials of mesh
+    /// files emit nothing).
+    material_emission: Vec<(Option<Rgb>, Option<bool>)>,
+    /// The material of meshes that name none, added when first needed.
+    default_material: Option<u32>,
+    files: Files<'a>,
+    objects: Vec<Object>,
+    /// The runtime objects each description object became (one shape, or the meshes of a file).
+    made: Vec<std::ops::Range<usize>>,
+    /// The lights of mesh files that asked for theirs, each with the place that asked.
+    file_lights: Vec<(FieldPath, LightDesc)>,
+    lights: Vec<Light>,
+    environment: Option<u32>,
+    warnings: Vec<String>,
+    started: Instant,
+}
+
+impl<'a> Builder<'a> {
+    fn new(
+        desc: &'a SceneDesc,
+        base_dir: &'a Path,
+        inputs: &'a Inputs,
+        camera: Camera,
+        textures: &'a mut TextureLoader,
+        meshes: &'a mut HashMap<PathBuf, (u64, Arc<Imported>)>,
+        environments: &'a mut EnvironmentCache,
+    ) -> Self {
+        Builder {
+            desc,
+            base_dir,
+            inputs,
+            camera,
+            textures,
+            environments,
+            materials: Vec::with_capacity(desc.materials.len()),
+            by_name: HashMap::new(),
+            material_emission: Vec::with_capacity(desc.materials.len()),
+            default_material: None,
+            files: Files {
+                loaded: meshes,
+                this_build: HashMap::new(),
+                derived: HashMap::new(),
+                warnings: Vec::new(),
+                stats: GeometryStats::default(),
+                content: super::ContentHasher::default(),
+            },
+            objects: Vec::with_capacity(desc.objects.len()),
+            made: Vec::with_capacity(desc.objects.len()),
+            file_lights: Vec::new(),
+            lights: Vec::with_capacity(desc.lights.len()),
+            environment: None,
+            warnings: Vec::new(),
+            started: Instant::now(),
         }
-        material_emission.push((m.emission.map(|e| colour(&path.at("emission"), e, None)).transpose()?, m.two_sided));
     }
 
-    let started = Instant::now();
-    let mut files = Files {
-        loaded: &mut assets.meshes,
-        this_build: HashMap::new(),
-        derived: HashMap::new(),
-        warnings: Vec::new(),
-        stats: GeometryStats::default(),
-        content: super::ContentHasher::default(),
-    };
-    let mut objects = Vec::with_capacity(desc.objects.len());
-    let mut extra_lights = Vec::new();
-    let mut default_material = None;
-    // The runtime objects each description object became (one shape, or the meshes of a file).
-    let mut made = Vec::with_capacity(desc.objects.len());
-    for (i, o) in desc.objects.iter().enumerate() {
-        made.push(objects.len()..objects.len());
-        let path = FieldPath::key("objects").index(i);
-        let placed = match &o.transform {
-            Some(t) => Some(transform(&path.at("transform"), t)?),
-            None => None,
-        };
-        let named = match &o.material {
-            Some(name) => Some(material_by_name(desc, &by_name, &path, i, name)?),
-            None => None,
-        };
-        let (file, scene_lights, use_camera, options) = match &o.shape {
-            ShapeDesc::Mesh { file, index, normals, flip_normals } => {
-                (file, false, false, Some(MeshOptions { index: *index, normals: *normals, flip: *flip_normals }))
+    /// The scene's `[materials]`, with their textures read.
+    fn materials(&mut self) -> Result<()> {
+        for (name, m) in &self.desc.materials {
+            let path = FieldPath::key("materials").at(name);
+            self.by_name.insert(name.as_str(), self.materials.len() as u32);
+            let mut context = TextureContext::new(self.textures, Origin::scene(self.base_dir, self.inputs));
+            self.materials.push(scene_material(name.clone(), &path, &m.model, &mut context)?);
+            if m.emission.is_none() && m.two_sided.is_some() {
+                return Err(not_emitting(path.at("two_sided"), &format!("material `{name}`")));
             }
-            ShapeDesc::GltfScene { file, lights, camera } => (file, *lights, *camera, None),
-            other => {
-                let shape = shape(&path.at("shape"), other)?;
-                let Some(material) = named else {
-                    return Err(BuildError::new(
-                        path.clone(),
-                        format!("object {i} has no material"),
-                        "add material = \"NAME\" naming a [materials.NAME] table",
-                    ));
-                };
-                let transform = placed.map(|m| checked_transform(&path.at("transform"), m)).transpose()?.flatten();
-                objects.push(Object { shape, transform, material, light: None });
-                made[i].end = objects.len();
-                continue;
+            let emission = m.emission.map(|e| colour(&path.at("emission"), e, None)).transpose()?;
+            self.material_emission.push((emission, m.two_sided));
+        }
+        Ok(())
+    }
+
+    /// The `[[objects]]`: shapes, and the meshes (and cameras and lights, if asked) of the files named.
+    fn objects(&mut self, settings: &RenderSettings) -> Result<()> {
+        self.started = Instant::now();
+        for (i, o) in self.desc.objects.iter().enumerate() {
+            self.made.push(self.objects.len()..self.objects.len());
+            let path = FieldPath::key("objects").index(i);
+            let placed = match &o.transform {
+                Some(t) => Some(transform(&path.at("transform"), t)?),
+                None => None,
+            };
+            let named = match &o.material {
+                Some(name) => Some(material_by_name(self.desc, &self.by_name, &path, i, name)?),
+                None => None,
+            };
+            match &o.shape {
+                ShapeDesc::Mesh { file, index, normals, flip_normals } => {
+                    let options = MeshOptions { index: *index, normals: *normals, flip: *flip_normals };
+                    self.file(&path, file, placed, named, false, None, options)?
+                }
+                ShapeDesc::GltfScene { file, lights, camera } => {
+                    self.file(&path, file, placed, named, *lights, camera.then_some(settings), MeshOptions::default())?
+                }
+                other => {
+                    let shape = shape(&path.at("shape"), other)?;
+                    let Some(material) = named else {
+                        return Err(BuildError::new(
+                            path.clone(),
+                            format!("object {i} has no material"),
+                            "add material = \"NAME\" naming a [materials.NAME] table",
+                        ));
+                    };
+                    let transform = placed.map(|m| checked_transform(&path.at("transform"), m)).transpose()?.flatten();
+                    self.objects.push(Object { shape, transform, material, light: None });
+                }
             }
-        };
+            self.made[i].end = self.objects.len();
+        }
+        Ok(())
+    }
+
+    /// The meshes of the mesh file `file` of the object at `path`, placed by `placed`, of material
+    /// `named` (else the file's own), as `options` ask; its lights when `lights`, its camera when
+    /// `camera` gives the settings to frame it for.
+    #[allow(clippy::too_many_arguments)]
+    fn file(
+        &mut self,
+        path: &FieldPath,
+        file: &str,
+        placed: Option<Affine3A>,
+        named: Option<u32>,
+        lights: bool,
+        camera: Option<&RenderSettings>,
+        options: MeshOptions,
+    ) -> Result<()> {
         let file_path = path.at("shape").at("file");
-        let (mut imported, offset) = files.load(&file_path, base_dir, inputs, file, &mut materials, textures)?;
-        if let Some(options) = options.filter(|o| *o != MeshOptions::default()) {
-            imported = files.with_options(&path.at("shape"), &imported, file, options)?;
+        let (mut imported, offset) =
+            self.files.load(&file_path, self.base_dir, self.inputs, file, &mut self.materials, self.textures)?;
+        if options != MeshOptions::default() {
+            imported = self.files.with_options(&path.at("shape"), &imported, file, options)?;
         }
         let object_matrix = placed.unwrap_or(Affine3A::IDENTITY);
         for m in &imported.meshes {
             let material = match (named, m.material) {
                 (Some(n), _) => n,
                 (None, Some(k)) => offset + k as u32,
-                (None, None) => *default_material.get_or_insert_with(|| {
-                    materials
+                (None, None) => *self.default_material.get_or_insert_with(|| {
+                    self.materials
                         .push(Material::new("<default grey>", Bsdf::Lambert(Lambert { reflectance: Rgb::splat(0.5) })));
-                    materials.len() as u32 - 1
+                    self.materials.len() as u32 - 1
                 }),
             };
             // Without texture coordinates, a texture would be spread over each triangle by its
             // barycentrics: certainly not what the file or the scene meant.
-            if materials[material as usize].textures.is_some() && !m.mesh.has_uvs() {
+            let m_name = &self.materials[material as usize].name;
+            if self.materials[material as usize].textures.is_some() && !m.mesh.has_uvs() {
                 let (at, whose) = match named {
-                    Some(_) => (path.at("material"), format!("material `{}`", materials[material as usize].name)),
-                    None => (file_path.clone(), format!("its material `{}`", materials[material as usize].name)),
+                    Some(_) => (path.at("material"), format!("material `{m_name}`")),
+                    None => (file_path.clone(), format!("its material `{m_name}`")),
                 };
                 return Err(BuildError::new(
                     at,
@@ -185,15 +280,14 @@ pub fn build_with(desc: &SceneDesc, base_dir: &Path, inputs: &Inputs, assets: &m
                 ));
             }
             let transform = checked_transform(&path.at("transform"), object_matrix * m.transform)?;
-            objects.push(Object { shape: Shape::Mesh(m.mesh.clone()), transform, material, light: None });
+            self.objects.push(Object { shape: Shape::Mesh(m.mesh.clone()), transform, material, light: None });
         }
-        made[i].end = objects.len();
-        if scene_lights {
+        if lights {
             for l in &imported.lights {
-                extra_lights.push((file_path.clone(), moved_light(l, &object_matrix)));
+                self.file_lights.push((file_path.clone(), moved_light(l, &object_matrix)));
             }
         }
-        if use_camera {
+        if let Some(settings) = camera {
             let Some(c) = imported.cameras.first() else {
                 return Err(BuildError::new(
                     path.at("shape").at("camera"),
@@ -207,168 +301,160 @@ pub fn build_with(desc: &SceneDesc, base_dir: &Path, inputs: &Inputs, assets: &m
                 up: object_matrix.transform_vector3(Vec3::from(c.up)).to_array(),
                 fov_y: c.fov_y,
             };
-            camera =
-                self::camera(&moved, &settings).map_err(|e| BuildError::new(file_path.clone(), e.message, e.help))?;
+            self.camera =
+                self::camera(&moved, settings).map_err(|e| BuildError::new(file_path.clone(), e.message, e.help))?;
         }
+        Ok(())
     }
-    let mut warnings = std::mem::take(&mut files.warnings);
-    warnings.append(&mut textures.warnings);
 
-    let mut lights = Vec::with_capacity(desc.lights.len());
-    // Emissive objects are area lights whose surface is the object itself: the object's own emission, or
-    // else its material's.
-    for (i, o) in desc.objects.iter().enumerate() {
-        let path = FieldPath::key("objects").index(i);
-        let named = o.material.as_deref().and_then(|n| by_name.get(n).copied());
-        let from_material = named.and_then(|m| {
-            let (emission, two_sided) = material_emission[m as usize];
-            emission.map(|e| (e, two_sided))
-        });
-        let (radiance, material_two_sided, key) = match (o.emission, from_material) {
-            (Some(e), m) => (colour(&path.at("emission"), e, None)?, m.and_then(|m| m.1), "emission"),
-            (None, Some((radiance, two_sided))) => (radiance, two_sided, "material"),
-            (None, None) => {
-                if o.two_sided.is_some() {
-                    return Err(not_emitting(path.at("two_sided"), &format!("object {i}")));
+    /// Emitting objects become area lights whose surface is the object itself: the object's own
+    /// emission, or else its material's.
+    fn emitting_objects(&mut self) -> Result<()> {
+        for (i, o) in self.desc.objects.iter().enumerate() {
+            let path = FieldPath::key("objects").index(i);
+            let named = o.material.as_deref().and_then(|n| self.by_name.get(n).copied());
+            let from_material = named.and_then(|m| {
+                let (emission, two_sided) = self.material_emission[m as usize];
+                emission.map(|e| (e, two_sided))
+            });
+            let (radiance, material_two_sided, key) = match (o.emission, from_material) {
+                (Some(e), m) => (colour(&path.at("emission"), e, None)?, m.and_then(|m| m.1), "emission"),
+                (None, Some((radiance, two_sided))) => (radiance, two_sided, "material"),
+                (None, None) => {
+                    if o.two_sided.is_some() {
+                        return Err(not_emitting(path.at("two_sided"), &format!("object {i}")));
+                    }
+                    continue;
                 }
+            };
+            let two_sided = o.two_sided.or(material_two_sided).unwrap_or(false);
+            if radiance == Rgb::ZERO {
                 continue;
             }
-        };
-        let two_sided = o.two_sided.or(material_two_sided).unwrap_or(false);
-        if radiance == Rgb::ZERO {
-            continue;
-        }
-        for k in made[i].clone() {
-            let object = &objects[k];
-            let Some(area) = AreaLight::new(object.shape.clone(), object.transform, radiance, 1, two_sided) else {
-                let why = if key == "material" {
-                    format!(
-                        "object {i} is an infinite plane, and its material `{}` emits",
-                        o.material.as_deref().unwrap_or("")
-                    )
-                } else {
-                    format!("object {i} is an infinite plane, which cannot emit")
+            for k in self.made[i].clone() {
+                let object = &self.objects[k];
+                let Some(area) = AreaLight::new(object.shape.clone(), object.transform, radiance, 1, two_sided) else {
+                    let why = if key == "material" {
+                        format!(
+                            "object {i} is an infinite plane, and its material `{}` emits",
+                            o.material.as_deref().unwrap_or("")
+                        )
+                    } else {
+                        format!("object {i} is an infinite plane, which cannot emit")
+                    };
+                    return Err(BuildError::new(
+                        path.at(key),
+                        why,
+                        "an infinite plane cannot be sampled as a light: use a quad or disk of the size needed (or a material without emission)",
+                    ));
                 };
-                return Err(BuildError::new(
-                    path.at(key),
-                    why,
-                    "an infinite plane cannot be sampled as a light: use a quad or disk of the size needed (or a material without emission)",
-                ));
-            };
-            objects[k].light = Some(lights.len() as u32);
-            lights.push(Light::Area(area));
-        }
-    }
-    let mut environment = None;
-    for (i, l) in desc.lights.iter().enumerate() {
-        let path = FieldPath::key("lights").index(i);
-        let light = light(&path, l, base_dir, inputs, &mut assets.environments)?;
-        match &light {
-            Light::Area(a) => {
-                // The emitter is also a surface that camera rays can see; it reflects nothing.
-                let black = materials.len() as u32;
-                materials
-                    .push(Material::new(format!("<light {i}>"), Bsdf::Lambert(Lambert { reflectance: Rgb::ZERO })));
-                objects.push(Object {
-                    shape: a.shape.clone(),
-                    transform: None,
-                    material: black,
-                    light: Some(lights.len() as u32),
-                });
+                self.objects[k].light = Some(self.lights.len() as u32);
+                self.lights.push(Light::Area(area));
             }
-            Light::Environment(_) if environment.is_some() => {
-                return Err(BuildError::new(
-                    path.at("type"),
-                    "a scene has at most one environment light",
-                    "merge the environments into one map",
-                ));
+        }
+        Ok(())
+    }
+
+    /// The `[[lights]]` (an area light is also a surface camera rays see), then the mesh files' lights.
+    fn lights(&mut self) -> Result<()> {
+        for (i, l) in self.desc.lights.iter().enumerate() {
+            let path = FieldPath::key("lights").index(i);
+            let light = light(&path, l, self.base_dir, self.inputs, self.environments)?;
+            match &light {
+                Light::Area(a) => {
+                    // The emitter is also a surface that camera rays can see; it reflects nothing.
+                    let black = self.materials.len() as u32;
+                    self.materials
+                        .push(Material::new(format!("<light {i}>"), Bsdf::Lambert(Lambert { reflectance: Rgb::ZERO })));
+                    self.objects.push(Object {
+                        shape: a.shape.clone(),
+                        transform: None,
+                        material: black,
+                        light: Some(self.lights.len() as u32),
+                    });
+                }
+                Light::Environment(_) if self.environment.is_some() => {
+                    return Err(BuildError::new(
+                        path.at("type"),
+                        "a scene has at most one environment light",
+                        "merge the environments into one map",
+                    ));
+                }
+                Light::Environment(_) => self.environment = Some(self.lights.len() as u32),
+                _ => {}
             }
-            Light::Environment(_) => environment = Some(lights.len() as u32),
-            _ => {}
+            self.lights.push(light);
         }
-        lights.push(light);
-    }
-    for (path, l) in &extra_lights {
-        match light(path, l, base_dir, inputs, &mut assets.environments) {
-            Ok(light) => lights.push(light),
-            Err(e) => warnings.push(format!("{path}: a light of the file is skipped: {}", e.message)),
+        for (path, l) in &self.file_lights {
+            match light(path, l, self.base_dir, self.inputs, self.environments) {
+                Ok(light) => self.lights.push(light),
+                Err(e) => self.warnings.push(format!("{path}: a light of the file is skipped: {}", e.message)),
+            }
         }
+        Ok(())
     }
 
-    let top_level = TopLevel::build(&objects);
-    let files_content = files.content.finish();
-    let mut geometry_stats = files.stats;
-    geometry_stats.instanced_triangles =
-        objects.iter().map(|o| if let Shape::Mesh(m) = &o.shape { m.triangle_count() } else { 0 }).sum();
-    let top = top_level.bvh_stats();
-    geometry_stats.bvh_nodes += top.nodes;
-    geometry_stats.shape_blocks = top_level.block_count();
-    geometry_stats.bytes += top.bytes;
-    geometry_stats.build_seconds = started.elapsed().as_secs_f64();
+    /// The scene, with `background` for the rays that leave it: its top level, geometry statistics,
+    /// content hash and light selection; and what the files read added to the hash ([`scene_hash`]).
+    fn finish(self, background: Rgb) -> (Scene, (u64, u64)) {
+        let top_level = TopLevel::build(&self.objects);
+        let mut geometry_stats = self.files.stats;
+        geometry_stats.instanced_triangles =
+            self.objects.iter().map(|o| if let Shape::Mesh(m) = &o.shape { m.triangle_count() } else { 0 }).sum();
+        let top = top_level.bvh_stats();
+        geometry_stats.bvh_nodes += top.nodes;
+        geometry_stats.shape_blocks = top_level.block_count();
+        geometry_stats.bytes += top.bytes;
+        geometry_stats.build_seconds = self.started.elapsed().as_secs_f64();
 
-    let textures_content = assets.textures.content.finish();
-    assets.last_file_hashes = Some((files_content, textures_content));
-    let content_hash = scene_hash(desc, (files_content, textures_content), &materials, &lights);
+        let file_hashes = (self.files.content.finish(), self.textures.content.finish());
+        let content_hash = scene_hash(self.desc, file_hashes, &self.lights);
 
-    let needs_uv = materials.iter().any(Material::is_textured);
-    let scene = Scene {
-        settings,
-        camera,
-        integrator: integrator(&desc.render.integrator)?,
-        background,
-        objects,
-        materials,
-        lights,
-        environment,
-        light_selection: None,
-        info: desc.info.clone(),
-        top_level,
-        warnings,
-        geometry_stats,
-        needs_uv,
-        content_hash,
-        inputs: Vec::new(),
-    };
-    Ok(scene.with_light_selection())
+        let mut warnings = self.files.warnings;
+        warnings.append(&mut self.textures.warnings);
+        warnings.extend(self.warnings);
+        let needs_uv = self.materials.iter().any(Material::is_textured);
+        let scene = Scene {
+            camera: self.camera,
+            background,
+            objects: self.objects,
+            materials: self.materials,
+            lights: self.lights,
+            environment: self.environment,
+            light_selection: None,
+            info: self.desc.info.clone(),
+            top_level,
+            warnings,
+            geometry_stats,
+            needs_uv,
+            content_hash,
+            inputs: Vec::new(),
+        };
+        (scene.with_light_selection(), file_hashes)
+    }
 }
 
-/// The content hash of a scene built from `desc` ([`super::content_hash`]'s, with what the files named
-/// hold): the mesh files' and texture images' bytes (`file_hashes`, hashed as they were read), the
-/// materials the files brought, the environment images' texels.
-pub(super) fn scene_hash(desc: &SceneDesc, file_hashes: (u64, u64), materials: &[Material], lights: &[Light]) -> u64 {
-    let (files_content, textures_content) = file_hashes;
+/// The content hash of a scene built from `desc` ([`super::content_hash`]'s records): the description,
+/// then what the files it names hold — the mesh files' records and the texture images' bytes
+/// (`file_hashes`, as [`Builder::finish`] hashed them while reading), the environment images' texels.
+pub(super) fn scene_hash(desc: &SceneDesc, file_hashes: (u64, u64), lights: &[Light]) -> u64 {
+    let (files, images) = file_hashes;
     let mut hash = super::content_hasher(desc);
-    hash.write(&files_content.to_le_bytes());
-    for m in materials {
-        hash.write(format!("{:?}", m.bsdf).as_bytes());
-        // A textured material's parameters (images by their size; their bytes come next).
-        if let Some(t) = &m.textures {
-            hash.write(format!("{t:?}").as_bytes());
-        }
-    }
-    // (Only when images were read, so that an untextured scene keeps the hash it had before textures.)
-    if textures_content != super::ContentHasher::default().finish() {
-        hash.write(&textures_content.to_le_bytes());
-    }
+    hash.record("files", &[&files.to_le_bytes()]);
+    hash.record("images", &[&images.to_le_bytes()]);
     for light in lights {
         if let Light::Environment(EnvironmentLight { map: EnvironmentMap::Image(image), .. }) = light {
             let (w, h) = image.size();
-            hash.write(&(w as u64).to_le_bytes());
-            hash.write(&(h as u64).to_le_bytes());
-            for t in image.texels() {
-                hash.write(&t.x.to_le_bytes());
-                hash.write(&t.y.to_le_bytes());
-                hash.write(&t.z.to_le_bytes());
-            }
+            let texels: Vec<u8> = image.texels().iter().flat_map(|t| t.to_array()).flat_map(f32::to_le_bytes).collect();
+            hash.record("environment", &[&(w as u64).to_le_bytes(), &(h as u64).to_le_bytes(), &texels]);
         }
     }
     hash.finish()
 }
 
-/// What `[render]` builds: the settings, the integrator, the background.
+/// What `[render]` builds: the settings (with the integrator) and the background.
 pub(super) struct RenderParts {
     pub settings: RenderSettings,
-    pub integrator: Integrator,
     pub background: Rgb,
 }
 
@@ -376,7 +462,6 @@ pub(super) struct RenderParts {
 pub(super) fn render_parts(r: &RenderDesc) -> Result<RenderParts> {
     Ok(RenderParts {
         settings: render_settings(r)?,
-        integrator: integrator(&r.integrator)?,
         background: colour(&FieldPath::key("render").at("background"), r.background, None)?,
     })
 }
@@ -542,7 +627,8 @@ impl Files<'_> {
         }
         // A file imported by an earlier build is reused if its bytes have not changed (the files it
         // names, an OBJ's MTL say, are not compared: edit the mesh file, or load the scene again).
-        let bytes_now = inputs.read(&full).ok().map(|b| bytes_hash(&b));
+        let bytes = inputs.read(&full).ok();
+        let bytes_now = bytes.as_deref().map(bytes_hash);
         let imported = match self.loaded.get(&key) {
             Some((h, imported)) if Some(*h) == bytes_now => imported.clone(),
             _ => {
@@ -564,9 +650,23 @@ impl Files<'_> {
                 imported
             }
         };
-        // The file's bytes are part of the scene: resuming a checkpoint against an edited mesh is refused.
-        self.content.write(file.as_bytes());
-        self.content.write(&imported.content_hash.to_le_bytes());
+        // The file is part of the scene: resuming a checkpoint against an edited mesh is refused. Its bytes,
+        // and the values read from it, which cover what it names (an MTL file, glTF buffers).
+        if let Some(bytes) = &bytes {
+            self.content.record("file", &[&(file.len() as u64).to_le_bytes(), file.as_bytes(), bytes]);
+        }
+        for m in &imported.meshes {
+            let mut values = Vec::new();
+            m.mesh.write_content(&mut values);
+            self.content.record("mesh", &[&values]);
+        }
+        for (name, bytes) in &imported.images {
+            self.content.record("embedded image", &[&(name.len() as u64).to_le_bytes(), name.as_bytes(), bytes]);
+        }
+        for (name, m) in &imported.materials {
+            let json = serde_json::to_vec(m).expect("a description always serialises");
+            self.content.record("material", &[&(name.len() as u64).to_le_bytes(), name.as_bytes(), &json]);
+        }
         let offset = materials.len() as u32;
         // The file's materials name their textures relative to the file's own folder.
         let file_dir = full.parent().unwrap_or(Path::new("."));
@@ -721,7 +821,8 @@ fn render_settings(r: &RenderDesc) -> Result<RenderSettings> {
         SamplerDesc::Stratified => SamplerKind::Stratified,
         SamplerDesc::Independent => SamplerKind::Independent,
     };
-    Ok(RenderSettings { width: r.width, height: r.height, spp: r.spp, seed: r.seed, sampler, display })
+    let integrator = integrator(&r.integrator)?;
+    Ok(RenderSettings { width: r.width, height: r.height, spp: r.spp, seed: r.seed, sampler, display, integrator })
 }
 
 fn camera(c: &CameraDesc, s: &RenderSettings) -> Result<Camera> {
@@ -1375,7 +1476,7 @@ mod tests {
     }
 
     fn build(material: &str) -> Result<Bsdf, SceneError> {
-        let scene = load_str("test.toml", &scene_with(material), SceneFormat::Toml, &Overrides::default())?;
+        let (scene, _) = load_str("test.toml", &scene_with(material), SceneFormat::Toml, &Overrides::default())?;
         Ok(scene.materials[0].bsdf.clone())
     }
 

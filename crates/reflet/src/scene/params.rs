@@ -22,6 +22,7 @@ use super::desc::{SceneDesc, SceneMaterialDesc, ShapeDesc};
 use super::error::{BuildError, FieldPath, PathSegment, SceneError, closest};
 use super::load::{self, Overrides, SceneFormat};
 use crate::io::Inputs;
+use crate::settings::RenderSettings;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -350,6 +351,7 @@ pub struct EditableScene {
     base_dir: PathBuf,
     desc: SceneDesc,
     scene: Scene,
+    settings: RenderSettings,
     assets: Assets,
 }
 
@@ -358,8 +360,8 @@ impl EditableScene {
     pub fn load_file(path: &Path, overrides: &Overrides) -> Result<Self, SceneError> {
         let parsed = load::read_file(path)?;
         let mut assets = Assets::default();
-        let (desc, scene) = parsed.build(overrides, &mut assets)?;
-        Ok(EditableScene { name: parsed.name, base_dir: parsed.base_dir, desc, scene, assets })
+        let (desc, scene, settings) = parsed.build(overrides, &mut assets)?;
+        Ok(EditableScene { name: parsed.name, base_dir: parsed.base_dir, desc, scene, settings, assets })
     }
 
     /// Parses and builds a scene from its text, files looked for relative to `base_dir`.
@@ -379,16 +381,16 @@ impl EditableScene {
             file: None,
         };
         let mut assets = Assets::default();
-        let (desc, scene) = parsed.build(overrides, &mut assets)?;
-        Ok(EditableScene { name: name.to_owned(), base_dir: base_dir.to_owned(), desc, scene, assets })
+        let (desc, scene, settings) = parsed.build(overrides, &mut assets)?;
+        Ok(EditableScene { name: name.to_owned(), base_dir: base_dir.to_owned(), desc, scene, settings, assets })
     }
 
     /// Builds a scene from its description; `name` stands for the file in errors.
     pub fn from_desc(name: &str, desc: SceneDesc, base_dir: &Path) -> Result<Self, SceneError> {
         let mut assets = Assets::default();
-        let scene =
+        let (scene, settings) =
             build::build_with(&desc, base_dir, &Inputs::new(base_dir), &mut assets).map_err(|e| located(name, e))?;
-        Ok(EditableScene { name: name.to_owned(), base_dir: base_dir.to_owned(), desc, scene, assets })
+        Ok(EditableScene { name: name.to_owned(), base_dir: base_dir.to_owned(), desc, scene, settings, assets })
     }
 
     /// The name errors give for the file.
@@ -404,6 +406,11 @@ impl EditableScene {
     /// The runtime scene.
     pub fn scene(&self) -> &Scene {
         &self.scene
+    }
+
+    /// How the description asks to render it (with the integrator).
+    pub fn settings(&self) -> &RenderSettings {
+        &self.settings
     }
 
     /// The description it was built from.
@@ -424,7 +431,7 @@ impl EditableScene {
     /// The scene's render settings with `spp` and `seed` replaced where given, validated as the file's
     /// (errors name `render.spp`, `render.seed`): for a render that overrides them once, as the command
     /// line's `--spp` and `--seed` do, without editing the scene.
-    pub fn settings_with(&self, spp: Option<u32>, seed: Option<u64>) -> Result<super::RenderSettings, SceneError> {
+    pub fn settings_with(&self, spp: Option<u32>, seed: Option<u64>) -> Result<RenderSettings, SceneError> {
         let mut render = self.desc.render.clone();
         render.spp = spp.unwrap_or(render.spp);
         render.seed = seed.unwrap_or(render.seed);
@@ -446,8 +453,9 @@ impl EditableScene {
         let rebuilt = match self.in_place(&desc) {
             Some(result) => result?,
             None => {
-                self.scene = build::build_with(&desc, &self.base_dir, &Inputs::new(&self.base_dir), &mut self.assets)
-                    .map_err(|e| located(&self.name, e))?;
+                (self.scene, self.settings) =
+                    build::build_with(&desc, &self.base_dir, &Inputs::new(&self.base_dir), &mut self.assets)
+                        .map_err(|e| located(&self.name, e))?;
                 Rebuilt { scene: true, ..Rebuilt::default() }
             }
         };
@@ -505,15 +513,15 @@ impl EditableScene {
                 .push((i, build::constant_material(material, &path, &new.materials[material].model).map_err(err)?));
         }
         let scene = &mut self.scene;
+        let settings = &mut self.settings;
         let rebuilt = Rebuilt {
             scene: false,
-            settings: scene.settings != render.settings || scene.background != render.background,
+            settings: *settings != render.settings || scene.background != render.background,
             camera: camera.is_some(),
-            integrator: scene.integrator != render.integrator,
+            integrator: settings.integrator != render.settings.integrator,
             materials: changed.iter().map(|(_, m)| (*m).clone()).collect(),
         };
-        scene.settings = render.settings;
-        scene.integrator = render.integrator;
+        *settings = render.settings;
         scene.background = render.background;
         if let Some(c) = camera {
             scene.camera = c;
@@ -522,7 +530,7 @@ impl EditableScene {
             scene.materials[i] = m;
         }
         scene.info = new.info.clone();
-        scene.content_hash = build::scene_hash(new, file_hashes, &scene.materials, &scene.lights);
+        scene.content_hash = build::scene_hash(new, file_hashes, &scene.lights);
         Ok(rebuilt)
     }
 }
