@@ -17,9 +17,9 @@ fuzz_target!(|data: &[u8]| {
             Ok(mut imported) => {
                 let r = &mut imported.desc.render;
                 (r.width, r.height, r.spp) = (4, 3, 1);
-                if let Ok(scene) = reflet::scene::build::build_in(&imported.desc, &dir) {
+                if let Ok((scene, settings)) = reflet::scene::build::build_in(&imported.desc, &dir) {
                     let mut film = reflet::Film::new(4, 3);
-                    reflet::render::render(&scene, &mut film, &|_| {}, &AtomicBool::new(false));
+                    reflet::render::render(&scene, &settings, &mut film, &|_| {}, &AtomicBool::new(false));
                     assert!(film.sums().iter().flatten().all(|v| v.is_finite()));
                 }
             }

@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use reflet::film::write_atomically;
 use reflet::lab::LabMaterial;
 use reflet::scene::params::{self, EditableScene};
-use reflet::scene::{Overrides, SceneError, SceneFormat};
+use reflet::scene::{LoadOptions, SceneError, SceneFormat};
 use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -29,18 +29,27 @@ impl Scene {
     }
 }
 
-/// Reads, parses and builds the scene file at `path`.
+/// Reads, parses and builds the scene file at `path` (its files outside its folder if `allow_outside`).
 #[pyfunction]
-pub fn load(py: Python<'_>, path: PathBuf) -> PyResult<Scene> {
-    let loaded = py.detach(|| EditableScene::load_file(&path, &Overrides::default()));
+#[pyo3(signature = (path, allow_outside=false))]
+pub fn load(py: Python<'_>, path: PathBuf, allow_outside: bool) -> PyResult<Scene> {
+    let options = LoadOptions { allow_outside, ..Default::default() };
+    let loaded = py.detach(|| EditableScene::load_file_with(&path, &options));
     let inner = loaded.map_err(|e| scene_error(py, &e))?;
     Ok(Scene::new(inner, path.canonicalize().ok()))
 }
 
 /// Parses and builds a scene from its text.
 #[pyfunction]
-#[pyo3(signature = (text, format, name, base_dir))]
-pub fn loads(py: Python<'_>, text: &str, format: &str, name: &str, base_dir: PathBuf) -> PyResult<Scene> {
+#[pyo3(signature = (text, format, name, base_dir, allow_outside=false))]
+pub fn loads(
+    py: Python<'_>,
+    text: &str,
+    format: &str,
+    name: &str,
+    base_dir: PathBuf,
+    allow_outside: bool,
+) -> PyResult<Scene> {
     let format = match format.to_ascii_lowercase().as_str() {
         "toml" => SceneFormat::Toml,
         "json" => SceneFormat::Json,
@@ -48,7 +57,8 @@ pub fn loads(py: Python<'_>, text: &str, format: &str, name: &str, base_dir: Pat
             return Err(PyValueError::new_err(format!("format={other:?}: give \"toml\" or \"json\"")));
         }
     };
-    let built = py.detach(|| EditableScene::from_text(name, text, format, &Overrides::default(), &base_dir));
+    let options = LoadOptions { allow_outside, ..Default::default() };
+    let built = py.detach(|| EditableScene::from_text_with(name, text, format, &options, &base_dir));
     Ok(Scene::new(built.map_err(|e| scene_error(py, &e))?, None))
 }
 

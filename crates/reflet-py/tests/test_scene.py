@@ -103,7 +103,10 @@ def test_save_never_overwrites_the_file_read(tmp_path):
 def test_meshes_are_found_beside_the_file():
     if not (REPO.parent / "shared" / "data" / "Bunny.obj").exists():
         pytest.skip("the bunny lives in ../shared/data (beside the checkout, as in CI)")
-    scene = reflet.load(SCENES / "bunny.toml")
+    # The bunny lives outside the scene's folder: refused unless allowed, as on the command line.
+    with pytest.raises(reflet.SceneError, match="outside the scene's folder"):
+        reflet.load(SCENES / "bunny.toml")
+    scene = reflet.load(SCENES / "bunny.toml", allow_outside=True)
     assert "bunny" in scene.materials
-    again = reflet.loads((SCENES / "bunny.toml").read_text(), base_dir=SCENES)
+    again = reflet.loads((SCENES / "bunny.toml").read_text(), base_dir=SCENES, allow_outside=True)
     assert again.content_hash == scene.content_hash

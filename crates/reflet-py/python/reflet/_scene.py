@@ -21,23 +21,27 @@ Value = Any
 __all__ = ["Scene", "Parameters", "load", "loads", "load_dict", "write_image"]
 
 
-def load(path: PathLike) -> "Scene":
+def load(path: PathLike, *, allow_outside: bool = False) -> "Scene":
     """Reads, validates and builds the scene file at ``path``.
 
     Every format the command line reads is accepted (TOML, and JSON with the same schema, by the
     extension), through the same loader: meshes, textures and environment maps are read relative to
-    the file's folder, and a bad file raises :class:`reflet.SceneError` with the command line's message
+    the file's folder, and must lie inside it unless ``allow_outside`` (the command line's
+    ``--allow-outside``); a bad file raises :class:`reflet.SceneError` with the command line's message
     (file, line, column, what to do).
     """
-    return Scene(_reflet.load(os.fspath(path)))
+    return Scene(_reflet.load(os.fspath(path), allow_outside))
 
 
-def loads(text: str, format: str = "toml", *, base_dir: PathLike = ".", name: str = "<string>") -> "Scene":
+def loads(
+    text: str, format: str = "toml", *, base_dir: PathLike = ".", name: str = "<string>", allow_outside: bool = False
+) -> "Scene":
     """Builds a scene from the text of a scene file (``format`` ``"toml"`` or ``"json"``).
 
-    Files the scene names are looked for in ``base_dir``; ``name`` stands for the file in errors.
+    Files the scene names are looked for in ``base_dir`` (and must lie inside it unless
+    ``allow_outside``); ``name`` stands for the file in errors.
     """
-    return Scene(_reflet.loads(text, format, name, os.fspath(base_dir)))
+    return Scene(_reflet.loads(text, format, name, os.fspath(base_dir), allow_outside))
 
 
 def load_dict(scene: Mapping[str, Any], *, base_dir: PathLike = ".", name: str = "<dict>") -> "Scene":

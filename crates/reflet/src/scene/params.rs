@@ -20,7 +20,7 @@ use super::Scene;
 use super::build::{self, Assets};
 use super::desc::{SceneDesc, SceneMaterialDesc, ShapeDesc};
 use super::error::{BuildError, FieldPath, PathSegment, SceneError, closest};
-use super::load::{self, Overrides, SceneFormat};
+use super::load::{self, LoadOptions, Overrides, SceneFormat};
 use crate::io::Inputs;
 use crate::settings::RenderSettings;
 use std::fmt::Write as _;
@@ -353,15 +353,25 @@ pub struct EditableScene {
     scene: Scene,
     settings: RenderSettings,
     assets: Assets,
+    /// Whether its files may lie outside `base_dir` (`--allow-outside`), for every rebuild.
+    allow_outside: bool,
 }
 
 impl EditableScene {
     /// Reads, parses and builds the scene file at `path`, as [`load::load_file`] does.
     pub fn load_file(path: &Path, overrides: &Overrides) -> Result<Self, SceneError> {
-        let parsed = load::read_file(path)?;
+        Self::load_file_with(path, &LoadOptions::with_overrides(*overrides))
+    }
+
+    /// Reads, parses and builds the scene file at `path`, as [`load::load_file_with`] does; rebuilds
+    /// read its files under the same rule (inside its folder unless `options.allow_outside`).
+    pub fn load_file_with(path: &Path, options: &LoadOptions) -> Result<Self, SceneError> {
+        let inputs = options.inputs(crate::io::folder_of(path));
+        let parsed = load::read_file_with(path, &inputs)?;
         let mut assets = Assets::default();
-        let (desc, scene, settings) = parsed.build(overrides, &mut assets)?;
-        Ok(EditableScene { name: parsed.name, base_dir: parsed.base_dir, desc, scene, settings, assets })
+        let (desc, scene, settings) = parsed.build_with(&options.overrides, &inputs, &mut assets)?;
+        let allow_outside = options.allow_outside;
+        Ok(EditableScene { name: parsed.name, base_dir: parsed.base_dir, desc, scene, settings, assets, allow_outside })
     }
 
     /// Parses and builds a scene from its text, files looked for relative to `base_dir`.
@@ -370,6 +380,17 @@ impl EditableScene {
         text: &str,
         format: SceneFormat,
         overrides: &Overrides,
+        base_dir: &Path,
+    ) -> Result<Self, SceneError> {
+        Self::from_text_with(name, text, format, &LoadOptions::with_overrides(*overrides), base_dir)
+    }
+
+    /// [`EditableScene::from_text`] under `options` (its files outside `base_dir` if they allow it).
+    pub fn from_text_with(
+        name: &str,
+        text: &str,
+        format: SceneFormat,
+        options: &LoadOptions,
         base_dir: &Path,
     ) -> Result<Self, SceneError> {
         let parsed = load::Parsed {
@@ -381,8 +402,10 @@ impl EditableScene {
             file: None,
         };
         let mut assets = Assets::default();
-        let (desc, scene, settings) = parsed.build(overrides, &mut assets)?;
-        Ok(EditableScene { name: name.to_owned(), base_dir: base_dir.to_owned(), desc, scene, settings, assets })
+        let inputs = options.inputs(base_dir);
+        let (desc, scene, settings) = parsed.build_with(&options.overrides, &inputs, &mut assets)?;
+        let (name, base_dir, allow_outside) = (name.to_owned(), base_dir.to_owned(), options.allow_outside);
+        Ok(EditableScene { name, base_dir, desc, scene, settings, assets, allow_outside })
     }
 
     /// Builds a scene from its description; `name` stands for the file in errors.
@@ -390,7 +413,13 @@ impl EditableScene {
         let mut assets = Assets::default();
         let (scene, settings) =
             build::build_with(&desc, base_dir, &Inputs::new(base_dir), &mut assets).map_err(|e| located(name, e))?;
-        Ok(EditableScene { name: name.to_owned(), base_dir: base_dir.to_owned(), desc, scene, settings, assets })
+        let (name, base_dir) = (name.to_owned(), base_dir.to_owned());
+        Ok(EditableScene { name, base_dir, desc, scene, settings, assets, allow_outside: false })
+    }
+
+    /// How a rebuild reads the scene's files.
+    fn inputs(&self) -> Inputs {
+        Inputs::new(&self.base_dir).allow_outside(self.allow_outside)
     }
 
     /// The name errors give for the file.
@@ -454,7 +483,7 @@ impl EditableScene {
             Some(result) => result?,
             None => {
                 (self.scene, self.settings) =
-                    build::build_with(&desc, &self.base_dir, &Inputs::new(&self.base_dir), &mut self.assets)
+                    build::build_with(&desc, &self.base_dir, &self.inputs(), &mut self.assets)
                         .map_err(|e| located(&self.name, e))?;
                 Rebuilt { scene: true, ..Rebuilt::default() }
             }
@@ -516,7 +545,9 @@ impl EditableScene {
         let settings = &mut self.settings;
         let rebuilt = Rebuilt {
             scene: false,
-            settings: *settings != render.settings || scene.background != render.background,
+            // (The integrator is among the settings, but reported on its own.)
+            settings: RenderSettings { integrator: render.settings.integrator, ..*settings } != render.settings
+                || scene.background != render.background,
             camera: camera.is_some(),
             integrator: settings.integrator != render.settings.integrator,
             materials: changed.iter().map(|(_, m)| (*m).clone()).collect(),
