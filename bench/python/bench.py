@@ -10,7 +10,7 @@ What it measures, on 2 threads, alternating the contenders run by run (the machi
   the kernels compiled by one untimed render), with the conversion to numpy;
 - `Material.eval` on 10^6 direction pairs (float32, contiguous), per call, on one thread
   (RAYON_NUM_THREADS=1, in a subprocess) and on two, against criterion's eval figure for the same model
-  (`cargo bench -p reflet --bench bsdf`, 256 calls per iteration, one thread).
+  (`cargo bench -p reflet-microbench --bench bsdf`, 256 calls per iteration, one thread).
 
 Writes its results between `<!-- python:begin -->` and `<!-- python:end -->` in docs/benchmarks.md.
 """
@@ -197,7 +197,7 @@ def main() -> None:
     lines += [
         "",
         "`Material.eval` on 10⁶ float32 direction pairs (one call; minimum of 7) against criterion's `eval` "
-        "(`cargo bench -p reflet --bench bsdf`, one thread, ns per call = iteration / 256):",
+        "(`cargo bench -p reflet-microbench --bench bsdf`, one thread, ns per call = iteration / 256):",
         "",
         "| model | criterion (ns/call) | Python, 1 thread (ns/call) | ratio | Python, 2 threads (ns/call) |",
         "| --- | ---: | ---: | ---: | ---: |",

@@ -3,6 +3,7 @@
 
 mod brdf;
 mod convert_cmd;
+mod denoise;
 mod figures;
 mod interrupt;
 mod render_cmd;
@@ -156,15 +157,16 @@ fn check(path: &std::path::Path, mitsuba: &scene_args::MitsubaArgs) -> Result<()
     for w in &scene.warnings {
         eprintln!("warning: {}", reflet::scene::error::one_line(w));
     }
+    let count = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
     say(&format!(
-        "ok: {} — {}×{}, {} spp, {} objects, {} lights, {} materials",
+        "ok: {} — {}×{}, {} spp, {}, {}, {}",
         path.display(),
         s.width,
         s.height,
         s.spp,
-        scene.objects.len(),
-        scene.lights.len(),
-        scene.materials.len()
+        count(scene.objects.len(), "object"),
+        count(scene.lights.len(), "light"),
+        count(scene.materials.len(), "material")
     ));
     Ok(())
 }

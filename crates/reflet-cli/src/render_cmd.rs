@@ -1,6 +1,6 @@
 //! `reflet render`: one scene to one image.
 
-use crate::{Failure, interrupt, seed};
+use crate::{Failure, denoise, interrupt, seed};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use reflet::checkpoint::{self, Header};
@@ -9,6 +9,7 @@ use reflet::integrator::aov::Aov;
 use reflet::io::FileId;
 use reflet::render::{RenderReport, render, render_with_aovs};
 use reflet::resources::{MemoryBudget, MemoryEstimate};
+use reflet::scene::build::{MAX_SIDE, MAX_SPP};
 use reflet::scene::{LoadOptions, Overrides, SceneFormat, load_str};
 use reflet::{Film, RenderSettings, Scene};
 use std::io::IsTerminal;
@@ -27,14 +28,14 @@ pub struct RenderArgs {
     /// Output image: .png (8-bit) or .exr (linear float). Default: the scene's name with .png.
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// Samples per pixel (overrides the scene's).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    /// Samples per pixel, 1 … 2²⁰ (overrides the scene's).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SPP)))]
     spp: Option<u32>,
     /// Image width in pixels (overrides the scene's).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SIDE)))]
     width: Option<u32>,
     /// Image height in pixels (overrides the scene's).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SIDE)))]
     height: Option<u32>,
     /// Seed of the random numbers (overrides the scene's).
     #[arg(long)]
@@ -63,6 +64,11 @@ pub struct RenderArgs {
     /// out.normal.exr). They are taken with the image's own samples and survive --resume.
     #[arg(long, value_name = "LIST")]
     aov: Option<String>,
+    /// Also write the image denoised by Intel Open Image Denoise, as OUT-STEM.denoised.EXT beside the raw
+    /// OUT, guided by albedo and normal AOVs (taken with the image's samples; written only if --aov asks).
+    /// Needs a build with OIDN: see docs/denoising.md.
+    #[arg(long)]
+    denoise: bool,
     /// Print nothing but errors.
     #[arg(short, long)]
     quiet: bool,
@@ -136,9 +142,29 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
         PathBuf::from(name)
     });
     check_output(&output)?;
+    let denoised = (args.denoise || settings.denoise).then(|| denoised_path(&output));
+    if denoised.is_some() && !denoise::AVAILABLE {
+        return Err(Failure::Input(denoise::HOW_TO_GET.to_owned()));
+    }
+    // The denoiser's guides are rendered whether or not their files are asked for.
+    let mut rendered_aovs = aovs.clone();
+    if denoised.is_some() {
+        for guide in [Aov::Albedo, Aov::Normal] {
+            if !rendered_aovs.contains(&guide) {
+                rendered_aovs.push(guide);
+            }
+        }
+    }
     let aov_outputs: Vec<(Aov, PathBuf)> = aovs.iter().map(|&a| (a, aov_path(&output, a))).collect();
-    check_outputs(&scene, &output, &aov_outputs, checkpoint_path.as_deref(), args.resume.as_deref())?;
-    check_memory(&scene_name, &scene, &settings, aovs.len(), budget.limit())?;
+    check_outputs(
+        &scene,
+        &output,
+        &aov_outputs,
+        denoised.as_deref(),
+        checkpoint_path.as_deref(),
+        args.resume.as_deref(),
+    )?;
+    check_memory(&scene_name, &scene, &settings, rendered_aovs.len(), budget.limit())?;
 
     let mut previous_invalid = (0, None);
     let mut film = match &args.resume {
@@ -154,7 +180,8 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
 
     let existed = output.exists();
     interrupt::rendering();
-    let mut aov_film = (!aovs.is_empty()).then(|| AovFilm::new(settings.width, settings.height, &aovs));
+    let mut aov_film =
+        (!rendered_aovs.is_empty()).then(|| AovFilm::new(settings.width, settings.height, &rendered_aovs));
     let mut saver = checkpoint_path.as_deref().map(|path| Saver {
         path,
         every: checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
@@ -213,6 +240,10 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             a.write(*aov, path).map_err(|e| Failure::Runtime(e.to_string()))?;
         }
     }
+    let denoise_seconds = match (&denoised, aov_film.as_ref().filter(|_| aovs_complete)) {
+        (Some(path), Some(a)) => Some(write_denoised(&film, a, path, settings.display)?),
+        _ => None,
+    };
     if let Some(saver) = saver.as_ref().filter(|s| s.last_error.is_some()) {
         eprintln!(
             "warning: {}: the last checkpoint could not be saved ({} of the saves failed); the image {} holds {} of {} samples per pixel",
@@ -230,6 +261,16 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
             line.push_str(&format!("; resumed from {resumed_from} spp"));
         }
         crate::say(&line);
+        match (&denoised, denoise_seconds) {
+            (Some(path), Some(s)) => {
+                crate::say(&format!("denoised: {} (Open Image Denoise, {s:.3} s)", path.display()));
+            }
+            (Some(path), None) => crate::say(&format!(
+                "not denoised ({}): interrupted while the albedo and normal caught up with the resumed film",
+                path.display()
+            )),
+            _ => {}
+        }
         if !aov_outputs.is_empty() {
             let names: Vec<String> = aov_outputs.iter().map(|(_, p)| p.display().to_string()).collect();
             crate::say(&if aovs_complete {
@@ -335,6 +376,7 @@ fn check_outputs(
     scene: &Scene,
     output: &Path,
     aovs: &[(Aov, PathBuf)],
+    denoised: Option<&Path>,
     checkpoint: Option<&Path>,
     resume: Option<&Path>,
 ) -> Result<(), Failure> {
@@ -345,6 +387,9 @@ fn check_outputs(
     for (aov, path) in aovs {
         reflet::io::check_output(path, &format!("the {} AOV", aov.name()), &inputs).map_err(refuse)?;
     }
+    if let Some(d) = denoised {
+        reflet::io::check_output(d, "the denoised image", &inputs).map_err(refuse)?;
+    }
     if let Some(ck) = checkpoint {
         reflet::io::check_output(ck, "the checkpoint", &scene.inputs).map_err(refuse)?;
     }
@@ -352,6 +397,7 @@ fn check_outputs(
     let place = |p: &Path| (reflet::io::folder_of(p).canonicalize().ok(), p.file_name().map(|n| n.to_owned()));
     let named: Vec<(&Path, String)> = std::iter::once((output, "the image".to_owned()))
         .chain(aovs.iter().map(|(a, p)| (p.as_path(), format!("the {} AOV", a.name()))))
+        .chain(denoised.map(|d| (d, "the denoised image".to_owned())))
         .chain(checkpoint.map(|c| (c, "the checkpoint".to_owned())))
         .collect();
     for (i, (a, what_a)) in named.iter().enumerate() {
@@ -365,6 +411,28 @@ fn check_outputs(
         }
     }
     Ok(())
+}
+
+/// Where `--denoise` writes: `OUT-STEM.denoised.EXT` beside `OUT`.
+pub fn denoised_path(output: &Path) -> PathBuf {
+    let stem = output.file_stem().map_or("render".into(), |s| s.to_string_lossy().into_owned());
+    let ext = output.extension().map_or("png".into(), |e| e.to_string_lossy().into_owned());
+    output.with_file_name(format!("{stem}.denoised.{ext}"))
+}
+
+/// Denoises the film with its albedo and normal AOVs and writes the result like the film (same format
+/// and display); returns the denoiser's time in seconds.
+fn write_denoised(film: &Film, aovs: &AovFilm, path: &Path, display: reflet::film::Display) -> Result<f64, Failure> {
+    let (w, h) = (film.width(), film.height());
+    let colour: Vec<f32> = film.linear_pixels().iter().flat_map(|p| p.to_array()).collect();
+    let guide = |aov: Aov| -> Vec<f32> { aovs.pixels(aov).unwrap_or_default().into_iter().flatten().collect() };
+    let start = Instant::now();
+    let clean = denoise::denoise(w, h, &colour, &guide(Aov::Albedo), &guide(Aov::Normal)).map_err(Failure::Runtime)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let sums: Vec<[f64; 3]> =
+        clean.chunks_exact(3).map(|p| [f64::from(p[0]), f64::from(p[1]), f64::from(p[2])]).collect();
+    Film::from_sums(w, h, sums, 1).write(path, display).map_err(|e| Failure::Runtime(e.to_string()))?;
+    Ok(seconds)
 }
 
 /// `--stats`: the scene's geometry, its measured materials and the render's ray throughput.
@@ -465,12 +533,31 @@ fn progress_bar(show: bool) -> ProgressBar {
     if show {
         let bar = ProgressBar::new(1000);
         bar.set_style(
-            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}% eta {eta}").unwrap(),
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}% eta {steady_eta}")
+                .unwrap()
+                .with_key("steady_eta", steady_eta),
         );
         bar
     } else {
         ProgressBar::hidden()
     }
+}
+
+/// The time left as elapsed × (1 − f)/f: passes cover the whole image, so progress is even and this
+/// linear estimate holds still, where indicatif's rate average swings while it fills. Shown once it
+/// rests on a second of work and 1 % of the render.
+fn steady_eta(state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write) {
+    let (f, elapsed) = (f64::from(state.fraction()), state.elapsed().as_secs_f64());
+    if f < 0.01 || elapsed < 1.0 {
+        let _ = w.write_str("…");
+        return;
+    }
+    let left = (elapsed * (1.0 - f) / f).round() as u64;
+    let _ = match left {
+        0..60 => write!(w, "{left}s"),
+        60..3600 => write!(w, "{}m{:02}s", left / 60, left % 60),
+        _ => write!(w, "{}h{:02}m", left / 3600, left % 3600 / 60),
+    };
 }
 
 /// Refuses an output path reflet cannot write, before any rendering: an unknown format, a missing

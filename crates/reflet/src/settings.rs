@@ -21,6 +21,8 @@ pub struct RenderSettings {
     pub sampler: SamplerKind,
     /// PNG encoding.
     pub display: Display,
+    /// Whether the image is also to be denoised (`[render] denoise`; the command line does it).
+    pub denoise: bool,
     /// The integrator.
     pub integrator: Integrator,
     /// Where samples fall around their pixel.

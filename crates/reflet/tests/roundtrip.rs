@@ -57,8 +57,8 @@ fn render() -> impl Strategy<Value = RenderDesc> {
         num().prop_map(|radius| PixelFilterDesc::Tent { radius }),
         num().prop_map(|stddev| PixelFilterDesc::Gaussian { stddev }),
     ];
-    (any::<u32>(), any::<u32>(), any::<u32>(), any::<u64>(), sampler, integrator, rgb(), display, filter).prop_map(
-        |(width, height, spp, seed, sampler, integrator, background, display, filter)| RenderDesc {
+    (any::<u32>(), any::<u32>(), any::<u32>(), any::<u64>(), sampler, integrator, rgb(), display, any::<bool>(), filter)
+        .prop_map(|(width, height, spp, seed, sampler, integrator, background, display, denoise, filter)| RenderDesc {
             width,
             height,
             spp,
@@ -67,9 +67,9 @@ fn render() -> impl Strategy<Value = RenderDesc> {
             integrator,
             background,
             display,
+            denoise,
             filter,
-        },
-    )
+        })
 }
 
 fn camera() -> impl Strategy<Value = CameraDesc> {

@@ -104,8 +104,9 @@ pub fn build_with(
     b.objects(&settings)?;
     b.emitting_objects()?;
     b.lights()?;
-    let (scene, file_hashes) = b.finish(background);
+    let (mut scene, file_hashes) = b.finish(background);
     *last_file_hashes = Some(file_hashes);
+    scene.warnings.extend(super::advice::warnings(&scene, &settings));
     Ok((scene, settings))
 }
 
@@ -831,6 +832,7 @@ fn render_settings(r: &RenderDesc) -> Result<RenderSettings> {
         seed: r.seed,
         sampler,
         display,
+        denoise: r.denoise,
         integrator,
         filter,
     })

@@ -8,7 +8,7 @@
 //! | tag | bytes |
 //! | --- | --- |
 //! | `reflet content hash` | [`VERSION`], `u32` |
-//! | `description` | the canonical JSON of the scene's description, with the fields that do not change any sample cleared: `[info]`, `render.display`, and `render.spp` and `render.seed` (a checkpoint stores those apart, so a mismatch gets its own message) |
+//! | `description` | the canonical JSON of the scene's description, with the fields that do not change any sample cleared: `[info]`, `render.display`, `render.denoise` (how the film is developed, not what it holds), and `render.spp` and `render.seed` (a checkpoint stores those apart, so a mismatch gets its own message) |
 //! | `files` | the hash (`u64`) of the mesh files' records, per file in the order first read: `file` (its name as the scene gives it, then its bytes), a `mesh` per mesh (its triangles' vertices and indices, normals and texture coordinates, [`Mesh::write_content`](crate::geometry::Mesh::write_content), which covers the buffers a glTF file names), an `embedded image` per image inside it, a `material` per material it brought (an MTL file's, a glTF file's: the name and the canonical JSON of its description) |
 //! | `images` | the hash (`u64`) of the texture images' records, an `image` per image read: its name, then the file's bytes |
 //! | `environment` | per environment image: its size and texels, `f32`s |
@@ -34,6 +34,7 @@ pub fn content_hasher(desc: &SceneDesc) -> ContentHasher {
     let mut canonical = desc.clone();
     canonical.info = Default::default();
     canonical.render.display = DisplayDesc::Srgb;
+    canonical.render.denoise = false;
     canonical.render.spp = 0;
     canonical.render.seed = 0;
     let mut hasher = ContentHasher::default();
@@ -122,10 +123,10 @@ mod tests {
     /// Changing any value of a scene's description that changes a sample changes its hash: every leaf
     /// of the seed's Figure 4c, the Cornell box, the furnace and the checkerboards, each changed in turn
     /// to a value the scene still builds with. The fields the hash leaves out by design (`[info]`,
-    /// `render.spp`, `render.seed`, `render.display`) change nothing.
+    /// `render.spp`, `render.seed`, `render.display`, `render.denoise`) change nothing.
     #[test]
     fn every_value_changes_the_hash_but_the_ones_left_out() {
-        let ignored = ["/info/", "/render/spp", "/render/seed", "/render/display"];
+        let ignored = ["/info/", "/render/spp", "/render/seed", "/render/display", "/render/denoise"];
         for name in ["seed/fig4c-cook-torrance-metal1", "cornell", "furnace", "checker"] {
             let desc = parse(name, &scene_file(name), SceneFormat::Toml).unwrap();
             let mut json = serde_json::to_value(&desc).unwrap();

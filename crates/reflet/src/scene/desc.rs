@@ -83,6 +83,10 @@ pub struct RenderDesc {
     /// `{ type = "gaussian", stddev = 0.5 }` (Mitsuba's default), in pixels.
     #[serde(skip_serializing_if = "PixelFilterDesc::is_box")]
     pub filter: PixelFilterDesc,
+    /// Also write the image denoised by Intel Open Image Denoise (`reflet render --denoise`), from the
+    /// albedo and normal AOVs; the raw image is written too.
+    #[serde(skip_serializing_if = "is_false")]
+    pub denoise: bool,
 }
 
 /// `filter` of `[render]`: where around its pixel's centre each sample is placed.
@@ -116,6 +120,10 @@ fn half() -> f32 {
     0.5
 }
 
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
 impl Default for RenderDesc {
     fn default() -> Self {
         RenderDesc {
@@ -128,6 +136,7 @@ impl Default for RenderDesc {
             background: RgbDesc([0.0; 3]),
             display: DisplayDesc::Srgb,
             filter: PixelFilterDesc::Box,
+            denoise: false,
         }
     }
 }

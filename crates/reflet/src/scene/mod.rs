@@ -2,6 +2,7 @@
 //! and the runtime [`Scene`] the renderer reads. How it is rendered comes beside it, in
 //! [`RenderSettings`](crate::settings::RenderSettings).
 
+pub mod advice;
 pub mod build;
 mod content_hash;
 pub mod desc;

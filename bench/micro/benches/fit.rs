@@ -2,10 +2,10 @@
 //! roughness, the tint fixed) on a full 90 × 90 × 180 MERL table, written by the tests' independent
 //! writer from a glTF metal-rough material (so the model cannot match it exactly, as with real data).
 //!
-//! `cargo bench -p reflet --bench fit`; `docs/benchmarks.md` shows the result. The table is read once,
+//! `cargo bench -p reflet-microbench --bench fit`; `docs/benchmarks.md` shows the result. The table is read once,
 //! outside the measurement; each iteration is one whole fit from the default start.
 
-#[path = "../tests/support/merl.rs"]
+#[path = "../../../crates/reflet/tests/support/merl.rs"]
 mod merl;
 
 use criterion::{Criterion, criterion_group, criterion_main};
