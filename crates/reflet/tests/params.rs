@@ -21,13 +21,16 @@ fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
-/// The scene a fresh build of `like`'s description gives, its build time set to `like`'s (the one field
-/// that differs between two builds of one description); the fresh build's render settings must be
-/// `like`'s.
+/// The scene a fresh build of `like`'s description gives, with `like`'s build time (the one field that
+/// differs between two builds of one description) and list of files read; the fresh build's render
+/// settings must be `like`'s.
 fn fresh(like: &EditableScene, base_dir: &Path) -> Scene {
     let (mut s, settings) = build_in(like.desc(), base_dir).unwrap();
     assert_eq!(&settings, like.settings(), "the render settings differ from a fresh build's");
     s.geometry_stats.build_seconds = like.scene().geometry_stats.build_seconds;
+    // Which files were read (the scene file itself, when `like` was loaded from one) is provenance, not
+    // content: the builder alone does not read the scene file.
+    s.inputs = like.scene().inputs.clone();
     s
 }
 
