@@ -95,10 +95,21 @@ fn command_line_overrides_are_named_in_errors() {
 /// Every ```toml snippet in the BSDF modules' documentation is a material table that builds.
 #[test]
 fn documented_material_snippets_parse() {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/src/bsdf");
+    let dir = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/src/bsdf"));
+    // The modules' files, those in sub-folders (`measured/`) too.
+    let (mut files, mut folders) = (Vec::new(), vec![dir]);
+    while let Some(folder) = folders.pop() {
+        for entry in std::fs::read_dir(folder).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                folders.push(path)
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                files.push(path)
+            }
+        }
+    }
     let mut snippets = 0;
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let path = entry.unwrap().path();
+    for path in files {
         let source = std::fs::read_to_string(&path).unwrap();
         let doc: Vec<&str> =
             source.lines().filter_map(|l| l.strip_prefix("//!")).map(|l| l.strip_prefix(' ').unwrap_or(l)).collect();
