@@ -117,6 +117,14 @@ fn documented_material_snippets_parse() {
         while lines.by_ref().any(|l| l.trim() == "```toml") {
             let body: Vec<&str> = lines.by_ref().take_while(|l| l.trim() != "```").copied().collect();
             let text = format!("[camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, 1]\n{}\n", body.join("\n"));
+            // A measured material names the user's data file, which the repository does not ship: it
+            // must parse; building it is the measured tests' job (with a file they write).
+            if text.contains("type = \"measured\"") {
+                reflet::scene::load::parse(&path.display().to_string(), &text, SceneFormat::Toml)
+                    .unwrap_or_else(|e| panic!("snippet in {}: {e}", path.display()));
+                snippets += 1;
+                continue;
+            }
             load_str(&path.display().to_string(), &text, SceneFormat::Toml, &Overrides::default())
                 .unwrap_or_else(|e| panic!("snippet in {}: {e}", path.display()));
             snippets += 1;

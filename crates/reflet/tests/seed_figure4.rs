@@ -141,8 +141,10 @@ fn figure_4_is_the_reports_cook_torrance_with_schlick_ggx_shadowing() {
             }
         }
         assert!(checked > 800, "{name}: only {checked} pixels checked");
-        // Where the specular lobe counts, Smith's G2 would fail the tolerance twice over on some pixels.
-        if metalness > 0.0 {
+        // Where the specular lobe dominates (the gold of Figure 4c), Smith's G2 would fail the tolerance
+        // twice over on some pixels. (At metalness 0.5 the diffuse half hides the difference at this
+        // size: the closed forms are told apart on no pixel, so the check says nothing there.)
+        if metalness >= 1.0 {
             assert!(told_apart >= 10, "{name}: Smith and Schlick-GGX differ on only {told_apart} pixels");
         }
     }
