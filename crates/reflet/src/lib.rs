@@ -37,6 +37,7 @@ pub mod light;
 pub mod material;
 pub mod math;
 pub mod pixel_filter;
+pub mod real;
 pub mod render;
 pub mod resources;
 pub mod sampling;

@@ -1,87 +1,71 @@
-//! Vectors, orthonormal frames and the warps that turn uniform numbers into directions.
+//! Vectors, orthonormal frames and the warps that turn uniform numbers into directions, each written once
+//! for one lane and for a packet's lanes ([`crate::real`]).
 
-use crate::simd::{F32s, U32s, Vec3s, select, select_u32};
+use crate::real::{Real, Vector};
 pub use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 /// An orthonormal basis `(s, t, n)`; `n` is the shading normal and becomes `z` in local coordinates.
+/// `Frame<Vec3s>` holds a packet's frames, lane by lane.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Frame {
+pub struct Frame<V = Vec3> {
     /// First tangent.
-    pub s: Vec3,
+    pub s: V,
     /// Second tangent, `n × s`.
-    pub t: Vec3,
+    pub t: V,
     /// Normal.
-    pub n: Vec3,
+    pub n: V,
 }
 
-impl Frame {
+impl<V: Vector> Frame<V> {
     /// A frame around the unit vector `n`, continuous everywhere but on a measure-zero seam.
     ///
     /// Duff, Burgess, Christensen, Hery, Kensler, Liani, Villemin 2017, "Building an Orthonormal Basis,
     /// Revisited", JCGT 6(1).
-    pub fn from_normal(n: Vec3) -> Self {
-        let sign = 1.0f32.copysign(n.z);
-        let a = -1.0 / (sign + n.z);
-        let b = n.x * n.y * a;
-        let s = Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
-        let t = Vec3::new(b, sign + n.y * n.y * a, -n.y);
+    #[inline(always)]
+    pub fn from_normal(n: V) -> Self {
+        let one = V::R::splat(1.0);
+        let (x, y, z) = (n.x(), n.y(), n.z());
+        let sign = one.copysign(z);
+        let a = V::R::splat(-1.0) / (sign + z);
+        let b = x * y * a;
+        let s = V::new(one + sign * x * x * a, sign * b, -sign * x);
+        let t = V::new(b, sign + y * y * a, -y);
         Frame { s, t, n }
     }
 
     /// A frame with normal `n` and first tangent along the projection of `tangent` (need not be unit).
-    pub fn from_normal_tangent(n: Vec3, tangent: Vec3) -> Self {
+    pub fn from_normal_tangent(n: V, tangent: V) -> Self {
         let s = (tangent - n * n.dot(tangent)).normalize();
         Frame { s, t: n.cross(s), n }
     }
 
     /// World → local: `z` along the normal.
-    #[inline]
-    pub fn to_local(&self, v: Vec3) -> Vec3 {
-        Vec3::new(v.dot(self.s), v.dot(self.t), v.dot(self.n))
+    #[inline(always)]
+    pub fn to_local(&self, v: V) -> V {
+        V::new(v.dot(self.s), v.dot(self.t), v.dot(self.n))
     }
 
     /// Local → world.
-    #[inline]
-    pub fn to_world(&self, v: Vec3) -> Vec3 {
-        self.s * v.x + self.t * v.y + self.n * v.z
+    #[inline(always)]
+    pub fn to_world(&self, v: V) -> V {
+        self.s * v.x() + self.t * v.y() + self.n * v.z()
     }
 }
 
-/// [`Frame`]s lane-wise, for the lane kernels.
-#[derive(Clone, Copy, Debug)]
-pub struct Frames {
-    /// First tangents.
-    pub s: Vec3s,
-    /// Second tangents.
-    pub t: Vec3s,
-    /// Normals.
-    pub n: Vec3s,
+/// `n` turned to the side of `w`: `n` if `n · w ≥ 0`, else `−n`. The one rule by which two-sided
+/// surfaces face the viewer and new rays' origins are offset to the side they leave on.
+#[inline(always)]
+pub fn face_toward<V: Vector>(n: V, w: V) -> V {
+    face_toward_both(n, n, w).0
 }
 
-impl Frames {
-    /// [`Frame::from_normal`] lane by lane, the same values bit for bit.
-    #[inline(always)]
-    pub fn from_normal(n: Vec3s) -> Self {
-        let sign = n.z.signum_of_bits();
-        let a = F32s::splat(-1.0) / (sign + n.z);
-        let b = n.x * n.y * a;
-        let s = Vec3s { x: F32s::ONE + sign * n.x * n.x * a, y: sign * b, z: -sign * n.x };
-        let t = Vec3s { x: b, y: sign + n.y * n.y * a, z: -n.y };
-        Frames { s, t, n }
-    }
-
-    /// [`Frame::to_local`] lane by lane.
-    #[inline(always)]
-    pub fn to_local(&self, v: Vec3s) -> Vec3s {
-        Vec3s { x: v.dot(self.s), y: v.dot(self.t), z: v.dot(self.n) }
-    }
-
-    /// [`Frame::to_world`] lane by lane.
-    #[inline(always)]
-    pub fn to_world(&self, v: Vec3s) -> Vec3s {
-        self.s * v.x + self.t * v.y + self.n * v.z
-    }
+/// The geometric normal `ng` and the shading normal `ns` turned together to the side of `w` by
+/// [`face_toward`]'s rule on `ng`, so the shading normal stays on the geometric normal's side.
+#[inline(always)]
+pub fn face_toward_both<V: Vector>(ng: V, ns: V, w: V) -> (V, V) {
+    let keep = ng.dot(w).ge(V::R::splat(0.0));
+    (V::select(keep, ng, -ng), V::select(keep, ns, -ns))
 }
 
 /// Mirror reflection of `w` about the unit normal `n` (both pointing away from the surface).
@@ -92,65 +76,36 @@ pub fn reflect(w: Vec3, n: Vec3) -> Vec3 {
 
 /// Concentric map of the unit square onto the unit disk (Shirley & Chiu 1997, "A Low Distortion Map
 /// Between Disk and Square").
+pub fn square_to_concentric_disk(u: Vec2) -> Vec2 {
+    let (x, y) = concentric_disk(u.x, u.y);
+    Vec2::new(x, y)
+}
+
+/// [`square_to_concentric_disk`] of `(ux, uy)`, at either width.
 ///
 /// The angle is π/4 · (y / x) in the two octant pairs around the x axis and π/2 − π/4 · (x / y) in the
 /// others; the second pair takes the cosine and sine of π/4 · (x / y) swapped, so that both need them
 /// only on [−π/4, π/4], where [`cos_sin_quarter`] is a short polynomial.
-pub fn square_to_concentric_disk(u: Vec2) -> Vec2 {
-    let p = 2.0 * u - Vec2::ONE;
-    if p.x == 0.0 && p.y == 0.0 {
-        return Vec2::ZERO;
-    }
-    if p.x.abs() > p.y.abs() {
-        let (cos, sin) = cos_sin_quarter(FRAC_PI_4 * (p.y / p.x));
-        p.x * Vec2::new(cos, sin)
-    } else {
-        let (cos, sin) = cos_sin_quarter(FRAC_PI_4 * (p.x / p.y));
-        p.y * Vec2::new(sin, cos)
-    }
+#[inline(always)]
+pub fn concentric_disk<T: Real>(ux: T, uy: T) -> (T, T) {
+    let zero = T::splat(0.0);
+    let px = T::splat(2.0) * ux - 1.0;
+    let py = T::splat(2.0) * uy - 1.0;
+    let x_major = px.abs().gt(py.abs());
+    let r = T::select(x_major, px, py);
+    let (cos, sin) = cos_sin_quarter(T::splat(FRAC_PI_4) * (T::select(x_major, py, px) / r));
+    let centre = px.eq(zero) & py.eq(zero);
+    let x = T::select(centre, zero, r * T::select(x_major, cos, sin));
+    let y = T::select(centre, zero, r * T::select(x_major, sin, cos));
+    (x, y)
 }
 
 /// cos φ and sin φ for φ ∈ [−π/4, π/4]: their Taylor polynomials to φ⁸ and φ⁹ (the first terms left
-/// out are below 2.5 · 10⁻⁸ there, under half an ulp of the results), in Horner form. Plain multiplies
-/// and adds, no fused ones, so that [`cos_sin_quarters`] gives the same bits lane by lane.
+/// out are below 2.5 · 10⁻⁸ there, under half an ulp of the results), in Horner form, plain multiplies
+/// and adds (no fused ones, which the lane type lacks).
 #[inline(always)]
-fn cos_sin_quarter(phi: f32) -> (f32, f32) {
-    let p2 = phi * phi;
-    let cos = 1.0 + p2 * (-1.0 / 2.0 + p2 * (1.0 / 24.0 + p2 * (-1.0 / 720.0 + p2 * (1.0 / 40320.0))));
-    let sin = phi * (1.0 + p2 * (-1.0 / 6.0 + p2 * (1.0 / 120.0 + p2 * (-1.0 / 5040.0 + p2 * (1.0 / 362_880.0)))));
-    (cos, sin)
-}
-
-/// cos 2πu and sin 2πu for u ∈ [0, 1]: 2πu is k quarter turns (k the nearest integer to 4u) and an
-/// angle ψ ∈ [−π/4, π/4], whose cosine and sine [`cos_sin_quarter`] gives and the quarter turns swap
-/// and negate exactly.
-#[inline(always)]
-pub fn cos_sin_turn(u: f32) -> (f32, f32) {
-    let k = (4.0 * u + 0.5).trunc();
-    let (c, s) = cos_sin_quarter((4.0 * u - k) * FRAC_PI_2);
-    match k as u32 % 4 {
-        0 => (c, s),
-        1 => (-s, c),
-        2 => (-c, -s),
-        _ => (s, -c),
-    }
-}
-
-/// [`cos_sin_turn`] lane by lane, the same values bit for bit.
-#[inline(always)]
-pub fn cos_sin_turns(u: F32s) -> (F32s, F32s) {
-    let k = (F32s::splat(4.0) * u + 0.5).trunc();
-    let (c, s) = cos_sin_quarters((F32s::splat(4.0) * u - k) * FRAC_PI_2);
-    let (k1, k2, k3) = (k.simd_eq(F32s::splat(1.0)), k.simd_eq(F32s::splat(2.0)), k.simd_eq(F32s::splat(3.0)));
-    let cos = select(k1, -s, select(k2, -c, select(k3, s, c)));
-    let sin = select(k1, c, select(k2, -s, select(k3, -c, s)));
-    (cos, sin)
-}
-
-/// [`cos_sin_quarter`] lane by lane.
-#[inline(always)]
-fn cos_sin_quarters(phi: F32s) -> (F32s, F32s) {
-    let c = F32s::splat;
+fn cos_sin_quarter<T: Real>(phi: T) -> (T, T) {
+    let c = T::splat;
     let p2 = phi * phi;
     let cos = c(1.0) + p2 * (c(-1.0 / 2.0) + p2 * (c(1.0 / 24.0) + p2 * (c(-1.0 / 720.0) + p2 * c(1.0 / 40320.0))));
     let sin = phi
@@ -158,27 +113,31 @@ fn cos_sin_quarters(phi: F32s) -> (F32s, F32s) {
     (cos, sin)
 }
 
-/// Cosine-weighted direction on the upper hemisphere (Malley's method); pdf = cos θ / π.
-pub fn square_to_cosine_hemisphere(u: Vec2) -> Vec3 {
-    let d = square_to_concentric_disk(u);
-    let z = (1.0 - d.length_squared()).max(0.0).sqrt();
-    Vec3::new(d.x, d.y, z)
+/// cos 2πu and sin 2πu for u ∈ [0, 1]: 2πu is k quarter turns (k the nearest integer to 4u) and an
+/// angle ψ ∈ [−π/4, π/4], whose cosine and sine [`cos_sin_quarter`] gives and the quarter turns swap
+/// and negate exactly.
+#[inline(always)]
+pub fn cos_sin_turn<T: Real>(u: T) -> (T, T) {
+    let k = (T::splat(4.0) * u + 0.5).trunc();
+    let (c, s) = cos_sin_quarter((T::splat(4.0) * u - k) * FRAC_PI_2);
+    let (k1, k2, k3) = (k.eq(T::splat(1.0)), k.eq(T::splat(2.0)), k.eq(T::splat(3.0)));
+    let cos = T::select(k1, -s, T::select(k2, -c, T::select(k3, s, c)));
+    let sin = T::select(k1, c, T::select(k2, -s, T::select(k3, -c, s)));
+    (cos, sin)
 }
 
-/// [`square_to_cosine_hemisphere`] lane by lane, the same values bit for bit.
+/// Cosine-weighted direction on the upper hemisphere (Malley's method); pdf = cos θ / π.
+#[inline]
+pub fn square_to_cosine_hemisphere(u: Vec2) -> Vec3 {
+    cosine_hemisphere(u.x, u.y)
+}
+
+/// [`square_to_cosine_hemisphere`] of `(ux, uy)`, at either width.
 #[inline(always)]
-pub fn square_to_cosine_hemispheres(ux: F32s, uy: F32s) -> Vec3s {
-    // square_to_concentric_disk's steps, both octant pairs computed and one selected.
-    let px = F32s::splat(2.0) * ux - 1.0;
-    let py = F32s::splat(2.0) * uy - 1.0;
-    let x_major = px.abs().simd_gt(py.abs());
-    let (r, phi) = (select(x_major, px, py), F32s::splat(FRAC_PI_4) * select(x_major, py / px, px / py));
-    let (cos, sin) = cos_sin_quarters(phi);
-    let centre = px.simd_eq(F32s::ZERO) & py.simd_eq(F32s::ZERO);
-    let dx = select(centre, F32s::ZERO, r * select(x_major, cos, sin));
-    let dy = select(centre, F32s::ZERO, r * select(x_major, sin, cos));
-    let z = (F32s::ONE - (dx * dx + dy * dy)).max(F32s::ZERO).sqrt();
-    Vec3s { x: dx, y: dy, z }
+pub fn cosine_hemisphere<V: Vector>(ux: V::R, uy: V::R) -> V {
+    let (x, y) = concentric_disk(ux, uy);
+    let z = (V::R::splat(1.0) - (x * x + y * y)).max(V::R::splat(0.0)).sqrt();
+    V::new(x, y, z)
 }
 
 /// Density of [`square_to_cosine_hemisphere`] in solid angle.
@@ -199,66 +158,32 @@ pub fn square_to_uniform_sphere(u: Vec2) -> Vec3 {
 /// that a ray leaving it does not hit the surface again, yet contact points do not leak light.
 ///
 /// Wächter & Binder 2019, "A Fast and Robust Method for Avoiding Self-Intersection", Ray Tracing Gems,
-/// chapter 6. `n` must point to the side the new ray leaves on.
+/// chapter 6. `n` must point to the side the new ray leaves on ([`face_toward`]).
 #[inline(always)]
-pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
-    Vec3::new(nudge(p.x, n.x), nudge(p.y, n.y), nudge(p.z, n.z))
+pub fn offset_ray_origin<V: Vector>(p: V, n: V) -> V {
+    V::new(nudge(p.x(), n.x()), nudge(p.y(), n.y()), nudge(p.z(), n.z()))
 }
 
-/// One coordinate of [`offset_ray_origin`]: both candidates computed and one selected, without a branch,
-/// so that lane loops over it vectorise.
+/// One coordinate of [`offset_ray_origin`]: both candidates computed and one selected.
 #[inline(always)]
-fn nudge(p: f32, n: f32) -> f32 {
+fn nudge<T: Real>(p: T, n: T) -> T {
     const ORIGIN: f32 = 1.0 / 32.0;
     const FLOAT_SCALE: f32 = 1.0 / 65536.0;
     const INT_SCALE: f32 = 256.0;
-    let of_i = small_float_to_int(INT_SCALE * n);
-    let bits = p.to_bits() as i32;
-    let moved = f32::from_bits((if p < 0.0 { bits.wrapping_sub(of_i) } else { bits.wrapping_add(of_i) }) as u32);
-    if p.abs() < ORIGIN { p + FLOAT_SCALE * n } else { moved }
-}
-
-/// [`offset_ray_origin`] for a packet's points, the same values bit for bit.
-#[inline(always)]
-pub fn offset_ray_origins(p: Vec3s, n: Vec3s) -> Vec3s {
-    Vec3s { x: nudge_lanes(p.x, n.x), y: nudge_lanes(p.y, n.y), z: nudge_lanes(p.z, n.z) }
-}
-
-/// [`nudge`] lane-wise.
-#[inline(always)]
-fn nudge_lanes(p: F32s, n: F32s) -> F32s {
-    const ORIGIN: f32 = 1.0 / 32.0;
-    const FLOAT_SCALE: f32 = 1.0 / 65536.0;
-    const INT_SCALE: f32 = 256.0;
+    // The step in ulps, 256 times a unit normal's coordinate rounded toward zero (within ±256; the
+    // limit only keeps `add_to_bits` exact should a caller pass a longer normal).
     const LIMIT: f32 = (1 << 22) as f32;
-    const MAGIC: f32 = (3 << 22) as f32;
-    // small_float_to_int(INT_SCALE · n), as integer bits.
-    let t = (n * INT_SCALE).trunc();
-    let t = select(t.abs().simd_le(F32s::splat(LIMIT)), t, F32s::ZERO);
-    let of_i = (t + MAGIC).to_bits() - U32s::splat(MAGIC.to_bits());
-    let bits = p.to_bits();
-    let moved = F32s::from_bits(select_u32(p.simd_lt(F32s::ZERO), bits - of_i, bits + of_i));
-    select(p.abs().simd_lt(F32s::splat(ORIGIN)), p + n * FLOAT_SCALE, moved)
-}
-
-/// `x as i32` (rounded toward zero, NaN to 0) for |x| ≤ 2²², and 0 beyond (where `as` saturates): exact
-/// float arithmetic and a select, which vectorise, where LLVM does a saturating `as` one lane at a time.
-/// [`nudge`]'s argument is 256 times a unit normal's coordinate, within ±256.
-#[inline(always)]
-fn small_float_to_int(x: f32) -> i32 {
-    const LIMIT: f32 = (1 << 22) as f32;
-    // 1.5 · 2²³: adding it to an integer of magnitude ≤ 2²² leaves that integer in the low mantissa bits.
-    const MAGIC: f32 = (3 << 22) as f32;
-    let t = x.trunc();
-    let t = if t.abs() <= LIMIT { t } else { 0.0 };
-    ((t + MAGIC).to_bits() as i32).wrapping_sub(MAGIC.to_bits() as i32)
+    let steps = (n * INT_SCALE).trunc();
+    let steps = T::select(steps.abs().le(T::splat(LIMIT)), steps, T::splat(0.0));
+    let moved = p.add_to_bits(T::select(p.lt(T::splat(0.0)), -steps, steps));
+    T::select(p.abs().lt(T::splat(ORIGIN)), p + n * FLOAT_SCALE, moved)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::sampling::SampleStream;
-    use crate::simd::LANES;
+    use crate::simd::{F32s, LANES, Vec3s};
 
     #[test]
     fn quarter_cosines_and_sines_are_within_an_ulp_of_double_precision() {
@@ -291,7 +216,7 @@ mod tests {
                 (0, i) => i as f32 / 15.0,
                 _ => rng.next_1d(),
             });
-            let (c, s) = cos_sin_turns(F32s::new(u));
+            let (c, s) = cos_sin_turn(F32s::new(u));
             for (i, &u) in u.iter().enumerate() {
                 let want = cos_sin_turn(u);
                 assert_eq!(
@@ -333,7 +258,7 @@ mod tests {
                 (0, 4) => Vec2::new(0.5, 0.0),
                 _ => s.next_2d(),
             });
-            let got = square_to_cosine_hemispheres(F32s::new(u.map(|u| u.x)), F32s::new(u.map(|u| u.y)));
+            let got: Vec3s = cosine_hemisphere(F32s::new(u.map(|u| u.x)), F32s::new(u.map(|u| u.y)));
             for (i, u) in u.iter().enumerate() {
                 let want = square_to_cosine_hemisphere(*u);
                 assert_eq!(got.lane(i).to_array().map(f32::to_bits), want.to_array().map(f32::to_bits), "{u}");
@@ -342,15 +267,39 @@ mod tests {
     }
     use approx::assert_abs_diff_eq;
 
+    /// Frames, the side rule and the offsets: the lane instantiations equal the scalar ones bit for bit,
+    /// on random normals and points (near the origin, where the offset is additive, and far from it).
     #[test]
-    fn small_floats_convert_as_as_does() {
-        let mut s = crate::sampling::SampleStream::new(3, 0, 0);
-        let specials = [0.0, -0.0, 0.5, -0.5, 0.999_999_9, -1.0, 255.9, -256.0, 4_194_304.0, -4_194_303.5, f32::NAN];
-        let random = (0..10_000).map(|_| (s.next_1d() - 0.5) * 600.0);
-        for x in specials.into_iter().chain(random) {
-            assert_eq!(small_float_to_int(x), x as i32, "{x}");
+    fn frames_sides_and_offsets_lanes_equal_the_scalar_ones_bit_for_bit() {
+        use crate::real::test_util::{bits, directions, vec3s};
+        let mut s = SampleStream::new(13, 0, 0);
+        for round in 0..500 {
+            let (n, w) = (directions(&mut s), directions(&mut s));
+            let scale = if round % 2 == 0 { 0.05 } else { 1e3 };
+            let p: [Vec3; LANES] =
+                std::array::from_fn(|_| Vec3::new(s.next_1d() - 0.5, s.next_1d() - 0.5, s.next_1d() - 0.5) * scale);
+            let (ln, lw, lp) = (vec3s(&n), vec3s(&w), vec3s(&p));
+            let frame = Frame::from_normal(ln);
+            let (local, world) = (frame.to_local(lw), frame.to_world(lw));
+            let (side, offset) = (face_toward(ln, lw), offset_ray_origin(lp, ln));
+            for i in 0..LANES {
+                let f = Frame::from_normal(n[i]);
+                assert_eq!([bits(frame.s.lane(i)), bits(frame.t.lane(i))], [bits(f.s), bits(f.t)], "{}", n[i]);
+                assert_eq!(bits(local.lane(i)), bits(f.to_local(w[i])));
+                assert_eq!(bits(world.lane(i)), bits(f.to_world(w[i])));
+                assert_eq!(bits(side.lane(i)), bits(face_toward(n[i], w[i])));
+                assert_eq!(bits(offset.lane(i)), bits(offset_ray_origin(p[i], n[i])), "{} {}", p[i], n[i]);
+            }
         }
-        assert_eq!(small_float_to_int(1e9), 0);
+    }
+
+    #[test]
+    fn offsets_step_by_ulps_far_from_the_origin() {
+        let p = Vec3::new(100.0, -100.0, 0.01);
+        let q = offset_ray_origin(p, Vec3::new(0.6, 0.8, 0.0));
+        assert_eq!(q.x.to_bits(), 100f32.to_bits() + 153);
+        assert_eq!(q.y.to_bits(), (-100f32).to_bits() - 204);
+        assert_eq!(q.z, 0.01);
     }
 
     #[test]

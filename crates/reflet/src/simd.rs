@@ -195,12 +195,6 @@ impl F32s {
         self.simd_lt(o).select(self, o)
     }
 
-    /// `1` with the sign of each lane (of −0 too), as `1f32.copysign(x)`.
-    #[inline(always)]
-    pub fn signum_of_bits(self) -> Self {
-        F32s::from_bits((self.to_bits() & U32s::splat(0x8000_0000)) | U32s::splat(1f32.to_bits()))
-    }
-
     /// Rounded toward zero.
     #[inline(always)]
     pub fn trunc(self) -> Self {

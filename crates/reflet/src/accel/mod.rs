@@ -1,5 +1,5 @@
 //! Acceleration structures: bounding boxes and the bounding volume hierarchy that every mesh and the
-//! scene's top level use (see `docs/architecture.md`, "Acceleration", for why this one).
+//! scene's top level use (see `docs/benchmarks.md`, "History of the speed work", for why this one).
 
 mod aabb;
 pub mod bvh;

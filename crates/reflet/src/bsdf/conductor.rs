@@ -57,7 +57,7 @@ impl Conductor {
         if h == Vec3::ZERO {
             return Rgb::ZERO;
         }
-        let single = self.ggx.d(h) * self.ggx.g2(wo, wi) / (4.0 * wo.z * wi.z);
+        let single = self.ggx.reflection(wo, wi, h);
         let mut f = self.fresnel.eval(h.dot(wo)) * single;
         if self.ms_colour != Rgb::ZERO {
             f += self.ms_colour * kulla_conty::ms_lobe(self.ggx.alpha_mean(), wo.z, wi.z);

@@ -5,6 +5,7 @@
 //! and return the unpolarised reflectance.
 
 use crate::color::Rgb;
+use crate::real::{Real, Vector};
 
 /// Schlick's approximation F = F0 + (1 − F0)(1 − cos θ)⁵, cos θ = h · wo (Schlick 1994, "An Inexpensive
 /// BRDF Model for Physically-based Rendering", Computer Graphics Forum 13(3)).
@@ -15,8 +16,8 @@ pub fn schlick(f0: Rgb, cos_theta: f32) -> Rgb {
 
 /// (1 − cos θ)⁵, the weight of (1 − F0) in [`schlick`].
 #[inline]
-pub fn schlick_weight(cos_theta: f32) -> f32 {
-    let m = (1.0 - cos_theta).clamp(0.0, 1.0);
+pub fn schlick_weight<T: Real>(cos_theta: T) -> T {
+    let m = (T::splat(1.0) - cos_theta).clamp(0.0, 1.0);
     let m2 = m * m;
     m2 * m2 * m
 }
@@ -59,31 +60,32 @@ pub fn dielectric(cos_i: f32, eta: f32) -> f32 {
 /// R_s = (a² + b² − 2a cos θ + cos²θ)/(a² + b² + 2a cos θ + cos²θ),
 /// R_p = R_s (cos²θ (a² + b²) − 2a cos θ sin²θ + sin⁴θ)/(cos²θ (a² + b²) + 2a cos θ sin²θ + sin⁴θ),
 /// F = (R_s + R_p)/2 (Born & Wolf §14.2; the arrangement of Pharr, Jakob & Humphreys 2016, "Physically
-/// Based Rendering", 3rd ed., §8.2.1). With κ = 0 it equals [`dielectric`].
-pub fn conductor_scalar(cos_theta: f32, eta: f32, k: f32) -> f32 {
-    let c = cos_theta.clamp(0.0, 1.0);
-    let cos2 = c * c;
-    let sin2 = 1.0 - cos2;
+/// Based Rendering", 3rd ed., §8.2.1). With κ = 0 it equals [`dielectric`]. At either width.
+pub fn conductor_channel<T: Real>(cos_theta: T, eta: T, k: T) -> T {
+    let c = T::splat;
+    let cos = cos_theta.clamp(0.0, 1.0);
+    let cos2 = cos * cos;
+    let sin2 = c(1.0) - cos2;
     let t0 = eta * eta - k * k - sin2;
-    let a2b2 = (t0 * t0 + 4.0 * eta * eta * k * k).sqrt();
+    let a2b2 = (t0 * t0 + c(4.0) * eta * eta * k * k).sqrt();
     let t1 = a2b2 + cos2;
-    let a = (0.5 * (a2b2 + t0)).max(0.0).sqrt();
-    let t2 = 2.0 * c * a;
+    let a = (c(0.5) * (a2b2 + t0)).max(c(0.0)).sqrt();
+    let t2 = c(2.0) * cos * a;
     let rs = (t1 - t2) / (t1 + t2);
     let t3 = cos2 * a2b2 + sin2 * sin2;
     let t4 = t2 * sin2;
     let rp = rs * (t3 - t4) / (t3 + t4);
-    let f = 0.5 * (rs + rp);
-    if f.is_finite() { f.clamp(0.0, 1.0) } else { 1.0 }
+    let f = c(0.5) * (rs + rp);
+    T::select(f.is_finite(), f.clamp(0.0, 1.0), c(1.0))
 }
 
-/// [`conductor_scalar`] per RGB channel.
+/// [`conductor_channel`] per RGB channel, at either width.
 #[inline]
-pub fn conductor(cos_theta: f32, eta: Rgb, k: Rgb) -> Rgb {
-    Rgb::new(
-        conductor_scalar(cos_theta, eta.x, k.x),
-        conductor_scalar(cos_theta, eta.y, k.y),
-        conductor_scalar(cos_theta, eta.z, k.z),
+pub fn conductor<V: Vector>(cos_theta: V::R, eta: V, k: V) -> V {
+    V::new(
+        conductor_channel(cos_theta, eta.x(), k.x()),
+        conductor_channel(cos_theta, eta.y(), k.y()),
+        conductor_channel(cos_theta, eta.z(), k.z()),
     )
 }
 
@@ -238,6 +240,25 @@ pub fn gauss_legendre_unit(n: usize) -> Vec<(f64, f64)> {
 mod tests {
     use super::*;
 
+    /// The conductor's equations and Schlick's weight: the lane instantiations equal the scalar ones
+    /// bit for bit (cosines outside [0, 1] included, which both clamp).
+    #[test]
+    fn lanes_equal_the_scalar_kernels_bit_for_bit() {
+        use crate::real::test_util::reals;
+        use crate::sampling::SampleStream;
+        use crate::simd::{F32s, LANES};
+        let mut s = SampleStream::new(19, 0, 0);
+        for _ in 0..2000 {
+            let (cos, eta, k) = (reals(&mut s, -0.2, 1.2), reals(&mut s, 0.05, 4.0), reals(&mut s, 0.0, 8.0));
+            let f = conductor_channel(F32s::new(cos), F32s::new(eta), F32s::new(k));
+            let w = schlick_weight(F32s::new(cos));
+            for i in 0..LANES {
+                assert_eq!(f.as_array()[i].to_bits(), conductor_channel(cos[i], eta[i], k[i]).to_bits(), "{}", cos[i]);
+                assert_eq!(w.as_array()[i].to_bits(), schlick_weight(cos[i]).to_bits(), "{}", cos[i]);
+            }
+        }
+    }
+
     #[test]
     fn endpoints_and_a_hand_value() {
         let f0 = Rgb::new(0.04, 0.5, 1.0);
@@ -290,13 +311,13 @@ mod tests {
         // Normal incidence: ((η − 1)² + κ²)/((η + 1)² + κ²).
         let (eta, k) = (0.27f32, 3.6f32);
         let expected = ((eta - 1.0).powi(2) + k * k) / ((eta + 1.0).powi(2) + k * k);
-        assert!((conductor_scalar(1.0, eta, k) - expected).abs() < 1e-6);
+        assert!((conductor_channel(1.0, eta, k) - expected).abs() < 1e-6);
         // κ = 0 is a dielectric, at every angle.
         for i in 0..=20 {
             let c = i as f32 / 20.0;
-            assert!((conductor_scalar(c, 1.5, 0.0) - dielectric(c, 1.5)).abs() < 1e-5, "cos {c}");
+            assert!((conductor_channel(c, 1.5, 0.0) - dielectric(c, 1.5)).abs() < 1e-5, "cos {c}");
         }
-        assert!((conductor_scalar(0.0, eta, k) - 1.0).abs() < 1e-6);
+        assert!((conductor_channel(0.0, eta, k) - 1.0).abs() < 1e-6);
     }
 
     #[test]

@@ -9,6 +9,8 @@
 //! ```
 
 use crate::color::Rgb;
+use crate::math::cosine_hemisphere;
+use crate::real::{Real, Vector};
 use glam::Vec3;
 use std::f32::consts::FRAC_1_PI;
 
@@ -25,6 +27,19 @@ impl Lambert {
     pub fn eval(&self, _wo: Vec3, _wi: Vec3) -> Rgb {
         self.reflectance * FRAC_1_PI
     }
+}
+
+/// A cosine-weighted direction drawn with `(ux, uy)` (Malley's method), at either width: Lambert's
+/// sampling, which the other diffuse models (Oren-Nayar's, Fujii's) share.
+#[inline(always)]
+pub fn sample_wi<V: Vector>(ux: V::R, uy: V::R) -> V {
+    cosine_hemisphere(ux, uy)
+}
+
+/// The density of [`sample_wi`] at `wi`: cos θi / π above the surface, 0 below, at either width.
+#[inline(always)]
+pub fn pdf<V: Vector>(wi: V) -> V::R {
+    wi.z().max(V::R::splat(0.0)) / std::f32::consts::PI
 }
 
 #[cfg(test)]

@@ -70,7 +70,7 @@ impl MetalRough {
         }
         let vh = h.dot(wo);
         let g = self.ggx();
-        let s = g.d(h) * g.g2(wo, wi) / (4.0 * wo.z * wi.z);
+        let s = g.reflection(wo, wi, h);
         let fd = DIELECTRIC_F0 + (1.0 - DIELECTRIC_F0) * fresnel::schlick_weight(vh);
         let mut f =
             self.base_color * ((1.0 - self.metallic) * (1.0 - fd) * FRAC_1_PI) + fresnel::schlick(self.f0, vh) * s;

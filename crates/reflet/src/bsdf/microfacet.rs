@@ -5,6 +5,7 @@
 //! Directions are in the local frame (z = normal).
 
 use crate::math::cos_sin_turn;
+use crate::real::{Real, Vector};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
@@ -62,17 +63,18 @@ pub fn schlick_ggx_g2(roughness: f32, cos_o: f32, cos_i: f32) -> f32 {
     g1(cos_o) * g1(cos_i)
 }
 
-/// An anisotropic GGX distribution with slopes αx along the first tangent and αy along the second.
+/// An anisotropic GGX distribution with slopes αx along the first tangent and αy along the second;
+/// `Ggx<F32s>` holds a packet's distributions, lane by lane, and each method runs at either width.
 ///
 /// D(m) = 1 / (π αx αy ((mx/αx)² + (my/αy)² + mz²)²) (Heitz 2014, eq. 85);
 /// Λ(w) = (−1 + √(1 + (αx² wx² + αy² wy²)/wz²)) / 2 (eq. 86). With αx = αy these are [`ggx_d`] and
 /// [`ggx_lambda`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Ggx {
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Ggx<T = f32> {
     /// α along the first tangent (x).
-    pub ax: f32,
+    pub ax: T,
     /// α along the second tangent (y).
-    pub ay: f32,
+    pub ay: T,
 }
 
 impl Ggx {
@@ -94,75 +96,83 @@ impl Ggx {
         (self.ax * self.ay).sqrt()
     }
 
-    /// D(m) in sr⁻¹ for a unit microfacet normal m.
-    #[inline]
-    pub fn d(&self, m: Vec3) -> f32 {
-        if m.z <= 0.0 {
-            return 0.0;
-        }
-        let (x, y) = (m.x / self.ax, m.y / self.ay);
-        let t = x * x + y * y + m.z * m.z;
-        1.0 / (PI * self.ax * self.ay * t * t)
-    }
-
-    /// Smith's Λ(w).
-    #[inline]
-    pub fn lambda(&self, w: Vec3) -> f32 {
-        let cos2 = w.z * w.z;
-        if cos2 <= 0.0 {
-            return f32::INFINITY;
-        }
-        let t = (self.ax * self.ax * w.x * w.x + self.ay * self.ay * w.y * w.y) / cos2;
-        0.5 * (-1.0 + (1.0 + t).sqrt())
-    }
-
-    /// Masking G1(w) = 1 / (1 + Λ(w)).
-    #[inline]
-    pub fn g1(&self, w: Vec3) -> f32 {
-        1.0 / (1.0 + self.lambda(w))
-    }
-
-    /// Height-correlated masking-shadowing G2 = 1 / (1 + Λ(wo) + Λ(wi)) (Heitz 2014, eq. 99).
-    #[inline]
-    pub fn g2(&self, wo: Vec3, wi: Vec3) -> f32 {
-        1.0 / (1.0 + self.lambda(wo) + self.lambda(wi))
-    }
-
-    /// A microfacet normal drawn from the distribution of normals visible from `wo` (wo.z > 0),
-    /// D_wo(m) = G1(wo) max(0, wo·m) D(m) / wo.z, by the spherical-cap method of Dupuy & Benyoub 2023,
-    /// "Sampling Visible GGX Normals with Spherical Caps", HPG: stretch wo to the α = 1 configuration,
-    /// draw a point on the spherical cap {z ≥ −wo.z} uniformly, add wo, and unstretch.
+    /// [`Ggx::visible_normal`] drawn with `u`.
     #[inline]
     pub fn sample_visible_normal(&self, wo: Vec3, u: Vec2) -> Vec3 {
-        let wo_std = Vec3::new(wo.x * self.ax, wo.y * self.ay, wo.z).normalize();
-        let (cos_phi, sin_phi) = cos_sin_turn(u.x);
-        let z = (1.0 - u.y) * (1.0 + wo_std.z) - wo_std.z;
-        let sin_theta = (1.0 - z * z).max(0.0).sqrt();
-        let c = Vec3::new(sin_theta * cos_phi, sin_theta * sin_phi, z);
-        let m_std = c + wo_std;
-        Vec3::new(m_std.x * self.ax, m_std.y * self.ay, m_std.z.max(0.0)).normalize_or(Vec3::Z)
-    }
-
-    /// Solid-angle density of wi = reflect(wo, m) with m from [`Ggx::sample_visible_normal`]:
-    /// D_wo(m) / (4 wo·m) = G1(wo) D(m) / (4 wo.z), m = normalize(wo + wi) (Heitz 2018, "Sampling the GGX
-    /// Distribution of Visible Normals", JCGT 7(4), eq. 17 with the reflection Jacobian 1/(4 wo·m)).
-    #[inline]
-    pub fn pdf_reflect(&self, wo: Vec3, wi: Vec3) -> f32 {
-        if wo.z <= 0.0 || wi.z <= 0.0 {
-            return 0.0;
-        }
-        let h = (wo + wi).normalize_or_zero();
-        if h == Vec3::ZERO || wo.dot(h) <= 0.0 {
-            return 0.0;
-        }
-        self.g1(wo) * self.d(h) / (4.0 * wo.z)
+        self.visible_normal(wo, u.x, u.y)
     }
 }
 
-/// Reflection of `w` about the microfacet normal `m`: 2 (w·m) m − w.
-#[inline]
-pub fn reflect(w: Vec3, m: Vec3) -> Vec3 {
-    2.0 * w.dot(m) * m - w
+impl<T: Real> Ggx<T> {
+    /// D(m) in sr⁻¹ for a unit microfacet normal m (0 below the surface).
+    #[inline(always)]
+    pub fn d<V: Vector<R = T>>(&self, m: V) -> T {
+        let (x, y) = (m.x() / self.ax, m.y() / self.ay);
+        let t = x * x + y * y + m.z() * m.z();
+        T::select(m.z().le(T::splat(0.0)), T::splat(0.0), T::splat(1.0) / (T::splat(PI) * self.ax * self.ay * t * t))
+    }
+
+    /// Smith's Λ(w) (∞ at the horizon).
+    #[inline(always)]
+    pub fn lambda<V: Vector<R = T>>(&self, w: V) -> T {
+        let cos2 = w.z() * w.z();
+        let t = (self.ax * self.ax * w.x() * w.x() + self.ay * self.ay * w.y() * w.y()) / cos2;
+        let lambda = T::splat(0.5) * (T::splat(-1.0) + (T::splat(1.0) + t).sqrt());
+        T::select(cos2.le(T::splat(0.0)), T::splat(f32::INFINITY), lambda)
+    }
+
+    /// Masking G1(w) = 1 / (1 + Λ(w)).
+    #[inline(always)]
+    pub fn g1<V: Vector<R = T>>(&self, w: V) -> T {
+        T::splat(1.0) / (T::splat(1.0) + self.lambda(w))
+    }
+
+    /// Height-correlated masking-shadowing G2 = 1 / (1 + Λ(wo) + Λ(wi)) (Heitz 2014, eq. 99).
+    #[inline(always)]
+    pub fn g2<V: Vector<R = T>>(&self, wo: V, wi: V) -> T {
+        T::splat(1.0) / (T::splat(1.0) + self.lambda(wo) + self.lambda(wi))
+    }
+
+    /// The Torrance-Sparrow reflection term D(h) G2(wo, wi) / (4 cos θo cos θi), without the Fresnel
+    /// factor, for the half vector `h` of `wo` and `wi`.
+    #[inline(always)]
+    pub fn reflection<V: Vector<R = T>>(&self, wo: V, wi: V, h: V) -> T {
+        self.d(h) * self.g2(wo, wi) / (T::splat(4.0) * wo.z() * wi.z())
+    }
+
+    /// A microfacet normal drawn from the distribution of normals visible from `wo` (wo.z > 0) with
+    /// `(ux, uy)`, D_wo(m) = G1(wo) max(0, wo·m) D(m) / wo.z, by the spherical-cap method of Dupuy &
+    /// Benyoub 2023, "Sampling Visible GGX Normals with Spherical Caps", HPG: stretch wo to the α = 1
+    /// configuration, draw a point on the spherical cap {z ≥ −wo.z} uniformly, add wo, and unstretch.
+    #[inline(always)]
+    pub fn visible_normal<V: Vector<R = T>>(&self, wo: V, ux: T, uy: T) -> V {
+        let one = T::splat(1.0);
+        let wo_std = V::new(wo.x() * self.ax, wo.y() * self.ay, wo.z()).normalize();
+        let (cos_phi, sin_phi) = cos_sin_turn(ux);
+        let z = (one - uy) * (one + wo_std.z()) - wo_std.z();
+        let sin_theta = (one - z * z).max(T::splat(0.0)).sqrt();
+        let m_std = V::new(sin_theta * cos_phi, sin_theta * sin_phi, z) + wo_std;
+        let m = V::new(m_std.x() * self.ax, m_std.y() * self.ay, m_std.z().max(T::splat(0.0)));
+        m.normalize_or(V::splat(Vec3::Z))
+    }
+
+    /// Solid-angle density of wi = reflect(wo, m) with m from [`Ggx::visible_normal`]:
+    /// D_wo(m) / (4 wo·m) = G1(wo) D(m) / (4 wo.z), m = normalize(wo + wi) (Heitz 2018, "Sampling the GGX
+    /// Distribution of Visible Normals", JCGT 7(4), eq. 17 with the reflection Jacobian 1/(4 wo·m)); 0
+    /// when either direction is below the surface or they have no half vector.
+    #[inline(always)]
+    pub fn pdf_reflect<V: Vector<R = T>>(&self, wo: V, wi: V) -> T {
+        let zero = T::splat(0.0);
+        let h = (wo + wi).normalize_or(V::splat(Vec3::ZERO));
+        let ok = !(wo.z().le(zero) | wi.z().le(zero)) & h.ne(V::splat(Vec3::ZERO)) & !wo.dot(h).le(zero);
+        T::select(ok, self.g1(wo) * self.d(h) / (T::splat(4.0) * wo.z()), zero)
+    }
+}
+
+/// Reflection of `w` about the microfacet normal `m`: 2 (w·m) m − w, at either width.
+#[inline(always)]
+pub fn reflect<V: Vector>(w: V, m: V) -> V {
+    m * (V::R::splat(2.0) * w.dot(m)) - w
 }
 
 /// The density of a mixture of a cosine-weighted diffuse lobe, Kulla-Conty's compensation lobe at
@@ -171,7 +181,7 @@ pub fn reflect(w: Vec3, m: Vec3) -> Vec3 {
 #[inline]
 pub(crate) fn mixture_pdf(weights: [f32; 3], ggx: &Ggx, alpha_ms: f32, wo: Vec3, wi: Vec3) -> f32 {
     let [pd, pm, pg] = super::lobe_probabilities(weights);
-    let mut p = pd * crate::math::cosine_hemisphere_pdf(wi.z) + pg * ggx.pdf_reflect(wo, wi);
+    let mut p = pd * super::lambert::pdf(wi) + pg * ggx.pdf_reflect(wo, wi);
     if pm > 0.0 {
         p += pm * super::kulla_conty::ms_pdf(alpha_ms, wi);
     }
@@ -200,6 +210,38 @@ pub(crate) fn sample_mixture(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// D, Λ, G1, G2, the reflection term, the visible-normal sampler, its density and `reflect`: the lane
+    /// instantiations equal the scalar ones bit for bit, for random and anisotropic α, directions above
+    /// and below the horizon and random numbers.
+    #[test]
+    fn lanes_equal_the_scalar_kernels_bit_for_bit() {
+        use crate::real::test_util::{bits, directions, reals, vec3s};
+        use crate::sampling::SampleStream;
+        use crate::simd::{F32s, LANES};
+        let mut s = SampleStream::new(17, 0, 0);
+        for _ in 0..1000 {
+            let (ax, ay) = (reals(&mut s, MIN_ALPHA, 1.0), reals(&mut s, MIN_ALPHA, 1.0));
+            let (wo, wi, m) = (directions(&mut s), directions(&mut s), directions(&mut s));
+            let (ux, uy) = (reals(&mut s, 0.0, 1.0), reals(&mut s, 0.0, 1.0));
+            let g = Ggx { ax: F32s::new(ax), ay: F32s::new(ay) };
+            let (lo, li, lm) = (vec3s(&wo), vec3s(&wi), vec3s(&m));
+            let visible = g.visible_normal(lo, F32s::new(ux), F32s::new(uy));
+            let values =
+                [g.d(lm), g.lambda(lo), g.g1(li), g.g2(lo, li), g.reflection(lo, li, lm), g.pdf_reflect(lo, li)];
+            for i in 0..LANES {
+                let g1 = Ggx { ax: ax[i], ay: ay[i] };
+                let (o, w, h) = (wo[i], wi[i], m[i]);
+                let want = [g1.d(h), g1.lambda(o), g1.g1(w), g1.g2(o, w), g1.reflection(o, w, h), g1.pdf_reflect(o, w)];
+                for (k, (got, want)) in values.iter().zip(want).enumerate() {
+                    assert_eq!(got.as_array()[i].to_bits(), want.to_bits(), "kernel {k} at {o} {w} {h}");
+                }
+                let m1 = g1.sample_visible_normal(o, Vec2::new(ux[i], uy[i]));
+                assert_eq!(bits(visible.lane(i)), bits(m1), "visible normal from {o}");
+                assert_eq!(bits(reflect(lo, visible).lane(i)), bits(reflect(o, m1)));
+            }
+        }
+    }
 
     fn dir(theta_deg: f32, phi_deg: f32) -> Vec3 {
         let (t, p) = (theta_deg.to_radians(), phi_deg.to_radians());

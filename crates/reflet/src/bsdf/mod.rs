@@ -21,7 +21,7 @@ pub mod kulla_conty;
 #[rustfmt::skip]
 mod kulla_conty_table;
 pub mod lambert;
-pub mod lanes;
+pub(crate) mod lanes;
 pub mod measured;
 pub mod metal_rough;
 pub mod microfacet;
@@ -44,7 +44,6 @@ pub use rough_plastic::RoughPlastic;
 pub use specular::{Dielectric, Mirror};
 
 use crate::color::{Rgb, luminance};
-use crate::math::{cosine_hemisphere_pdf, square_to_cosine_hemisphere};
 use crate::sampling::{mix64, u32_to_unit_f32};
 use glam::{Vec2, Vec3};
 
@@ -177,7 +176,7 @@ impl Bsdf {
             return 0.0;
         }
         match self {
-            Bsdf::Lambert(_) | Bsdf::OrenNayar(_) | Bsdf::Fujii(_) => cosine_hemisphere_pdf(wi.z),
+            Bsdf::Lambert(_) | Bsdf::OrenNayar(_) | Bsdf::Fujii(_) => lambert::pdf(wi),
             Bsdf::Eon(b) => b.pdf(wo, wi),
             Bsdf::Plastic(b) => b.pdf(wo, wi),
             Bsdf::CookTorrance(b) => b.pdf(wo, wi),
@@ -209,7 +208,7 @@ impl Bsdf {
         }
         let (wi, lobe) = match self {
             Bsdf::Lambert(_) | Bsdf::OrenNayar(_) | Bsdf::Fujii(_) => {
-                (square_to_cosine_hemisphere(u), Lobe::DIFFUSE_REFLECTION)
+                (lambert::sample_wi(u.x, u.y), Lobe::DIFFUSE_REFLECTION)
             }
             Bsdf::Eon(b) => b.sample_wi(wo, uc, u),
             Bsdf::Plastic(b) => b.sample_wi(wo, uc, u)?,

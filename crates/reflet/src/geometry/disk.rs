@@ -1,6 +1,8 @@
 //! Disk: the points of a plane within `radius` of `center`.
 
 use super::Ray;
+use super::plane::plane_distance;
+use crate::real::{Real, Vector};
 use glam::Vec3;
 
 /// A flat disk.
@@ -18,16 +20,18 @@ impl Disk {
     /// Plane hit within the radius.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<f32> {
-        let denom = ray.dir.dot(self.normal);
-        if denom == 0.0 {
-            return None;
-        }
-        let t = (self.center - ray.origin).dot(self.normal) / denom;
-        if !(t > 0.0 && t < t_max) {
-            return None;
-        }
-        ((ray.at(t) - self.center).length_squared() <= self.radius * self.radius).then_some(t)
+        let t = disk_distance(self.center, self.normal, self.radius * self.radius, ray.origin, ray.dir, t_max);
+        (t != f32::INFINITY).then_some(t)
     }
+}
+
+/// The distance along the ray `origin + t dir` to the disk of `center`, unit normal `n` and radius²
+/// `r2` if in `(0, t_max)`, else `f32::INFINITY`, at either width.
+#[inline(always)]
+pub fn disk_distance<V: Vector>(center: V, n: V, r2: V::R, origin: V, dir: V, t_max: V::R) -> V::R {
+    let t = plane_distance(center, n, origin, dir, t_max);
+    let q = (origin + dir * t) - center;
+    V::R::select(q.dot(q).le(r2), t, V::R::splat(f32::INFINITY))
 }
 
 #[cfg(test)]

@@ -10,11 +10,11 @@ mod disk;
 pub mod mesh;
 pub mod mesh_normals;
 mod object;
-pub mod packet;
+pub(crate) mod packet;
 mod plane;
 mod quad;
-pub mod shape_lanes;
-mod sphere;
+pub(crate) mod shape_lanes;
+pub(crate) mod sphere;
 mod transform;
 pub mod triangle;
 

@@ -3,15 +3,14 @@
 //! pixels are coherent, so the lanes mostly agree; Wald, Slusallek, Benthin & Wagner 2001, "Interactive
 //! Rendering with Coherent Ray Tracing").
 //!
-//! Each lane computes exactly what the scalar `intersect` of the same shape computes, operation for
-//! operation, so a packet and the scalar path give bit-identical distances (the tests check it). Shapes
+//! Each shape's test is its scalar kernel (`sphere_distance`, `plane_distance`, ...) at the packet's
+//! width, so a packet and the scalar path give bit-identical distances (the tests check it). Shapes
 //! without a packet form (triangles, meshes, transformed objects) are handled by the caller one lane at a
 //! time.
 
-use super::{Disk, Plane, Quad, Ray, Sphere};
-use crate::simd::{F32s, Mask, Vec3s, select};
+use super::{Disk, Plane, Quad, Ray, Sphere, disk, plane, quad, sphere};
+use crate::simd::{F32s, Vec3s};
 pub use crate::simd::{LANES, Lanes};
-use glam::Vec3;
 
 /// [`LANES`] rays, component by component, in registers.
 #[derive(Clone, Copy, Debug, Default)]
@@ -37,101 +36,33 @@ impl Rays {
     }
 }
 
-/// `x` if it is positive, else 0 (NaN included): `f32::max(x, 0.0)` as a compare and a select, which
-/// LLVM vectorises where it keeps `max` scalar (its NaN rules).
-#[inline(always)]
-pub(super) fn positive_part(x: f32) -> f32 {
-    if x > 0.0 { x } else { 0.0 }
-}
-
-const INFINITY: F32s = F32s::splat(f32::INFINITY);
-
 /// For each lane, the distance to `sphere` when it is in `(0, t)`, else `f32::INFINITY`
-/// ([`Sphere::intersect`], lane by lane).
+/// ([`Sphere::intersect`]'s kernel, [`sphere::sphere_distance`], at the packet's width).
 #[inline(always)]
 pub fn intersect_sphere(sphere: &Sphere, rays: &Rays, t: F32s) -> F32s {
     let r2 = F32s::splat(sphere.radius * sphere.radius);
-    let zero = F32s::ZERO;
-    let (f, d) = (rays.origin - Vec3s::splat(sphere.center), rays.dir);
-    let b = -f.dot(d);
-    let p = f + d * b;
-    let discriminant = r2 - p.dot(p);
-    let cc = f.dot(f) - r2;
-    // sqrt(max(discriminant, 0)) is never negative, so its copysign is an OR of b's sign bit.
-    let root = select(discriminant.simd_gt(zero), discriminant, zero).sqrt();
-    let q = b + (root | (b & F32s::splat(-0.0)));
-    let q_zero = q.simd_eq(zero);
-    let (t0, t1) = (select(q_zero, zero, cc / q), select(q_zero, zero, q));
-    let in_order = t0.simd_le(t1);
-    let (near, far) = (select(in_order, t0, t1), select(in_order, t1, t0));
-    let near_ok = near.simd_gt(zero) & near.simd_lt(t);
-    let far_ok = far.simd_gt(zero) & far.simd_lt(t);
-    let hit = select(near_ok, near, select(far_ok, far, INFINITY));
-    select(discriminant.simd_lt(zero), INFINITY, hit)
-}
-
-/// The distance along each lane to the plane through `point` with normal `n` if it lies in `(0, t)`,
-/// else `f32::INFINITY` (rays parallel to the plane miss): the first step of every flat shape. The flat
-/// shapes then test the point at that distance, which on a missing lane is not finite and fails their
-/// test, or else keeps the miss's infinity: so a miss needs no mask of its own.
-#[inline(always)]
-fn plane_distance(point: Vec3, n: Vec3, rays: &Rays, t: F32s) -> F32s {
-    let denom = rays.dir.dot1(n);
-    let d = (Vec3s::splat(point) - rays.origin).dot1(n);
-    let s = d / denom;
-    let ok = denom.simd_ne(F32s::ZERO) & s.simd_gt(F32s::ZERO) & s.simd_lt(t);
-    select(ok, s, INFINITY)
+    sphere::sphere_distance(Vec3s::splat(sphere.center), r2, rays.origin, rays.dir, t)
 }
 
 /// [`Plane::intersect`], lane by lane (`f32::INFINITY` for a miss).
 #[inline(always)]
 pub fn intersect_plane(plane: &Plane, rays: &Rays, t: F32s) -> F32s {
-    plane_distance(plane.point, plane.normal, rays, t)
-}
-
-/// `a` and `b`'s cross product as glam's `cross` computes it, `b` one vector.
-#[inline(always)]
-fn cross1(a: Vec3s, b: Vec3) -> Vec3s {
-    Vec3s {
-        x: a.y * b.z - F32s::splat(b.y) * a.z,
-        y: a.z * b.x - F32s::splat(b.z) * a.x,
-        z: a.x * b.y - F32s::splat(b.x) * a.y,
-    }
-}
-
-/// `a` and `b`'s cross product as glam's `cross` computes it, `a` one vector.
-#[inline(always)]
-fn cross2(a: Vec3, b: Vec3s) -> Vec3s {
-    Vec3s {
-        x: F32s::splat(a.y) * b.z - b.y * a.z,
-        y: F32s::splat(a.z) * b.x - b.z * a.x,
-        z: F32s::splat(a.x) * b.y - b.x * a.y,
-    }
-}
-
-/// Whether each lane of `x` is in [0, 1].
-#[inline(always)]
-fn in_unit_interval(x: F32s) -> Mask {
-    x.simd_ge(F32s::ZERO) & x.simd_le(F32s::ONE)
+    plane::plane_distance(Vec3s::splat(plane.point), Vec3s::splat(plane.normal), rays.origin, rays.dir, t)
 }
 
 /// [`Quad::intersect`], lane by lane (`f32::INFINITY` for a miss).
 #[inline(always)]
-pub fn intersect_quad(quad: &Quad, rays: &Rays, t: F32s) -> F32s {
-    let (corner, eu, ev, w) = (quad.corner(), quad.edge_u(), quad.edge_v(), quad.coordinate_axis());
-    let s = plane_distance(corner, quad.normal(), rays, t);
-    let q = (rays.origin + rays.dir * s) - Vec3s::splat(corner);
-    let a = cross1(q, ev).dot1(w);
-    let b = cross2(eu, q).dot1(w);
-    select(in_unit_interval(a) & in_unit_interval(b), s, INFINITY)
+pub fn intersect_quad(q: &Quad, rays: &Rays, t: F32s) -> F32s {
+    let [corner, eu, ev, n, w] =
+        [q.corner(), q.edge_u(), q.edge_v(), q.normal(), q.coordinate_axis()].map(Vec3s::splat);
+    quad::quad_distance(corner, eu, ev, n, w, rays.origin, rays.dir, t)
 }
 
 /// [`Disk::intersect`], lane by lane (`f32::INFINITY` for a miss).
 #[inline(always)]
 pub fn intersect_disk(disk: &Disk, rays: &Rays, t: F32s) -> F32s {
-    let s = plane_distance(disk.center, disk.normal, rays, t);
-    let q = (rays.origin + rays.dir * s) - Vec3s::splat(disk.center);
-    select(q.dot(q).simd_le(F32s::splat(disk.radius * disk.radius)), s, INFINITY)
+    let (center, n) = (Vec3s::splat(disk.center), Vec3s::splat(disk.normal));
+    disk::disk_distance(center, n, F32s::splat(disk.radius * disk.radius), rays.origin, rays.dir, t)
 }
 
 #[cfg(test)]
@@ -139,6 +70,7 @@ mod tests {
     use super::*;
     use crate::geometry::Shape;
     use crate::sampling::SampleStream;
+    use glam::Vec3;
 
     /// Rays from random origins toward random points near the shape: many hits, many misses, grazing
     /// ones among them.

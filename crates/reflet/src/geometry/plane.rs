@@ -1,6 +1,7 @@
 //! Infinite plane: `(p − point) · normal = 0`.
 
 use super::Ray;
+use crate::real::{Real, Vector};
 use glam::Vec3;
 
 /// An infinite plane through `point` with unit `normal`.
@@ -16,13 +17,22 @@ impl Plane {
     /// Distance to the plane along the ray, if in `(0, t_max)`; rays parallel to the plane miss.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<f32> {
-        let denom = ray.dir.dot(self.normal);
-        if denom == 0.0 {
-            return None;
-        }
-        let t = (self.point - ray.origin).dot(self.normal) / denom;
-        (t > 0.0 && t < t_max).then_some(t)
+        let t = plane_distance(self.point, self.normal, ray.origin, ray.dir, t_max);
+        (t != f32::INFINITY).then_some(t)
     }
+}
+
+/// The distance along the ray `origin + t dir` to the plane through `point` with normal `n` if it lies
+/// in `(0, t_max)`, else `f32::INFINITY` (rays parallel to the plane miss), at either width: the first
+/// step of every flat shape. The flat shapes then test the point at that distance, which on a missing
+/// lane is not finite and fails their test, or else keeps the miss's infinity: a miss needs no mask of
+/// its own.
+#[inline(always)]
+pub fn plane_distance<V: Vector>(point: V, n: V, origin: V, dir: V, t_max: V::R) -> V::R {
+    let zero = V::R::splat(0.0);
+    let denom = dir.dot(n);
+    let t = (point - origin).dot(n) / denom;
+    V::R::select(denom.ne(zero) & t.gt(zero) & t.lt(t_max), t, V::R::splat(f32::INFINITY))
 }
 
 #[cfg(test)]

@@ -1,6 +1,8 @@
 //! Parallelogram: `corner + a · edge_u + b · edge_v`, a, b ∈ [0, 1].
 
 use super::Ray;
+use super::plane::plane_distance;
+use crate::real::{Real, Vector};
 use glam::Vec3;
 
 /// A parallelogram given by a corner and two edges; its normal is `normalize(edge_u × edge_v)`.
@@ -61,19 +63,23 @@ impl Quad {
     /// Plane hit, then the point's (a, b) coordinates must fall in [0, 1]².
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<f32> {
-        let denom = ray.dir.dot(self.normal);
-        if denom == 0.0 {
-            return None;
-        }
-        let t = (self.corner - ray.origin).dot(self.normal) / denom;
-        if !(t > 0.0 && t < t_max) {
-            return None;
-        }
-        let q = ray.at(t) - self.corner;
-        let a = self.w.dot(q.cross(self.edge_v));
-        let b = self.w.dot(self.edge_u.cross(q));
-        ((0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b)).then_some(t)
+        let [corner, eu, ev, n, w] = [self.corner, self.edge_u, self.edge_v, self.normal, self.w];
+        let t = quad_distance(corner, eu, ev, n, w, ray.origin, ray.dir, t_max);
+        (t != f32::INFINITY).then_some(t)
     }
+}
+
+/// The distance along the ray `origin + t dir` to the parallelogram `corner + a edge_u + b edge_v`
+/// (a, b ∈ [0, 1]; unit normal `n`, coordinate axis `w` as [`Quad::coordinate_axis`]) if in
+/// `(0, t_max)`, else `f32::INFINITY`, at either width.
+#[allow(clippy::too_many_arguments)] // the quad's five vectors, which a block holds lane by lane
+#[inline(always)]
+pub fn quad_distance<V: Vector>(corner: V, eu: V, ev: V, n: V, w: V, origin: V, dir: V, t_max: V::R) -> V::R {
+    let t = plane_distance(corner, n, origin, dir, t_max);
+    let q = (origin + dir * t) - corner;
+    let (a, b) = (w.dot(q.cross(ev)), w.dot(eu.cross(q)));
+    let unit = |x: V::R| x.ge(V::R::splat(0.0)) & x.le(V::R::splat(1.0));
+    V::R::select(unit(a) & unit(b), t, V::R::splat(f32::INFINITY))
 }
 
 #[cfg(test)]

@@ -5,11 +5,10 @@
 //! scalar test per object it reaches (Wald, Benthin & Boulos 2008 make the same trade for wide BVH
 //! leaves, "Getting Rid of Packets").
 //!
-//! Each lane computes exactly what the scalar `intersect` of its shape computes, operation for
-//! operation, so a block and the scalar tests give bit-identical distances (the tests check it).
+//! Each lane runs its shape's scalar kernel (`sphere_distance`, `quad_distance`, `disk_distance`), so a
+//! block and the scalar tests give bit-identical distances (the tests check it).
 
-use super::packet::positive_part;
-use super::{Ray, Shape};
+use super::{Ray, Shape, disk, quad, sphere};
 use glam::Vec3;
 
 /// Shapes per block: eight `f32`s fill an AVX register (a block is tested against one ray, so sixteen
@@ -17,10 +16,10 @@ use glam::Vec3;
 pub const BLOCK_SHAPES: usize = 8;
 
 /// A lane-wise `f32`.
-type Lanes = [f32; BLOCK_SHAPES];
+type BlockLanes = [f32; BLOCK_SHAPES];
 
 /// A vector per lane, component by component.
-type LaneVec = [Lanes; 3];
+type LaneVec = [BlockLanes; 3];
 
 fn set(v: &mut LaneVec, lane: usize, x: Vec3) {
     v[0][lane] = x.x;
@@ -32,7 +31,7 @@ fn set(v: &mut LaneVec, lane: usize, x: Vec3) {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SphereLanes {
     center: LaneVec,
-    r2: Lanes,
+    r2: BlockLanes,
 }
 
 /// Up to [`BLOCK_SHAPES`] parallelograms; unused lanes have a zero normal, so every ray is parallel to them.
@@ -50,7 +49,7 @@ pub struct QuadLanes {
 pub struct DiskLanes {
     center: LaneVec,
     normal: LaneVec,
-    r2: Lanes,
+    r2: BlockLanes,
 }
 
 /// A block of shapes of one kind.
@@ -143,7 +142,7 @@ impl ShapeBlock {
     /// For each lane, the distance along `ray` to its shape when it is in `(0, t_max)`, else
     /// `f32::INFINITY`.
     #[inline(always)]
-    pub fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
+    pub fn distances(&self, ray: &Ray, t_max: f32) -> BlockLanes {
         match self {
             ShapeBlock::Spheres(b) => b.distances(ray, t_max),
             ShapeBlock::Quads(b) => b.distances(ray, t_max),
@@ -152,78 +151,41 @@ impl ShapeBlock {
     }
 }
 
+/// Lane `i` of `v`.
+#[inline(always)]
+fn lane(v: &LaneVec, i: usize) -> Vec3 {
+    Vec3::new(v[0][i], v[1][i], v[2][i])
+}
+
+// Each block calls its shape's scalar kernel lane by lane: the kernels have no branches, so the
+// compiler turns these loops into SIMD instructions over the block's lanes.
+
 impl SphereLanes {
-    /// [`super::Sphere::intersect`], lane by lane.
+    /// [`sphere::sphere_distance`], lane by lane.
     #[inline(always)]
-    fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
-        let (o, d) = (ray.origin, ray.dir);
-        let [cx, cy, cz] = &self.center;
-        let mut out = [f32::INFINITY; BLOCK_SHAPES];
-        for i in 0..BLOCK_SHAPES {
-            let r2 = self.r2[i];
-            let (fx, fy, fz) = (o.x - cx[i], o.y - cy[i], o.z - cz[i]);
-            let b = -((fx * d.x) + (fy * d.y) + (fz * d.z));
-            let (px, py, pz) = (fx + b * d.x, fy + b * d.y, fz + b * d.z);
-            let discriminant = r2 - ((px * px) + (py * py) + (pz * pz));
-            let c = ((fx * fx) + (fy * fy) + (fz * fz)) - r2;
-            let q = b + positive_part(discriminant).sqrt().copysign(b);
-            // The roots c / q and q (0 and 0 when q is), ordered, chosen by selects: no branches, so the
-            // loop stays SIMD.
-            let t0 = if q == 0.0 { 0.0 } else { c / q };
-            let t1 = if q == 0.0 { 0.0 } else { q };
-            let near = if t0 <= t1 { t0 } else { t1 };
-            let far = if t0 <= t1 { t1 } else { t0 };
-            let far_or_miss = if (far > 0.0) & (far < t_max) { far } else { f32::INFINITY };
-            let hit = if (near > 0.0) & (near < t_max) { near } else { far_or_miss };
-            // `≥ 0` rather than `!(< 0)`: an unused lane's discriminant is −∞, and NaN never hits.
-            out[i] = if discriminant >= 0.0 { hit } else { f32::INFINITY };
-        }
-        out
+    fn distances(&self, ray: &Ray, t_max: f32) -> BlockLanes {
+        std::array::from_fn(|i| sphere::sphere_distance(lane(&self.center, i), self.r2[i], ray.origin, ray.dir, t_max))
     }
 }
 
-/// The distance along `ray` to the plane through `point` with normal `n` in lane `i`, whether it lies in
-/// `(0, t_max)` (rays parallel to the plane miss), and the hit point relative to `point`: the first steps
-/// of every flat shape, as [`super::Quad::intersect`] and [`super::Disk::intersect`] compute them.
-#[inline(always)]
-fn plane_hit(point: &LaneVec, n: &LaneVec, i: usize, ray: &Ray, t_max: f32) -> (f32, bool, [f32; 3]) {
-    let (o, d) = (ray.origin, ray.dir);
-    let denom = (d.x * n[0][i]) + (d.y * n[1][i]) + (d.z * n[2][i]);
-    let num = ((point[0][i] - o.x) * n[0][i]) + ((point[1][i] - o.y) * n[1][i]) + ((point[2][i] - o.z) * n[2][i]);
-    let t = num / denom;
-    let q = [(o.x + t * d.x) - point[0][i], (o.y + t * d.y) - point[1][i], (o.z + t * d.z) - point[2][i]];
-    // `&`, not `&&`: no branches, so the loops around this stay SIMD.
-    (t, (denom != 0.0) & (t > 0.0) & (t < t_max), q)
-}
-
 impl QuadLanes {
-    /// [`super::Quad::intersect`], lane by lane.
+    /// [`quad::quad_distance`], lane by lane.
     #[inline(always)]
-    fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
-        let ([ux, uy, uz], [vx, vy, vz], [wx, wy, wz]) = (&self.edge_u, &self.edge_v, &self.w);
-        let mut out = [f32::INFINITY; BLOCK_SHAPES];
-        for i in 0..BLOCK_SHAPES {
-            let (s, ok, [qx, qy, qz]) = plane_hit(&self.corner, &self.normal, i, ray, t_max);
-            // q × edge_v and edge_u × q, as glam's `cross` computes them.
-            let (ax, ay, az) = (qy * vz[i] - vy[i] * qz, qz * vx[i] - vz[i] * qx, qx * vy[i] - vx[i] * qy);
-            let (bx, by, bz) = (uy[i] * qz - qy * uz[i], uz[i] * qx - qz * ux[i], ux[i] * qy - qx * uy[i]);
-            let a = (wx[i] * ax) + (wy[i] * ay) + (wz[i] * az);
-            let b = (wx[i] * bx) + (wy[i] * by) + (wz[i] * bz);
-            let inside = (0.0..=1.0).contains(&a) & (0.0..=1.0).contains(&b);
-            out[i] = if ok & inside { s } else { f32::INFINITY };
-        }
-        out
+    fn distances(&self, ray: &Ray, t_max: f32) -> BlockLanes {
+        std::array::from_fn(|i| {
+            let [corner, eu, ev, n, w] =
+                [&self.corner, &self.edge_u, &self.edge_v, &self.normal, &self.w].map(|v| lane(v, i));
+            quad::quad_distance(corner, eu, ev, n, w, ray.origin, ray.dir, t_max)
+        })
     }
 }
 
 impl DiskLanes {
-    /// [`super::Disk::intersect`], lane by lane.
+    /// [`disk::disk_distance`], lane by lane.
     #[inline(always)]
-    fn distances(&self, ray: &Ray, t_max: f32) -> Lanes {
+    fn distances(&self, ray: &Ray, t_max: f32) -> BlockLanes {
         std::array::from_fn(|i| {
-            let (s, ok, [qx, qy, qz]) = plane_hit(&self.center, &self.normal, i, ray, t_max);
-            let inside = ((qx * qx) + (qy * qy) + (qz * qz)) <= self.r2[i];
-            if ok & inside { s } else { f32::INFINITY }
+            disk::disk_distance(lane(&self.center, i), lane(&self.normal, i), self.r2[i], ray.origin, ray.dir, t_max)
         })
     }
 }

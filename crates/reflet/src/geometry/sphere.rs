@@ -1,6 +1,7 @@
 //! Sphere: `|p − center| = radius`.
 
 use super::Ray;
+use crate::real::{Real, Vector};
 use glam::Vec3;
 
 /// A sphere given by its centre and radius (> 0).
@@ -13,38 +14,17 @@ pub struct Sphere {
 }
 
 impl Sphere {
-    /// Nearest root of `|o + t d − c|² = r²` in `(0, t_max)`.
-    ///
-    /// The discriminant is computed from the distance between the centre and the ray's line rather than
-    /// as `b² − c`, which cancels catastrophically for small spheres far away (Haines, Günther &
-    /// Akenine-Möller 2019, "Precision Improvements for Ray/Sphere Intersection", Ray Tracing Gems ch. 7).
+    /// Nearest root of `|o + t d − c|² = r²` in `(0, t_max)` ([`sphere_distance`]).
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_max: f32) -> Option<f32> {
-        let f = ray.origin - self.center;
-        let b = -f.dot(ray.dir);
-        let closest = f + b * ray.dir;
-        let r2 = self.radius * self.radius;
-        let discriminant = r2 - closest.length_squared();
-        if discriminant < 0.0 {
-            return None;
-        }
-        let c = f.length_squared() - r2;
-        let q = b + discriminant.sqrt().copysign(b);
-        let (t0, t1) = if q == 0.0 { (0.0, 0.0) } else { (c / q, q) };
-        let (near, far) = if t0 <= t1 { (t0, t1) } else { (t1, t0) };
-        if near > 0.0 && near < t_max {
-            Some(near)
-        } else if far > 0.0 && far < t_max {
-            Some(far)
-        } else {
-            None
-        }
+        let t = sphere_distance(self.center, self.radius * self.radius, ray.origin, ray.dir, t_max);
+        (t != f32::INFINITY).then_some(t)
     }
 
     /// `p` moved radially onto the sphere.
     #[inline]
     pub fn project(&self, p: Vec3) -> Vec3 {
-        self.center + (p - self.center) * (self.radius / (p - self.center).length())
+        project(self.center, self.radius, p)
     }
 
     /// Outward unit normal at `p`.
@@ -52,6 +32,41 @@ impl Sphere {
     pub fn normal_at(&self, p: Vec3) -> Vec3 {
         (p - self.center).normalize()
     }
+}
+
+/// The distance along the ray `origin + t dir` to the sphere of centre `center` and radius² `r2` when
+/// it is in `(0, t_max)` (the nearest root, else the far one: rays from inside hit the far side), else
+/// `f32::INFINITY`; at either width, so one formula serves single rays, packets of rays against one
+/// sphere and one ray against blocks of spheres.
+///
+/// The discriminant is computed from the distance between the centre and the ray's line rather than
+/// as `b² − c`, which cancels catastrophically for small spheres far away (Haines, Günther &
+/// Akenine-Möller 2019, "Precision Improvements for Ray/Sphere Intersection", Ray Tracing Gems ch. 7).
+/// No branches: the roots are ordered and chosen by selects. A negative or NaN discriminant misses;
+/// so does an unused block lane's, whose r² is −∞.
+#[inline(always)]
+pub fn sphere_distance<V: Vector>(center: V, r2: V::R, origin: V, dir: V, t_max: V::R) -> V::R {
+    let (zero, infinity) = (V::R::splat(0.0), V::R::splat(f32::INFINITY));
+    let f = origin - center;
+    let b = -f.dot(dir);
+    let closest = f + dir * b;
+    let discriminant = r2 - closest.dot(closest);
+    let c = f.dot(f) - r2;
+    let q = b + discriminant.max(zero).sqrt().copysign(b);
+    // The roots c / q and q, both 0 when q is.
+    let q_zero = q.eq(zero);
+    let (t0, t1) = (V::R::select(q_zero, zero, c / q), V::R::select(q_zero, zero, q));
+    let in_order = t0.le(t1);
+    let (near, far) = (V::R::select(in_order, t0, t1), V::R::select(in_order, t1, t0));
+    let far_or_miss = V::R::select(far.gt(zero) & far.lt(t_max), far, infinity);
+    let hit = V::R::select(near.gt(zero) & near.lt(t_max), near, far_or_miss);
+    V::R::select(discriminant.ge(zero), hit, infinity)
+}
+
+/// `p` moved radially onto the sphere of centre `center` and `radius`, at either width.
+#[inline(always)]
+pub fn project<V: Vector>(center: V, radius: V::R, p: V) -> V {
+    center + (p - center) * (radius / (p - center).length())
 }
 
 #[cfg(test)]

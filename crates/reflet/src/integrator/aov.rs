@@ -26,7 +26,7 @@ use crate::color::Rgb;
 use crate::geometry::packet::Rays;
 use crate::geometry::{Hit, Ray};
 use crate::material::Shading;
-use crate::math::{Frame, offset_ray_origin};
+use crate::math::{Frame, face_toward, face_toward_both, offset_ray_origin};
 use crate::scene::{PacketHits, Scene};
 use crate::simd::{F32s, LANES, Mask, Vec3s, to_bools};
 use glam::{Vec2, Vec3};
@@ -71,7 +71,7 @@ pub fn sample(scene: &Scene, ray: &Ray, key: u64, sample: u32) -> AovSample {
 pub fn at_hit(scene: &Scene, ray: &Ray, first: &Hit, shading: &Shading, key: u64, sample: u32) -> AovSample {
     let toward_camera = -ray.dir;
     // The shading normal as the BSDF sees it (a normal map's, where there is one).
-    let normal = if shading.normal.dot(toward_camera) < 0.0 { -shading.normal } else { shading.normal };
+    let normal = face_toward(shading.normal, toward_camera);
     let mut albedo = Rgb::ZERO;
     let mut through = Rgb::ONE;
     let (mut hit, mut ray, mut shading) = (*first, *ray, shading.clone());
@@ -83,14 +83,14 @@ pub fn at_hit(scene: &Scene, ray: &Ray, first: &Hit, shading: &Shading, key: u64
         }
         // The path tracer's frame: glass keeps the shape's normal, other surfaces face the viewer.
         let wo_world = -ray.dir;
-        let ns = if bsdf.transmits() || hit.normal.dot(wo_world) >= 0.0 { shading.normal } else { -shading.normal };
+        let ns =
+            if bsdf.transmits() { shading.normal } else { face_toward_both(hit.normal, shading.normal, wo_world).1 };
         let frame = Frame::from_normal(ns);
         let (uc, _) = random_triple(key ^ 0xa0f5_3c1d_9e27_b468, u64::from(sample) << 8 | u64::from(bounce));
         let Some(s) = bsdf.sample(frame.to_local(wo_world), uc, Vec2::ZERO) else { break };
         through *= bsdf.base_colour();
         let wi = frame.to_world(s.wi).normalize();
-        let side = if hit.normal.dot(wi) >= 0.0 { hit.normal } else { -hit.normal };
-        ray = Ray { origin: offset_ray_origin(hit.point, side), dir: wi };
+        ray = Ray { origin: offset_ray_origin(hit.point, face_toward(hit.normal, wi)), dir: wi };
         match scene.intersect(&ray, f32::INFINITY) {
             Some(next) => hit = next,
             None => break,

@@ -10,7 +10,7 @@
 //! time; and, for scenes lit by delta lights only, [`lanes::li`], which shades the packet lane-wise
 //! too. [`Renderer::render_band`] renders with the packet forms.
 
-pub mod lanes;
+pub(crate) mod lanes;
 
 use super::aov::{self, AovSample, Seeds};
 use super::band::{AovAccumulator, BandReport, BandTask, Context, ImageSums, LaneSums, total};
@@ -20,7 +20,7 @@ use crate::color::Rgb;
 use crate::geometry::Ray;
 use crate::geometry::packet::Rays;
 use crate::light::Light;
-use crate::math::{Frame, offset_ray_origin};
+use crate::math::{Frame, face_toward_both, offset_ray_origin};
 use crate::sampling::SampleStream;
 use crate::scene::{Hit, Scene};
 use crate::simd::{F32s, LANES, Lanes, to_bools};
@@ -29,7 +29,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What the lights' samples at a hit need: its frame, BSDF and ray origin.
 #[derive(Clone, Debug)]
-struct Shading {
+struct LitPoint {
     /// Light the surface emits toward the camera.
     emitted: Rgb,
     /// Geometric normal, turned toward the viewer.
@@ -42,19 +42,18 @@ struct Shading {
     bsdf: Bsdf,
 }
 
-impl Shading {
+impl LitPoint {
     fn new(scene: &Scene, ray: &Ray, hit: &Hit) -> Self {
         let object = &scene.objects[hit.object as usize];
         let wo_world = -ray.dir;
         let shading = scene.shading(hit);
         // Two-sided surfaces: the normals are turned toward the viewer, together, so the shading normal
         // stays on the geometric normal's side.
-        let (ng, ns) =
-            if hit.normal.dot(wo_world) < 0.0 { (-hit.normal, -shading.normal) } else { (hit.normal, shading.normal) };
+        let (ng, ns) = face_toward_both(hit.normal, shading.normal, wo_world);
         let emitted = object.light.map_or(Rgb::ZERO, |light| scene.emitted(light, hit.normal, wo_world));
         // The BSDF works in the shading frame; offsets and leak tests use the geometric normal.
         let frame = Frame::from_normal(ns);
-        Shading {
+        LitPoint {
             emitted,
             ng,
             point: hit.point,
@@ -117,7 +116,7 @@ pub fn li(scene: &Scene, ray: &Ray, sampler: &mut SampleStream) -> Radiance {
     let Some(hit) = scene.intersect(ray, f32::INFINITY) else {
         return Radiance { value: scene.escaped(ray.dir), rays: 1 };
     };
-    let shading = Shading::new(scene, ray, &hit);
+    let shading = LitPoint::new(scene, ray, &hit);
     let mut rays = 1;
     let value = sum_light_terms(
         shading.emitted,
@@ -274,7 +273,7 @@ pub fn li_packet(
     let mut emitted = [Rgb::ZERO; LANES];
     for lane in 0..lanes {
         let Some(hit) = &hits[lane] else { continue };
-        let shading = Shading::new(scene, &rays.get(lane), hit);
+        let shading = LitPoint::new(scene, &rays.get(lane), hit);
         emitted[lane] = shading.emitted;
         let sampler = &mut samplers[lane];
         sum_light_terms(

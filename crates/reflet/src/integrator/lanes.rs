@@ -3,7 +3,7 @@
 //! normals those objects give ([`LaneSurfaces`]).
 //!
 //! An object is shaded lane-wise when it is an untransformed sphere or flat shape (plane, quad, disk)
-//! that emits nothing, with a constant Lambert BSDF ("fast") or, for the path tracer, a constant
+//! that emits nothing, with a constant Lambert BSDF (the lanes `lambert`) or, for the path tracer, a constant
 //! single-scattering conductor with the exact Fresnel equations ("metal"); the integrators take the
 //! other hits one lane at a time through their scalar code. The AOVs are taken lane-wise on every
 //! untransformed sphere and flat shape of a constant BSDF that is not a mirror or glass.
@@ -11,8 +11,8 @@
 use crate::bsdf::Bsdf;
 use crate::bsdf::lanes::{ConductorLanes, ConductorParams};
 use crate::color::Rgb;
-use crate::geometry::Shape;
 use crate::geometry::packet::Rays;
+use crate::geometry::{Shape, sphere};
 use crate::scene::{Object, Scene};
 use crate::simd::{F32s, LANES, Mask, U32s, Vec3s, from_bools, select, splat_mask, to_bools};
 use glam::Vec3;
@@ -21,7 +21,7 @@ use glam::Vec3;
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct LaneObject {
     /// Whether its hits are shaded lane-wise as Lambert surfaces.
-    fast: bool,
+    lambert: bool,
     /// Whether they are shaded lane-wise as conductors ([`ObjectLanes::conductors`]; the path tracer
     /// only).
     metal: bool,
@@ -70,7 +70,7 @@ impl LaneObject {
         match bsdf {
             // Lambert's value does not depend on the directions (its callers check that both are above
             // the surface).
-            Bsdf::Lambert(l) => LaneObject { fast: true, f: l.eval(Vec3::Z, Vec3::Z), ..shape },
+            Bsdf::Lambert(l) => LaneObject { lambert: true, f: l.eval(Vec3::Z, Vec3::Z), ..shape },
             bsdf => match ConductorParams::of(bsdf) {
                 Some(conductor) => LaneObject { metal: true, conductor, ..shape },
                 None => shape,
@@ -82,7 +82,7 @@ impl LaneObject {
 /// A scene's objects as the lane-wise shading sees them; built once per render.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjectLanes {
-    /// One per object, and a last one (not fast) for the lanes that miss.
+    /// One per object, and a last one (shaded by no lane kernel) for the lanes that miss.
     objects: Vec<LaneObject>,
 }
 
@@ -126,7 +126,7 @@ impl ObjectLanes {
 /// [`ObjectLanes`]' objects in the lanes of a packet.
 pub struct LaneObjects {
     /// The lanes shaded lane-wise as Lambert surfaces.
-    pub fast: Mask,
+    pub lambert: Mask,
     /// The lanes shaded lane-wise as conductors.
     pub metal: Mask,
     /// The lanes whose AOVs are taken lane-wise.
@@ -134,7 +134,7 @@ pub struct LaneObjects {
     sphere: Mask,
     center_or_normal: Vec3s,
     radius: F32s,
-    /// The Lambert BSDF's constant value (meaningful on the fast lanes).
+    /// The Lambert BSDF's constant value (meaningful on the `lambert` lanes).
     pub f: Vec3s,
     /// The albedo AOV's value (meaningful on the lanes `albedo_known`).
     pub albedo: Vec3s,
@@ -152,7 +152,7 @@ impl LaneObjects {
             albedo.set_lane(i, o.albedo);
         }
         LaneObjects {
-            fast: from_bools(&objects.map(|o| o.fast)),
+            lambert: from_bools(&objects.map(|o| o.lambert)),
             metal: from_bools(&objects.map(|o| o.metal)),
             albedo_known: from_bools(&objects.map(|o| o.albedo_known)),
             sphere: from_bools(&objects.map(|o| o.sphere)),
@@ -167,7 +167,7 @@ impl LaneObjects {
     #[inline(always)]
     fn splat(o: &LaneObject) -> Self {
         LaneObjects {
-            fast: splat_mask(o.fast),
+            lambert: splat_mask(o.lambert),
             metal: splat_mask(o.metal),
             albedo_known: splat_mask(o.albedo_known),
             sphere: splat_mask(o.sphere),
@@ -182,7 +182,7 @@ impl LaneObjects {
     #[inline(always)]
     fn select(&mut self, this: Mask, o: &LaneObject) {
         let o = LaneObjects::splat(o);
-        self.fast = select(this, o.fast, self.fast);
+        self.lambert = select(this, o.lambert, self.lambert);
         self.metal = select(this, o.metal, self.metal);
         self.albedo_known = select(this, o.albedo_known, self.albedo_known);
         self.sphere = select(this, o.sphere, self.sphere);
@@ -199,8 +199,7 @@ impl LaneObjects {
         let at = rays.origin + rays.dir * t;
         // Sphere::project, then Sphere::normal_at.
         let center = self.center_or_normal;
-        let from_center = at - center;
-        let on_sphere = center + from_center * (self.radius / from_center.length());
+        let on_sphere = sphere::project(center, self.radius, at);
         let sphere_normal = (on_sphere - center).normalize();
         LaneSurfaces {
             point: Vec3s::select(self.sphere, on_sphere, at),

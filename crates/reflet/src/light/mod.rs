@@ -18,8 +18,9 @@ pub use point::PointLight;
 pub use spot::SpotLight;
 
 use crate::color::Rgb;
+use crate::real::{Real, Vector};
 use crate::simd::LANES;
-use crate::simd::{F32s, Mask, Vec3s, from_bools, splat_mask};
+use crate::simd::{F32s, Vec3s, from_bools, splat_mask};
 use glam::{Vec2, Vec3};
 
 /// Light arriving at a point from one sampled direction.
@@ -45,16 +46,17 @@ impl LightSample {
 
 /// A delta light's sample, computed whether or not it exists so that lane loops need no branch:
 /// [`DeltaSample::into_sample`] is what [`Light::sample_li`] returns (the density is 1).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DeltaSample {
+/// [`DeltaSamples`] holds a packet's, lane by lane.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DeltaSample<V: Vector = Vec3> {
     /// Unit direction from the point toward the light.
-    pub wi: Vec3,
+    pub wi: V,
     /// Distance to the light (∞ for a directional light).
-    pub distance: f32,
+    pub distance: V::R,
     /// The irradiance term.
-    pub radiance: Rgb,
+    pub radiance: V,
     /// Whether light arrives at all; the other fields are meaningless when not.
-    pub exists: bool,
+    pub exists: <V::R as Real>::Mask,
 }
 
 impl DeltaSample {
@@ -72,17 +74,7 @@ impl DeltaSample {
 }
 
 /// [`DeltaSample`]s for a packet's points, lane-wise.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct DeltaSamples {
-    /// Unit directions toward the light.
-    pub wi: Vec3s,
-    /// Distances to the light.
-    pub distance: F32s,
-    /// The irradiance terms.
-    pub radiance: Vec3s,
-    /// The lanes where light arrives.
-    pub exists: Mask,
-}
+pub type DeltaSamples = DeltaSample<Vec3s>;
 
 impl DeltaSamples {
     /// Lane `i` is `sample(i)`: the lane form of a light that has none of its own.

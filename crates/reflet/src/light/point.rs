@@ -1,8 +1,8 @@
 //! Isotropic point light of radiant intensity I (W/sr): irradiance I / d² on a surface facing it.
 
-use super::{DeltaSample, DeltaSamples, LightSample};
+use super::{DeltaSample, LightSample};
 use crate::color::Rgb;
-use crate::simd::{F32s, Vec3s};
+use crate::real::{Real, Vector};
 use glam::Vec3;
 
 /// A point light.
@@ -23,33 +23,18 @@ impl PointLight {
 
     /// [`PointLight::sample_li`] without a branch, for lane loops: none at the light's own position.
     #[inline(always)]
-    pub fn delta_sample(&self, p: Vec3) -> DeltaSample {
-        let to_light = self.position - p;
-        let d2 = to_light.length_squared();
+    pub fn delta_sample<V: Vector>(&self, p: V) -> DeltaSample<V> {
+        let to_light = V::splat(self.position) - p;
+        let d2 = to_light.dot(to_light);
         let distance = d2.sqrt();
         // One division, for the direction and the inverse square (divisions are the lane code's
         // bottleneck).
-        let inv_distance = 1.0 / distance;
+        let inv_distance = V::R::splat(1.0) / distance;
         DeltaSample {
             wi: to_light * inv_distance,
             distance,
-            radiance: self.intensity * (inv_distance * inv_distance),
-            exists: d2 != 0.0,
-        }
-    }
-
-    /// [`PointLight::delta_sample`] at a packet's points, the same values bit for bit.
-    #[inline(always)]
-    pub fn delta_samples(&self, p: Vec3s) -> DeltaSamples {
-        let to_light = Vec3s::splat(self.position) - p;
-        let d2 = to_light.dot(to_light);
-        let distance = d2.sqrt();
-        let inv_distance = F32s::ONE / distance;
-        DeltaSamples {
-            wi: to_light * inv_distance,
-            distance,
-            radiance: Vec3s::splat(self.intensity) * (inv_distance * inv_distance),
-            exists: d2.simd_ne(F32s::ZERO),
+            radiance: V::splat(self.intensity) * (inv_distance * inv_distance),
+            exists: d2.ne(V::R::splat(0.0)),
         }
     }
 }
@@ -57,6 +42,7 @@ impl PointLight {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::simd::Vec3s;
 
     #[test]
     fn inverse_square() {
@@ -82,7 +68,7 @@ mod tests {
         for (i, &q) in points.iter().enumerate() {
             p.set_lane(i, q);
         }
-        let lanes = l.delta_samples(p);
+        let lanes = l.delta_sample(p);
         let exists = crate::simd::to_bools(lanes.exists);
         for (i, &q) in points.iter().enumerate() {
             let one = l.delta_sample(q);

@@ -5,17 +5,17 @@
 //! With delta lights only, a camera sample draws no random numbers past its pixel position, so no
 //! sampler is needed. Lanes that hit an untransformed sphere or flat shape (plane, quad, disk) with a
 //! constant Lambert BSDF are shaded lane-wise; the other hits (meshes, transformed objects, textures,
-//! other BSDFs, emitters) take the scalar [`Shading`] one lane at a time, and share the packets of
+//! other BSDFs, emitters) take the scalar [`LitPoint`] one lane at a time, and share the packets of
 //! shadow rays and the lane-wise sums. Each lane computes exactly the operations of the scalar
 //! [`super::li`], in the same order, so the values are equal bit for bit (the tests check it).
 
-use super::Shading;
+use super::LitPoint;
 use crate::geometry::packet::Rays;
 use crate::integrator::aov::{self, AovSample, Seeds};
 use crate::integrator::lanes::{LaneObjects, LaneSurfaces, ObjectLanes};
 use crate::integrator::{Radiance, SHADOW_EPSILON};
 use crate::light::{DeltaSamples, Light};
-use crate::math::offset_ray_origins;
+use crate::math::{face_toward, offset_ray_origin};
 use crate::scene::Scene;
 use crate::simd::{F32s, LANES, Mask, U32s, Vec3s, first_lanes, from_bools, select, select_u32, to_bools};
 use glam::Vec2;
@@ -48,7 +48,7 @@ struct Surfaces {
     /// cos θo: the direction to the viewer's z in the shading frame.
     wo_z: F32s,
     /// The lanes shaded lane-wise.
-    fast: Mask,
+    lambert: Mask,
     f: Vec3s,
     f_nonzero: Mask,
 }
@@ -103,14 +103,14 @@ pub(crate) fn li_and_aovs(
     let surfaces = surfaces(rays, hits.t, &objects);
     let mut value = Vec3s::default();
     let mut count = U32s::splat(1);
-    // The other hits, one lane at a time (none, mostly: then no `Shading` is built or moved).
-    let slow_lanes = hit & !objects.fast;
-    let slow: Option<[Option<Shading>; LANES]> = slow_lanes.any().then(|| {
+    // The other hits, one lane at a time (none, mostly: then no `LitPoint` is built or moved).
+    let slow_lanes = hit & !objects.lambert;
+    let slow: Option<[Option<LitPoint>; LANES]> = slow_lanes.any().then(|| {
         let slow = to_bools(slow_lanes);
         std::array::from_fn(|i| {
             let (object, h) = hits.get(i).filter(|_| slow[i])?;
             let ray = rays.get(i);
-            Some(Shading::new(scene, &ray, &scene.hit_record(&ray, object, &h)))
+            Some(LitPoint::new(scene, &ray, &scene.hit_record(&ray, object, &h)))
         })
     });
     let slow = slow.as_ref().map_or(&[][..], |s| &s[..]);
@@ -122,7 +122,7 @@ pub(crate) fn li_and_aovs(
     for light in &scene.lights {
         let p = surfaces.point;
         let samples = match light {
-            Light::Point(l) => l.delta_samples(p),
+            Light::Point(l) => l.delta_sample(p),
             Light::Spot(l) => DeltaSamples::from_lanes(|i| l.delta_sample(p.lane(i))),
             Light::Directional(l) => DeltaSamples::splat(l.delta_sample()),
             Light::Area(_) | Light::Environment(_) => unreachable!("DeltaLanes is built for delta lights only"),
@@ -146,32 +146,32 @@ pub(crate) fn li_and_aovs(
 }
 
 /// The hit points, viewer-facing normals, shadow-ray origins and cos θo of every lane at distance `t`,
-/// as [`Shape::surface`](crate::geometry::Shape::surface) and [`Shading::new`] compute them for the
+/// as [`Shape::surface`](crate::geometry::Shape::surface) and [`LitPoint::new`] compute them for the
 /// lanes' `objects`.
 #[inline(always)]
 fn surfaces(rays: &Rays, t: F32s, o: &LaneObjects) -> Surfaces {
     let LaneSurfaces { point, normal: n } = o.surfaces(rays, t);
     let wo = -rays.dir;
-    let n = Vec3s::select(n.dot(wo).simd_lt(F32s::ZERO), -n, n);
+    let n = face_toward(n, wo);
     Surfaces {
         point,
         normal: n,
-        origin: offset_ray_origins(point, n),
+        origin: offset_ray_origin(point, n),
         wo_z: wo.dot(n),
-        fast: o.fast,
+        lambert: o.lambert,
         f: o.f,
         f_nonzero: o.f.ne(Vec3s::default()),
     }
 }
 
-/// One delta light's `samples` at every lane shaded lane-wise: the steps of [`Shading::light_sample`]
+/// One delta light's `samples` at every lane shaded lane-wise: the steps of [`LitPoint::light_sample`]
 /// for a Lambert surface whose shading normal is its geometric one.
 #[inline(always)]
 fn light_terms(s: &Surfaces, samples: &DeltaSamples) -> LightTerms {
     let zero = F32s::ZERO;
     // The leak test's cosine and cos θi are one dot product here.
     let cos_i = samples.wi.dot(s.normal);
-    let traced = s.fast & samples.exists & cos_i.simd_gt(zero) & s.wo_z.simd_gt(zero) & s.f_nonzero;
+    let traced = s.lambert & samples.exists & cos_i.simd_gt(zero) & s.wo_z.simd_gt(zero) & s.f_nonzero;
     // A delta light's density is 1: its contribution is its radiance.
     LightTerms {
         term: s.f * samples.radiance * cos_i,
@@ -181,9 +181,9 @@ fn light_terms(s: &Surfaces, samples: &DeltaSamples) -> LightTerms {
     }
 }
 
-/// The light terms of the lanes with a scalar `Shading`, into `terms`.
+/// The light terms of the lanes with a scalar `LitPoint`, into `terms`.
 #[inline(never)]
-fn slow_light_terms(slow: &[Option<Shading>], light: &Light, terms: &mut LightTerms) {
+fn slow_light_terms(slow: &[Option<LitPoint>], light: &Light, terms: &mut LightTerms) {
     let mut traced = to_bools(terms.traced);
     for (i, s) in slow.iter().enumerate() {
         let Some(s) = s else { continue };
@@ -206,6 +206,6 @@ impl DeltaLanes {
     pub(super) fn lane_wise(&self, scene: &Scene, rays: &Rays, lanes: usize) -> usize {
         let t_max = select(first_lanes(lanes), F32s::splat(f32::INFINITY), F32s::ZERO);
         let objects = self.objects.gather(scene.nearest_packet(rays, t_max).object);
-        to_bools(objects.fast).iter().filter(|&&fast| fast).count()
+        to_bools(objects.lambert).iter().filter(|&&lambert| lambert).count()
     }
 }

@@ -14,7 +14,8 @@
 //! Each lane performs exactly the operations of the scalar [`super::li`], in the same order and with
 //! the same random numbers, so each path's estimate is the same bit for bit (the tests check it).
 
-use super::{BsdfVertex, PathSettings, PathState, Renderer, Strategy};
+use super::{BsdfVertex, PathSettings, PathState, Renderer, Strategy, power_heuristic};
+use crate::bsdf::lambert;
 use crate::bsdf::lanes::ConductorLanes;
 use crate::geometry::Ray;
 use crate::geometry::packet::Rays;
@@ -24,7 +25,7 @@ use crate::integrator::lanes::{LaneSurfaces, ObjectLanes};
 use crate::integrator::{Radiance, SHADOW_EPSILON};
 use crate::light::Light;
 use crate::light::{LaneLightSamples, QuadEmitter};
-use crate::math::{Frames, offset_ray_origins, square_to_cosine_hemispheres};
+use crate::math::{Frame, face_toward, offset_ray_origin};
 use crate::sampling::SampleStream;
 use crate::scene::{PacketHits, Scene};
 use crate::simd::{F32s, LANES, Mask, U32s, Vec3s, select, select_u32, splat_mask, to_bools};
@@ -227,20 +228,19 @@ fn segment(
         }
     }
     let last = paths.depth.simd_eq(F32s::splat(settings.max_depth as f32));
-    let lane_wise = objects.fast | objects.metal;
-    let fast = hit & lane_wise & !last;
+    let lane_wise = hit & (objects.lambert | objects.metal) & !last;
     let slow = hit & !lane_wise;
     let mut out = Segment::default();
 
-    if fast.any() {
+    if lane_wise.any() {
         let surfaces = objects.surfaces(&paths.ray, hits.t);
-        let metal = fast & objects.metal;
+        let metal = lane_wise & objects.metal;
         let bsdfs = LaneBsdfs {
             lambert: objects.f,
             metal,
             conductors: metal.any().then(|| table.objects.conductors(hits.object, metal)),
         };
-        scatter_fast(scene, table, settings, paths, &surfaces, &bsdfs, fast, samplers, &mut out);
+        scatter_lane_wise(scene, table, settings, paths, &surfaces, &bsdfs, lane_wise, samplers, &mut out);
     }
     let one_by_one = (active & !hit) | slow;
     if one_by_one.any() {
@@ -311,7 +311,7 @@ impl LaneBsdfs {
         // Lambert: f and cos θi / π above the surface, zeros below.
         let above = wo.z.simd_gt(zero) & wi.z.simd_gt(zero);
         let f = Vec3s::select(above, self.lambert, Vec3s::default());
-        let pdf = select(above, wi.z.max(zero) / PI, zero);
+        let pdf = select(above, lambert::pdf(wi), zero);
         match &self.conductors {
             Some(c) => {
                 let (fc, pdf_c) = c.eval_pdf(wo, wi);
@@ -324,7 +324,7 @@ impl LaneBsdfs {
     /// The direction [`crate::bsdf::Bsdf::sample`] draws with `(ux, uy)` (each model has one lobe).
     #[inline(always)]
     fn sample_wi(&self, wo: Vec3s, ux: F32s, uy: F32s) -> Vec3s {
-        let cosine = square_to_cosine_hemispheres(ux, uy);
+        let cosine = lambert::sample_wi(ux, uy);
         match &self.conductors {
             Some(c) => Vec3s::select(self.metal, c.sample_wi(wo, ux, uy), cosine),
             None => cosine,
@@ -332,29 +332,29 @@ impl LaneBsdfs {
     }
 }
 
-/// The vertices of the lanes `fast` at `s`, of BSDFs `bsdfs`, shaded lane-wise with
+/// The vertices of the lanes `lane_wise` at `s`, of BSDFs `bsdfs`, shaded lane-wise with
 /// [`PathState::scatter`]'s operations.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn scatter_fast(
+fn scatter_lane_wise(
     scene: &Scene,
     table: &PathLanes,
     settings: &PathSettings,
     paths: &mut Paths,
     s: &LaneSurfaces,
     bsdfs: &LaneBsdfs,
-    fast: Mask,
+    lane_wise: Mask,
     samplers: &mut [SampleStream; LANES],
     out: &mut Segment,
 ) {
     let zero = F32s::ZERO;
-    let lanes = to_bools(fast);
+    let lanes = to_bools(lane_wise);
     #[cfg(test)]
     LANE_VERTICES.with(|n| n.set(n.get() + lanes.iter().filter(|&&l| l).count()));
     let wo_world = -paths.ray.dir;
     // Both normals turned to the viewer (these shapes' shading normal is their geometric one).
-    let ng = Vec3s::select(s.normal.dot(wo_world).simd_ge(zero), s.normal, -s.normal);
-    let frame = Frames::from_normal(ng);
+    let ng = face_toward(s.normal, wo_world);
+    let frame = Frame::from_normal(ng);
     let wo = frame.to_local(wo_world);
 
     // The vertex's random numbers, lane by lane in the scalar code's order: with NEE, the light sample's
@@ -383,7 +383,7 @@ fn scatter_fast(
                 Some(q) => (q.sample_li_lanes(s.point, F32s::new(ux), F32s::new(uy)), splat_mask(false)),
                 None => light_samples_one_by_one(scene, s.point, &lanes, &light_index, &ux, &uy),
             };
-            let valid = fast & ls.exists & ls.pdf.simd_gt(zero) & ls.wi.dot(ng).simd_gt(zero);
+            let valid = lane_wise & ls.exists & ls.pdf.simd_gt(zero) & ls.wi.dot(ng).simd_gt(zero);
             let wi = frame.to_local(ls.wi);
             let (f_light, bsdf_pdf) = bsdfs.eval_pdf(wo, wi);
             let traced = valid & f_light.ne(Vec3s::default());
@@ -391,12 +391,12 @@ fn scatter_fast(
             let w = if settings.strategy == Strategy::LightOnly {
                 F32s::ONE
             } else {
-                select(delta, F32s::ONE, power_heuristic_lanes(light_pdf, bsdf_pdf))
+                select(delta, F32s::ONE, power_heuristic(light_pdf, bsdf_pdf))
             };
             paths.rays += select_u32(traced, U32s::splat(1), U32s::splat(0));
-            let side = Vec3s::select(s.normal.dot(ls.wi).simd_ge(zero), s.normal, -s.normal);
             let contribution = paths.throughput * f_light * ls.radiance * (wi.z.abs() * w / light_pdf);
-            out.shadow.origin = Vec3s::select(traced, offset_ray_origins(s.point, side), out.shadow.origin);
+            out.shadow.origin =
+                Vec3s::select(traced, offset_ray_origin(s.point, face_toward(s.normal, ls.wi)), out.shadow.origin);
             out.shadow.dir = Vec3s::select(traced, ls.wi, out.shadow.dir);
             out.shadow_length = select(traced, ls.distance * (1.0 - SHADOW_EPSILON), out.shadow_length);
             out.contribution = Vec3s::select(traced, contribution, out.contribution);
@@ -408,7 +408,8 @@ fn scatter_fast(
     // The BSDF sample (the lobe number goes unused: these models have one lobe each).
     let wi = bsdfs.sample_wi(wo, F32s::new(u[first_bsdf + 1]), F32s::new(u[first_bsdf + 2]));
     let (f, pdf) = bsdfs.eval_pdf(wo, wi);
-    let sampled = fast & wo.z.simd_gt(zero) & wi.z.simd_gt(zero) & wi.is_finite() & pdf.simd_gt(zero) & pdf.is_finite();
+    let sampled =
+        lane_wise & wo.z.simd_gt(zero) & wi.z.simd_gt(zero) & wi.is_finite() & pdf.simd_gt(zero) & pdf.is_finite();
     let weight = f * (wi.z / pdf);
     let wi_world = frame.to_world(wi);
     let throughput = paths.throughput * weight;
@@ -432,15 +433,15 @@ fn scatter_fast(
         paths.throughput = Vec3s::select(roulette & continues, paths.throughput / survive, paths.throughput);
     }
 
-    let side = Vec3s::select(s.normal.dot(wi_world).simd_ge(zero), s.normal, -s.normal);
-    out.next.origin = Vec3s::select(continues, offset_ray_origins(s.point, side), out.next.origin);
+    let origin = offset_ray_origin(s.point, face_toward(s.normal, wi_world));
+    out.next.origin = Vec3s::select(continues, origin, out.next.origin);
     out.next.dir = Vec3s::select(continues, wi_world.normalize(), out.next.dir);
     out.continues |= continues;
 }
 
 #[cfg(test)]
 thread_local! {
-    /// Vertices [`scatter_fast`] shaded on this thread, for the tests' coverage.
+    /// Vertices [`scatter_lane_wise`] shaded on this thread, for the tests' coverage.
     static LANE_VERTICES: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
@@ -470,14 +471,6 @@ fn light_samples_one_by_one(
     (ls, delta)
 }
 
-/// [`super::power_heuristic`] lane by lane.
-#[inline(always)]
-fn power_heuristic_lanes(a: F32s, b: F32s) -> F32s {
-    let (a2, b2) = (a * a, b * b);
-    let zero = a2.simd_eq(F32s::ZERO) | b2.simd_eq(F32s::splat(f32::INFINITY));
-    select(zero, F32s::ZERO, a2 / (a2 + b2))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -487,7 +480,7 @@ mod tests {
 
     /// Every path [`render`] traces equals [`path::li`] on the same camera ray and random numbers, bit for
     /// bit, and its AOVs [`aov::sample`]'s: three samples of every pixel, with the Sobol and the
-    /// independent streams. Returns how many vertices [`scatter_fast`] shaded (the tests' coverage).
+    /// independent streams. Returns how many vertices [`scatter_lane_wise`] shaded (the tests' coverage).
     fn lanes_equal_scalar(toml: &str, overrides: &Overrides) -> usize {
         let (scene, s) = load_str("test.toml", toml, SceneFormat::Toml, overrides).unwrap_or_else(|e| panic!("{e}"));
         let Integrator::Path(settings) = s.integrator else { panic!("not a path-traced scene") };

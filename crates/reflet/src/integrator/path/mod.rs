@@ -10,7 +10,7 @@
 //! min(1, max throughput) and are reweighted (Russian roulette, Arvo & Kirk 1990), which keeps the
 //! estimate unbiased. Nothing is clamped unless the labelled, biased `clamp` is set.
 
-pub mod lanes;
+pub(crate) mod lanes;
 
 pub use crate::settings::{PathSettings, Strategy};
 
@@ -20,7 +20,8 @@ use super::{Radiance, SHADOW_EPSILON};
 use crate::bsdf::Lobe;
 use crate::color::Rgb;
 use crate::geometry::Ray;
-use crate::math::{Frame, offset_ray_origin};
+use crate::math::{Frame, face_toward, face_toward_both, offset_ray_origin};
+use crate::real::Real;
 use crate::sampling::SampleStream;
 use crate::scene::{Hit, Scene};
 use glam::Vec3;
@@ -82,12 +83,13 @@ impl Renderer {
     }
 }
 
-/// The power heuristic (β = 2) weight of a sample drawn with density `a` against a technique of
-/// density `b`.
-#[inline]
-pub fn power_heuristic(a: f32, b: f32) -> f32 {
+/// The power heuristic (β = 2) weight a² / (a² + b²) of a sample drawn with density `a` against a
+/// technique of density `b` (Veach & Guibas 1995, "Optimally Combining Sampling Techniques for Monte
+/// Carlo Rendering"), at either width; 0 where `a` is 0 or `b` infinite.
+#[inline(always)]
+pub fn power_heuristic<T: Real>(a: T, b: T) -> T {
     let (a2, b2) = (a * a, b * b);
-    if a2 == 0.0 || b2.is_infinite() { 0.0 } else { a2 / (a2 + b2) }
+    T::select(a2.eq(T::splat(0.0)) | b2.eq(T::splat(f32::INFINITY)), T::splat(0.0), a2 / (a2 + b2))
 }
 
 /// What the previous vertex knew when it sampled the BSDF: where it was and with which density, to
@@ -178,10 +180,10 @@ impl PathState {
         // Two-sided opaque surfaces turn both normals to the viewer; glass keeps the shape's, whose
         // side tells inside from outside. The BSDF works in the shading frame; offsets and leak tests use
         // the geometric normal.
-        let (ng, ns) = if bsdf.transmits() || hit.normal.dot(wo_world) >= 0.0 {
+        let (ng, ns) = if bsdf.transmits() {
             (hit.normal, shading.normal)
         } else {
-            (-hit.normal, -shading.normal)
+            face_toward_both(hit.normal, shading.normal, wo_world)
         };
         let frame = Frame::from_normal(ns);
         let wo = frame.to_local(wo_world);
@@ -211,7 +213,7 @@ impl PathState {
                     };
                     self.rays += 1;
                     shadow = Some(ShadowTest {
-                        ray: Ray { origin: offset_ray_origin(hit.point, side_normal(hit.normal, ls.wi)), dir: ls.wi },
+                        ray: Ray { origin: offset_ray_origin(hit.point, face_toward(hit.normal, ls.wi)), dir: ls.wi },
                         t_max: ls.distance * (1.0 - SHADOW_EPSILON),
                         contribution: self.throughput * f * ls.radiance * (wi.z.abs() * w / light_pdf),
                     });
@@ -241,7 +243,7 @@ impl PathState {
             self.throughput /= survive;
         }
         let next =
-            Ray { origin: offset_ray_origin(hit.point, side_normal(hit.normal, wi_world)), dir: wi_world.normalize() };
+            Ray { origin: offset_ray_origin(hit.point, face_toward(hit.normal, wi_world)), dir: wi_world.normalize() };
         Scattered { shadow, next: Some(next) }
     }
 
@@ -282,12 +284,6 @@ pub fn li(scene: &Scene, camera_ray: &Ray, sampler: &mut SampleStream, settings:
     path.finish(settings)
 }
 
-/// The geometric normal turned to the side `w` leaves on, to offset a new ray's origin.
-#[inline]
-fn side_normal(n: Vec3, w: Vec3) -> Vec3 {
-    if n.dot(w) >= 0.0 { n } else { -n }
-}
-
 /// The MIS weight of an emitter reached by the BSDF-sampled ray from `previous`; `light_pdf` is the
 /// density with which NEE would have chosen the same point (pick probability included).
 #[inline]
@@ -316,5 +312,21 @@ mod tests {
         assert_eq!(power_heuristic(1.0, 1.0), 0.5);
         assert_eq!(power_heuristic(0.0, 1.0), 0.0);
         assert_eq!(power_heuristic(2.0, 0.0), 1.0);
+        assert_eq!(power_heuristic(1.0, f32::INFINITY), 0.0);
+    }
+
+    #[test]
+    fn power_heuristic_lanes_equal_the_scalar_weight_bit_for_bit() {
+        use crate::real::test_util::reals;
+        use crate::simd::{F32s, LANES};
+        let mut s = SampleStream::new(23, 0, 0);
+        for _ in 0..500 {
+            let (mut a, b) = (reals(&mut s, 0.0, 50.0), reals(&mut s, 0.0, 1e20));
+            a[5] = f32::INFINITY;
+            let w = power_heuristic(F32s::new(a), F32s::new(b));
+            for i in 0..LANES {
+                assert_eq!(w.as_array()[i].to_bits(), power_heuristic(a[i], b[i]).to_bits(), "{} {}", a[i], b[i]);
+            }
+        }
     }
 }
