@@ -60,8 +60,9 @@ for scene in scenes/*.toml scenes/seed/*.toml; do
         bin="$old_bin"
         [[ "$side" == new ]] && bin="$new_bin"
         start=$(date +%s.%N)
-        "$bin" render "$scene" -o "$out/$side/$name.png" --quiet "${extra[@]}"
-        "$bin" render "$scene" -o "$out/$side/$name.exr" --quiet --aov albedo,normal,depth "${extra[@]}"
+        # --allow-outside: the bunnies read ../shared/data, outside scenes/ (the repository's own scenes).
+        "$bin" render "$scene" -o "$out/$side/$name.png" --quiet --allow-outside "${extra[@]}"
+        "$bin" render "$scene" -o "$out/$side/$name.exr" --quiet --allow-outside --aov albedo,normal,depth "${extra[@]}"
         printf '%-34s %s %6.2f s\n' "$name" "$side" "$(echo "$(date +%s.%N) - $start" | bc)"
     done
     for f in "$out/old/$name".*; do

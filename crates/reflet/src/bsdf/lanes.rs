@@ -8,7 +8,6 @@ use super::microfacet::{self, Ggx};
 use crate::color::Rgb;
 use crate::real::Vector;
 use crate::simd::{F32s, LANES, Vec3s, select};
-use std::f32::consts::PI;
 
 /// What [`ConductorLanes`] needs of a conductor: GGX's α and the complex index.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -1,4 +1,4 @@
-//! Ray packets: [`LANES`] rays in structure-of-arrays form, in SIMD registers ([`crate::simd`]),
+//! Ray packets: [`LANES`](crate::simd::LANES) rays in structure-of-arrays form, in SIMD registers ([`crate::simd`]),
 //! intersected with the analytic shapes on every lane at once (the camera and shadow rays of neighbouring
 //! pixels are coherent, so the lanes mostly agree; Wald, Slusallek, Benthin & Wagner 2001, "Interactive
 //! Rendering with Coherent Ray Tracing").
@@ -10,9 +10,8 @@
 
 use super::{Disk, Plane, Quad, Ray, Sphere, disk, plane, quad, sphere};
 use crate::simd::{F32s, Vec3s};
-pub use crate::simd::{LANES, Lanes};
 
-/// [`LANES`] rays, component by component, in registers.
+/// [`LANES`](crate::simd::LANES) rays, component by component, in registers.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Rays {
     /// Origins.
@@ -70,6 +69,7 @@ mod tests {
     use super::*;
     use crate::geometry::Shape;
     use crate::sampling::SampleStream;
+    use crate::simd::LANES;
     use glam::Vec3;
 
     /// Rays from random origins toward random points near the shape: many hits, many misses, grazing

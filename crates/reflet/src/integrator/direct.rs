@@ -7,7 +7,7 @@
 //! Three forms compute the same numbers: [`li`], one camera ray at a time; [`li_packet`], which traces
 //! the camera rays of [`LANES`] neighbouring pixels together and then their shadow rays together
 //! ([`Scene::intersect_packet`], [`Scene::occluded_packet`]), the shading between the two one lane at a
-//! time; and, for scenes lit by delta lights only, [`lanes::li`], which shades the packet lane-wise
+//! time; and, for scenes lit by delta lights only, [`lanes::li_and_aovs`], which shades the packet lane-wise
 //! too. [`Renderer::render_band`] renders with the packet forms.
 
 pub(crate) mod lanes;
@@ -169,7 +169,7 @@ impl Renderer {
         Renderer { delta: lanes::DeltaLanes::new(scene) }
     }
 
-    /// Renders `task` ([`BandTask`]) for [`LANES`] pixels of a row at once: [`lanes::li`] when the scene
+    /// Renders `task` ([`BandTask`]) for [`LANES`] pixels of a row at once: [`lanes::li_and_aovs`] when the scene
     /// is lit by delta lights only, else [`li_packet`], each lane's samples added in sample order, so the
     /// sums are those of [`li`] one sample at a time. The AOVs are taken at the same first hits. Stops
     /// when `cancel` is raised (checked before every packet).

@@ -11,9 +11,9 @@
 
 use super::LitPoint;
 use crate::geometry::packet::Rays;
+use crate::integrator::SHADOW_EPSILON;
 use crate::integrator::aov::{self, AovSample, Seeds};
 use crate::integrator::lanes::{LaneObjects, LaneSurfaces, ObjectLanes};
-use crate::integrator::{Radiance, SHADOW_EPSILON};
 use crate::light::{DeltaSamples, Light};
 use crate::math::{face_toward, offset_ray_origin};
 use crate::scene::Scene;
@@ -71,22 +71,22 @@ pub struct LaneRadiance {
     pub rays: U32s,
 }
 
+#[cfg(test)]
 impl LaneRadiance {
     /// Lane `i`.
-    #[inline]
-    pub fn get(&self, i: usize) -> Radiance {
-        Radiance { value: self.value.lane(i), rays: self.rays.as_array()[i] }
+    pub fn get(&self, i: usize) -> crate::integrator::Radiance {
+        crate::integrator::Radiance { value: self.value.lane(i), rays: self.rays.as_array()[i] }
     }
 }
 
 /// [`super::li`] for the first `lanes` rays of `rays` in a scene `delta` was built for: the same values bit
 /// for bit (the other lanes see the background).
-#[inline(always)]
+#[cfg(test)]
 pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &Rays, lanes: usize) -> LaneRadiance {
     li_and_aovs(scene, delta, rays, lanes, None).0
 }
 
-/// [`li`], and the AOVs of the camera samples `aovs` names if it names them ([`aov::packet`]).
+/// The radiance of [`super::li`] for the first `lanes` rays of `rays`, and the AOVs of the camera samples `aovs` names if it names them ([`aov::packet`]).
 #[inline(always)]
 pub(crate) fn li_and_aovs(
     scene: &Scene,

@@ -30,7 +30,6 @@ use crate::sampling::SampleStream;
 use crate::scene::{PacketHits, Scene};
 use crate::simd::{F32s, LANES, Mask, U32s, Vec3s, select, select_u32, splat_mask, to_bools};
 use glam::Vec2;
-use std::f32::consts::PI;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What the lane-wise path tracer needs of a scene; built once per render.
