@@ -404,7 +404,8 @@ mod tests {
         for _ in 0..200 {
             let (a, b) = (reals(&mut s, -4.0, 4.0), reals(&mut s, -4.0, 4.0));
             let (la, lb) = (F32s::new(a), F32s::new(b));
-            let ops: [(F32s, fn(f32, f32) -> f32); 7] = [
+            type Scalar = fn(f32, f32) -> f32;
+            let ops: [(F32s, Scalar); 7] = [
                 (Real::max(la, lb), |a, b| Real::max(a, b)),
                 (Real::min(la, lb), |a, b| Real::min(a, b)),
                 (Real::copysign(la, lb), |a, b| Real::copysign(a, b)),

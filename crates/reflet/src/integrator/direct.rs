@@ -330,10 +330,10 @@ pub(crate) mod tests {
     use super::*;
     use crate::scene::{Overrides, SceneFormat, load_str};
 
-    /// Every lane of `li_packet`, and of `lanes::li` when the scene is lit by delta lights only, equals
+    /// Every lane of `li_packet`, and of `lanes::li_and_aovs` when the scene is lit by delta lights only, equals
     /// `li` on the same ray and sampler, bit for bit, and the AOVs taken at their hits equal
     /// `aov::sample`'s, over a band of pixels with several samples each, including packets with unused
-    /// lanes. Returns how many lanes `lanes::li` shaded lane-wise.
+    /// lanes. Returns how many lanes `lanes::li_and_aovs` shaded lane-wise.
     fn packet_equals_scalar(toml: &str) -> usize {
         let (scene, settings) =
             load_str("test.toml", toml, SceneFormat::Toml, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));

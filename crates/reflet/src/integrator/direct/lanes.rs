@@ -79,14 +79,9 @@ impl LaneRadiance {
     }
 }
 
-/// [`super::li`] for the first `lanes` rays of `rays` in a scene `delta` was built for: the same values bit
-/// for bit (the other lanes see the background).
-#[cfg(test)]
-pub fn li(scene: &Scene, delta: &DeltaLanes, rays: &Rays, lanes: usize) -> LaneRadiance {
-    li_and_aovs(scene, delta, rays, lanes, None).0
-}
-
-/// The radiance of [`super::li`] for the first `lanes` rays of `rays`, and the AOVs of the camera samples `aovs` names if it names them ([`aov::packet`]).
+/// [`super::li`] for the first `lanes` rays of `rays` in a scene `delta` was built for, the same values
+/// bit for bit (the other lanes see the background), and the AOVs of the camera samples `aovs` names if
+/// it names them ([`aov::packet`]).
 #[inline(always)]
 pub(crate) fn li_and_aovs(
     scene: &Scene,
