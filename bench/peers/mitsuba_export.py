@@ -10,8 +10,8 @@ equal sample count:
 - Mitsuba 3 (`llvm_ad_rgb`): `mi.load_file(NAME.xml)`, rendered with seeds 0 and 1 (the second one timed);
   where the scene has a background colour, Mitsuba's RGBA film is composited over it (Mitsuba's
   background would light the scene, so the writer leaves it to the alpha channel);
-- RMSE over all pixels and channels (values clamped to [0, 10]) against the noise floor (Mitsuba's two
-  seeds), as in mitsuba_scenes.py.
+- RMSE over all pixels and channels (values clamped to [0, 10]) against the floor that the two
+  renderers' own noise gives (each renders with seeds 0 and 1), as in mitsuba_scenes.py.
 
 Results go between `<!-- mitsuba-export:begin -->` and `<!-- mitsuba-export:end -->` in
 docs/benchmarks.md; the XML files and images under bench/peers/out/mitsuba-export/.
@@ -31,7 +31,7 @@ from pathlib import Path
 import mitsuba as mi
 import numpy as np
 
-from mitsuba_scenes import REFLET, REPO, THREADS, read_exr, rmse, save_png, set_up_mitsuba
+from mitsuba_scenes import REFLET, REPO, THREADS, comparison, read_exr, save_png, set_up_mitsuba
 
 OUT = Path(__file__).resolve().parent / "out" / "mitsuba-export"
 DOC = REPO / "docs" / "benchmarks.md"
@@ -53,8 +53,9 @@ def summary(warnings: list[str]) -> str:
     return "; ".join(dict.fromkeys(kept)) if kept else "exact"
 
 
-def render_reflet(scene: Path, spp: int, out: Path) -> tuple[float, np.ndarray]:
-    command = [str(REFLET), "render", str(scene), "-o", str(out), "--spp", str(spp), "--threads", str(THREADS), "--quiet"]
+def render_reflet(scene: Path, spp: int, out: Path, seed: int = 0) -> tuple[float, np.ndarray]:
+    command = [str(REFLET), "render", str(scene), "-o", str(out), "--spp", str(spp), "--threads", str(THREADS),
+               "--seed", str(seed), "--quiet"]
     start = time.perf_counter()
     subprocess.run(command, check=True, capture_output=True)
     return time.perf_counter() - start, read_exr(out)
@@ -85,7 +86,7 @@ def main() -> None:
         xml = OUT / f"{name}.xml"
         ok, warnings = convert(scene, xml)
         if not ok:
-            rows.append(f"| `{rel}` | not written: {warnings[0][:140]} | | | | |")
+            rows.append(f"| `{rel}` | not written: {warnings[0][:140]} | | | | | |")
             print(rows[-1], flush=True)
             continue
         background = tomllib.loads(scene.read_text()).get("render", {}).get("background")
@@ -97,24 +98,27 @@ def main() -> None:
         start = time.perf_counter()
         m1 = mitsuba_image(loaded, args.spp, 1, background)
         m_time = time.perf_counter() - start
-        floor, error = rmse(m0, m1), rmse(r_image, m0)
+        _, r_again = render_reflet(scene, args.spp, OUT / f"{name}.reflet-seed1.exr", seed=1)
+        error, floor, ratio, noise = comparison(r_image, r_again, m0, m1)
         save_png(r_image, OUT / f"{name}.reflet.png")
         save_png(m0, OUT / f"{name}.mitsuba.png")
-        ratio = error / floor if floor else float("inf")
-        rows.append(f"| `{rel}` | {summary(warnings)} | {error:.4f} | {floor:.4f} | {ratio:.2f} | {r_time:.2f} s / {m_time:.2f} s |")
+        rows.append(
+            f"| `{rel}` | {summary(warnings)} | {error:.4f} | {floor:.4f} | {ratio:.2f} | {noise} | {r_time:.2f} s / {m_time:.2f} s |"
+        )
         print(rows[-1], flush=True)
     section = "\n".join([
         BEGIN,
         f"reflet's scenes written as Mitsuba XML by `reflet convert` and rendered by Mitsuba 3.9.1 (llvm_ad_rgb), "
         f"{args.spp} spp each, 2 threads, {datetime.date.today()} (`bash bench/peers/run.sh mitsuba-export --spp "
         f"{args.spp}`). RMSE of reflet's render of the TOML against Mitsuba's render of the XML over all pixels and "
-        "channels (values clamped to [0, 10]); noise floor = Mitsuba against itself with another seed; ratio = RMSE / "
-        "floor. The second column is what `reflet convert` reported Mitsuba cannot express (the sampler, which only "
+        "channels (values clamped to [0, 10]); floor = √(n_r² + n_m²), what two unbiased renders differ by, each "
+        "renderer's noise n measured against itself with another seed; ratio = RMSE / floor (≈ 1: noise alone); "
+        "noise = n_r / n_m, reflet's noise against Mitsuba's at equal spp. The second column is what `reflet convert` reported Mitsuba cannot express (the sampler, which only "
         "changes the noise, left out). reflet's time is the whole process, Mitsuba's a warm `mi.render`; the machine "
         "is shared: times are indicative.",
         "",
-        "| scene | written as (reflet convert's warnings) | RMSE | noise floor | ratio | time reflet / Mitsuba |",
-        "| --- | --- | ---: | ---: | ---: | ---: |",
+        "| scene | written as (reflet convert's warnings) | RMSE | floor | ratio | noise | time reflet / Mitsuba |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: |",
         *rows,
         END,
     ])

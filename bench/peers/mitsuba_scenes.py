@@ -9,8 +9,11 @@ scenes and the scenes of its render tests), at the scene's own resolution and an
 - Mitsuba 3 (`llvm_ad_rgb`): `mi.load_file` then `mi.render(scene, spp=N, seed=0)`, then again with seed 1;
   the second render's time is reported (warm: its kernels compiled);
 - RMSE over all pixels and channels of the linear images (each clamped to [0, 10] so that a firefly does
-  not decide), beside the noise floor: Mitsuba's seed-0 image against its seed-1 image. A ratio near 1
-  means reflet's image differs from Mitsuba's by noise alone; well above 1, by a model difference (the
+  not decide), beside the noise floor. Each renderer renders twice (seeds 0 and 1), so each one's own noise
+  is known: n_r = RMSE(reflet₀, reflet₁) / √2 and n_m = RMSE(Mitsuba₀, Mitsuba₁) / √2 per image. Two
+  unbiased renders of the same scene then differ by √(n_r² + n_m²) (the floor); ratio = RMSE(reflet₀,
+  Mitsuba₀) / floor. A ratio near 1 means the images differ by noise alone, whichever renderer is the
+  noisier (that is the "noise" column, n_r / n_m at equal spp); well above 1, by a model difference (the
   "mapped" column says which).
 
 Scenes reflet refuses without `--lenient` are listed with their first refusal; a few (LENIENT) are also
@@ -104,6 +107,18 @@ def rmse(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.sqrt(np.mean((a - b) ** 2)))
 
 
+def comparison(r0: np.ndarray, r1: np.ndarray | None, m0: np.ndarray, m1: np.ndarray) -> tuple[float, float, float, str]:
+    """`(rmse, floor, ratio, noise)` of reflet's render r0 against Mitsuba's m0, each renderer's noise taken
+    from its second render with another seed (r1, m1): the floor is √(n_r² + n_m²), what two unbiased
+    renders differ by; noise is n_r / n_m."""
+    error = rmse(r0, m0)
+    noise_m = rmse(m0, m1) / np.sqrt(2)
+    noise_r = rmse(r0, r1) / np.sqrt(2) if r1 is not None else float("nan")
+    floor = float(np.hypot(noise_r, noise_m))
+    ratio = error / floor if floor else float("inf")
+    return error, floor, ratio, (f"{noise_r / noise_m:.2f}" if noise_m else "–")
+
+
 def reflet_warnings(scene: Path) -> tuple[bool, list[str]]:
     """Whether reflet reads the scene without --lenient, and its warnings (or the refusal)."""
     strict = subprocess.run([str(REFLET), "check", "--allow-outside", *DEFINE, str(scene)], capture_output=True, text=True)
@@ -130,9 +145,9 @@ def summary(warnings: list[str]) -> str:
     return "; ".join(seen) if seen else "exact"
 
 
-def render_reflet(scene: Path, spp: int, out: Path) -> tuple[float, np.ndarray | None, str]:
+def render_reflet(scene: Path, spp: int, out: Path, seed: int = 0) -> tuple[float, np.ndarray | None, str]:
     command = [str(REFLET), "render", str(scene), "-o", str(out), "--spp", str(spp), "--threads", str(THREADS),
-               "--quiet", "--lenient", "--allow-outside", *DEFINE]
+               "--seed", str(seed), "--quiet", "--lenient", "--allow-outside", *DEFINE]
     start = time.perf_counter()
     run = subprocess.run(command, capture_output=True, text=True)
     elapsed = time.perf_counter() - start
@@ -188,7 +203,7 @@ def main() -> None:
         strict, warnings = reflet_warnings(scene)
         if not strict and rel not in LENIENT:
             counts["refused"] += 1
-            rows.append(f"| `{rel}` | refused: {refusal(warnings[0])} | | | | |")
+            rows.append(f"| `{rel}` | refused: {refusal(warnings[0])} | | | | | |")
             print(rows[-1], flush=True)
             continue
         r_time, r_image, r_error = render_reflet(scene, args.spp, OUT / f"{name}.reflet.exr")
@@ -196,25 +211,26 @@ def main() -> None:
             m_time, m0, m1 = render_mitsuba(scene, args.spp)
         except Exception as error:  # noqa: BLE001 - report whatever Mitsuba refuses
             counts["Mitsuba fails"] += 1
-            rows.append(f"| `{rel}` | {summary(warnings)} | Mitsuba fails: {str(error).splitlines()[0][:80]} | | | |")
+            rows.append(f"| `{rel}` | {summary(warnings)} | Mitsuba fails: {str(error).splitlines()[0][:80]} | | | | |")
             print(rows[-1], flush=True)
             continue
-        floor = rmse(m0, m1)
         if r_image is None or r_image.shape != m0.shape:
             why = r_error.splitlines()[0][:120] if r_error else f"size {None if r_image is None else r_image.shape}"
             counts["refused"] += 1
-            rows.append(f"| `{rel}` | refused: {why} | | {floor:.4f} | | {m_time:.2f} s |")
+            rows.append(f"| `{rel}` | refused: {why} | | | | | {m_time:.2f} s |")
             print(rows[-1], flush=True)
             continue
-        error = rmse(r_image, m0)
+        _, r_again, _ = render_reflet(scene, args.spp, OUT / f"{name}.reflet-seed1.exr", seed=1)
+        error, floor, ratio, relative_noise = comparison(r_image, r_again, m0, m1)
         save_png(r_image, OUT / f"{name}.reflet.png")
         save_png(m0, OUT / f"{name}.mitsuba.png")
         counts["exact or approximated" if strict else "lenient"] += 1
-        ratio = error / floor if floor else float("inf")
         if strict:
             ratios.append(ratio)
         mapped = ("" if strict else "(lenient) ") + summary(warnings if strict else reflet_warnings_lenient(scene))
-        rows.append(f"| `{rel}` | {mapped} | {error:.4f} | {floor:.4f} | {ratio:.2f} | {r_time:.2f} s / {m_time:.2f} s |")
+        rows.append(
+            f"| `{rel}` | {mapped} | {error:.4f} | {floor:.4f} | {ratio:.2f} | {relative_noise} | {r_time:.2f} s / {m_time:.2f} s |"
+        )
         print(rows[-1], flush=True)
     within = sum(r < 1.5 for r in ratios)
     tally = (
@@ -231,15 +247,17 @@ def main() -> None:
         + f", 2 threads, {datetime.date.today()} (`bash bench/peers/run.sh mitsuba-scenes --data DIR --spp {args.spp}"
         + (f" --downscale {args.downscale}" if args.downscale > 1 else "")
         + "`). "
-        "RMSE over all pixels and channels (values clamped to [0, 10]); the noise floor is Mitsuba against itself "
-        "with another seed; ratio = RMSE / floor. reflet's time is the whole process (reading the XML, meshes and "
+        "RMSE of reflet against Mitsuba over all pixels and channels (values clamped to [0, 10]); the floor is what "
+        "two unbiased renders would differ by, √(n_r² + n_m²), each renderer's noise n measured against itself with "
+        "another seed; ratio = RMSE / floor (≈ 1: noise alone); noise = n_r / n_m, reflet's noise against "
+        "Mitsuba's at equal spp. reflet's time is the whole process (reading the XML, meshes and "
         "images), Mitsuba's a warm `mi.render` (llvm_ad_rgb). The machine is shared with other jobs: times are "
         "indicative.",
         "",
         tally,
         "",
-        "| scene | mapped / dropped (reflet's warnings) | RMSE | noise floor | ratio | time reflet / Mitsuba |",
-        "| --- | --- | ---: | ---: | ---: | ---: |",
+        "| scene | mapped / dropped (reflet's warnings) | RMSE | floor | ratio | noise | time reflet / Mitsuba |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: |",
         *rows,
         END,
     ])

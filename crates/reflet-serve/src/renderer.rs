@@ -2,11 +2,16 @@
 //! alternately) through the library's driver, publishing the image after every pass. A new job raises
 //! the driver's cancel flag, so a pass in flight stops within one sample and the new scene starts at
 //! once; a layer whose scene did not change keeps its film and goes on converging.
+//!
+//! A new scene's first pass takes several samples per pixel ([`pass_size`]), so before it a one-sample
+//! preview is rendered into a film of its own and shown: the first image of an edit comes in about a
+//! quarter of the time, and the render's own films (and so its final image) are those of the CLI.
 
 use crate::frame::{Frame, View};
 use crate::session::Built;
 use reflet::Film;
-use reflet::render::render_with;
+use reflet::render::{pass_size, render, render_with};
+use reflet::settings::RenderSettings;
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex, PoisonError};
@@ -54,13 +59,16 @@ struct Layer {
     version: u64,
     scene: Arc<Built>,
     film: Film,
+    /// Whether the one-sample preview was shown (or is not needed).
+    previewed: bool,
     done: bool,
 }
 
 impl Layer {
     fn new(view: View, version: u64, scene: Arc<Built>) -> Layer {
         let film = Film::new(scene.settings.width, scene.settings.height);
-        Layer { view, version, scene, film, done: false }
+        let previewed = pass_size(scene.settings.spp) == 1;
+        Layer { view, version, scene, film, previewed, done: false }
     }
 }
 
@@ -130,6 +138,15 @@ fn run(shared: &Shared) {
         let layer = &mut layers[i];
         let sender = if layer.view == View::Main { &shared.main } else { &shared.pinned };
         let (view, version, total) = (layer.view, layer.version, layer.scene.settings.spp);
+        if !layer.previewed {
+            let settings = RenderSettings { spp: 1, ..layer.scene.settings };
+            let mut preview = Film::new(settings.width, settings.height);
+            if render(&layer.scene.scene, &settings, &mut preview, &|_| {}, &shared.cancel).cancelled {
+                continue;
+            }
+            layer.previewed = true;
+            sender.send_replace(Some(Arc::new(Frame::of(&preview, view, version, total))));
+        }
         let report = render_with(
             &layer.scene.scene,
             &layer.scene.settings,

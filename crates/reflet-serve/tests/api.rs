@@ -319,6 +319,50 @@ async fn edits_restart_the_render() {
     s.stop().await;
 }
 
+/// A new scene's first image is a one-sample preview (its first pass takes 4 samples at 32 spp), then
+/// the render's own passes follow, and the finished image is the library's render of the file, bit for
+/// bit: the preview is shown, never summed.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_edit_shows_a_one_sample_preview_then_the_render() {
+    let dir = scene_folder("preview", &small(32));
+    let path = dir.join("fig4.toml");
+    let s = Running::start(&path).await;
+    let mut ws = s.socket().await;
+    let (_, state) = ws.greeting().await;
+    ws.main_frame(state["version"].as_u64().unwrap(), 32, Vec::new()).await;
+    let mut seen = Vec::new();
+    let reply = ws.call(json!({"op": "edit", "key": "materials.sphere.roughness", "value": 0.5}), &mut seen).await;
+    assert_eq!(reply["type"], "ok", "{reply}");
+    let v1 = reply["version"].as_u64().unwrap();
+    let mut pending = seen.into_iter();
+    let mut counts = Vec::new();
+    let last = loop {
+        let r = match pending.next() {
+            Some(r) => r,
+            None => ws.next().await,
+        };
+        if let Received::Frame(f) = r
+            && f.view == 0
+            && u64::from(f.version) == v1
+        {
+            counts.push(f.spp);
+            if f.spp == f.total {
+                break f;
+            }
+        }
+    };
+    assert_eq!(counts[0], 1, "the preview comes first: {counts:?}");
+    assert!(counts[1..].iter().all(|n| n % 4 == 0), "then passes of 4 samples: {counts:?}");
+    let r = ws.call(json!({"op": "save"}), &mut Vec::new()).await;
+    assert_eq!(r["type"], "ok", "{r}");
+    let (scene, settings) = load_file(&path, &Overrides::default()).unwrap();
+    let mut film = reflet::Film::new(settings.width, settings.height);
+    reflet::render::render(&scene, &settings, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));
+    let rendered: Vec<f32> = film.linear_pixels().iter().flat_map(|p| p.to_array()).collect();
+    assert_eq!(last.pixels, rendered, "the finished image is the file's render");
+    s.stop().await;
+}
+
 /// A value the scene file's builder or parser refuses gets the message the file would get, located in
 /// the file as edited, and changes nothing.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
