@@ -3,6 +3,7 @@
 use crate::{Failure, denoise, interrupt, seed};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
 use reflet::checkpoint::{self, Header};
 use reflet::film::{AovFilm, ImageFormat, aov_path};
 use reflet::integrator::aov::Aov;
@@ -232,14 +233,17 @@ pub fn run(args: RenderArgs) -> Result<(), Failure> {
     }
     report.invalid_samples += previous_invalid.0;
     report.first_invalid_pixel = previous_invalid.1.or(report.first_invalid_pixel);
-    film.write(&output, settings.display).map_err(|e| Failure::Runtime(e.to_string()))?;
     // The AOVs hold the image's passes, unless a signal stopped them catching up with a resumed film.
     let aovs_complete = aov_film.as_ref().is_some_and(|a| a.samples_per_pixel() == film.samples_per_pixel());
-    if let Some(a) = aov_film.as_ref().filter(|_| aovs_complete) {
-        for (aov, path) in &aov_outputs {
-            a.write(*aov, path).map_err(|e| Failure::Runtime(e.to_string()))?;
-        }
-    }
+    // The image and its AOVs are encoded side by side (an EXR's compression is as long as a quick render).
+    let (image, aovs) = rayon::join(
+        || film.write(&output, settings.display),
+        || match aov_film.as_ref().filter(|_| aovs_complete) {
+            Some(a) => aov_outputs.par_iter().try_for_each(|(aov, path)| a.write(*aov, path)),
+            None => Ok(()),
+        },
+    );
+    image.and(aovs).map_err(|e| Failure::Runtime(e.to_string()))?;
     let denoise_seconds = match (&denoised, aov_film.as_ref().filter(|_| aovs_complete)) {
         (Some(path), Some(a)) => Some(write_denoised(&film, a, path, settings.display)?),
         _ => None,

@@ -5,6 +5,7 @@
 
 use crate::accel::HugeVec;
 use crate::color::{Rgb, srgb_encode};
+use rayon::prelude::*;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -304,11 +305,14 @@ impl AovFilm {
     /// Adds a pass of `spp` samples per pixel, given as sums laid out as the film's (pixel-major).
     pub fn add_pass(&mut self, sums: &[[f64; 3]], spp: u32) {
         assert_eq!(sums.len(), self.sums.len(), "pass and film sizes differ");
-        for (acc, s) in self.sums.iter_mut().zip(sums) {
-            acc[0] += s[0];
-            acc[1] += s[1];
-            acc[2] += s[2];
-        }
+        // In parallel: the sums of three AOVs of a large image are tens of megabytes per pass.
+        self.sums.par_chunks_mut(1 << 14).zip(sums.par_chunks(1 << 14)).for_each(|(acc, sums)| {
+            for (acc, s) in acc.iter_mut().zip(sums) {
+                acc[0] += s[0];
+                acc[1] += s[1];
+                acc[2] += s[2];
+            }
+        });
         self.samples += spp;
     }
 
@@ -363,7 +367,12 @@ pub fn write_exr(path: &Path, width: u32, height: u32, rgb: &[f32]) -> Result<()
 pub use crate::io::write_atomically;
 
 fn bytes_of_f32(data: &[f32]) -> Vec<u8> {
-    data.iter().flat_map(|v| v.to_ne_bytes()).collect()
+    // Sized up front: a flat_map's collect grows (and copies) its buffer many times over.
+    let mut bytes = Vec::with_capacity(4 * data.len());
+    for v in data {
+        bytes.extend_from_slice(&v.to_ne_bytes());
+    }
+    bytes
 }
 
 /// Encodes an image into `path` atomically with `encode`, which writes into the writer it is given.

@@ -28,7 +28,7 @@ use crate::geometry::{Hit, Ray};
 use crate::material::Shading;
 use crate::math::{Frame, offset_ray_origin};
 use crate::scene::{PacketHits, Scene};
-use crate::simd::{F32s, LANES, Mask, Vec3s, to_bools};
+use crate::simd::{F32s, LANES, Mask, Vec3s, select, to_bools};
 use glam::{Vec2, Vec3};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -100,11 +100,49 @@ pub fn at_hit(scene: &Scene, ray: &Ray, first: &Hit, shading: &Shading, key: u64
     AovSample { albedo, normal, depth: first.t }
 }
 
+/// The AOV values of a packet's camera samples, lane by lane.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct AovLanes {
+    /// [`AovSample::albedo`], lane-wise.
+    pub albedo: Vec3s,
+    /// [`AovSample::normal`], lane-wise.
+    pub normal: Vec3s,
+    /// [`AovSample::depth`], lane-wise.
+    pub depth: F32s,
+}
+
+impl AovLanes {
+    /// Lane `i`.
+    #[inline]
+    pub fn get(&self, i: usize) -> AovSample {
+        AovSample { albedo: self.albedo.lane(i), normal: self.normal.lane(i), depth: self.depth.as_array()[i] }
+    }
+
+    /// Lane `i` becomes `s`.
+    #[inline]
+    pub fn set(&mut self, i: usize, s: &AovSample) {
+        self.albedo.set_lane(i, s.albedo);
+        self.normal.set_lane(i, s.normal);
+        self.depth.as_mut_array()[i] = s.depth;
+    }
+
+    /// The values of `aov`, as three channels (depth repeated), as [`AovSample::get`].
+    #[inline(always)]
+    pub fn of(&self, aov: Aov) -> Vec3s {
+        match aov {
+            Aov::Albedo => self.albedo,
+            Aov::Normal => self.normal,
+            Aov::Depth => Vec3s { x: self.depth, y: self.depth, z: self.depth },
+        }
+    }
+}
+
 /// [`sample`] for the lanes `wanted` of a packet of camera rays whose nearest hits are `hits`, on
-/// `objects` (gathered from them), of the pixel samples `seeds` names: lane-wise on the surfaces whose
-/// base colour `objects` holds (untextured, untransformed spheres and flat shapes that are not mirrors or
-/// glass), by [`at_hit`] on the others. The other lanes are left at zero.
-#[inline]
+/// `objects` (gathered from them), of the pixel samples `seeds` names, `normal` being the geometric
+/// normals of the lane-wise surfaces ([`LaneObjects::surfaces`], either orientation): lane-wise on the
+/// surfaces whose base colour `objects` holds (untextured, untransformed spheres and flat shapes that are
+/// not mirrors or glass), by [`at_hit`] on the others. The other lanes are zero.
+#[inline(always)]
 pub(crate) fn packet(
     scene: &Scene,
     objects: &LaneObjects,
@@ -112,26 +150,31 @@ pub(crate) fn packet(
     hits: &PacketHits,
     wanted: Mask,
     seeds: &Seeds,
-) -> [AovSample; LANES] {
-    let n = objects.surfaces(rays, hits.t).normal;
-    // These shapes' shading normal is their geometric one.
-    let normal = Vec3s::select(n.dot(-rays.dir).simd_lt(F32s::ZERO), -n, n);
-    let lane_wise = to_bools(objects.albedo_known);
-    let wanted = to_bools(wanted & hits.hit());
-    std::array::from_fn(|i| match hits.get(i) {
-        Some(_) if wanted[i] && lane_wise[i] => AovSample {
-            // Rgb::ONE times the base colour, as the albedo's first bounce computes it.
-            albedo: Rgb::ONE * objects.albedo.lane(i),
-            normal: normal.lane(i),
-            depth: hits.t.as_array()[i],
-        },
-        Some((object, h)) if wanted[i] => {
-            let ray = rays.get(i);
-            let first = scene.hit_record(&ray, object, &h);
-            at_hit(scene, &ray, &first, &scene.shading(&first), seeds.keys[i], seeds.samples[i])
+    normal: Vec3s,
+) -> AovLanes {
+    // These shapes' shading normal is their geometric one, turned toward the camera.
+    let normal = Vec3s::select(normal.dot(-rays.dir).simd_lt(F32s::ZERO), -normal, normal);
+    let hit = wanted & hits.hit();
+    let lane_wise = hit & objects.albedo_known;
+    let none = Vec3s::default();
+    // The albedo's first bounce computes Rgb::ONE times the base colour: the base colour itself.
+    let mut out = AovLanes {
+        albedo: Vec3s::select(lane_wise, objects.albedo, none),
+        normal: Vec3s::select(lane_wise, normal, none),
+        depth: select(lane_wise, hits.t, F32s::ZERO),
+    };
+    let others = hit & !objects.albedo_known;
+    if others.any() {
+        let others = to_bools(others);
+        for i in (0..LANES).filter(|&i| others[i]) {
+            if let Some((object, h)) = hits.get(i) {
+                let ray = rays.get(i);
+                let first = scene.hit_record(&ray, object, &h);
+                out.set(i, &at_hit(scene, &ray, &first, &scene.shading(&first), seeds.keys[i], seeds.samples[i]));
+            }
         }
-        _ => AovSample::default(),
-    })
+    }
+    out
 }
 
 /// What seeds a packet's AOVs: the keys of its lanes' pixels and their sample indices.

@@ -7,7 +7,7 @@
 //! order the packets finished in.
 
 use super::Radiance;
-use super::aov::AovSample;
+use super::aov::{AovLanes, AovSample};
 use crate::camera::Camera;
 use crate::film::Aov;
 use crate::geometry::Ray;
@@ -85,6 +85,31 @@ impl AovAccumulator {
             acc[1] += f64::from(v.y);
             acc[2] += f64::from(v.z);
         }
+    }
+}
+
+/// The sums of a packet's AOV samples, lane by lane: [`AovAccumulator`]s of [`LANES`] pixels, added
+/// lane-wise (the same additions in the same order, so the same sums bit for bit).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct LaneAovSums([[[f64; LANES]; 3]; Aov::ALL.len()]);
+
+impl LaneAovSums {
+    /// Adds one sample's AOVs `kinds` in every lane.
+    #[inline(always)]
+    pub fn add(&mut self, kinds: &[Aov], sample: &AovLanes) {
+        for (sums, &kind) in self.0.iter_mut().zip(kinds) {
+            for (sum, v) in sums.iter_mut().zip(sample.of(kind).store()) {
+                for i in 0..LANES {
+                    sum[i] += f64::from(v[i]);
+                }
+            }
+        }
+    }
+
+    /// Lane `i`'s sums.
+    #[inline]
+    pub fn lane(&self, i: usize) -> AovAccumulator {
+        AovAccumulator(self.0.map(|sums| sums.map(|channel| channel[i])))
     }
 }
 

@@ -12,8 +12,8 @@
 
 pub mod lanes;
 
-use super::aov::{self, AovSample, Seeds};
-use super::band::{AovAccumulator, BandReport, BandTask, Context, ImageSums, LaneSums, total};
+use super::aov::{self, AovLanes, Seeds};
+use super::band::{BandReport, BandTask, Context, ImageSums, LaneAovSums, LaneSums, total};
 use super::{Radiance, SHADOW_EPSILON};
 use crate::bsdf::Bsdf;
 use crate::color::Rgb;
@@ -188,7 +188,7 @@ impl Renderer {
                 let lanes = totals.len();
                 let keys: [u64; LANES] = std::array::from_fn(|i| cx.key(x0 + i as u32, y));
                 let mut sums = LaneSums::default();
-                let mut aov_sums = [AovAccumulator::default(); LANES];
+                let mut aov_sums = LaneAovSums::default();
                 let mut radiance = [Radiance::default(); LANES];
                 for s in samples.clone() {
                     if cancel.load(Ordering::Relaxed) {
@@ -220,9 +220,7 @@ impl Renderer {
                         }
                     };
                     if let (Some(aovs), Some(a)) = (&aovs, samples_aovs) {
-                        for (acc, a) in aov_sums.iter_mut().zip(&a).take(lanes) {
-                            acc.add(aovs.kinds, a);
-                        }
+                        aov_sums.add(aovs.kinds, &a);
                     }
                 }
                 sums.count_rays(&mut report);
@@ -230,8 +228,8 @@ impl Renderer {
                     *total_i = total(base, &sums.lane(i));
                 }
                 if let Some(aovs) = &mut aovs {
-                    for (i, acc) in aov_sums.iter().enumerate().take(lanes) {
-                        aovs.set(row * width + x0 as usize + i, acc);
+                    for i in 0..lanes {
+                        aovs.set(row * width + x0 as usize + i, &aov_sums.lane(i));
                     }
                 }
             }
@@ -242,13 +240,15 @@ impl Renderer {
 
 impl PacketScratch {
     /// The AOVs of the first `lanes` camera rays `rays` whose hits [`li_packet`] found last.
-    fn aovs(&self, scene: &Scene, rays: &Rays, lanes: usize, seeds: &Seeds) -> [AovSample; LANES] {
-        std::array::from_fn(|i| match &self.hits[i] {
-            Some(hit) if i < lanes => {
-                aov::at_hit(scene, &rays.get(i), hit, &scene.shading(hit), seeds.keys[i], seeds.samples[i])
+    fn aovs(&self, scene: &Scene, rays: &Rays, lanes: usize, seeds: &Seeds) -> AovLanes {
+        let mut out = AovLanes::default();
+        for (i, hit) in self.hits.iter().enumerate().take(lanes) {
+            if let Some(hit) = hit {
+                let a = aov::at_hit(scene, &rays.get(i), hit, &scene.shading(hit), seeds.keys[i], seeds.samples[i]);
+                out.set(i, &a);
             }
-            _ => AovSample::default(),
-        })
+        }
+        out
     }
 }
 
@@ -329,6 +329,7 @@ pub fn li_packet(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::integrator::aov::AovSample;
     use crate::scene::{Overrides, SceneFormat, load_str};
 
     /// Every lane of `li_packet`, and of `lanes::li` when the scene is lit by delta lights only, equals
@@ -378,7 +379,7 @@ pub(crate) mod tests {
                                 )
                             };
                             assert_eq!(
-                                bits(&got_aovs[i]),
+                                bits(&got_aovs.get(i)),
                                 bits(want_aovs),
                                 "{form}: AOVs of ({}, {y}) {s}",
                                 x0 + i as u32

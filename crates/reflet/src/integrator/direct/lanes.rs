@@ -11,7 +11,7 @@
 
 use super::Shading;
 use crate::geometry::packet::Rays;
-use crate::integrator::aov::{self, AovSample, Seeds};
+use crate::integrator::aov::{self, AovLanes, Seeds};
 use crate::integrator::lanes::{LaneObjects, LaneSurfaces, ObjectLanes};
 use crate::integrator::{Radiance, SHADOW_EPSILON};
 use crate::light::{DeltaSamples, Light};
@@ -94,13 +94,13 @@ pub(crate) fn li_and_aovs(
     rays: &Rays,
     lanes: usize,
     aovs: Option<&Seeds>,
-) -> (LaneRadiance, Option<[AovSample; LANES]>) {
+) -> (LaneRadiance, Option<AovLanes>) {
     let t_max = select(first_lanes(lanes), F32s::splat(f32::INFINITY), F32s::ZERO);
     let hits = scene.nearest_packet(rays, t_max);
     let hit = hits.hit();
     let objects = delta.objects.gather(hits.object);
-    let aovs = aovs.map(|seeds| aov::packet(scene, &objects, rays, &hits, first_lanes(lanes), seeds));
     let surfaces = surfaces(rays, hits.t, &objects);
+    let aovs = aovs.map(|seeds| aov::packet(scene, &objects, rays, &hits, first_lanes(lanes), seeds, surfaces.normal));
     let mut value = Vec3s::default();
     let mut count = U32s::splat(1);
     // The other hits, one lane at a time (none, mostly: then no `Shading` is built or moved).

@@ -217,30 +217,29 @@ fn segment(
     paths.rays += select_u32(active, U32s::splat(1), U32s::splat(0));
     let hit = hits.hit() & active;
     let objects = table.objects.gather(hits.object);
-    if let Some(f) = first_hits {
-        let camera = active & paths.depth.simd_eq(F32s::ZERO);
-        if camera.any() {
-            let aovs = aov::packet(scene, &objects, &paths.ray, &hits, camera, &f.seeds);
-            for (i, _) in to_bools(camera).iter().enumerate().filter(|(_, c)| **c) {
-                f.aovs[i] = aovs[i];
-            }
-        }
-    }
     let last = paths.depth.simd_eq(F32s::splat(settings.max_depth as f32));
     let lane_wise = objects.fast | objects.metal;
     let fast = hit & lane_wise & !last;
     let slow = hit & !lane_wise;
     let mut out = Segment::default();
+    // The camera rays' AOVs, where asked for: the surfaces are computed once for them and the shading.
+    let camera = first_hits.as_ref().map(|_| active & paths.depth.simd_eq(F32s::ZERO)).filter(|c| c.any());
+    let surfaces = (fast.any() || camera.is_some()).then(|| objects.surfaces(&paths.ray, hits.t));
+    if let (Some(f), Some(camera), Some(s)) = (first_hits, camera, &surfaces) {
+        let aovs = aov::packet(scene, &objects, &paths.ray, &hits, camera, &f.seeds, s.normal);
+        for (i, _) in to_bools(camera).iter().enumerate().filter(|(_, c)| **c) {
+            f.aovs[i] = aovs.get(i);
+        }
+    }
 
-    if fast.any() {
-        let surfaces = objects.surfaces(&paths.ray, hits.t);
+    if let Some(surfaces) = surfaces.as_ref().filter(|_| fast.any()) {
         let metal = fast & objects.metal;
         let bsdfs = LaneBsdfs {
             lambert: objects.f,
             metal,
             conductors: metal.any().then(|| table.objects.conductors(hits.object, metal)),
         };
-        scatter_fast(scene, table, settings, paths, &surfaces, &bsdfs, fast, samplers, &mut out);
+        scatter_fast(scene, table, settings, paths, surfaces, &bsdfs, fast, samplers, &mut out);
     }
     let one_by_one = (active & !hit) | slow;
     if one_by_one.any() {
