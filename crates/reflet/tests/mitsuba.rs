@@ -158,6 +158,15 @@ fn transforms_compose_in_file_order() {
     assert!(close(b, [1.0, 0.0, 0.0]), "{b:?}");
     let c = light(r#"<translate value="1 2 3"/><scale value="2"/><matrix value="1 0 0 1 0 1 0 0 0 0 1 0 0 0 0 1"/>"#);
     assert!(close(c, [3.0, 4.0, 6.0]), "{c:?}");
+    // A rotation about an axis that is not a unit vector is Mitsuba's: Rodrigues' formula with the axis
+    // as written, which also scales. Mitsuba's hello.xml rotates its teapot so; the expected points are
+    // Mitsuba 3.9.1's own `ScalarTransform4f().rotate([0, 0, 1], -15) @ rotate([0, 1, 1], 15)` applied to
+    // (1, 0, 0) and (0, 1, 0).
+    let teapot = r#"<rotate x="0" y="1" z="1" angle="15"/><rotate z="1" angle="-15"/>"#;
+    let d = light(&format!(r#"<translate x="1"/>{teapot}"#));
+    assert!(close(d, [1.0, 0.0, -0.258_819_04]), "{d:?}");
+    let e = light(&format!(r#"<translate y="1"/>{teapot}"#));
+    assert!(close(e, [0.008_819_043_6, 1.032_913_1, 0.034_074_187]), "{e:?}");
     // lookat: +z of the camera toward the target.
     let i = read_ok(
         "lookat",

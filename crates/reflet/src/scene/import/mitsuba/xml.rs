@@ -752,7 +752,7 @@ impl Reader<'_> {
                 if axis == DVec3::ZERO {
                     return Err(self.error(loc, "<rotate> about a zero axis", "give the axis, e.g. y=\"1\""));
                 }
-                DMat4::from_axis_angle(axis.normalize(), angle.to_radians())
+                rotation_as_given(axis, angle.to_radians())
             }
             "lookat" => {
                 check_attributes(self, op, file, &["origin", "target"], &["up"])?;
@@ -987,6 +987,22 @@ fn spectrum(s: &str) -> Option<Spectrum> {
         pairs.push((w, v));
     }
     (!pairs.is_empty()).then_some(Spectrum::Pairs(pairs))
+}
+
+/// Mitsuba's `<rotate>`: Rodrigues' formula cos θ I + (1 − cos θ) a aᵀ + sin θ [a]× with the axis `a` as
+/// written, not normalised (Mitsuba 3's `Transform::rotate` does not normalise it), so that a scene whose
+/// axis is not a unit vector (Mitsuba's own `hello.xml` rotates about (0, 1, 1)) gets the same, slightly
+/// scaling, matrix.
+fn rotation_as_given(a: DVec3, theta: f64) -> DMat4 {
+    let (sin, cos) = theta.sin_cos();
+    // Column k is R e_k = cos θ e_k + (1 − cos θ) a_k a + sin θ (a × e_k).
+    let column = |a_k: f64, cross: DVec3, e: DVec3| (a * (a_k * (1.0 - cos)) + cross * sin + e * cos).extend(0.0);
+    DMat4::from_cols(
+        column(a.x, DVec3::new(0.0, a.z, -a.y), DVec3::X),
+        column(a.y, DVec3::new(-a.z, 0.0, a.x), DVec3::Y),
+        column(a.z, DVec3::new(a.y, -a.x, 0.0), DVec3::Z),
+        glam::DVec4::W,
+    )
 }
 
 /// Mitsuba's `look_at`: camera to world with +z toward the target, +y up and +x to the left of the
