@@ -330,6 +330,20 @@ fn samplers_films_and_integrators_map() {
     assert_eq!((i.desc.render.sampler, i.desc.render.spp, i.desc.render.seed), (SamplerDesc::Sobol, 64, 9));
     assert_eq!((i.desc.render.width, i.desc.render.height), (32, 24));
     assert_eq!(i.desc.render.filter, PixelFilterDesc::Gaussian { stddev: 0.5 }, "Mitsuba's default filter");
+    // Mitsuba's direct integrator with several emitter samples over-weights delta lights: said, not copied.
+    let direct = read_ok(
+        "direct",
+        r#"<integrator type="direct"><integer name="emitter_samples" value="4"/><integer name="bsdf_samples" value="0"/></integrator>"#,
+    );
+    assert_eq!(
+        direct.desc.render.integrator,
+        IntegratorDesc::Path { max_depth: 1, rr_depth: 5, strategy: StrategyDesc::Light, clamp_biased: None }
+    );
+    assert!(
+        direct.warnings.iter().any(|w| w.contains("4 times brighter than the physical one")),
+        "{:?}",
+        direct.warnings
+    );
     let film = |rfilter: &str| {
         read_ok("rfilter", &format!(r#"<sensor type="perspective"><film type="hdrfilm">{rfilter}</film></sensor>"#))
     };

@@ -682,6 +682,11 @@ impl<'a> Mapper<'a> {
                 if emitter > 1 || bsdf > 1 {
                     self.approximate(node.loc, format!("{emitter} emitter and {bsdf} BSDF samples per pixel sample become one of each (the same image, with more noise)"));
                 }
+                if emitter > 1 {
+                    // Mitsuba 3's src/integrators/direct.cpp weights a delta emitter's sample by 1, not by
+                    // 1 / emitter_samples, so its image of such lights is emitter_samples times too bright.
+                    self.approximate(node.loc, format!("Mitsuba's direct integrator adds each of its {emitter} emitter samples of a point, spot or directional light at full weight, so its image of those lights is {emitter} times brighter than the physical one reflet renders"));
+                }
                 if self.bool_or(&mut p, "hide_emitters", false)? {
                     let loc = node.get("hide_emitters").unwrap().loc;
                     self.refuse(
