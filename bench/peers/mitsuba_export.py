@@ -40,7 +40,8 @@ PREFIX = "warning: Mitsuba renders this differently: "
 
 
 def convert(scene: Path, xml: Path) -> tuple[bool, list[str]]:
-    run = subprocess.run([str(REFLET), "convert", str(scene), "-o", str(xml)], capture_output=True, text=True)
+    # The repository's own scenes: the bunnies read ../shared/data, outside their folder.
+    run = subprocess.run([str(REFLET), "convert", str(scene), "-o", str(xml), "--allow-outside"], capture_output=True, text=True)
     if run.returncode != 0:
         return False, [run.stderr.strip().removeprefix("error: ")]
     return True, [line.removeprefix(PREFIX) for line in run.stderr.splitlines() if line.startswith(PREFIX)]
@@ -55,7 +56,7 @@ def summary(warnings: list[str]) -> str:
 
 def render_reflet(scene: Path, spp: int, out: Path, seed: int = 0) -> tuple[float, np.ndarray]:
     command = [str(REFLET), "render", str(scene), "-o", str(out), "--spp", str(spp), "--threads", str(THREADS),
-               "--seed", str(seed), "--quiet"]
+               "--seed", str(seed), "--quiet", "--allow-outside"]
     start = time.perf_counter()
     subprocess.run(command, check=True, capture_output=True)
     return time.perf_counter() - start, read_exr(out)
