@@ -166,7 +166,7 @@ fn transforms_compose_in_file_order() {
     let d = light(&format!(r#"<translate x="1"/>{teapot}"#));
     assert!(close(d, [1.0, 0.0, -0.258_819_04]), "{d:?}");
     let e = light(&format!(r#"<translate y="1"/>{teapot}"#));
-    assert!(close(e, [0.008_819_043_6, 1.032_913_1, 0.034_074_187]), "{e:?}");
+    assert!(close(e, [0.008_819_044, 1.032_913_1, 0.034_074_187]), "{e:?}");
     // lookat: +z of the camera toward the target.
     let i = read_ok(
         "lookat",
