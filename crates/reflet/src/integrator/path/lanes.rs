@@ -217,29 +217,28 @@ fn segment(
     paths.rays += select_u32(active, U32s::splat(1), U32s::splat(0));
     let hit = hits.hit() & active;
     let objects = table.objects.gather(hits.object);
-    if let Some(f) = first_hits {
-        let camera = active & paths.depth.simd_eq(F32s::ZERO);
-        if camera.any() {
-            let aovs = aov::packet(scene, &objects, &paths.ray, &hits, camera, &f.seeds);
-            for (i, _) in to_bools(camera).iter().enumerate().filter(|(_, c)| **c) {
-                f.aovs[i] = aovs[i];
-            }
-        }
-    }
     let last = paths.depth.simd_eq(F32s::splat(settings.max_depth as f32));
     let lane_wise = hit & (objects.lambert | objects.metal) & !last;
     let slow = hit & !lane_wise;
     let mut out = Segment::default();
+    // The camera rays' AOVs, where asked for: the surfaces are computed once for them and the shading.
+    let camera = first_hits.as_ref().map(|_| active & paths.depth.simd_eq(F32s::ZERO)).filter(|c| c.any());
+    let surfaces = (lane_wise.any() || camera.is_some()).then(|| objects.surfaces(&paths.ray, hits.t));
+    if let (Some(f), Some(camera), Some(s)) = (first_hits, camera, &surfaces) {
+        let aovs = aov::packet(scene, &objects, &paths.ray, &hits, camera, &f.seeds, s.normal);
+        for (i, _) in to_bools(camera).iter().enumerate().filter(|(_, c)| **c) {
+            f.aovs[i] = aovs.get(i);
+        }
+    }
 
-    if lane_wise.any() {
-        let surfaces = objects.surfaces(&paths.ray, hits.t);
+    if let Some(surfaces) = surfaces.as_ref().filter(|_| lane_wise.any()) {
         let metal = lane_wise & objects.metal;
         let bsdfs = LaneBsdfs {
             lambert: objects.f,
             metal,
             conductors: metal.any().then(|| table.objects.conductors(hits.object, metal)),
         };
-        scatter_lane_wise(scene, table, settings, paths, &surfaces, &bsdfs, lane_wise, samplers, &mut out);
+        scatter_lane_wise(scene, table, settings, paths, surfaces, &bsdfs, lane_wise, samplers, &mut out);
     }
     let one_by_one = (active & !hit) | slow;
     if one_by_one.any() {
