@@ -1,7 +1,7 @@
 //! The BRDF laboratory over numpy arrays: one material with constant parameters, evaluated, sampled and
 //! measured on arrays of directions in the local frame (z = normal), in parallel, the GIL released.
 
-use crate::arrays::{Vectors, check_unit, guard};
+use crate::arrays::{Float, Vectors, guard, is_unit, not_unit, vec3, with_floats};
 use crate::{parse_json, scene_error};
 use glam::{Vec2, Vec3};
 use numpy::{PyArray, PyArrayDyn, PyArrayMethods};
@@ -54,16 +54,98 @@ fn serde_path_to_json(name: &str, value: &serde_json::Value) -> Result<MaterialD
     })
 }
 
-/// f for each pair of directions, into `out` (three floats per pair).
-fn eval_into(bsdf: &Bsdf, wo: &[f32], wi: &[f32], out: &mut [f32]) {
-    out.par_chunks_mut(3 * CHUNK).enumerate().for_each(|(c, out)| {
-        let first = c * CHUNK;
-        for (k, o) in out.chunks_exact_mut(3).enumerate() {
-            let i = 3 * (first + k);
-            let f = bsdf.eval(Vec3::from_slice(&wo[i..i + 3]), Vec3::from_slice(&wi[i..i + 3]));
-            o.copy_from_slice(&f.to_array());
-        }
-    });
+/// The first pair of each argument that failed its check, if any.
+#[derive(Clone, Copy, Default)]
+struct Refused {
+    first: Option<usize>,
+    second: Option<usize>,
+}
+
+impl Refused {
+    fn min(self, other: Refused) -> Refused {
+        let min = |a: Option<usize>, b: Option<usize>| match (a, b) {
+            (Some(x), Some(y)) => Some(x.min(y)),
+            (x, y) => x.or(y),
+        };
+        Refused { first: min(self.first, other.first), second: min(self.second, other.second) }
+    }
+}
+
+/// `each(a_k, b_k, out_k)` for every pair of 3-vectors of `a` and `b`, `width` floats of `out` per pair,
+/// in parallel. The checks ride in the same pass over the inputs (one sweep through memory, not three):
+/// a pair is evaluated only when `a_ok(a_k)` and `b_ok(b_k)`, else its output stays zero, and the
+/// first failure of each argument is returned (rare: only then is a chunk scanned again, to find it).
+fn for_pairs<A: Float, B: Float>(
+    a: &[A],
+    b: &[B],
+    out: &mut [f32],
+    width: usize,
+    a_ok: impl Fn(Vec3) -> bool + Sync,
+    b_ok: impl Fn(Vec3) -> bool + Sync,
+    each: impl Fn(Vec3, Vec3, &mut [f32]) + Sync,
+) -> Refused {
+    out.par_chunks_mut(width * CHUNK)
+        .enumerate()
+        .map(|(c, out)| {
+            let first = c * CHUNK;
+            let n = out.len() / width;
+            let (a, b) = (&a[3 * first..3 * (first + n)], &b[3 * first..3 * (first + n)]);
+            let mut all = true;
+            for ((x, y), o) in a.chunks_exact(3).zip(b.chunks_exact(3)).zip(out.chunks_exact_mut(width)) {
+                let (x, y) = (vec3(x), vec3(y));
+                let ok = a_ok(x) & b_ok(y);
+                all &= ok;
+                if ok {
+                    each(x, y, o);
+                }
+            }
+            if all {
+                return Refused::default();
+            }
+            Refused {
+                first: a.chunks_exact(3).position(|x| !a_ok(vec3(x))).map(|k| first + k),
+                second: b.chunks_exact(3).position(|y| !b_ok(vec3(y))).map(|k| first + k),
+            }
+        })
+        .reduce(Refused::default, Refused::min)
+}
+
+/// Whether the three numbers of `u` are in [0, 1) (NaN is not).
+#[inline(always)]
+fn in_unit_cube(u: Vec3) -> bool {
+    u.cmpge(Vec3::ZERO).all() && u.cmplt(Vec3::ONE).all()
+}
+
+/// The error for the first refused direction pair: `wo`'s first bad direction, else `wi`'s.
+fn refused_pair(refused: Refused, wo: &Vectors, wi: &Vectors) -> PyResult<()> {
+    match (refused.first, refused.second) {
+        (Some(i), _) => Err(not_unit("wo", i, wo.get(i))),
+        (None, Some(i)) => Err(not_unit("wi", i, wi.get(i))),
+        (None, None) => Ok(()),
+    }
+}
+
+/// A float32 array of `width` values per pair of unit directions (wo, wi) (width 1: one value, no
+/// trailing axis), `each` writing a pair's values, in parallel with the GIL released; arrays of other
+/// shapes, and the first direction of either that is not of unit length, are refused.
+fn per_pair<'py>(
+    py: Python<'py>,
+    wo: &Bound<'py, PyAny>,
+    wi: &Bound<'py, PyAny>,
+    width: usize,
+    each: impl Fn(Vec3, Vec3, &mut [f32]) + Sync,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (go, gi) = (guard("wo", wo, 3)?, guard("wi", wi, 3)?);
+    let (vo, vi) = (go.vectors(), gi.vectors());
+    same_shape(&vo, &vi)?;
+    let out = new_array(py, &vo.lead, if width == 1 { &[] } else { std::slice::from_ref(&width) });
+    let refused = {
+        let mut rw = out.readwrite();
+        let slice = rw.as_slice_mut().expect("a new array is contiguous");
+        py.detach(|| with_floats!(&vo.data, &vi.data, |a, b| for_pairs(a, b, slice, width, is_unit, is_unit, &each)))
+    };
+    refused_pair(refused, &vo, &vi)?;
+    Ok(out.into_any())
 }
 
 /// A new float32 array of shape `lead + tail`.
@@ -140,44 +222,14 @@ impl Material {
         wo: &Bound<'py, PyAny>,
         wi: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (go, gi) = (guard("wo", wo, 3)?, guard("wi", wi, 3)?);
-        let (vo, vi) = (go.vectors(), gi.vectors());
-        same_shape(&vo, &vi)?;
-        check_unit("wo", &vo)?;
-        check_unit("wi", &vi)?;
-        let out = new_array(py, &vo.lead, &[3]);
-        {
-            let mut rw = out.readwrite();
-            let slice = rw.as_slice_mut().expect("a new array is contiguous");
-            let bsdf = self.lab.bsdf.clone();
-            py.detach(|| eval_into(&bsdf, &vo.data, &vi.data, slice));
-        }
-        Ok(out.into_any())
+        let bsdf = &self.lab.bsdf;
+        per_pair(py, wo, wi, 3, |wo, wi, out| out.copy_from_slice(&bsdf.eval(wo, wi).to_array()))
     }
 
     /// The density of `sample`'s wi, sr⁻¹: float32 (N,).
     fn pdf<'py>(&self, py: Python<'py>, wo: &Bound<'py, PyAny>, wi: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        let (go, gi) = (guard("wo", wo, 3)?, guard("wi", wi, 3)?);
-        let (vo, vi) = (go.vectors(), gi.vectors());
-        same_shape(&vo, &vi)?;
-        check_unit("wo", &vo)?;
-        check_unit("wi", &vi)?;
-        let out = new_array(py, &vo.lead, &[]);
-        {
-            let mut rw = out.readwrite();
-            let slice = rw.as_slice_mut().expect("a new array is contiguous");
-            let bsdf = self.lab.bsdf.clone();
-            let (wo, wi) = (&vo.data, &vi.data);
-            py.detach(|| {
-                slice.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
-                    for (k, o) in out.iter_mut().enumerate() {
-                        let i = 3 * (c * CHUNK + k);
-                        *o = bsdf.pdf(Vec3::from_slice(&wo[i..i + 3]), Vec3::from_slice(&wi[i..i + 3]));
-                    }
-                })
-            });
-        }
-        Ok(out.into_any())
+        let bsdf = &self.lab.bsdf;
+        per_pair(py, wo, wi, 1, |wo, wi, out| out[0] = bsdf.pdf(wo, wi))
     }
 
     /// Draws wi for each wo from `u` (N, 3) in [0, 1): (wi, weight, pdf); a failed sample is zeros.
@@ -195,12 +247,35 @@ impl Material {
                 vo.lead, vu.lead
             )));
         }
-        check_unit("wo", &vo)?;
-        if let Some(i) = vu.data.iter().position(|x| !(0.0..1.0).contains(x)) {
+        // wi, weight and pdf of each sample side by side (7 floats), then spread into the three arrays.
+        let n = vo.len();
+        let mut drawn = vec![0.0f32; 7 * n];
+        let bsdf = &self.lab.bsdf;
+        let refused = py.detach(|| {
+            with_floats!(&vo.data, &vu.data, |a, b| for_pairs(
+                a,
+                b,
+                &mut drawn,
+                7,
+                is_unit,
+                in_unit_cube,
+                |wo, u, o| {
+                    if let Some(s) = bsdf.sample(wo, u.x, Vec2::new(u.y, u.z)) {
+                        o[..3].copy_from_slice(&s.wi.to_array());
+                        o[3..6].copy_from_slice(&s.weight.to_array());
+                        o[6] = s.pdf;
+                    }
+                }
+            ))
+        });
+        if let Some(i) = refused.first {
+            return Err(not_unit("wo", i, vo.get(i)));
+        }
+        if let Some(i) = refused.second {
+            let row = vu.get(i);
+            let x = row.to_array().into_iter().find(|x| !(0.0..1.0).contains(x)).unwrap_or(row.x);
             return Err(PyValueError::new_err(format!(
-                "u[{}] = {} is not in [0, 1): give uniform random numbers, e.g. numpy.random.default_rng().random((N, 3), dtype=numpy.float32)",
-                i / 3,
-                vu.data[i]
+                "u[{i}] = {x} is not in [0, 1): give uniform random numbers, e.g. numpy.random.default_rng().random((N, 3), dtype=numpy.float32)"
             )));
         }
         let (wi, weight, pdf) =
@@ -212,25 +287,11 @@ impl Material {
                 b.as_slice_mut().expect("contiguous"),
                 c.as_slice_mut().expect("contiguous"),
             );
-            let bsdf = self.lab.bsdf.clone();
-            let (wo, u) = (&vo.data, &vu.data);
-            py.detach(|| {
-                wi_s.par_chunks_mut(3 * CHUNK)
-                    .zip(weight_s.par_chunks_mut(3 * CHUNK))
-                    .zip(pdf_s.par_chunks_mut(CHUNK))
-                    .enumerate()
-                    .for_each(|(c, ((wi, weight), pdf))| {
-                        for k in 0..pdf.len() {
-                            let i = 3 * (c * CHUNK + k);
-                            let s = bsdf.sample(Vec3::from_slice(&wo[i..i + 3]), u[i], Vec2::new(u[i + 1], u[i + 2]));
-                            if let Some(s) = s {
-                                wi[3 * k..3 * k + 3].copy_from_slice(&s.wi.to_array());
-                                weight[3 * k..3 * k + 3].copy_from_slice(&s.weight.to_array());
-                                pdf[k] = s.pdf;
-                            }
-                        }
-                    })
-            });
+            for (k, d) in drawn.chunks_exact(7).enumerate() {
+                wi_s[3 * k..3 * k + 3].copy_from_slice(&d[..3]);
+                weight_s[3 * k..3 * k + 3].copy_from_slice(&d[3..6]);
+                pdf_s[k] = d[6];
+            }
         }
         Ok((wi, weight, pdf).into_pyobject(py)?.into_any())
     }

@@ -132,6 +132,32 @@ def test_bad_arrays_are_refused_clearly():
         m.albedo(120)
 
 
+def test_the_first_bad_direction_is_named_in_large_arrays():
+    # The unit-length check runs inside the parallel evaluation, chunk by chunk: the error must still
+    # name the first bad direction of the whole array, wo's before wi's, in either dtype.
+    m = reflet.Material(type="lambert")
+    wo, wi = hemisphere(30000, 6), hemisphere(30000, 7)
+    for dtype in (np.float32, np.float64):
+        a, b = wo.astype(dtype), wi.astype(dtype)
+        a[20000] *= 1.5
+        a[9000, 2] = np.inf
+        b[100] = np.nan
+        b[7000] *= 0.5
+        with pytest.raises(ValueError, match=r"^wo\[9000\] = \(.*, inf\) has length inf"):
+            m.eval(a, b)
+        with pytest.raises(ValueError, match=r"^wo\[9000\]"):
+            m.pdf(a, b)
+        with pytest.raises(ValueError, match=r"^wi\[100\] = \(NaN, NaN, NaN\) has length NaN"):
+            m.eval(wo.astype(dtype), b)
+        with pytest.raises(ValueError, match=r"^wo\[9000\]"):
+            m.sample(a)
+        u = np.random.default_rng(1).random((30000, 3)).astype(dtype)
+        u[12345, 1] = 1.0
+        u[23456, 0] = -0.25
+        with pytest.raises(ValueError, match=r"^u\[12345\] = 1 is not in \[0, 1\)"):
+            m.sample(wo, u)
+
+
 def test_material_errors_are_the_scene_loaders():
     with pytest.raises(reflet.SceneError, match=r"material.roughness: 1.5 is not in \[0, 1\]"):
         reflet.Material(type="cook-torrance", roughness=1.5)
