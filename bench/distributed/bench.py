@@ -23,6 +23,7 @@ import datetime
 import os
 import statistics
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -33,19 +34,10 @@ import reflet
 import reflet.distributed as rd
 
 REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "bench"))
+from benchdoc import cpu_busy, write_section  # noqa: E402
 DOC = REPO / "docs" / "benchmarks.md"
 BEGIN, END = "<!-- distributed:begin -->", "<!-- distributed:end -->"
-
-
-def cpu_busy(seconds: float = 1.0) -> float:
-    def read():
-        v = [int(x) for x in open("/proc/stat").readline().split()[1:]]
-        return sum(v), v[3] + v[4]
-
-    t0, i0 = read()
-    time.sleep(seconds)
-    t1, i1 = read()
-    return 1.0 - (i1 - i0) / max(t1 - t0, 1)
 
 
 def timed(f) -> float:
@@ -134,12 +126,7 @@ def main() -> None:
     model = scaling_model(min(rows[0][2]) / (args.size * args.size * spp), overhead)
     print(model)
     if not args.no_doc:
-        text = DOC.read_text()
-        if BEGIN in text:
-            text = text[: text.index(BEGIN)] + section + text[text.index(END) + len(END) :]
-        else:
-            text = text.rstrip() + "\n\n" + section + "\n"
-        DOC.write_text(text)
+        write_section(DOC, BEGIN, END, section)
         doc = REPO / "docs" / "distributed.md"
         text = doc.read_text()
         a, b = "<!-- model:begin -->", "<!-- model:end -->"

@@ -34,8 +34,10 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent.parent
 sys.path.insert(0, str(REPO / "bench" / "peers"))
+sys.path.insert(0, str(REPO / "bench"))
 
 import reflet  # noqa: E402
+from benchdoc import cpu_busy, write_section  # noqa: E402
 
 DOC = REPO / "docs" / "benchmarks.md"
 CLI = REPO / "target" / "release" / "reflet"
@@ -52,17 +54,6 @@ MODELS = {
     ),
     "conductor gold": dict(type="conductor", metal="gold", roughness=0.3),
 }
-
-
-def cpu_busy(seconds: float = 1.0) -> float:
-    def read():
-        v = [int(x) for x in open("/proc/stat").readline().split()[1:]]
-        return sum(v), v[3] + v[4]
-
-    t0, i0 = read()
-    time.sleep(seconds)
-    t1, i1 = read()
-    return 1.0 - (i1 - i0) / max(t1 - t0, 1)
 
 
 def time_cli(scene: Path, out: Path) -> float:
@@ -210,12 +201,7 @@ def main() -> None:
     section = "\n".join(lines)
     print(section)
     if not args.no_doc:
-        text = DOC.read_text()
-        if BEGIN in text:
-            text = text[: text.index(BEGIN)] + section + text[text.index(END) + len(END) :]
-        else:
-            text = text.rstrip() + "\n\n" + section + "\n"
-        DOC.write_text(text)
+        write_section(DOC, BEGIN, END, section)
 
 
 if __name__ == "__main__":

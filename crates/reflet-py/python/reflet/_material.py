@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from . import _reflet
+from ._arrays import float_array
 from ._convert import to_json
 
 __all__ = ["Material"]
@@ -35,15 +36,7 @@ def _label(kind: str, params: dict) -> str:
 
 
 def _directions(name: str, x: Any) -> np.ndarray:
-    if not isinstance(x, np.ndarray):
-        try:
-            x = np.asarray(x, dtype=np.float64)
-        except (TypeError, ValueError) as e:
-            raise TypeError(f"{name} must be an array of floats: {e}") from None
-    if x.dtype.kind != "f":
-        raise TypeError(f"{name} has dtype {x.dtype}: give float values (float32 or float64)")
-    if x.dtype not in (np.float32, np.float64):
-        x = x.astype(np.float64)
+    x = float_array(name, x)
     if x.ndim == 0 or x.shape[-1] != 3:
         raise ValueError(f"{name} has shape {x.shape}: give an array of shape (N, 3) (or (3,) for one vector)")
     return x

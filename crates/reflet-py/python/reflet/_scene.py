@@ -11,6 +11,7 @@ from typing import Any, Callable, Union
 import numpy as np
 
 from . import _progress, _reflet
+from ._arrays import float_array
 from ._convert import to_json
 from ._errors import RenderInterrupted
 from ._material import Material
@@ -60,24 +61,10 @@ def write_image(path: PathLike, image: Any, display: str = "srgb") -> None:
     (``"linear"``, as the seed's figures were written); ``.exr``: 32-bit float linear. The bytes are
     those ``reflet render`` writes for the same pixels. The file appears whole or not at all.
     """
-    a = _floats("image", image)
+    a = float_array("image", image)
     if a.ndim == 2:
         a = np.repeat(a[:, :, None], 3, axis=2)
     _reflet.write_image(os.fspath(path), a, display)
-
-
-def _floats(name: str, x: Any) -> np.ndarray:
-    """``x`` as a float32 or float64 array: lists are converted, other dtypes refused or widened."""
-    if not isinstance(x, np.ndarray):
-        try:
-            x = np.asarray(x, dtype=np.float64)
-        except (TypeError, ValueError) as e:
-            raise TypeError(f"{name} must be an array of floats: {e}") from None
-    if x.dtype.kind != "f":
-        raise TypeError(f"{name} has dtype {x.dtype}: give float values (float32 or float64)")
-    if x.dtype not in (np.float32, np.float64):
-        x = x.astype(np.float64)
-    return x
 
 
 def _seconds(t: Union[None, float, int, datetime.timedelta]) -> float | None:
