@@ -44,7 +44,7 @@ CLI = REPO / "target" / "release" / "reflet"
 BEGIN, END = "<!-- python:begin -->", "<!-- python:end -->"
 THREADS = 2
 
-# The models timed, as criterion's bench names them (crates/reflet/benches/bsdf.rs) and as Materials.
+# The models timed, as criterion's bench names them (bench/micro/benches/bsdf.rs) and as Materials.
 GOLD = [1.0, 0.85, 0.57]
 MODELS = {
     "lambert": dict(type="lambert", reflectance=[0.9, 0.5, 0.2]),
@@ -123,7 +123,7 @@ def criterion_ns_per_call() -> dict[str, float]:
     """criterion's eval figures (ns per call: the iteration's time / 256)."""
     names = "|".join(re.escape(n) for n in MODELS)
     out = subprocess.run(
-        ["cargo", "bench", "--locked", "-p", "reflet", "--bench", "bsdf", "--", f"^({names})/eval$"],
+        ["cargo", "bench", "--locked", "-p", "reflet-microbench", "--bench", "bsdf", "--", f"^({names})/eval$"],
         capture_output=True, text=True, cwd=REPO, check=True,
     ).stdout
     result = {}
