@@ -424,13 +424,20 @@ fn termination(t: &TerminationReason, failure: Option<String>, evaluations: usiz
 
 /// Ngan et al.'s metric: the root mean square of f cos θi's difference.
 fn rmse_cosine(target: &Bsdf, model: &Bsdf, pairs: &[Pair]) -> f64 {
-    let sum: f64 = pairs
-        .par_iter()
-        .map(|p| {
-            let d = (target.eval(p.wo, p.wi) - model.eval(p.wo, p.wi)) * p.wi.z;
-            f64::from(d.length_squared())
+    // Sums of fixed chunks, added in order: the same bits whatever the number of threads.
+    let sums: Vec<f64> = pairs
+        .par_chunks(1024)
+        .map(|chunk| {
+            chunk
+                .iter()
+                .map(|p| {
+                    let d = (target.eval(p.wo, p.wi) - model.eval(p.wo, p.wi)) * p.wi.z;
+                    f64::from(d.length_squared())
+                })
+                .sum::<f64>()
         })
-        .sum();
+        .collect();
+    let sum: f64 = sums.iter().sum();
     (sum / (3 * pairs.len()) as f64).sqrt()
 }
 
@@ -565,6 +572,41 @@ mod tests {
         }
     }
 
+    /// The other parameter sets the models offer (docs/measured.md's table): each variant's parameters
+    /// come back within 2 % too, from the default start (the model strings name only the variant, with
+    /// the default starts' values).
+    #[test]
+    fn every_variant_of_the_models_is_recovered_from_the_default_start() {
+        for (model, truth) in [
+            (r#"type = "oren-nayar""#, r#"type = "oren-nayar", reflectance = [0.6, 0.4, 0.3], sigma = 0.5"#),
+            (
+                r#"type = "oren-nayar", model = "fujii""#,
+                r#"type = "oren-nayar", model = "fujii", reflectance = [0.5, 0.6, 0.3], roughness = 0.7"#,
+            ),
+            (
+                r#"type = "plastic", specular_form = "classic""#,
+                r#"type = "plastic", specular_form = "classic", diffuse = [0.4, 0.3, 0.2], specular = [0.1, 0.15, 0.2], shininess = 40"#,
+            ),
+            (
+                r#"type = "cook-torrance", diffuse_sigma = 0.3"#,
+                r#"type = "cook-torrance", diffuse = [0.6, 0.4, 0.3], specular = [0.9, 0.7, 0.5], roughness = 0.4, metalness = 0.4, diffuse_sigma = 0.8"#,
+            ),
+            (r#"type = "conductor", metal = "gold""#, r#"type = "conductor", metal = "gold", roughness = 0.27"#),
+            (
+                r#"type = "conductor", base_color = 0.5, roughness_u = 0.3, roughness_v = 0.3"#,
+                r#"type = "conductor", base_color = [0.9, 0.6, 0.4], specular_color = [0.95, 0.85, 0.7], roughness_u = 0.2, roughness_v = 0.5"#,
+            ),
+            (
+                r#"type = "conductor", eta = [1, 1, 1], k = [3, 3, 3]"#,
+                r#"type = "conductor", eta = [0.2, 0.9, 1.1], k = [3.9, 2.5, 2.2], roughness = 0.35"#,
+            ),
+        ] {
+            let (truth_desc, target) = inline_material("truth", truth).unwrap();
+            let o = run(&target, model, &[], &quick());
+            check_recovered(&o, &truth_desc, truth);
+        }
+    }
+
     /// A student's question: which GGX roughness matches Phong s = 64? The answer is deterministic.
     #[test]
     fn fits_are_deterministic_and_answer_across_models() {
@@ -581,6 +623,24 @@ mod tests {
         // Blinn-Phong's s ≈ 2/α² − 2 relates to a half-vector lobe; a mirror-direction Phong lobe is
         // about 4 times narrower in the half vector: α ≈ √(2/(4s + 2)) ≈ 0.088, r = √α ≈ 0.3.
         assert!((0.2..0.4).contains(&r), "roughness {r}");
+    }
+
+    /// The same fit on one thread and on three gives the same bits: parameters, losses, metrics.
+    #[test]
+    fn fits_do_not_depend_on_the_number_of_threads() {
+        let (_, target) = inline_material("t", r#"type = "conductor", metal = "gold", roughness = 0.2"#).unwrap();
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| run(&target, r#"type = "metal-rough""#, &[], &quick()))
+        };
+        let (a, b) = (on(1), on(3));
+        assert_eq!(a.params, b.params);
+        assert_eq!(
+            (a.loss, a.loss_start, a.rmse_cosine, a.evaluations),
+            (b.loss, b.loss_start, b.rmse_cosine, b.evaluations)
+        );
+        assert_eq!(a.albedo, b.albedo);
+        assert_eq!(toml_line(&a.desc), toml_line(&b.desc));
     }
 
     #[test]
