@@ -8,7 +8,7 @@ use numpy::{PyArray, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
-use reflet::bsdf::{Bsdf, Energy, random_triple};
+use reflet::bsdf::{Energy, random_triple};
 use reflet::lab::{self, LabMaterial};
 use reflet::scene::desc::MaterialDesc;
 
