@@ -24,6 +24,10 @@ pub struct ServeArgs {
     /// Open the page in the default browser.
     #[arg(long)]
     open: bool,
+    /// Let the scene read files outside its folder (absolute paths, `..` beyond it, links leading out),
+    /// in every rebuild too. By default every file a scene names must lie inside the scene file's folder.
+    #[arg(long)]
+    allow_outside: bool,
 }
 
 pub fn run(args: ServeArgs) -> Result<(), Failure> {
@@ -43,7 +47,7 @@ pub fn run(args: ServeArgs) -> Result<(), Failure> {
             "warning: listening on {host}, not only on this machine: anyone who can reach it and has the URL can edit the scene and write files in its folder"
         );
     }
-    let options = reflet_serve::Options { source, host, port: args.port };
+    let options = reflet_serve::Options { source, host, port: args.port, allow_outside: args.allow_outside };
     let open = args.open;
     reflet_serve::run(options, |url| {
         say(&format!("reflet serve: open {url}"));

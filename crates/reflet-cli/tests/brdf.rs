@@ -2,38 +2,12 @@
 //! surface: f = ρ/π, albedo = ρ exactly, radiance ρ/π · E · cos θi), its images (valid PNG and SVG of
 //! the asked size, with text drawn), materials from a scene file, and refusals of bad input.
 
+mod common;
+
+use common::{f, json, ok, reflet, repo_root, temp_dir};
 use serde_json::Value;
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
-}
-
-fn reflet(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_reflet")).args(args).current_dir(cwd).output().unwrap()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("reflet-brdf-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn ok(out: &Output) -> String {
-    assert!(out.status.success(), "exit {:?}: {}", out.status.code(), String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout.clone()).unwrap()
-}
-
-fn json(out: &Output) -> Value {
-    serde_json::from_str(&ok(out)).expect("stdout is JSON")
-}
-
-fn f(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("{v} is not a number"))
-}
+use std::path::Path;
 
 const LAMBERT: &str = r#"type = "lambert", reflectance = [0.8, 0.5, 0.2]"#;
 const RHO: [f64; 3] = [0.8, 0.5, 0.2];

@@ -7,23 +7,10 @@
 //! (tests/all.sh makes one: tests/oidn.sh fetches OIDN); without it they say so and check that
 //! `--denoise` is refused with the way to get it.
 
+mod common;
+
+use common::{reflet, repo_root, temp_dir};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
-}
-
-fn reflet(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_reflet")).args(args).current_dir(cwd).output().unwrap()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("reflet-denoise-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// The Cornell box at `size` × `size`, its gold sphere made of `sphere` (a material of the file, or
 /// "glass": ior 1.5).

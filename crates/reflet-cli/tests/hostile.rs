@@ -2,9 +2,11 @@
 //! holding a minimal scene (`s.toml`, 32 × 24 pixels, 4 spp) and the files the case plants, and
 //! checks the exit code, the message, and — hashing every file of the folder before and after — that
 //! nothing but the intended output changed. Every run has a deadline: a hang fails the test rather
-//! than stalling the suite. Cases that need root (`mknod`) say so and skip without it.
+//! than stalling the suite. Cases that need root (`mknod`, `mount`) say so and skip without it.
 
-use std::collections::BTreeMap;
+mod common;
+
+use common::{assert_only_changed, snapshot, temp_dir};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -38,46 +40,9 @@ fn scene_with(shape: &str, reflectance: &str) -> String {
 
 /// A fresh folder holding `s.toml`.
 fn folder(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("reflet-hostile-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir(name);
     std::fs::write(dir.join("s.toml"), SCENE).unwrap();
     dir
-}
-
-/// What is at each path under `dir`: a file's content hash, a link's target, or the kind of a
-/// special file; links are not followed.
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, String> {
-    use std::os::unix::fs::FileTypeExt;
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for entry in std::fs::read_dir(&d).unwrap() {
-            let path = entry.unwrap().path();
-            let meta = std::fs::symlink_metadata(&path).unwrap();
-            let ty = meta.file_type();
-            let what = if ty.is_symlink() {
-                format!("link → {}", std::fs::read_link(&path).unwrap().display())
-            } else if ty.is_dir() {
-                stack.push(path.clone());
-                "folder".to_owned()
-            } else if ty.is_file() {
-                format!("file {:016x}", fnv(&std::fs::read(&path).unwrap()))
-            } else if ty.is_fifo() {
-                "fifo".to_owned()
-            } else if ty.is_char_device() {
-                "char device".to_owned()
-            } else {
-                "special".to_owned()
-            };
-            out.insert(path.strip_prefix(dir).unwrap().to_path_buf(), what);
-        }
-    }
-    out
-}
-
-fn fnv(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
 }
 
 /// The result of one run.
@@ -155,18 +120,7 @@ fn expect_with(dir: &Path, args: &[&str], shell: Option<&str>, code: i32, messag
         let errors: Vec<&str> = r.stderr.lines().filter(|l| l.starts_with("error: ")).collect();
         assert_eq!(errors.len(), 1, "reflet {args:?}: one error line expected: {}", r.stderr);
     }
-    let allowed: Vec<PathBuf> = changed.iter().map(PathBuf::from).collect();
-    for path in before.keys().chain(after.keys()) {
-        if before.get(path) != after.get(path) && !allowed.contains(path) {
-            panic!(
-                "reflet {args:?} changed {} ({:?} → {:?})\nstderr: {}",
-                path.display(),
-                before.get(path),
-                after.get(path),
-                r.stderr
-            );
-        }
-    }
+    assert_only_changed(&before, &after, changed, &format!("reflet {args:?} (stderr: {})", r.stderr));
     r
 }
 
@@ -295,6 +249,48 @@ fn files_the_scene_reads_are_never_outputs() {
         "the checkpoint would replace m.obj",
         &[],
     );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn files_a_mitsuba_scene_reads_are_never_outputs() {
+    // The scene includes a file that includes another (the materials, with a texture), and reads a mesh.
+    let dir = folder("mitsuba-inputs");
+    write_png(&dir.join("wood.png"), 2, 2);
+    std::fs::write(dir.join("mesh.obj"), "v -1 -1 3\nv 1 -1 3\nv 0 1 3\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n")
+        .unwrap();
+    std::fs::create_dir_all(dir.join("parts")).unwrap();
+    let wrap = |body: &str| format!("<scene version=\"3.0.0\">\n{body}\n</scene>\n");
+    let bsdf = r#"<bsdf type="diffuse" id="wood"><texture type="bitmap" name="reflectance"><string name="filename" value="wood.png"/></texture></bsdf>"#;
+    std::fs::write(dir.join("parts/materials.xml"), wrap(bsdf)).unwrap();
+    std::fs::write(dir.join("parts/all.xml"), wrap(r#"<include filename="materials.xml"/>"#)).unwrap();
+    let scene = r#"<sensor type="perspective"><film type="hdrfilm"><integer name="width" value="32"/><integer name="height" value="24"/></film>
+<sampler type="independent"><integer name="sample_count" value="4"/></sampler></sensor>
+<include filename="parts/all.xml"/>
+<shape type="obj"><string name="filename" value="mesh.obj"/><ref id="wood"/></shape>
+<emitter type="constant"/>"#;
+    std::fs::write(dir.join("m.xml"), wrap(scene)).unwrap();
+    for (args, message) in [
+        (
+            vec!["-o", "o.png", "--checkpoint", "m.xml"],
+            "the checkpoint would replace m.xml, one of the files this run reads",
+        ),
+        (vec!["-o", "o.png", "--checkpoint", "parts/all.xml"], "parts/all.xml, one of the files this run reads"),
+        (
+            vec!["-o", "o.png", "--checkpoint", "parts/materials.xml"],
+            "parts/materials.xml, one of the files this run reads",
+        ),
+        (vec!["-o", "o.png", "--checkpoint", "mesh.obj"], "the checkpoint would replace mesh.obj"),
+        (vec!["-o", "wood.png"], "the image would replace wood.png, one of the files this run reads"),
+    ] {
+        let mut all = vec!["render", "m.xml"];
+        all.extend(args);
+        expect(&dir, &all, 2, message, &[]);
+    }
+    // The scene renders, and its include's hard link is the same file under another name.
+    expect(&dir, &["render", "m.xml", "-o", "o.png"], 0, "o.png: 32×24, 4 spp", &["o.png"]);
+    std::fs::hard_link(dir.join("parts/materials.xml"), dir.join("same.png")).unwrap();
+    expect(&dir, &["render", "m.xml", "-o", "same.png"], 2, "one of the files this run reads", &[]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -626,6 +622,11 @@ fn meshes_mtl_files_textures_and_environment_images_stay_inside_the_folder() {
     std::fs::write(s.join("in.obj"), "mtllib ../lib.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     std::fs::write(s.join("s.toml"), scene_with(r#"{ type = "mesh", file = "in.obj" }"#, "0.5")).unwrap();
     expect(&s, &["render", "s.toml", "-o", "o.png"], 2, "its material file", &[]);
+    // A texture named by an MTL library inside the folder, leading out of it.
+    std::fs::write(s.join("in.mtl"), "newmtl a\nKd 1 0 0\nmap_Kd ../t.png\n").unwrap();
+    std::fs::write(s.join("in.obj"), "mtllib in.mtl\nusemtl a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n")
+        .unwrap();
+    expect(&s, &["render", "s.toml", "-o", "o.png"], 2, "outside the scene's folder", &[]);
     let quad = r#"{ type = "quad", corner = [-1, -1, 0], edge_u = [2, 0, 0], edge_v = [0, 2, 0] }"#;
     std::fs::write(s.join("s.toml"), scene_with(quad, r#""../t.png""#)).unwrap();
     expect(&s, &["render", "s.toml", "-o", "o.png"], 2, "texture ../t.png:", &[]);
@@ -635,6 +636,46 @@ fn meshes_mtl_files_textures_and_environment_images_stay_inside_the_folder() {
     // --allow-outside: the texture is read.
     std::fs::write(s.join("s.toml"), scene_with(quad, r#""../t.png""#)).unwrap();
     expect(&s, &["render", "s.toml", "-o", "o.png", "--allow-outside"], 0, "o.png: 32×24", &["o.png"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn serve_reads_outside_the_folder_only_with_allow_outside() {
+    let dir = folder("serve-outside");
+    std::fs::create_dir_all(dir.join("scene")).unwrap();
+    let s = dir.join("scene");
+    std::fs::write(dir.join("m.obj"), "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    std::fs::write(s.join("s.toml"), scene_with(r#"{ type = "mesh", file = "../m.obj" }"#, "0.5")).unwrap();
+    let r = expect(&s, &["serve", "s.toml", "--port", "0"], 2, "m.obj, outside the scene's folder", &[]);
+    assert!(r.stderr.contains("--allow-outside"), "{}", r.stderr);
+    // A scene file that is a FIFO is refused at once, not waited on.
+    mkfifo(&s.join("f.toml"));
+    expect(&s, &["serve", "f.toml", "--port", "0"], 2, "f.toml is a FIFO (named pipe), not a regular file", &[]);
+    std::fs::remove_file(s.join("f.toml")).unwrap();
+    // Allowed, it serves: wait for its URL, then stop it (Ctrl-C).
+    let before = snapshot(&dir);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_reflet"))
+        .args(["serve", "s.toml", "--port", "0", "--allow-outside"])
+        .current_dir(&s)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stdout = child.stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        use std::io::BufRead;
+        for line in std::io::BufReader::new(stdout).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    let line = rx.recv_timeout(Duration::from_secs(30));
+    assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    let status = child.wait().unwrap();
+    let stderr = std::io::read_to_string(child.stderr.take().unwrap()).unwrap();
+    let line = line.unwrap_or_else(|_| panic!("no URL within 30 s (exit {status:?}): {stderr}"));
+    assert!(line.starts_with("reflet serve: open http://127.0.0.1:"), "{line}\n{stderr}");
+    assert_only_changed(&before, &snapshot(&dir), &[], "reflet serve --allow-outside");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -914,6 +955,68 @@ fn a_write_error_while_encoding_exr_says_what_failed() {
         &[],
     );
     assert!(!r.stderr.contains("Format error"), "{}", r.stderr);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A tmpfs of `kib` KiB mounted at `path`, filled up, unmounted when dropped (`None` where `mount` is
+/// refused: it needs root).
+struct FullDisk(PathBuf);
+
+impl FullDisk {
+    fn mount(path: &Path, kib: u32) -> Option<FullDisk> {
+        std::fs::create_dir_all(path).unwrap();
+        let mounted = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={kib}k"), "tmpfs"])
+            .arg(path)
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        if !mounted {
+            return None;
+        }
+        let disk = FullDisk(path.to_owned());
+        let mut filler = std::fs::File::create(path.join("filler")).unwrap();
+        while filler.write_all(&[0u8; 1024]).and_then(|()| filler.sync_all()).is_ok() {}
+        Some(disk)
+    }
+}
+
+impl Drop for FullDisk {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_full_disk_is_reported_and_loses_nothing() {
+    // A real ENOSPC (a full tmpfs), for the image and for a checkpoint in another folder.
+    let dir = folder("full-disk");
+    let Some(disk) = FullDisk::mount(&dir.join("full"), 64) else {
+        eprintln!("SKIPPED the full-disk cases: mounting a tmpfs needs root");
+        return;
+    };
+    let r = expect(
+        &dir,
+        &["render", "s.toml", "-o", "full/o.exr", "--width", "64", "--height", "48"],
+        1,
+        "full/o.exr: could not write the image: No space left on device",
+        &[],
+    );
+    assert!(!r.stderr.contains("Format error"), "{}", r.stderr);
+    assert_eq!(std::fs::read_dir(&disk.0).unwrap().count(), 1, "only the filler: no temporary file left");
+    // A complete image, then a render whose checkpoint's folder is full: warned, the image whole.
+    assert_eq!(run(&dir, &["render", "s.toml", "-o", "o.png", "--spp", "16", "--quiet"]).code, Some(0));
+    let r = expect(
+        &dir,
+        &["render", "s.toml", "-o", "o.png", "--spp", "16", "--checkpoint", "full/r.ck", "--checkpoint-every", "0s"],
+        0,
+        "the render goes on without it",
+        &["o.png"],
+    );
+    assert!(r.stderr.contains("r.ck") && r.stderr.contains("No space left on device"), "{}", r.stderr);
+    assert!(r.stdout.contains("o.png: 32×24, 16 spp"), "{}", r.stdout);
+    assert_eq!(std::fs::read_dir(&disk.0).unwrap().count(), 1, "only the filler: no temporary file left");
+    drop(disk);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

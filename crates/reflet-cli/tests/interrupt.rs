@@ -4,17 +4,13 @@
 //! checkpoint ends byte for byte as an uninterrupted one; --time-limit stops at a pass boundary.
 #![cfg(unix)]
 
+mod common;
+
+use common::temp_dir;
 use reflet::checkpoint;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("reflet-interrupt-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 fn start(args: &[&str], cwd: &Path) -> Child {
     Command::new(env!("CARGO_BIN_EXE_reflet"))

@@ -1,18 +1,8 @@
 //! `reflet render`, `check` and `convert` on Mitsuba 3 scene files, as a user runs them.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn reflet(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_reflet")).args(args).current_dir(cwd).output().unwrap()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("reflet-cli-mitsuba-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{reflet, temp_dir};
 
 const SCENE: &str = r#"<scene version="3.0.0">
     <default name="spp" value="4"/>

@@ -41,14 +41,14 @@ pub fn scene_path_in(folder: &Path, name: &str) -> Result<PathBuf, String> {
     Ok(path)
 }
 
-/// Reads a scene file, refusing one larger than [`MAX_SCENE_BYTES`].
+/// Reads a scene file: a regular file (a FIFO or a device is refused at once, not waited on), no larger
+/// than [`MAX_SCENE_BYTES`], of UTF-8 text (a leading byte-order mark dropped, as `reflet render` does).
 pub fn read_scene(path: &Path) -> Result<String, String> {
     let shown = path.display();
-    let meta = std::fs::metadata(path).map_err(|e| format!("{shown}: cannot read: {e}"))?;
-    if meta.len() > MAX_SCENE_BYTES {
-        return Err(format!("{shown}: {} bytes is larger than the {MAX_SCENE_BYTES} a scene file may be", meta.len()));
-    }
-    std::fs::read_to_string(path).map_err(|e| format!("{shown}: cannot read: {e}"))
+    let budget = reflet::resources::MemoryBudget::new(MAX_SCENE_BYTES, "the largest scene file reflet serve reads");
+    let (bytes, _) = reflet::io::read_regular(path, &budget).map_err(|e| e.to_string())?;
+    let text = reflet::scene::load::scene_text(&bytes).map_err(|e| format!("{shown}: cannot read: {e}"))?;
+    Ok(text.to_owned())
 }
 
 /// Writes `text` to `path` atomically (a reader sees the old file or the whole new one).

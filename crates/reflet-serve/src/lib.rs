@@ -47,12 +47,14 @@ pub struct Options {
     pub host: IpAddr,
     /// The port; 0 for any free one.
     pub port: u16,
+    /// Whether the scene's files may lie outside its folder (`--allow-outside`, as for `reflet render`).
+    pub allow_outside: bool,
 }
 
 impl Options {
-    /// Loopback, port 8000.
+    /// Loopback, port 8000, the scene's files inside its folder.
     pub fn new(source: Source) -> Options {
-        Options { source, host: IpAddr::V4(Ipv4Addr::LOCALHOST), port: 8000 }
+        Options { source, host: IpAddr::V4(Ipv4Addr::LOCALHOST), port: 8000, allow_outside: false }
     }
 }
 
@@ -74,10 +76,14 @@ impl Server {
     /// Opens the scene, starts the render thread and binds the port. Errors are one line, for the user.
     pub async fn bind(options: Options) -> Result<Server, String> {
         let session = match &options.source {
-            Source::File(path) => Session::open(path)?,
-            Source::Text { name, text } => {
-                Session::from_text(name.clone(), text, SceneFormat::Toml, PathBuf::from("."))?
-            }
+            Source::File(path) => Session::open_with(path, options.allow_outside)?,
+            Source::Text { name, text } => Session::from_text_with(
+                name.clone(),
+                text,
+                SceneFormat::Toml,
+                PathBuf::from("."),
+                options.allow_outside,
+            )?,
         };
         let listener = tokio::net::TcpListener::bind((options.host, options.port)).await.map_err(|e| {
             let hint = if e.kind() == std::io::ErrorKind::AddrInUse {

@@ -6,10 +6,11 @@
 use crate::document::{Document, Key, Segment};
 use crate::files;
 use reflet::RenderSettings;
+use reflet::io::Inputs;
 use reflet::scene::desc::{SceneDesc, SceneMaterialDesc};
 use reflet::scene::params::{EditableScene, Rebuilt};
 use reflet::scene::schema::{self, Kind, Table};
-use reflet::scene::{Overrides, Scene, SceneError, SceneFormat, load};
+use reflet::scene::{LoadOptions, Overrides, Scene, SceneError, SceneFormat, load};
 use serde_json::{Value as Json, json};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -28,7 +29,10 @@ const MAX_UNDO: usize = 500;
 pub fn rebuild(scene: &mut EditableScene, text: &str, format: SceneFormat) -> Result<Rebuilt, SceneError> {
     let desc = load::parse(scene.name(), text, format)?;
     scene.replace_desc(desc).map_err(|e| {
-        load::load_str_in(scene.name(), text, format, &Overrides::default(), scene.base_dir()).err().unwrap_or(e)
+        let inputs = Inputs::new(scene.base_dir()).allow_outside(scene.outside_allowed());
+        load::load_str_with(scene.name(), text, format, &Overrides::default(), scene.base_dir(), &inputs)
+            .err()
+            .unwrap_or(e)
     })
 }
 
@@ -85,15 +89,23 @@ pub struct Session {
     pinned: Option<Pinned>,
     /// Bumped by every change of the scene.
     version: u64,
+    /// Whether the scene's files may lie outside its folder (`--allow-outside`), for every build.
+    allow_outside: bool,
 }
 
 impl Session {
-    /// Opens the scene file at `path`.
+    /// Opens the scene file at `path`, its files read only inside its folder.
     pub fn open(path: &Path) -> Result<Session, String> {
+        Self::open_with(path, false)
+    }
+
+    /// Opens the scene file at `path`; with `allow_outside`, its files may lie outside its folder
+    /// (`reflet serve --allow-outside`), in every rebuild too.
+    pub fn open_with(path: &Path, allow_outside: bool) -> Result<Session, String> {
         let text = files::read_scene(path)?;
         let folder = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_owned();
         let name = path.display().to_string();
-        let mut s = Session::from_text(name, &text, SceneFormat::from_path(path), folder)?;
+        let mut s = Session::from_text_with(name, &text, SceneFormat::from_path(path), folder, allow_outside)?;
         s.file = Some(path.to_owned());
         s.on_disk = Some(text);
         Ok(s)
@@ -101,8 +113,20 @@ impl Session {
 
     /// A session on a scene given as text (a built-in one), saved only with Save as into `folder`.
     pub fn from_text(name: String, text: &str, format: SceneFormat, folder: PathBuf) -> Result<Session, String> {
+        Self::from_text_with(name, text, format, folder, false)
+    }
+
+    /// [`Session::from_text`], its files outside `folder` read only with `allow_outside`.
+    pub fn from_text_with(
+        name: String,
+        text: &str,
+        format: SceneFormat,
+        folder: PathBuf,
+        allow_outside: bool,
+    ) -> Result<Session, String> {
+        let options = LoadOptions { allow_outside, ..LoadOptions::default() };
         let editable =
-            EditableScene::from_text(&name, text, format, &Overrides::default(), &folder).map_err(|e| e.to_string())?;
+            EditableScene::from_text_with(&name, text, format, &options, &folder).map_err(|e| e.to_string())?;
         let doc = Document::parse(text, format == SceneFormat::Json)?;
         Ok(Session {
             name,
@@ -117,7 +141,13 @@ impl Session {
             gesture: None,
             pinned: None,
             version: 1,
+            allow_outside,
         })
+    }
+
+    /// How the scene's files are read: outside its folder only with `--allow-outside`.
+    fn load_options(&self) -> LoadOptions {
+        LoadOptions { allow_outside: self.allow_outside, ..LoadOptions::default() }
     }
 
     /// The scene as built now.
@@ -327,7 +357,8 @@ impl Session {
         let text = doc.text();
         let name = path.display().to_string();
         // Messages name the new file from now on; the scene is the same, so the render goes on.
-        let editable = EditableScene::from_desc(&name, self.desc().clone(), &self.folder).map_err(|e| e.to_string())?;
+        let editable = EditableScene::from_desc_with(&name, self.desc().clone(), &self.folder, &self.load_options())
+            .map_err(|e| e.to_string())?;
         files::write_scene(&path, &text)?;
         self.editable = editable;
         self.doc = doc;
@@ -357,6 +388,7 @@ impl Session {
     /// Rebuilds the pinned scene for the current description (the library rebuilds what differs),
     /// keeping the old one when nothing it shows changed (so that its render goes on).
     fn refresh_pinned(&mut self) {
+        let load_options = self.load_options();
         let Some(p) = &mut self.pinned else { return };
         let mut desc = self.editable.desc().clone();
         if !desc.materials.contains_key(&p.material) {
@@ -366,7 +398,7 @@ impl Session {
         desc.materials.insert(p.material.clone(), p.desc.clone());
         let changed = match &mut p.built {
             Some(built) => built.replace_desc(desc).map(|r| !r.parts().is_empty()),
-            None => EditableScene::from_desc(&self.name, desc, &self.folder).map(|built| {
+            None => EditableScene::from_desc_with(&self.name, desc, &self.folder, &load_options).map(|built| {
                 p.built = Some(built);
                 true
             }),
@@ -508,6 +540,34 @@ mod tests {
         assert!(s.edit(&key("materials.sphere.diffuse"), &json!("/etc/passwd"), None).unwrap_err().contains("numbers"));
         assert!(s.edit(&key("objects[0].shape"), &json!({"type": "mesh", "file": "x.obj"}), None).is_err());
         assert!(s.edit(&key("render.display"), &json!("srgb"), None).is_ok());
+    }
+
+    /// A scene whose mesh lies outside its folder is refused unless the session allows it
+    /// (`reflet serve --allow-outside`); allowed, every later build reads it too: a light's edit
+    /// (a rebuild that checks the mesh's bytes), a pinned material's scene, Save as.
+    #[test]
+    fn files_outside_the_folder_need_allow_outside_in_every_rebuild() {
+        let root = std::env::temp_dir().join(format!("reflet-serve-outside-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        std::fs::create_dir_all(root.join("scene")).unwrap();
+        std::fs::write(root.join("tri.obj"), "v -1 -1 3\nv 1 -1 3\nv 0 1 3\nf 1 2 3\n").unwrap();
+        let text = SCENE.replace(
+            "shape = { type = \"sphere\", center = [0, 0, 3], radius = 1 }",
+            "shape = { type = \"mesh\", file = \"../tri.obj\" }",
+        );
+        let path = root.join("scene/s.toml");
+        std::fs::write(&path, &text).unwrap();
+        let refused = Session::open(&path).err().expect("a mesh outside the folder is refused");
+        assert!(refused.contains("outside the scene's folder") && refused.contains("--allow-outside"), "{refused}");
+        let mut s = Session::open_with(&path, true).unwrap_or_else(|e| panic!("{e}"));
+        assert!(matches!(s.scene().scene.objects[0].shape, reflet::geometry::Shape::Mesh(_)));
+        s.edit(&key("lights[0].intensity"), &json!([30, 30, 30]), None).unwrap();
+        s.pin("sphere").unwrap();
+        s.edit(&key("materials.sphere.roughness"), &json!(0.7), None).unwrap();
+        assert!(s.pinned().unwrap().scene.is_some(), "the pinned scene builds");
+        s.save_as("copy.toml", false).unwrap();
+        assert!(s.scene().scene.inputs.iter().any(|id| id.path.ends_with("tri.obj")), "the mesh is an input");
+        std::fs::remove_dir_all(&root).unwrap();
     }
 
     /// A material or camera edit is made in place: the mesh is neither read again (its file may be gone)

@@ -39,7 +39,7 @@ struct Running {
 
 impl Running {
     async fn start(scene: &Path) -> Running {
-        let options = Options { source: Source::File(scene.to_owned()), host: [127, 0, 0, 1].into(), port: 0 };
+        let options = Options { port: 0, ..Options::new(Source::File(scene.to_owned())) };
         let server = Server::bind(options).await.expect("the server starts");
         let (addr, token) = (server.addr(), server.token().to_owned());
         assert!(server.url().starts_with(&format!("http://127.0.0.1:{}/", addr.port())));

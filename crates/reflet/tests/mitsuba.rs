@@ -847,6 +847,53 @@ fn the_library_loaders_read_mitsuba_scenes() {
     assert!(e.to_string().contains("r.xml:2:1") && e.message.contains("cylinder"), "{e}");
 }
 
+/// Every file a Mitsuba scene reads is among `Scene::inputs`, as a TOML scene's are (so that no output
+/// replaces one): the scene, its `<include>`s (nested), its meshes and its textures, through the CLI's
+/// loader (`mitsuba::load_file`) and the library's (`load_file`, `EditableScene::load_file`).
+#[test]
+fn included_files_meshes_and_textures_are_the_scenes_inputs() {
+    let dir = folder("inputs");
+    let mut png = Vec::new();
+    image::ImageEncoder::write_image(
+        image::codecs::png::PngEncoder::new(&mut png),
+        &[128u8; 4],
+        2,
+        2,
+        image::ExtendedColorType::L8,
+    )
+    .unwrap();
+    std::fs::write(dir.join("wood.png"), png).unwrap();
+    write(&dir, "mesh.obj", "v 0 0 5\nv 1 0 5\nv 0 1 5\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
+    let bsdf = r#"<bsdf type="diffuse" id="wood"><texture type="bitmap" name="reflectance"><string name="filename" value="wood.png"/></texture></bsdf>"#;
+    write(&dir, "parts/materials.xml", &scene("3.0.0", bsdf));
+    write(&dir, "parts/all.xml", &scene("3.0.0", r#"<include filename="materials.xml"/>"#));
+    let body = r#"<sensor type="perspective"><film type="hdrfilm"><integer name="width" value="16"/><integer name="height" value="8"/></film></sensor>
+                  <include filename="parts/all.xml"/>
+                  <shape type="obj"><string name="filename" value="mesh.obj"/><ref id="wood"/></shape><emitter type="constant"/>"#;
+    let path = write(&dir, "s.xml", &scene("3.0.0", body));
+    let names = |scene: &reflet::Scene| {
+        let mut names: Vec<String> = scene
+            .inputs
+            .iter()
+            .map(|id| id.path.strip_prefix(&dir).unwrap_or(&id.path).display().to_string())
+            .collect();
+        names.sort();
+        names
+    };
+    let want = ["mesh.obj", "parts/all.xml", "parts/materials.xml", "s.xml", "wood.png"];
+    let (cli, _, _) = mitsuba::load_file(&path, &Default::default(), &Options::default()).unwrap();
+    assert_eq!(names(&cli), want);
+    let (library, _) = reflet::scene::load_file(&path, &Default::default()).unwrap();
+    assert_eq!(names(&library), want);
+    let editable = reflet::scene::params::EditableScene::load_file(&path, &Default::default()).unwrap();
+    assert_eq!(names(editable.scene()), want);
+    // Each is the file itself (device and inode), whatever name it was read by.
+    for id in &cli.inputs {
+        assert!(id.same_file(&reflet::io::FileId::of_path(&id.path).unwrap()), "{}", id.path.display());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 // ----------------------------------------------------------------------------------------------
 // Writing Mitsuba XML, and reading it back
 

@@ -158,8 +158,9 @@ pub struct Parsed {
     pub format: SceneFormat,
     /// The folder its files are looked for in.
     pub base_dir: std::path::PathBuf,
-    /// The scene file itself, when it was read from one (so that no output replaces it).
-    pub file: Option<FileId>,
+    /// The scene file itself, when it was read from one, and the files it includes (a Mitsuba scene's
+    /// `<include>`s), so that no output replaces them.
+    pub files: Vec<FileId>,
     /// For a Mitsuba 3 scene (`.xml`, then `text` is empty): its reader's warnings, put first among the
     /// built scene's; the builder's errors then name fields of the converted description.
     pub mitsuba_warnings: Option<Vec<String>>,
@@ -181,7 +182,7 @@ impl Parsed {
         inputs: &Inputs,
         assets: &mut build::Assets,
     ) -> Result<Built, SceneError> {
-        if let Some(id) = &self.file {
+        for id in &self.files {
             inputs.remember(id.clone());
         }
         let mut desc = self.desc.clone();
@@ -242,7 +243,7 @@ pub fn read_file_with(path: &Path, inputs: &Inputs) -> Result<Parsed, SceneError
         text: text.to_owned(),
         format,
         base_dir: folder_of(path).to_owned(),
-        file: Some(id),
+        files: vec![id],
         mitsuba_warnings: None,
     })
 }
@@ -259,7 +260,7 @@ fn read_mitsuba(path: &Path, inputs: &Inputs) -> Result<Parsed, SceneError> {
         text: String::new(),
         format: SceneFormat::Toml,
         base_dir: folder_of(path).to_owned(),
-        file: FileId::of_path(path),
+        files: imported.inputs,
         mitsuba_warnings: Some(imported.warnings),
     })
 }
@@ -311,7 +312,7 @@ pub fn load_str_with(
         text: text.to_owned(),
         format,
         base_dir: base_dir.to_owned(),
-        file: None,
+        files: Vec::new(),
         mitsuba_warnings: None,
     };
     let (_, scene, settings) = parsed.build_with(overrides, inputs, &mut build::Assets::default())?;

@@ -355,6 +355,8 @@ pub struct EditableScene {
     assets: Assets,
     /// Whether its files may lie outside `base_dir` (`--allow-outside`), for every rebuild.
     allow_outside: bool,
+    /// The scene file and its includes, when read from files: among every rebuild's `Scene::inputs`.
+    files: Vec<crate::io::FileId>,
 }
 
 impl EditableScene {
@@ -370,8 +372,9 @@ impl EditableScene {
         let parsed = load::read_file_with(path, &inputs)?;
         let mut assets = Assets::default();
         let (desc, scene, settings) = parsed.build_with(&options.overrides, &inputs, &mut assets)?;
-        let allow_outside = options.allow_outside;
-        Ok(EditableScene { name: parsed.name, base_dir: parsed.base_dir, desc, scene, settings, assets, allow_outside })
+        let (allow_outside, files) = (options.allow_outside, parsed.files);
+        let (name, base_dir) = (parsed.name, parsed.base_dir);
+        Ok(EditableScene { name, base_dir, desc, scene, settings, assets, allow_outside, files })
     }
 
     /// Parses and builds a scene from its text, files looked for relative to `base_dir`.
@@ -400,27 +403,46 @@ impl EditableScene {
             text: text.to_owned(),
             format,
             base_dir: base_dir.to_owned(),
-            file: None,
+            files: Vec::new(),
         };
         let mut assets = Assets::default();
         let inputs = options.inputs(base_dir);
         let (desc, scene, settings) = parsed.build_with(&options.overrides, &inputs, &mut assets)?;
         let (name, base_dir, allow_outside) = (name.to_owned(), base_dir.to_owned(), options.allow_outside);
-        Ok(EditableScene { name, base_dir, desc, scene, settings, assets, allow_outside })
+        Ok(EditableScene { name, base_dir, desc, scene, settings, assets, allow_outside, files: Vec::new() })
     }
 
     /// Builds a scene from its description; `name` stands for the file in errors.
     pub fn from_desc(name: &str, desc: SceneDesc, base_dir: &Path) -> Result<Self, SceneError> {
+        Self::from_desc_with(name, desc, base_dir, &LoadOptions::default())
+    }
+
+    /// [`EditableScene::from_desc`] under `options`: their overrides applied, its files outside
+    /// `base_dir` read (now and in every rebuild) only if they allow it.
+    pub fn from_desc_with(
+        name: &str,
+        mut desc: SceneDesc,
+        base_dir: &Path,
+        options: &LoadOptions,
+    ) -> Result<Self, SceneError> {
+        options.overrides.apply(&mut desc);
         let mut assets = Assets::default();
-        let (scene, settings) =
-            build::build_with(&desc, base_dir, &Inputs::new(base_dir), &mut assets).map_err(|e| located(name, e))?;
-        let (name, base_dir) = (name.to_owned(), base_dir.to_owned());
-        Ok(EditableScene { name, base_dir, desc, scene, settings, assets, allow_outside: false })
+        let inputs = options.inputs(base_dir);
+        let (mut scene, settings) =
+            build::build_with(&desc, base_dir, &inputs, &mut assets).map_err(|e| located(name, e))?;
+        scene.inputs = inputs.files_read();
+        let (name, base_dir, allow_outside) = (name.to_owned(), base_dir.to_owned(), options.allow_outside);
+        Ok(EditableScene { name, base_dir, desc, scene, settings, assets, allow_outside, files: Vec::new() })
     }
 
     /// How a rebuild reads the scene's files.
     fn inputs(&self) -> Inputs {
         Inputs::new(&self.base_dir).allow_outside(self.allow_outside)
+    }
+
+    /// Whether its files may lie outside its folder (`--allow-outside`), in this build and every rebuild.
+    pub fn outside_allowed(&self) -> bool {
+        self.allow_outside
     }
 
     /// The name errors give for the file.
@@ -483,9 +505,11 @@ impl EditableScene {
         let rebuilt = match self.in_place(&desc) {
             Some(result) => result?,
             None => {
-                (self.scene, self.settings) =
-                    build::build_with(&desc, &self.base_dir, &self.inputs(), &mut self.assets)
-                        .map_err(|e| located(&self.name, e))?;
+                let inputs = self.inputs();
+                self.files.iter().for_each(|id| inputs.remember(id.clone()));
+                (self.scene, self.settings) = build::build_with(&desc, &self.base_dir, &inputs, &mut self.assets)
+                    .map_err(|e| located(&self.name, e))?;
+                self.scene.inputs = inputs.files_read();
                 Rebuilt { scene: true, ..Rebuilt::default() }
             }
         };

@@ -168,10 +168,12 @@ pub(crate) fn read(path: &Path, inputs: &Inputs, hash: &mut ContentHasher) -> Re
 }
 
 /// Reads a whole file whose place the caller has checked (a Mitsuba scene's own files, resolved as
-/// Mitsuba does): a regular file, not through a link planted since, bounded.
-pub(crate) fn read_checked(path: &Path) -> Result<Vec<u8>, ImportError> {
+/// Mitsuba does): a regular file, not through a link planted since, bounded. Returns its bytes and its
+/// identity (so that no output replaces it).
+pub(crate) fn read_checked(path: &Path) -> Result<(Vec<u8>, Option<crate::io::FileId>), ImportError> {
     let inputs = Inputs::new(crate::io::folder_of(path)).allow_outside(true);
-    read(path, &inputs, &mut ContentHasher::default())
+    let bytes = read(path, &inputs, &mut ContentHasher::default())?;
+    Ok((bytes, inputs.files_read().pop()))
 }
 
 /// What an [`InputError`] says, for an import error naming the file already.

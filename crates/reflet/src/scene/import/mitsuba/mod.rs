@@ -42,6 +42,9 @@ pub struct Imported {
     pub warnings: Vec<String>,
     /// Auxiliary images the scene's `aov` integrator asks for (`albedo`, `normal`, `depth`).
     pub aovs: Vec<String>,
+    /// The files read: the scene file (when read from one) and every file it includes. Meshes and images
+    /// are read when the description is built, and recorded then (`Scene::inputs`).
+    pub inputs: Vec<crate::io::FileId>,
 }
 
 /// Whether a scene file is Mitsuba XML, by its extension.
@@ -52,7 +55,7 @@ pub fn is_mitsuba(path: &Path) -> bool {
 /// Reads the Mitsuba scene file at `path` (through the same bounded opener as mesh files).
 pub fn read_file(path: &Path, options: &Options) -> Result<Imported, SceneError> {
     let name = path.display().to_string();
-    let bytes = super::read_checked(path).map_err(|e| SceneError {
+    let (bytes, id) = super::read_checked(path).map_err(|e| SceneError {
         file: name.clone(),
         location: None,
         message: format!("cannot read the scene file: {}", e.message),
@@ -65,7 +68,9 @@ pub fn read_file(path: &Path, options: &Options) -> Result<Imported, SceneError>
         help: Some("save it as UTF-8".into()),
     })?;
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    read_str(&name, &text, dir, options)
+    let mut imported = read_str(&name, &text, dir, options)?;
+    imported.inputs.splice(0..0, id);
+    Ok(imported)
 }
 
 /// Reads a Mitsuba scene from its text; `name` is used in messages, `dir` is the scene's folder.
@@ -96,8 +101,8 @@ pub fn load_file(
     overrides.apply(&mut imported.desc);
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let inputs = crate::io::Inputs::new(dir).allow_outside(options.allow_outside);
-    // The scene file is an input too: no output may replace it.
-    if let Some(id) = crate::io::FileId::of_path(path) {
+    // The scene file and its includes are inputs too: no output may replace them.
+    for id in imported.inputs.drain(..) {
         inputs.remember(id);
     }
     let mut assets = crate::scene::build::Assets::default();

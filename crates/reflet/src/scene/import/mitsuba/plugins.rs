@@ -74,7 +74,7 @@ pub fn map(doc: &Document, dir: &Path, access: &Access, options: &Options) -> Re
         default_material: None,
     };
     m.scene()?;
-    Ok(Imported { desc: m.desc, warnings: m.warnings, aovs: m.aovs })
+    Ok(Imported { desc: m.desc, warnings: m.warnings, aovs: m.aovs, inputs: doc.inputs.clone() })
 }
 
 struct Mapper<'a> {

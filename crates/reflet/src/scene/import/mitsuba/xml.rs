@@ -10,6 +10,7 @@
 //! [`super::plugins`]' business.
 
 use super::super::read_checked as read;
+use crate::io::FileId;
 use crate::scene::SceneError;
 use crate::scene::error::line_column;
 use glam::{DMat4, DVec3};
@@ -146,6 +147,8 @@ pub struct Document {
     pub search: Vec<PathBuf>,
     /// Warnings of the grammar (unused `--define`s).
     pub warnings: Vec<String>,
+    /// The identity of every included file read (the scene's own text is given to [`parse`]).
+    pub inputs: Vec<FileId>,
 }
 
 /// How files are found and which may be read.
@@ -279,7 +282,13 @@ pub fn parse(
     access: &Access,
 ) -> Result<Document, SceneError> {
     let mut reader = Reader {
-        doc: Document { nodes: Vec::new(), files: Vec::new(), search: Vec::new(), warnings: Vec::new() },
+        doc: Document {
+            nodes: Vec::new(),
+            files: Vec::new(),
+            search: Vec::new(),
+            warnings: Vec::new(),
+            inputs: Vec::new(),
+        },
         params: Params::default(),
         ids: HashMap::new(),
         refs: Vec::new(),
@@ -505,8 +514,9 @@ impl Reader<'_> {
                 }
                 let name = self.attr(e, "filename", file)?;
                 let path = self.include_path(loc, &name, file)?;
-                let bytes =
+                let (bytes, id) =
                     read(&path).map_err(|err| self.error(loc, format!("<include>: {err}"), "check the file"))?;
+                self.doc.inputs.extend(id);
                 let text = String::from_utf8(bytes).map_err(|err| {
                     self.error(
                         loc,
