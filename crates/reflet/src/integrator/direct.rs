@@ -7,20 +7,20 @@
 //! Three forms compute the same numbers: [`li`], one camera ray at a time; [`li_packet`], which traces
 //! the camera rays of [`LANES`] neighbouring pixels together and then their shadow rays together
 //! ([`Scene::intersect_packet`], [`Scene::occluded_packet`]), the shading between the two one lane at a
-//! time; and, for scenes lit by delta lights only, [`lanes::li`], which shades the packet lane-wise
+//! time; and, for scenes lit by delta lights only, [`lanes::li_and_aovs`], which shades the packet lane-wise
 //! too. [`Renderer::render_band`] renders with the packet forms.
 
-pub mod lanes;
+pub(crate) mod lanes;
 
-use super::aov::{self, AovSample, Seeds};
-use super::band::{AovAccumulator, BandReport, BandTask, Context, ImageSums, LaneSums, total};
+use super::aov::{self, AovLanes, Seeds};
+use super::band::{BandReport, BandTask, Context, ImageSums, LaneAovSums, LaneSums, total};
 use super::{Radiance, SHADOW_EPSILON};
 use crate::bsdf::Bsdf;
 use crate::color::Rgb;
 use crate::geometry::Ray;
 use crate::geometry::packet::Rays;
 use crate::light::Light;
-use crate::math::{Frame, offset_ray_origin};
+use crate::math::{Frame, face_toward_both, offset_ray_origin};
 use crate::sampling::SampleStream;
 use crate::scene::{Hit, Scene};
 use crate::simd::{F32s, LANES, Lanes, to_bools};
@@ -29,7 +29,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What the lights' samples at a hit need: its frame, BSDF and ray origin.
 #[derive(Clone, Debug)]
-struct Shading {
+struct LitPoint {
     /// Light the surface emits toward the camera.
     emitted: Rgb,
     /// Geometric normal, turned toward the viewer.
@@ -42,19 +42,18 @@ struct Shading {
     bsdf: Bsdf,
 }
 
-impl Shading {
+impl LitPoint {
     fn new(scene: &Scene, ray: &Ray, hit: &Hit) -> Self {
         let object = &scene.objects[hit.object as usize];
         let wo_world = -ray.dir;
         let shading = scene.shading(hit);
         // Two-sided surfaces: the normals are turned toward the viewer, together, so the shading normal
         // stays on the geometric normal's side.
-        let (ng, ns) =
-            if hit.normal.dot(wo_world) < 0.0 { (-hit.normal, -shading.normal) } else { (hit.normal, shading.normal) };
+        let (ng, ns) = face_toward_both(hit.normal, shading.normal, wo_world);
         let emitted = object.light.map_or(Rgb::ZERO, |light| scene.emitted(light, hit.normal, wo_world));
         // The BSDF works in the shading frame; offsets and leak tests use the geometric normal.
         let frame = Frame::from_normal(ns);
-        Shading {
+        LitPoint {
             emitted,
             ng,
             point: hit.point,
@@ -117,7 +116,7 @@ pub fn li(scene: &Scene, ray: &Ray, sampler: &mut SampleStream) -> Radiance {
     let Some(hit) = scene.intersect(ray, f32::INFINITY) else {
         return Radiance { value: scene.escaped(ray.dir), rays: 1 };
     };
-    let shading = Shading::new(scene, ray, &hit);
+    let shading = LitPoint::new(scene, ray, &hit);
     let mut rays = 1;
     let value = sum_light_terms(
         shading.emitted,
@@ -170,7 +169,7 @@ impl Renderer {
         Renderer { delta: lanes::DeltaLanes::new(scene) }
     }
 
-    /// Renders `task` ([`BandTask`]) for [`LANES`] pixels of a row at once: [`lanes::li`] when the scene
+    /// Renders `task` ([`BandTask`]) for [`LANES`] pixels of a row at once: [`lanes::li_and_aovs`] when the scene
     /// is lit by delta lights only, else [`li_packet`], each lane's samples added in sample order, so the
     /// sums are those of [`li`] one sample at a time. The AOVs are taken at the same first hits. Stops
     /// when `cancel` is raised (checked before every packet).
@@ -188,7 +187,7 @@ impl Renderer {
                 let lanes = totals.len();
                 let keys: [u64; LANES] = std::array::from_fn(|i| cx.key(x0 + i as u32, y));
                 let mut sums = LaneSums::default();
-                let mut aov_sums = [AovAccumulator::default(); LANES];
+                let mut aov_sums = LaneAovSums::default();
                 let mut radiance = [Radiance::default(); LANES];
                 for s in samples.clone() {
                     if cancel.load(Ordering::Relaxed) {
@@ -220,9 +219,7 @@ impl Renderer {
                         }
                     };
                     if let (Some(aovs), Some(a)) = (&aovs, samples_aovs) {
-                        for (acc, a) in aov_sums.iter_mut().zip(&a).take(lanes) {
-                            acc.add(aovs.kinds, a);
-                        }
+                        aov_sums.add(aovs.kinds, &a);
                     }
                 }
                 sums.count_rays(&mut report);
@@ -230,8 +227,8 @@ impl Renderer {
                     *total_i = total(base, &sums.lane(i));
                 }
                 if let Some(aovs) = &mut aovs {
-                    for (i, acc) in aov_sums.iter().enumerate().take(lanes) {
-                        aovs.set(row * width + x0 as usize + i, acc);
+                    for i in 0..lanes {
+                        aovs.set(row * width + x0 as usize + i, &aov_sums.lane(i));
                     }
                 }
             }
@@ -242,13 +239,15 @@ impl Renderer {
 
 impl PacketScratch {
     /// The AOVs of the first `lanes` camera rays `rays` whose hits [`li_packet`] found last.
-    fn aovs(&self, scene: &Scene, rays: &Rays, lanes: usize, seeds: &Seeds) -> [AovSample; LANES] {
-        std::array::from_fn(|i| match &self.hits[i] {
-            Some(hit) if i < lanes => {
-                aov::at_hit(scene, &rays.get(i), hit, &scene.shading(hit), seeds.keys[i], seeds.samples[i])
+    fn aovs(&self, scene: &Scene, rays: &Rays, lanes: usize, seeds: &Seeds) -> AovLanes {
+        let mut out = AovLanes::default();
+        for (i, hit) in self.hits.iter().enumerate().take(lanes) {
+            if let Some(hit) = hit {
+                let a = aov::at_hit(scene, &rays.get(i), hit, &scene.shading(hit), seeds.keys[i], seeds.samples[i]);
+                out.set(i, &a);
             }
-            _ => AovSample::default(),
-        })
+        }
+        out
     }
 }
 
@@ -274,7 +273,7 @@ pub fn li_packet(
     let mut emitted = [Rgb::ZERO; LANES];
     for lane in 0..lanes {
         let Some(hit) = &hits[lane] else { continue };
-        let shading = Shading::new(scene, &rays.get(lane), hit);
+        let shading = LitPoint::new(scene, &rays.get(lane), hit);
         emitted[lane] = shading.emitted;
         let sampler = &mut samplers[lane];
         sum_light_terms(
@@ -329,12 +328,13 @@ pub fn li_packet(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::integrator::aov::AovSample;
     use crate::scene::{Overrides, SceneFormat, load_str};
 
-    /// Every lane of `li_packet`, and of `lanes::li` when the scene is lit by delta lights only, equals
+    /// Every lane of `li_packet`, and of `lanes::li_and_aovs` when the scene is lit by delta lights only, equals
     /// `li` on the same ray and sampler, bit for bit, and the AOVs taken at their hits equal
     /// `aov::sample`'s, over a band of pixels with several samples each, including packets with unused
-    /// lanes. Returns how many lanes `lanes::li` shaded lane-wise.
+    /// lanes. Returns how many lanes `lanes::li_and_aovs` shaded lane-wise.
     fn packet_equals_scalar(toml: &str) -> usize {
         let (scene, settings) =
             load_str("test.toml", toml, SceneFormat::Toml, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
@@ -378,7 +378,7 @@ pub(crate) mod tests {
                                 )
                             };
                             assert_eq!(
-                                bits(&got_aovs[i]),
+                                bits(&got_aovs.get(i)),
                                 bits(want_aovs),
                                 "{form}: AOVs of ({}, {y}) {s}",
                                 x0 + i as u32
