@@ -110,13 +110,13 @@ test("an invalid value shows the file parser's message inline and changes nothin
 
 test("Save writes the file back with its comments; a reload shows the saved scene", async () => {
   await dragSlider(page, roughnessSlider, 0.5, 4);
-  // A drag sends several edits: wait for the last one (the slider's value) to be the scene's.
-  await page.waitForFunction(
-    (sel) =>
-      window.reflet.state.dirty &&
-      Number(document.querySelector(sel).value) === window.reflet.state.desc.materials.sphere.roughness,
-    roughnessSlider,
-  );
+  // A drag sends several edits: wait until they have all arrived (the scene's version stops changing).
+  for (let v = -1; ; ) {
+    const s = await state();
+    if (s.dirty && s.version === v) break;
+    v = s.version;
+    await page.waitForTimeout(400);
+  }
   const r = (await state()).desc.materials.sphere.roughness;
   await page.click("#save");
   await page.waitForFunction(() => !window.reflet.state.dirty);
