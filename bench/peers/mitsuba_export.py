@@ -24,12 +24,16 @@ from __future__ import annotations
 import argparse
 import datetime
 import subprocess
+import sys
 import time
 import tomllib
 from pathlib import Path
 
 import mitsuba as mi
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchdoc import write_section  # noqa: E402
 
 from mitsuba_scenes import REFLET, REPO, THREADS, comparison, read_exr, save_png, set_up_mitsuba
 
@@ -125,12 +129,7 @@ def main() -> None:
     ])
     print(section)
     if not args.no_doc:
-        text = DOC.read_text()
-        if BEGIN in text:
-            text = text[: text.index(BEGIN)] + section + text[text.index(END) + len(END):]
-        else:
-            text += "\n## reflet's scenes rendered by Mitsuba 3 (`reflet convert`)\n\n" + section + "\n"
-        DOC.write_text(text)
+        write_section(DOC, BEGIN, END, section, "## reflet's scenes rendered by Mitsuba 3 (`reflet convert`)")
 
 
 if __name__ == "__main__":

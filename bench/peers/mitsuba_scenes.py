@@ -42,6 +42,9 @@ import drjit as dr  # noqa: F401 - Dr.Jit's LLVM backend for Mitsuba
 import mitsuba as mi
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchdoc import write_section  # noqa: E402
+
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent.parent
 OUT = HERE / "out" / "mitsuba-scenes"
@@ -263,12 +266,7 @@ def main() -> None:
     ])
     print(section)
     if not args.no_doc:
-        text = DOC.read_text()
-        if BEGIN in text:
-            text = text[: text.index(BEGIN)] + section + text[text.index(END) + len(END):]
-        else:
-            text += "\n## Mitsuba 3's scenes read by reflet\n\n" + section + "\n"
-        DOC.write_text(text)
+        write_section(DOC, BEGIN, END, section, "## Mitsuba 3's scenes read by reflet")
 
 
 def reflet_warnings_lenient(scene: Path) -> list[str]:
