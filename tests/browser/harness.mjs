@@ -104,6 +104,21 @@ export function peak(page) {
   });
 }
 
+/// Waits until the edits of a drag have all arrived: the scene's version has passed `after` and stays the
+/// same over three polls 300 ms apart (a drag sends several edits, and the page echoes each one back into
+/// the slider, so neither the slider nor one version number says the drag is over).
+export async function settled(page, after = -1) {
+  let last = -1;
+  let same = 0;
+  for (;;) {
+    const v = await page.evaluate(() => window.reflet.state.version);
+    same = v > after && v === last ? same + 1 : 0;
+    if (same >= 2) return v;
+    last = v;
+    await page.waitForTimeout(300);
+  }
+}
+
 /// Drags the range input `selector` from where it is to the fraction `to` of its track.
 export async function dragSlider(page, selector, to, steps = 12) {
   const slider = page.locator(selector);

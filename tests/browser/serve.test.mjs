@@ -9,7 +9,7 @@ import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import { readFileSync, mkdirSync } from "node:fs";
 import { join } from "node:path";
-import { ROOT, serve, browser, converged, peak, dragSlider } from "./harness.mjs";
+import { ROOT, serve, browser, converged, peak, dragSlider, settled } from "./harness.mjs";
 
 const SHOTS = process.env.UPDATE_SCREENSHOTS ? join(ROOT, "docs/images") : join(ROOT, "target/browser");
 mkdirSync(SHOTS, { recursive: true });
@@ -59,7 +59,7 @@ test("moving the gold's roughness slider dims its highlight", async () => {
   const before = await peak(page);
   const lobeBefore = await page.evaluate(() => window.reflet.stats.peak[0]);
   await dragSlider(page, roughnessSlider, 0.85);
-  await page.waitForFunction((v) => window.reflet.state.version > v, v0);
+  await settled(page, v0);
   const s = await state();
   const r = s.desc.materials.sphere.roughness;
   assert.ok(r > 0.7, `the slider set roughness ${r}`);
@@ -109,14 +109,10 @@ test("an invalid value shows the file parser's message inline and changes nothin
 });
 
 test("Save writes the file back with its comments; a reload shows the saved scene", async () => {
+  const v0 = (await state()).version;
   await dragSlider(page, roughnessSlider, 0.5, 4);
-  // A drag sends several edits: wait until they have all arrived (the scene's version stops changing).
-  for (let v = -1; ; ) {
-    const s = await state();
-    if (s.dirty && s.version === v) break;
-    v = s.version;
-    await page.waitForTimeout(400);
-  }
+  await settled(page, v0);
+  assert.ok((await state()).dirty);
   const r = (await state()).desc.materials.sphere.roughness;
   await page.click("#save");
   await page.waitForFunction(() => !window.reflet.state.dirty);
