@@ -98,8 +98,9 @@ def time_call(f) -> float:
     return time.perf_counter() - start
 
 
-def eval_ns_per_call(name: str, threads: int | None, n: int = 1_000_000, runs: int = 7) -> float:
-    """Material.eval on n pairs, ns per call, minimum of runs (in a subprocess for RAYON_NUM_THREADS)."""
+def eval_ns_per_call(name: str, threads: int | None, reuse: bool, n: int = 1_000_000, runs: int = 7) -> float:
+    """Material.eval on n pairs, ns per call, minimum of runs (in a subprocess for RAYON_NUM_THREADS),
+    into a new array each call or (reuse) into one given as `out=`."""
     code = f"""
 import time, numpy as np, reflet
 rng = np.random.default_rng(1)
@@ -108,8 +109,9 @@ def hemi(n):
     return (v / np.linalg.norm(v, axis=1, keepdims=True)).astype(np.float32)
 wo, wi = hemi({n}), hemi({n})
 m = reflet.Material(**{MODELS[name]!r})
-m.eval(wo, wi)
-best = min((lambda t: (m.eval(wo, wi), time.perf_counter() - t)[1])(time.perf_counter()) for _ in range({runs}))
+out = np.empty((len(wo), 3), np.float32) if {reuse!r} else None
+m.eval(wo, wi, out)
+best = min((lambda t: (m.eval(wo, wi, out), time.perf_counter() - t)[1])(time.perf_counter()) for _ in range({runs}))
 print(best / {n} * 1e9)
 """
     env = dict(os.environ)
@@ -160,7 +162,10 @@ def main() -> None:
                 mts.append(time_call(mitsuba[key]))
             same = (out / "cli.exr").read_bytes() == (out / "py.exr").read_bytes()
             rows.append((titles[key], cli, py, py_render, mts, same))
-    evals = {name: (eval_ns_per_call(name, 1), eval_ns_per_call(name, None)) for name in MODELS}
+    evals = {
+        name: (eval_ns_per_call(name, 1, False), eval_ns_per_call(name, 1, True), eval_ns_per_call(name, None, True))
+        for name in MODELS
+    }
     crit = criterion_ns_per_call()
     busy_after = cpu_busy()
 
@@ -187,16 +192,17 @@ def main() -> None:
         )
     lines += [
         "",
-        "`Material.eval` on 10⁶ float32 direction pairs (one call; minimum of 7) against criterion's `eval` "
+        "`Material.eval` on 10⁶ float32 direction pairs (one call; minimum of 7), into a new array each call "
+        "and into one reused through `out=`, against criterion's `eval` "
         "(`cargo bench -p reflet-microbench --bench bsdf`, one thread, ns per call = iteration / 256):",
         "",
-        "| model | criterion (ns/call) | Python, 1 thread (ns/call) | ratio | Python, 2 threads (ns/call) |",
-        "| --- | ---: | ---: | ---: | ---: |",
+        "| model | criterion (ns/call) | Python, new array, 1 thread (ns/call) | ratio | Python, `out=`, 1 thread (ns/call) | ratio | Python, `out=`, 2 threads (ns/call) |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
-    for name, (one, two) in evals.items():
+    for name, (fresh, reused, two) in evals.items():
         c = crit.get(name)
-        ratio = f"{one / c:.2f}" if c else "-"
-        lines.append(f"| {name} | {c:.2f} | {one:.2f} | {ratio} | {two:.2f} |" if c else f"| {name} | - | {one:.2f} | - | {two:.2f} |")
+        r1, r2, cs = (f"{fresh / c:.2f}", f"{reused / c:.2f}", f"{c:.2f}") if c else ("-", "-", "-")
+        lines.append(f"| {name} | {cs} | {fresh:.2f} | {r1} | {reused:.2f} | {r2} | {two:.2f} |")
     lines += ["", END]
     section = "\n".join(lines)
     print(section)

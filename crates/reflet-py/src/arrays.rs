@@ -15,6 +15,9 @@ use std::path::PathBuf;
 /// An array element the kernels read: float32 as it is, float64 rounded to float32 (the library's type).
 pub trait Float: Copy + Send + Sync + 'static {
     fn to_f32(self) -> f32;
+
+    /// `v` (3 floats per vector) as float32 vectors: float32 in place, float64 converted into `scratch`.
+    fn vectors<'a>(v: &'a [Self], scratch: &'a mut Vec<Vec3>) -> &'a [Vec3];
 }
 
 impl Float for f32 {
@@ -22,12 +25,22 @@ impl Float for f32 {
     fn to_f32(self) -> f32 {
         self
     }
+
+    fn vectors<'a>(v: &'a [f32], _: &'a mut Vec<Vec3>) -> &'a [Vec3] {
+        bytemuck::cast_slice(v)
+    }
 }
 
 impl Float for f64 {
     #[inline(always)]
     fn to_f32(self) -> f32 {
         self as f32
+    }
+
+    fn vectors<'a>(v: &'a [f64], scratch: &'a mut Vec<Vec3>) -> &'a [Vec3] {
+        scratch.clear();
+        scratch.extend(v.chunks_exact(3).map(vec3));
+        scratch
     }
 }
 

@@ -1,14 +1,15 @@
 //! The BRDF laboratory over numpy arrays: one material with constant parameters, evaluated, sampled and
 //! measured on arrays of directions in the local frame (z = normal), in parallel, the GIL released.
 
-use crate::arrays::{Float, Vectors, guard, is_unit, not_unit, vec3, with_floats};
+use crate::arrays::{Float, Vectors, guard, is_unit, not_unit, with_floats};
 use crate::{parse_json, scene_error};
 use glam::{Vec2, Vec3};
-use numpy::{PyArray, PyArrayDyn, PyArrayMethods};
+use numpy::{PyArray, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
-use reflet::bsdf::{Energy, random_triple};
+use reflet::bsdf::{Bsdf, BsdfSample, Energy, random_triple};
+use reflet::color::Rgb;
 use reflet::lab::{self, LabMaterial};
 use reflet::scene::desc::MaterialDesc;
 
@@ -72,9 +73,12 @@ impl Refused {
 }
 
 /// `each(a_k, b_k, out_k)` for every pair of 3-vectors of `a` and `b`, `width` floats of `out` per pair,
-/// in parallel. The checks ride in the same pass over the inputs (one sweep through memory, not three):
-/// a pair is evaluated only when `a_ok(a_k)` and `b_ok(b_k)`, else its output stays zero, and the
-/// first failure of each argument is returned (rare: only then is a chunk scanned again, to find it).
+/// in parallel, chunk by chunk: a pair is evaluated only when `a_ok(a_k)` and `b_ok(b_k)`, else its output
+/// stays zero, and the first failure of each argument is returned. The checks take a pass of their own
+/// over each chunk (in cache) before the evaluations.
+///
+/// `each` gets the vectors by reference, where they lie (in the array, or converted from float64): see
+/// [`eval_at`] for why.
 fn for_pairs<A: Float, B: Float>(
     a: &[A],
     b: &[B],
@@ -82,32 +86,56 @@ fn for_pairs<A: Float, B: Float>(
     width: usize,
     a_ok: impl Fn(Vec3) -> bool + Sync,
     b_ok: impl Fn(Vec3) -> bool + Sync,
-    each: impl Fn(Vec3, Vec3, &mut [f32]) + Sync,
+    each: impl Fn(&Vec3, &Vec3, &mut [f32]) + Sync,
 ) -> Refused {
     out.par_chunks_mut(width * CHUNK)
         .enumerate()
-        .map(|(c, out)| {
-            let first = c * CHUNK;
-            let n = out.len() / width;
-            let (a, b) = (&a[3 * first..3 * (first + n)], &b[3 * first..3 * (first + n)]);
-            let mut all = true;
-            for ((x, y), o) in a.chunks_exact(3).zip(b.chunks_exact(3)).zip(out.chunks_exact_mut(width)) {
-                let (x, y) = (vec3(x), vec3(y));
-                let ok = a_ok(x) & b_ok(y);
-                all &= ok;
-                if ok {
-                    each(x, y, o);
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(scratch_a, scratch_b), (c, out)| {
+                let first = c * CHUNK;
+                let n = out.len() / width;
+                let xs = A::vectors(&a[3 * first..3 * (first + n)], scratch_a);
+                let ys = B::vectors(&b[3 * first..3 * (first + n)], scratch_b);
+                let refused = Refused {
+                    first: xs.iter().position(|&x| !a_ok(x)).map(|k| first + k),
+                    second: ys.iter().position(|&y| !b_ok(y)).map(|k| first + k),
+                };
+                let all_ok = refused.first.is_none() && refused.second.is_none();
+                for ((x, y), o) in xs.iter().zip(ys).zip(out.chunks_exact_mut(width)) {
+                    // Rare: only a chunk with a refused pair checks again, pair by pair.
+                    if all_ok || (a_ok(*x) && b_ok(*y)) {
+                        each(x, y, o);
+                    }
                 }
-            }
-            if all {
-                return Refused::default();
-            }
-            Refused {
-                first: a.chunks_exact(3).position(|x| !a_ok(vec3(x))).map(|k| first + k),
-                second: b.chunks_exact(3).position(|y| !b_ok(vec3(y))).map(|k| first + k),
-            }
-        })
+                refused
+            },
+        )
         .reduce(Refused::default, Refused::min)
+}
+
+/// `bsdf.eval(wo, wi)` on directions read from memory, out of line.
+///
+/// `Bsdf::eval` is too large for LLVM to inline here, so its arguments go through the stack. Built from
+/// registers in the caller's loop, LLVM stored `wo.yz` and `wi.xy` in one 16-byte store, and every 8-byte
+/// load of `wo.xy` in `eval` then straddled two stores: a store-forwarding stall that made `Material.eval`
+/// on the seed's Cook-Torrance 1.6 times slower than the same calls in a Rust loop (docs/benchmarks.md).
+/// Copied from memory here, each vector is one 8-byte and one 4-byte move, as `eval` loads it.
+#[inline(never)]
+fn eval_at(bsdf: &Bsdf, wo: &Vec3, wi: &Vec3) -> Rgb {
+    bsdf.eval(*wo, *wi)
+}
+
+/// `bsdf.sample(wo, …)` with the three random numbers `u`, out of line, for the reason [`eval_at`] gives.
+#[inline(never)]
+fn sample_at(bsdf: &Bsdf, wo: &Vec3, u: &Vec3) -> Option<BsdfSample> {
+    bsdf.sample(*wo, u.x, Vec2::new(u.y, u.z))
+}
+
+/// `bsdf.pdf(wo, wi)` out of line, for the reason [`eval_at`] gives.
+#[inline(never)]
+fn pdf_at(bsdf: &Bsdf, wo: &Vec3, wi: &Vec3) -> f32 {
+    bsdf.pdf(*wo, *wi)
 }
 
 /// Whether the three numbers of `u` are in [0, 1) (NaN is not).
@@ -127,22 +155,31 @@ fn refused_pair(refused: Refused, wo: &Vectors, wi: &Vectors) -> PyResult<()> {
 
 /// A float32 array of `width` values per pair of unit directions (wo, wi) (width 1: one value, no
 /// trailing axis), `each` writing a pair's values, in parallel with the GIL released; arrays of other
-/// shapes, and the first direction of either that is not of unit length, are refused.
+/// shapes, and the first direction of either that is not of unit length, are refused. Written into `out`
+/// when given (its every value: zero where `each` writes nothing), else into a new array.
 fn per_pair<'py>(
     py: Python<'py>,
     wo: &Bound<'py, PyAny>,
     wi: &Bound<'py, PyAny>,
+    out: Option<&Bound<'py, PyAny>>,
     width: usize,
-    each: impl Fn(Vec3, Vec3, &mut [f32]) + Sync,
+    each: impl Fn(&Vec3, &Vec3, &mut [f32]) + Sync,
 ) -> PyResult<Bound<'py, PyAny>> {
     let (go, gi) = (guard("wo", wo, 3)?, guard("wi", wi, 3)?);
     let (vo, vi) = (go.vectors(), gi.vectors());
     same_shape(&vo, &vi)?;
-    let out = new_array(py, &vo.lead, if width == 1 { &[] } else { std::slice::from_ref(&width) });
+    let tail = if width == 1 { &[][..] } else { std::slice::from_ref(&width) };
+    let given = out.is_some();
+    let out = output_array(py, out, &vo.lead, tail)?;
     let refused = {
-        let mut rw = out.readwrite();
-        let slice = rw.as_slice_mut().expect("a new array is contiguous");
-        py.detach(|| with_floats!(&vo.data, &vi.data, |a, b| for_pairs(a, b, slice, width, is_unit, is_unit, &each)))
+        let mut rw = out.try_readwrite().map_err(|e| PyValueError::new_err(format!("out: {e}")))?;
+        let slice = rw.as_slice_mut().map_err(|_| PyValueError::new_err("out must be C-contiguous"))?;
+        py.detach(|| {
+            if given {
+                slice.fill(0.0);
+            }
+            with_floats!(&vo.data, &vi.data, |a, b| for_pairs(a, b, slice, width, is_unit, is_unit, &each))
+        })
     };
     refused_pair(refused, &vo, &vi)?;
     Ok(out.into_any())
@@ -152,6 +189,41 @@ fn per_pair<'py>(
 fn new_array<'py>(py: Python<'py>, lead: &[usize], tail: &[usize]) -> Bound<'py, PyArrayDyn<f32>> {
     let shape: Vec<usize> = lead.iter().chain(tail).copied().collect();
     PyArray::<f32, _>::zeros(py, numpy::IxDyn(&shape), false)
+}
+
+/// The array to write: `out` if it is a writeable, C-contiguous float32 array of shape `lead + tail`
+/// (else a `TypeError` or `ValueError` that says what to give), or a new one.
+fn output_array<'py>(
+    py: Python<'py>,
+    out: Option<&Bound<'py, PyAny>>,
+    lead: &[usize],
+    tail: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+    let Some(out) = out else {
+        return Ok(new_array(py, lead, tail));
+    };
+    let shape: Vec<usize> = lead.iter().chain(tail).copied().collect();
+    let Ok(array) = out.cast::<PyArrayDyn<f32>>() else {
+        let kind = match out.cast::<numpy::PyUntypedArray>() {
+            Ok(a) => format!("an array of dtype {}", a.dtype()),
+            Err(_) => out.get_type().name().map(|n| n.to_string()).unwrap_or_default(),
+        };
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "out must be a float32 numpy array of shape {shape:?}, not {kind}: e.g. numpy.empty({shape:?}, numpy.float32)"
+        )));
+    };
+    if array.shape() != shape.as_slice() {
+        return Err(PyValueError::new_err(format!(
+            "out has shape {:?}: give an array of shape {shape:?}, one row per direction pair",
+            array.shape()
+        )));
+    }
+    if !array.is_c_contiguous() {
+        return Err(PyValueError::new_err(format!(
+            "out is not C-contiguous: give numpy.empty({shape:?}, numpy.float32) (or numpy.ascontiguousarray)"
+        )));
+    }
+    Ok(array.clone())
 }
 
 /// The pair's common leading shape, or a `ValueError`.
@@ -215,21 +287,30 @@ impl Material {
         LabMaterial::from_desc("material", label, desc).map(Material::from_lab).map_err(|e| scene_error(py, &e))
     }
 
-    /// f(wo, wi) per pair, sr⁻¹, without the cosine: float32 (N, 3).
+    /// f(wo, wi) per pair, sr⁻¹, without the cosine: float32 (N, 3), written into `out` if given.
+    #[pyo3(signature = (wo, wi, out=None))]
     fn eval<'py>(
         &self,
         py: Python<'py>,
         wo: &Bound<'py, PyAny>,
         wi: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let bsdf = &self.lab.bsdf;
-        per_pair(py, wo, wi, 3, |wo, wi, out| out.copy_from_slice(&bsdf.eval(wo, wi).to_array()))
+        per_pair(py, wo, wi, out, 3, |wo, wi, o| o.copy_from_slice(&eval_at(bsdf, wo, wi).to_array()))
     }
 
-    /// The density of `sample`'s wi, sr⁻¹: float32 (N,).
-    fn pdf<'py>(&self, py: Python<'py>, wo: &Bound<'py, PyAny>, wi: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    /// The density of `sample`'s wi, sr⁻¹: float32 (N,), written into `out` if given.
+    #[pyo3(signature = (wo, wi, out=None))]
+    fn pdf<'py>(
+        &self,
+        py: Python<'py>,
+        wo: &Bound<'py, PyAny>,
+        wi: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let bsdf = &self.lab.bsdf;
-        per_pair(py, wo, wi, 1, |wo, wi, out| out[0] = bsdf.pdf(wo, wi))
+        per_pair(py, wo, wi, out, 1, |wo, wi, o| o[0] = pdf_at(bsdf, wo, wi))
     }
 
     /// Draws wi for each wo from `u` (N, 3) in [0, 1): (wi, weight, pdf); a failed sample is zeros.
@@ -260,7 +341,7 @@ impl Material {
                 is_unit,
                 in_unit_cube,
                 |wo, u, o| {
-                    if let Some(s) = bsdf.sample(wo, u.x, Vec2::new(u.y, u.z)) {
+                    if let Some(s) = sample_at(bsdf, wo, u) {
                         o[..3].copy_from_slice(&s.wi.to_array());
                         o[3..6].copy_from_slice(&s.weight.to_array());
                         o[6] = s.pdf;

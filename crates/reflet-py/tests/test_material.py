@@ -158,6 +158,45 @@ def test_the_first_bad_direction_is_named_in_large_arrays():
             m.sample(wo, u)
 
 
+def test_out_receives_the_values_and_is_returned():
+    m = reflet.Material(type="conductor", metal="gold", roughness=0.3)
+    wo, wi = hemisphere(9000, 8), hemisphere(9000, 9)
+    f, p = m.eval(wo, wi), m.pdf(wo, wi)
+    out = np.full((9000, 3), np.nan, dtype=np.float32)
+    assert m.eval(wo, wi, out=out) is out and np.array_equal(out, f)
+    below = wi * np.float32([1, 1, -1])
+    assert m.eval(wo, below, out) is out and (out == 0).all(), "values not written stay zero, not stale"
+    pout = np.empty(9000, dtype=np.float32)
+    assert m.pdf(wo, wi, out=pout) is pout and np.array_equal(pout, p)
+    with pytest.raises(TypeError, match="float32 numpy array of shape \\[9000, 3\\], not an array of dtype float64"):
+        m.eval(wo, wi, out=np.empty((9000, 3)))
+    with pytest.raises(TypeError, match="not list"):
+        m.eval(wo, wi, out=[0.0] * 3)
+    with pytest.raises(ValueError, match=r"out has shape \[9000\]"):
+        m.eval(wo, wi, out=pout)
+    with pytest.raises(ValueError, match="C-contiguous"):
+        m.eval(wo, wi, out=np.empty((3, 9000), dtype=np.float32).T)
+    frozen = np.empty((9000, 3), dtype=np.float32)
+    frozen.flags.writeable = False
+    with pytest.raises(ValueError, match="out"):
+        m.eval(wo, wi, out=frozen)
+
+
+def test_a_chunk_with_a_refused_pair_still_names_it_and_the_others_are_evaluated():
+    # The checks run before the evaluations, chunk by chunk: a refused pair in the middle of a chunk
+    # must not shift the values of the pairs around it.
+    m = reflet.Material(type="cook-torrance", roughness=0.3, metalness=0.5)
+    wo, wi = hemisphere(5000, 10), hemisphere(5000, 11)
+    f = m.eval(wo, wi)
+    assert np.array_equal(m.eval(wo[:4000], wi[:4000]), f[:4000])
+    assert np.array_equal(m.eval(wo[1000:], wi[1000:]), f[1000:])
+    assert np.array_equal(m.eval(wo.astype(np.float64), wi.astype(np.float64)), f)
+    bad = wo.copy()
+    bad[2500] *= 3
+    with pytest.raises(ValueError, match=r"^wo\[2500\]"):
+        m.eval(bad, wi)
+
+
 def test_material_errors_are_the_scene_loaders():
     with pytest.raises(reflet.SceneError, match=r"material.roughness: 1.5 is not in \[0, 1\]"):
         reflet.Material(type="cook-torrance", roughness=1.5)

@@ -126,15 +126,20 @@ class Material:
         """The furnace twin: the same model with white parameters (reflectances and F = 1)."""
         return Material._wrap(self._m.white())
 
-    def eval(self, wo: Any, wi: Any) -> np.ndarray:
-        """f(wo, wi) in sr⁻¹, without the cosine factor: float32 (N, 3). Zero below the surface."""
-        wo, wi = _broadcast(_directions("wo", wo), _directions("wi", wi), ("wo", "wi"))
-        return self._m.eval(wo, wi)
+    def eval(self, wo: Any, wi: Any, out: np.ndarray | None = None) -> np.ndarray:
+        """f(wo, wi) in sr⁻¹, without the cosine factor: float32 (N, 3). Zero below the surface.
 
-    def pdf(self, wo: Any, wi: Any) -> np.ndarray:
-        """The solid-angle density with which :meth:`sample` draws ``wi``, sr⁻¹: float32 (N,)."""
+        ``out``, a C-contiguous float32 array of the result's shape, receives the values and is
+        returned, as numpy's ``out=`` does: calls in a loop then reuse one buffer instead of allocating
+        (and the system zeroing) a new one each time. Its contents are unspecified if the call raises."""
         wo, wi = _broadcast(_directions("wo", wo), _directions("wi", wi), ("wo", "wi"))
-        return self._m.pdf(wo, wi)
+        return self._m.eval(wo, wi, out)
+
+    def pdf(self, wo: Any, wi: Any, out: np.ndarray | None = None) -> np.ndarray:
+        """The solid-angle density with which :meth:`sample` draws ``wi``, sr⁻¹: float32 (N,).
+        ``out`` as for :meth:`eval`."""
+        wo, wi = _broadcast(_directions("wo", wo), _directions("wi", wi), ("wo", "wi"))
+        return self._m.pdf(wo, wi, out)
 
     def sample(self, wo: Any, u: Any = None, *, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Draws an incident direction for each ``wo``.
