@@ -253,6 +253,32 @@ fn rebuilds_reuse_loaded_files() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The files an import reads besides the mesh file (an OBJ's MTL) stay the scene's inputs when a rebuild
+/// reuses the import without reading them: no output may replace them after an edit either.
+#[test]
+fn a_reused_import_keeps_its_mtl_among_the_inputs() {
+    let dir = temp_dir("mtl-inputs");
+    std::fs::write(dir.join("quad.mtl"), "newmtl red\nKd 0.8 0.1 0.1\n").unwrap();
+    let obj = "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nusemtl red\nf 1 2 3\n";
+    std::fs::write(dir.join("quad.obj"), obj).unwrap();
+    let text = "[render]\nwidth = 8\nheight = 8\nspp = 1\n[camera]\nposition = [0, 0, 3]\nlook_at = [0, 0, 0]\n\
+                [[objects]]\nshape = { type = \"mesh\", file = \"quad.obj\" }\n\
+                [[lights]]\ntype = \"point\"\nposition = [0, 0, 2]\nintensity = 1\n";
+    std::fs::write(dir.join("scene.toml"), text).unwrap();
+    let mtl = dir.join("quad.mtl");
+    let names_mtl = |s: &EditableScene| s.scene().inputs.iter().any(|id| id.path.ends_with("quad.mtl"));
+    let mut scene = EditableScene::load_file(&dir.join("scene.toml"), &Overrides::default()).unwrap();
+    assert!(names_mtl(&scene), "a fresh load reads the MTL: {:?}", scene.scene().inputs);
+    for intensity in [2, 3] {
+        let rebuilt = scene.update(&changes(&[("lights[0].intensity", json!(intensity))])).unwrap();
+        assert!(rebuilt.scene, "a light edit rebuilds the scene");
+        assert!(names_mtl(&scene), "rebuild {intensity}: the MTL left the inputs: {:?}", scene.scene().inputs);
+        let refused = reflet::io::check_output(&mtl, "the image", &scene.scene().inputs);
+        assert!(refused.is_err(), "rebuild {intensity}: an output may replace the MTL");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// A description and its parameters round-trip through values: reading the listed parameters back into
 /// a description gives the same description, and `from_value` names the key of a bad value.
 #[test]

@@ -49,6 +49,16 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<(Scene, RenderSetti
     build_with(desc, base_dir, &Inputs::new(base_dir), &mut Assets::default())
 }
 
+/// A mesh or scene file imported by an earlier build, kept for the next one while its bytes stay the same.
+struct LoadedFile {
+    /// The hash of its bytes when it was imported.
+    bytes_hash: u64,
+    imported: Arc<Imported>,
+    /// The files the import read besides it (an OBJ's MTL files): the inputs of every build that
+    /// reuses it, though that build does not read them.
+    also_read: Vec<crate::io::FileId>,
+}
+
 /// What builds read from files, kept from one build to the next so that rebuilding an edited
 /// description ([`super::params`]) reuses every mesh, texture and environment image whose bytes have not
 /// changed: each file is still read (its bytes are part of the scene's content hash, and a file edited on
@@ -56,7 +66,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> Result<(Scene, RenderSetti
 #[derive(Default)]
 pub struct Assets {
     /// Imported mesh files by canonical path, with the hash of their bytes.
-    meshes: HashMap<PathBuf, (u64, Arc<Imported>)>,
+    meshes: HashMap<PathBuf, LoadedFile>,
     /// Decoded texture images.
     textures: TextureLoader,
     /// Environment images by path, with the hash of their bytes.
@@ -145,7 +155,7 @@ impl<'a> Builder<'a> {
         inputs: &'a Inputs,
         camera: Camera,
         textures: &'a mut TextureLoader,
-        meshes: &'a mut HashMap<PathBuf, (u64, Arc<Imported>)>,
+        meshes: &'a mut HashMap<PathBuf, LoadedFile>,
         environments: &'a mut EnvironmentCache,
     ) -> Self {
         Builder {
@@ -550,7 +560,7 @@ struct MeshOptions {
 /// Mesh files read by one build, each once: the same file named twice is instanced, not copied.
 struct Files<'a> {
     /// Every file imported by this build or an earlier one, with the hash of its bytes.
-    loaded: &'a mut HashMap<PathBuf, (u64, Arc<Imported>)>,
+    loaded: &'a mut HashMap<PathBuf, LoadedFile>,
     /// The files of this build, with the index of their first material.
     this_build: HashMap<PathBuf, (Arc<Imported>, u32)>,
     /// Meshes derived from a file's by [`MeshOptions`], by the file's imported meshes and the options.
@@ -632,8 +642,15 @@ impl Files<'_> {
         let bytes = inputs.read(&full).ok();
         let bytes_now = bytes.as_deref().map(bytes_hash);
         let imported = match self.loaded.get(&key) {
-            Some((h, imported)) if Some(*h) == bytes_now => imported.clone(),
+            Some(loaded) if Some(loaded.bytes_hash) == bytes_now => {
+                // What the import read is still this scene's input: no output may replace it.
+                for id in &loaded.also_read {
+                    inputs.remember(id.clone());
+                }
+                loaded.imported.clone()
+            }
             _ => {
+                let read_before = inputs.files_read().len();
                 let imported = Arc::new(import::import_in(&full, inputs).map_err(|e| {
                     let help = if e.message.contains("does not exist") && e.place.is_none() {
                         format!(
@@ -647,7 +664,9 @@ impl Files<'_> {
                     BuildError::new(path.clone(), e.to_string(), help)
                 })?);
                 if let Some(h) = bytes_now {
-                    self.loaded.insert(key.clone(), (h, imported.clone()));
+                    let also_read = inputs.files_read().split_off(read_before);
+                    self.loaded
+                        .insert(key.clone(), LoadedFile { bytes_hash: h, imported: imported.clone(), also_read });
                 }
                 imported
             }
