@@ -73,9 +73,9 @@ impl Refused {
 }
 
 /// `each(a_k, b_k, out_k)` for every pair of 3-vectors of `a` and `b`, `width` floats of `out` per pair,
-/// in parallel, chunk by chunk: a pair is evaluated only when `a_ok(a_k)` and `b_ok(b_k)`, else its output
-/// stays zero, and the first failure of each argument is returned. The checks take a pass of their own
-/// over each chunk (in cache) before the evaluations.
+/// in parallel, chunk by chunk. The checks ride in the same pass over the inputs (one sweep through
+/// memory): a pair is evaluated only when `a_ok(a_k)` and `b_ok(b_k)`, else its output stays zero, and
+/// the first failure of each argument is returned.
 ///
 /// `each` gets the vectors by reference, where they lie (in the array, or converted from float64): see
 /// [`eval_at`] for why.
@@ -97,15 +97,14 @@ fn for_pairs<A: Float, B: Float>(
                 let n = out.len() / width;
                 let xs = A::vectors(&a[3 * first..3 * (first + n)], scratch_a);
                 let ys = B::vectors(&b[3 * first..3 * (first + n)], scratch_b);
-                let refused = Refused {
-                    first: xs.iter().position(|&x| !a_ok(x)).map(|k| first + k),
-                    second: ys.iter().position(|&y| !b_ok(y)).map(|k| first + k),
-                };
-                let all_ok = refused.first.is_none() && refused.second.is_none();
-                for ((x, y), o) in xs.iter().zip(ys).zip(out.chunks_exact_mut(width)) {
-                    // Rare: only a chunk with a refused pair checks again, pair by pair.
-                    if all_ok || (a_ok(*x) && b_ok(*y)) {
+                let mut refused = Refused::default();
+                for (k, ((x, y), o)) in xs.iter().zip(ys).zip(out.chunks_exact_mut(width)).enumerate() {
+                    let (x_ok, y_ok) = (a_ok(*x), b_ok(*y));
+                    if x_ok & y_ok {
                         each(x, y, o);
+                    } else {
+                        refused = refused
+                            .min(Refused { first: (!x_ok).then_some(first + k), second: (!y_ok).then_some(first + k) });
                     }
                 }
                 refused
