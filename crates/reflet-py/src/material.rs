@@ -74,8 +74,9 @@ impl Refused {
 
 /// `each(a_k, b_k, out_k)` for every pair of 3-vectors of `a` and `b`, `width` floats of `out` per pair,
 /// in parallel, chunk by chunk. The checks ride in the same pass over the inputs (one sweep through
-/// memory): a pair is evaluated only when `a_ok(a_k)` and `b_ok(b_k)`, else its output stays zero, and
-/// the first failure of each argument is returned.
+/// memory): a pair is evaluated only when `a_ok(a_k)` and `b_ok(b_k)`, else its output is set to zero,
+/// and the first failure of each argument is returned. `each` writes all `width` values of its pair, so
+/// every value of `out` is written and `out` may start uninitialised.
 ///
 /// `each` gets the vectors by reference, where they lie (in the array, or converted from float64): see
 /// [`eval_at`] for why.
@@ -103,6 +104,7 @@ fn for_pairs<A: Float, B: Float>(
                     if x_ok & y_ok {
                         each(x, y, o);
                     } else {
+                        o.fill(0.0);
                         refused = refused
                             .min(Refused { first: (!x_ok).then_some(first + k), second: (!y_ok).then_some(first + k) });
                     }
@@ -155,7 +157,7 @@ fn refused_pair(refused: Refused, wo: &Vectors, wi: &Vectors) -> PyResult<()> {
 /// A float32 array of `width` values per pair of unit directions (wo, wi) (width 1: one value, no
 /// trailing axis), `each` writing a pair's values, in parallel with the GIL released; arrays of other
 /// shapes, and the first direction of either that is not of unit length, are refused. Written into `out`
-/// when given (its every value: zero where `each` writes nothing), else into a new array.
+/// when given, else into a new array; `each` writes all `width` values of its pair.
 fn per_pair<'py>(
     py: Python<'py>,
     wo: &Bound<'py, PyAny>,
@@ -168,17 +170,11 @@ fn per_pair<'py>(
     let (vo, vi) = (go.vectors(), gi.vectors());
     same_shape(&vo, &vi)?;
     let tail = if width == 1 { &[][..] } else { std::slice::from_ref(&width) };
-    let given = out.is_some();
     let out = output_array(py, out, &vo.lead, tail)?;
     let refused = {
         let mut rw = out.try_readwrite().map_err(|e| PyValueError::new_err(format!("out: {e}")))?;
         let slice = rw.as_slice_mut().map_err(|_| PyValueError::new_err("out must be C-contiguous"))?;
-        py.detach(|| {
-            if given {
-                slice.fill(0.0);
-            }
-            with_floats!(&vo.data, &vi.data, |a, b| for_pairs(a, b, slice, width, is_unit, is_unit, &each))
-        })
+        py.detach(|| with_floats!(&vo.data, &vi.data, |a, b| for_pairs(a, b, slice, width, is_unit, is_unit, &each)))
     };
     refused_pair(refused, &vo, &vi)?;
     Ok(out.into_any())
@@ -190,6 +186,16 @@ fn new_array<'py>(py: Python<'py>, lead: &[usize], tail: &[usize]) -> Bound<'py,
     PyArray::<f32, _>::zeros(py, numpy::IxDyn(&shape), false)
 }
 
+/// `numpy.empty(lead + tail, float32)`: every value is written before the array is returned. Called
+/// through numpy rather than zeroed: a zeroed array of 10⁶ pairs is 12 MB of fresh pages that the
+/// system zeroes on first touch, every call, where `empty` reuses the memory freed by the last call
+/// (Lambert's `eval` on 10⁶ pairs 7.4 → 5.4 ns per pair, docs/benchmarks.md).
+fn empty_array<'py>(py: Python<'py>, lead: &[usize], tail: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+    let shape: Vec<usize> = lead.iter().chain(tail).copied().collect();
+    let array = py.import("numpy")?.getattr("empty")?.call1((shape, "float32"))?;
+    Ok(array.cast_into::<PyArrayDyn<f32>>()?)
+}
+
 /// The array to write: `out` if it is a writeable, C-contiguous float32 array of shape `lead + tail`
 /// (else a `TypeError` or `ValueError` that says what to give), or a new one.
 fn output_array<'py>(
@@ -199,7 +205,7 @@ fn output_array<'py>(
     tail: &[usize],
 ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
     let Some(out) = out else {
-        return Ok(new_array(py, lead, tail));
+        return empty_array(py, lead, tail);
     };
     let shape: Vec<usize> = lead.iter().chain(tail).copied().collect();
     let Ok(array) = out.cast::<PyArrayDyn<f32>>() else {
@@ -339,12 +345,13 @@ impl Material {
                 7,
                 is_unit,
                 in_unit_cube,
-                |wo, u, o| {
-                    if let Some(s) = sample_at(bsdf, wo, u) {
+                |wo, u, o| match sample_at(bsdf, wo, u) {
+                    Some(s) => {
                         o[..3].copy_from_slice(&s.wi.to_array());
                         o[3..6].copy_from_slice(&s.weight.to_array());
                         o[6] = s.pdf;
                     }
+                    None => o.fill(0.0),
                 }
             ))
         });
