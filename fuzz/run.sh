@@ -45,6 +45,11 @@ case $target in
   mesh_serialized) python3 -c 'import struct,zlib,sys; body=struct.pack("<IQQ",0x1000,3,1)+struct.pack("<9f",0,0,0,1,0,0,0,1,0)+struct.pack("<3I",0,1,2); sys.stdout.buffer.write(struct.pack("<HH",0x041C,3)+zlib.compress(body)+struct.pack("<II",0,1))' \
       > "corpus/$target/triangle.serialized" ;;
 esac
+# The mesh targets write each input to a file and import it: in memory (/dev/shm) that runs at about
+# 20,000 executions a second, on disk at 1,000-5,000 (docs/reliability.md).
+if [ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ]; then
+  export TMPDIR=/dev/shm
+fi
 export RUSTC_BOOTSTRAP=1
 exec cargo fuzz run --sanitizer none "$target" "corpus/$target" -- \
   -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=4096 -print_final_stats=1 "$@"
