@@ -27,6 +27,8 @@ pub struct Material {
     pub bsdf: Bsdf,
     /// The textures, if any parameter has one or there is a normal map.
     pub textures: Option<Box<Textured>>,
+    /// Reflects on the side of its shading normal only: black seen from behind (`sides = "front"`).
+    pub front_only: bool,
 }
 
 /// The textured part of a material.
@@ -51,7 +53,7 @@ pub struct Shading {
 impl Material {
     /// A material with constant parameters.
     pub fn new(name: impl Into<String>, bsdf: Bsdf) -> Self {
-        Material { name: name.into(), bsdf, textures: None }
+        Material { name: name.into(), bsdf, textures: None, front_only: false }
     }
 
     /// A material from a template and an optional normal map; without textures in either, the same as
@@ -64,18 +66,27 @@ impl Material {
                 name,
                 bsdf: template.mean_bsdf(),
                 textures: Some(Box::new(Textured { template, normal_map })),
+                front_only: false,
             },
         }
     }
 
-    /// The BSDF and shading normal at a hit; `tangents` gives ∂p/∂u and ∂p/∂v there, and is called only
-    /// by a normal map (see [`crate::scene::Scene::shading`]).
+    /// The BSDF and shading normal at a hit seen from direction `wo` (toward the viewer); `tangents`
+    /// gives ∂p/∂u and ∂p/∂v there, and is called only by a normal map (see
+    /// [`crate::scene::Scene::shading`]). A front-only material seen from behind its shading normal
+    /// (the normal map's, where there is one, as Mitsuba's BSDFs judge the side in their shading frame)
+    /// is black there: a Lambert of reflectance 0, which every integrator path already treats as
+    /// reflecting nothing.
     #[inline]
-    pub fn shading(&self, hit: &Hit, tangents: impl FnOnce() -> Tangents) -> Shading {
-        match &self.textures {
+    pub fn shading(&self, hit: &Hit, wo: Vec3, tangents: impl FnOnce() -> Tangents) -> Shading {
+        let shading = match &self.textures {
             None => Shading { bsdf: self.bsdf.clone(), normal: hit.shading_normal },
             Some(t) => t.shading(hit, tangents),
+        };
+        if self.front_only && shading.normal.dot(wo) <= 0.0 {
+            return Shading { bsdf: Bsdf::Lambert(Lambert { reflectance: Rgb::ZERO }), ..shading };
         }
+        shading
     }
 
     /// Whether the material reads texture coordinates (a texture or a normal map).
@@ -411,8 +422,20 @@ mod tests {
         let m = Material::from_template("m", t, None);
         assert!(m.textures.is_none());
         assert_eq!(m.bsdf, Bsdf::MetalRough(MetalRough::new(Rgb::new(0.8, 0.5, 0.2), 0.3, 0.6, true)));
-        assert_eq!(m.shading(&hit(Vec2::new(0.3, 0.9)), no_tangents).bsdf, m.bsdf);
+        assert_eq!(m.shading(&hit(Vec2::new(0.3, 0.9)), Vec3::Z, no_tangents).bsdf, m.bsdf);
         assert!(m.images().is_empty());
+    }
+
+    #[test]
+    fn a_front_only_material_is_black_from_behind() {
+        let mut m = Material::new("m", Bsdf::Lambert(Lambert { reflectance: Rgb::splat(0.5) }));
+        let black = Bsdf::Lambert(Lambert { reflectance: Rgb::ZERO });
+        let from = |m: &Material, wo: Vec3| m.shading(&hit(Vec2::ZERO), wo, no_tangents).bsdf;
+        assert_eq!(from(&m, Vec3::NEG_Z), m.bsdf, "two-sided by default");
+        m.front_only = true;
+        assert_eq!(from(&m, Vec3::new(0.3, 0.0, 1.0).normalize()), m.bsdf);
+        assert_eq!(from(&m, Vec3::new(0.3, 0.0, -1.0).normalize()), black);
+        assert_eq!(from(&m, Vec3::X), black, "grazing counts as behind, as Mitsuba's cos θ > 0 test");
     }
 
     #[test]
@@ -429,7 +452,7 @@ mod tests {
         };
         let m = Material::from_template("m", t, None);
         assert!(m.textures.is_some());
-        let at = |u: f32| m.shading(&hit(Vec2::new(u, 0.25)), no_tangents).bsdf;
+        let at = |u: f32| m.shading(&hit(Vec2::new(u, 0.25)), Vec3::Z, no_tangents).bsdf;
         let with = |r: f32| {
             Bsdf::Conductor(Conductor::new(Ggx::from_roughness(r), Fresnel::f82_tint(Rgb::splat(0.9), Rgb::ONE), false))
         };

@@ -682,6 +682,102 @@ fn analytic_shapes_map_to_reflet_shapes() {
     }
 }
 
+/// Mitsuba's cylinder keeps its own parameters and its `to_world` (composed after them, as Mitsuba
+/// composes to_world · translate(p0) · frame · scale(r, r, length)); defaults are Mitsuba's; a radius
+/// ≤ 0 or p0 = p1 is refused where it is written.
+#[test]
+fn cylinders_map_to_reflet_cylinders() {
+    let i = read_ok(
+        "cylinder",
+        r#"<shape type="cylinder"/>
+           <shape type="cylinder"><point name="p0" x="1" y="2" z="3"/><point name="p1" x="1" y="2" z="5"/><float name="radius" value="0.5"/>
+             <boolean name="flip_normals" value="true"/><transform name="to_world"><scale value="2"/><translate x="1"/></transform></shape>"#,
+    );
+    let o = &i.desc.objects;
+    assert_eq!(o[0].shape, ShapeDesc::Cylinder { p0: [0.0; 3], p1: [0.0, 0.0, 1.0], radius: 1.0, flip_normals: false });
+    assert_eq!(o[0].transform, None);
+    assert_eq!(
+        o[1].shape,
+        ShapeDesc::Cylinder { p0: [1.0, 2.0, 3.0], p1: [1.0, 2.0, 5.0], radius: 0.5, flip_normals: true }
+    );
+    // The transform is kept as written (scale 2, then translate x by 1), after the parameters.
+    let m = o[1].transform.as_ref().and_then(|t| t.matrix).expect("a matrix");
+    assert_eq!(m, [[2.0, 0.0, 0.0, 1.0], [0.0, 2.0, 0.0, 0.0], [0.0, 0.0, 2.0, 0.0], [0.0, 0.0, 0.0, 1.0]]);
+    for (body, name, at) in [
+        ("<shape type=\"cylinder\">\n  <float name=\"radius\" value=\"0\"/>\n</shape>", "radius is 0", (3, 3)),
+        ("<shape type=\"cylinder\">\n  <float name=\"radius\" value=\"-1\"/>\n</shape>", "radius is -1", (3, 3)),
+        (
+            "<shape type=\"cylinder\">\n  <point name=\"p0\" x=\"0\" y=\"0\" z=\"1\"/>\n</shape>",
+            "p0 and p1 are the same point",
+            (2, 1),
+        ),
+        (
+            "<shape type=\"cylinder\">\n  <point name=\"p1\" x=\"0\" y=\"0\" z=\"0\"/>\n</shape>",
+            "p0 and p1 are the same point",
+            (3, 3),
+        ),
+    ] {
+        let e = read_err("cylinder-bad", body);
+        assert!(e.message.contains(name) && e.help.is_some(), "{e}");
+        assert_eq!(e.location, Some(at), "{e}");
+    }
+    // A shear across the axis is rendered as the transform says, with a warning that Mitsuba differs.
+    let i = read_ok(
+        "cylinder-shear",
+        r#"<shape type="cylinder"><transform name="to_world"><scale x="2" y="1" z="1"/></transform></shape>"#,
+    );
+    assert!(i.warnings.iter().any(|w| w.contains("unevenly across its axis")), "{:?}", i.warnings);
+}
+
+/// A white-ish diffuse tube (reflectance 0.5) under a constant environment of radiance 1, seen from 1000
+/// units by a camera of 0.46° (nearly orthographic): the outside of a tube sees no other part of it, so
+/// its pixels are 0.5 and the background's 1, and the fraction of the image it covers is its projected
+/// area 2 r · length over the image's (8 × 8 units at that distance) — here r = 1, length 4: 1/8 (the
+/// perspective adds ~0.1 %). The tube is the default one scaled by 4 and turned upright by to_world, so a
+/// wrong order of p0/p1/radius and to_world changes the area.
+#[test]
+fn a_mitsuba_cylinder_covers_its_projected_area() {
+    let dir = folder("cylinder-render");
+    let fov = 2.0 * (4.0f64 / 1000.0).atan().to_degrees();
+    write(
+        &dir,
+        "s.xml",
+        &scene(
+            "3.0.0",
+            &format!(
+                r#"<integrator type="direct"/>
+               <sensor type="perspective"><float name="fov" value="{fov}"/>
+                 <transform name="to_world"><lookat origin="0, 0, 0" target="0, 0, 1" up="0, 1, 0"/></transform>
+                 <sampler type="independent"><integer name="sample_count" value="64"/></sampler>
+                 <film type="hdrfilm"><integer name="width" value="32"/><integer name="height" value="32"/><rfilter type="box"/></film></sensor>
+               <shape type="cylinder"><float name="radius" value="0.25"/>
+                 <transform name="to_world"><scale value="4"/><rotate x="1" angle="90"/><translate y="2" z="1000"/></transform>
+                 <bsdf type="diffuse"><rgb name="reflectance" value="0.5"/></bsdf></shape>
+               <emitter type="constant"><rgb name="radiance" value="1"/></emitter>"#
+            ),
+        ),
+    );
+    let (scene, settings, _) =
+        mitsuba::load_file(&dir.join("s.xml"), &Default::default(), &Options::default()).unwrap();
+    let mut film = reflet::Film::new(settings.width, settings.height);
+    reflet::render::render(&scene, &settings, &mut film, &|_| {}, &std::sync::atomic::AtomicBool::new(false));
+    let mut mean = 0.0;
+    for y in 0..32 {
+        for x in 0..32 {
+            mean += f64::from(film.pixel(x, y).x) / 1024.0;
+        }
+    }
+    // mean = 1 − f (1 − 0.5).
+    let covered = (1.0 - mean) / 0.5;
+    assert!((covered - 0.125).abs() < 0.002, "the tube covers {covered} of the image, against 1/8");
+    // Its pixels in the middle column are the tube's 0.5 (its outside sees the whole sky), those beside it 1.
+    assert!(
+        (film.pixel(16, 16).x - 0.5).abs() < 0.05 && (film.pixel(16, 2).x - 1.0).abs() < 1e-3,
+        "{:?}",
+        film.pixel(16, 16)
+    );
+}
+
 #[test]
 fn instances_place_their_group() {
     let i = read_ok(
@@ -865,9 +961,9 @@ fn the_library_loaders_read_mitsuba_scenes() {
     let (built, _) = reflet::scene::load_file(&path, &Default::default()).unwrap();
     assert!(built.warnings.iter().any(|w| w.contains("plastic becomes")), "{:?}", built.warnings);
     // Strict: what reflet cannot render is refused, located in the XML.
-    let refused = write(&dir, "r.xml", &scene("3.0.0", r#"<shape type="cylinder"/>"#));
-    let e = reflet::scene::load::read_file(&refused).expect_err("a cylinder is refused");
-    assert!(e.to_string().contains("r.xml:2:1") && e.message.contains("cylinder"), "{e}");
+    let refused = write(&dir, "r.xml", &scene("3.0.0", r#"<shape type="sdfgrid"/>"#));
+    let e = reflet::scene::load::read_file(&refused).expect_err("an SDF grid is refused");
+    assert!(e.to_string().contains("r.xml:2:1") && e.message.contains("sdfgrid"), "{e}");
 }
 
 /// Every file a Mitsuba scene reads is among `Scene::inputs`, as a TOML scene's are (so that no output
@@ -945,6 +1041,16 @@ material = "glass"
 shape = { type = "sphere", center = [0.5, 1.5, 0], radius = 0.1 }
 material = "mirror"
 
+[materials.front]
+type = "lambert"
+reflectance = 0.4
+sides = "front"
+
+[[objects]]
+shape = { type = "cylinder", p0 = [0, 0, 0], p1 = [0, 0.5, 0], radius = 0.1, flip_normals = true }
+material = "front"
+transform = { translate = [0.3, 0, 0.2] }
+
 [[lights]]
 type = "point"
 position = [0, 1.9, 0]
@@ -968,9 +1074,13 @@ irradiance = 0.5
     let close = |x: [f32; 3], y: [f32; 3]| x.iter().zip(y).all(|(p, q)| (p - q).abs() < 1e-4);
     assert!(close(b.camera.position, a.camera.position));
     // Materials keep their names and models; the gold's metal becomes its η and κ.
-    for name in ["white", "red", "green", "glass", "mirror"] {
+    for name in ["white", "red", "green", "glass", "mirror", "front"] {
         assert_eq!(b.materials[name].model, a.materials[name].model, "{name}");
+        // Two-sided materials are wrapped in twosided, front-only ones are not, and read back so.
+        assert_eq!(b.materials[name].sides, a.materials[name].sides, "{name}");
     }
+    assert_eq!(b.materials["front"].sides, SidesDesc::Front);
+    assert!(exported.xml.contains("<bsdf type=\"twosided\" id=\"white\">"), "{}", exported.xml);
     match (&a.materials["gold"].model, &b.materials["gold"].model) {
         (
             MaterialDesc::Conductor { roughness: Some(ra), .. },
@@ -1001,6 +1111,12 @@ irradiance = 0.5
             ) => {
                 let n0 = glam::Vec3::from(*n0).normalize().to_array();
                 assert!(close(*c0, *c1) && close(n0, *n1) && (r0 - r1).abs() < 1e-5, "{o:?} against {p:?}");
+            }
+            (ShapeDesc::Cylinder { .. }, ShapeDesc::Cylinder { .. }) => {
+                // Written as Mitsuba's cylinder with the same parameters, placed by the same transform.
+                assert_eq!(p.shape, o.shape);
+                let m = p.transform.as_ref().and_then(|t| t.matrix).expect("the transform, as a matrix");
+                assert_eq!([m[0][3], m[1][3], m[2][3]], [0.3, 0.0, 0.2], "{m:?}");
             }
             other => panic!("object {k}: {other:?}"),
         }

@@ -605,3 +605,52 @@ fn emitter_descriptions_build_or_are_refused_with_a_location() {
     assert_eq!(scene.objects[1].light, Some(0));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `sides = "front"`: a Lambert quad (ρ = 0.5) 2.5 in front of a point light of 10 W/sr at the camera's
+/// side is ρ/π · I / d² = 0.5/π · 10/6.25 at its centre when it faces the light, whatever its sides, and
+/// when it faces away and reflects on both sides; facing away and front-only, it is black. Through the
+/// direct integrator and the path tracer, with the point light (the packet kernels for delta lights) and
+/// with an area light behind the camera (the general ones), each of which hands a front-only surface to
+/// its scalar code.
+#[test]
+fn a_front_only_surface_is_black_from_behind() {
+    let quad = |facing_camera: bool| {
+        if facing_camera {
+            "corner = [-1, -1, 3], edge_u = [0, 2, 0], edge_v = [2, 0, 0]"
+        } else {
+            "corner = [-1, -1, 3], edge_u = [2, 0, 0], edge_v = [0, 2, 0]"
+        }
+    };
+    let point = "[[lights]]\ntype = \"point\"\nposition = [0, 0, 0.5]\nintensity = 10\n";
+    let area = "[[lights]]\ntype = \"quad\"\ncorner = [-0.5, -0.5, -0.2]\nedge_u = [1, 0, 0]\nedge_v = [0, 1, 0]\nradiance = 5\n";
+    let expected = 0.5 / std::f32::consts::PI * 10.0 / 6.25;
+    for integrator in ["\"direct\"", "{ type = \"path\", max_depth = 3 }"] {
+        for light in [point, area] {
+            let centre = |facing: bool, sides: &str| {
+                let text = format!(
+                    "[render]\nwidth = 9\nheight = 9\nspp = 16\nintegrator = {integrator}\n\
+                     [camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, 1]\nfov_y = 20\n\
+                     [materials.m]\ntype = \"lambert\"\nreflectance = 0.5\n{sides}\n\
+                     [[objects]]\nshape = {{ type = \"quad\", {} }}\nmaterial = \"m\"\n{light}",
+                    quad(facing)
+                );
+                let film = render_scene(&text, Overrides::default());
+                let p = film.linear_pixels();
+                (p[4 * 9 + 4].x, p.iter().map(|c| c.x).sum::<f32>())
+            };
+            let (front, front_sum) = centre(true, "sides = \"front\"");
+            let (both_back, both_back_sum) = centre(false, "");
+            let (front_back, front_back_sum) = centre(false, "sides = \"front\"");
+            let what = format!("{integrator}, {}", if light == point { "point light" } else { "area light" });
+            assert_eq!((front_back, front_back_sum), (0.0, 0.0), "{what}: a front-only back face is black");
+            assert!(
+                front_sum > 0.0 && (both_back_sum - front_sum).abs() < 0.02 * front_sum,
+                "{what}: {both_back_sum} vs {front_sum}"
+            );
+            if light == point {
+                assert!((front - expected).abs() < 1e-3 * expected, "{what}: {front} against {expected}");
+                assert!((both_back - expected).abs() < 1e-3 * expected, "{what}: {both_back} against {expected}");
+            }
+        }
+    }
+}

@@ -248,14 +248,21 @@ fn material() -> BoxedStrategy<MaterialDesc> {
     .boxed()
 }
 
-fn shape() -> impl Strategy<Value = ShapeDesc> {
+fn shape() -> BoxedStrategy<ShapeDesc> {
     prop_oneof![
         (v3(), num()).prop_map(|(center, radius)| ShapeDesc::Sphere { center, radius }),
         (v3(), v3()).prop_map(|(point, normal)| ShapeDesc::Plane { point, normal }),
         (v3(), v3(), v3()).prop_map(|(corner, edge_u, edge_v)| ShapeDesc::Quad { corner, edge_u, edge_v }),
         (v3(), v3(), num()).prop_map(|(center, normal, radius)| ShapeDesc::Disk { center, normal, radius }),
         [v3(), v3(), v3()].prop_map(|vertices| ShapeDesc::Triangle { vertices }),
+        (v3(), v3(), num(), any::<bool>()).prop_map(|(p0, p1, radius, flip_normals)| ShapeDesc::Cylinder {
+            p0,
+            p1,
+            radius,
+            flip_normals
+        }),
     ]
+    .boxed()
 }
 
 fn light() -> impl Strategy<Value = LightDesc> {
@@ -312,8 +319,14 @@ fn scene() -> impl Strategy<Value = SceneDesc> {
         camera(),
         btree_map(
             name(),
-            (material(), proptest::option::of(rgb()), proptest::option::of(any::<bool>()))
-                .prop_map(|(model, emission, two_sided)| SceneMaterialDesc { model, emission, two_sided }),
+            (material(), proptest::option::of(rgb()), proptest::option::of(any::<bool>()), any::<bool>())
+                .prop_map(|(model, emission, two_sided, front)| SceneMaterialDesc {
+                    model,
+                    emission,
+                    two_sided,
+                    sides: if front { SidesDesc::Front } else { SidesDesc::Both },
+                })
+                .boxed(),
             0..4,
         ),
         vec(

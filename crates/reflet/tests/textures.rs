@@ -319,7 +319,7 @@ fn gltf_metallic_roughness_and_normal_textures_map_to_their_parameters() {
         object: 0,
         prim: 0,
     };
-    let shading = material.shading(&hit, || Tangents { dpdu: -Vec3::X, dpdv: Vec3::Y });
+    let shading = material.shading(&hit, Vec3::Z, || Tangents { dpdu: -Vec3::X, dpdv: Vec3::Y });
     let c = srgb(188) as f32;
     let want = Bsdf::MetalRough(MetalRough::new(
         Vec3::new(c, 0.5 * c, 0.25 * c),
@@ -568,7 +568,7 @@ fn the_example_checker_scene_builds_and_its_floor_alternates() {
         assert_eq!(scene.materials[scene.objects[h.object as usize].material as usize].name, "floor");
         h
     };
-    let reflectance = |h: &Hit| match scene.shading(h).bsdf {
+    let reflectance = |h: &Hit| match scene.shading(h, Vec3::Y).bsdf {
         Bsdf::Lambert(l) => l.reflectance.x,
         other => panic!("{other:?}"),
     };

@@ -6,6 +6,7 @@
 //! normals and texture coordinates of a hit found by `intersect`. Surfaces are two-sided: the
 //! integrator turns the normals to face the incoming ray.
 
+pub mod cylinder;
 mod disk;
 pub mod mesh;
 pub mod mesh_normals;

@@ -64,7 +64,7 @@ impl AovSample {
 /// seeds glass's choices).
 pub fn sample(scene: &Scene, ray: &Ray, key: u64, sample: u32) -> AovSample {
     let Some(first) = scene.intersect(ray, f32::INFINITY) else { return AovSample::default() };
-    at_hit(scene, ray, &first, &scene.shading(&first), key, sample)
+    at_hit(scene, ray, &first, &scene.shading(&first, -ray.dir), key, sample)
 }
 
 /// [`sample`] where the camera ray `ray` first meets `first`, whose material gives `shading`.
@@ -95,7 +95,7 @@ pub fn at_hit(scene: &Scene, ray: &Ray, first: &Hit, shading: &Shading, key: u64
             Some(next) => hit = next,
             None => break,
         }
-        shading = scene.shading(&hit);
+        shading = scene.shading(&hit, -ray.dir);
     }
     AovSample { albedo, normal, depth: first.t }
 }
@@ -170,7 +170,10 @@ pub(crate) fn packet(
             if let Some((object, h)) = hits.get(i) {
                 let ray = rays.get(i);
                 let first = scene.hit_record(&ray, object, &h);
-                out.set(i, &at_hit(scene, &ray, &first, &scene.shading(&first), seeds.keys[i], seeds.samples[i]));
+                out.set(
+                    i,
+                    &at_hit(scene, &ray, &first, &scene.shading(&first, -ray.dir), seeds.keys[i], seeds.samples[i]),
+                );
             }
         }
     }

@@ -46,7 +46,7 @@ impl LitPoint {
     fn new(scene: &Scene, ray: &Ray, hit: &Hit) -> Self {
         let object = &scene.objects[hit.object as usize];
         let wo_world = -ray.dir;
-        let shading = scene.shading(hit);
+        let shading = scene.shading(hit, wo_world);
         // Two-sided surfaces: the normals are turned toward the viewer, together, so the shading normal
         // stays on the geometric normal's side.
         let (ng, ns) = face_toward_both(hit.normal, shading.normal, wo_world);
@@ -243,7 +243,14 @@ impl PacketScratch {
         let mut out = AovLanes::default();
         for (i, hit) in self.hits.iter().enumerate().take(lanes) {
             if let Some(hit) = hit {
-                let a = aov::at_hit(scene, &rays.get(i), hit, &scene.shading(hit), seeds.keys[i], seeds.samples[i]);
+                let a = aov::at_hit(
+                    scene,
+                    &rays.get(i),
+                    hit,
+                    &scene.shading(hit, -rays.get(i).dir),
+                    seeds.keys[i],
+                    seeds.samples[i],
+                );
                 out.set(i, &a);
             }
         }
@@ -526,6 +533,18 @@ pub(crate) mod tests {
         // triangle and the transformed sphere one lane at a time, in the same packets.
         let n = packet_equals_scalar(&mixed_scene(DELTA_LIGHTS));
         assert!(n > 500, "{n} lanes shaded lane-wise");
+    }
+
+    #[test]
+    fn packets_equal_single_rays_with_front_only_materials() {
+        // The white plane, quad and disk reflect on their front only (the quad is seen from behind):
+        // they leave the lane-wise kernel for the scalar code, with the same values in the packets.
+        let both = mixed_scene(DELTA_LIGHTS);
+        let front =
+            both.replacen("reflectance = [0.8, 0.8, 0.8]\n", "reflectance = [0.8, 0.8, 0.8]\nsides = \"front\"\n", 1);
+        assert_ne!(front, both);
+        let (n_both, n_front) = (packet_equals_scalar(&both), packet_equals_scalar(&front));
+        assert!(n_front < n_both, "{n_front} lanes shaded lane-wise, against {n_both} when two-sided");
     }
 
     #[test]

@@ -3,10 +3,10 @@
 //! normals those objects give ([`LaneSurfaces`]).
 //!
 //! An object is shaded lane-wise when it is an untransformed sphere or flat shape (plane, quad, disk)
-//! that emits nothing, with a constant Lambert BSDF (the lanes `lambert`) or, for the path tracer, a constant
+//! that emits nothing, with a constant two-sided Lambert BSDF (the lanes `lambert`) or, for the path tracer, a constant
 //! single-scattering conductor with the exact Fresnel equations ("metal"); the integrators take the
 //! other hits one lane at a time through their scalar code. The AOVs are taken lane-wise on every
-//! untransformed sphere and flat shape of a constant BSDF that is not a mirror or glass.
+//! untransformed sphere and flat shape of a constant two-sided BSDF that is not a mirror or glass.
 
 use crate::bsdf::Bsdf;
 use crate::bsdf::lanes::{ConductorLanes, ConductorParams};
@@ -44,7 +44,8 @@ struct LaneObject {
 impl LaneObject {
     fn new(scene: &Scene, object: &Object) -> Self {
         let material = &scene.materials[object.material as usize];
-        if object.transform.is_some() || material.is_textured() {
+        // Front-only materials depend on the side they are seen from: the scalar code shades them.
+        if object.transform.is_some() || material.is_textured() || material.front_only {
             return LaneObject::default();
         }
         let (sphere, center_or_normal, radius) = match &object.shape {

@@ -10,7 +10,7 @@ use crate::bsdf::{Bsdf, Fresnel, Geometry, Lambert, SpecularForm};
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::film::Display;
-use crate::geometry::{Disk, Plane, Quad, Shape, Sphere, Transform, Triangle};
+use crate::geometry::{Disk, Mesh, Plane, Quad, Shape, Sphere, Transform, Triangle, cylinder};
 use crate::io::{InputError, Inputs};
 use crate::light::{
     AreaLight, DirectionalLight, EnvironmentImage, EnvironmentLight, EnvironmentMap, Light, PointLight, SpotLight,
@@ -183,7 +183,18 @@ impl<'a> Builder<'a> {
             let path = FieldPath::key("materials").at(name);
             self.by_name.insert(name.as_str(), self.materials.len() as u32);
             let mut context = TextureContext::new(self.textures, Origin::scene(self.base_dir, self.inputs));
-            self.materials.push(scene_material(name.clone(), &path, &m.model, &mut context)?);
+            let mut material = scene_material(name.clone(), &path, &m.model, &mut context)?;
+            if m.sides == SidesDesc::Front {
+                if material.bsdf.transmits() {
+                    return Err(BuildError::new(
+                        path.at("sides"),
+                        format!("material `{name}` transmits light, so both its sides matter"),
+                        "remove sides = \"front\": glass tells inside from outside by the shape's normal",
+                    ));
+                }
+                material.front_only = true;
+            }
+            self.materials.push(material);
             if m.emission.is_none() && m.two_sided.is_some() {
                 return Err(not_emitting(path.at("two_sided"), &format!("material `{name}`")));
             }
@@ -1186,6 +1197,23 @@ fn shape(path: &FieldPath, s: &ShapeDesc) -> Result<Shape> {
             normal: direction(&path.at("normal"), normal)?,
             radius: positive(&path.at("radius"), radius, "give the disk a radius > 0")?,
         }),
+        ShapeDesc::Cylinder { p0, p1, radius, flip_normals } => {
+            let (a, b) = (point(&path.at("p0"), p0)?, point(&path.at("p1"), p1)?);
+            let radius = positive(&path.at("radius"), radius, "give the cylinder a radius > 0")?;
+            let scale = a.abs().max(b.abs()).max_element().max(radius);
+            if (b - a).length() <= 1e-6 * scale {
+                return Err(BuildError::new(
+                    path.at("p1"),
+                    format!("p1 = [{}, {}, {}] is p0: the cylinder has no axis", b.x, b.y, b.z),
+                    "give the two ends of its axis, e.g. p0 = [0, 0, 0], p1 = [0, 0, 1]",
+                ));
+            }
+            let data =
+                cylinder::tessellate(a.as_dvec3(), b.as_dvec3(), f64::from(radius), flip_normals, cylinder::SEGMENTS);
+            let mesh =
+                Mesh::new(data).map_err(|e| BuildError::new(path.clone(), e.message, "check p0, p1 and radius"))?;
+            Shape::Mesh(Arc::new(mesh))
+        }
         ShapeDesc::Mesh { .. } | ShapeDesc::GltfScene { .. } => unreachable!("mesh files are read by the caller"),
         ShapeDesc::Triangle { vertices } => {
             let v = [

@@ -316,11 +316,33 @@ pub struct SceneMaterialDesc {
     /// Whether the emission leaves both sides (default false). Needs `emission`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub two_sided: Option<bool>,
+    /// Which sides reflect light (default both); the emission's sides are `two_sided`'s.
+    #[serde(default, skip_serializing_if = "SidesDesc::is_default")]
+    pub sides: SidesDesc,
 }
 
 impl From<MaterialDesc> for SceneMaterialDesc {
     fn from(model: MaterialDesc) -> Self {
-        SceneMaterialDesc { model, emission: None, two_sided: None }
+        SceneMaterialDesc { model, emission: None, two_sided: None, sides: SidesDesc::Both }
+    }
+}
+
+/// `sides` of a material: which sides of its surfaces reflect.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SidesDesc {
+    /// Both sides reflect alike (reflet's surfaces, Mitsuba's `twosided`).
+    #[default]
+    Both,
+    /// Only the side the shading normal faces: seen from behind, the surface is black (it still
+    /// blocks light, and still emits as `two_sided` says), as Mitsuba's BSDFs without `twosided`.
+    Front,
+}
+
+impl SidesDesc {
+    /// Whether this is the default, `Both` (which the writers leave out).
+    pub fn is_default(&self) -> bool {
+        *self == SidesDesc::Both
     }
 }
 
@@ -702,6 +724,20 @@ pub enum ShapeDesc {
         normal: Vec3Desc,
         /// Radius (> 0).
         radius: f32,
+    },
+    /// `type = "cylinder"`: an open tube (no caps) of `radius` around the segment `p0`–`p1`, Mitsuba 3's
+    /// `cylinder`, made a triangle mesh when the scene is built ([`crate::geometry::cylinder`]).
+    Cylinder {
+        /// One end of the axis.
+        p0: Vec3Desc,
+        /// The other end (≠ `p0`).
+        p1: Vec3Desc,
+        /// Radius (> 0).
+        radius: f32,
+        /// Normals towards the axis instead of away from it (which side emits, and which side is a
+        /// dielectric's outside).
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        flip_normals: bool,
     },
     /// `type = "triangle"`.
     Triangle {

@@ -515,10 +515,10 @@ pub(crate) fn help_for_parse(message: &str) -> Option<String> {
     if let Some(s) = did_you_mean(message) {
         return Some(format!("did you mean `{s}`?"));
     }
-    // A material table's `emission` and `two_sided` sit beside the model's fields, which is what serde
+    // A material table's `emission`, `two_sided` and `sides` sit beside the model's fields, which is what serde
     // lists as expected; a typo of them is still worth naming.
     if let Some(given) = message.strip_prefix("unknown field `").and_then(|m| m.split('`').next())
-        && let Some(s) = super::error::closest(given, ["emission", "two_sided"].into_iter())
+        && let Some(s) = super::error::closest(given, ["emission", "two_sided", "sides"].into_iter())
     {
         return Some(format!("did you mean `{s}`?"));
     }

@@ -151,12 +151,12 @@ impl Scene {
         self.top_level.occluded_packet(&self.objects, rays, t_max)
     }
 
-    /// The BSDF and shading normal at a hit: its material's, the tangents computed only if a normal map
-    /// needs them.
+    /// The BSDF and shading normal at a hit seen from `wo` (toward the viewer): its material's, the
+    /// tangents computed only if a normal map needs them; black behind a front-only material.
     #[inline]
-    pub fn shading(&self, hit: &Hit) -> Shading {
+    pub fn shading(&self, hit: &Hit, wo: Vec3) -> Shading {
         let object = &self.objects[hit.object as usize];
-        self.materials[object.material as usize].shading(hit, || object.tangents(hit.prim, hit.point))
+        self.materials[object.material as usize].shading(hit, wo, || object.tangents(hit.prim, hit.point))
     }
 
     /// Radiance emitted by area light `light` toward direction `w_out` at a point of geometric normal

@@ -575,6 +575,19 @@ mod tests {
     }
 
     #[test]
+    fn lanes_equal_single_paths_with_front_only_materials() {
+        // Front-only white surfaces (one of them seen from behind) take the scalar code mid-packet.
+        let integrator = "{ type = \"path\", max_depth = 5, rr_depth = 2 }";
+        let small = Overrides { width: Some(29), height: Some(21), spp: Some(3), seed: None };
+        let both = path_scene(&mixed_scene(QUAD_LIGHT), integrator);
+        let front =
+            both.replacen("reflectance = [0.8, 0.8, 0.8]\n", "reflectance = [0.8, 0.8, 0.8]\nsides = \"front\"\n", 1);
+        assert_ne!(front, both);
+        let (n_both, n_front) = (lanes_equal_scalar(&both, &small), lanes_equal_scalar(&front, &small));
+        assert!(n_front < n_both, "{n_front} vertices shaded lane-wise, against {n_both} when two-sided");
+    }
+
+    #[test]
     fn lanes_equal_single_paths_among_many_shapes_materials_and_lights() {
         let quad = QUAD_LIGHT;
         // An emitting object, both sides: the only light, sampled lane-wise.

@@ -175,7 +175,7 @@ impl PathState {
         if depth == settings.max_depth {
             return Scattered { shadow, next: None };
         }
-        let shading = scene.shading(hit);
+        let shading = scene.shading(hit, wo_world);
         let bsdf = shading.bsdf;
         // Two-sided opaque surfaces turn both normals to the viewer; glass keeps the shape's, whose
         // side tells inside from outside. The BSDF works in the shading frame; offsets and leak tests use

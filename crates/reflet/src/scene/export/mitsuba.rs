@@ -109,7 +109,7 @@ impl Writer {
         self.integrator(&desc.render);
         self.sensor(desc);
         for (name, m) in &desc.materials {
-            self.material(name, &m.model);
+            self.material(name, &m.model, m.sides);
         }
         if let Some(n) = desc.materials.iter().find(|(_, m)| m.two_sided == Some(true)).map(|(n, _)| n.clone()) {
             self.note(format!(
@@ -283,10 +283,12 @@ impl Writer {
         self.close("transform");
     }
 
-    fn material(&mut self, name: &str, m: &MaterialDesc) {
+    fn material(&mut self, name: &str, m: &MaterialDesc, sides: SidesDesc) {
         let id = escape(name);
         let what = format!("material `{name}`");
-        let two_sided = !matches!(m, MaterialDesc::Glass { .. });
+        // Mitsuba's BSDFs reflect on the front only; reflet's on both sides unless `sides = "front"`.
+        // Glass is two-sided in both.
+        let two_sided = !matches!(m, MaterialDesc::Glass { .. }) && sides == SidesDesc::Both;
         let normal_map = m.normal_map().cloned();
         let outer_id = format!(" id=\"{id}\"");
         if two_sided {
@@ -570,6 +572,21 @@ impl Writer {
                         if (u.cross(v)).dot(n) < 0.0 { m * DMat4::from_scale(DVec3::new(1.0, 1.0, -1.0)) } else { m };
                     self.rectangle(&m, &body);
                 }
+            }
+            ShapeDesc::Cylinder { p0, p1, radius, flip_normals } => {
+                // Mitsuba's own cylinder: the same parameters, the same texture coordinates.
+                self.open("<shape type=\"cylinder\">");
+                self.line(&format!("<point name=\"p0\" value=\"{}\"/>", triple(*p0)));
+                self.line(&format!("<point name=\"p1\" value=\"{}\"/>", triple(*p1)));
+                self.float("radius", f64::from(*radius));
+                if *flip_normals {
+                    self.boolean("flip_normals", true);
+                }
+                if o.transform.is_some() {
+                    self.matrix("to_world", &placed);
+                }
+                body(self);
+                self.close("shape");
             }
             ShapeDesc::Triangle { vertices } => {
                 let name = format!("{}.triangle-{i}.obj", self.stem);

@@ -26,6 +26,9 @@ enum Uv {
     Same,
 }
 
+/// A shape as the description gives it: the shape, its object transform, its texture convention.
+type ShapeParts = (ShapeDesc, Option<TransformDesc>, Uv);
+
 /// Named indices of refraction (Mitsuba's `ior.h`: physical constants at 589 nm).
 const IORS: &[(&str, f64)] = &[
     ("vacuum", 1.0),
@@ -903,6 +906,7 @@ impl<'a> Mapper<'a> {
                     ),
                 }
             }
+            "cylinder" => self.cylinder(node, &mut p, to_world, flip)?,
             "cube" => {
                 let material = self.shape_material(bsdf, Uv::Same, node.loc)?;
                 let data = crate::geometry::mesh::generate::cube();
@@ -962,7 +966,7 @@ impl<'a> Mapper<'a> {
             }
             other => {
                 let message = format!(
-                    "<shape type=\"{other}\"> is not supported (reflet has meshes, spheres, rectangles, disks and cubes)"
+                    "<shape type=\"{other}\"> is not supported (reflet has meshes, spheres, rectangles, disks, cubes and cylinders)"
                 );
                 for (q, _) in node.children() {
                     p.read.insert(q.name.as_str());
@@ -994,6 +998,53 @@ impl<'a> Mapper<'a> {
             two_sided: None,
         });
         self.finish(p)
+    }
+
+    /// Mitsuba's `cylinder`: p0, p1 and radius in its object space, placed by `to_world`, as reflet's
+    /// own cylinder under the same transform (so the texture's seam stays where Mitsuba puts it).
+    fn cylinder(&mut self, node: &Node, p: &mut Params<'_>, to_world: DMat4, flip: bool) -> Result<ShapeParts> {
+        let p0 = p.get("p0").map(|q| self.vector(q)).transpose()?.unwrap_or(DVec3::ZERO);
+        let p1 = p.get("p1").map(|q| self.vector(q)).transpose()?.unwrap_or(DVec3::Z);
+        let radius = self.float_or(p, "radius", 1.0)?;
+        let at = |name: &str| node.get(name).map_or(node.loc, |q| q.loc);
+        if !(radius > 0.0 && radius.is_finite()) {
+            return Err(self.error(
+                at("radius"),
+                format!("the cylinder's radius is {radius}"),
+                "give a radius > 0 (Mitsuba turns a negative one into flip_normals: write that instead)",
+            ));
+        }
+        let axis = p1 - p0;
+        if !axis.is_finite() || axis.length() <= 1e-6 * p0.abs().max(p1.abs()).max_element().max(radius) {
+            return Err(self.error(
+                at("p1"),
+                format!("the cylinder's ends p0 and p1 are the same point ({}, {}, {})", p1.x, p1.y, p1.z),
+                "give the two ends of its axis (Mitsuba's defaults are p0 = (0, 0, 0), p1 = (0, 0, 1))",
+            ));
+        }
+        // Mitsuba keeps only the rotation and translation of to_world · translate(p0) · frame · scale(r,
+        // r, length) and reads the radius and length off its scale (warning when that is not a scale
+        // along the local axes): reflet applies the whole matrix, the same shape where Mitsuba's holds.
+        let (s, t) = crate::geometry::cylinder::basis(axis.normalize());
+        let linear = glam::DMat3::from_mat4(to_world);
+        let [x, y, z] = [linear * s, linear * t, linear * axis.normalize()];
+        let scale = x.length().max(y.length()).max(z.length());
+        let tol = 1e-6 * scale * scale;
+        if (x.length_squared() - y.length_squared()).abs() > tol
+            || x.dot(y).abs() > tol
+            || x.dot(z).abs() > tol
+            || y.dot(z).abs() > tol
+        {
+            self.approximate(
+                at("to_world"),
+                "the cylinder's to_world shears it or scales it unevenly across its axis: reflet draws the \
+                 elliptic tube that transform makes, Mitsuba a round one (it warns: \"'to_world' transform \
+                 shouldn't contain any shearing\")"
+                    .into(),
+            );
+        }
+        let shape = ShapeDesc::Cylinder { p0: to_f32(p0), p1: to_f32(p1), radius: radius as f32, flip_normals: flip };
+        Ok((shape, matrix(&to_world), Uv::Same))
     }
 
     /// The radiance of an area emitter attached to a shape.
@@ -1032,10 +1083,9 @@ impl<'a> Mapper<'a> {
                 }
                 // Mitsuba's default BSDF: a diffuse of reflectance 0.5.
                 let name = self.unique_name("default-diffuse");
-                self.desc.materials.insert(
-                    name.clone(),
-                    MaterialDesc::Lambert { reflectance: ColourDesc::constant([0.5; 3]), normal_map: None }.into(),
-                );
+                // One-sided, as every Mitsuba BSDF outside a twosided.
+                let model = MaterialDesc::Lambert { reflectance: ColourDesc::constant([0.5; 3]), normal_map: None };
+                self.desc.materials.insert(name.clone(), SceneMaterialDesc { sides: SidesDesc::Front, ..model.into() });
                 self.default_material = Some(name.clone());
                 Ok(name)
             }
@@ -1074,9 +1124,29 @@ impl<'a> Mapper<'a> {
         let base = node.id.clone().unwrap_or_else(|| format!("{}-{i}", node.plugin));
         let base = if self.materials.contains_key(&other) { format!("{base}-v-flipped") } else { base };
         let name = self.unique_name(&base);
-        self.desc.materials.insert(name.clone(), model.into());
+        let sides = if matches!(model, MaterialDesc::Glass { .. }) { SidesDesc::Both } else { self.sides(i) };
+        self.desc.materials.insert(name.clone(), SceneMaterialDesc { sides, ..model.into() });
         self.materials.insert((i, uv), name.clone());
         Ok(name)
+    }
+
+    /// Which sides BSDF node `i` reflects on: Mitsuba's BSDFs reflect on the side of the shading normal
+    /// only (their `eval` and `sample` return 0 when cos θi ≤ 0), unless wrapped in `twosided`; its
+    /// dielectrics have two sides by nature. Wrappers (normal and bump maps, masks, blends) take their
+    /// first nested BSDF's sides.
+    fn sides(&self, i: usize) -> SidesDesc {
+        let node = self.node(i);
+        match node.plugin.as_str() {
+            "twosided" => SidesDesc::Both,
+            "dielectric" | "roughdielectric" | "thindielectric" => SidesDesc::Both,
+            "normalmap" | "bumpmap" | "mask" | "blendbsdf" => {
+                match node.children().find(|(_, c)| self.node(*c).tag == "bsdf") {
+                    Some((_, c)) => self.sides(c),
+                    None => SidesDesc::Front,
+                }
+            }
+            _ => SidesDesc::Front,
+        }
     }
 
     fn bsdf(&mut self, i: usize, uv: Uv) -> Result<MaterialDesc> {
@@ -1087,7 +1157,7 @@ impl<'a> Mapper<'a> {
                 MaterialDesc::Lambert { reflectance: self.colour_or(&mut p, "reflectance", 0.5, uv)?, normal_map: None }
             }
             "twosided" => {
-                // reflet's surfaces reflect on both sides already.
+                // Both sides reflect alike: the material's `sides` (see `sides`) is reflet's default.
                 let inner: Vec<(&Prop, usize)> = node.children().filter(|(_, c)| self.node(*c).tag == "bsdf").collect();
                 for (q, _) in &inner {
                     p.read.insert(q.name.as_str());
