@@ -13,6 +13,7 @@ use crate::bsdf::{
 };
 use crate::color::Rgb;
 use crate::geometry::Tangents;
+use crate::math::Frame;
 use crate::scene::Hit;
 use crate::texture::{Image, NormalMap, Texel, Texture};
 use glam::{Vec2, Vec3};
@@ -48,6 +49,23 @@ pub struct Shading {
     /// The unit shading normal its frame is built around, on the side of the shape's geometric
     /// normal as the hit's own shading normal is (the integrator turns both toward the viewer).
     pub normal: Vec3,
+    /// ∂p/∂u there, for an anisotropic BSDF only: its first axis (`roughness_u`) lies along it.
+    pub tangent: Option<Vec3>,
+}
+
+impl Shading {
+    /// The BSDF's frame about `n` (the shading normal, turned as the integrator turns it): its first
+    /// tangent along ∂p/∂u for an anisotropic BSDF, as Mitsuba's shading frame; otherwise (and where
+    /// ∂p/∂u is degenerate or along `n`) any frame, which an isotropic BSDF cannot tell apart.
+    #[inline]
+    pub fn frame(&self, n: Vec3) -> Frame {
+        match self.tangent {
+            Some(t) if (t - n * n.dot(t)).length_squared() > 1e-12 * t.length_squared() => {
+                Frame::from_normal_tangent(n, t)
+            }
+            _ => Frame::from_normal(n),
+        }
+    }
 }
 
 impl Material {
@@ -80,7 +98,12 @@ impl Material {
     #[inline]
     pub fn shading(&self, hit: &Hit, wo: Vec3, tangents: impl FnOnce() -> Tangents) -> Shading {
         let shading = match &self.textures {
-            None => Shading { bsdf: self.bsdf.clone(), normal: hit.shading_normal },
+            None => {
+                let bsdf = self.bsdf.clone();
+                // An anisotropic BSDF's axes follow ∂p/∂u (as Mitsuba's shading frame does).
+                let tangent = bsdf.is_anisotropic().then(|| tangents().dpdu);
+                Shading { bsdf, normal: hit.shading_normal, tangent }
+            }
             Some(t) => t.shading(hit, tangents),
         };
         if self.front_only && shading.normal.dot(wo) <= 0.0 {
@@ -119,14 +142,14 @@ impl ImageRef {
 impl Textured {
     /// The BSDF and shading normal at a hit.
     pub fn shading(&self, hit: &Hit, tangents: impl FnOnce() -> Tangents) -> Shading {
-        let normal = match &self.normal_map {
-            None => hit.shading_normal,
-            Some(map) => {
-                let t = tangents();
-                map.perturb(hit.uv, hit.shading_normal, t.dpdu, t.dpdv)
-            }
+        let bsdf = self.template.bsdf(hit.uv);
+        let t = (self.normal_map.is_some() || bsdf.is_anisotropic()).then(tangents);
+        let normal = match (&self.normal_map, t) {
+            (Some(map), Some(t)) => map.perturb(hit.uv, hit.shading_normal, t.dpdu, t.dpdv),
+            _ => hit.shading_normal,
         };
-        Shading { bsdf: self.template.bsdf(hit.uv), normal }
+        let tangent = t.filter(|_| bsdf.is_anisotropic()).map(|t| t.dpdu);
+        Shading { bsdf, normal, tangent }
     }
 
     fn images(&self) -> Vec<ImageRef> {

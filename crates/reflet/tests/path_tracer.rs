@@ -654,3 +654,68 @@ fn a_front_only_surface_is_black_from_behind() {
         }
     }
 }
+
+/// An anisotropic conductor's axes follow the surface's ∂p/∂u: one quad parametrised along y with
+/// roughness_u = 0.2, roughness_v = 0.6 is the same surface as the quad parametrised along x with the
+/// two swapped, so the renders agree pixel for pixel; the same quad with the roughnesses swapped does
+/// not (so the frame matters here). Through the direct integrator and the path tracer.
+#[test]
+fn anisotropic_roughness_follows_the_texture_tangent() {
+    let along_y = "corner = [-1, -1, 3], edge_u = [0, 2, 0], edge_v = [2, 0, 0]";
+    let along_x = "corner = [-1, 1, 3], edge_u = [2, 0, 0], edge_v = [0, -2, 0]";
+    for integrator in ["\"direct\"", "{ type = \"path\", max_depth = 1 }"] {
+        let render = |quad: &str, ru: f32, rv: f32| {
+            let text = format!(
+                "[render]\nwidth = 16\nheight = 16\nspp = 4\nintegrator = {integrator}\n\
+                 [camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, 1]\nfov_y = 40\n\
+                 [materials.m]\ntype = \"conductor\"\nmetal = \"gold\"\nroughness_u = {ru}\nroughness_v = {rv}\nmultiscatter = false\n\
+                 [[objects]]\nshape = {{ type = \"quad\", {quad} }}\nmaterial = \"m\"\n\
+                 [[lights]]\ntype = \"point\"\nposition = [0.6, 0.3, 0]\nintensity = 20\n"
+            );
+            render_scene(&text, Overrides::default()).linear_pixels()
+        };
+        let a = render(along_y, 0.2, 0.6);
+        let b = render(along_x, 0.6, 0.2);
+        let swapped = render(along_y, 0.6, 0.2);
+        let total: f32 = a.iter().map(|c| c.x).sum();
+        let diff = |p: &[reflet::color::Rgb], q: &[reflet::color::Rgb]| {
+            p.iter().zip(q).map(|(x, y)| (x.x - y.x).abs()).sum::<f32>()
+        };
+        assert!(total > 0.1, "{integrator}: the highlight is in view ({total})");
+        assert!(diff(&a, &b) < 1e-3 * total, "{integrator}: {} against {total}", diff(&a, &b));
+        assert!(diff(&a, &swapped) > 0.05 * total, "{integrator}: the frame should matter ({})", diff(&a, &swapped));
+    }
+}
+
+/// A cylinder in the scene file: a radius ≤ 0, ends that coincide and `sides = "front"` on glass are
+/// refused at their field, with a line and a help; a good one builds, and an emitting tube's power is
+/// π L times the mesh's area, N chords of 2 r sin(π/N) by h, within 2 · 10⁻⁴ of the tube's 2π r h.
+#[test]
+fn cylinder_descriptions_build_or_are_refused_with_a_location() {
+    let base = "[camera]\nposition = [0, 0, -5]\nlook_at = [0, 0, 0]\n[materials.white]\ntype = \"lambert\"\nreflectance = 0.5\n";
+    let build = |extra: &str| {
+        reflet::scene::load_str("s.toml", &format!("{base}{extra}"), SceneFormat::Toml, &Overrides::default())
+    };
+    for (shape, field) in [
+        ("p0 = [0, 0, 0], p1 = [0, 0, 1], radius = 0", "objects[0].shape.radius"),
+        ("p0 = [0, 0, 0], p1 = [0, 0, 1], radius = -2", "objects[0].shape.radius"),
+        ("p0 = [1, 2, 3], p1 = [1, 2, 3], radius = 1", "objects[0].shape.p1"),
+    ] {
+        let e = build(&format!("[[objects]]\nshape = {{ type = \"cylinder\", {shape} }}\nmaterial = \"white\"\n"))
+            .unwrap_err();
+        assert!(e.message.contains(field) && e.help.is_some() && e.location.is_some(), "{shape}: {e}");
+    }
+    let e = build("[materials.glass]\ntype = \"glass\"\nsides = \"front\"\n").unwrap_err();
+    assert!(e.message.contains("materials.glass.sides") && e.help.is_some(), "{e}");
+    let (scene, _) = build(
+        "[[objects]]\nshape = { type = \"cylinder\", p0 = [0, -1, 0], p1 = [0, 2, 0], radius = 0.5 }\nmaterial = \"white\"\nemission = 2\n",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let n = 256.0f64;
+    let area = n * 2.0 * 0.5 * (std::f64::consts::PI / n).sin() * 3.0;
+    let exact = 2.0 * std::f64::consts::PI * 0.5 * 3.0;
+    assert!((area - exact).abs() < 2e-4 * exact, "the polygon's area {area} against the tube's {exact}");
+    let power = f64::from(scene.lights[0].power(1.0));
+    let want = std::f64::consts::PI * 2.0 * area;
+    assert!((power - want).abs() < 1e-4 * want, "power {power} against π L A = {want}");
+}

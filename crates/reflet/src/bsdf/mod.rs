@@ -148,6 +148,13 @@ pub enum Bsdf {
 }
 
 impl Bsdf {
+    /// Whether it depends on the azimuth about the normal (an anisotropic conductor), so that its
+    /// frame's tangent matters.
+    #[inline]
+    pub fn is_anisotropic(&self) -> bool {
+        matches!(self, Bsdf::Conductor(c) if c.ggx.ax != c.ggx.ay)
+    }
+
     /// f(wo, wi) in sr⁻¹, without the cosine; zero unless both directions are above the surface.
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

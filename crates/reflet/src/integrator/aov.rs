@@ -26,7 +26,7 @@ use crate::color::Rgb;
 use crate::geometry::packet::Rays;
 use crate::geometry::{Hit, Ray};
 use crate::material::Shading;
-use crate::math::{Frame, face_toward, face_toward_both, offset_ray_origin};
+use crate::math::{face_toward, face_toward_both, offset_ray_origin};
 use crate::scene::{PacketHits, Scene};
 use crate::simd::{F32s, LANES, Mask, Vec3s, select, to_bools};
 use glam::{Vec2, Vec3};
@@ -85,7 +85,7 @@ pub fn at_hit(scene: &Scene, ray: &Ray, first: &Hit, shading: &Shading, key: u64
         let wo_world = -ray.dir;
         let ns =
             if bsdf.transmits() { shading.normal } else { face_toward_both(hit.normal, shading.normal, wo_world).1 };
-        let frame = Frame::from_normal(ns);
+        let frame = shading.frame(ns);
         let (uc, _) = random_triple(key ^ 0xa0f5_3c1d_9e27_b468, u64::from(sample) << 8 | u64::from(bounce));
         let Some(s) = bsdf.sample(frame.to_local(wo_world), uc, Vec2::ZERO) else { break };
         through *= bsdf.base_colour();

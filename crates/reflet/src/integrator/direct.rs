@@ -52,7 +52,7 @@ impl LitPoint {
         let (ng, ns) = face_toward_both(hit.normal, shading.normal, wo_world);
         let emitted = object.light.map_or(Rgb::ZERO, |light| scene.emitted(light, hit.normal, wo_world));
         // The BSDF works in the shading frame; offsets and leak tests use the geometric normal.
-        let frame = Frame::from_normal(ns);
+        let frame = shading.frame(ns);
         LitPoint {
             emitted,
             ng,

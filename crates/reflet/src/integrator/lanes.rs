@@ -4,7 +4,7 @@
 //!
 //! An object is shaded lane-wise when it is an untransformed sphere or flat shape (plane, quad, disk)
 //! that emits nothing, with a constant two-sided Lambert BSDF (the lanes `lambert`) or, for the path tracer, a constant
-//! single-scattering conductor with the exact Fresnel equations ("metal"); the integrators take the
+//! single-scattering isotropic conductor with the exact Fresnel equations ("metal"); the integrators take the
 //! other hits one lane at a time through their scalar code. The AOVs are taken lane-wise on every
 //! untransformed sphere and flat shape of a constant two-sided BSDF that is not a mirror or glass.
 
@@ -72,7 +72,8 @@ impl LaneObject {
             // Lambert's value does not depend on the directions (its callers check that both are above
             // the surface).
             Bsdf::Lambert(l) => LaneObject { lambert: true, f: l.eval(Vec3::Z, Vec3::Z), ..shape },
-            bsdf => match ConductorParams::of(bsdf) {
+            // An anisotropic conductor's frame follows ∂p/∂u, which only the scalar code computes.
+            bsdf => match ConductorParams::of(bsdf).filter(|_| !bsdf.is_anisotropic()) {
                 Some(conductor) => LaneObject { metal: true, conductor, ..shape },
                 None => shape,
             },

@@ -20,7 +20,7 @@ use super::{Radiance, SHADOW_EPSILON};
 use crate::bsdf::Lobe;
 use crate::color::Rgb;
 use crate::geometry::Ray;
-use crate::math::{Frame, face_toward, face_toward_both, offset_ray_origin};
+use crate::math::{face_toward, face_toward_both, offset_ray_origin};
 use crate::real::Real;
 use crate::sampling::SampleStream;
 use crate::scene::{Hit, Scene};
@@ -176,7 +176,7 @@ impl PathState {
             return Scattered { shadow, next: None };
         }
         let shading = scene.shading(hit, wo_world);
-        let bsdf = shading.bsdf;
+        let bsdf = &shading.bsdf;
         // Two-sided opaque surfaces turn both normals to the viewer; glass keeps the shape's, whose
         // side tells inside from outside. The BSDF works in the shading frame; offsets and leak tests use
         // the geometric normal.
@@ -185,7 +185,7 @@ impl PathState {
         } else {
             face_toward_both(hit.normal, shading.normal, wo_world)
         };
-        let frame = Frame::from_normal(ns);
+        let frame = shading.frame(ns);
         let wo = frame.to_local(wo_world);
 
         // Next-event estimation: one light, chosen by power.
