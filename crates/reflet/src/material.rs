@@ -13,6 +13,7 @@ use crate::bsdf::{
 };
 use crate::color::Rgb;
 use crate::geometry::Tangents;
+use crate::math::Frame;
 use crate::scene::Hit;
 use crate::texture::{Image, NormalMap, Texel, Texture};
 use glam::{Vec2, Vec3};
@@ -27,6 +28,8 @@ pub struct Material {
     pub bsdf: Bsdf,
     /// The textures, if any parameter has one or there is a normal map.
     pub textures: Option<Box<Textured>>,
+    /// Reflects on the side of its shading normal only: black seen from behind (`sides = "front"`).
+    pub front_only: bool,
 }
 
 /// The textured part of a material.
@@ -46,12 +49,29 @@ pub struct Shading {
     /// The unit shading normal its frame is built around, on the side of the shape's geometric
     /// normal as the hit's own shading normal is (the integrator turns both toward the viewer).
     pub normal: Vec3,
+    /// ∂p/∂u there, for an anisotropic BSDF only: its first axis (`roughness_u`) lies along it.
+    pub tangent: Option<Vec3>,
+}
+
+impl Shading {
+    /// The BSDF's frame about `n` (the shading normal, turned as the integrator turns it): its first
+    /// tangent along ∂p/∂u for an anisotropic BSDF, as Mitsuba's shading frame; otherwise (and where
+    /// ∂p/∂u is degenerate or along `n`) any frame, which an isotropic BSDF cannot tell apart.
+    #[inline]
+    pub fn frame(&self, n: Vec3) -> Frame {
+        match self.tangent {
+            Some(t) if (t - n * n.dot(t)).length_squared() > 1e-12 * t.length_squared() => {
+                Frame::from_normal_tangent(n, t)
+            }
+            _ => Frame::from_normal(n),
+        }
+    }
 }
 
 impl Material {
     /// A material with constant parameters.
     pub fn new(name: impl Into<String>, bsdf: Bsdf) -> Self {
-        Material { name: name.into(), bsdf, textures: None }
+        Material { name: name.into(), bsdf, textures: None, front_only: false }
     }
 
     /// A material from a template and an optional normal map; without textures in either, the same as
@@ -64,18 +84,32 @@ impl Material {
                 name,
                 bsdf: template.mean_bsdf(),
                 textures: Some(Box::new(Textured { template, normal_map })),
+                front_only: false,
             },
         }
     }
 
-    /// The BSDF and shading normal at a hit; `tangents` gives ∂p/∂u and ∂p/∂v there, and is called only
-    /// by a normal map (see [`crate::scene::Scene::shading`]).
+    /// The BSDF and shading normal at a hit seen from direction `wo` (toward the viewer); `tangents`
+    /// gives ∂p/∂u and ∂p/∂v there, and is called only by a normal map (see
+    /// [`crate::scene::Scene::shading`]). A front-only material seen from behind its shading normal
+    /// (the normal map's, where there is one, as Mitsuba's BSDFs judge the side in their shading frame)
+    /// is black there: a Lambert of reflectance 0, which every integrator path already treats as
+    /// reflecting nothing.
     #[inline]
-    pub fn shading(&self, hit: &Hit, tangents: impl FnOnce() -> Tangents) -> Shading {
-        match &self.textures {
-            None => Shading { bsdf: self.bsdf.clone(), normal: hit.shading_normal },
+    pub fn shading(&self, hit: &Hit, wo: Vec3, tangents: impl FnOnce() -> Tangents) -> Shading {
+        let shading = match &self.textures {
+            None => {
+                let bsdf = self.bsdf.clone();
+                // An anisotropic BSDF's axes follow ∂p/∂u (as Mitsuba's shading frame does).
+                let tangent = bsdf.is_anisotropic().then(|| tangents().dpdu);
+                Shading { bsdf, normal: hit.shading_normal, tangent }
+            }
             Some(t) => t.shading(hit, tangents),
+        };
+        if self.front_only && shading.normal.dot(wo) <= 0.0 {
+            return Shading { bsdf: Bsdf::Lambert(Lambert { reflectance: Rgb::ZERO }), ..shading };
         }
+        shading
     }
 
     /// Whether the material reads texture coordinates (a texture or a normal map).
@@ -108,14 +142,14 @@ impl ImageRef {
 impl Textured {
     /// The BSDF and shading normal at a hit.
     pub fn shading(&self, hit: &Hit, tangents: impl FnOnce() -> Tangents) -> Shading {
-        let normal = match &self.normal_map {
-            None => hit.shading_normal,
-            Some(map) => {
-                let t = tangents();
-                map.perturb(hit.uv, hit.shading_normal, t.dpdu, t.dpdv)
-            }
+        let bsdf = self.template.bsdf(hit.uv);
+        let t = (self.normal_map.is_some() || bsdf.is_anisotropic()).then(tangents);
+        let normal = match (&self.normal_map, t) {
+            (Some(map), Some(t)) => map.perturb(hit.uv, hit.shading_normal, t.dpdu, t.dpdv),
+            _ => hit.shading_normal,
         };
-        Shading { bsdf: self.template.bsdf(hit.uv), normal }
+        let tangent = t.filter(|_| bsdf.is_anisotropic()).map(|t| t.dpdu);
+        Shading { bsdf, normal, tangent }
     }
 
     fn images(&self) -> Vec<ImageRef> {
@@ -411,8 +445,20 @@ mod tests {
         let m = Material::from_template("m", t, None);
         assert!(m.textures.is_none());
         assert_eq!(m.bsdf, Bsdf::MetalRough(MetalRough::new(Rgb::new(0.8, 0.5, 0.2), 0.3, 0.6, true)));
-        assert_eq!(m.shading(&hit(Vec2::new(0.3, 0.9)), no_tangents).bsdf, m.bsdf);
+        assert_eq!(m.shading(&hit(Vec2::new(0.3, 0.9)), Vec3::Z, no_tangents).bsdf, m.bsdf);
         assert!(m.images().is_empty());
+    }
+
+    #[test]
+    fn a_front_only_material_is_black_from_behind() {
+        let mut m = Material::new("m", Bsdf::Lambert(Lambert { reflectance: Rgb::splat(0.5) }));
+        let black = Bsdf::Lambert(Lambert { reflectance: Rgb::ZERO });
+        let from = |m: &Material, wo: Vec3| m.shading(&hit(Vec2::ZERO), wo, no_tangents).bsdf;
+        assert_eq!(from(&m, Vec3::NEG_Z), m.bsdf, "two-sided by default");
+        m.front_only = true;
+        assert_eq!(from(&m, Vec3::new(0.3, 0.0, 1.0).normalize()), m.bsdf);
+        assert_eq!(from(&m, Vec3::new(0.3, 0.0, -1.0).normalize()), black);
+        assert_eq!(from(&m, Vec3::X), black, "grazing counts as behind, as Mitsuba's cos θ > 0 test");
     }
 
     #[test]
@@ -429,7 +475,7 @@ mod tests {
         };
         let m = Material::from_template("m", t, None);
         assert!(m.textures.is_some());
-        let at = |u: f32| m.shading(&hit(Vec2::new(u, 0.25)), no_tangents).bsdf;
+        let at = |u: f32| m.shading(&hit(Vec2::new(u, 0.25)), Vec3::Z, no_tangents).bsdf;
         let with = |r: f32| {
             Bsdf::Conductor(Conductor::new(Ggx::from_roughness(r), Fresnel::f82_tint(Rgb::splat(0.9), Rgb::ONE), false))
         };

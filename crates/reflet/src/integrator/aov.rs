@@ -26,7 +26,7 @@ use crate::color::Rgb;
 use crate::geometry::packet::Rays;
 use crate::geometry::{Hit, Ray};
 use crate::material::Shading;
-use crate::math::{Frame, face_toward, face_toward_both, offset_ray_origin};
+use crate::math::{face_toward, face_toward_both, offset_ray_origin};
 use crate::scene::{PacketHits, Scene};
 use crate::simd::{F32s, LANES, Mask, Vec3s, select, to_bools};
 use glam::{Vec2, Vec3};
@@ -64,7 +64,7 @@ impl AovSample {
 /// seeds glass's choices).
 pub fn sample(scene: &Scene, ray: &Ray, key: u64, sample: u32) -> AovSample {
     let Some(first) = scene.intersect(ray, f32::INFINITY) else { return AovSample::default() };
-    at_hit(scene, ray, &first, &scene.shading(&first), key, sample)
+    at_hit(scene, ray, &first, &scene.shading(&first, -ray.dir), key, sample)
 }
 
 /// [`sample`] where the camera ray `ray` first meets `first`, whose material gives `shading`.
@@ -85,7 +85,7 @@ pub fn at_hit(scene: &Scene, ray: &Ray, first: &Hit, shading: &Shading, key: u64
         let wo_world = -ray.dir;
         let ns =
             if bsdf.transmits() { shading.normal } else { face_toward_both(hit.normal, shading.normal, wo_world).1 };
-        let frame = Frame::from_normal(ns);
+        let frame = shading.frame(ns);
         let (uc, _) = random_triple(key ^ 0xa0f5_3c1d_9e27_b468, u64::from(sample) << 8 | u64::from(bounce));
         let Some(s) = bsdf.sample(frame.to_local(wo_world), uc, Vec2::ZERO) else { break };
         through *= bsdf.base_colour();
@@ -95,7 +95,7 @@ pub fn at_hit(scene: &Scene, ray: &Ray, first: &Hit, shading: &Shading, key: u64
             Some(next) => hit = next,
             None => break,
         }
-        shading = scene.shading(&hit);
+        shading = scene.shading(&hit, -ray.dir);
     }
     AovSample { albedo, normal, depth: first.t }
 }
@@ -170,7 +170,10 @@ pub(crate) fn packet(
             if let Some((object, h)) = hits.get(i) {
                 let ray = rays.get(i);
                 let first = scene.hit_record(&ray, object, &h);
-                out.set(i, &at_hit(scene, &ray, &first, &scene.shading(&first), seeds.keys[i], seeds.samples[i]));
+                out.set(
+                    i,
+                    &at_hit(scene, &ray, &first, &scene.shading(&first, -ray.dir), seeds.keys[i], seeds.samples[i]),
+                );
             }
         }
     }
