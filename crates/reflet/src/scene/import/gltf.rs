@@ -466,6 +466,10 @@ fn check_accessor(a: &gltf::Accessor, buffers: &[Vec<u8>]) -> Result<(), String>
     if a.sparse().is_some() {
         return Err(format!("accessor {} is sparse, which reflet does not read", a.index()));
     }
+    // glTF 2.0 requires count ≥ 1; gltf 1.4's reader computes `count - 1` and would wrap on zero.
+    if a.count() == 0 {
+        return Err(format!("accessor {} has count 0, where glTF requires at least one element", a.index()));
+    }
     let Some(view) = a.view() else {
         return Err(format!("accessor {} has no buffer view", a.index()));
     };
@@ -486,11 +490,14 @@ fn check_accessor(a: &gltf::Accessor, buffers: &[Vec<u8>]) -> Result<(), String>
             view.index()
         ));
     }
-    let needed = if a.count() == 0 { 0 } else { a.offset() + (a.count() - 1) * stride + element };
-    if needed > view.length() {
+    // Checked: a count read from the file may be anything.
+    let needed = (a.count() - 1).checked_mul(stride).and_then(|n| n.checked_add(a.offset() + element));
+    if needed.is_none_or(|needed| needed > view.length()) {
         return Err(format!(
-            "accessor {} reads {needed} bytes of buffer view {}, which holds {}",
+            "accessor {} reads {} elements {stride} bytes apart from byte {} of buffer view {}, which holds {}",
             a.index(),
+            a.count(),
+            a.offset(),
             view.index(),
             view.length()
         ));
@@ -718,7 +725,14 @@ mod tests {
         std::fs::write(dir.join("view.gltf"), json.replace("short.bin", "ok.bin")).unwrap();
         std::fs::write(dir.join("ok.bin"), &bin).unwrap();
         let e = import(&dir.join("view.gltf")).unwrap_err();
-        assert!(e.message.contains("accessor 0 reads"), "{e}");
+        assert!(e.message.contains("accessor 0 reads 9 elements 12 bytes apart"), "{e}");
+        // No elements at all (glTF requires one), and more than any buffer holds.
+        for (count, says) in [("0", "count 0"), ("4611686018427387904", "accessor 0 reads")] {
+            let json = json.replace(r#""count": 9, "type": "VEC3""#, &format!(r#""count": {count}, "type": "VEC3""#));
+            std::fs::write(dir.join("count.gltf"), json.replace("short.bin", "ok.bin")).unwrap();
+            let e = import(&dir.join("count.gltf")).unwrap_err();
+            assert!(e.message.contains(says), "count {count}: {e}");
+        }
         // Not JSON at all; a truncated GLB.
         std::fs::write(dir.join("junk.gltf"), "{ nope").unwrap();
         assert!(import(&dir.join("junk.gltf")).unwrap_err().message.contains("not a valid glTF"));
