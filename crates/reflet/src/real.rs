@@ -71,6 +71,9 @@ pub trait Real:
     /// float): `f32::from_bits(self.to_bits() + steps)`, wrapping. [`crate::math::offset_ray_origin`]'s
     /// step in ulps.
     fn add_to_bits(self, steps: Self) -> Self;
+    /// `f32::powf` lane by lane: the C library's `powf`, called once per lane at the packet's width (no
+    /// vector form gives its bits), so the two widths agree.
+    fn powf(self, e: Self) -> Self;
 
     /// `if self > o { self } else { o }`: `f32::max` where `o` is not NaN and the two are not zeros of
     /// opposite signs.
@@ -156,6 +159,10 @@ impl Real for f32 {
         let steps = (steps + MAGIC).to_bits().wrapping_sub(MAGIC.to_bits());
         f32::from_bits(self.to_bits().wrapping_add(steps))
     }
+    #[inline(always)]
+    fn powf(self, e: Self) -> Self {
+        f32::powf(self, e)
+    }
 }
 
 impl Real for F32s {
@@ -219,6 +226,11 @@ impl Real for F32s {
         const MAGIC: f32 = (3 << 22) as f32;
         let steps = (steps + MAGIC).to_bits() - U32s::splat(MAGIC.to_bits());
         F32s::from_bits(self.to_bits() + steps)
+    }
+    #[inline(always)]
+    fn powf(self, e: Self) -> Self {
+        let (x, e) = (self.as_array(), e.as_array());
+        F32s::new(std::array::from_fn(|i| x[i].powf(e[i])))
     }
 }
 
@@ -405,7 +417,7 @@ mod tests {
             let (a, b) = (reals(&mut s, -4.0, 4.0), reals(&mut s, -4.0, 4.0));
             let (la, lb) = (F32s::new(a), F32s::new(b));
             type Scalar = fn(f32, f32) -> f32;
-            let ops: [(F32s, Scalar); 7] = [
+            let ops: [(F32s, Scalar); 8] = [
                 (Real::max(la, lb), |a, b| Real::max(a, b)),
                 (Real::min(la, lb), |a, b| Real::min(a, b)),
                 (Real::copysign(la, lb), |a, b| Real::copysign(a, b)),
@@ -413,6 +425,7 @@ mod tests {
                 (Real::sqrt(Real::abs(la)), |a, _| a.abs().sqrt()),
                 (la.add_to_bits(Real::trunc(lb * 100.0)), |a, b| a.add_to_bits((b * 100.0).trunc())),
                 (<F32s as Real>::select(la.simd_lt(lb), la, lb), |a, b| if a < b { a } else { b }),
+                (Real::powf(Real::abs(la), lb), |a, b| a.abs().powf(b)),
             ];
             for (k, (lanes, scalar)) in ops.iter().enumerate() {
                 for i in 0..LANES {

@@ -27,8 +27,9 @@
 //! ```
 
 use super::microfacet::Ggx;
-use super::{Lobe, fresnel, kulla_conty, microfacet, oren_nayar::OrenNayar, weight_of};
+use super::{Lobe, fresnel, kulla_conty, microfacet, oren_nayar, oren_nayar::OrenNayar, weight_of};
 use crate::color::Rgb;
+use crate::real::{Real, Vector};
 use glam::{Vec2, Vec3};
 
 /// Which masking-shadowing term to use.
@@ -126,36 +127,90 @@ impl CookTorrance {
     /// f(wo, wi), both above the surface.
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
-        let mut f = Rgb::ZERO;
-        if self.metalness < 1.0 {
-            f += (1.0 - self.metalness) * self.diffuse.eval(wo, wi);
+        let terms = self.terms();
+        let mut spec = terms.specular_lobe(wo, wi);
+        if self.ms_colour != Rgb::ZERO {
+            spec += self.ms_colour * kulla_conty::ms_lobe(self.alpha, wo.z, wi.z);
         }
-        if self.metalness > 0.0 {
-            let mut spec = self.specular_lobe(wo, wi);
-            if self.ms_colour != Rgb::ZERO {
-                spec += self.ms_colour * kulla_conty::ms_lobe(self.alpha, wo.z, wi.z);
-            }
-            f += self.metalness * spec;
-        }
-        f
+        terms.mix(terms.diffuse(wo, wi), spec)
     }
 
     /// D F G / (4 cos θo cos θi).
     #[inline]
     pub fn specular_lobe(&self, wo: Vec3, wi: Vec3) -> Rgb {
-        let h = (wo + wi).normalize_or_zero();
-        if h == Vec3::ZERO {
-            return Rgb::ZERO;
+        self.terms().specular_lobe(wo, wi)
+    }
+
+    /// The parameters of its single-scattering terms.
+    #[inline]
+    pub fn terms(&self) -> Terms<Vec3> {
+        let (a, b) = self.diffuse.coefficients();
+        Terms {
+            rho: self.diffuse.reflectance,
+            a,
+            b,
+            f0: self.specular,
+            roughness: self.roughness,
+            alpha: self.alpha,
+            metalness: self.metalness,
+            smith: self.geometry == Geometry::Smith,
         }
+    }
+}
+
+/// The parameters of the metalness mix without compensation, at either width (`Terms<Vec3>` for one
+/// lane, `Terms<Vec3s>` for a packet).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Terms<V: Vector> {
+    /// The diffuse albedo ρ.
+    pub rho: V,
+    /// Oren & Nayar's A of the diffuse lobe.
+    pub a: V::R,
+    /// Oren & Nayar's B.
+    pub b: V::R,
+    /// Schlick's F0.
+    pub f0: V,
+    /// The roughness σ (Schlick-GGX's k).
+    pub roughness: V::R,
+    /// GGX's α = σ².
+    pub alpha: V::R,
+    /// The metalness m.
+    pub metalness: V::R,
+    /// Smith's height-correlated G2 (else Schlick-GGX).
+    pub smith: <V::R as Real>::Mask,
+}
+
+impl<V: Vector> Terms<V> {
+    /// The Oren-Nayar lobe f_ON (wo, wi above the surface).
+    #[inline(always)]
+    pub fn diffuse(&self, wo: V, wi: V) -> V {
+        oren_nayar::qualitative_eval(self.rho, self.a, self.b, wo, wi)
+    }
+
+    /// D F G / (4 cos θo cos θi) (wo, wi above the surface).
+    #[inline(always)]
+    pub fn specular_lobe(&self, wo: V, wi: V) -> V {
+        let zero = V::default();
+        let h = (wo + wi).normalize_or(zero);
         // D from the half vector's components (not from h.z alone, which loses the lobe's shape to
         // rounding when α is small).
-        let d = self.ggx().d(h);
-        let g = match self.geometry {
-            Geometry::Smith => microfacet::smith_g2_height_correlated(self.alpha, wo, wi),
-            Geometry::SchlickGgx => microfacet::schlick_ggx_g2(self.roughness, wo.z, wi.z),
-        };
-        let f = fresnel::schlick(self.specular, h.dot(wo));
-        f * (d * g / (4.0 * wo.z * wi.z))
+        let d = Ggx { ax: self.alpha, ay: self.alpha }.d(h);
+        let g = V::R::select(
+            self.smith,
+            microfacet::smith_g2_height_correlated(self.alpha, wo, wi),
+            microfacet::schlick_ggx_g2(self.roughness, wo.z(), wi.z()),
+        );
+        let f = fresnel::schlick(self.f0, h.dot(wo));
+        let lobe = f * (d * g / (V::R::splat(4.0) * wo.z() * wi.z()));
+        V::select(h.ne(zero), lobe, zero)
+    }
+
+    /// (1 − m) `diffuse` + m `specular`, each term taken only where its weight is not zero.
+    #[inline(always)]
+    pub fn mix(&self, diffuse: V, specular: V) -> V {
+        let (zero, one, m) = (V::default(), V::R::splat(1.0), self.metalness);
+        let f = V::select(m.lt(one), zero + diffuse * (one - m), zero);
+        V::select(m.gt(V::R::splat(0.0)), f + specular * m, f)
     }
 }
 

@@ -8,10 +8,10 @@ use crate::color::Rgb;
 use crate::real::{Real, Vector};
 
 /// Schlick's approximation F = F0 + (1 − F0)(1 − cos θ)⁵, cos θ = h · wo (Schlick 1994, "An Inexpensive
-/// BRDF Model for Physically-based Rendering", Computer Graphics Forum 13(3)).
-#[inline]
-pub fn schlick(f0: Rgb, cos_theta: f32) -> Rgb {
-    f0 + (Rgb::ONE - f0) * schlick_weight(cos_theta)
+/// BRDF Model for Physically-based Rendering", Computer Graphics Forum 13(3)), at either width.
+#[inline(always)]
+pub fn schlick<V: Vector>(f0: V, cos_theta: V::R) -> V {
+    f0 + (V::splat(Rgb::ONE) - f0) * schlick_weight(cos_theta)
 }
 
 /// (1 − cos θ)⁵, the weight of (1 − F0) in [`schlick`].

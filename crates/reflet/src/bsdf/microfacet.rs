@@ -31,15 +31,15 @@ pub fn ggx_d(alpha: f32, cos_theta_m: f32) -> f32 {
     a2 / (PI * d * d)
 }
 
-/// Smith's Λ for GGX: (−1 + √(1 + α² tan²θ)) / 2 (Heitz 2014, eq. 86).
-#[inline]
-pub fn ggx_lambda(alpha: f32, w: Vec3) -> f32 {
-    let cos2 = w.z * w.z;
-    if cos2 >= 1.0 {
-        return 0.0;
-    }
-    let tan2 = (1.0 - cos2) / cos2;
-    0.5 * (-1.0 + (1.0 + alpha * alpha * tan2).sqrt())
+/// Smith's Λ for GGX: (−1 + √(1 + α² tan²θ)) / 2 (Heitz 2014, eq. 86), 0 at the normal; at either
+/// width.
+#[inline(always)]
+pub fn ggx_lambda<V: Vector>(alpha: V::R, w: V) -> V::R {
+    let one = V::R::splat(1.0);
+    let cos2 = w.z() * w.z();
+    let tan2 = (one - cos2) / cos2;
+    let lambda = V::R::splat(0.5) * (V::R::splat(-1.0) + (one + alpha * alpha * tan2).sqrt());
+    V::R::select(cos2.ge(one), V::R::splat(0.0), lambda)
 }
 
 /// Smith masking G1 = 1 / (1 + Λ).
@@ -48,18 +48,20 @@ pub fn smith_g1(alpha: f32, w: Vec3) -> f32 {
     1.0 / (1.0 + ggx_lambda(alpha, w))
 }
 
-/// The height-correlated Smith masking-shadowing G2 = 1 / (1 + Λ(wo) + Λ(wi)) (Heitz 2014, eq. 99).
-#[inline]
-pub fn smith_g2_height_correlated(alpha: f32, wo: Vec3, wi: Vec3) -> f32 {
-    1.0 / (1.0 + ggx_lambda(alpha, wo) + ggx_lambda(alpha, wi))
+/// The height-correlated Smith masking-shadowing G2 = 1 / (1 + Λ(wo) + Λ(wi)) (Heitz 2014, eq. 99), at
+/// either width.
+#[inline(always)]
+pub fn smith_g2_height_correlated<V: Vector>(alpha: V::R, wo: V, wi: V) -> V::R {
+    let one = V::R::splat(1.0);
+    one / (one + ggx_lambda(alpha, wo) + ggx_lambda(alpha, wi))
 }
 
 /// The seed report's separable Schlick-GGX G = G1(cos θo) G1(cos θi), G1(x) = x / (x (1 − k) + k), with
-/// k = (σ + 1)²/8 from the roughness σ (Karis 2013, "Real Shading in Unreal Engine 4").
-#[inline]
-pub fn schlick_ggx_g2(roughness: f32, cos_o: f32, cos_i: f32) -> f32 {
+/// k = (σ + 1)²/8 from the roughness σ (Karis 2013, "Real Shading in Unreal Engine 4"); at either width.
+#[inline(always)]
+pub fn schlick_ggx_g2<T: Real>(roughness: T, cos_o: T, cos_i: T) -> T {
     let k = (roughness + 1.0) * (roughness + 1.0) / 8.0;
-    let g1 = |x: f32| x / (x * (1.0 - k) + k);
+    let g1 = |x: T| x / (x * (T::splat(1.0) - k) + k);
     g1(cos_o) * g1(cos_i)
 }
 

@@ -44,6 +44,7 @@ pub use rough_plastic::RoughPlastic;
 pub use specular::{Dielectric, Mirror};
 
 use crate::color::{Rgb, luminance};
+use crate::real::Real;
 use crate::sampling::{mix64, u32_to_unit_f32};
 use glam::{Vec2, Vec3};
 
@@ -364,6 +365,16 @@ pub(crate) fn choose_lobe<const K: usize>(uc: f32, weights: [f32; K]) -> Option<
     Some((k, p))
 }
 
+/// [`choose_lobe`] between two lobes of probabilities `p` (from [`lobe_probabilities`]), at either
+/// width: whether a lobe is drawn (not for a black material, `p` = 0) and whether it is the first.
+#[inline(always)]
+pub(crate) fn two_lobes<T: Real>(uc: T, p: [T; 2]) -> (T::Mask, T::Mask) {
+    let zero = T::splat(0.0);
+    let (first, second) = (p[0].gt(zero), p[1].gt(zero));
+    // choose_lobe takes the first where uc < p₀ and, past it, the second unless its probability is 0.
+    (first | second, (uc.lt(p[0]) & first) | !second)
+}
+
 /// The probabilities of [`choose_lobe`] without choosing.
 #[inline]
 pub(crate) fn lobe_probabilities<const K: usize>(weights: [f32; K]) -> [f32; K] {
@@ -378,6 +389,28 @@ pub(crate) fn lobe_probabilities<const K: usize>(weights: [f32; K]) -> [f32; K] 
 #[inline]
 pub(crate) fn weight_of(c: Rgb) -> f32 {
     luminance(c).max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::SampleStream;
+
+    #[test]
+    fn two_lobes_chooses_as_choose_lobe() {
+        let mut s = SampleStream::new(29, 0, 0);
+        let cases = [[0.0, 0.0], [1.0, 0.0], [0.0, 2.0], [0.3, 0.7], [1e-30, 1.0], [f32::INFINITY, 1.0]];
+        for round in 0..5000 {
+            let w = if round < cases.len() { cases[round] } else { [s.next_1d() * 2.0, s.next_1d()] };
+            let uc = if round % 7 == 0 { 1.0 - f32::EPSILON / 2.0 } else { s.next_1d() };
+            let (drawn, first) = two_lobes(uc, lobe_probabilities(w));
+            let want = choose_lobe(uc, w);
+            assert_eq!(drawn, want.is_some(), "{w:?} {uc}");
+            if let Some((k, _)) = want {
+                assert_eq!(first, k == 0, "{w:?} {uc}");
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -44,6 +44,7 @@
 //! ```
 
 use crate::color::Rgb;
+use crate::real::{Real, Vector};
 use glam::Vec3;
 use std::f32::consts::FRAC_1_PI;
 
@@ -66,16 +67,34 @@ impl OrenNayar {
     /// f(wo, wi), both above the surface.
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
-        self.reflectance * (FRAC_1_PI * self.factor(wo, wi))
+        qualitative_eval(self.reflectance, self.a, self.b, wo, wi)
     }
 
     /// The scalar `A + B max(0, cos Δφ) sin α tan β`.
     #[inline]
     pub fn factor(&self, wo: Vec3, wi: Vec3) -> f32 {
-        let projected_dot = wi.x * wo.x + wi.y * wo.y;
-        let max_cos = wi.z.max(wo.z);
-        self.a + self.b * projected_dot.max(0.0) / max_cos
+        qualitative_factor(self.a, self.b, wo, wi)
     }
+
+    /// Oren & Nayar's (A, B).
+    pub(crate) fn coefficients(&self) -> (f32, f32) {
+        (self.a, self.b)
+    }
+}
+
+/// The qualitative model's f = ρ/π (A + B max(0, cos Δφ) sin α tan β) for wo, wi above the surface, at
+/// either width.
+#[inline(always)]
+pub fn qualitative_eval<V: Vector>(rho: V, a: V::R, b: V::R, wo: V, wi: V) -> V {
+    rho * (qualitative_factor(a, b, wo, wi) * FRAC_1_PI)
+}
+
+/// A + B max(0, cos Δφ) sin α tan β, as wi.x wo.x + wi.y wo.y over max(cos θi, cos θo), at either width.
+#[inline(always)]
+pub fn qualitative_factor<V: Vector>(a: V::R, b: V::R, wo: V, wi: V) -> V::R {
+    let projected_dot = wi.x() * wo.x() + wi.y() * wo.y();
+    let max_cos = wi.z().max(wo.z());
+    a + b * projected_dot.max(V::R::splat(0.0)) / max_cos
 }
 
 /// (1/2 − 2/(3π)), the constant of Fujii's A.
@@ -94,16 +113,23 @@ impl Fujii {
     /// f(wo, wi), both above the surface.
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
-        self.reflectance * (FRAC_1_PI * fon_factor(self.roughness, wo, wi))
+        fujii_eval(self.reflectance, self.roughness, wo, wi)
     }
 }
 
-/// A (1 + r s/t), the scalar of [`Fujii`] (and of EON's single-scattering lobe).
-#[inline]
-pub fn fon_factor(r: f32, wo: Vec3, wi: Vec3) -> f32 {
-    let s = wi.dot(wo) - wi.z * wo.z;
-    let s_over_t = if s > 0.0 { s / wi.z.max(wo.z) } else { s };
-    (1.0 + r * s_over_t) / (1.0 + FON_C1 * r)
+/// Fujii's f = ρ/π A (1 + r s/t) for wo, wi above the surface, at either width.
+#[inline(always)]
+pub fn fujii_eval<V: Vector>(rho: V, r: V::R, wo: V, wi: V) -> V {
+    rho * (fon_factor(r, wo, wi) * FRAC_1_PI)
+}
+
+/// A (1 + r s/t), the scalar of [`Fujii`] (and of EON's single-scattering lobe), at either width.
+#[inline(always)]
+pub fn fon_factor<V: Vector>(r: V::R, wo: V, wi: V) -> V::R {
+    let one = V::R::splat(1.0);
+    let s = wi.dot(wo) - wi.z() * wo.z();
+    let s_over_t = V::R::select(s.gt(V::R::splat(0.0)), s / wi.z().max(wo.z()), s);
+    (one + r * s_over_t) / (one + r * FON_C1)
 }
 
 /// Oren & Nayar's A and B for slope deviation σ in radians.

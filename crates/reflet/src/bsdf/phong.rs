@@ -25,9 +25,10 @@
 //! specular_form = "normalized"
 //! ```
 
-use super::{Lobe, choose_lobe, lobe_probabilities, weight_of};
+use super::{Lobe, lambert, lobe_probabilities, two_lobes, weight_of};
 use crate::color::Rgb;
-use crate::math::{Frame, cosine_hemisphere_pdf, square_to_cosine_hemisphere};
+use crate::math::{Frame, square_to_cosine_hemisphere};
+use crate::real::{Real, Vector};
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, PI};
 
@@ -57,18 +58,15 @@ impl Plastic {
     /// f(wo, wi), both above the surface.
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
-        self.diffuse * FRAC_1_PI + self.specular * self.specular_factor(wo, wi)
+        eval(self.diffuse, self.specular, self.specular_factor(wo, wi))
     }
 
     /// The scalar that multiplies ks.
     #[inline]
     pub fn specular_factor(&self, wo: Vec3, wi: Vec3) -> f32 {
-        let mirror = Vec3::new(-wi.x, -wi.y, wi.z);
-        let cos_alpha = mirror.dot(wo).clamp(0.0, 1.0);
-        let lobe = cos_alpha.powf(self.shininess);
         match self.form {
-            SpecularForm::Classic => lobe / wi.z,
-            SpecularForm::Normalized => lobe * (self.shininess + 2.0) / (2.0 * PI),
+            SpecularForm::Classic => classic_factor(self.shininess, wo, wi),
+            SpecularForm::Normalized => normalized_factor(self.shininess, wo, wi),
         }
     }
 
@@ -82,18 +80,27 @@ impl Plastic {
         [weight_of(self.diffuse), weight_of(self.specular) * spec]
     }
 
+    /// The probabilities of the diffuse and the Phong lobe in [`Plastic::sample_wi`] (zeros for a black
+    /// material, which draws nothing).
+    #[inline]
+    pub fn probabilities(&self) -> [f32; 2] {
+        lobe_probabilities(self.weights())
+    }
+
     /// The density of [`Plastic::sample_wi`].
     #[inline]
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        let [pd, ps] = lobe_probabilities(self.weights());
-        pd * cosine_hemisphere_pdf(wi.z) + ps * phong_lobe_pdf(self.shininess, wo, wi)
+        pdf(self.probabilities(), self.shininess, wo, wi)
     }
 
     /// Draws wi from the diffuse or the Phong lobe.
     #[inline]
     pub fn sample_wi(&self, wo: Vec3, uc: f32, u: Vec2) -> Option<(Vec3, Lobe)> {
-        let (k, _) = choose_lobe(uc, self.weights())?;
-        Some(if k == 0 {
+        let (drawn, diffuse) = two_lobes(uc, self.probabilities());
+        if !drawn {
+            return None;
+        }
+        Some(if diffuse {
             (square_to_cosine_hemisphere(u), Lobe::DIFFUSE_REFLECTION)
         } else {
             (sample_phong_lobe(self.shininess, wo, u), Lobe::GLOSSY_REFLECTION)
@@ -101,10 +108,41 @@ impl Plastic {
     }
 }
 
-/// The mirror direction of wo about the normal.
-#[inline]
-fn mirror(wo: Vec3) -> Vec3 {
-    Vec3::new(-wo.x, -wo.y, wo.z)
+/// f = kd/π + ks · `specular_factor`, at either width.
+#[inline(always)]
+pub fn eval<V: Vector>(kd: V, ks: V, specular_factor: V::R) -> V {
+    kd * V::R::splat(FRAC_1_PI) + ks * specular_factor
+}
+
+/// cosˢα, cos α = max(0, r · wo) with r the mirror of wi about the normal, at either width.
+#[inline(always)]
+fn phong_lobe<V: Vector>(s: V::R, wo: V, wi: V) -> V::R {
+    let mirror = V::new(-wi.x(), -wi.y(), wi.z());
+    mirror.dot(wo).clamp(0.0, 1.0).powf(s)
+}
+
+/// The classic form's ks factor cosˢα / cos θi, at either width.
+#[inline(always)]
+pub fn classic_factor<V: Vector>(s: V::R, wo: V, wi: V) -> V::R {
+    phong_lobe(s, wo, wi) / wi.z()
+}
+
+/// The normalised form's ks factor (s + 2)/(2π) cosˢα, at either width.
+#[inline(always)]
+pub fn normalized_factor<V: Vector>(s: V::R, wo: V, wi: V) -> V::R {
+    phong_lobe(s, wo, wi) * (s + 2.0) / (2.0 * PI)
+}
+
+/// The density of the mixture with lobe probabilities `p` = (diffuse, Phong), at either width.
+#[inline(always)]
+pub fn pdf<V: Vector>(p: [V::R; 2], s: V::R, wo: V, wi: V) -> V::R {
+    p[0] * lambert::pdf(wi) + p[1] * phong_lobe_pdf(s, wo, wi)
+}
+
+/// The mirror direction of wo about the normal, at either width.
+#[inline(always)]
+fn mirror<V: Vector>(wo: V) -> V {
+    V::new(-wo.x(), -wo.y(), wo.z())
 }
 
 /// A direction about the mirror direction r of wo with density (s + 1)/(2π) cosˢα, cos α = r · wi:
@@ -117,11 +155,12 @@ pub fn sample_phong_lobe(s: f32, wo: Vec3, u: Vec2) -> Vec3 {
     Frame::from_normal(mirror(wo)).to_world(Vec3::new(sin_a * phi.cos(), sin_a * phi.sin(), cos_a))
 }
 
-/// The density of [`sample_phong_lobe`]: (s + 1)/(2π) cosˢα for cos α > 0, else 0.
-#[inline]
-pub fn phong_lobe_pdf(s: f32, wo: Vec3, wi: Vec3) -> f32 {
+/// The density of [`sample_phong_lobe`]: (s + 1)/(2π) cosˢα for cos α > 0, else 0; at either width.
+#[inline(always)]
+pub fn phong_lobe_pdf<V: Vector>(s: V::R, wo: V, wi: V) -> V::R {
+    let zero = V::R::splat(0.0);
     let cos_a = mirror(wo).dot(wi);
-    if cos_a <= 0.0 { 0.0 } else { (s + 1.0) / (2.0 * PI) * cos_a.min(1.0).powf(s) }
+    V::R::select(cos_a.le(zero), zero, (s + 1.0) / (2.0 * PI) * cos_a.min(V::R::splat(1.0)).powf(s))
 }
 
 #[cfg(test)]

@@ -428,6 +428,21 @@ pub(crate) mod tests {
         assert!(packet_equals_scalar(&small) > 0);
     }
 
+    #[test]
+    fn packets_equal_single_rays_on_every_seed_figure() {
+        // The spheres' Oren-Nayar, plastic and Cook-Torrance are shaded lane-wise beside the red plane.
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/seed");
+        let mut files: Vec<_> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+        files.sort();
+        assert_eq!(files.len(), 12);
+        for file in files {
+            let toml = std::fs::read_to_string(&file).unwrap();
+            let small = toml.replace("width = 600", "width = 37").replace("height = 400", "height = 23");
+            // Most of these small images' pixels are the sphere's or the plane's, all lane-wise.
+            assert!(packet_equals_scalar(&small) > 1000, "{}", file.display());
+        }
+    }
+
     /// A scene of many shapes and materials, lit by `lights`: eight spheres put the top level's BVH to
     /// work; a triangle and a transformed sphere take the one-lane fallback; rays over the horizon miss.
     pub(crate) fn mixed_scene(lights: &str) -> String {

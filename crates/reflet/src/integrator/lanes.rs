@@ -3,13 +3,15 @@
 //! normals those objects give ([`LaneSurfaces`]).
 //!
 //! An object is shaded lane-wise when it is an untransformed sphere or flat shape (plane, quad, disk)
-//! that emits nothing, with a constant two-sided Lambert BSDF (the lanes `lambert`) or, for the path tracer, a constant
+//! that emits nothing, with a constant two-sided Lambert BSDF (the lanes `lambert`), a constant two-sided
+//! BSDF that [`BsdfLanes`] evaluates (the lanes `lane_bsdf`; for the path tracer only those it also samples,
+//! `lane_sampled`) or, for the path tracer, a constant
 //! single-scattering isotropic conductor with the exact Fresnel equations ("metal"); the integrators take the
 //! other hits one lane at a time through their scalar code. The AOVs are taken lane-wise on every
 //! untransformed sphere and flat shape of a constant two-sided BSDF that is not a mirror or glass.
 
 use crate::bsdf::Bsdf;
-use crate::bsdf::lanes::{ConductorLanes, ConductorParams};
+use crate::bsdf::lanes::{BsdfLanes, BsdfParams, ConductorLanes, ConductorParams};
 use crate::color::Rgb;
 use crate::geometry::packet::Rays;
 use crate::geometry::{Shape, sphere};
@@ -25,6 +27,10 @@ struct LaneObject {
     /// Whether they are shaded lane-wise as conductors ([`ObjectLanes::conductors`]; the path tracer
     /// only).
     metal: bool,
+    /// Whether they are shaded lane-wise through [`BsdfLanes`] (`bsdf`) by the direct integrator.
+    lane_bsdf: bool,
+    /// Whether the path tracer shades them so too.
+    lane_sampled: bool,
     /// Whether its AOVs are taken lane-wise, the albedo being `albedo`.
     albedo_known: bool,
     /// A sphere (else a flat shape).
@@ -39,6 +45,8 @@ struct LaneObject {
     albedo: Rgb,
     /// The conductor's parameters.
     conductor: ConductorParams,
+    /// The parameters of the BSDF of the lanes `lane_bsdf`.
+    bsdf: BsdfParams,
 }
 
 impl LaneObject {
@@ -73,9 +81,12 @@ impl LaneObject {
             // the surface).
             Bsdf::Lambert(l) => LaneObject { lambert: true, f: l.eval(Vec3::Z, Vec3::Z), ..shape },
             // An anisotropic conductor's frame follows ∂p/∂u, which only the scalar code computes.
-            bsdf => match ConductorParams::of(bsdf).filter(|_| !bsdf.is_anisotropic()) {
-                Some(conductor) => LaneObject { metal: true, conductor, ..shape },
-                None => shape,
+            bsdf => match (ConductorParams::of(bsdf).filter(|_| !bsdf.is_anisotropic()), BsdfParams::of(bsdf)) {
+                (Some(conductor), _) => LaneObject { metal: true, conductor, ..shape },
+                (None, Some(p)) => {
+                    LaneObject { lane_bsdf: true, lane_sampled: p.samples_lane_wise(), bsdf: p, ..shape }
+                }
+                (None, None) => shape,
             },
         }
     }
@@ -115,6 +126,23 @@ impl ObjectLanes {
         g
     }
 
+    /// The BSDFs of the lanes `lanes` (lanes `lane_bsdf` of [`ObjectLanes::gather`]), whose objects are
+    /// `object`; the other lanes get no model.
+    #[inline(never)]
+    pub fn bsdfs(&self, object: U32s, lanes: Mask) -> BsdfLanes {
+        let miss = self.objects.len() - 1;
+        if miss > SELECTED_OBJECTS {
+            let (object, lanes) = (object.to_array(), to_bools(lanes));
+            return BsdfLanes::from_lanes(|i| &self.objects[if lanes[i] { object[i] as usize } else { miss }].bsdf);
+        }
+        let mut b = BsdfLanes::default();
+        for (k, o) in self.objects[..miss].iter().enumerate().filter(|(_, o)| o.lane_bsdf) {
+            let this = F32s::from_bits(object.simd_eq(U32s::splat(k as u32))) & lanes;
+            b = BsdfLanes::select(this, &BsdfLanes::splat(&o.bsdf), &b);
+        }
+        b
+    }
+
     /// The conductors of the lanes `metal`, whose objects are `object`.
     #[inline(never)]
     pub fn conductors(&self, object: U32s, metal: Mask) -> ConductorLanes {
@@ -131,6 +159,10 @@ pub struct LaneObjects {
     pub lambert: Mask,
     /// The lanes shaded lane-wise as conductors.
     pub metal: Mask,
+    /// The lanes shaded lane-wise through `bsdfs` by the direct integrator.
+    pub lane_bsdf: Mask,
+    /// The lanes the path tracer shades so.
+    pub lane_sampled: Mask,
     /// The lanes whose AOVs are taken lane-wise.
     pub albedo_known: Mask,
     sphere: Mask,
@@ -156,6 +188,8 @@ impl LaneObjects {
         LaneObjects {
             lambert: from_bools(&objects.map(|o| o.lambert)),
             metal: from_bools(&objects.map(|o| o.metal)),
+            lane_bsdf: from_bools(&objects.map(|o| o.lane_bsdf)),
+            lane_sampled: from_bools(&objects.map(|o| o.lane_sampled)),
             albedo_known: from_bools(&objects.map(|o| o.albedo_known)),
             sphere: from_bools(&objects.map(|o| o.sphere)),
             center_or_normal,
@@ -171,6 +205,8 @@ impl LaneObjects {
         LaneObjects {
             lambert: splat_mask(o.lambert),
             metal: splat_mask(o.metal),
+            lane_bsdf: splat_mask(o.lane_bsdf),
+            lane_sampled: splat_mask(o.lane_sampled),
             albedo_known: splat_mask(o.albedo_known),
             sphere: splat_mask(o.sphere),
             center_or_normal: Vec3s::splat(o.center_or_normal),
@@ -186,6 +222,8 @@ impl LaneObjects {
         let o = LaneObjects::splat(o);
         self.lambert = select(this, o.lambert, self.lambert);
         self.metal = select(this, o.metal, self.metal);
+        self.lane_bsdf = select(this, o.lane_bsdf, self.lane_bsdf);
+        self.lane_sampled = select(this, o.lane_sampled, self.lane_sampled);
         self.albedo_known = select(this, o.albedo_known, self.albedo_known);
         self.sphere = select(this, o.sphere, self.sphere);
         self.center_or_normal = Vec3s::select(this, o.center_or_normal, self.center_or_normal);

@@ -4,18 +4,20 @@
 //!
 //! With delta lights only, a camera sample draws no random numbers past its pixel position, so no
 //! sampler is needed. Lanes that hit an untransformed sphere or flat shape (plane, quad, disk) with a
-//! constant Lambert BSDF are shaded lane-wise; the other hits (meshes, transformed objects, textures,
+//! constant Lambert BSDF, or one that [`crate::bsdf::lanes::BsdfLanes`] evaluates (Oren-Nayar, Phong,
+//! Cook-Torrance), are shaded lane-wise; the other hits (meshes, transformed objects, textures,
 //! other BSDFs, emitters) take the scalar [`LitPoint`] one lane at a time, and share the packets of
 //! shadow rays and the lane-wise sums. Each lane computes exactly the operations of the scalar
 //! [`super::li`], in the same order, so the values are equal bit for bit (the tests check it).
 
 use super::LitPoint;
+use crate::bsdf::lanes::BsdfLanes;
 use crate::geometry::packet::Rays;
 use crate::integrator::SHADOW_EPSILON;
 use crate::integrator::aov::{self, AovLanes, Seeds};
 use crate::integrator::lanes::{LaneObjects, LaneSurfaces, ObjectLanes};
 use crate::light::{DeltaSamples, Light};
-use crate::math::{face_toward, offset_ray_origin};
+use crate::math::{Frame, face_toward, offset_ray_origin};
 use crate::scene::Scene;
 use crate::simd::{F32s, LANES, Mask, U32s, Vec3s, first_lanes, from_bools, select, select_u32, to_bools};
 use glam::Vec2;
@@ -47,10 +49,14 @@ struct Surfaces {
     origin: Vec3s,
     /// cos θo: the direction to the viewer's z in the shading frame.
     wo_z: F32s,
-    /// The lanes shaded lane-wise.
+    /// The lanes shaded lane-wise as Lambert surfaces, of value `f`.
     lambert: Mask,
     f: Vec3s,
     f_nonzero: Mask,
+    /// The lanes shaded lane-wise through [`BsdfLanes`].
+    lane_bsdf: Mask,
+    /// The direction to the viewer.
+    wo: Vec3s,
 }
 
 /// One light's samples for a packet: the terms if visible and the shadow rays that decide them.
@@ -94,12 +100,13 @@ pub(crate) fn li_and_aovs(
     let hits = scene.nearest_packet(rays, t_max);
     let hit = hits.hit();
     let objects = delta.objects.gather(hits.object);
+    let bsdfs = objects.lane_bsdf.any().then(|| delta.objects.bsdfs(hits.object, objects.lane_bsdf));
     let surfaces = surfaces(rays, hits.t, &objects);
     let aovs = aovs.map(|seeds| aov::packet(scene, &objects, rays, &hits, first_lanes(lanes), seeds, surfaces.normal));
     let mut value = Vec3s::default();
     let mut count = U32s::splat(1);
     // The other hits, one lane at a time (none, mostly: then no `LitPoint` is built or moved).
-    let slow_lanes = hit & !objects.lambert;
+    let slow_lanes = hit & !(objects.lambert | objects.lane_bsdf);
     let slow: Option<[Option<LitPoint>; LANES]> = slow_lanes.any().then(|| {
         let slow = to_bools(slow_lanes);
         std::array::from_fn(|i| {
@@ -122,7 +129,7 @@ pub(crate) fn li_and_aovs(
             Light::Directional(l) => DeltaSamples::splat(l.delta_sample()),
             Light::Area(_) | Light::Environment(_) => unreachable!("DeltaLanes is built for delta lights only"),
         };
-        let mut terms = light_terms(&surfaces, &samples);
+        let mut terms = light_terms(&surfaces, bsdfs.as_ref(), &samples);
         if !slow.is_empty() {
             slow_light_terms(slow, light, &mut terms);
         }
@@ -156,24 +163,43 @@ fn surfaces(rays: &Rays, t: F32s, o: &LaneObjects) -> Surfaces {
         lambert: o.lambert,
         f: o.f,
         f_nonzero: o.f.ne(Vec3s::default()),
+        lane_bsdf: o.lane_bsdf,
+        wo,
     }
 }
 
 /// One delta light's `samples` at every lane shaded lane-wise: the steps of [`LitPoint::light_sample`]
-/// for a Lambert surface whose shading normal is its geometric one.
+/// for a surface whose shading normal is its geometric one.
 #[inline(always)]
-fn light_terms(s: &Surfaces, samples: &DeltaSamples) -> LightTerms {
+fn light_terms(s: &Surfaces, bsdfs: Option<&BsdfLanes>, samples: &DeltaSamples) -> LightTerms {
     let zero = F32s::ZERO;
-    // The leak test's cosine and cos θi are one dot product here.
+    // The leak test's cosine and cos θi are one dot product here (the shading frame's z is the normal).
     let cos_i = samples.wi.dot(s.normal);
-    let traced = s.lambert & samples.exists & cos_i.simd_gt(zero) & s.wo_z.simd_gt(zero) & s.f_nonzero;
+    let (f, nonzero) = match bsdfs {
+        Some(bsdfs) => {
+            let f = Vec3s::select(s.lane_bsdf, lane_bsdf_values(bsdfs, s, samples.wi, cos_i), s.f);
+            (f, f.ne(Vec3s::default()))
+        }
+        None => (s.f, s.f_nonzero),
+    };
+    let traced = (s.lambert | s.lane_bsdf) & samples.exists & cos_i.simd_gt(zero) & s.wo_z.simd_gt(zero) & nonzero;
     // A delta light's density is 1: its contribution is its radiance.
     LightTerms {
-        term: s.f * samples.radiance * cos_i,
+        term: f * samples.radiance * cos_i,
         shadow: Rays { origin: s.origin, dir: samples.wi },
         length: select(traced, samples.distance * (1.0 - SHADOW_EPSILON), zero),
         traced,
     }
+}
+
+/// f(wo, wi) of `bsdfs` at `s` for the light's direction `wi_world`, whose cosine is `cos_i`, in
+/// [`LitPoint`]'s shading frame (these shapes' shading normal is their geometric one). Not inlined: the
+/// models' kernels would swell the packet loop of the scenes that have none of them.
+#[inline(never)]
+fn lane_bsdf_values(bsdfs: &BsdfLanes, s: &Surfaces, wi_world: Vec3s, cos_i: F32s) -> Vec3s {
+    let frame = Frame::from_normal(s.normal);
+    let wo = Vec3s { z: s.wo_z, ..frame.to_local(s.wo) };
+    bsdfs.eval(wo, Vec3s { z: cos_i, ..frame.to_local(wi_world) })
 }
 
 /// The light terms of the lanes with a scalar `LitPoint`, into `terms`.
@@ -201,6 +227,6 @@ impl DeltaLanes {
     pub(super) fn lane_wise(&self, scene: &Scene, rays: &Rays, lanes: usize) -> usize {
         let t_max = select(first_lanes(lanes), F32s::splat(f32::INFINITY), F32s::ZERO);
         let objects = self.objects.gather(scene.nearest_packet(rays, t_max).object);
-        to_bools(objects.lambert).iter().filter(|&&lambert| lambert).count()
+        to_bools(objects.lambert | objects.lane_bsdf).iter().filter(|&&lane_wise| lane_wise).count()
     }
 }

@@ -5,8 +5,9 @@
 //! sample at once (path regeneration), so that the packets stay full while paths of different lengths
 //! end at different depths. Every segment, the packet is intersected at once
 //! ([`Scene::nearest_packet`]); the vertices on untransformed spheres and flat shapes that emit nothing,
-//! with a constant Lambert BSDF or a single-scattering exact-Fresnel conductor (all of a Cornell box's),
-//! are shaded lane-wise — the light sample, the BSDF value and densities, the MIS weight, the BSDF
+//! with a constant Lambert BSDF, a single-scattering exact-Fresnel conductor (all of a Cornell box's) or
+//! a model [`crate::bsdf::lanes::BsdfLanes`] samples (the Oren-Nayar models but EON, the plastics), are
+//! shaded lane-wise — the light sample, the BSDF value and densities, the MIS weight, the BSDF
 //! sample, Russian roulette — and the other vertices (escapes, emitters, other BSDFs, meshes, textures)
 //! one lane at a time by the scalar [`PathState::escape`] and [`PathState::scatter`]. The shadow rays of
 //! both go out in one packet ([`Scene::occluded_packet`]).
@@ -16,7 +17,7 @@
 
 use super::{BsdfVertex, PathSettings, PathState, Renderer, Strategy, power_heuristic};
 use crate::bsdf::lambert;
-use crate::bsdf::lanes::ConductorLanes;
+use crate::bsdf::lanes::{BsdfLanes, ConductorLanes};
 use crate::geometry::Ray;
 use crate::geometry::packet::Rays;
 use crate::integrator::aov::{self, AovSample, Seeds};
@@ -218,7 +219,7 @@ fn segment(
     let hit = hits.hit() & active;
     let objects = table.objects.gather(hits.object);
     let last = paths.depth.simd_eq(F32s::splat(settings.max_depth as f32));
-    let lane_wise = hit & (objects.lambert | objects.metal) & !last;
+    let lane_wise = hit & (objects.lambert | objects.metal | objects.lane_sampled) & !last;
     let slow = hit & !lane_wise;
     let mut out = Segment::default();
     // The camera rays' AOVs, where asked for: the surfaces are computed once for them and the shading.
@@ -233,10 +234,13 @@ fn segment(
 
     if let Some(surfaces) = surfaces.as_ref().filter(|_| lane_wise.any()) {
         let metal = lane_wise & objects.metal;
+        let sampled = lane_wise & objects.lane_sampled;
         let bsdfs = LaneBsdfs {
             lambert: objects.f,
             metal,
             conductors: metal.any().then(|| table.objects.conductors(hits.object, metal)),
+            sampled,
+            others: sampled.any().then(|| table.objects.bsdfs(hits.object, sampled)),
         };
         scatter_lane_wise(scene, table, settings, paths, surfaces, &bsdfs, lane_wise, samplers, &mut out);
     }
@@ -294,11 +298,13 @@ fn scatter_one_by_one(
 }
 
 /// The BSDFs of the lanes shaded lane-wise: Lambert's constant value, except in the lanes `metal`,
-/// which hold `conductors`.
+/// which hold `conductors`, and the lanes `sampled`, which hold `others`.
 struct LaneBsdfs {
     lambert: Vec3s,
     metal: Mask,
     conductors: Option<ConductorLanes>,
+    sampled: Mask,
+    others: Option<BsdfLanes>,
 }
 
 impl LaneBsdfs {
@@ -310,22 +316,34 @@ impl LaneBsdfs {
         let above = wo.z.simd_gt(zero) & wi.z.simd_gt(zero);
         let f = Vec3s::select(above, self.lambert, Vec3s::default());
         let pdf = select(above, lambert::pdf(wi), zero);
-        match &self.conductors {
+        let (f, pdf) = match &self.conductors {
             Some(c) => {
                 let (fc, pdf_c) = c.eval_pdf(wo, wi);
                 (Vec3s::select(self.metal, fc, f), select(self.metal, pdf_c, pdf))
             }
             None => (f, pdf),
+        };
+        match &self.others {
+            Some(b) => {
+                let (fb, pdf_b) = b.eval_pdf(wo, wi);
+                (Vec3s::select(self.sampled, fb, f), select(self.sampled, pdf_b, pdf))
+            }
+            None => (f, pdf),
         }
     }
 
-    /// The direction [`crate::bsdf::Bsdf::sample`] draws with `(ux, uy)` (each model has one lobe).
+    /// The direction [`crate::bsdf::Bsdf::sample`] draws with `uc` (the lobe, if a model has several)
+    /// and `(ux, uy)`.
     #[inline(always)]
-    fn sample_wi(&self, wo: Vec3s, ux: F32s, uy: F32s) -> Vec3s {
+    fn sample_wi(&self, wo: Vec3s, uc: F32s, ux: F32s, uy: F32s) -> Vec3s {
         let cosine = lambert::sample_wi(ux, uy);
-        match &self.conductors {
+        let wi = match &self.conductors {
             Some(c) => Vec3s::select(self.metal, c.sample_wi(wo, ux, uy), cosine),
             None => cosine,
+        };
+        match &self.others {
+            Some(b) => Vec3s::select(self.sampled, b.sample_wi(wo, uc, ux, uy), wi),
+            None => wi,
         }
     }
 }
@@ -403,8 +421,9 @@ fn scatter_lane_wise(
         _ => {}
     }
 
-    // The BSDF sample (the lobe number goes unused: these models have one lobe each).
-    let wi = bsdfs.sample_wi(wo, F32s::new(u[first_bsdf + 1]), F32s::new(u[first_bsdf + 2]));
+    // The BSDF sample (the lobe number chooses a plastic's lobe; the other models have one lobe each).
+    let [uc, ux, uy] = [0, 1, 2].map(|k| F32s::new(u[first_bsdf + k]));
+    let wi = bsdfs.sample_wi(wo, uc, ux, uy);
     let (f, pdf) = bsdfs.eval_pdf(wo, wi);
     let sampled =
         lane_wise & wo.z.simd_gt(zero) & wi.z.simd_gt(zero) & wi.is_finite() & pdf.simd_gt(zero) & pdf.is_finite();
