@@ -2,6 +2,9 @@
 # Browser tests of `reflet serve` (tests/browser/): Debian's Chromium, headless, driven by playwright-core
 # from npm (Playwright's own browser download is not used). Installs what is missing, builds reflet in
 # release, runs the tests with node's test runner.
+#   bash tests/suites/browser.sh            set up, then test (tests/all.sh runs it)
+#   bash tests/suites/browser.sh --setup    only Chromium, Node.js and playwright-core (tests/all.sh runs
+#                                           this in the background while the Rust suite compiles)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 if [ "$(id -u)" -eq 0 ]; then sudo=""; else sudo="sudo"; fi
@@ -18,6 +21,8 @@ node -e 'process.exit(Number(process.versions.node.split(".")[0]) >= 20 ? 0 : 1)
   exit 1
 }
 (cd tests/browser && npm ci --no-audit --no-fund --loglevel=error)
-cargo build --locked --release -p reflet-cli
+[ "${1:-}" = --setup ] && exit 0
+# The CLI with the features the Rust suite built it with (tests/all.sh exports them), so it is not rebuilt.
+cargo build --locked --release -p reflet-cli ${REFLET_CLI_FEATURES:+--features "$REFLET_CLI_FEATURES"}
 cd tests/browser
 node --test --test-concurrency=1 serve.test.mjs

@@ -3,6 +3,8 @@
 # pytest, tqdm and dask[distributed] (reflet.distributed's tests run a LocalCluster) from PyPI, the release CLI (which the tests compare with), the wheel built from the
 # checkout and installed into the environment, then pytest.
 #   bash tests/suites/python.sh [PYTEST ARGS]      (tests/all.sh runs it; PYTHON=python3.12 picks the interpreter)
+#   bash tests/suites/python.sh --setup            only the environment (tests/all.sh runs this in the
+#                                                  background while the Rust suite compiles)
 # The wheel is built with the workspace's release profile in the workspace's target/, so it reuses the
 # library's release build that the CLI's build just made (only the extension crate itself is compiled).
 set -euo pipefail
@@ -21,7 +23,9 @@ if [ "$(cat "$venv/.installed" 2>/dev/null)" != "$wanted" ]; then
   set +f
   echo "$wanted" > "$venv/.installed"
 fi
-cargo build --locked --release -p reflet-cli
+[ "${1:-}" = --setup ] && exit 0
+# The CLI with the features the Rust suite built it with (tests/all.sh exports them), so it is not rebuilt.
+cargo build --locked --release -p reflet-cli ${REFLET_CLI_FEATURES:+--features "$REFLET_CLI_FEATURES"}
 rm -rf target/wheels
 "$venv/bin/maturin" build --locked --release --quiet -m crates/reflet-py/Cargo.toml --out target/wheels \
   --interpreter "$venv/bin/python"

@@ -1,0 +1,2 @@
+//! Empty: a build script makes Cargo resolve this crate's build-dependencies (Cargo.toml says why).
+fn main() {}
