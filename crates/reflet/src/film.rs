@@ -197,31 +197,22 @@ impl Film {
     /// Writes the image to `path`: PNG (8-bit, `display`) or OpenEXR (linear 32-bit float) by extension,
     /// atomically (see [`write_atomically`]), so that a failure never leaves a half-written image.
     pub fn write(&self, path: &Path, display: Display) -> Result<(), WriteError> {
-        let format = ImageFormat::from_path(path)?;
-        encode_atomically(path, |out| match format {
-            ImageFormat::Png => image::write_buffer_with_format(
-                out,
-                &self.to_rgb8(display),
-                self.width,
-                self.height,
-                image::ColorType::Rgb8,
-                image::ImageFormat::Png,
-            ),
-            ImageFormat::Exr => {
-                let mut data = Vec::with_capacity(self.sums.len() * 3);
-                for s in self.sums.iter() {
-                    data.extend_from_slice(&self.mean(s).to_array());
-                }
+        match ImageFormat::from_path(path)? {
+            ImageFormat::Png => encode_atomically(path, |out| {
                 image::write_buffer_with_format(
                     out,
-                    bytes_of_f32(&data).as_slice(),
+                    &self.to_rgb8(display),
                     self.width,
                     self.height,
-                    image::ColorType::Rgb32F,
-                    image::ImageFormat::OpenExr,
+                    image::ColorType::Rgb8,
+                    image::ImageFormat::Png,
                 )
-            }
-        })
+            }),
+            ImageFormat::Exr => encode_exr(path, self.width, self.height, |i| {
+                let m = self.mean(&self.sums[i]);
+                (m.x, m.y, m.z)
+            }),
+        }
     }
 }
 
@@ -274,8 +265,8 @@ pub struct AovFilm {
     width: u32,
     height: u32,
     aovs: Vec<Aov>,
-    /// Pixel-major: pixel i's sums of AOV j at `i * aovs.len() + j`.
-    sums: Vec<[f64; 3]>,
+    /// Pixel-major: pixel i's sums of AOV j at `i * aovs.len() + j` (on huge pages, as the film's).
+    sums: HugeVec<[f64; 3]>,
     samples: u32,
 }
 
@@ -289,7 +280,7 @@ impl AovFilm {
             }
         }
         let n = width as usize * height as usize * unique.len();
-        AovFilm { width, height, aovs: unique, sums: vec![[0.0; 3]; n], samples: 0 }
+        AovFilm { width, height, aovs: unique, sums: HugeVec::zeroed(n), samples: 0 }
     }
 
     /// The AOVs held, in order.
@@ -316,6 +307,20 @@ impl AovFilm {
         self.samples += spp;
     }
 
+    /// The sums, pixel-major (pixel i's sums of AOV j at `i * aovs().len() + j`).
+    pub fn sums(&self) -> &[[f64; 3]] {
+        &self.sums
+    }
+
+    /// Takes `totals` as the film's sums after a pass of `spp` samples per pixel, each already added to
+    /// the film's sum (as [`AovFilm::add_pass`] adds them), and gives back the old sums in `totals` for the
+    /// next pass to fill ([`Film::swap_in_totals`]).
+    pub fn swap_in_totals(&mut self, totals: &mut HugeVec<[f64; 3]>, spp: u32) {
+        assert_eq!(totals.len(), self.sums.len(), "pass and film sizes differ");
+        std::mem::swap(&mut self.sums, totals);
+        self.samples += spp;
+    }
+
     /// The mean of `aov` per pixel, row-major, three channels each (`None` if the film does not hold it).
     pub fn pixels(&self, aov: Aov) -> Option<Vec<[f32; 3]>> {
         let j = self.aovs.iter().position(|&a| a == aov)?;
@@ -331,11 +336,16 @@ impl AovFilm {
         )
     }
 
-    /// Writes `aov` to `path` as a linear float OpenEXR file, atomically.
+    /// Writes `aov` to `path` as a linear float OpenEXR file, atomically: the values of
+    /// [`AovFilm::pixels`], encoded straight from the sums (no copy of the image).
     pub fn write(&self, aov: Aov, path: &Path) -> Result<(), WriteError> {
-        let pixels = self.pixels(aov).expect("the film holds this AOV");
-        let data: Vec<f32> = pixels.into_iter().flatten().collect();
-        write_exr(path, self.width, self.height, &data)
+        let j = self.aovs.iter().position(|&a| a == aov).expect("the film holds this AOV");
+        let k = self.aovs.len();
+        let n = f64::from(self.samples.max(1));
+        encode_exr(path, self.width, self.height, |i| {
+            let s = &self.sums[i * k + j];
+            ((s[0] / n) as f32, (s[1] / n) as f32, (s[2] / n) as f32)
+        })
     }
 }
 
@@ -352,35 +362,36 @@ pub fn aov_path(output: &Path, aov: Aov) -> PathBuf {
 /// OpenEXR file, atomically (see [`write_atomically`]): the image itself, AOVs, procedural skies.
 pub fn write_exr(path: &Path, width: u32, height: u32, rgb: &[f32]) -> Result<(), WriteError> {
     assert_eq!(rgb.len(), 3 * width as usize * height as usize, "pixels and size differ");
-    encode_atomically(path, |out| {
-        image::write_buffer_with_format(
-            out,
-            bytes_of_f32(rgb).as_slice(),
-            width,
-            height,
-            image::ColorType::Rgb32F,
-            image::ImageFormat::OpenExr,
-        )
-    })
+    encode_exr(path, width, height, |i| (rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2]))
+}
+
+/// Writes the `width × height` pixels `rgb(i)` (row-major index `i`) to `path` as a 32-bit float RGB
+/// OpenEXR file, atomically: every EXR file reflet writes (images, AOVs, skies), the same bytes for the
+/// same values. Uncompressed scan lines, written straight from the values: run-length or ZIP coding of
+/// rendered floats (noise in every mantissa) saves a third to four fifths of the file but costs as
+/// long as a quick render (three 600 × 400 AOVs: about 0.1 s by the image crate's RLE tiles, with its
+/// copies of the image), and any OpenEXR reader opens an uncompressed file.
+fn encode_exr(
+    path: &Path,
+    width: u32,
+    height: u32,
+    rgb: impl Fn(usize) -> (f32, f32, f32) + Sync,
+) -> Result<(), WriteError> {
+    use exr::prelude::{Encoding, Image, Layer, LayerAttributes, SpecificChannels, WritableImage};
+    let (width, height) = (width as usize, height as usize);
+    let channels = SpecificChannels::rgb(|p: exr::math::Vec2<usize>| rgb(p.y() * width + p.x()));
+    let layer = Layer::new((width, height), LayerAttributes::default(), Encoding::UNCOMPRESSED, channels);
+    encode_atomically(path, |out| Image::from_layer(layer).write().non_parallel().to_buffered(out))
 }
 
 pub use crate::io::write_atomically;
 
-fn bytes_of_f32(data: &[f32]) -> Vec<u8> {
-    // Sized up front: a flat_map's collect grows (and copies) its buffer many times over.
-    let mut bytes = Vec::with_capacity(4 * data.len());
-    for v in data {
-        bytes.extend_from_slice(&v.to_ne_bytes());
-    }
-    bytes
-}
-
 /// Encodes an image into `path` atomically with `encode`, which writes into the writer it is given.
 /// An encoder reports a failing writer as its own error ("Format error decoding OpenExr" for a full
 /// disk), so the writer keeps the first I/O error, and that is the error reported.
-fn encode_atomically(
+fn encode_atomically<E: std::fmt::Display>(
     path: &Path,
-    encode: impl FnOnce(&mut Recording<'_>) -> image::ImageResult<()>,
+    encode: impl FnOnce(&mut Recording<'_>) -> Result<(), E>,
 ) -> Result<(), WriteError> {
     let mut encode_error = None;
     let result = write_atomically(path, |out| {

@@ -172,9 +172,9 @@ struct Driver<'a> {
     cancel: &'a AtomicBool,
     /// The film's sums after the pass under way (swapped with the film's when it is whole).
     totals: HugeVec<[f64; 3]>,
-    /// The AOVs asked for, and the sums of the pass under way.
+    /// The AOVs asked for, and their film's sums after the pass under way (swapped as `totals` is).
     aov_kinds: Vec<crate::film::Aov>,
-    aov_sums: Vec<[f64; 3]>,
+    aov_totals: HugeVec<[f64; 3]>,
     /// Pixel samples done, for the progress.
     done: AtomicU64,
 }
@@ -197,7 +197,7 @@ impl<'a> Driver<'a> {
             progress,
             cancel,
             totals: HugeVec::zeroed(pixels),
-            aov_sums: vec![[0.0; 3]; pixels * aov_kinds.len()],
+            aov_totals: HugeVec::zeroed(pixels * aov_kinds.len()),
             aov_kinds,
             done: AtomicU64::new(u64::from(film.samples().end) * pixels as u64),
         }
@@ -220,7 +220,8 @@ impl<'a> Driver<'a> {
                 break;
             }
             let samples = pass_samples(spp, pass);
-            let Some(bands) = self.pass(samples.clone(), film.sums(), true) else {
+            let aov_base = aovs.as_deref().map(AovFilm::sums);
+            let Some(bands) = self.pass(samples.clone(), film.sums(), true, aov_base) else {
                 report.cancelled = true;
                 break;
             };
@@ -233,7 +234,7 @@ impl<'a> Driver<'a> {
             }
             film.swap_in_totals(&mut self.totals, samples.len() as u32);
             if let Some(a) = aovs.as_deref_mut() {
-                a.add_pass(&self.aov_sums, samples.len() as u32);
+                a.swap_in_totals(&mut self.aov_totals, samples.len() as u32);
             }
             report.passes += 1;
             report.samples_per_pixel = film.samples_per_pixel();
@@ -247,23 +248,35 @@ impl<'a> Driver<'a> {
 
     /// The AOVs alone of the samples `samples`, added to `aovs`; false if cancelled.
     fn aov_pass(&mut self, samples: Range<u32>, film: &Film, aovs: &mut AovFilm) -> bool {
-        if self.cancel.load(Ordering::Relaxed) || self.pass(samples.clone(), film.sums(), false).is_none() {
+        if self.cancel.load(Ordering::Relaxed)
+            || self.pass(samples.clone(), film.sums(), false, Some(aovs.sums())).is_none()
+        {
             return false;
         }
-        aovs.add_pass(&self.aov_sums, samples.len() as u32);
+        aovs.swap_in_totals(&mut self.aov_totals, samples.len() as u32);
         true
     }
 
     /// Samples `samples` of every pixel, band by band in parallel: the image's (when `image`) added to the
-    /// film's sums `base` into the totals, and the AOVs' into their sums; `None` if cancelled.
-    fn pass(&mut self, samples: Range<u32>, base: &[[f64; 3]], image: bool) -> Option<Vec<BandReport>> {
+    /// film's sums `base` into the totals, and the AOVs' (when `aov_base`, their film's sums) added to
+    /// their film's sums into theirs; `None` if cancelled.
+    fn pass(
+        &mut self,
+        samples: Range<u32>,
+        base: &[[f64; 3]],
+        image: bool,
+        aov_base: Option<&[[f64; 3]]>,
+    ) -> Option<Vec<BandReport>> {
         let width = self.settings.width as usize;
         let band_pixels = width * BAND_ROWS as usize;
         let kinds = &self.aov_kinds[..];
-        let aov_bands: Vec<Option<&mut [[f64; 3]]>> = if kinds.is_empty() {
-            (0..base.len().div_ceil(band_pixels)).map(|_| None).collect()
-        } else {
-            self.aov_sums.chunks_mut(band_pixels * kinds.len()).map(Some).collect()
+        let aov_bands: Vec<Option<AovSums>> = match aov_base.filter(|_| !kinds.is_empty()) {
+            None => (0..base.len().div_ceil(band_pixels)).map(|_| None).collect(),
+            Some(aov_base) => {
+                let band = band_pixels * kinds.len();
+                let totals = self.aov_totals.chunks_mut(band);
+                totals.zip(aov_base.chunks(band)).map(|(sums, base)| Some(AovSums { kinds, base, sums })).collect()
+            }
         };
         let (renderer, progress, cancel, done) = (&self.renderer, self.progress, self.cancel, &self.done);
         let total_pixel_samples = u64::from(self.settings.spp) * base.len() as u64;
@@ -280,7 +293,7 @@ impl<'a> Driver<'a> {
                     y0: band as u32 * BAND_ROWS,
                     samples: samples.clone(),
                     image: image.then_some(ImageSums { base, totals }),
-                    aovs: aov_sums.map(|sums| AovSums { kinds, sums }),
+                    aovs: aov_sums,
                 };
                 let report = renderer.render_band(task, cancel);
                 if report.cancelled || !image {

@@ -15,8 +15,8 @@
 //!   units; 0 where the ray leaves the scene, so a pixel partly covered holds its coverage times the mean
 //!   distance.
 //!
-//! The integrators take them in their own loops, from the hits they find ([`at_hit`], and lane-wise
-//! [`packet`]); [`render_band`] takes them alone, one ray at a time, for a resumed render whose AOVs are
+//! The integrators take them in their own loops, from the hits and the shading they compute ([`at_hit`],
+//! and lane-wise [`lane_wise`]); [`render_band`] takes them alone, one ray at a time, for a resumed render whose AOVs are
 //! behind its image. Every form gives [`sample`]'s values bit for bit.
 
 use super::band::{AovAccumulator, BandReport, BandTask, Context};
@@ -67,11 +67,16 @@ pub fn sample(scene: &Scene, ray: &Ray, key: u64, sample: u32) -> AovSample {
     at_hit(scene, ray, &first, &scene.shading(&first, -ray.dir), key, sample)
 }
 
-/// [`sample`] where the camera ray `ray` first meets `first`, whose material gives `shading`.
+/// [`sample`] where the camera ray `ray` first meets `first`, whose material gives `shading` (as
+/// [`Scene::shading`] gives it toward `-ray.dir`: the integrators pass the shading they compute anyway).
 pub fn at_hit(scene: &Scene, ray: &Ray, first: &Hit, shading: &Shading, key: u64, sample: u32) -> AovSample {
     let toward_camera = -ray.dir;
     // The shading normal as the BSDF sees it (a normal map's, where there is one).
     let normal = face_toward(shading.normal, toward_camera);
+    if !shading.bsdf.is_delta() {
+        // The loop's first bounce, without copying the shading: `Rgb::ONE` times the base colour is it.
+        return AovSample { albedo: shading.bsdf.base_colour(), normal, depth: first.t };
+    }
     let mut albedo = Rgb::ZERO;
     let mut through = Rgb::ONE;
     let (mut hit, mut ray, mut shading) = (*first, *ray, shading.clone());
@@ -125,59 +130,51 @@ impl AovLanes {
         self.normal.set_lane(i, s.normal);
         self.depth.as_mut_array()[i] = s.depth;
     }
-
-    /// The values of `aov`, as three channels (depth repeated), as [`AovSample::get`].
-    #[inline(always)]
-    pub fn of(&self, aov: Aov) -> Vec3s {
-        match aov {
-            Aov::Albedo => self.albedo,
-            Aov::Normal => self.normal,
-            Aov::Depth => Vec3s { x: self.depth, y: self.depth, z: self.depth },
-        }
-    }
 }
 
 /// [`sample`] for the lanes `wanted` of a packet of camera rays whose nearest hits are `hits`, on
-/// `objects` (gathered from them), of the pixel samples `seeds` names, `normal` being the geometric
-/// normals of the lane-wise surfaces ([`LaneObjects::surfaces`], either orientation): lane-wise on the
-/// surfaces whose base colour `objects` holds (untextured, untransformed spheres and flat shapes that are
-/// not mirrors or glass), by [`at_hit`] on the others. The other lanes are zero.
+/// `objects` (gathered from them), `normal` being the geometric normals of the lane-wise surfaces
+/// ([`LaneObjects::surfaces`], either orientation): lane-wise on the surfaces whose base colour `objects`
+/// holds (untextured, untransformed spheres and flat shapes that are not mirrors or glass), zero
+/// elsewhere; and the lanes hit that are left for [`at_hit`]. The integrators take those where they shade
+/// the lanes one at a time, from the shading they compute anyway; [`at_hits`] takes the rest.
 #[inline(always)]
-pub(crate) fn packet(
-    scene: &Scene,
+pub(crate) fn lane_wise(
     objects: &LaneObjects,
     rays: &Rays,
     hits: &PacketHits,
     wanted: Mask,
-    seeds: &Seeds,
     normal: Vec3s,
-) -> AovLanes {
+) -> (AovLanes, Mask) {
     // These shapes' shading normal is their geometric one, turned toward the camera.
     let normal = Vec3s::select(normal.dot(-rays.dir).simd_lt(F32s::ZERO), -normal, normal);
     let hit = wanted & hits.hit();
     let lane_wise = hit & objects.albedo_known;
     let none = Vec3s::default();
     // The albedo's first bounce computes Rgb::ONE times the base colour: the base colour itself.
-    let mut out = AovLanes {
+    let out = AovLanes {
         albedo: Vec3s::select(lane_wise, objects.albedo, none),
         normal: Vec3s::select(lane_wise, normal, none),
         depth: select(lane_wise, hits.t, F32s::ZERO),
     };
-    let others = hit & !objects.albedo_known;
-    if others.any() {
-        let others = to_bools(others);
-        for i in (0..LANES).filter(|&i| others[i]) {
-            if let Some((object, h)) = hits.get(i) {
-                let ray = rays.get(i);
-                let first = scene.hit_record(&ray, object, &h);
-                out.set(
-                    i,
-                    &at_hit(scene, &ray, &first, &scene.shading(&first, -ray.dir), seeds.keys[i], seeds.samples[i]),
-                );
-            }
+    (out, hit & !objects.albedo_known)
+}
+
+/// The AOVs of the lanes `lanes` of a packet ([`lane_wise`]'s leftovers that no integrator shaded), each
+/// by [`at_hit`] from its hit record and shading, computed here, into `out`.
+#[inline(never)]
+pub(crate) fn at_hits(scene: &Scene, rays: &Rays, hits: &PacketHits, lanes: Mask, seeds: &Seeds, out: &mut AovLanes) {
+    if !lanes.any() {
+        return;
+    }
+    let lanes = to_bools(lanes);
+    for i in (0..LANES).filter(|&i| lanes[i]) {
+        if let Some((object, h)) = hits.get(i) {
+            let ray = rays.get(i);
+            let first = scene.hit_record(&ray, object, &h);
+            out.set(i, &at_hit(scene, &ray, &first, &scene.shading(&first, -ray.dir), seeds.keys[i], seeds.samples[i]));
         }
     }
-    out
 }
 
 /// What seeds a packet's AOVs: the keys of its lanes' pixels and their sample indices.

@@ -53,21 +53,26 @@ pub struct ImageSums<'a> {
     pub totals: &'a mut [[f64; 3]],
 }
 
-/// A band's AOV sums: the AOVs asked for, and the sums of the band's new samples, pixel-major (pixel `i`'s
-/// sum of `kinds[j]` at `sums[i * kinds.len() + j]`).
+/// A band's AOV sums: the AOVs asked for, the AOV film's sums and where their totals go, pixel-major (pixel
+/// `i`'s sum of `kinds[j]` at `base[i * kinds.len() + j]`), as [`ImageSums`]: the totals are the film's sums
+/// plus the band's new samples, so the film takes them by a swap rather than a pass over its sums.
 pub struct AovSums<'a> {
     /// The AOVs, in the film's order.
     pub kinds: &'a [Aov],
-    /// Where the sums go.
+    /// The AOV film's sums.
+    pub base: &'a [[f64; 3]],
+    /// Where the totals go.
     pub sums: &'a mut [[f64; 3]],
 }
 
 impl AovSums<'_> {
-    /// Pixel `i`'s sums become `acc`'s.
+    /// Pixel `i`'s totals become its film sums plus `acc`'s.
     #[inline]
     pub fn set(&mut self, i: usize, acc: &AovAccumulator) {
         let k = self.kinds.len();
-        self.sums[i * k..(i + 1) * k].copy_from_slice(&acc.0[..k]);
+        for ((sum, base), acc) in self.sums[i * k..(i + 1) * k].iter_mut().zip(&self.base[i * k..]).zip(&acc.0) {
+            *sum = total(base, acc);
+        }
     }
 }
 
@@ -94,22 +99,41 @@ impl AovAccumulator {
 pub(crate) struct LaneAovSums([[[f64; LANES]; 3]; Aov::ALL.len()]);
 
 impl LaneAovSums {
-    /// Adds one sample's AOVs `kinds` in every lane.
+    /// Adds one sample's AOVs `kinds` in every lane. The depth's three channels are one value: it is
+    /// summed once, into the first ([`LaneAovSums::lane`] copies it).
     #[inline(always)]
     pub fn add(&mut self, kinds: &[Aov], sample: &AovLanes) {
+        // One whole-vector addition per AOV (a value chosen by the AOV's kind inside the loop over the
+        // lanes made the compiler add lane by lane).
         for (sums, &kind) in self.0.iter_mut().zip(kinds) {
-            for (sum, v) in sums.iter_mut().zip(sample.of(kind).store()) {
-                for i in 0..LANES {
-                    sum[i] += f64::from(v[i]);
-                }
+            match kind {
+                Aov::Albedo => add_lanes(sums, &sample.albedo.store()),
+                Aov::Normal => add_lanes(sums, &sample.normal.store()),
+                Aov::Depth => add_lanes(&mut sums[..1], &[sample.depth.to_array()]),
             }
         }
     }
 
-    /// Lane `i`'s sums.
+    /// Lane `i`'s sums of the AOVs `kinds` (those [`LaneAovSums::add`] was given).
     #[inline]
-    pub fn lane(&self, i: usize) -> AovAccumulator {
-        AovAccumulator(self.0.map(|sums| sums.map(|channel| channel[i])))
+    pub fn lane(&self, kinds: &[Aov], i: usize) -> AovAccumulator {
+        let mut acc = AovAccumulator(self.0.map(|sums| sums.map(|channel| channel[i])));
+        for (acc, &kind) in acc.0.iter_mut().zip(kinds) {
+            if kind == Aov::Depth {
+                *acc = [acc[0]; 3];
+            }
+        }
+        acc
+    }
+}
+
+/// `sums[c][i] += v[c][i]`, in `f64`, for every channel `c` and lane `i`.
+#[inline(always)]
+fn add_lanes(sums: &mut [[f64; LANES]], v: &[[f32; LANES]]) {
+    for (sum, v) in sums.iter_mut().zip(v) {
+        for i in 0..LANES {
+            sum[i] += f64::from(v[i]);
+        }
     }
 }
 

@@ -12,7 +12,7 @@
 
 pub(crate) mod lanes;
 
-use super::aov::{self, AovLanes, Seeds};
+use super::aov::{self, AovLanes, AovSample, Seeds};
 use super::band::{BandReport, BandTask, Context, ImageSums, LaneAovSums, LaneSums, total};
 use super::{Radiance, SHADOW_EPSILON};
 use crate::bsdf::Bsdf;
@@ -20,6 +20,7 @@ use crate::color::Rgb;
 use crate::geometry::Ray;
 use crate::geometry::packet::Rays;
 use crate::light::Light;
+use crate::material::Shading;
 use crate::math::{Frame, face_toward_both, offset_ray_origin};
 use crate::sampling::SampleStream;
 use crate::scene::{Hit, Scene};
@@ -44,9 +45,13 @@ struct LitPoint {
 
 impl LitPoint {
     fn new(scene: &Scene, ray: &Ray, hit: &Hit) -> Self {
+        LitPoint::from_shading(scene, ray, hit, scene.shading(hit, -ray.dir))
+    }
+
+    /// [`LitPoint::new`] given the material's `shading` at the hit (toward `-ray.dir`).
+    fn from_shading(scene: &Scene, ray: &Ray, hit: &Hit, shading: Shading) -> Self {
         let object = &scene.objects[hit.object as usize];
         let wo_world = -ray.dir;
-        let shading = scene.shading(hit, wo_world);
         // Two-sided surfaces: the normals are turned toward the viewer, together, so the shading normal
         // stays on the geometric normal's side.
         let (ng, ns) = face_toward_both(hit.normal, shading.normal, wo_world);
@@ -142,17 +147,28 @@ struct PendingSample {
     visible: bool,
 }
 
-/// Reusable buffers of [`li_packet`], so that packets allocate nothing once warm.
+/// Reusable buffers of [`li_packet`], so that packets allocate nothing once warm; and the AOVs it takes,
+/// if asked, at the hits it shades.
 #[derive(Debug)]
 pub struct PacketScratch {
     hits: [Option<Hit>; LANES],
     samples: Vec<PendingSample>,
     shadows: Vec<(Ray, f32, u32)>,
+    /// The camera samples whose AOVs [`li_packet`] takes, if any.
+    aov_seeds: Option<Seeds>,
+    /// Their AOVs (meaningful on the packet's lanes).
+    aovs: AovLanes,
 }
 
 impl Default for PacketScratch {
     fn default() -> Self {
-        PacketScratch { hits: [None; LANES], samples: Vec::new(), shadows: Vec::new() }
+        PacketScratch {
+            hits: [None; LANES],
+            samples: Vec::new(),
+            shadows: Vec::new(),
+            aov_seeds: None,
+            aovs: AovLanes::default(),
+        }
     }
 }
 
@@ -213,9 +229,10 @@ impl Renderer {
                                 rays.set(i, &c.ray);
                                 c.stream
                             });
+                            scratch.aov_seeds = seeds;
                             li_packet(scene, &rays, lanes, &mut streams, &mut scratch, &mut radiance);
                             sums.add(&radiance, lanes, &mut report, x0, y);
-                            seeds.map(|seeds| scratch.aovs(scene, &rays, lanes, &seeds))
+                            seeds.map(|_| scratch.aovs)
                         }
                     };
                     if let (Some(aovs), Some(a)) = (&aovs, samples_aovs) {
@@ -228,7 +245,7 @@ impl Renderer {
                 }
                 if let Some(aovs) = &mut aovs {
                     for i in 0..lanes {
-                        aovs.set(row * width + x0 as usize + i, &aov_sums.lane(i));
+                        aovs.set(row * width + x0 as usize + i, &aov_sums.lane(aovs.kinds, i));
                     }
                 }
             }
@@ -237,29 +254,9 @@ impl Renderer {
     }
 }
 
-impl PacketScratch {
-    /// The AOVs of the first `lanes` camera rays `rays` whose hits [`li_packet`] found last.
-    fn aovs(&self, scene: &Scene, rays: &Rays, lanes: usize, seeds: &Seeds) -> AovLanes {
-        let mut out = AovLanes::default();
-        for (i, hit) in self.hits.iter().enumerate().take(lanes) {
-            if let Some(hit) = hit {
-                let a = aov::at_hit(
-                    scene,
-                    &rays.get(i),
-                    hit,
-                    &scene.shading(hit, -rays.get(i).dir),
-                    seeds.keys[i],
-                    seeds.samples[i],
-                );
-                out.set(i, &a);
-            }
-        }
-        out
-    }
-}
-
 /// [`li`] for the first `lanes` rays of `rays`, each with its own sampler: the same values bit for bit,
-/// with camera rays and shadow rays traced [`LANES`] at a time.
+/// with camera rays and shadow rays traced [`LANES`] at a time; and, when `scratch` is given seeds for
+/// them, their AOVs ([`aov::sample`]'s), into `scratch`, from the shading of their hits.
 ///
 /// Each lane's light samples are drawn and evaluated once, their shadow rays gathered; after the
 /// shadow rays are traced in packets, each lane's terms are added up in exactly the order [`li`] adds
@@ -274,13 +271,21 @@ pub fn li_packet(
 ) {
     let t_max: Lanes = std::array::from_fn(|i| if i < lanes { f32::INFINITY } else { 0.0 });
     scene.intersect_packet(rays, &t_max, &mut scratch.hits);
-    let PacketScratch { hits, samples, shadows } = scratch;
+    let PacketScratch { hits, samples, shadows, aov_seeds, aovs } = scratch;
     samples.clear();
     shadows.clear();
     let mut emitted = [Rgb::ZERO; LANES];
     for lane in 0..lanes {
-        let Some(hit) = &hits[lane] else { continue };
-        let shading = LitPoint::new(scene, &rays.get(lane), hit);
+        let Some(hit) = &hits[lane] else {
+            aovs.set(lane, &AovSample::default());
+            continue;
+        };
+        let ray = rays.get(lane);
+        let shading = scene.shading(hit, -ray.dir);
+        if let Some(seeds) = aov_seeds {
+            aovs.set(lane, &aov::at_hit(scene, &ray, hit, &shading, seeds.keys[lane], seeds.samples[lane]));
+        }
+        let shading = LitPoint::from_shading(scene, &ray, hit, shading);
         emitted[lane] = shading.emitted;
         let sampler = &mut samplers[lane];
         sum_light_terms(
@@ -335,16 +340,20 @@ pub fn li_packet(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::integrator::aov::AovSample;
-    use crate::scene::{Overrides, SceneFormat, load_str};
+    use crate::scene::{Overrides, SceneFormat, load_str_in};
 
     /// Every lane of `li_packet`, and of `lanes::li_and_aovs` when the scene is lit by delta lights only, equals
     /// `li` on the same ray and sampler, bit for bit, and the AOVs taken at their hits equal
     /// `aov::sample`'s, over a band of pixels with several samples each, including packets with unused
     /// lanes. Returns how many lanes `lanes::li_and_aovs` shaded lane-wise.
     fn packet_equals_scalar(toml: &str) -> usize {
-        let (scene, settings) =
-            load_str("test.toml", toml, SceneFormat::Toml, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
+        packet_equals_scalar_in(toml, std::path::Path::new("."))
+    }
+
+    /// [`packet_equals_scalar`] for a scene whose files are read from `dir`.
+    fn packet_equals_scalar_in(toml: &str, dir: &std::path::Path) -> usize {
+        let (scene, settings) = load_str_in("test.toml", toml, SceneFormat::Toml, &Overrides::default(), dir)
+            .unwrap_or_else(|e| panic!("{e}"));
         let delta = lanes::DeltaLanes::new(&scene);
         let mut scratch = PacketScratch::default();
         let (w, h) = (settings.width, settings.height);
@@ -368,8 +377,9 @@ pub(crate) mod tests {
                     }
                     let seeds = Seeds { keys, samples: [s; LANES] };
                     let mut got = [Radiance::default(); LANES];
+                    scratch.aov_seeds = Some(seeds);
                     li_packet(&scene, &packet, lanes, &mut samplers, &mut scratch, &mut got);
-                    let mut forms = vec![("li_packet", got, scratch.aovs(&scene, &packet, lanes, &seeds))];
+                    let mut forms = vec![("li_packet", got, scratch.aovs)];
                     if let Some(delta) = &delta {
                         let (lane_radiance, aovs) = lanes::li_and_aovs(&scene, delta, &packet, lanes, Some(&seeds));
                         forms.push(("lanes::li", std::array::from_fn(|i| lane_radiance.get(i)), aovs.unwrap()));
@@ -491,6 +501,68 @@ pub(crate) mod tests {
             );
         }
         toml
+    }
+
+    /// [`mixed_scene`] with textures and meshes, whose AOVs the integrators take from the shading they
+    /// compute one lane at a time: the plane's reflectance and a mesh's diffuse colour are checkerboards,
+    /// the mesh (written into `dir`, with texture coordinates and vertex normals, so its shading normal is
+    /// not its geometric one) is there twice, the second time moved and a mirror.
+    pub(crate) fn textured_mesh_scene(lights: &str, dir: &std::path::Path) -> String {
+        std::fs::create_dir_all(dir).unwrap();
+        let obj = "v 0.5 -0.8 3.6\nv 2.0 -0.8 4.2\nv 2.0 0.3 4.0\nv 0.5 0.3 3.5\nv 1.2 -0.2 3.3\n\
+                   vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0.5 0.5\n\
+                   vn 0 0 -1\nvn 0.3 0 -1\nvn 0.3 0.3 -1\nvn 0 0.3 -1\nvn 0.1 0.1 -1\n\
+                   f 1/1/1 2/2/2 5/5/5\nf 2/2/2 3/3/3 5/5/5\nf 3/3/3 4/4/4 5/5/5\nf 4/4/4 1/1/1 5/5/5\n";
+        std::fs::write(dir.join("tiles.obj"), obj).unwrap();
+        let extra = r#"
+            [materials.checker]
+            type = "lambert"
+            reflectance = { type = "checkerboard", even = 0.8, odd = 0.1, scale = 0.5 }
+            [materials.tiles]
+            type = "rough-plastic"
+            diffuse = { type = "checkerboard", even = [0.8, 0.15, 0.1], odd = [0.9, 0.85, 0.7], scale = [8, 4] }
+            [materials.mirror]
+            type = "mirror"
+            [[objects]]
+            shape = { type = "mesh", file = "tiles.obj" }
+            material = "tiles"
+            [[objects]]
+            shape = { type = "mesh", file = "tiles.obj" }
+            material = "mirror"
+            transform = { translate = [-2.6, 1.2, 0.5] }
+        "#;
+        // The plane (the first white object) becomes the checkerboard.
+        let toml =
+            mixed_scene(&format!("{lights}{extra}")).replacen("material = \"white\"", "material = \"checker\"", 1);
+        assert!(toml.contains("material = \"checker\""));
+        toml
+    }
+
+    #[test]
+    fn aovs_on_meshes_and_textures_equal_single_rays() {
+        let dir = std::env::temp_dir().join(format!("reflet-aov-direct-{}", std::process::id()));
+        // The camera sees both meshes and the checkerboard plane.
+        let (scene, settings) =
+            load_str_in("t.toml", &textured_mesh_scene("", &dir), SceneFormat::Toml, &Overrides::default(), &dir)
+                .unwrap_or_else(|e| panic!("{e}"));
+        let mut seen = vec![0; scene.objects.len()];
+        for (x, y) in (0..settings.height).flat_map(|y| (0..settings.width).map(move |x| (x, y))) {
+            let ray = scene.camera.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+            if let Some(hit) = scene.intersect(&ray, f32::INFINITY) {
+                seen[hit.object as usize] += 1;
+            }
+        }
+        let textured = |i: usize| scene.materials[scene.objects[i].material as usize].is_textured();
+        let meshes: Vec<usize> =
+            (0..seen.len()).filter(|&i| matches!(scene.objects[i].shape, crate::geometry::Shape::Mesh(_))).collect();
+        assert_eq!(meshes.len(), 2);
+        assert!(meshes.iter().all(|&i| seen[i] > 10), "mesh pixels {seen:?}");
+        assert!((0..seen.len()).filter(|&i| textured(i)).map(|i| seen[i]).sum::<i32>() > 100, "{seen:?}");
+        // Delta lights: the lane-wise form, the mesh and textures one lane at a time; then an area light:
+        // the packet form.
+        assert!(packet_equals_scalar_in(&textured_mesh_scene(DELTA_LIGHTS, &dir), &dir) > 0);
+        assert_eq!(packet_equals_scalar_in(&textured_mesh_scene(QUAD_LIGHT, &dir), &dir), 0);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     const DELTA_LIGHTS: &str = r#"

@@ -81,7 +81,7 @@ impl LaneRadiance {
 
 /// [`super::li`] for the first `lanes` rays of `rays` in a scene `delta` was built for, the same values
 /// bit for bit (the other lanes see the background), and the AOVs of the camera samples `aovs` names if
-/// it names them ([`aov::packet`]).
+/// it names them ([`aov::lane_wise`], the other lanes from the shading computed for them).
 #[inline(always)]
 pub(crate) fn li_and_aovs(
     scene: &Scene,
@@ -95,18 +95,33 @@ pub(crate) fn li_and_aovs(
     let hit = hits.hit();
     let objects = delta.objects.gather(hits.object);
     let surfaces = surfaces(rays, hits.t, &objects);
-    let aovs = aovs.map(|seeds| aov::packet(scene, &objects, rays, &hits, first_lanes(lanes), seeds, surfaces.normal));
+    let mut aovs = aovs.map(|seeds| {
+        let (a, others) = aov::lane_wise(&objects, rays, &hits, first_lanes(lanes), surfaces.normal);
+        (a, others, seeds)
+    });
     let mut value = Vec3s::default();
     let mut count = U32s::splat(1);
-    // The other hits, one lane at a time (none, mostly: then no `LitPoint` is built or moved).
+    // The other hits, one lane at a time (none, mostly: then no `LitPoint` is built or moved); their AOVs
+    // from the shading they compute.
     let slow_lanes = hit & !objects.lambert;
     let slow: Option<[Option<LitPoint>; LANES]> = slow_lanes.any().then(|| {
         let slow = to_bools(slow_lanes);
+        let aov_lanes = aovs.as_ref().map_or([false; LANES], |(_, others, _)| to_bools(*others));
         std::array::from_fn(|i| {
             let (object, h) = hits.get(i).filter(|_| slow[i])?;
             let ray = rays.get(i);
-            Some(LitPoint::new(scene, &ray, &scene.hit_record(&ray, object, &h)))
+            let hit = scene.hit_record(&ray, object, &h);
+            let shading = scene.shading(&hit, -ray.dir);
+            if let Some((a, _, seeds)) = aovs.as_mut().filter(|_| aov_lanes[i]) {
+                a.set(i, &aov::at_hit(scene, &ray, &hit, &shading, seeds.keys[i], seeds.samples[i]));
+            }
+            Some(LitPoint::from_shading(scene, &ray, &hit, shading))
         })
+    });
+    let aovs = aovs.map(|(mut a, others, seeds)| {
+        // Shaded one at a time means not lane-wise Lambert, which every lane whose AOVs are left is not.
+        aov::at_hits(scene, rays, &hits, others & !slow_lanes, seeds, &mut a);
+        a
     });
     let slow = slow.as_ref().map_or(&[][..], |s| &s[..]);
     for (i, s) in slow.iter().enumerate() {

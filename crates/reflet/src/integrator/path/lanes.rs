@@ -209,7 +209,7 @@ fn segment(
     settings: &PathSettings,
     paths: &mut Paths,
     samplers: &mut [SampleStream; LANES],
-    first_hits: Option<&mut FirstHits>,
+    mut first_hits: Option<&mut FirstHits>,
 ) -> Mask {
     let active = paths.active;
     let t_max = select(active, F32s::splat(f32::INFINITY), F32s::ZERO);
@@ -221,14 +221,17 @@ fn segment(
     let lane_wise = hit & (objects.lambert | objects.metal) & !last;
     let slow = hit & !lane_wise;
     let mut out = Segment::default();
-    // The camera rays' AOVs, where asked for: the surfaces are computed once for them and the shading.
+    // The camera rays' AOVs, where asked for: the surfaces are computed once for them and the shading;
+    // the lanes shaded one at a time take theirs from their shading (`aovs_left`).
     let camera = first_hits.as_ref().map(|_| active & paths.depth.simd_eq(F32s::ZERO)).filter(|c| c.any());
     let surfaces = (lane_wise.any() || camera.is_some()).then(|| objects.surfaces(&paths.ray, hits.t));
-    if let (Some(f), Some(camera), Some(s)) = (first_hits, camera, &surfaces) {
-        let aovs = aov::packet(scene, &objects, &paths.ray, &hits, camera, &f.seeds, s.normal);
+    let mut aovs_left = F32s::ZERO;
+    if let (Some(f), Some(camera), Some(s)) = (first_hits.as_deref_mut(), camera, &surfaces) {
+        let (aovs, others) = aov::lane_wise(&objects, &paths.ray, &hits, camera, s.normal);
         for (i, _) in to_bools(camera).iter().enumerate().filter(|(_, c)| **c) {
             f.aovs[i] = aovs.get(i);
         }
+        aovs_left = others;
     }
 
     if let Some(surfaces) = surfaces.as_ref().filter(|_| lane_wise.any()) {
@@ -242,7 +245,16 @@ fn segment(
     }
     let one_by_one = (active & !hit) | slow;
     if one_by_one.any() {
-        scatter_one_by_one(scene, settings, paths, &hits, one_by_one, samplers, &mut out);
+        let aovs = first_hits.as_deref_mut().map(|f| (f, &mut aovs_left));
+        scatter_one_by_one(scene, settings, paths, &hits, one_by_one, samplers, &mut out, aovs);
+    }
+    if let Some(f) = first_hits.filter(|_| aovs_left.any()) {
+        // Camera lanes whose shading was not computed (shaded lane-wise, or a last segment).
+        let mut aovs = aov::AovLanes::default();
+        aov::at_hits(scene, &paths.ray, &hits, aovs_left, &f.seeds, &mut aovs);
+        for (i, _) in to_bools(aovs_left).iter().enumerate().filter(|(_, l)| **l) {
+            f.aovs[i] = aovs.get(i);
+        }
     }
 
     let blocked = scene.occluded_packet(&out.shadow, out.shadow_length);
@@ -256,8 +268,11 @@ fn segment(
 }
 
 /// The lanes of `lanes` whose ray left the scene or met a vertex not shaded lane-wise, one at a time
-/// through the scalar [`PathState::escape`] and [`PathState::scatter`].
+/// through the scalar [`PathState::escape`] and [`PathState::scatter`]; and, given `aovs`, the AOVs of the
+/// camera lanes it names (`left`) from the shading they compute, into the first hits (those lanes leave
+/// `left`).
 #[inline(never)]
+#[allow(clippy::too_many_arguments)]
 fn scatter_one_by_one(
     scene: &Scene,
     settings: &PathSettings,
@@ -266,7 +281,9 @@ fn scatter_one_by_one(
     lanes: Mask,
     samplers: &mut [SampleStream; LANES],
     out: &mut Segment,
+    mut aovs: Option<(&mut FirstHits, &mut Mask)>,
 ) {
+    let aov_lanes = aovs.as_ref().map_or([false; LANES], |(_, left)| to_bools(**left));
     let lanes = to_bools(lanes);
     for i in (0..LANES).filter(|&i| lanes[i]) {
         let ray = paths.ray.get(i);
@@ -276,7 +293,13 @@ fn scatter_one_by_one(
             None => path.escape(scene, settings, &ray, depth),
             Some((object, h)) => {
                 let hit = scene.hit_record(&ray, object, &h);
-                let step = path.scatter(scene, settings, &ray, &hit, depth, &mut samplers[i]);
+                let step = match aovs.as_mut().filter(|_| aov_lanes[i]) {
+                    None => path.scatter(scene, settings, &ray, &hit, depth, &mut samplers[i]),
+                    Some((f, left)) => path.scatter_seen(scene, settings, &ray, &hit, depth, &mut samplers[i], |sh| {
+                        f.aovs[i] = aov::at_hit(scene, &ray, &hit, sh, f.seeds.keys[i], f.seeds.samples[i]);
+                        set_bit(left, i, false);
+                    }),
+                };
                 if let Some(s) = step.shadow {
                     out.shadow.set(i, &s.ray);
                     out.shadow_length.as_mut_array()[i] = s.t_max;
@@ -472,15 +495,21 @@ fn light_samples_one_by_one(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrator::direct::tests::{QUAD_LIGHT, mixed_scene};
+    use crate::integrator::direct::tests::{QUAD_LIGHT, mixed_scene, textured_mesh_scene};
     use crate::integrator::{Integrator, path};
-    use crate::scene::{Overrides, SceneFormat, load_str};
+    use crate::scene::{Overrides, SceneFormat, load_str, load_str_in};
 
     /// Every path [`render`] traces equals [`path::li`] on the same camera ray and random numbers, bit for
     /// bit, and its AOVs [`aov::sample`]'s: three samples of every pixel, with the Sobol and the
     /// independent streams. Returns how many vertices [`scatter_lane_wise`] shaded (the tests' coverage).
     fn lanes_equal_scalar(toml: &str, overrides: &Overrides) -> usize {
-        let (scene, s) = load_str("test.toml", toml, SceneFormat::Toml, overrides).unwrap_or_else(|e| panic!("{e}"));
+        lanes_equal_scalar_in(toml, overrides, std::path::Path::new("."))
+    }
+
+    /// [`lanes_equal_scalar`] for a scene whose files are read from `dir`.
+    fn lanes_equal_scalar_in(toml: &str, overrides: &Overrides, dir: &std::path::Path) -> usize {
+        let (scene, s) =
+            load_str_in("test.toml", toml, SceneFormat::Toml, overrides, dir).unwrap_or_else(|e| panic!("{e}"));
         let Integrator::Path(settings) = s.integrator else { panic!("not a path-traced scene") };
         let tracer = Renderer::new(&scene, settings);
         let (w, h) = (s.width, s.height);
@@ -620,5 +649,18 @@ mod tests {
             let n = lanes_equal_scalar(&path_scene(&mixed_scene(lights), integrator), &small);
             assert!(n > 100, "{n} vertices shaded lane-wise with {lights}");
         }
+    }
+
+    #[test]
+    fn aovs_on_meshes_and_textures_equal_single_paths() {
+        // The mesh, the mirror mesh and the textured plane are shaded one lane at a time: their AOVs come
+        // from that shading (through the mirror, along the AOVs' own rays).
+        let dir = std::env::temp_dir().join(format!("reflet-aov-path-{}", std::process::id()));
+        let small = Overrides { width: Some(29), height: Some(21), spp: Some(3), seed: None };
+        let scene = textured_mesh_scene(QUAD_LIGHT, &dir);
+        for integrator in ["{ type = \"path\", max_depth = 5, rr_depth = 2 }", "{ type = \"path\", max_depth = 1 }"] {
+            lanes_equal_scalar_in(&path_scene(&scene, integrator), &small, &dir);
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -20,6 +20,7 @@ use super::{Radiance, SHADOW_EPSILON};
 use crate::bsdf::Lobe;
 use crate::color::Rgb;
 use crate::geometry::Ray;
+use crate::material::Shading;
 use crate::math::{face_toward, face_toward_both, offset_ray_origin};
 use crate::real::Real;
 use crate::sampling::SampleStream;
@@ -157,6 +158,22 @@ impl PathState {
         depth: u32,
         sampler: &mut SampleStream,
     ) -> Scattered {
+        self.scatter_seen(scene, settings, ray, hit, depth, sampler, |_| {})
+    }
+
+    /// [`PathState::scatter`], showing `seen` the material's shading at the hit (toward `-ray.dir`) when
+    /// it is computed (below the last segment): the AOVs are taken from it.
+    #[allow(clippy::too_many_arguments)]
+    fn scatter_seen(
+        &mut self,
+        scene: &Scene,
+        settings: &PathSettings,
+        ray: &Ray,
+        hit: &Hit,
+        depth: u32,
+        sampler: &mut SampleStream,
+        seen: impl FnOnce(&Shading),
+    ) -> Scattered {
         let mut shadow = None;
         let object = &scene.objects[hit.object as usize];
         let wo_world = -ray.dir;
@@ -176,6 +193,7 @@ impl PathState {
             return Scattered { shadow, next: None };
         }
         let shading = scene.shading(hit, wo_world);
+        seen(&shading);
         let bsdf = &shading.bsdf;
         // Two-sided opaque surfaces turn both normals to the viewer; glass keeps the shape's, whose
         // side tells inside from outside. The BSDF works in the shading frame; offsets and leak tests use
