@@ -367,10 +367,10 @@ pub fn write_exr(path: &Path, width: u32, height: u32, rgb: &[f32]) -> Result<()
 
 /// Writes the `width × height` pixels `rgb(i)` (row-major index `i`) to `path` as a 32-bit float RGB
 /// OpenEXR file, atomically: every EXR file reflet writes (images, AOVs, skies), the same bytes for the
-/// same values. Uncompressed scan lines, written straight from the values: run-length or ZIP coding of
-/// rendered floats (noise in every mantissa) saves a third to four fifths of the file but costs as
-/// long as a quick render (three 600 × 400 AOVs: about 0.1 s by the image crate's RLE tiles, with its
-/// copies of the image), and any OpenEXR reader opens an uncompressed file.
+/// same values. Uncompressed scan lines, written straight from the values: run-length coding of rendered
+/// floats (noise in every mantissa) saved from nothing to four fifths of a file, and it and the image
+/// crate's copies of the image were a visible share of a quick render with AOVs (docs/benchmarks.md,
+/// "AOVs"); any OpenEXR reader opens an uncompressed file.
 fn encode_exr(
     path: &Path,
     width: u32,
