@@ -389,6 +389,10 @@ mod tests {
             ("seed/fig1-lambert", "stratified", 8, ""),
             ("seed/fig1-lambert", "independent", 3, ""),
             ("seed/fig1-lambert", "sobol", 4, ""),
+            ("seed/fig1-lambert", "sobol", 11, ""),
+            ("seed/fig3a-plastic-s8", "sobol", 5, ""),
+            ("seed/fig3a-plastic-s8", "independent", 5, ""),
+            ("seed/fig4c-cook-torrance-metal1", "sobol", 3, ""),
             ("seed/fig1-lambert", "stratified", 4, area),
         ];
         for (file, sampler, spp, extra) in cases {

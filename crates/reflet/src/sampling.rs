@@ -8,7 +8,7 @@
 
 use crate::simd::{LANES, Lanes};
 use glam::Vec2;
-use wide::{f32x8, u32x8};
+use wide::{f32x8, u32x8, u32x16};
 
 /// The 64-bit finaliser of SplitMix64 (Steele, Lea & Flood 2014, "Fast Splittable Pseudorandom Number
 /// Generators"): a bijective mix whose output bits all depend on all input bits.
@@ -80,8 +80,8 @@ pub enum SamplerKind {
 /// The random numbers of one pixel sample, drawn dimension after dimension.
 ///
 /// A Sobol stream gives exactly the values of `sobol_burley::sample(index, dimension, seed)`, computed
-/// faster: the shuffled index is found once per stream, each dimension's Sobol value is the XOR of two
-/// table entries, one per byte of that index ([`SobolTables`]), instead of a loop over its bits, and
+/// faster: the shuffled index is found once per stream, each dimension's Sobol value is the XOR of four
+/// table entries, one per nibble of that index ([`SobolTables`]), instead of a loop over its bits, and
 /// the dimensions are scrambled [`SOBOL_BLOCK`] at a time in SIMD lanes, then handed out one by one.
 #[derive(Clone, Debug)]
 pub struct SampleStream {
@@ -90,9 +90,9 @@ pub struct SampleStream {
     dimension: u32,
     /// `Some(index)` for a Sobol stream: the sample's index in the sequence.
     sobol_index: Option<u32>,
-    /// For a Sobol stream: the two bytes of the shuffled, bit-reversed index (the only ones the
+    /// For a Sobol stream: the top 16 bits of the shuffled, bit-reversed index (the only ones the
     /// sequence reads), and the seed's part of every dimension's scramble.
-    shuffled: [u8; 2],
+    shuffled: u16,
     seed_scramble: u32,
     /// For a Sobol stream: the numbers of the block of dimensions that ends below `block_end` (0 when
     /// none has been made).
@@ -107,12 +107,30 @@ const SOBOL_BLOCK: usize = 8;
 /// `sobol_burley::sample`'s per-dimension constants, indexed by the dimension's two low bits.
 const DIMENSION_SCRAMBLES: [u32; 4] = [0x912f_69ba, 0x174f_18ab, 0x691e_72ca, 0xb40c_c1b8];
 
-/// Each dimension's Sobol values (`sobol_burley::parts::sobol_rev`) of the 256 indices whose only set bits
-/// lie in one byte of the top 16 bits of the bit-reversed index: the sequence is linear over GF(2), so
-/// the value of any index is the XOR of its two bytes' entries. Indexed by the byte's place (the top
-/// byte first), its value and the dimension, so that a block of dimensions is one load: 2 × 256 × 256
-/// `u32`, 512 KiB, made once.
-struct SobolTables([Vec<[u32; DIMENSIONS]>; 2]);
+/// Each dimension's Sobol values (`sobol_burley::parts::sobol_rev`) of the 16 indices whose only set bits
+/// lie in one nibble of the top 16 bits of the bit-reversed index: the sequence is linear over GF(2), so
+/// the value of any index is the XOR of its four nibbles' entries. Row `16 · place + value` (the top
+/// nibble's place 0), indexed by dimension, so that a block of dimensions is one load per nibble:
+/// 4 × 16 × 256 `u32`, 64 KiB, made once. Tables by byte (two loads, 512 KiB) missed the L1 and L2
+/// caches: the rows a path reads, about 60 dimensions of each, are 16 KiB by nibble and 128 KiB by byte,
+/// and their loads took half of `make_sobol_block`'s time (docs/benchmarks.md).
+struct SobolTables(Vec<[u32; DIMENSIONS]>);
+
+/// The nibbles of the 16 bits of the index the sequence reads.
+const NIBBLES: usize = 4;
+
+impl SobolTables {
+    /// The Sobol values, bits reversed, of the index whose top 16 bits are `index`, in the dimensions
+    /// `first..first + 8`.
+    #[inline(always)]
+    fn entries(&self, index: u16, first: usize) -> u32x8 {
+        (0..NIBBLES).fold(u32x8::splat(0), |sobol, place| {
+            let value = usize::from(index >> (12 - 4 * place)) & 15;
+            let row = &self.0[16 * place + value];
+            sobol ^ u32x8::new(row[first..first + 8].try_into().expect("a block of dimensions"))
+        })
+    }
+}
 
 /// The dimensions of the Sobol sequence.
 const DIMENSIONS: usize = sobol_burley::NUM_DIMENSIONS as usize;
@@ -120,10 +138,10 @@ const DIMENSIONS: usize = sobol_burley::NUM_DIMENSIONS as usize;
 fn sobol_tables() -> &'static SobolTables {
     static TABLES: std::sync::OnceLock<SobolTables> = std::sync::OnceLock::new();
     TABLES.get_or_init(|| {
-        let table = |shift: u32| {
-            (0..256u32).map(|b| std::array::from_fn(|d| sobol_burley::parts::sobol_rev(b << shift, d as u32))).collect()
+        let row = |place: u32, value: u32| {
+            std::array::from_fn(|d| sobol_burley::parts::sobol_rev(value << (28 - 4 * place), d as u32))
         };
-        SobolTables([table(24), table(16)])
+        SobolTables((0..NIBBLES as u32).flat_map(|place| (0..16).map(move |value| row(place, value))).collect())
     })
 }
 
@@ -141,7 +159,7 @@ impl SampleStream {
             key: stream_key(key, sample),
             dimension: 0,
             sobol_index: None,
-            shuffled: [0; 2],
+            shuffled: 0,
             seed_scramble: 0,
             block: [0.0; SOBOL_BLOCK],
             block_end: 0,
@@ -162,7 +180,7 @@ impl SampleStream {
             let seed = (key ^ (key >> 32)) as u32;
             let index = owen_scramble_rev(sample.reverse_bits(), hash(seed ^ 0x79c6_8e4a));
             s.sobol_index = Some(sample);
-            s.shuffled = [(index >> 24) as u8, (index >> 16) as u8];
+            s.shuffled = (index >> 16) as u16;
             s.seed_scramble = seed.wrapping_mul(0x9c8f_2d3b);
         }
         s
@@ -187,6 +205,20 @@ impl SampleStream {
         self.next_1d_unbuffered()
     }
 
+    /// The next `N` dimensions, as `N` calls of [`SampleStream::next_1d`] draw them: copied at once when
+    /// the block made last holds them all (a path vertex takes its six numbers so).
+    #[inline(always)]
+    pub fn next_n<const N: usize>(&mut self) -> [f32; N] {
+        let d = self.dimension;
+        // The block holds dimensions block_end − SOBOL_BLOCK .. block_end, and d is never below them.
+        if d + N as u32 <= self.block_end {
+            self.dimension += N as u32;
+            let start = d as usize % SOBOL_BLOCK;
+            return self.block[start..start + N].try_into().expect("N numbers of one block");
+        }
+        std::array::from_fn(|_| self.next_1d())
+    }
+
     /// [`SampleStream::next_1d`] past the block made last: the next block of a Sobol stream, or an
     /// independent number.
     #[inline]
@@ -207,18 +239,11 @@ impl SampleStream {
     #[inline(never)]
     fn make_sobol_block(&mut self) {
         let first = self.dimension as usize / SOBOL_BLOCK * SOBOL_BLOCK;
-        let [high, low] = &sobol_tables().0;
-        let entries = |row: &[u32; DIMENSIONS]| {
-            u32x8::new(row[first..first + SOBOL_BLOCK].try_into().expect("a block of dimensions"))
-        };
-        let sobol = entries(&high[usize::from(self.shuffled[0])]) ^ entries(&low[usize::from(self.shuffled[1])]);
+        let sobol = sobol_tables().entries(self.shuffled, first);
         let dimensions = u32x8::new(std::array::from_fn(|i| (first + i) as u32));
         let per_dimension = u32x8::new(std::array::from_fn(|i| DIMENSION_SCRAMBLES[(first + i) % 4]));
         let scramble = (dimensions >> 2) ^ u32x8::splat(self.seed_scramble) ^ per_dimension;
-        let scrambled = reverse_bits(owen_scramble_rev(sobol, hash(scramble)));
-        // u32_to_f32_norm: the top 23 bits as the mantissa of a number in [1, 2), minus 1.
-        let in_one_two: f32x8 = wide::bytemuck::cast((scrambled >> 9) | u32x8::splat(0x3f80_0000));
-        self.block = (in_one_two - f32x8::ONE).to_array();
+        self.block = scrambled_to_unit(sobol, scramble).to_array();
         self.block_end = (first + SOBOL_BLOCK) as u32;
     }
 
@@ -234,33 +259,134 @@ impl SampleStream {
     }
 }
 
+/// The Sobol streams of [`LANES`] pixels, for their first two numbers (the pixel position), computed
+/// for all the pixels at once: a camera sample that needs no other number (the direct integrator under
+/// delta lights) then makes no stream, and no block of eight dimensions for its two. What depends on the
+/// pixels alone (the hashes of their seeds) is made once for all their samples.
+#[derive(Clone, Copy, Debug)]
+pub struct SobolPixels {
+    /// The scramble of each pixel's sample index (`SampleStream::sobol`'s).
+    index_scramble: u32x16,
+    /// The hashed scrambles of dimensions 0 and 1 (`make_sobol_block`'s).
+    dimension_scrambles: [u32x16; 2],
+}
+
+impl SobolPixels {
+    /// The pixels whose [`pixel_key`]s are `keys`.
+    #[inline]
+    pub fn new(keys: &[u64; LANES]) -> Self {
+        let seed = u32x16::new(std::array::from_fn(|i| (keys[i] ^ (keys[i] >> 32)) as u32));
+        let seed_scramble = seed * u32x16::splat(0x9c8f_2d3b);
+        SobolPixels {
+            index_scramble: hash(seed ^ u32x16::splat(0x79c6_8e4a)),
+            dimension_scrambles: std::array::from_fn(|d| hash(seed_scramble ^ u32x16::splat(DIMENSION_SCRAMBLES[d]))),
+        }
+    }
+
+    /// The first two numbers of the streams `SampleStream::sobol(keys[i], sample)`, as
+    /// [`SampleStream::next_2d`] draws them, bit for bit; `None` past 2¹⁶ samples, where the streams
+    /// fall back to independent numbers.
+    #[inline]
+    pub fn first_2d(&self, sample: u32) -> Option<[Lanes; 2]> {
+        if sample >= 1 << 16 {
+            return None;
+        }
+        let index = owen_scramble_rev(u32x16::splat(sample.reverse_bits()), self.index_scramble);
+        let sobol = first_dimensions_rev(index);
+        let mut out = [[0.0; LANES]; 2];
+        for (d, out) in out.iter_mut().enumerate() {
+            let scrambled = reverse_bits(owen_scramble_rev(sobol[d], self.dimension_scrambles[d]));
+            // u32_to_f32_norm, as in scrambled_to_unit.
+            let bits: u32x16 = (scrambled >> 9u32) | u32x16::splat(0x3f80_0000);
+            *out = bits.to_array().map(|b| f32::from_bits(b) - 1.0);
+        }
+        Some(out)
+    }
+}
+
+/// `sobol_burley::parts::sobol_rev` of dimensions 0 and 1 for the shuffled, bit-reversed indices
+/// `index`, without the tables: the XOR of the direction numbers v_k over the index's set bits, bit k
+/// counted from the top. Dimension 0's v_k is 2ᵏ, so its value is those bits reversed, `y`; dimension
+/// 1's v_k has bit j set where the binomial C(k, j) is odd, that is (Lucas's theorem) where j's bits are
+/// a subset of k's, so bit j of its value is the XOR of y's bits at the supersets of j: four steps of a
+/// subset-sum transform over the bit positions.
+#[inline(always)]
+fn first_dimensions_rev(index: u32x16) -> [u32x16; 2] {
+    let y = reverse_bits(index) & u32x16::splat(0xffff);
+    let mut pascal = y;
+    for (shift, mask) in [(1u32, 0x5555), (2, 0x3333), (4, 0x0f0f), (8, 0x00ff)] {
+        pascal = pascal ^ ((pascal >> shift) & u32x16::splat(mask));
+    }
+    [y, pascal]
+}
+
+/// Reversed-bit Sobol values `sobol` Owen scrambled by the hashes of `scramble`, bits reversed, to
+/// floats in [0, 1) as `sobol_burley::parts::u32_to_f32_norm` makes them (the top 23 bits as the
+/// mantissa of a number in [1, 2), minus 1).
+#[inline(always)]
+fn scrambled_to_unit(sobol: u32x8, scramble: u32x8) -> f32x8 {
+    let scrambled = reverse_bits(owen_scramble_rev(sobol, hash(scramble)));
+    let in_one_two: f32x8 = wide::bytemuck::cast((scrambled >> 9) | u32x8::splat(0x3f80_0000));
+    in_one_two - f32x8::ONE
+}
+
+/// The `u32` lane vectors the Sobol stream's bit operations run on: eight dimensions of a block, or a
+/// packet's sixteen pixels.
+trait Bits:
+    Copy
+    + std::ops::BitXor<Output = Self>
+    + std::ops::BitAnd<Output = Self>
+    + std::ops::BitOr<Output = Self>
+    + std::ops::Add<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Shr<u32, Output = Self>
+    + std::ops::Shl<u32, Output = Self>
+{
+    /// Every lane `x`.
+    fn splat(x: u32) -> Self;
+}
+
+impl Bits for u32x8 {
+    #[inline(always)]
+    fn splat(x: u32) -> Self {
+        u32x8::splat(x)
+    }
+}
+
+impl Bits for u32x16 {
+    #[inline(always)]
+    fn splat(x: u32) -> Self {
+        u32x16::splat(x)
+    }
+}
+
 /// `sobol_burley::parts::hash`, lane by lane.
 #[inline(always)]
-fn hash(mut n: u32x8) -> u32x8 {
-    n ^= u32x8::splat(0xe6fe_3beb);
-    n ^= n >> 16;
-    n *= u32x8::splat(0x7feb_352d);
-    n ^= n >> 15;
-    n *= u32x8::splat(0x846c_a68b);
+fn hash<V: Bits>(mut n: V) -> V {
+    n = n ^ V::splat(0xe6fe_3beb);
+    n = n ^ (n >> 16);
+    n = n * V::splat(0x7feb_352d);
+    n = n ^ (n >> 15);
+    n = n * V::splat(0x846c_a68b);
     n ^ (n >> 16)
 }
 
-/// `sobol_burley::parts::owen_scramble_rev`, lane by lane (`u32x8`'s products wrap, as its
+/// `sobol_burley::parts::owen_scramble_rev`, lane by lane (`wide`'s products wrap, as its
 /// `wrapping_mul`s do).
 #[inline(always)]
-fn owen_scramble_rev(mut n: u32x8, scramble: u32x8) -> u32x8 {
-    n ^= n * u32x8::splat(0x3d20_adea);
-    n += scramble;
-    n *= (scramble >> 16) | u32x8::splat(1);
-    n ^= n * u32x8::splat(0x0552_6c56);
-    n ^ (n * u32x8::splat(0x53a2_2864))
+fn owen_scramble_rev<V: Bits>(mut n: V, scramble: V) -> V {
+    n = n ^ (n * V::splat(0x3d20_adea));
+    n = n + scramble;
+    n = n * ((scramble >> 16) | V::splat(1));
+    n = n ^ (n * V::splat(0x0552_6c56));
+    n ^ (n * V::splat(0x53a2_2864))
 }
 
 /// `u32::reverse_bits`, lane by lane: neighbouring bits, pairs, nibbles, bytes and halves swapped.
 #[inline(always)]
-fn reverse_bits(mut x: u32x8) -> u32x8 {
+fn reverse_bits<V: Bits>(mut x: V) -> V {
     for (shift, mask) in [(1, 0x5555_5555), (2, 0x3333_3333), (4, 0x0f0f_0f0f), (8, 0x00ff_00ff)] {
-        let mask = u32x8::splat(mask);
+        let mask = V::splat(mask);
         x = ((x >> shift) & mask) | ((x & mask) << shift);
     }
     (x >> 16) | (x << 16)
@@ -530,6 +656,60 @@ mod tests {
                 s.next_u32();
             } else {
                 assert_eq!(s.next_1d().to_bits(), sobol_burley::sample(7, d, seed).to_bits(), "dimension {d}");
+            }
+        }
+    }
+
+    /// The pixel positions [`SobolPixels::first_2d`] computes for sixteen pixels are each stream's first
+    /// `next_2d`, bit for bit, over many pixels and samples; past 2¹⁶ samples it declines.
+    #[test]
+    fn sobol_first_pairs_lane_wise_equal_the_streams() {
+        for sample in [0u32, 1, 2, 7, 31, 255, 4097, (1 << 16) - 1] {
+            for first in (0..4096u64).step_by(LANES) {
+                let keys: [u64; LANES] = std::array::from_fn(|i| pixel_key(sample.into(), first + i as u64));
+                let [x, y] = SobolPixels::new(&keys).first_2d(sample).expect("a sample below 2¹⁶");
+                for (i, &key) in keys.iter().enumerate() {
+                    let want = SampleStream::sobol(key, sample).next_2d();
+                    assert_eq!((x[i].to_bits(), y[i].to_bits()), (want.x.to_bits(), want.y.to_bits()), "{sample} {i}");
+                }
+            }
+        }
+        assert_eq!(SobolPixels::new(&[0; LANES]).first_2d(1 << 16), None);
+    }
+
+    /// `next_n` draws what as many `next_1d` draw, from any dimension, across blocks, for both kinds of
+    /// stream.
+    #[test]
+    fn runs_of_numbers_draw_what_single_dimensions_draw() {
+        for sobol in [true, false] {
+            for start in 0..10 {
+                let key = pixel_key(4, 9);
+                let mut runs = if sobol { SampleStream::sobol(key, 3) } else { SampleStream::for_pixel(key, 3) };
+                let mut singles = runs.clone();
+                for _ in 0..start {
+                    runs.next_1d();
+                    singles.next_1d();
+                }
+                for _ in 0..12 {
+                    let six: [f32; 6] = runs.next_n();
+                    let three: [f32; 3] = runs.next_n();
+                    let want: Vec<u32> = (0..9).map(|_| singles.next_1d().to_bits()).collect();
+                    assert_eq!(six.iter().chain(&three).map(|x| x.to_bits()).collect::<Vec<_>>(), want);
+                }
+            }
+        }
+    }
+
+    /// The closed forms of dimensions 0 and 1 are the sequence's, for every index the sequence reads
+    /// (its top 16 bits), whatever the low bits.
+    #[test]
+    fn first_two_dimensions_need_no_tables() {
+        for first in (0..1u32 << 16).step_by(LANES) {
+            let index: [u32; LANES] = std::array::from_fn(|i| ((first + i as u32) << 16) | (i as u32 * 0x1357));
+            let [d0, d1] = first_dimensions_rev(u32x16::new(index));
+            for (i, &x) in index.iter().enumerate() {
+                assert_eq!(d0.to_array()[i], sobol_burley::parts::sobol_rev(x, 0), "index {x:#x}");
+                assert_eq!(d1.to_array()[i], sobol_burley::parts::sobol_rev(x, 1), "index {x:#x}");
             }
         }
     }

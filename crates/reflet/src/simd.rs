@@ -1,5 +1,5 @@
-//! A packet's lanes in registers: [`F32s`] and [`U32s`] (sixteen lanes as two AVX registers of the `wide`
-//! crate) and [`Vec3s`], [`LANES`] `Vec3`s component by component, for the lane-wise kernels (ray
+//! A packet's lanes in registers: [`F32s`] and [`U32s`] (sixteen lanes as one AVX-512 register of the
+//! `wide` crate, or two AVX ones on CPUs without AVX-512) and [`Vec3s`], [`LANES`] `Vec3`s component by component, for the lane-wise kernels (ray
 //! packets, delta-light shading).
 //!
 //! Each operation is the one glam's scalar `Vec3` does, in the same order (`dot` is `(x·x + y·y) + z·z`,
@@ -7,15 +7,33 @@
 //! multiply-add), so a lane gives bit for bit what the scalar code gives for it. Written with explicit
 //! vectors rather than loops over arrays: LLVM's vectoriser turned those into shuffles and mask moves.
 //!
-//! Why two AVX halves rather than one AVX-512 register (`wide::f32x16`): the lane kernels are chains of
-//! divisions and square roots, and two independent halves overlap each other's latency where one wide
-//! register waits; Figure 1 renders 9 % faster so (docs/benchmarks.md). Machines without AVX-512 run
-//! the same code.
+//! One AVX-512 register where the build targets a CPU that has them (`target-cpu=native` on such a
+//! machine): on this project's AVX-512 host the path tracer renders the Cornell box 11–15 % faster so
+//! than with two AVX halves, and Figure 1 as fast (docs/benchmarks.md, "Samplers"). Two halves had been
+//! chosen on an AVX2 machine, where they overlap each other's latency; they are what CPUs without
+//! AVX-512 get, from the same code.
 
 use glam::Vec3;
 use std::ops::{Add, AddAssign, BitAnd, BitOr, BitOrAssign, Div, Mul, Neg, Not, Sub};
 use wide::bytemuck;
-use wide::{f32x8, u32x8};
+
+/// The registers a lane vector is made of: one AVX-512 register where the CPU has them, else two AVX
+/// ones (see the module's documentation for the measurements).
+#[cfg(target_feature = "avx512f")]
+mod parts {
+    pub use wide::{f32x16 as F, u32x16 as U};
+    /// Registers per lane vector.
+    pub const N: usize = 1;
+}
+#[cfg(not(target_feature = "avx512f"))]
+mod parts {
+    pub use wide::{f32x8 as F, u32x8 as U};
+    /// Registers per lane vector.
+    pub const N: usize = 2;
+}
+use parts::{F, N, U};
+/// Lanes per register.
+const PART: usize = LANES / N;
 
 /// Lanes per packet: sixteen `f32`s fill an AVX-512 register, or two AVX ones. A lane's work is a chain
 /// of divisions and square roots (the camera ray, the hit, the normal, the light, the shadow ray) whose
@@ -26,28 +44,22 @@ pub const LANES: usize = 16;
 /// A lane-wise `f32`, as an array.
 pub type Lanes = [f32; LANES];
 
-/// Sixteen `f32` lanes, as two AVX registers.
+/// Sixteen `f32` lanes, as one AVX-512 register or two AVX ones.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct F32s([f32x8; 2]);
+pub struct F32s([F; N]);
 
-/// Sixteen `u32` lanes, as two AVX registers.
+/// Sixteen `u32` lanes, as one AVX-512 register or two AVX ones.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct U32s([u32x8; 2]);
+pub struct U32s([U; N]);
 
-/// Both halves through `f`.
+/// Every register through `f`.
 macro_rules! each {
     ($t:ident, $a:expr, |$h:ident| $e:expr) => {{
-        let [lo, hi] = $a.0;
-        $t([
-            {
-                let $h = lo;
-                $e
-            },
-            {
-                let $h = hi;
-                $e
-            },
-        ])
+        let a = $a.0;
+        $t(std::array::from_fn(|k| {
+            let $h = a[k];
+            $e
+        }))
     }};
 }
 
@@ -58,7 +70,7 @@ macro_rules! binary {
             type Output = Self;
             #[inline(always)]
             fn $f(self, o: Self) -> Self {
-                $t([self.0[0].$f(o.0[0]), self.0[1].$f(o.0[1])])
+                $t(std::array::from_fn(|k| self.0[k].$f(o.0[k])))
             }
         }
     };
@@ -68,7 +80,7 @@ macro_rules! binary {
             type Output = Self;
             #[inline(always)]
             fn $f(self, o: $scalar) -> Self {
-                $t([self.0[0].$f(o), self.0[1].$f(o)])
+                $t(std::array::from_fn(|k| self.0[k].$f(o)))
             }
         }
     };
@@ -93,7 +105,7 @@ macro_rules! comparisons {
                 #[doc = concat!("The lanes where `", stringify!($f), "` holds, as a mask.")]
                 #[inline(always)]
                 pub fn $f(self, o: Self) -> Self {
-                    $t([self.0[0].$f(o.0[0]), self.0[1].$f(o.0[1])])
+                    $t(std::array::from_fn(|k| self.0[k].$f(o.0[k])))
                 }
             )*
         }
@@ -142,7 +154,7 @@ impl F32s {
     /// Every lane `x`.
     #[inline(always)]
     pub const fn splat(x: f32) -> Self {
-        F32s([f32x8::splat(x); 2])
+        F32s([F::splat(x); N])
     }
 
     /// From an array, lane by lane.
@@ -210,19 +222,19 @@ impl F32s {
     /// `if_true` in the lanes of this mask, else `if_false`.
     #[inline(always)]
     pub fn select(self, if_true: Self, if_false: Self) -> Self {
-        F32s([self.0[0].select(if_true.0[0], if_false.0[0]), self.0[1].select(if_true.0[1], if_false.0[1])])
+        F32s(std::array::from_fn(|k| self.0[k].select(if_true.0[k], if_false.0[k])))
     }
 
     /// One bit per lane of this mask, lane 0 the lowest.
     #[inline(always)]
     pub fn to_bitmask(self) -> u32 {
-        self.0[0].to_bitmask() | (self.0[1].to_bitmask() << 8)
+        self.0.iter().enumerate().fold(0, |bits, (k, part)| bits | (part.to_bitmask() << (k * PART)))
     }
 
     /// Whether any lane of this mask holds.
     #[inline(always)]
     pub fn any(self) -> bool {
-        (self.0[0] | self.0[1]).any()
+        self.0.iter().fold(F::splat(0.0), |any, &part| any | part).any()
     }
 
     /// The lanes' bits, as integers.
@@ -242,7 +254,7 @@ impl U32s {
     /// Every lane `x`.
     #[inline(always)]
     pub const fn splat(x: u32) -> Self {
-        U32s([u32x8::splat(x); 2])
+        U32s([U::splat(x); N])
     }
 
     /// To an array, lane by lane.
@@ -266,7 +278,7 @@ impl U32s {
     /// `if_true` in the lanes of this mask, else `if_false`.
     #[inline(always)]
     pub fn select(self, if_true: Self, if_false: Self) -> Self {
-        U32s([self.0[0].select(if_true.0[0], if_false.0[0]), self.0[1].select(if_true.0[1], if_false.0[1])])
+        U32s(std::array::from_fn(|k| self.0[k].select(if_true.0[k], if_false.0[k])))
     }
 }
 

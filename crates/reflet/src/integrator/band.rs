@@ -13,7 +13,7 @@ use crate::film::Aov;
 use crate::geometry::Ray;
 use crate::geometry::packet::Rays;
 use crate::pixel_filter::PixelFilter;
-use crate::sampling::{PixelStrata, SampleStream, SamplerKind, first_2d, pixel_key};
+use crate::sampling::{PixelStrata, SampleStream, SamplerKind, SobolPixels, first_2d, pixel_key};
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
 use crate::simd::{F32s, LANES, Lanes, U32s, Vec3s, first_lanes, select_u32, to_bools};
@@ -237,6 +237,15 @@ pub struct CameraSample {
     pub index: u32,
 }
 
+/// The [`LANES`] pixels of a packet of camera rays: their keys, and what their Sobol streams' pixel
+/// positions share from sample to sample ([`Context::packet_pixels`]).
+#[derive(Clone, Copy, Debug)]
+pub struct PacketPixels {
+    /// The pixels' keys ([`pixel_key`]).
+    pub keys: [u64; LANES],
+    sobol: Option<SobolPixels>,
+}
+
 /// What every integrator reads of a render: the scene, the settings, and the pixel strata of its sample
 /// count; it places each camera sample.
 #[derive(Clone, Debug)]
@@ -304,18 +313,25 @@ impl<'a> Context<'a> {
         CameraSample { stream, ray, key, index: s }
     }
 
-    /// The camera rays of sample `s` of the [`LANES`] pixels from `(x0, y)` whose keys are `keys` (some
-    /// may lie past the row's end): those of [`Context::camera_sample`], lane-wise where the sampler
-    /// allows.
+    /// The [`LANES`] pixels whose keys are `keys`, for [`Context::camera_rays`].
     #[inline]
-    pub fn camera_rays(&self, keys: &[u64; LANES], s: u32, x0: u32, y: u32) -> Rays {
+    pub fn packet_pixels(&self, keys: [u64; LANES]) -> PacketPixels {
+        let sobol = (self.settings.sampler == SamplerKind::Sobol).then(|| SobolPixels::new(&keys));
+        PacketPixels { keys, sobol }
+    }
+
+    /// The camera rays of sample `s` of the [`LANES`] pixels `pixels` from `(x0, y)` (some may lie past
+    /// the row's end): those of [`Context::camera_sample`], lane-wise where the sampler allows.
+    #[inline]
+    pub fn camera_rays(&self, pixels: &PacketPixels, s: u32, x0: u32, y: u32) -> Rays {
+        let keys = &pixels.keys;
         let offsets = match self.settings.sampler {
             SamplerKind::Stratified => self.strata.positions(s, keys),
             SamplerKind::Independent => {
                 let u: [Vec2; LANES] = std::array::from_fn(|i| first_2d(keys[i], s));
                 Some([u.map(|u| u.x), u.map(|u| u.y)])
             }
-            SamplerKind::Sobol => None,
+            SamplerKind::Sobol => pixels.sobol.and_then(|sobol| sobol.first_2d(s)),
         };
         let [mut ux, mut uy] = offsets.unwrap_or_else(|| {
             let offsets: [Vec2; LANES] = std::array::from_fn(|i| self.unfiltered_sample(keys[i], s).1);

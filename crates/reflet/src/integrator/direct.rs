@@ -186,6 +186,7 @@ impl Renderer {
                 let x0 = (chunk * LANES) as u32;
                 let lanes = totals.len();
                 let keys: [u64; LANES] = std::array::from_fn(|i| cx.key(x0 + i as u32, y));
+                let pixels = cx.packet_pixels(keys);
                 let mut sums = LaneSums::default();
                 let mut aov_sums = LaneAovSums::default();
                 let mut radiance = [Radiance::default(); LANES];
@@ -197,7 +198,7 @@ impl Renderer {
                     let seeds = aovs.as_ref().map(|_| Seeds { keys, samples: [s; LANES] });
                     let samples_aovs = match &self.delta {
                         Some(delta) => {
-                            let rays = cx.camera_rays(&keys, s, x0, y);
+                            let rays = cx.camera_rays(&pixels, s, x0, y);
                             let (r, a) = lanes::li_and_aovs(scene, delta, &rays, lanes, seeds.as_ref());
                             sums.add_lanes(r.value, r.rays, lanes, &mut report, x0, y);
                             a

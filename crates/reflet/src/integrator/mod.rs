@@ -12,7 +12,7 @@ pub(crate) mod lanes;
 pub mod path;
 
 pub use crate::settings::{Integrator, PathSettings, Strategy};
-pub use band::{AovAccumulator, AovSums, BandReport, BandTask, CameraSample, Context, ImageSums};
+pub use band::{AovAccumulator, AovSums, BandReport, BandTask, CameraSample, Context, ImageSums, PacketPixels};
 
 use crate::color::Rgb;
 use crate::scene::Scene;

@@ -363,8 +363,16 @@ fn scatter_lane_wise(
     let first_bsdf = if use_nee { 3 } else { 0 };
     let mut u = [[0.0f32; LANES]; 6];
     for i in (0..LANES).filter(|&i| lanes[i]) {
-        for row in &mut u[..first_bsdf + 3] {
-            row[i] = samplers[i].next_1d();
+        let (six, three): ([f32; 6], [f32; 3]);
+        let numbers: &[f32] = if use_nee {
+            six = samplers[i].next_n();
+            &six
+        } else {
+            three = samplers[i].next_n();
+            &three
+        };
+        for (row, &x) in u.iter_mut().zip(numbers) {
+            row[i] = x;
         }
     }
 
