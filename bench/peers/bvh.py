@@ -97,16 +97,21 @@ def table(results, rays, repeats, cmd):
         f"{results[0]['build_threads']} cores for all three; reflet and obvhs run the same watertight "
         "triangle test, so their rows compare hierarchies; each library returns every ray's distance and "
         "triangle into an array, reflet's triangle in its leaf order, which is what its renderer shades "
-        "with, renumbered to the input's order after the timing for the comparison).",
+        "with, renumbered to the input's order after the timing for the comparison; reflet packets: the same "
+        "rays 16 at a time, consecutive ones (neighbouring pixels for the primary set) in one packet, a "
+        "packet traversal where they are coherent and one ray at a time where not, as the renderer traces "
+        "them; its hits are checked equal to the one-ray ones bit for bit).",
         "",
-        "| mesh | triangles | rays | Embree Mrays/s | reflet Mrays/s | reflet / Embree | obvhs Mrays/s | hits (Embree / reflet) | agreeing rays |",
-        "| --- | ---: | --- | ---: | ---: | ---: | ---: | --- | ---: |",
+        "| mesh | triangles | rays | Embree Mrays/s | reflet Mrays/s | reflet / Embree | reflet packets Mrays/s | packets / Embree | obvhs Mrays/s | hits (Embree / reflet) | agreeing rays |",
+        "| --- | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: |",
     ]
     for r in results:
         for name in ("primary", "random"):
             e, o = r[f"{name}_embree_mrays"], r[f"{name}_reflet_mrays"]
+            p = r[f"{name}_reflet_packet_mrays"]
             lines.append(
                 f"| {r['mesh']} | {r['triangles']:,} | {rays:,} {name} | {e:.2f} | {o:.2f} | {o / e:.2f}× | "
+                f"{p:.2f} | {p / e:.2f}× | "
                 f"{r[f'{name}_obvhs_mrays']:.2f} | {r[f'{name}_embree_hits']:,} / {r[f'{name}_hits']:,} | "
                 f"{r[f'{name}_agree'] / rays:.4%} |"
             )

@@ -13,7 +13,7 @@
 //! [`LANES`]: crate::simd::LANES
 
 use crate::simd::{F32s, Mask, U32s, Vec3s};
-use glam::Vec3;
+use glam::{BVec4A, Vec3, Vec4};
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 /// A number of one or many lanes: `f32` or [`F32s`].
@@ -219,6 +219,70 @@ impl Real for F32s {
         const MAGIC: f32 = (3 << 22) as f32;
         let steps = (steps + MAGIC).to_bits() - U32s::splat(MAGIC.to_bits());
         F32s::from_bits(self.to_bits() + steps)
+    }
+}
+
+/// Four lanes in one SSE register (glam's `Vec4`): the width of a mesh's triangle packets, so that the
+/// one-ray test of four triangles ([`crate::geometry::triangle`]) runs the same kernel as the others.
+impl Real for Vec4 {
+    type Mask = BVec4A;
+
+    #[inline(always)]
+    fn splat(x: f32) -> Self {
+        Vec4::splat(x)
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> BVec4A {
+        self.cmplt(o)
+    }
+    #[inline(always)]
+    fn le(self, o: Self) -> BVec4A {
+        self.cmple(o)
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> BVec4A {
+        self.cmpgt(o)
+    }
+    #[inline(always)]
+    fn ge(self, o: Self) -> BVec4A {
+        self.cmpge(o)
+    }
+    #[inline(always)]
+    fn eq(self, o: Self) -> BVec4A {
+        self.cmpeq(o)
+    }
+    #[inline(always)]
+    fn ne(self, o: Self) -> BVec4A {
+        self.cmpne(o)
+    }
+    #[inline(always)]
+    fn select(mask: BVec4A, if_true: Self, if_false: Self) -> Self {
+        Vec4::select(mask, if_true, if_false)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Vec4::from_array(self.to_array().map(f32::sqrt))
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Vec4::abs(self)
+    }
+    #[inline(always)]
+    fn trunc(self) -> Self {
+        Vec4::trunc(self)
+    }
+    #[inline(always)]
+    fn is_finite(self) -> BVec4A {
+        self.is_finite_mask()
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        Vec4::copysign(self, sign)
+    }
+    #[inline(always)]
+    fn add_to_bits(self, steps: Self) -> Self {
+        let (x, s) = (self.to_array(), steps.to_array());
+        Vec4::from_array(std::array::from_fn(|i| x[i].add_to_bits(s[i])))
     }
 }
 

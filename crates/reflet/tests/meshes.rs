@@ -427,3 +427,60 @@ fn the_content_hash_covers_mesh_files() {
     assert_ne!(a, c, "an edited mesh file left the scene's hash unchanged");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// On the bunny scenes and the Cornell box with the bunny, whole images' camera packets (4 × 4 pixels)
+/// and their shadow packets toward one point give, lane by lane, the one-ray hits bit for bit (the
+/// packet traversal of meshes and of the top level, `reflet::trace`).
+#[test]
+#[allow(clippy::needless_range_loop)] // lanes index several arrays at once
+fn the_bunny_scenes_packets_equal_the_one_ray_hits() {
+    use reflet::geometry::packet::Rays;
+    use reflet::simd::{F32s, LANES, to_bools};
+    let scenes = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    if !scenes.join("../../shared/data/Bunny.obj").exists() {
+        eprintln!("SKIPPED: ../shared/data/Bunny.obj is absent");
+        return;
+    }
+    for name in ["bunny", "bunny-cook-torrance", "cornell-bunny"] {
+        let options = reflet::scene::LoadOptions { allow_outside: true, ..Default::default() };
+        let (s, settings) = reflet::scene::load_file_with(&scenes.join(format!("{name}.toml")), &options).unwrap();
+        let (w, h) = (settings.width, settings.height);
+        let light = s.camera.generate_ray(Vec2::new(w as f32 * 0.3, h as f32 * 0.2)).at(1.0) + Vec3::Y;
+        let mut hits = 0;
+        for by in (0..h).step_by(4 * 3) {
+            for bx in (0..w).step_by(4 * 3) {
+                let (mut rays, mut shadow) = (Rays::default(), Rays::default());
+                let mut t_max = [f32::INFINITY; LANES];
+                let mut length = [0.0f32; LANES];
+                for lane in 0..LANES {
+                    let p = Vec2::new((bx + lane as u32 % 4) as f32 + 0.5, (by + lane as u32 / 4) as f32 + 0.5);
+                    let ray = s.camera.generate_ray(p);
+                    rays.set(lane, &ray);
+                    let from = s.intersect(&ray, f32::INFINITY).map_or(ray.at(1.0), |h| h.point + h.normal * 1e-3);
+                    shadow.set(lane, &Ray::new(from, light - from));
+                    length[lane] = (light - from).length() * (1.0 - 1e-4);
+                }
+                if bx % 5 == 0 {
+                    t_max[3] = 0.0; // an unused lane
+                }
+                let mut packet = [None; LANES];
+                s.intersect_packet(&rays, &t_max, &mut packet);
+                let blocked = to_bools(s.occluded_packet(&shadow, F32s::new(length)));
+                for lane in 0..LANES {
+                    let want = (t_max[lane] > 0.0).then(|| s.intersect(&rays.get(lane), t_max[lane])).flatten();
+                    let key = |h: &Option<reflet::geometry::Hit>| {
+                        h.map(|h| (h.object, h.prim, h.t.to_bits(), h.point.to_array().map(f32::to_bits)))
+                    };
+                    assert_eq!(key(&packet[lane]), key(&want), "{name}: block ({bx}, {by}) lane {lane}");
+                    assert_eq!(
+                        blocked[lane],
+                        s.occluded(&shadow.get(lane), length[lane]),
+                        "{name}: shadow lane {lane}"
+                    );
+                    hits += usize::from(want.is_some());
+                }
+            }
+        }
+        assert!(hits > 100, "{name}: {hits} hits");
+    }
+}

@@ -15,6 +15,7 @@
 use glam::Vec3;
 use reflet::geometry::triangle::WatertightRay;
 use reflet::geometry::{Mesh, MeshData, Ray};
+use reflet::simd::{F32s, LANES, Vec3s};
 use std::path::Path;
 use std::time::Instant;
 
@@ -284,6 +285,36 @@ fn run_reflet(dir: &Path, data: &MeshData, repeats: usize, report: &mut Vec<Stri
             .into_iter()
             .map(|(t, p)| (t, if p == u32::MAX { p } else { mesh.source_triangle(p as usize) }))
             .collect();
+        // Packets of 16 consecutive rays (neighbouring pixels for the primary set), as the renderer
+        // traces them: a packet traversal where they are coherent, one ray at a time where not.
+        let (t_packet, packet_hits) = best_of(repeats, true, || {
+            let mut out = Vec::with_capacity(rays.len());
+            for chunk in rays.chunks(LANES) {
+                let (mut origin, mut dir) = (Vec3s::default(), Vec3s::default());
+                for (i, r) in chunk.iter().enumerate() {
+                    origin.set_lane(i, r.origin);
+                    dir.set_lane(i, r.dir);
+                }
+                let active = (1u32 << chunk.len()) - 1;
+                let packet = mesh.intersect_packet(&origin, &dir, F32s::splat(f32::INFINITY), active);
+                for (i, r) in chunk.iter().enumerate() {
+                    let h = match &packet {
+                        Some(p) if p.tied & (1 << i) == 0 => p.get(i),
+                        _ => mesh.intersect(r, f32::INFINITY),
+                    };
+                    out.push(h.map_or((f32::INFINITY, u32::MAX), |h| (h.t, h.prim)));
+                }
+            }
+            out
+        });
+        let one_ray: Vec<(f32, u32)> = hits.iter().map(|&(t, p)| (t, p)).collect();
+        let packet_hits: Vec<(f32, u32)> = packet_hits
+            .into_iter()
+            .map(|(t, p)| (t, if p == u32::MAX { p } else { mesh.source_triangle(p as usize) }))
+            .collect();
+        if packet_hits.iter().zip(&one_ray).any(|(a, b)| a.0.to_bits() != b.0.to_bits() || a.1 != b.1) {
+            return Err(format!("{set}: the packet traversal's hits differ from the one-ray traversal's"));
+        }
         let (t_shadow, occluded) =
             best_of(repeats, true, || rays.iter().filter(|r| mesh.occluded(r, f32::INFINITY)).count());
         let hit_count = hits.iter().filter(|h| h.0.is_finite()).count();
@@ -302,6 +333,7 @@ fn run_reflet(dir: &Path, data: &MeshData, repeats: usize, report: &mut Vec<Stri
         report.push(format!("\"{set}_hits\": {hit_count}"));
         report.push(format!("\"{set}_reflet_mrays\": {:.3}", n / t_reflet / 1e6));
         report.push(format!("\"{set}_reflet_shadow_mrays\": {:.3}", n / t_shadow / 1e6));
+        report.push(format!("\"{set}_reflet_packet_mrays\": {:.3}", n / t_packet / 1e6));
     }
     Ok(())
 }

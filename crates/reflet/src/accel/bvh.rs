@@ -23,7 +23,7 @@ use glam::Vec3;
 use wide::f32x16;
 
 /// One lane per child slot: one AVX-512 register (two AVX ones, four SSE ones).
-type SlotLanes = f32x16;
+pub(super) type SlotLanes = f32x16;
 
 /// Bins per axis of the SAH sweep.
 const BINS: usize = 16;
@@ -46,10 +46,10 @@ const SAH_DEPTH: u32 = 48;
 /// The largest number of primitives a hierarchy can index.
 pub const MAX_PRIMITIVES: usize = (1 << 27) - 1;
 
-const LEAF_BIT: u32 = 1 << 31;
+pub(super) const LEAF_BIT: u32 = 1 << 31;
 const EMPTY_CHILD: u32 = u32::MAX;
 /// 1 + 2γ₃ with γₙ = n ε / (1 − n ε), ε = 2⁻²⁴ (Ize 2013).
-const ROBUST_FAR: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
+pub(super) const ROBUST_FAR: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
 /// Sixteen child boxes and their references.
 ///
@@ -59,14 +59,14 @@ const ROBUST_FAR: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f3
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C, align(64))]
 pub struct WideNode {
-    bounds: [[f32; WIDTH]; 6],
-    children: [u32; WIDTH],
+    pub(super) bounds: [[f32; WIDTH]; 6],
+    pub(super) children: [u32; WIDTH],
 }
 
 /// A bounding volume hierarchy over primitives known only by their boxes.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Bvh {
-    nodes: HugeVec<WideNode>,
+    pub(super) nodes: HugeVec<WideNode>,
     order: Vec<u32>,
     bounds: Aabb,
     /// Primitives left out by [`Bvh::build_blocked_unique`]: duplicates, and empty boxes.
@@ -85,10 +85,7 @@ impl TraversalRay {
     /// Prepares `origin + t · dir` (`dir` need not be unit; zero components are allowed).
     #[inline]
     pub fn new(origin: Vec3, dir: Vec3) -> Self {
-        // A tiny finite reciprocal keeps 0 · ∞ = NaN out of the slab test (one division for all three
-        // axes, and no branch).
-        let tiny = dir.abs().cmplt(Vec3::splat(1e-30));
-        let inv_dir = Vec3::select(tiny, Vec3::splat(1e30).copysign(dir), Vec3::ONE / dir);
+        let inv_dir = Self::inverse_direction(dir);
         let octant =
             usize::from(inv_dir.x < 0.0) | usize::from(inv_dir.y < 0.0) << 1 | usize::from(inv_dir.z < 0.0) << 2;
         TraversalRay {
@@ -96,6 +93,15 @@ impl TraversalRay {
             inv_dir: [SlotLanes::splat(inv_dir.x), SlotLanes::splat(inv_dir.y), SlotLanes::splat(inv_dir.z)],
             octant,
         }
+    }
+
+    /// The reciprocal direction the slab tests use.
+    #[inline(always)]
+    pub(super) fn inverse_direction(dir: Vec3) -> Vec3 {
+        // A tiny finite reciprocal keeps 0 · ∞ = NaN out of the slab test (one division for all three
+        // axes, and no branch).
+        let tiny = dir.abs().cmplt(Vec3::splat(1e-30));
+        Vec3::select(tiny, Vec3::splat(1e30).copysign(dir), Vec3::ONE / dir)
     }
 }
 
@@ -661,7 +667,7 @@ fn is_leaf_code(c: u32) -> bool {
 }
 
 #[inline(always)]
-fn leaf_range(c: u32) -> (usize, usize) {
+pub(super) fn leaf_range(c: u32) -> (usize, usize) {
     ((c & ((1 << 27) - 1)) as usize, ((c >> 27) & 0xF) as usize + 1)
 }
 

@@ -4,7 +4,9 @@
 mod aabb;
 pub mod bvh;
 pub mod huge;
+pub mod packet;
 
 pub use aabb::Aabb;
 pub use bvh::{Bvh, BvhStats, TraversalRay};
 pub use huge::HugeVec;
+pub use packet::PacketTraversal;

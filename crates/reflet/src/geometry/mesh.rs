@@ -6,9 +6,11 @@
 //! geometric normal (from the triangle's edges) is kept beside them for ray offsets and light-leak
 //! tests.
 
-use super::triangle::{TrianglePacket, WatertightRay};
+use super::triangle::{TrianglePacket, WatertightRay, WatertightRays};
 use super::{PrimHit, Ray, SurfacePoint};
-use crate::accel::{Aabb, Bvh, BvhStats, HugeVec, TraversalRay};
+use crate::accel::packet::lanes_mask;
+use crate::accel::{Aabb, Bvh, BvhStats, HugeVec, PacketTraversal, TraversalRay};
+use crate::simd::{F32s, U32s, Vec3s};
 use glam::{Vec2, Vec3};
 use std::fmt;
 
@@ -66,6 +68,11 @@ impl MeshData {
         Ok(())
     }
 }
+
+/// The most triangles a packet's footprint may cover for [`Mesh::intersect_packet`] to trace it as a
+/// packet ([`Mesh::packet_pays`]): the Stanford bunny's packets cover about 15–30, a million-triangle
+/// sphere's about 180.
+const PACKET_TRIANGLES: f32 = 64.0;
 
 /// Most triangles in one BVH leaf: two packets.
 const LEAF_TRIANGLES: usize = 8;
@@ -257,6 +264,102 @@ impl Mesh {
         })
     }
 
+    /// Whether the lanes of `active` are likely to meet few enough triangles together for a packet
+    /// traversal to pay: the packet's width where it meets the mesh (the spread of its origins, plus
+    /// that of its directions times the distance to the mesh's centre) squared, over the mesh's area
+    /// per triangle, is the number of triangles its footprint covers. A packet pays while its rays
+    /// share most leaves; past [`PACKET_TRIANGLES`] triangles (a fine mesh, or rays far apart) they
+    /// share few, and one ray at a time is faster (a million-triangle sphere's primary rays: 0.68×).
+    #[inline]
+    fn packet_pays(&self, origin: &Vec3s, dir: &Vec3s, active: u32) -> bool {
+        let (mut lo, mut hi) = ([Vec3::INFINITY; 2], [Vec3::NEG_INFINITY; 2]);
+        for lane in (0..crate::simd::LANES).filter(|&l| active & (1 << l) != 0) {
+            for (k, v) in [origin.lane(lane), dir.lane(lane)].into_iter().enumerate() {
+                lo[k] = lo[k].min(v);
+                hi[k] = hi[k].max(v);
+            }
+        }
+        let distance = (self.bounds().center() - lo[0]).length();
+        let width = (hi[0] - lo[0]).max_element() + (hi[1] - lo[1]).max_element() * distance;
+        width * width * self.triangles.len() as f32 <= PACKET_TRIANGLES * self.area
+    }
+
+    /// [`Mesh::intersect`] for the lanes of `active` (bits) of a coherent packet of rays, each with its
+    /// `t_max`: `None` when the rays are not coherent enough for a packet (their directions in more
+    /// than one octant, or along different dominant axes), else each lane's nearest hit as the one-ray
+    /// search finds it, bit for bit, except in the lanes of [`MeshPacketHits::tied`].
+    #[inline]
+    pub fn intersect_packet(&self, origin: &Vec3s, dir: &Vec3s, t_max: F32s, active: u32) -> Option<MeshPacketHits> {
+        if !self.packet_pays(origin, dir, active) {
+            return None;
+        }
+        let traversal = PacketTraversal::new(origin, dir, active)?;
+        let rays = WatertightRays::new(origin, dir, active)?;
+        let mut hits =
+            MeshPacketHits { t: t_max, prim: U32s::splat(u32::MAX), barycentric: [F32s::ZERO; 2], found: 0, tied: 0 };
+        let mut found = F32s::ZERO;
+        let mut tied = F32s::ZERO;
+        let packets: &[TrianglePacket] = &self.packets;
+        let mut t = t_max;
+        self.bvh.traverse_packet::<false>(&traversal, &mut t, |first, count, lanes, t| {
+            let lanes = lanes_mask(lanes);
+            let mut hit = F32s::ZERO;
+            for (k, packet) in packets[first..first + count].iter().enumerate() {
+                // The packet's triangles, as vertices (splatted from memory, cheaper than from the
+                // packet's lanes).
+                let start = self.packet_first[first + k] as usize;
+                for (lane, triangle) in self.triangles[start..start + packet.len()].iter().enumerate() {
+                    let h = rays.test(triangle);
+                    // The one-ray search keeps the first of equal distances in its own order, which
+                    // the packet's may not follow: such lanes are left to it.
+                    tied |= h.inside & h.t.simd_eq(*t) & (found | hit) & lanes;
+                    let closer = h.hit(*t) & lanes;
+                    if closer.any() {
+                        let (b1, b2) = h.barycentric();
+                        *t = closer.select(h.t, *t);
+                        hits.barycentric =
+                            [closer.select(b1, hits.barycentric[0]), closer.select(b2, hits.barycentric[1])];
+                        let prim = U32s::splat((start + lane) as u32);
+                        hits.prim = closer.to_bits().select(prim, hits.prim);
+                        hit |= closer;
+                    }
+                }
+            }
+            found |= hit;
+            hit.to_bitmask()
+        });
+        hits.t = t;
+        hits.found = found.to_bitmask();
+        hits.tied = tied.to_bitmask();
+        Some(hits)
+    }
+
+    /// [`Mesh::occluded`] for the lanes of `active` (bits) of a coherent packet of rays, each with its
+    /// `t_max`, as bits; `None` when the rays are not coherent ([`Mesh::intersect_packet`]).
+    #[inline]
+    pub fn occluded_packet(&self, origin: &Vec3s, dir: &Vec3s, t_max: F32s, active: u32) -> Option<u32> {
+        if !self.packet_pays(origin, dir, active) {
+            return None;
+        }
+        let traversal = PacketTraversal::new(origin, dir, active)?;
+        let rays = WatertightRays::new(origin, dir, active)?;
+        let packets: &[TrianglePacket] = &self.packets;
+        let mut t = t_max;
+        Some(self.bvh.traverse_packet::<true>(&traversal, &mut t, |first, count, lanes, t| {
+            let mut hit = 0u32;
+            for (k, packet) in packets[first..first + count].iter().enumerate() {
+                let start = self.packet_first[first + k] as usize;
+                for triangle in &self.triangles[start..start + packet.len()] {
+                    hit |= rays.test(triangle).hit(*t).to_bitmask() & lanes;
+                    if hit == lanes {
+                        return hit;
+                    }
+                }
+            }
+            hit
+        }))
+    }
+
     /// The surface at a hit found by [`Mesh::intersect`]: the point from the barycentrics, the
     /// geometric normal from the edges, the interpolated shading normal (the geometric one without
     /// vertex normals), and the interpolated texture coordinates (the barycentrics without them).
@@ -296,6 +399,33 @@ impl Mesh {
         }
         let [t0, t1, t2] = self.indices[i].map(|k| self.uvs[k as usize]);
         position_derivatives(e1, e2, t1 - t0, t2 - t0)
+    }
+}
+
+/// What [`Mesh::intersect_packet`] finds along each lane of a packet.
+#[derive(Clone, Copy, Debug)]
+pub struct MeshPacketHits {
+    /// The nearest distance (the lane's `t_max` where nothing was hit).
+    pub t: F32s,
+    /// The triangle hit, in the mesh's internal order.
+    pub prim: U32s,
+    /// The barycentric weights `(b1, b2)` of the hit.
+    pub barycentric: [F32s; 2],
+    /// The lanes that hit, as bits.
+    pub found: u32,
+    /// The lanes (bits) where two triangles may tie for the nearest: their one-ray search decides.
+    pub tied: u32,
+}
+
+impl MeshPacketHits {
+    /// Lane `lane`'s hit, as [`Mesh::intersect`] returns it.
+    #[inline]
+    pub fn get(&self, lane: usize) -> Option<PrimHit> {
+        (self.found & (1 << lane) != 0).then(|| PrimHit {
+            t: self.t.as_array()[lane],
+            prim: self.prim.as_array()[lane],
+            barycentric: Vec2::new(self.barycentric[0].as_array()[lane], self.barycentric[1].as_array()[lane]),
+        })
     }
 }
 

@@ -11,7 +11,7 @@ mod disk;
 pub mod mesh;
 pub mod mesh_normals;
 mod object;
-pub(crate) mod packet;
+pub mod packet;
 mod plane;
 mod quad;
 pub(crate) mod shape_lanes;
@@ -21,7 +21,7 @@ pub mod triangle;
 
 pub use disk::Disk;
 pub use mesh::{Mesh, MeshData, MeshError};
-pub use object::{Hit, Object};
+pub use object::{Hit, MIN_PACKET_LANES, Object, ObjectPacketHits};
 pub use plane::Plane;
 pub use quad::Quad;
 pub use sphere::Sphere;

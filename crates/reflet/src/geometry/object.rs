@@ -1,8 +1,11 @@
 //! Objects: a shape placed in the world by an optional transform, with the indices of its material and
 //! of the light it is; and [`Hit`], the world-space record of where a ray meets one.
 
+use super::mesh::MeshPacketHits;
+use super::packet::Rays;
 use super::{PrimHit, Ray, Shape, SurfacePoint, Tangents, Transform};
 use crate::accel::Aabb;
+use crate::simd::F32s;
 use glam::{Vec2, Vec3};
 
 /// A shape with its material, placed by an optional transform, and the light it is when it emits.
@@ -51,6 +54,62 @@ impl Object {
         }
     }
 
+    /// For a mesh object, [`Object::intersect`] on the lanes of `active` (bits) of a coherent packet
+    /// ([`Mesh::intersect_packet`]), each lane's search reaching `search` (≥ `bound`) and its hits kept
+    /// in [`ObjectPacketHits::hits`] when nearer than `bound`, as [`Object::intersect`] with `t_max =
+    /// bound` keeps them, bit for bit; the lanes whose hit reached `search` only are
+    /// [`ObjectPacketHits::beyond`], those the mesh could not decide alone `hits.tied`. `None` for other
+    /// shapes, packets of fewer than [`MIN_PACKET_LANES`] lanes and incoherent ones.
+    #[inline]
+    pub fn intersect_mesh_packet(
+        &self,
+        rays: &Rays,
+        bound: F32s,
+        search: F32s,
+        active: u32,
+    ) -> Option<ObjectPacketHits> {
+        let Shape::Mesh(mesh) = &self.shape else { return None };
+        if active.count_ones() < MIN_PACKET_LANES {
+            return None;
+        }
+        let (mut hits, accepted) = match &self.transform {
+            None => {
+                let h = mesh.intersect_packet(&rays.origin, &rays.dir, search, active)?;
+                (h, h.t.simd_lt(bound))
+            }
+            Some(tr) => {
+                let (origin, dir, scale) = tr.rays_to_object(&rays.origin, &rays.dir);
+                let mut h = mesh.intersect_packet(&origin, &dir, search * scale, active)?;
+                // As `Object::intersect`: inside the local bound, and nearer than `bound` once scaled back.
+                let t = h.t / scale;
+                let accepted = h.t.simd_lt(bound * scale) & t.simd_lt(bound);
+                h.t = t;
+                (h, accepted)
+            }
+        };
+        let accepted = accepted.to_bitmask() & hits.found;
+        let beyond = hits.found & !accepted;
+        hits.found = accepted;
+        Some(ObjectPacketHits { hits, beyond })
+    }
+
+    /// For a mesh object, [`Object::occluded`] on the lanes of `active` (bits) of a coherent packet, as
+    /// bits; `None` as for [`Object::intersect_mesh_packet`].
+    #[inline]
+    pub fn occluded_mesh_packet(&self, rays: &Rays, t_max: F32s, active: u32) -> Option<u32> {
+        let Shape::Mesh(mesh) = &self.shape else { return None };
+        if active.count_ones() < MIN_PACKET_LANES {
+            return None;
+        }
+        match &self.transform {
+            None => mesh.occluded_packet(&rays.origin, &rays.dir, t_max, active),
+            Some(tr) => {
+                let (origin, dir, scale) = tr.rays_to_object(&rays.origin, &rays.dir);
+                mesh.occluded_packet(&origin, &dir, t_max * scale, active)
+            }
+        }
+    }
+
     /// The world-space surface at a hit found by [`Object::intersect`], with texture coordinates when
     /// `with_uv` ([`Shape::surface`]).
     pub fn surface(&self, ray: &Ray, hit: &PrimHit, with_uv: bool) -> SurfacePoint {
@@ -88,6 +147,19 @@ impl Object {
             Some(tr) => tr.bounds_to_world(&b),
         })
     }
+}
+
+/// Packets with fewer live lanes than this are traced one ray at a time: a packet's walk of a tree
+/// costs about what a few rays' walks do.
+pub const MIN_PACKET_LANES: u32 = 4;
+
+/// What [`Object::intersect_mesh_packet`] finds.
+#[derive(Clone, Copy, Debug)]
+pub struct ObjectPacketHits {
+    /// The hits, distances in world units; `found` the lanes hit nearer than the bound.
+    pub hits: MeshPacketHits,
+    /// The lanes hit between the bound and the search's reach.
+    pub beyond: u32,
 }
 
 /// The nearest intersection along a ray.

@@ -8,6 +8,7 @@
 
 use super::Ray;
 use crate::accel::Aabb;
+use crate::simd::{F32s, Vec3s};
 use glam::{Affine3A, Mat3, Vec3};
 
 /// An invertible affine transform with its inverse and normal matrix precomputed.
@@ -45,6 +46,20 @@ impl Transform {
         let dir = self.to_object.transform_vector3(ray.dir);
         let scale = dir.length();
         (Ray { origin, dir: dir / scale }, scale)
+    }
+
+    /// [`Transform::ray_to_object`] for a packet's rays `(origin, dir)`, lane by lane in the same
+    /// operations (glam's order, no fused multiply-add), so each lane gets the one-ray bits.
+    #[inline]
+    pub fn rays_to_object(&self, origin: &Vec3s, dir: &Vec3s) -> (Vec3s, Vec3s, F32s) {
+        let m = &self.to_object;
+        let column = |v: glam::Vec3A| Vec3s::splat(Vec3::from(v));
+        let (cx, cy, cz) = (column(m.matrix3.x_axis), column(m.matrix3.y_axis), column(m.matrix3.z_axis));
+        let linear = |v: &Vec3s| cx * v.x + cy * v.y + cz * v.z;
+        let origin = linear(origin) + column(m.translation);
+        let dir = linear(dir);
+        let scale = dir.length();
+        (origin, dir / scale, scale)
     }
 
     /// A point to world space.
@@ -107,6 +122,33 @@ impl Transform {
 mod tests {
     use super::*;
     use glam::Quat;
+
+    #[test]
+    fn packets_of_rays_go_to_object_space_as_single_rays_do() {
+        let m = Affine3A::from_scale_rotation_translation(
+            Vec3::new(0.65, 1.3, 0.4),
+            Quat::from_rotation_y(0.35) * Quat::from_rotation_x(-1.1),
+            Vec3::new(0.15, -1.2038, 3.0),
+        );
+        let t = Transform::new(m).unwrap();
+        let mut s = crate::sampling::SampleStream::new(5, 0, 0);
+        let mut v = || Vec3::new(s.next_1d(), s.next_1d(), s.next_1d()) * 8.0 - 4.0;
+        for _ in 0..200 {
+            let (mut origin, mut dir) = (Vec3s::default(), Vec3s::default());
+            let rays: Vec<Ray> = (0..crate::simd::LANES).map(|_| Ray::new(v(), v())).collect();
+            for (i, r) in rays.iter().enumerate() {
+                origin.set_lane(i, r.origin);
+                dir.set_lane(i, r.dir);
+            }
+            let (o, d, scale) = t.rays_to_object(&origin, &dir);
+            for (i, r) in rays.iter().enumerate() {
+                let (local, k) = t.ray_to_object(r);
+                let bits = |v: Vec3| v.to_array().map(f32::to_bits);
+                assert_eq!((bits(o.lane(i)), bits(d.lane(i))), (bits(local.origin), bits(local.dir)));
+                assert_eq!(scale.as_array()[i].to_bits(), k.to_bits());
+            }
+        }
+    }
 
     #[test]
     fn rays_and_normals_round_trip() {

@@ -1,6 +1,8 @@
 //! A single triangle, and the watertight ray-triangle test every triangle and mesh uses.
 
 use super::Ray;
+use crate::real::Real;
+use crate::simd::{F32s, LANES, Vec3s};
 use glam::{Vec2, Vec3, Vec4};
 
 /// A triangle; its normal is `normalize((v1 − v0) × (v2 − v0))` (counter-clockwise front).
@@ -99,36 +101,189 @@ impl WatertightRay {
     pub fn intersect(&self, p0: Vec3, p1: Vec3, p2: Vec3, t_max: f32) -> Option<TriangleHit> {
         let [kx, ky, kz] = self.k.map(|k| k.min(2));
         let (a, b, c) = ((p0 - self.origin).to_array(), (p1 - self.origin).to_array(), (p2 - self.origin).to_array());
-        let (sx, sy, sz) = (self.shear.x, self.shear.y, self.shear.z);
-        let ax = a[kx] - sx * a[kz];
-        let ay = a[ky] - sy * a[kz];
-        let bx = b[kx] - sx * b[kz];
-        let by = b[ky] - sy * b[kz];
-        let cx = c[kx] - sx * c[kz];
-        let cy = c[ky] - sy * c[kz];
-        let mut u = cx * by - cy * bx;
-        let mut v = ax * cy - ay * cx;
-        let mut w = bx * ay - by * ax;
-        if u == 0.0 || v == 0.0 || w == 0.0 {
-            let e = |px: f32, py: f32, qx: f32, qy: f32| {
-                (f64::from(px) * f64::from(qy) - f64::from(py) * f64::from(qx)) as f32
-            };
-            u = e(cx, cy, bx, by);
-            v = e(ax, ay, cx, cy);
-            w = e(bx, by, ax, ay);
-        }
-        // One branch for all the tests (non-short-circuit `&`), which incoherent rays cannot predict:
-        // the three edge functions share a sign, det ≠ 0, and 0 < t < t_max.
-        let all_non_negative = (u >= 0.0) & (v >= 0.0) & (w >= 0.0);
-        let all_non_positive = (u <= 0.0) & (v <= 0.0) & (w <= 0.0);
-        let det = u + v + w;
-        let t_scaled = u * (sz * a[kz]) + v * (sz * b[kz]) + w * (sz * c[kz]);
-        let inv_det = 1.0 / det;
-        let t = t_scaled * inv_det;
-        if !((all_non_negative | all_non_positive) & (det != 0.0) & (t > 0.0) & (t < t_max)) {
+        let h = watertight([a[kx], a[ky], a[kz]], [b[kx], b[ky], b[kz]], [c[kx], c[ky], c[kz]], self.shear.to_array());
+        // One branch for all the tests (non-short-circuit `&`), which incoherent rays cannot predict.
+        if !h.hit(t_max) {
             return None;
         }
-        Some(TriangleHit { t, barycentric: Vec2::new(v * inv_det, w * inv_det) })
+        let (b1, b2) = h.barycentric();
+        Some(TriangleHit { t: h.t, barycentric: Vec2::new(b1, b2) })
+    }
+
+    /// The permutation of the axes (kx, ky, kz).
+    #[inline(always)]
+    pub fn axes(&self) -> [usize; 3] {
+        self.k
+    }
+}
+
+/// What the watertight test finds for one triangle and one ray per lane, at any width ([`watertight`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Watertight<R: Real> {
+    /// The lanes whose ray meets the triangle (edges and vertices included) at a positive distance,
+    /// whatever its `t_max`.
+    pub inside: R::Mask,
+    /// The distance (meaningful where `inside`).
+    pub t: R,
+    v: R,
+    w: R,
+    inv_det: R,
+}
+
+impl<R: Real> Watertight<R> {
+    /// The lanes that hit in `(0, t_max)`.
+    #[inline(always)]
+    pub fn hit(&self, t_max: R) -> R::Mask {
+        self.inside & self.t.lt(t_max)
+    }
+
+    /// The barycentric weights `(b1, b2)` of vertices 1 and 2.
+    #[inline(always)]
+    pub fn barycentric(&self) -> (R, R) {
+        (self.v * self.inv_det, self.w * self.inv_det)
+    }
+}
+
+/// A [`Real`] the watertight test runs on: `f32` (one ray, one triangle), glam's `Vec4` (one ray, four
+/// triangles) or [`F32s`] (a packet's rays, one triangle). What it adds is the recomputation in double
+/// precision of the lanes whose edge function rounded to exactly zero.
+pub trait TriangleReal: Real {
+    /// `[u, v, w]` with every lane where one of them is zero recomputed in `f64` from the projected
+    /// vertices `[ax, ay, bx, by, cx, cy]`.
+    fn refine_edges(uvw: [Self; 3], xy: [Self; 6]) -> [Self; 3];
+}
+
+/// The edge function `px · qy − py · qx` in double precision, rounded once.
+#[inline(always)]
+fn edge_f64(px: f32, py: f32, qx: f32, qy: f32) -> f32 {
+    (f64::from(px) * f64::from(qy) - f64::from(py) * f64::from(qx)) as f32
+}
+
+/// [`TriangleReal::refine_edges`] on the lanes of `zero` (a bit mask), as arrays.
+#[inline(never)]
+fn refine_lanes<const N: usize>(zero: u32, uvw: [[f32; N]; 3], xy: [[f32; N]; 6]) -> [[f32; N]; 3] {
+    let [mut u, mut v, mut w] = uvw;
+    let [ax, ay, bx, by, cx, cy] = xy;
+    for i in 0..N {
+        if zero & (1 << i) != 0 {
+            u[i] = edge_f64(cx[i], cy[i], bx[i], by[i]);
+            v[i] = edge_f64(ax[i], ay[i], cx[i], cy[i]);
+            w[i] = edge_f64(bx[i], by[i], ax[i], ay[i]);
+        }
+    }
+    [u, v, w]
+}
+
+impl TriangleReal for f32 {
+    #[inline(always)]
+    fn refine_edges([u, v, w]: [f32; 3], [ax, ay, bx, by, cx, cy]: [f32; 6]) -> [f32; 3] {
+        if u == 0.0 || v == 0.0 || w == 0.0 {
+            [edge_f64(cx, cy, bx, by), edge_f64(ax, ay, cx, cy), edge_f64(bx, by, ax, ay)]
+        } else {
+            [u, v, w]
+        }
+    }
+}
+
+impl TriangleReal for Vec4 {
+    #[inline(always)]
+    fn refine_edges(uvw: [Vec4; 3], xy: [Vec4; 6]) -> [Vec4; 3] {
+        let [u, v, w] = uvw;
+        let zero = (u.cmpeq(Vec4::ZERO) | v.cmpeq(Vec4::ZERO) | w.cmpeq(Vec4::ZERO)).bitmask();
+        if zero == 0 {
+            return uvw;
+        }
+        refine_lanes(zero, uvw.map(|x| x.to_array()), xy.map(|x| x.to_array())).map(Vec4::from_array)
+    }
+}
+
+impl TriangleReal for F32s {
+    #[inline(always)]
+    fn refine_edges(uvw: [F32s; 3], xy: [F32s; 6]) -> [F32s; 3] {
+        let [u, v, w] = uvw;
+        let zero = (u.simd_eq(F32s::ZERO) | v.simd_eq(F32s::ZERO) | w.simd_eq(F32s::ZERO)).to_bitmask();
+        if zero == 0 {
+            return uvw;
+        }
+        refine_lanes(zero, uvw.map(F32s::to_array), xy.map(F32s::to_array)).map(F32s::new)
+    }
+}
+
+/// The watertight test (Woop, Benthin & Wald 2013), written once for every width: `a`, `b`, `c` are the
+/// triangle's vertices minus the ray's origin, along the ray's permuted axes `(kx, ky, kz)`, and
+/// `shear` its `(sx, sy, sz)` ([`WatertightRay`]). IEEE single precision, no fused multiply-add, in one
+/// order, so every instantiation gives each lane the scalar test's bits.
+#[inline(always)]
+pub fn watertight<R: TriangleReal>(a: [R; 3], b: [R; 3], c: [R; 3], shear: [R; 3]) -> Watertight<R> {
+    let [sx, sy, sz] = shear;
+    let (az, bz, cz) = (a[2], b[2], c[2]);
+    let ax = a[0] - sx * az;
+    let ay = a[1] - sy * az;
+    let bx = b[0] - sx * bz;
+    let by = b[1] - sy * bz;
+    let cx = c[0] - sx * cz;
+    let cy = c[1] - sy * cz;
+    let uvw = [cx * by - cy * bx, ax * cy - ay * cx, bx * ay - by * ax];
+    let [u, v, w] = R::refine_edges(uvw, [ax, ay, bx, by, cx, cy]);
+    // The three edge functions share a sign, det ≠ 0, and t > 0.
+    let zero = R::splat(0.0);
+    let all_non_negative = u.ge(zero) & v.ge(zero) & w.ge(zero);
+    let all_non_positive = u.le(zero) & v.le(zero) & w.le(zero);
+    let det = u + v + w;
+    let t_scaled = u * (sz * az) + v * (sz * bz) + w * (sz * cz);
+    let inv_det = R::splat(1.0) / det;
+    let t = t_scaled * inv_det;
+    let inside = (all_non_negative | all_non_positive) & det.ne(zero) & t.gt(zero);
+    Watertight { inside, t, v, w, inv_det }
+}
+
+/// A packet's rays prepared for the watertight test against one triangle at a time: each lane's
+/// [`WatertightRay`], all of one axis permutation (a coherent packet's; [`WatertightRays::new`] refuses
+/// others), origins and shears in lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct WatertightRays {
+    /// Origin along kx, ky, kz.
+    origin: [F32s; 3],
+    /// Shear x, y, z.
+    shear: [F32s; 3],
+    k: [usize; 3],
+}
+
+impl WatertightRays {
+    /// The rays `origin + t · dir` of the lanes of `active` (a bit mask, not empty), if they share their
+    /// axis permutation; the other lanes take the first active lane's ray.
+    #[inline]
+    pub fn new(origin: &Vec3s, dir: &Vec3s, active: u32) -> Option<Self> {
+        let first = active.trailing_zeros() as usize;
+        let one = |i: usize| WatertightRay::from_parts(origin.lane(i), dir.lane(i));
+        let lead = one(first);
+        let (mut o, mut s) = ([[0.0f32; LANES]; 3], [[0.0f32; LANES]; 3]);
+        for i in 0..LANES {
+            let r = if active & (1 << i) != 0 { one(i) } else { lead };
+            if r.k != lead.k {
+                return None;
+            }
+            let origin = r.origin.to_array();
+            for axis in 0..3 {
+                o[axis][i] = origin[r.k[axis]];
+            }
+            for (axis, value) in r.shear.to_array().into_iter().enumerate() {
+                s[axis][i] = value;
+            }
+        }
+        Some(WatertightRays { origin: o.map(F32s::new), shear: s.map(F32s::new), k: lead.k })
+    }
+
+    /// The test of every lane's ray against triangle `(p0, p1, p2)`.
+    #[inline(always)]
+    pub fn test(&self, [p0, p1, p2]: &[Vec3; 3]) -> Watertight<F32s> {
+        let [kx, ky, kz] = self.k.map(|k| k.min(2));
+        let [ox, oy, oz] = self.origin;
+        let rel = |p: &Vec3| {
+            let p = p.to_array();
+            [F32s::splat(p[kx]) - ox, F32s::splat(p[ky]) - oy, F32s::splat(p[kz]) - oz]
+        };
+        watertight(rel(p0), rel(p1), rel(p2), self.shear)
     }
 }
 
@@ -159,6 +314,19 @@ impl TrianglePacket {
         TrianglePacket { vertices }
     }
 
+    /// How many triangles the packet holds (its first lanes).
+    #[inline(always)]
+    pub fn len(&self) -> usize {
+        let x = self.vertices[0][0];
+        x.cmpeq(x).bitmask().trailing_ones() as usize
+    }
+
+    /// Whether the packet holds no triangle (never, for a packet [`TrianglePacket::new`] made).
+    #[inline(always)]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
     /// The triangle in `lane` (NaN vertices for an empty lane).
     pub fn lane(&self, lane: usize) -> [Vec3; 3] {
         self.vertices.map(|[x, y, z]| Vec3::new(x[lane], y[lane], z[lane]))
@@ -184,7 +352,7 @@ impl PacketRay {
     /// scalar test of each lane in lane order would give it (the lowest lane among equal distances).
     #[inline(always)]
     pub fn intersect(&self, packet: &TrianglePacket, t_max: f32) -> Option<(usize, TriangleHit)> {
-        let (mask, t, v, w, inv_det) = self.test(packet, t_max);
+        let (mask, t, b1, b2) = self.test(packet, t_max);
         if mask == 0 {
             return None;
         }
@@ -198,11 +366,8 @@ impl PacketRay {
                 best = i;
             }
         }
-        let (v, w, inv_det) = (v.to_array(), w.to_array(), inv_det.to_array());
-        Some((
-            best,
-            TriangleHit { t: t[best], barycentric: Vec2::new(v[best] * inv_det[best], w[best] * inv_det[best]) },
-        ))
+        let (b1, b2) = (b1.to_array(), b2.to_array());
+        Some((best, TriangleHit { t: t[best], barycentric: Vec2::new(b1[best], b2[best]) }))
     }
 
     /// Whether any of the packet's triangles lies along the ray in `(0, t_max)`.
@@ -211,51 +376,17 @@ impl PacketRay {
         self.test(packet, t_max).0 != 0
     }
 
-    /// The lanes hit (a bit mask) and each lane's t, v, w and 1 / det.
+    /// The lanes hit (a bit mask) and each lane's t and barycentric weights.
     #[inline(always)]
-    fn test(&self, packet: &TrianglePacket, t_max: f32) -> (u32, Vec4, Vec4, Vec4, Vec4) {
+    fn test(&self, packet: &TrianglePacket, t_max: f32) -> (u32, Vec4, Vec4, Vec4) {
         // `min(2)` lets the compiler drop the bounds checks.
         let [kx, ky, kz] = self.k.map(|k| k.min(2));
-        let [p0, p1, p2] = &packet.vertices;
         let [ox, oy, oz] = self.origin;
-        let [sx, sy, sz] = self.shear;
-        let (az, bz, cz) = (p0[kz] - oz, p1[kz] - oz, p2[kz] - oz);
-        let ax = (p0[kx] - ox) - sx * az;
-        let ay = (p0[ky] - oy) - sy * az;
-        let bx = (p1[kx] - ox) - sx * bz;
-        let by = (p1[ky] - oy) - sy * bz;
-        let cx = (p2[kx] - ox) - sx * cz;
-        let cy = (p2[ky] - oy) - sy * cz;
-        let mut u = cx * by - cy * bx;
-        let mut v = ax * cy - ay * cx;
-        let mut w = bx * ay - by * ax;
-        let zero = (u.cmpeq(Vec4::ZERO) | v.cmpeq(Vec4::ZERO) | w.cmpeq(Vec4::ZERO)).bitmask();
-        if zero != 0 {
-            let e = |px: f32, py: f32, qx: f32, qy: f32| {
-                (f64::from(px) * f64::from(qy) - f64::from(py) * f64::from(qx)) as f32
-            };
-            let [ax, ay, bx, by, cx, cy] = [ax, ay, bx, by, cx, cy].map(|x| x.to_array());
-            let (mut ua, mut va, mut wa) = (u.to_array(), v.to_array(), w.to_array());
-            for i in 0..4 {
-                if zero & (1 << i) != 0 {
-                    ua[i] = e(cx[i], cy[i], bx[i], by[i]);
-                    va[i] = e(ax[i], ay[i], cx[i], cy[i]);
-                    wa[i] = e(bx[i], by[i], ax[i], ay[i]);
-                }
-            }
-            (u, v, w) = (Vec4::from_array(ua), Vec4::from_array(va), Vec4::from_array(wa));
-        }
-        let all_non_negative = u.cmpge(Vec4::ZERO) & v.cmpge(Vec4::ZERO) & w.cmpge(Vec4::ZERO);
-        let all_non_positive = u.cmple(Vec4::ZERO) & v.cmple(Vec4::ZERO) & w.cmple(Vec4::ZERO);
-        let det = u + v + w;
-        let t_scaled = u * (sz * az) + v * (sz * bz) + w * (sz * cz);
-        let inv_det = Vec4::ONE / det;
-        let t = t_scaled * inv_det;
-        let valid = (all_non_negative | all_non_positive)
-            & det.cmpne(Vec4::ZERO)
-            & t.cmpgt(Vec4::ZERO)
-            & t.cmplt(Vec4::splat(t_max));
-        (valid.bitmask(), t, v, w, inv_det)
+        let rel = |p: &[Vec4; 3]| [p[kx] - ox, p[ky] - oy, p[kz] - oz];
+        let [p0, p1, p2] = &packet.vertices;
+        let h = watertight(rel(p0), rel(p1), rel(p2), self.shear);
+        let (b1, b2) = h.barycentric();
+        (h.hit(Vec4::splat(t_max)).bitmask(), h.t, b1, b2)
     }
 }
 
@@ -372,6 +503,50 @@ mod tests {
         }
         // Misses, hits, and hits on the lattice (where the double-precision path runs) all happened.
         assert!(checked.iter().all(|&c| c > 5_000), "{checked:?}");
+    }
+
+    /// The packet form (one triangle, a packet's rays) gives each lane the scalar test's bits, on
+    /// random triangles and on a lattice (where edge functions are exactly zero).
+    #[test]
+    fn packets_of_rays_give_the_scalar_hits_bit_for_bit() {
+        let mut stream = crate::sampling::SampleStream::for_pixel(0x51A7_0C0D, 0);
+        let mut f = move || stream.next_1d();
+        let (mut hits, mut packets) = (0usize, 0usize);
+        for case in 0..20_000 {
+            let lattice = case % 2 == 0;
+            let mut p = |scale: f32| {
+                let v = Vec3::new(f(), f(), f()) * 2.0 - 1.0;
+                if lattice { (v * 2.0).round() } else { v * scale }
+            };
+            let triangle = [p(1.0), p(1.0), p(1.0)];
+            let eye = p(3.0) + Vec3::new(0.0, 0.0, -6.0);
+            let (mut origin, mut dir) = (Vec3s::default(), Vec3s::default());
+            let mut rays = [WatertightRay::from_parts(eye, Vec3::Z); LANES];
+            for (lane, ray) in rays.iter_mut().enumerate() {
+                let o = if case % 3 == 0 { eye + p(0.1) } else { eye };
+                let d = p(1.0) - o;
+                origin.set_lane(lane, o);
+                dir.set_lane(lane, d);
+                *ray = WatertightRay::from_parts(o, d);
+            }
+            let active = if case % 5 == 0 { 0xF0F0 } else { 0xFFFF };
+            let Some(packet) = WatertightRays::new(&origin, &dir, active) else { continue };
+            packets += 1;
+            let t_max = if case % 4 == 0 { 6.0 } else { f32::INFINITY };
+            let h = packet.test(&triangle);
+            let (hit, (b1, b2)) = (h.hit(F32s::splat(t_max)).to_bitmask(), h.barycentric());
+            for (lane, ray) in rays.iter().enumerate().filter(|&(l, _)| active & (1 << l) != 0) {
+                let [a, b, c] = triangle;
+                let want = ray.intersect(a, b, c, t_max);
+                let got =
+                    (hit & (1 << lane) != 0).then(|| (h.t.as_array()[lane], b1.as_array()[lane], b2.as_array()[lane]));
+                let want_bits = want.map(|w| (w.t.to_bits(), w.barycentric.x.to_bits(), w.barycentric.y.to_bits()));
+                let got_bits = got.map(|(t, x, y)| (t.to_bits(), x.to_bits(), y.to_bits()));
+                assert_eq!(got_bits, want_bits, "case {case} lane {lane}");
+                hits += usize::from(want.is_some());
+            }
+        }
+        assert!(packets > 10_000 && hits > 10_000, "{packets} packets, {hits} hits");
     }
 
     #[test]
