@@ -296,6 +296,11 @@ impl Real for Vec4 {
         let (x, s) = (self.to_array(), steps.to_array());
         Vec4::from_array(std::array::from_fn(|i| x[i].add_to_bits(s[i])))
     }
+    #[inline(always)]
+    fn powf(self, e: Self) -> Self {
+        let (x, e) = (self.to_array(), e.to_array());
+        Vec4::from_array(std::array::from_fn(|i| x[i].powf(e[i])))
+    }
 }
 
 /// A 3-vector of [`Real`]s: glam's `Vec3` (one lane) or [`Vec3s`] (a packet). Its operations are
